@@ -1,0 +1,189 @@
+"""``analyze``: recorded study data in, tables (CSV), figures (PNG) and ``report.md`` out."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from coadapt_study.analysis import figures, report
+from coadapt_study.analysis.curves import human_band, human_curves, retrain_curves, runs_band
+from coadapt_study.analysis.dominance import dominance_matrix, dominance_table
+from coadapt_study.analysis.force_error import collect_test_traces
+from coadapt_study.analysis.likert import (
+    agreement_sentences,
+    choice_counts,
+    free_text_answers,
+    group_agreement,
+    likert_table,
+)
+from coadapt_study.analysis.loading import load_study
+from coadapt_study.analysis.outcomes import (
+    actions_table,
+    adaptation_table,
+    episodes_to_success,
+    outcomes_table,
+    retrain_table,
+    success_rates,
+)
+from coadapt_study.analysis.result import AnalysisResult
+from coadapt_study.errors import AnalysisError
+
+__all__ = ["AnalysisResult", "analyze"]
+
+
+def analyze(data: Path, baseline: Path | None, out: Path) -> AnalysisResult:
+    """Analyse the participants folder ``data`` (and PPO-only runs under ``baseline``) into ``out``.
+
+    Raises :class:`AnalysisError` only when ``data``/``baseline`` is missing or ``out`` is unusable;
+    incomplete participant data is reported in ``result.issues`` and the report.
+    """
+    data, out = Path(data), Path(out)
+    _check_out(data, out)
+    study = load_study(data, baseline)
+    issues = study.issues
+    present = {p.condition for p in study.participants if p.condition}
+    conditions = [c for c in study.conditions if c in present]
+    labels = {c: info.label for c, info in study.conditions.items()} | {"all": "all participants"}
+
+    episodes = study.episodes
+    outcomes = outcomes_table(study)
+    data_tasks = sorted(
+        {int(t) for t in outcomes["task"]}
+        | {r.task for r in [*study.baseline, *study.retrain_runs] if r.task is not None}
+    )
+    empty_tasks = [t for t in study.tasks if t not in data_tasks]
+    traces = collect_test_traces(study, outcomes, issues)
+
+    likert = likert_table(study.post_answers, study.items, conditions)
+    groups = group_agreement(likert)
+    retrain = retrain_table(study.retrain_runs)
+    result = AnalysisResult(
+        out=out,
+        study=study,
+        tasks=data_tasks,
+        empty_tasks=empty_tasks,
+        issues=issues,
+        likert=likert,
+        likert_groups=groups,
+        likert_sentences=agreement_sentences(likert, groups),
+        choices=choice_counts(study.post_answers, study.items),
+        free_text=free_text_answers(study.post_answers, study.items),
+        dominance=dominance_table(episodes),
+        curves=human_curves(episodes),
+        outcomes=outcomes,
+        success_rates=success_rates(outcomes, data_tasks, conditions),
+        actions=actions_table(outcomes, data_tasks, traces, study.baseline, study.retrain_runs),
+        episodes_to_success=episodes_to_success(outcomes, retrain, study.baseline, data_tasks),
+        adaptation=adaptation_table(outcomes, data_tasks, conditions),
+        retrain=retrain,
+        traces=traces,
+    )
+    _write_tables(result)
+    _write_figures(result, labels, conditions)
+    result.captions = report.captions(result)
+    result.report = report.write_report(result)
+    return result
+
+
+def _check_out(data: Path, out: Path) -> None:
+    d, o = data.resolve(), out.resolve()
+    if o == d or d in o.parents:
+        raise AnalysisError(f"{out}: the output folder must not be inside the data folder {data}")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise AnalysisError(f"{out}: cannot create the output folder ({exc.strerror})") from None
+    if not out.is_dir():
+        raise AnalysisError(f"{out}: not a folder")
+
+
+def _write_tables(result: AnalysisResult) -> None:
+    issues = pd.DataFrame(
+        [{"participant": i.participant, "task": i.task, "reason": i.reason} for i in result.issues],
+        columns=["participant", "task", "reason"],
+    )
+    traces = pd.DataFrame(
+        [
+            {
+                "source": t.source,
+                "who": t.who,
+                "task": t.task,
+                "condition": t.condition,
+                "success": t.success,
+                "mae_n": t.mae_n,
+                "mae_ratio": t.mae_ratio,
+                "stiffness_z_mean": t.stiffness_z_mean,
+                "f_ai_mean_n": t.f_ai_mean_n,
+            }
+            for t in result.traces
+        ],
+        columns=[
+            "source",
+            "who",
+            "task",
+            "condition",
+            "success",
+            "mae_n",
+            "mae_ratio",
+            "stiffness_z_mean",
+            "f_ai_mean_n",
+        ],
+    )
+    tables = {
+        "likert": result.likert,
+        "likert_groups": result.likert_groups,
+        "choices": result.choices,
+        "free_text": result.free_text,
+        "dominance": result.dominance,
+        "curves": result.curves,
+        "outcomes": result.outcomes,
+        "success_rates": result.success_rates,
+        "actions": result.actions,
+        "episodes_to_success": result.episodes_to_success,
+        "adaptation": result.adaptation,
+        "retrain": result.retrain,
+        "test_traces": traces,
+        "issues": issues,
+    }
+    for name, frame in tables.items():
+        path = result.out / f"{name}.csv"
+        frame.to_csv(path, index=False)
+        result.tables[name] = path
+
+
+def _write_figures(result: AnalysisResult, labels: dict[str, str], conditions: list[str]) -> None:
+    out, study = result.out, result.study
+    colours = figures.condition_colours(conditions)
+    human_eps = (
+        result.outcomes.groupby("participant")["episodes_used"].max().to_dict()
+        if len(result.outcomes)
+        else {}
+    )
+    for task in result.tasks:
+        matrix = dominance_matrix(result.dominance, task)
+        result.figures[f"dominance_task{task}"] = figures.dominance_figure(
+            matrix, labels, colours, out / f"dominance_task{task}.png"
+        )
+        ets = result.episodes_to_success.loc[result.episodes_to_success["task"] == task]
+        markers = {
+            row.method: float(row.mean) for row in ets.itertuples(index=False) if np.isfinite(row.mean)
+        }
+        per_task_eps = {
+            r.participant: int(r.episodes_used)
+            for r in result.outcomes.loc[result.outcomes["task"] == task].itertuples(index=False)
+        } or human_eps
+        result.figures[f"curves_task{task}"] = figures.curves_figure(
+            task,
+            result.curves.loc[result.curves["task"] == task],
+            human_band(result.curves, task),
+            runs_band(study.baseline, task),
+            retrain_curves(study.retrain_runs, task, per_task_eps),
+            markers,
+            out / f"curves_task{task}.png",
+        )
+        result.figures[f"force_error_task{task}"] = figures.force_error_figure(
+            task, result.traces, out / f"force_error_task{task}.png"
+        )
+    result.figures["likert"] = figures.likert_figure(result.likert, labels, out / "likert.png")

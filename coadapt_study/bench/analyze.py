@@ -1,0 +1,70 @@
+"""``coadapt bench analyze``: time :func:`~coadapt_study.analysis.api.analyze` on a synthetic cohort.
+
+The cohort is written as real files in the recording contract's format (see
+:mod:`coadapt_study.analysis.fake_cohort`) into a temporary folder that is removed afterwards.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+REPEATS = 3
+
+
+def bench_analyze(participants: int = 10, tasks: int = 3, episodes: int = 50, seed: int = 0) -> dict:
+    """Median wall time (s) of ``analyze`` over REPEATS runs on a cohort of the given size."""
+    from coadapt_study.analysis.api import analyze
+    from coadapt_study.analysis.fake_cohort import generate_cohort
+
+    with tempfile.TemporaryDirectory(prefix="coadapt-bench-") as tmp:
+        root = Path(tmp)
+        t0 = time.perf_counter()
+        cohort = generate_cohort(
+            root, participants=participants, tasks=tasks, episodes=episodes, seed=seed, end_early=False
+        )
+        generate_s = time.perf_counter() - t0
+        times = []
+        for i in range(REPEATS):
+            t0 = time.perf_counter()
+            result = analyze(cohort.data, cohort.baseline, root / f"analysis{i}")
+            times.append(time.perf_counter() - t0)
+        return {
+            "seconds": statistics.median(times),
+            "runs": [round(t, 4) for t in times],
+            "participants": participants,
+            "tasks": tasks,
+            "episodes_per_task": episodes,
+            "files": cohort.files,
+            "figures": len(result.figures),
+            "issues": len(result.issues),
+            "generate_seconds": round(generate_s, 3),
+        }
+
+
+def register_bench(bench_app: typer.Typer) -> None:
+    """Add ``analyze`` to the ``bench`` sub-app."""
+
+    @bench_app.command("analyze")
+    def analyze_bench(
+        participants: Annotated[int, typer.Option(min=1, help="Synthetic participants.")] = 10,
+        tasks: Annotated[int, typer.Option(min=1, help="Tasks per participant.")] = 3,
+        episodes: Annotated[int, typer.Option(min=1, help="Human-phase episodes per task.")] = 50,
+        seed: Annotated[int, typer.Option(help="Seed of the synthetic cohort.")] = 0,
+        as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    ) -> None:
+        """Time the analysis of a synthetic cohort (median of 3 runs)."""
+        result = bench_analyze(participants=participants, tasks=tasks, episodes=episodes, seed=seed)
+        if as_json:
+            typer.echo(json.dumps(result))
+        else:
+            typer.echo(
+                f"analyze: {result['seconds']:.2f} s (median of {REPEATS}) for {participants} participants x "
+                f"{tasks} tasks x {episodes} episodes ({result['files']} files)"
+            )

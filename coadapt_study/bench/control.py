@@ -1,0 +1,112 @@
+"""``coadapt bench control``: the cost of one control tick against a bare ``mj_step``.
+
+Both are measured in the same run, on the same scene, in the same state (the tool pressing on the
+table in Task 1), in interleaved batches so machine noise hits both alike; medians are reported.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImpedance
+from coadapt_study.loop import ControlLoop
+from coadapt_study.protocol.schema import Protocol
+
+
+def _settle_in_contact(loop: ControlLoop, press_n: float) -> None:
+    loop.reset(1)
+    F = np.zeros(6)
+    F[2] = -press_n
+    loop.set_command(F)
+    loop.substeps(1500)
+
+
+def bench_control(
+    protocol: Protocol | None = None, batches: int = 15, batch_ticks: int = 1000, press_n: float = 100.0
+) -> dict[str, Any]:
+    """Median per-call times in microseconds and derived ratios (see the module docstring)."""
+    proto = protocol or Protocol()
+    loop = ControlLoop(proto)
+    _settle_in_contact(loop, press_n)
+    plant = loop.plant
+    m, d = plant.model, plant.data
+    snap_q, snap_v = d.qpos.copy(), d.qvel.copy()
+    snap_t, snap_warm = d.time, d.qacc_warmstart.copy()
+    tau_hold = loop.last.tau.copy()
+    snap_loop_t = loop.t
+    numpy_ctl = NumpyOperationalSpaceImpedance(loop.dynamics, proto.controller, proto.robot.torque_limits_nm)
+
+    def restore() -> None:
+        d.qpos[:], d.qvel[:], d.time = snap_q, snap_v, snap_t
+        d.qacc_warmstart[:] = snap_warm
+        d.qfrc_applied[:7] = tau_hold
+        loop.t = snap_loop_t
+        mujoco.mj_forward(m, d)
+
+    def time_bare() -> float:
+        restore()
+        t0 = time.perf_counter()
+        for _ in range(batch_ticks):
+            mujoco.mj_step(m, d)
+        return (time.perf_counter() - t0) / batch_ticks * 1e6
+
+    def time_tick() -> float:
+        restore()
+        t0 = time.perf_counter()
+        loop.substeps(batch_ticks)
+        return (time.perf_counter() - t0) / batch_ticks * 1e6
+
+    def time_controller_only() -> float:
+        restore()
+        q, v = plant.q, plant.qd
+        ref = loop.trajectory.sample(loop.t)
+        F = loop.F_ext
+        ctl = loop.controller
+        t0 = time.perf_counter()
+        for _ in range(batch_ticks):
+            ctl.torque(q, v, ref, F)
+        return (time.perf_counter() - t0) / batch_ticks * 1e6
+
+    def time_numpy_tick() -> float:
+        restore()
+        q, v = plant.q, plant.qd
+        traj, F, dt = loop.trajectory, loop.F_ext, loop.dt
+        t = loop.t
+        n = max(batch_ticks // 4, 50)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            r = numpy_ctl.torque(q, v, traj.sample(t), F)
+            plant.step(r.tau)
+            t += dt
+        return (time.perf_counter() - t0) / n * 1e6
+
+    time_tick()  # warm-up (compiles the kernel if the cache is cold)
+    bare, tick, ctrl, naive = [], [], [], []
+    for _ in range(batches):
+        bare.append(time_bare())
+        tick.append(time_tick())
+        ctrl.append(time_controller_only())
+        naive.append(time_numpy_tick())
+    restore()
+    loop.substeps(200)
+    mj = statistics.median(bare)
+    tk = statistics.median(tick)
+    nv = statistics.median(naive)
+    return {
+        "mj_step_us": round(mj, 3),
+        "tick_us": round(tk, 3),
+        "ratio": round(tk / mj, 3),
+        "real_time_factor": round((loop.dt * 1e6) / tk, 2),
+        "controller_us": round(statistics.median(ctrl), 3),
+        "numpy_tick_us": round(nv, 3),
+        "numpy_ratio": round(nv / mj, 3),
+        "contact_force_n": round(plant.contact_force()[0], 2),
+        "batches": batches,
+        "batch_ticks": batch_ticks,
+        "timestep_s": loop.dt,
+    }

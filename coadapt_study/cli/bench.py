@@ -1,0 +1,41 @@
+"""``coadapt bench ...``: benchmarks printing one JSON object each."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from coadapt_study.cli.common import ProtocolOpt, print_json, run_or_exit
+
+JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object (default: a table).")]
+
+
+def _emit(result: dict, json_out: bool) -> None:
+    if json_out:
+        print_json(result)
+    else:
+        for k, v in result.items():
+            typer.echo(f"{k:>22}: {v}")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``bench`` command group to ``app``."""
+    bench = typer.Typer(no_args_is_help=True, help="Benchmarks (JSON on stdout).")
+
+    @bench.command("control")
+    def control(
+        json_out: JsonOpt = False,
+        protocol: ProtocolOpt = None,
+        batches: Annotated[int, typer.Option(min=3, help="Interleaved batches per measurement.")] = 15,
+    ) -> None:
+        """Median cost of one control tick (controller + mj_step) against a bare mj_step."""
+        from coadapt_study.bench.control import bench_control
+        from coadapt_study.protocol.loader import load_protocol
+
+        _emit(run_or_exit(lambda: bench_control(load_protocol(protocol), batches=batches)), json_out)
+
+    from coadapt_study.bench.analyze import register_bench as register_analyze
+
+    register_analyze(bench)
+    app.add_typer(bench, name="bench")

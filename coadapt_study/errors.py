@@ -1,0 +1,43 @@
+"""One root for every error the toolkit raises on purpose.
+
+Library code raises these; only :mod:`coadapt_study.cli` turns them into exit codes. Messages are one
+line and name the file, field or value that is wrong.
+"""
+
+from __future__ import annotations
+
+
+class CoadaptError(Exception):
+    """Root of all coadapt-study errors."""
+
+
+class ProtocolError(CoadaptError):
+    """A protocol file is missing, unreadable or fails validation."""
+
+
+class DescriptionError(CoadaptError):
+    """The robot description (URDF from example-robot-data) cannot be found or read."""
+
+
+class SimulationDivergedError(CoadaptError):
+    """The physics or the controller produced a non-finite or runaway state."""
+
+
+class DeviceError(CoadaptError):
+    """An input device is missing, unplugged or misconfigured."""
+
+
+class RecordingError(CoadaptError):
+    """Recorded data cannot be written safely (it would overwrite, or the folder is unusable)."""
+
+
+class ParticipantError(CoadaptError):
+    """A participant id is invalid, unknown, or its data is in a state that forbids the request."""
+
+
+class ConsentError(CoadaptError):
+    """Consent for the protocol version was not given; nothing may be recorded."""
+
+
+class AnalysisError(CoadaptError):
+    """Recorded data cannot be analysed (missing columns, unreadable files)."""

@@ -1,0 +1,389 @@
+"""The PS4 DualShock 4 through pygame's SDL joystick API: right stick → press force, rumble ← eq. 13.
+
+Stick to force (``DualShockConfig``): the configured axis value ``v`` in [-1, 1] (SDL: forward is negative)
+becomes ``u = -v`` when ``invert`` (stick forward = press harder), is clipped to [0, 1] (pulling back = no
+press), passes the dead zone ``u' = (u - dz) / (1 - dz)`` (0 inside it, so full deflection is still full
+scale), and gives ``force_n = force_max_n · u'**response_exponent``.
+
+Buttons give *press events*: true in the first :meth:`read` after the button went down (SDL's button-down
+events and the polled state are both used, so a tap shorter than a tick still counts, and another part of
+the program draining pygame's queue cannot swallow a press).
+
+Hot-plug: removal is noticed from ``JOYDEVICEREMOVED`` or from a change of the device count. Then
+``read()`` returns ``connected=False``, a ``pause`` event once, and a force that ramps linearly from its last
+value to zero over ``unplug_ramp_s`` (the clock is injectable). A matching pad that appears again
+(``JOYDEVICEADDED``) is re-acquired and reading continues with ``connected=True``.
+
+Only joystick and game-controller events are taken from pygame's queue; other events (keys, window) are
+left for the display.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from coadapt_study.errors import DeviceError
+from coadapt_study.human.devices.base import HumanCommand, HumanDevice, pygame_with_events
+from coadapt_study.protocol.human import DualShockConfig
+
+#: SDL game-controller axis and button names, in SDL's enum order (the indices of ``DualShockConfig``).
+SDL_CONTROLLER_AXES = ("leftx", "lefty", "rightx", "righty", "lefttrigger", "righttrigger")
+SDL_CONTROLLER_BUTTONS = (
+    "a", "b", "x", "y", "back", "guide", "start", "leftstick", "rightstick", "leftshoulder", "rightshoulder",
+    "dpup", "dpdown", "dpleft", "dpright", "misc1", "paddle1", "paddle2", "paddle3", "paddle4", "touchpad",
+)  # fmt: skip
+_AXIS_SCALE = 32768.0
+
+
+def guid_vendor_product(guid: str) -> tuple[int, int] | None:
+    """USB vendor and product id encoded in an SDL joystick GUID string (32 hex digits), or None.
+
+    SDL >= 2.0.6 GUIDs are eight little-endian uint16 words: bus, CRC, vendor, 0, product, 0, version, driver;
+    other layouts (no USB ids known) give None.
+    """
+    try:
+        raw = bytes.fromhex(guid)
+    except ValueError:
+        return None
+    if len(raw) != 16:
+        return None
+    words = [int.from_bytes(raw[i : i + 2], "little") for i in range(0, 16, 2)]
+    if words[3] != 0 or words[5] != 0 or words[2] == 0:
+        return None
+    return words[2], words[4]
+
+
+def pad_matches(name: str, guid: str, cfg: DualShockConfig) -> bool:
+    """True when a pad is selected by ``cfg``: its GUID's vendor id or its name matches."""
+    ids = guid_vendor_product(guid)
+    if ids is not None and ids[0] == cfg.vendor_id:
+        return True
+    return re.search(cfg.name_pattern, name) is not None
+
+
+@dataclass(frozen=True, slots=True)
+class PadInfo:
+    """One joystick as SDL sees it."""
+
+    index: int
+    name: str
+    guid: str
+    vendor_id: int | None
+    product_id: int | None
+    axes: int
+    buttons: int
+    hats: int
+    matches: bool
+
+
+def list_pads(cfg: DualShockConfig) -> list[PadInfo]:
+    """Every joystick SDL sees, with whether it matches the PS4 selection of ``cfg``."""
+    pygame = pygame_with_events()
+    pygame.event.pump()
+    pads = []
+    for index in range(pygame.joystick.get_count()):
+        joy = pygame.joystick.Joystick(index)
+        guid = joy.get_guid()
+        ids = guid_vendor_product(guid)
+        pads.append(
+            PadInfo(
+                index=index,
+                name=joy.get_name(),
+                guid=guid,
+                vendor_id=ids[0] if ids else None,
+                product_id=ids[1] if ids else None,
+                axes=joy.get_numaxes(),
+                buttons=joy.get_numbuttons(),
+                hats=joy.get_numhats(),
+                matches=pad_matches(joy.get_name(), guid, cfg) if cfg.index is None else index == cfg.index,
+            )
+        )
+    return pads
+
+
+def _parse_binding(binding: str | None, kind: str) -> tuple[int, bool] | None:
+    """``"a3"``, ``"+a3"``, ``"a3~"`` → (3, inverted?) for kind ``"a"``; None for other bindings (hats...)."""
+    if not binding:
+        return None
+    inverted = binding.endswith("~")
+    body = binding.rstrip("~").lstrip("+-")
+    if len(body) < 2 or body[0] != kind or not body[1:].isdigit():
+        return None
+    return int(body[1:]), inverted
+
+
+def _controller_mapping(index: int) -> dict[str, str]:
+    """SDL's game-controller mapping of device ``index`` (``{"righty": "a3", "a": "b0", ...}``), or {}."""
+    try:
+        from pygame._sdl2 import controller
+
+        if not controller.get_init():
+            controller.init()
+        if not controller.is_controller(index):
+            return {}
+        pad = controller.Controller(index)
+        mapping = dict(pad.get_mapping())
+        pad.quit()
+    except (
+        ImportError,
+        AttributeError,
+        RuntimeError,
+    ):  # pygame._sdl2 is experimental: use configured indices
+        return {}
+    return {str(k): str(v) for k, v in mapping.items()}
+
+
+@dataclass(frozen=True, slots=True)
+class _Layout:
+    """Raw joystick indices of the opened pad."""
+
+    axis: int
+    axis_sign: float
+    confirm: int
+    end_early: int
+    pause: int
+
+
+def resolve_layout(cfg: DualShockConfig, mapping: dict[str, str]) -> _Layout:
+    """Raw indices for the configured SDL game-controller axis/buttons, through ``mapping`` when allowed."""
+    use = cfg.resolve_from_mapping and bool(mapping)
+
+    def axis() -> tuple[int, float]:
+        if use and cfg.axis < len(SDL_CONTROLLER_AXES):
+            parsed = _parse_binding(mapping.get(SDL_CONTROLLER_AXES[cfg.axis]), "a")
+            if parsed is not None:
+                return parsed[0], -1.0 if parsed[1] else 1.0
+        return cfg.axis, 1.0
+
+    def button(index: int) -> int:
+        if use and index < len(SDL_CONTROLLER_BUTTONS):
+            parsed = _parse_binding(mapping.get(SDL_CONTROLLER_BUTTONS[index]), "b")
+            if parsed is not None:
+                return parsed[0]
+        return index
+
+    raw_axis, sign = axis()
+    b = cfg.buttons
+    return _Layout(raw_axis, sign, button(b.confirm), button(b.end_early), button(b.pause))
+
+
+def stick_to_force(value: float, cfg: DualShockConfig, force_max_n: float) -> float:
+    """Press force in N for a stick value in [-1, 1] (SDL sign), per the module docstring."""
+    u = -value if cfg.invert else value
+    u = min(1.0, max(0.0, u))
+    if u <= cfg.dead_zone:
+        return 0.0
+    u = (u - cfg.dead_zone) / (1.0 - cfg.dead_zone)
+    return force_max_n * u**cfg.response_exponent
+
+
+class DualShockDevice(HumanDevice):
+    """A PS4 pad (or any pad ``cfg`` selects) as the human's force input and rumble output.
+
+    Args:
+        cfg: pad selection, axis shaping, buttons, rumble and unplug behaviour.
+        force_max_n: full-scale press force in N (stick fully forward).
+        clock: monotonic time in s, for the unplug ramp (injectable for tests).
+    """
+
+    def __init__(
+        self, cfg: DualShockConfig, force_max_n: float, *, clock: Callable[[], float] = time.monotonic
+    ) -> None:
+        super().__init__()
+        if not force_max_n > 0.0:
+            raise DeviceError(f"force_max_n must be > 0 N, got {force_max_n}")
+        self.cfg = cfg
+        self.force_max_n = float(force_max_n)
+        self._clock = clock
+        self._pg: Any = None
+        self._joy: Any = None
+        self._instance_id: int | None = None
+        self._layout: _Layout | None = None
+        self._pad_name = "PS4 pad"
+        self._connected = False
+        self._last_count = 0
+        self._prev = {"confirm": False, "end_early": False, "pause": False}
+        self._last_force = 0.0
+        self._ramp_from = 0.0
+        self._removed_at = 0.0
+        self._pause_pending = False
+        self._event_types: list[int] = []
+
+    @property
+    def name(self) -> str:
+        """E.g. ``PS4 pad 'Wireless Controller' (#0)``."""
+        return self._pad_name
+
+    @property
+    def connected(self) -> bool:
+        """True while the pad is present."""
+        return self._connected
+
+    @property
+    def layout(self) -> _Layout | None:
+        """Raw joystick indices in use (after SDL mapping resolution), None before open."""
+        return self._layout
+
+    def stick_value(self) -> float:
+        """Press-axis value in [-1, 1], SDL sign (forward negative), as of the last read; 0 if unplugged."""
+        if not self._connected or self._joy is None or self._layout is None:
+            return 0.0
+        return min(1.0, max(-1.0, self._layout.axis_sign * self._joy.get_axis(self._layout.axis)))
+
+    # -- HumanDevice hooks ------------------------------------------------------------------------------
+    def _open(self) -> None:
+        pg = pygame_with_events()
+        self._pg = pg
+        self._event_types = [
+            pg.JOYAXISMOTION, pg.JOYBALLMOTION, pg.JOYHATMOTION, pg.JOYBUTTONDOWN, pg.JOYBUTTONUP,
+            pg.JOYDEVICEADDED, pg.JOYDEVICEREMOVED, pg.CONTROLLERAXISMOTION, pg.CONTROLLERBUTTONDOWN,
+            pg.CONTROLLERBUTTONUP, pg.CONTROLLERDEVICEADDED, pg.CONTROLLERDEVICEREMOVED,
+            pg.CONTROLLERDEVICEREMAPPED, pg.CONTROLLERTOUCHPADDOWN, pg.CONTROLLERTOUCHPADMOTION,
+            pg.CONTROLLERTOUCHPADUP, pg.CONTROLLERSENSORUPDATE,
+        ]  # fmt: skip
+        pg.event.pump()
+        index = self._find_index()
+        if index is None:
+            seen = [pg.joystick.Joystick(i).get_name() for i in range(pg.joystick.get_count())]
+            if self.cfg.index is not None:
+                raise DeviceError(
+                    f"no pad at device.dualshock.index={self.cfg.index}; SDL sees {len(seen)}: {seen}"
+                )
+            raise DeviceError(
+                f"no PS4 pad found (vendor 0x{self.cfg.vendor_id:04x} or name /{self.cfg.name_pattern}/); "
+                f"SDL sees {len(seen)} joystick(s): {seen}"
+            )
+        self._acquire(index)
+
+    def _close(self) -> None:
+        if self._joy is not None and self._connected:
+            self._joy.stop_rumble()
+        self._joy = None
+        self._connected = False
+
+    def _read(self) -> HumanCommand:
+        pg = self._pg
+        removed = added = False
+        pressed_raw: set[int] = set()
+        for event in pg.event.get(eventtype=self._event_types):
+            if (
+                event.type == pg.JOYDEVICEREMOVED
+                and self._connected
+                and event.instance_id == self._instance_id
+            ):
+                removed = True
+            elif event.type == pg.JOYDEVICEADDED:
+                added = True
+            elif (
+                event.type == pg.JOYBUTTONDOWN and self._connected and event.instance_id == self._instance_id
+            ):
+                pressed_raw.add(event.button)
+        count = pg.joystick.get_count()
+        if self._connected:
+            if removed or (count != self._last_count and not self._still_present()):
+                self._on_removed()
+        elif added or count != self._last_count:
+            index = self._find_index()
+            if index is not None:
+                self._acquire(index)
+                pressed_raw.clear()  # buttons held while plugging in are not presses
+        self._last_count = pg.joystick.get_count()
+        if not self._connected:
+            return self._disconnected_command()
+        return self._connected_command(pressed_raw)
+
+    def _send_feedback(self, intensity: float) -> None:
+        if not self._connected or self._joy is None:
+            return
+        self._joy.rumble(
+            intensity * self.cfg.rumble_low_weight,
+            intensity * self.cfg.rumble_high_weight,
+            self.cfg.rumble_duration_ms,
+        )
+
+    # -- internals --------------------------------------------------------------------------------------
+    def _find_index(self) -> int | None:
+        pg = self._pg
+        count = pg.joystick.get_count()
+        if self.cfg.index is not None:
+            return self.cfg.index if self.cfg.index < count else None
+        for i in range(count):
+            joy = pg.joystick.Joystick(i)
+            if pad_matches(joy.get_name(), joy.get_guid(), self.cfg):
+                return i
+        return None
+
+    def _acquire(self, index: int) -> None:
+        pg = self._pg
+        joy = pg.joystick.Joystick(index)
+        if not joy.get_init():
+            joy.init()
+        self._joy = joy
+        self._instance_id = joy.get_instance_id()
+        self._layout = resolve_layout(self.cfg, _controller_mapping(index))
+        self._check_layout(joy)
+        self._pad_name = f"PS4 pad {joy.get_name()!r} (#{index})"
+        pg.event.get(eventtype=self._event_types)  # stale events from before the acquisition
+        self._prev = self._button_state()
+        self._connected = True
+        self._last_count = pg.joystick.get_count()
+
+    def _check_layout(self, joy: Any) -> None:
+        assert self._layout is not None
+        lay = self._layout
+        if lay.axis >= joy.get_numaxes():
+            raise DeviceError(
+                f"pad {joy.get_name()!r} has {joy.get_numaxes()} axes, axis {lay.axis} configured"
+            )
+        for what in ("confirm", "end_early", "pause"):
+            if getattr(lay, what) >= joy.get_numbuttons():
+                raise DeviceError(
+                    f"pad {joy.get_name()!r} has {joy.get_numbuttons()} buttons, "
+                    f"{what} = {getattr(lay, what)} configured"
+                )
+
+    def _still_present(self) -> bool:
+        pg = self._pg
+        return any(
+            pg.joystick.Joystick(i).get_instance_id() == self._instance_id
+            for i in range(pg.joystick.get_count())
+        )
+
+    def _button_state(self) -> dict[str, bool]:
+        lay = self._layout
+        assert lay is not None and self._joy is not None
+        return {w: bool(self._joy.get_button(getattr(lay, w))) for w in ("confirm", "end_early", "pause")}
+
+    def _on_removed(self) -> None:
+        self._connected = False
+        self._joy = None
+        self._ramp_from = self._last_force
+        self._removed_at = self._clock()
+        self._pause_pending = True
+
+    def _disconnected_command(self) -> HumanCommand:
+        ramp = self.cfg.unplug_ramp_s
+        elapsed = self._clock() - self._removed_at
+        fraction = max(0.0, 1.0 - elapsed / ramp) if ramp > 0.0 else 0.0
+        self._last_force = self._ramp_from * fraction
+        pause, self._pause_pending = self._pause_pending, False
+        return HumanCommand(force_n=self._last_force, pause=pause, connected=False)
+
+    def _connected_command(self, pressed_raw: set[int]) -> HumanCommand:
+        lay = self._layout
+        assert lay is not None
+        force = stick_to_force(self.stick_value(), self.cfg, self.force_max_n)
+        self._last_force = force
+        state = self._button_state()
+        events = {
+            w: (state[w] and not self._prev[w]) or getattr(lay, w) in pressed_raw
+            for w in ("confirm", "end_early", "pause")
+        }
+        self._prev = state
+        return HumanCommand(
+            force_n=force, confirm=events["confirm"], end_early=events["end_early"], pause=events["pause"]
+        )

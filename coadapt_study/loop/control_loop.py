@@ -1,0 +1,100 @@
+"""One object that owns the plant, the controller's model, the controller and the task reference.
+
+It is the seam between the control layers (``sim/``, ``control/``) and everything that acts at the
+agent's rate (the gymnasium env, the benchmarks, the display demo). Per physics step it samples the
+reference, computes the torque and steps MuJoCo; nothing else runs in that loop.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coadapt_study.control.dynamics import RobotDynamics
+from coadapt_study.control.ik import solve_tip_pose
+from coadapt_study.control.impedance import OperationalSpaceImpedance, TickResult
+from coadapt_study.control.references import TaskTrajectory
+from coadapt_study.protocol.schema import Protocol
+from coadapt_study.sim.plant import MujocoPlant
+
+
+@dataclass(slots=True)
+class LoopStats:
+    """Counters over a batch of substeps."""
+
+    ticks: int = 0
+    saturated_ticks: int = 0  # ticks where at least one joint torque was clipped
+    max_tau_ratio: float = 0.0  # max |tau_i| / tau_max_i seen (<= 1 by construction)
+
+
+class ControlLoop:
+    """Plant + controller + reference for one protocol. Forces in N (+z up), stiffness in 1/s^2."""
+
+    def __init__(self, protocol: Protocol) -> None:
+        self.protocol = protocol
+        self.plant = MujocoPlant(protocol.robot, protocol.scene)
+        self.dynamics = RobotDynamics(self.plant.description)
+        self.controller = OperationalSpaceImpedance(
+            self.dynamics, protocol.controller, protocol.robot.torque_limits_nm
+        )
+        self.dt = self.plant.dt
+        self.trajectory: TaskTrajectory | None = None
+        self.t = 0.0  # simulated time since the episode start, s
+        self.F_ext = np.zeros(6)
+        self.last: TickResult | None = None
+        self._q0_cache: dict[tuple[int, float | None], np.ndarray] = {}
+        self._seed_posture = np.array(protocol.robot.posture_rad)
+
+    def start_posture(self, task: int, z_offset_m: float | None = None, in_air: bool = False) -> np.ndarray:
+        """Joint positions (rad) with the tip at the task's start (touching, or at z_ref if in_air)."""
+        key = (task, z_offset_m if in_air else None)
+        if key not in self._q0_cache:
+            traj = TaskTrajectory(self.protocol.tasks.get(task), self.plant.touch_height_m, z_offset_m)
+            target = traj.sample(0.0).pos.copy() if in_air else traj.start_position()
+            self._q0_cache[key] = solve_tip_pose(
+                self.dynamics, target, traj.sample(0.0).rot, self._seed_posture
+            )
+        return self._q0_cache[key].copy()
+
+    def reset(self, task: int, *, z_offset_m: float | None = None, in_air: bool = False) -> None:
+        """Start an episode of ``task``: plant at rest at the start posture, t = 0.
+
+        ``z_offset_m`` overrides the task's z offset; ``in_air`` starts the tip at z_ref instead of
+        touching the surface (free-space tracking).
+        """
+        self.trajectory = TaskTrajectory(self.protocol.tasks.get(task), self.plant.touch_height_m, z_offset_m)
+        self.plant.reset(self.start_posture(task, z_offset_m, in_air))
+        self.t = 0.0
+        self.F_ext[:] = 0.0
+        self.last = None
+
+    def set_command(
+        self, F_ext: np.ndarray | None = None, stiffness_xyz: tuple[float, float, float] | None = None
+    ) -> None:
+        """Set the external wrench (N, N m; world axes) and optionally the K_p diagonal (1/s^2)."""
+        if F_ext is not None:
+            self.F_ext[:] = F_ext
+        if stiffness_xyz is not None:
+            self.controller.set_stiffness(*stiffness_xyz)
+
+    def substeps(self, n: int, stats: LoopStats | None = None) -> TickResult:
+        """Run ``n`` control ticks (1 per physics step) with the current command; returns the last."""
+        traj = self.trajectory
+        if traj is None:
+            raise RuntimeError("ControlLoop.reset(task) must be called first")
+        plant, ctl, F_ext, dt = self.plant, self.controller, self.F_ext, self.dt
+        q, qd = plant.q, plant.qd
+        t = self.t
+        res = self.last
+        for _ in range(n):
+            res = ctl.torque(q, qd, traj.sample(t), F_ext)
+            plant.step(res.tau)
+            t += dt
+            if stats is not None:
+                stats.ticks += 1
+                if res.n_saturated:
+                    stats.saturated_ticks += 1
+        self.t = t
+        self.last = res
+        return res  # type: ignore[return-value]

@@ -1,0 +1,187 @@
+"""Read a participant folder back, checking every file against the column contract (``records.py``).
+
+Each reader raises :class:`~coadapt_study.errors.RecordingError` naming the file when its columns or keys
+differ from the contract. A partial last line in ``events.jsonl`` or a CSV (a crash mid-write) is not a
+committed record: it is skipped with a :class:`TruncatedRecordWarning` naming the file.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import warnings
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from coadapt_study.errors import RecordingError
+from coadapt_study.recording.records import (
+    EPISODE_COLUMNS,
+    EPISODES_FILE,
+    EVENT_KEYS,
+    EVENTS_FILE,
+    MANIFEST_FILE,
+    QUESTIONNAIRE_COLUMNS,
+    QUESTIONNAIRES_FILE,
+    REWARD_TERMS,
+    STEP_COLUMNS,
+    STEPS_DIR,
+    steps_filename,
+)
+
+#: Keys the manifest must hold (written by ``ParticipantRecorder.create``).
+MANIFEST_REQUIRED_KEYS: tuple[str, ...] = ("participant", "session", "condition", "started_at")
+
+#: pandas dtypes of ``episodes.csv`` columns.
+EPISODE_DTYPES: dict[str, str] = {
+    "participant": "str",
+    "session": "int64",
+    "condition": "str",
+    "task": "int64",
+    "phase": "str",
+    "episode": "int64",
+    "steps": "int64",
+    "return": "float64",
+    **dict.fromkeys(REWARD_TERMS, "float64"),
+    "dominance": "float64",
+    "force_mae_n": "float64",
+    "force_mae_ratio": "float64",
+    "success": "bool",
+    "stiffness_z_mean": "float64",
+    "f_ai_mean_n": "float64",
+    "f_human_mean_n": "float64",
+    "duration_s": "float64",
+    "ended_early": "bool",
+    "started_at": "str",
+    "ended_at": "str",
+}
+assert list(EPISODE_DTYPES) == EPISODE_COLUMNS, "EPISODE_DTYPES out of step with records.EPISODE_COLUMNS"
+
+
+class TruncatedRecordWarning(UserWarning):
+    """A file ends in a partial line (a crash mid-write); the partial line was skipped."""
+
+
+def column_difference(found: list[str], expected: list[str]) -> str:
+    """A short description of how ``found`` differs from ``expected`` (for error messages)."""
+    missing = [c for c in expected if c not in found]
+    extra = [c for c in found if c not in expected]
+    if not missing and not extra:
+        return "same columns in a different order"
+    return f"missing {missing}, unexpected {extra}"
+
+
+def committed_text(path: Path) -> tuple[str, str]:
+    """The file's committed lines (up to the last newline) and the partial tail after it ("" if none)."""
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+    cut = data.rfind(b"\n") + 1
+    try:
+        return data[:cut].decode("utf-8"), data[cut:].decode("utf-8", errors="replace")
+    except UnicodeDecodeError as exc:
+        raise RecordingError(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}") from None
+
+
+def _committed_with_warning(path: Path) -> str:
+    text, tail = committed_text(path)
+    if tail:
+        warnings.warn(
+            f"{path}: skipped a truncated last line ({len(tail.encode())} bytes): {tail[:40]!r}",
+            TruncatedRecordWarning,
+            stacklevel=3,
+        )
+    return text
+
+
+def read_csv_checked(
+    path: Path, columns: list[str], dtypes: dict[str, str], *, text_na: bool = True
+) -> pd.DataFrame:
+    """Read a contract CSV: the header must equal ``columns`` exactly; a missing file gives an empty frame.
+
+    ``text_na=False`` keeps strings such as "NA" or "None" as text (free-text answers); only empty fields
+    become missing.
+    """
+    if not path.exists():
+        return pd.DataFrame({c: pd.Series(dtype=dtypes.get(c, "str")) for c in columns})
+    text = _committed_with_warning(path)
+    if not text:
+        raise RecordingError(f"{path}: no header line")
+    header = next(csv.reader([text.split("\n", 1)[0]]))
+    if header != columns:
+        difference = column_difference(header, columns)
+        raise RecordingError(f"{path}: columns differ from the contract ({difference})")
+    na = {} if text_na else {"keep_default_na": False, "na_values": [""]}
+    try:
+        return pd.read_csv(io.StringIO(text), dtype=dtypes, **na)
+    except (ValueError, pd.errors.ParserError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise RecordingError(f"{path}: unreadable rows: {first}") from None
+
+
+def read_episodes(folder: str | Path) -> pd.DataFrame:
+    """``episodes.csv`` as a DataFrame with EPISODE_COLUMNS and EPISODE_DTYPES (empty if none yet)."""
+    return read_csv_checked(Path(folder) / EPISODES_FILE, EPISODE_COLUMNS, EPISODE_DTYPES)
+
+
+def read_questionnaires(folder: str | Path) -> pd.DataFrame:
+    """``questionnaires.csv``, long format; ``value`` is text (missing for a skipped optional item)."""
+    dtypes = dict.fromkeys(QUESTIONNAIRE_COLUMNS, "str")
+    return read_csv_checked(Path(folder) / QUESTIONNAIRES_FILE, QUESTIONNAIRE_COLUMNS, dtypes, text_na=False)
+
+
+def read_events(folder: str | Path) -> list[dict[str, Any]]:
+    """``events.jsonl`` as a list of dicts in file order (empty if the file does not exist)."""
+    path = Path(folder) / EVENTS_FILE
+    if not path.exists():
+        return []
+    events = []
+    for number, line in enumerate(_committed_with_warning(path).splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            event = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise RecordingError(f"{path}:{number}: not a JSON line: {exc.msg}") from None
+        if not isinstance(event, dict):
+            raise RecordingError(f"{path}:{number}: not a JSON object")
+        missing = [k for k in EVENT_KEYS if k not in event]
+        if missing:
+            raise RecordingError(f"{path}:{number}: event lacks keys {missing}")
+        events.append(event)
+    return events
+
+
+def read_manifest(folder: str | Path) -> dict[str, Any]:
+    """``manifest.json`` as a dict; RecordingError if missing, not JSON, or lacking a required key."""
+    path = Path(folder) / MANIFEST_FILE
+    if not path.is_file():
+        raise RecordingError(f"{path}: manifest not found")
+    try:
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise RecordingError(f"{path}: unreadable manifest: {exc}") from None
+    if not isinstance(manifest, dict):
+        raise RecordingError(f"{path}: manifest is not a JSON object")
+    missing = [k for k in MANIFEST_REQUIRED_KEYS if k not in manifest]
+    if missing:
+        raise RecordingError(f"{path}: manifest lacks keys {missing}")
+    return manifest
+
+
+def read_steps(folder: str | Path, task: int, phase: str, episode: int) -> pd.DataFrame:
+    """One episode's agent ticks (``steps/task{T}_{phase}_ep{NNN}.parquet``) with exactly STEP_COLUMNS."""
+    path = Path(folder) / STEPS_DIR / steps_filename(task, phase, episode)
+    if not path.is_file():
+        raise RecordingError(f"{path}: steps file not found")
+    try:
+        frame = pd.read_parquet(path)
+    except (OSError, ValueError) as exc:
+        raise RecordingError(f"{path}: unreadable Parquet: {exc}") from None
+    if list(frame.columns) != STEP_COLUMNS:
+        difference = column_difference(list(frame.columns), STEP_COLUMNS)
+        raise RecordingError(f"{path}: columns differ from the contract ({difference})")
+    return frame

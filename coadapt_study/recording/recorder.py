@@ -1,0 +1,543 @@
+"""The crash-safe recorder of one participant folder (``participants/<ID>/``), per the contract in records.py.
+
+Write-once files: ``manifest.json`` (at start), ``steps/*.parquet`` (one per finished episode) and
+``models/*`` (checkpoints). Append-only files, fsync'd per line: ``events.jsonl``, ``episodes.csv``,
+``questionnaires.csv``. Every row and event is stamped with participant (and session where the contract
+has the column).
+
+Granularity: an episode's agent ticks (at most ~1000 rows) are buffered in memory and written when the
+episode ends, because an unfinished episode cannot be resumed anyway (PPO restarts it from the last
+checkpoint). Everything else is on disk as soon as it happens.
+
+**The resume rule.** An episode is *completed* exactly when its ``episodes.csv`` row exists. The row is
+appended last: after the steps Parquet and after any checkpoint the runner saves for that episode (call
+``save_model``/``save_state`` *before* ``end_episode``). So a crash leaves either a completed episode with
+all its files, or files of an uncompleted episode (orphans). On resume (``create(..., resume=True)``)
+orphans are renamed to ``<name>.orphan-<UTC stamp>`` and logged (never overwritten, never deleted), a
+partial last line of an append-only file is moved to ``<file>.truncated-<UTC stamp>``, and stale
+temporary files (incomplete atomic writes) are removed. The runner then continues with episode
+``max(completed_episodes(task, phase)) + 1`` from ``last_checkpoint(task)``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import pickle
+import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
+from datetime import UTC, datetime
+from numbers import Integral, Real
+from operator import attrgetter
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from coadapt_study.errors import RecordingError
+from coadapt_study.recording.atomic import (
+    TEMP_PREFIX,
+    append_line,
+    atomic_write_bytes,
+    atomic_write_text,
+    commit_file,
+    fsync_dir,
+    rename_no_replace,
+    temp_path_for,
+)
+from coadapt_study.recording.readers import (
+    EPISODE_DTYPES,
+    committed_text,
+    read_episodes,
+    read_manifest,
+    read_questionnaires,
+)
+from coadapt_study.recording.records import (
+    EPISODE_COLUMNS,
+    EPISODES_FILE,
+    EVENT_KEYS,
+    EVENTS_FILE,
+    MANIFEST_FILE,
+    MODELS_DIR,
+    QUESTIONNAIRE_COLUMNS,
+    QUESTIONNAIRES_FILE,
+    STEP_COLUMNS,
+    STEPS_DIR,
+    StepRecord,
+    steps_filename,
+)
+
+#: Folder under the data root that holds one folder per participant (and the registry).
+PARTICIPANTS_DIR = "participants"
+
+#: Phases of an episode (StepRecord.phase); checkpoints belong to the "human" phase.
+PHASES: tuple[str, ...] = ("human", "test", "autonomous")
+CHECKPOINT_PHASE = "human"
+
+_SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+_STEPS_NAME = re.compile(r"^task(\d+)_([a-z]+)_ep(\d+)\.parquet$")
+_MODEL_NAME = re.compile(r"^task(\d+)_ep(\d+)\.(zip|state\.pkl)$")
+_APPEND_ONLY_FILES: tuple[str, ...] = (EVENTS_FILE, EPISODES_FILE, QUESTIONNAIRES_FILE)
+_ARROW_TYPES = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
+_step_values = attrgetter(*STEP_COLUMNS)
+
+
+def utc_now_iso() -> str:
+    """Current time, ISO-8601 UTC with milliseconds, e.g. ``2025-03-01T14:02:07.123+00:00``."""
+    return datetime.now(UTC).isoformat(timespec="milliseconds")
+
+
+def utc_stamp() -> str:
+    """Current time for file names, e.g. ``20250301T140207Z``."""
+    return datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+
+
+def participant_folder(root: str | Path, participant: str) -> Path:
+    """``<root>/participants/<participant>``."""
+    return Path(root) / PARTICIPANTS_DIR / participant
+
+
+def model_filename(task: int, episode: int) -> str:
+    """Checkpoint after a human episode, e.g. ``task1_ep003.zip``."""
+    return f"task{task}_ep{episode:03d}.zip"
+
+
+def state_filename(task: int, episode: int) -> str:
+    """Pickled RNG/learner state beside a checkpoint, e.g. ``task1_ep003.state.pkl``."""
+    return f"task{task}_ep{episode:03d}.state.pkl"
+
+
+def csv_line(values: list[Any]) -> str:
+    """One CSV record (no line terminator) with the csv module's minimal quoting."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(values)
+    return buf.getvalue().removesuffix("\n")
+
+
+@dataclass(frozen=True, slots=True)
+class Checkpoint:
+    """The latest usable checkpoint of a task: model after human episode ``episode``."""
+
+    task: int
+    episode: int
+    model_path: Path
+    state_path: Path | None  # None when no state was saved for that episode
+
+
+@dataclass(frozen=True, slots=True)
+class ResumeReport:
+    """What :meth:`ParticipantRecorder.create` found and repaired."""
+
+    resumed: bool
+    orphans: tuple[tuple[Path, Path], ...] = ()  # (original, renamed to)
+    truncated: tuple[Path, ...] = ()  # sidecar files holding a partial last line
+    temp_removed: tuple[Path, ...] = ()
+
+
+def _arrow_schema() -> pa.Schema:
+    """Parquet schema of the steps files, from StepRecord's annotations."""
+    try:
+        return pa.schema([(f.name, _ARROW_TYPES[str(f.type)]) for f in fields(StepRecord)])
+    except KeyError as exc:
+        raise RecordingError(f"records.StepRecord: field type {exc} has no Parquet mapping") from None
+
+
+class ParticipantRecorder:
+    """Writes one participant's folder ``<root>/participants/<participant>/`` crash-safely.
+
+    Call :meth:`create` first (it fails at start-up if the folder holds data, unless resuming).
+    """
+
+    def __init__(self, root: str | Path, participant: str, session: int, condition: str) -> None:
+        if not _SAFE_NAME.match(participant):
+            raise RecordingError(f"participant {participant!r}: not usable as a folder name")
+        if isinstance(session, bool) or not isinstance(session, int) or session < 1:
+            raise RecordingError(f"session {session!r}: must be an integer >= 1")
+        if not _SAFE_NAME.match(condition):
+            raise RecordingError(f"condition {condition!r}: not a valid condition id")
+        self.root = Path(root)
+        self.participant = participant
+        self.session = session
+        self.condition = condition
+        self.folder = participant_folder(root, participant)
+        self._open = False
+        self._completed: set[tuple[int, str, int]] = set()
+        self._answered: set[tuple[str, str]] = set()
+        self._buffer: list[tuple] = []
+        self._episode_key: tuple[int, str, int] | None = None
+        self._schema = _arrow_schema()
+
+    # --- opening ---------------------------------------------------------------------------------------
+    def create(self, manifest: Mapping[str, Any], *, resume: bool = False) -> ResumeReport:
+        """Create the folder and write ``manifest.json`` once (participant, session, condition, started_at
+        are stamped in). If the folder already has a manifest: RecordingError, or with ``resume=True``
+        :meth:`open_existing`.
+        """
+        if (self.folder / MANIFEST_FILE).exists():
+            if resume:
+                return self.open_existing()
+            raise RecordingError(
+                f"{self.folder / MANIFEST_FILE}: participant {self.participant} already has data; "
+                "resume it or choose another id"
+            )
+        if self.folder.exists() and any(self.folder.iterdir()):
+            raise RecordingError(f"{self.folder}: not empty but has no {MANIFEST_FILE}; refusing to mix data")
+        for key in ("participant", "session", "condition"):
+            if key in manifest and manifest[key] != getattr(self, key):
+                raise RecordingError(
+                    f"manifest {key}={manifest[key]!r} differs from the recorder's {getattr(self, key)!r}"
+                )
+        body = {
+            **manifest,
+            "participant": self.participant,
+            "session": self.session,
+            "condition": self.condition,
+            "started_at": manifest.get("started_at", utc_now_iso()),
+        }
+        text = _to_json(body, where=str(self.folder / MANIFEST_FILE), indent=2)
+        try:
+            (self.folder / STEPS_DIR).mkdir(parents=True, exist_ok=True)
+            (self.folder / MODELS_DIR).mkdir(exist_ok=True)
+        except OSError as exc:
+            raise RecordingError(f"{self.folder}: cannot create folder: {exc.strerror}") from None
+        fsync_dir(self.folder.parent)
+        atomic_write_text(self.folder / MANIFEST_FILE, text + "\n")
+        self._open = True
+        self.event("session_started", condition=self.condition)
+        return ResumeReport(resumed=False)
+
+    def open_existing(self) -> ResumeReport:
+        """Reopen a folder written earlier: check its manifest, repair crash leftovers (see module doc)."""
+        manifest = read_manifest(self.folder)
+        for key in ("participant", "condition"):
+            if manifest[key] != getattr(self, key):
+                raise RecordingError(
+                    f"{self.folder / MANIFEST_FILE}: {key} is {manifest[key]!r}, not {getattr(self, key)!r}"
+                )
+        for sub in (STEPS_DIR, MODELS_DIR):
+            (self.folder / sub).mkdir(exist_ok=True)
+        truncated = tuple(self._move_partial_tails())
+        temp_removed = tuple(self._remove_temp_files())
+        episodes = read_episodes(self.folder)
+        stray = episodes.loc[episodes["participant"] != self.participant, "participant"]
+        if len(stray):
+            raise RecordingError(f"{self.folder / EPISODES_FILE}: rows of participant {stray.iloc[0]!r}")
+        self._completed = {
+            (int(t), str(p), int(e))
+            for t, p, e in zip(episodes["task"], episodes["phase"], episodes["episode"], strict=True)
+        }
+        answers = read_questionnaires(self.folder)
+        self._answered = set(zip(answers["questionnaire"], answers["item"], strict=True))
+        orphans = tuple(self._rename_orphans())
+        self._open = True
+        for sidecar in truncated:
+            self.event("truncated_record_moved", file=sidecar.name)
+        for temp in temp_removed:
+            self.event("stale_temp_removed", file=str(temp.relative_to(self.folder)))
+        for old, new in orphans:
+            self.event("orphan_renamed", file=str(old.relative_to(self.folder)), renamed_to=new.name)
+        self.event("session_resumed", completed_episodes=len(self._completed))
+        return ResumeReport(resumed=True, orphans=orphans, truncated=truncated, temp_removed=temp_removed)
+
+    def _move_partial_tails(self) -> list[Path]:
+        """Cut a partial last line off each append-only file, keeping its bytes in a sidecar file."""
+        sidecars = []
+        for name in _APPEND_ONLY_FILES:
+            path = self.folder / name
+            if not path.exists():
+                continue
+            text, tail = committed_text(path)
+            if not tail:
+                continue
+            sidecar = atomic_write_bytes(path.with_name(f"{name}.truncated-{utc_stamp()}"), tail.encode())
+            try:
+                os.truncate(path, len(text.encode("utf-8")))
+                with open(path, "rb+") as fh:
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                raise RecordingError(f"{path}: cannot cut its partial last line: {exc.strerror}") from None
+            sidecars.append(sidecar)
+        return sidecars
+
+    def _remove_temp_files(self) -> list[Path]:
+        removed = []
+        for folder in (self.folder, self.folder / STEPS_DIR, self.folder / MODELS_DIR):
+            for temp in sorted(folder.glob(f"{TEMP_PREFIX}*")):
+                temp.unlink()
+                removed.append(temp)
+        return removed
+
+    def _rename_orphans(self) -> list[tuple[Path, Path]]:
+        """Rename steps and checkpoint files of episodes without an episodes.csv row."""
+        orphans = []
+        stamp = utc_stamp()
+        for path in sorted((self.folder / STEPS_DIR).glob("*.parquet")):
+            m = _STEPS_NAME.match(path.name)
+            if m and (int(m[1]), m[2], int(m[3])) not in self._completed:
+                orphans.append((path, self._set_aside(path, stamp)))
+        for path in sorted((self.folder / MODELS_DIR).iterdir()):
+            m = _MODEL_NAME.match(path.name)
+            if m and (int(m[1]), CHECKPOINT_PHASE, int(m[2])) not in self._completed:
+                orphans.append((path, self._set_aside(path, stamp)))
+        return orphans
+
+    @staticmethod
+    def _set_aside(path: Path, stamp: str) -> Path:
+        target = path.with_name(f"{path.name}.orphan-{stamp}")
+        n = 1
+        while target.exists():
+            n += 1
+            target = path.with_name(f"{path.name}.orphan-{stamp}-{n}")
+        return rename_no_replace(path, target)
+
+    def _require_open(self) -> None:
+        if not self._open:
+            raise RecordingError(f"{self.folder}: recorder not opened; call create() first")
+
+    # --- events ----------------------------------------------------------------------------------------
+    def event(self, name: str, **fields: Any) -> None:
+        """Append one event to ``events.jsonl`` (time, participant, session, event, then ``fields``)."""
+        self._require_open()
+        clash = [k for k in EVENT_KEYS if k in fields]
+        if clash:
+            raise RecordingError(f"event {name!r}: fields {clash} are reserved")
+        body = {
+            "time": utc_now_iso(),
+            "participant": self.participant,
+            "session": self.session,
+            "event": name,
+        }
+        body.update(fields)
+        append_line(self.folder / EVENTS_FILE, _to_json(body, where=f"event {name!r}"))
+
+    # --- steps and episodes ----------------------------------------------------------------------------
+    def add_step(self, step: StepRecord) -> None:
+        """Buffer one agent tick of the open episode (the first tick opens it; checked at once)."""
+        if not isinstance(step, StepRecord):
+            raise RecordingError(f"add_step: expected a StepRecord, got {type(step).__name__}")
+        if step.participant != self.participant or step.session != self.session:
+            raise RecordingError(
+                f"step stamped {step.participant}/session {step.session}, "
+                f"recorder is {self.participant}/session {self.session}"
+            )
+        key = (step.task, step.phase, step.episode)
+        if not self._buffer:
+            self._check_new_episode(key)
+            self._episode_key = key
+        elif key != self._episode_key:
+            raise RecordingError(f"step of {_key_name(key)} while {_key_name(self._episode_key)} is open")
+        if step.step != len(self._buffer):
+            raise RecordingError(
+                f"{_key_name(key)}: step {step.step} out of order (expected {len(self._buffer)})"
+            )
+        self._buffer.append(_step_values(step))
+
+    def _check_new_episode(self, key: tuple[int, str, int]) -> None:
+        self._require_open()
+        task, phase, episode = key
+        if phase not in PHASES:
+            raise RecordingError(f"step phase {phase!r}: must be one of {PHASES}")
+        if episode < 1:
+            raise RecordingError(f"{_key_name(key)}: episodes are 1-based")
+        if key in self._completed:
+            raise RecordingError(f"{_key_name(key)}: already completed for {self.participant}")
+        path = self.folder / STEPS_DIR / steps_filename(task, phase, episode)
+        if path.exists():
+            raise RecordingError(f"{path}: already exists; recorded data are never overwritten")
+
+    def abort_episode(self, reason: str) -> None:
+        """Drop the open episode's buffered ticks (e.g. the simulation diverged) and log why."""
+        if self._episode_key is not None:
+            task, phase, episode = self._episode_key
+            self.event(
+                "episode_aborted",
+                task=task,
+                phase=phase,
+                episode=episode,
+                steps=len(self._buffer),
+                reason=reason,
+            )
+        self._buffer = []
+        self._episode_key = None
+
+    def end_episode(self, episode_row: Mapping[str, Any]) -> Path:
+        """Write the open episode's steps Parquet, then append its ``episodes.csv`` row (completing it).
+
+        ``episode_row`` must have exactly EPISODE_COLUMNS, stamps equal to the recorder's and the open
+        episode's, and ``steps`` equal to the number of buffered ticks. Returns the Parquet path.
+        """
+        self._require_open()
+        if not self._buffer or self._episode_key is None:
+            raise RecordingError("end_episode: no open episode (add_step was never called)")
+        line = self._episode_line(episode_row)
+        task, phase, episode = self._episode_key
+        columns = list(zip(*self._buffer, strict=True))
+        table = pa.Table.from_arrays(
+            [pa.array(col, type=self._schema.field(i).type) for i, col in enumerate(columns)],
+            schema=self._schema,
+        )
+        buf = io.BytesIO()
+        pq.write_table(table, buf)
+        path = atomic_write_bytes(
+            self.folder / STEPS_DIR / steps_filename(task, phase, episode), buf.getvalue()
+        )
+        append_line(self.folder / EPISODES_FILE, line, header=csv_line(EPISODE_COLUMNS))
+        self._completed.add(self._episode_key)
+        self._buffer = []
+        self._episode_key = None
+        return path
+
+    def _episode_line(self, row: Mapping[str, Any]) -> str:
+        missing = [c for c in EPISODE_COLUMNS if c not in row]
+        extra = [c for c in row if c not in EPISODE_COLUMNS]
+        if missing or extra:
+            raise RecordingError(f"{EPISODES_FILE} row: missing columns {missing}, unexpected {extra}")
+        task, phase, episode = self._episode_key  # type: ignore[misc]
+        expected = {
+            "participant": self.participant,
+            "session": self.session,
+            "condition": self.condition,
+            "task": task,
+            "phase": phase,
+            "episode": episode,
+            "steps": len(self._buffer),
+        }
+        for key, value in expected.items():
+            if row[key] != value:
+                raise RecordingError(f"{EPISODES_FILE} row: {key}={row[key]!r}, expected {value!r}")
+        return csv_line([_csv_value(c, row[c]) for c in EPISODE_COLUMNS])
+
+    # --- questionnaires --------------------------------------------------------------------------------
+    def answer(self, questionnaire: str, item: str, value: Any) -> None:
+        """Append one answer to ``questionnaires.csv`` now. ``None`` records a skipped optional item.
+
+        Line breaks in text answers are replaced by spaces (one record is one line). Answering the same
+        item twice is refused: answers are never overwritten.
+        """
+        self._require_open()
+        if (questionnaire, item) in self._answered:
+            raise RecordingError(f"{QUESTIONNAIRES_FILE}: {questionnaire}.{item} already answered")
+        if value is None:
+            text = ""
+        elif isinstance(value, bool) or not isinstance(value, str | Integral):
+            raise RecordingError(f"{questionnaire}.{item}: answer {value!r} must be text or an integer")
+        else:
+            text = " ".join(str(value).splitlines()) if isinstance(value, str) else str(int(value))
+        line = csv_line([self.participant, questionnaire, item, text])
+        append_line(self.folder / QUESTIONNAIRES_FILE, line, header=csv_line(QUESTIONNAIRE_COLUMNS))
+        self._answered.add((questionnaire, item))
+
+    def answered(self, questionnaire: str) -> set[str]:
+        """Item ids of ``questionnaire`` already recorded (including skipped ones), for resuming it."""
+        return {item for q, item in self._answered if q == questionnaire}
+
+    # --- checkpoints -----------------------------------------------------------------------------------
+    def save_model(self, task: int, episode: int, write_fn: Callable[[Path], Any]) -> Path:
+        """Save the checkpoint after human episode ``episode``: ``write_fn(tmp)`` writes it (e.g.
+        ``model.save``) to a temporary ``.zip`` path, which is then fsync'd and renamed to
+        ``models/task{T}_ep{NNN}.zip``. Call before ``end_episode`` of that episode.
+        """
+        self._require_open()
+        target = self.folder / MODELS_DIR / model_filename(task, episode)
+        if target.exists():
+            raise RecordingError(f"{target}: already exists; recorded data are never overwritten")
+        tmp = temp_path_for(target)
+        try:
+            write_fn(tmp)
+            if tmp.stat().st_size == 0:
+                raise RecordingError(f"{target}: the model writer wrote nothing to {tmp.name}")
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
+        return commit_file(tmp, target)
+
+    def save_state(self, task: int, episode: int, obj: Any) -> Path:
+        """Pickle ``obj`` (RNG and learner state) to ``models/task{T}_ep{NNN}.state.pkl``."""
+        self._require_open()
+        data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        return atomic_write_bytes(self.folder / MODELS_DIR / state_filename(task, episode), data)
+
+    # --- resume queries --------------------------------------------------------------------------------
+    def completed_episodes(self, task: int, phase: str) -> list[int]:
+        """Episode numbers of (task, phase) that have an ``episodes.csv`` row, ascending."""
+        return sorted(e for t, p, e in self._completed if t == task and p == phase)
+
+    def last_checkpoint(self, task: int) -> Checkpoint | None:
+        """The checkpoint of the latest completed human episode of ``task`` that has a model, or None."""
+        for episode in reversed(self.completed_episodes(task, CHECKPOINT_PHASE)):
+            model = self.folder / MODELS_DIR / model_filename(task, episode)
+            if model.is_file():
+                state = self.folder / MODELS_DIR / state_filename(task, episode)
+                return Checkpoint(task, episode, model, state if state.is_file() else None)
+        return None
+
+    # --- closing ---------------------------------------------------------------------------------------
+    def finish(self, status: str = "completed", **fields: Any) -> None:
+        """Log ``session_ended`` and rewrite the manifest with ``ended_at`` and ``status``.
+
+        This is the one rewrite of a recorded file (``replace=True``): the manifest's original keys are
+        kept unchanged; the event log stays the authoritative record of what happened when.
+        """
+        self._require_open()
+        if self._buffer:
+            raise RecordingError(f"finish: {_key_name(self._episode_key)} is still open")
+        self.event("session_ended", status=status, **fields)
+        manifest = read_manifest(self.folder)
+        manifest.update({"ended_at": utc_now_iso(), "status": status, "last_session": self.session})
+        text = _to_json(manifest, where=str(self.folder / MANIFEST_FILE), indent=2)
+        atomic_write_text(self.folder / MANIFEST_FILE, text + "\n", replace=True)
+
+
+def _key_name(key: tuple[int, str, int] | None) -> str:
+    if key is None:
+        return "no episode"
+    task, phase, episode = key
+    return f"task {task} {phase} episode {episode}"
+
+
+def _csv_value(column: str, value: Any) -> str:
+    """Format one episodes.csv cell, checking it against the column's type."""
+    kind = EPISODE_DTYPES[column]
+    ok = True
+    if kind == "bool":
+        ok = type(value).__name__ in ("bool", "bool_")
+        text = str(bool(value))
+    elif kind == "int64":
+        ok = isinstance(value, Integral) and not isinstance(value, bool)
+        text = str(int(value)) if ok else ""
+    elif kind == "float64":
+        if value is None:
+            return ""
+        ok = isinstance(value, Real) and not isinstance(value, bool)
+        text = repr(float(value)) if ok else ""
+    else:
+        ok = isinstance(value, str)
+        text = value if ok else ""
+    if not ok:
+        raise RecordingError(f"{EPISODES_FILE} row: {column}={value!r} is not a {kind} value")
+    return text
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, Path):
+        return str(obj)
+    if isinstance(obj, datetime):
+        return obj.isoformat()
+    if hasattr(obj, "item"):  # numpy scalars
+        return obj.item()
+    if isinstance(obj, set | frozenset | tuple):
+        return sorted(obj) if isinstance(obj, set | frozenset) else list(obj)
+    raise TypeError(type(obj).__name__)
+
+
+def _to_json(body: Mapping[str, Any], *, where: str, indent: int | None = None) -> str:
+    try:
+        return json.dumps(body, default=_json_default, ensure_ascii=False, indent=indent)
+    except (TypeError, ValueError) as exc:
+        raise RecordingError(f"{where}: value not JSON-serialisable: {exc}") from None

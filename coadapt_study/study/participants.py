@@ -1,0 +1,148 @@
+"""Participant ids, the registry (``participants/participants.csv``) and counterbalanced assignment.
+
+The registry is state, not recorded data: it is rewritten whole and atomically (``replace=True``) on each
+change. It is the one place that knows which condition a participant is in; assignment is stable (a
+registered participant keeps their condition) and respects each condition's cap.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from fractions import Fraction
+from pathlib import Path
+
+from coadapt_study.errors import ParticipantError, RecordingError
+from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
+from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.readers import read_csv_checked
+from coadapt_study.recording.recorder import PARTICIPANTS_DIR, csv_line, utc_now_iso
+from coadapt_study.recording.records import REGISTRY_COLUMNS, REGISTRY_FILE
+
+#: Registry statuses. Participants in FREED_STATUSES do not count against a condition's cap.
+STATUSES: tuple[str, ...] = ("assigned", "in_progress", "completed", "withdrawn")
+FREED_STATUSES: frozenset[str] = frozenset({"withdrawn"})
+
+
+def validate_participant_id(participant: str, cfg: ParticipantIdConfig) -> str:
+    """Return ``participant`` if the whole id matches ``cfg.pattern``; ParticipantError otherwise."""
+    if not isinstance(participant, str) or re.fullmatch(cfg.pattern, participant) is None:
+        raise ParticipantError(f"participant id {participant!r} does not match the pattern {cfg.pattern}")
+    return participant
+
+
+@dataclass(frozen=True, slots=True)
+class RegistryEntry:
+    """One row of the registry."""
+
+    participant: str
+    condition: str
+    status: str  # one of STATUSES
+    sessions: int  # sessions started so far
+    updated_at: str  # ISO-8601 UTC
+
+
+class Registry:
+    """The participant registry at ``<root>/participants/participants.csv``."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.path = Path(root) / PARTICIPANTS_DIR / REGISTRY_FILE
+
+    def entries(self) -> list[RegistryEntry]:
+        """All rows in file order (empty when the registry does not exist yet)."""
+        dtypes = {**dict.fromkeys(REGISTRY_COLUMNS, "str"), "sessions": "int64"}
+        frame = read_csv_checked(self.path, REGISTRY_COLUMNS, dtypes, text_na=False)
+        return [
+            RegistryEntry(str(p), str(c), str(s), int(n), str(u))
+            for p, c, s, n, u in frame[REGISTRY_COLUMNS].itertuples(index=False)
+        ]
+
+    def get(self, participant: str) -> RegistryEntry | None:
+        """The participant's row, or None if unregistered."""
+        return next((e for e in self.entries() if e.participant == participant), None)
+
+    def upsert(self, entry: RegistryEntry) -> None:
+        """Insert or replace the participant's row and rewrite the registry atomically."""
+        if entry.status not in STATUSES:
+            raise ParticipantError(
+                f"{self.path}: status {entry.status!r} of {entry.participant} not in {STATUSES}"
+            )
+        rows = [e for e in self.entries() if e.participant != entry.participant]
+        rows.append(entry)
+        lines = [csv_line(REGISTRY_COLUMNS)]
+        lines += [csv_line([e.participant, e.condition, e.status, e.sessions, e.updated_at]) for e in rows]
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise RecordingError(f"{self.path.parent}: cannot create: {exc.strerror}") from None
+        atomic_write_text(self.path, "\n".join(lines) + "\n", replace=True)
+
+    def update(
+        self, participant: str, *, status: str | None = None, new_session: bool = False
+    ) -> RegistryEntry:
+        """Change a registered participant's status and/or count a new session; returns the new row."""
+        entry = self.get(participant)
+        if entry is None:
+            raise ParticipantError(f"{self.path}: participant {participant} is not registered")
+        entry = replace(
+            entry,
+            status=entry.status if status is None else status,
+            sessions=entry.sessions + int(new_session),
+            updated_at=utc_now_iso(),
+        )
+        self.upsert(entry)
+        return entry
+
+    def counts(self) -> dict[str, int]:
+        """Participants per condition that count against its cap."""
+        counts: dict[str, int] = {}
+        for e in self.entries():
+            if e.status not in FREED_STATUSES:
+                counts[e.condition] = counts.get(e.condition, 0) + 1
+        return counts
+
+
+def choose_condition(
+    registry: Registry, conditions: Sequence[ConditionConfig], participant: str, seed: int
+) -> ConditionConfig:
+    """The condition ``participant`` has or would get, without writing anything (for start-up checks).
+
+    Registered: their condition. New: the least-filled open condition (count / cap), ties broken by a
+    permutation of the tied ids seeded with ``seed`` and the number of participants counted so far, so
+    each round of assignments is a seeded random order (a permuted-block design for equal caps).
+    ParticipantError when every condition is at its cap.
+    """
+    by_id = {c.id: c for c in conditions}
+    entry = registry.get(participant)
+    if entry is not None:
+        if entry.condition not in by_id:
+            raise ParticipantError(
+                f"{registry.path}: {participant} is in condition {entry.condition!r}, not in the protocol's "
+                f"{sorted(by_id)}"
+            )
+        return by_id[entry.condition]
+    counts = registry.counts()
+    open_conditions = [c for c in conditions if counts.get(c.id, 0) < c.cap]
+    if not open_conditions:
+        filled = ", ".join(f"{c.id} {counts.get(c.id, 0)}/{c.cap}" for c in conditions)
+        raise ParticipantError(
+            f"cannot assign {participant}: every condition is full ({filled}); raise study.conditions[].cap"
+        )
+    fill = {c.id: Fraction(counts.get(c.id, 0), c.cap) for c in open_conditions}
+    lowest = min(fill.values())
+    tied = sorted(cid for cid, f in fill.items() if f == lowest)
+    rng = random.Random(f"{seed}:{sum(counts.values())}")
+    rng.shuffle(tied)
+    return by_id[tied[0]]
+
+
+def assign_condition(
+    registry: Registry, conditions: Sequence[ConditionConfig], participant: str, seed: int
+) -> ConditionConfig:
+    """Assign (and register, status ``assigned``) a condition; a registered participant keeps theirs."""
+    condition = choose_condition(registry, conditions, participant, seed)
+    if registry.get(participant) is None:
+        registry.upsert(RegistryEntry(participant, condition.id, "assigned", 0, utc_now_iso()))
+    return condition

@@ -1,0 +1,298 @@
+# The co-adaptation study protocol (paper: "Towards Synergistic Human-Robot Co-Adaptation via Reciprocal
+# Feedback for Shared Contact Tasks", section II). Every number that defines the study lives here; the
+# schema (coadapt_study/protocol/) validates it on load: `coadapt protocol check protocols/coadaptation.yaml`.
+# Units: m, rad, s, N, N m, kg. Sign convention: world frame, +z up; press forces are magnitudes along -z.
+name: coadaptation
+version: "1"
+
+robot:
+  description: example-robot-data/panda   # read from the installed package, never copied
+  torque_limits_nm: [87, 87, 87, 87, 12, 12, 12]   # Franka Panda joint torque limits, N m
+  tool:                      # rigid tool on the flange: cylindrical shaft + spherical tip
+    mass_kg: 0.5
+    length_m: 0.2            # flange to tip centre
+    shaft_radius_m: 0.015
+    tip_radius_m: 0.01
+  posture_rad: [0.0, -0.3, 0.0, -2.2, 0.0, 1.9, 0.785398]   # IK seed (elbow up) for start poses
+
+scene:
+  timestep_s: 0.001          # physics step = control tick (1 kHz)
+  integrator: implicitfast
+  marker_radius_m: 0.012     # red contact sphere
+  surface:                   # thick table top; only the tool tip and this surface have contact
+    height_m: 0.30           # top surface height
+    center_xy_m: [0.45, 0.0]
+    half_size_m: [0.35, 0.45, 0.05]
+    stiffness: 20000.0       # MuJoCo direct solref (-stiffness, -damping), per unit constraint mass
+    damping: 300.0
+    friction: 0.1            # sliding friction coefficient tip-surface
+    solimp: [0.95, 0.99, 0.001]
+
+controller:                  # operational-space impedance control, eqs. 1-7
+  stiffness:                 # K_p diagonal, 1/s^2 (multiplied by Lambda in eq. 2); K_d = 2 zeta sqrt(K_p)
+    x: 2500.0
+    y: 2500.0
+    z: 100.0                 # default; the agent sets z (Tasks 1-3) and x, y (Task 3)
+    rotation: 2500.0
+  damping_ratio: 1.0         # zeta: critical damping
+  null_space:                # eq. 7 gains
+    k1: 0.5                  # task-torque minimisation
+    k2: 2.0                  # joint-velocity damping, N m s/rad
+    k3: 2.0                  # manipulability gradient
+    k4: 2.0                  # joint-limit gradient
+    k5: 20.0                 # elbow-up term
+    elbow_min_height_m: 0.55
+  manipulability_threshold: 0.02   # below it Lambda is damped (no NaN at singularities)
+  max_damping: 0.05
+  max_position_error_m: 0.15       # errors are bounded in norm (smooth, bounded demands)
+  max_orientation_error_rad: 0.5
+  divergence_joint_speed_rad_s: 20.0   # faster joints raise SimulationDiverged
+
+tasks:                       # references; z_ref = touching height + z_offset_m
+  task1:                     # static contact force
+    kind: static
+    duration_s: 4.0
+    reference_force_n: 80.0
+    start_xy_m: [0.45, 0.0]
+    z_offset_m: 0.1
+    ramp_s: 0.5
+  task2:                     # back and forth along y
+    kind: line_y
+    duration_s: 6.0
+    reference_force_n: 80.0
+    start_xy_m: [0.45, 0.0]
+    z_offset_m: 0.1
+    amplitude_m: 0.1
+    period_s: 6.0
+    ramp_s: 0.5
+  task3:                     # circle in x-y
+    kind: circle
+    duration_s: 6.0
+    reference_force_n: 80.0
+    start_xy_m: [0.45, 0.0]
+    z_offset_m: 0.1
+    amplitude_m: 0.06
+    period_s: 6.0
+    ramp_s: 0.5
+
+human:
+  feedback:
+    # Eq. 13: intensity = (a*exp(-(e-mu)^2/(2 sigma_w^2)) + b*exp(-(e-mu)^2/(2 sigma_n^2))) / (a+b), in [0, 1].
+    a: 0.75                  # weight of the wide Gaussian (dimensionless, >= 0; a + b > 0)
+    b: 1.0                   # weight of the narrow Gaussian (dimensionless, >= 0)
+    sigma_w: 12.0            # width of the wide Gaussian, N of force error (> 0)
+    sigma_n: 6.0             # width of the narrow Gaussian, N of force error (> 0)
+    mu: 0.0                  # force error of peak vibration, N
+    dominance_window_s: 1.0  # eq. 14 running dominance on the display: window length, s
+  device:
+    force_max_n: 100.0       # full-scale press force (stick fully forward), N
+    dualshock:
+      vendor_id: 0x054c      # USB vendor id selecting the pad (Sony); a pad matches by vendor or name
+      name_pattern: "PS4|DualShock|Wireless Controller|Sony"   # regex on the SDL joystick name
+      index: null            # SDL device index to use instead of matching (int), or null
+      resolve_from_mapping: true   # translate axis/buttons below through SDL's game-controller mapping
+      # Indices below are SDL game-controller indices (= SDL HIDAPI PS4 driver and virtual pad order):
+      # axes 0 LX, 1 LY, 2 RX, 3 RY, 4 L2, 5 R2; buttons 0 cross, 1 circle, 2 square, 3 triangle,
+      # 4 share, 5 PS, 6 options, 7 L3, 8 R3, 9 L1, 10 R1, 11-14 d-pad, 15 touchpad.
+      axis: 3                # press axis: right stick vertical
+      dead_zone: 0.08        # stick deflection read as zero (fraction of full travel, 0..0.5)
+      invert: true           # true: stick forward (SDL negative) presses harder; pulling back gives 0 N
+      response_exponent: 1.0 # force = force_max_n * u**exponent; 1 linear, > 1 finer control near zero
+      rumble_low_weight: 1.0   # low-frequency motor = weight * intensity (0..1)
+      rumble_high_weight: 1.0  # high-frequency motor = weight * intensity (0..1)
+      rumble_duration_ms: 100  # each rumble command lasts this long, refreshed every agent tick, ms
+      buttons:
+        confirm: 0           # cross: confirm / start the episode
+        end_early: 3         # triangle: end the episode early
+        pause: 6             # options: pause / resume
+      unplug_ramp_s: 0.5     # when the pad is unplugged the force ramps linearly to 0 N over this time, s
+    keyboard:
+      ramp_rate_n_per_s: 100.0   # force change while up/down is held, N/s
+      keys:                  # pygame key names (pygame.key.key_code)
+        up: up
+        down: down
+        confirm: return
+        end_early: e
+        pause: p
+
+study:
+  consent:
+    file: consent-v1.md
+    version: "1"
+
+  pre_questionnaire:
+    id: pre
+    title: Before the experiment
+    instructions: >-
+      A few questions about your prior experience. There are no right or wrong answers.
+    items:
+      - id: prior_joystick_use
+        type: likert
+        group: prior_experience
+        text: How often have you used a joystick or game controller before today?
+        anchors: &frequency [Never, Rarely, Sometimes, Often, Very often]
+      - id: prior_video_games
+        type: likert
+        group: prior_experience
+        text: How often do you play video games?
+        anchors: *frequency
+      - id: prior_robot_interaction
+        type: likert
+        group: prior_experience
+        text: How often have you interacted with robots (at work, in a lab, or elsewhere)?
+        anchors: *frequency
+      - id: age_band
+        type: choice
+        group: demographics
+        optional: true
+        text: Your age (optional)
+        options: ["18-24", "25-34", "35-44", "45-54", "55-64", "65 or older", "prefer not to say"]
+      - id: gender
+        type: choice
+        group: demographics
+        optional: true
+        text: Your gender (optional)
+        options: [female, male, non-binary, other, prefer not to say]
+
+  post_questionnaire:
+    id: post_task2
+    title: After Task 2
+    instructions: >-
+      Please rate how much you agree with each statement about the tasks you just completed.
+    items:
+      # task difficulty and the interaction as a whole
+      - id: task_difficulty
+        type: likert
+        group: difficulty
+        text: The tasks were difficult to perform.
+        anchors: &agree [Strongly disagree, Disagree, Neither agree nor disagree, Agree, Strongly agree]
+      - id: sense_of_control
+        type: likert
+        group: interaction
+        text: I had a clear sense of control over the force the robot applied.
+        anchors: *agree
+      - id: interaction_quality
+        type: likert
+        group: interaction
+        text: The quality of my interaction with the robot was good.
+        anchors: *agree
+      # the vibrotactile feedback
+      - id: vibration_intuitive
+        type: likert
+        group: feedback
+        text: The vibrotactile (vibration) feedback was intuitive.
+        anchors: *agree
+      - id: vibration_helpful
+        type: likert
+        group: feedback
+        text: The vibrotactile feedback helped me improve my performance.
+        anchors: *agree
+      - id: vibration_engaging
+        type: likert
+        group: feedback
+        text: The vibrotactile feedback made the task more engaging.
+        anchors: *agree
+      # human adaptation
+      - id: comfortable_over_time
+        type: likert
+        group: adaptation
+        text: I felt more comfortable with the task over time.
+        anchors: *agree
+      - id: joystick_more_effective
+        type: likert
+        group: adaptation
+        text: I learned to use the joystick more effectively.
+        anchors: *agree
+      - id: understood_robot_reactions
+        type: likert
+        group: adaptation
+        text: I understood the robot's reactions better over time.
+        anchors: *agree
+      - id: adapted_to_vibration
+        type: likert
+        group: adaptation
+        text: I adapted my behaviour based on the vibration feedback.
+        anchors: *agree
+      # sense of agency and trust
+      - id: satisfied_robot_responses
+        type: likert
+        group: agency_trust
+        text: I was satisfied with the robot's responses.
+        anchors: *agree
+      - id: collaboration_intuitive
+        type: likert
+        group: agency_trust
+        text: The collaboration with the robot felt intuitive.
+        anchors: *agree
+      - id: input_contributed_success
+        type: likert
+        group: agency_trust
+        text: My input contributed to the task's success.
+        anchors: *agree
+      - id: in_control_most_time
+        type: likert
+        group: agency_trust
+        text: I felt in control most of the time.
+        anchors: *agree
+      - id: trusted_robot
+        type: likert
+        group: agency_trust
+        text: I trusted the robot to do the task.
+        anchors: *agree
+      # open-ended comments
+      - id: comments_task_structure
+        type: free_text
+        group: comments
+        optional: true
+        text: Any comments on the structure of the tasks?
+      - id: comments_feedback_modalities
+        type: free_text
+        group: comments
+        optional: true
+        text: Any comments on the feedback (vibration and visual display)?
+      - id: comments_improvements
+        type: free_text
+        group: comments
+        optional: true
+        text: What would you improve?
+
+  training:
+    explanation: >-
+      You will help a simulated robot arm press a tool onto a table with a target force. The robot
+      learns while you help. Use the right analog stick of the gamepad to add downward force
+      (0 to 100 N); release it to add none. The screen shows the measured force, the target force and
+      how much of the work the robot is doing. In the vibration condition the gamepad vibrates more
+      strongly the closer the force is to the target. An episode is one trial of the task; after each
+      episode you may tell the experimenter that you think the robot can do the task alone.
+    # force errors f_ref - f_meas demonstrated in turn, N: from far below to far above the target
+    rumble_sweep_errors_n: [-40, -30, -20, -10, 0, 10, 20, 30, 40]
+    sweep_step_s: 2.0
+
+  blocks:
+    - task: 1
+      max_episodes: 10
+    - task: 2
+      max_episodes: 15
+      questionnaire_after: post_task2
+    - task: 3
+      max_episodes: 20
+      selected_only: true
+
+  conditions:
+    - id: vibrotactile_visual
+      label: vibrotactile + visual
+      vibrotactile: true
+      cap: 5
+    - id: visual
+      label: visual only
+      vibrotactile: false
+      cap: 5
+
+  assignment:
+    method: counterbalanced
+    seed: 0
+
+  participant_id:
+    pattern: "^P(0[1-9]|[1-9][0-9]{1,2})$"
+
+  success_threshold: 0.12

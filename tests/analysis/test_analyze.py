@@ -1,0 +1,115 @@
+"""The whole analysis over generated cohorts: every table and figure, the report, edge sizes."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+from matplotlib import image
+
+from coadapt_study.analysis.api import analyze
+from coadapt_study.analysis.fake_cohort import generate_cohort
+from coadapt_study.recording.records import EPISODES_FILE, STEPS_DIR, steps_filename
+
+FIGURES = ["likert", *(f"{kind}_task{t}" for t in (1, 2, 3) for kind in ("dominance", "curves", "force_error"))]
+TABLES = ["likert", "dominance", "outcomes", "success_rates", "actions", "episodes_to_success", "adaptation"]
+
+
+def _non_blank(path) -> bool:
+    pixels = image.imread(path)
+    flat = pixels.reshape(-1, pixels.shape[-1])
+    return float(pixels.var()) > 0 and len(np.unique(flat[::7], axis=0)) > 10
+
+
+def test_every_figure_is_written_and_not_blank(small_result):
+    assert set(FIGURES) <= set(small_result.figures)
+    for name in FIGURES:
+        path = small_result.out / f"{name}.png"
+        assert path == small_result.figures[name] and path.is_file()
+        assert _non_blank(path), name
+
+
+def test_every_table_is_written_with_its_columns(small_result):
+    for name in TABLES:
+        assert (small_result.out / f"{name}.csv").is_file(), name
+    dominance = pd.read_csv(small_result.out / "dominance.csv")
+    assert list(dominance.columns) == ["participant", "condition", "task", "episode", "dominance"]
+    outcomes = pd.read_csv(small_result.out / "outcomes.csv")
+    assert {"condition", "episodes_used", "ended_early", "test_mae_n", "test_mae_ratio", "success"} <= set(outcomes)
+    assert len(outcomes) == 4 * 3
+    ets = pd.read_csv(small_result.out / "episodes_to_success.csv")
+    assert {"human-guided", "PPO-only"} <= set(ets["method"])
+
+
+def test_success_follows_the_threshold(small_result):
+    o = small_result.outcomes
+    assert (o["success"] == (o["test_mae_ratio"] <= 0.12)).all()
+    rates = small_result.success_rates.set_index(["task", "condition"])
+    for task in (1, 2, 3):
+        expected = 100 * (o.loc[o["task"] == task, "success"] == True).mean()  # noqa: E712
+        assert rates.loc[(task, "all"), "success_rate_pct"] == expected
+
+
+def test_report_links_figures_with_computed_sentences(small_result):
+    text = small_result.report.read_text(encoding="utf-8")
+    assert text.startswith("# ")
+    for name in FIGURES:
+        assert f"]({name}.png)" in text
+    m = small_result.dominance
+    first = m.loc[(m["task"] == 1) & (m["episode"] == 1), "dominance"]
+    assert f"from {first.mean():.2f} ± {first.std():.2f} in episode 1" in text
+    assert "## Missing or partial data" in text
+    assert "| task | method |" in text  # tables rendered as markdown
+
+
+def test_missing_files_are_listed_in_the_report_not_dropped(fresh_cohort, tmp_path):
+    (fresh_cohort.data / "P01" / STEPS_DIR / steps_filename(1, "human", 2)).unlink()
+    (fresh_cohort.data / "P02" / EPISODES_FILE).unlink()
+    result = analyze(fresh_cohort.data, fresh_cohort.baseline, tmp_path / "out")
+    text = result.report.read_text(encoding="utf-8")
+    missing = text.split("## Missing or partial data", 1)[1]
+    assert "| P01 | 1 | steps/task1_human_ep002.parquet missing" in missing
+    assert "| P02 | – | episodes.csv missing" in missing
+    assert "- 2 participants" in text
+    assert set(result.outcomes["participant"]) == {"P01"}  # P02 has no episodes, but is counted and listed
+
+
+def test_one_participant_without_baseline(tmp_path):
+    cohort = generate_cohort(tmp_path / "c", participants=1, tasks=2, episodes=3, steps=40, seed=2,
+                             baseline_seeds=0, retrain=False)
+    result = analyze(cohort.data, None, tmp_path / "out")
+    text = result.report.read_text(encoding="utf-8")
+    assert "- 1 participant:" in text
+    assert "(n = 1)" in text
+    assert not re.search(r"\bnan\b", text, re.IGNORECASE)
+    assert "No PPO-only baseline was given" in text
+    assert all(_non_blank(p) for p in result.figures.values())
+
+
+def test_many_participants(tmp_path):
+    cohort = generate_cohort(tmp_path / "c", participants=100, tasks=1, episodes=2, steps=20, seed=4,
+                             baseline_seeds=1, baseline_episodes=20)
+    result = analyze(cohort.data, cohort.baseline, tmp_path / "out")
+    assert result.n_participants == 100
+    assert result.likert.loc[result.likert["condition"] == "all", "n"].max() == 100
+
+
+def test_empty_data_root_still_reports(tmp_path):
+    (tmp_path / "participants").mkdir()
+    result = analyze(tmp_path / "participants", None, tmp_path / "out")
+    text = result.report.read_text(encoding="utf-8")
+    assert "No participant data" in text and "participants.csv missing" in text
+
+
+def test_analysis_never_imports_the_simulator():
+    code = (
+        "import sys\n"
+        "import coadapt_study.analysis.api, coadapt_study.analysis.fake_cohort\n"
+        "import coadapt_study.cli.analyze, coadapt_study.bench.analyze\n"
+        "print([m for m in ('mujoco', 'pinocchio', 'torch', 'stable_baselines3', 'pygame') if m in sys.modules])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"

@@ -1,0 +1,61 @@
+"""``coadapt analyze`` and ``coadapt bench analyze`` on local Typer apps."""
+
+from __future__ import annotations
+
+import json
+
+import typer
+from typer.testing import CliRunner
+
+from coadapt_study.bench.analyze import bench_analyze, register_bench
+from coadapt_study.cli.analyze import register
+
+
+def _app() -> typer.Typer:
+    app = typer.Typer()
+
+    @app.callback()
+    def main() -> None:
+        """Local test app."""
+
+    register(app)
+    return app
+
+
+def test_analyze_prints_the_report_path(fresh_cohort, tmp_path):
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        _app(), ["analyze", "--data", str(fresh_cohort.data), "--baseline", str(fresh_cohort.baseline), "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    assert f"report: {out / 'report.md'}" in result.output
+    assert "2 participant(s)" in result.output
+    assert (out / "report.md").is_file()
+
+
+def test_missing_data_folder_exits_2_with_one_line(tmp_path):
+    result = CliRunner().invoke(_app(), ["analyze", "--data", str(tmp_path / "nope"), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and "nope" in lines[0]
+
+
+def test_bench_returns_timing_and_size():
+    report = bench_analyze(participants=2, tasks=1, episodes=2)
+    assert report["seconds"] > 0
+    assert (report["participants"], report["episodes_per_task"]) == (2, 2)
+    assert report["files"] > 2 * 3
+
+
+def test_bench_command_prints_one_json_object():
+    bench = typer.Typer()
+
+    @bench.callback()
+    def main() -> None:
+        """Local bench app."""
+
+    register_bench(bench)
+    result = CliRunner().invoke(bench, ["analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"])
+    assert result.exit_code == 0, result.output
+    payload = json.loads(result.stdout)
+    assert {"seconds", "participants", "episodes_per_task", "files"} <= set(payload)

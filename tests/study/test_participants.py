@@ -1,0 +1,72 @@
+"""Participant ids, the registry and counterbalanced assignment."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from coadapt_study.errors import ParticipantError
+from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
+from coadapt_study.study.participants import (
+    Registry,
+    assign_condition,
+    choose_condition,
+    validate_participant_id,
+)
+
+CONDITIONS = [
+    ConditionConfig(id="vibrotactile_visual", label="vibrotactile + visual", vibrotactile=True, cap=5),
+    ConditionConfig(id="visual", label="visual only", vibrotactile=False, cap=5),
+]
+
+
+@pytest.mark.parametrize("pid", ["P01", "P09", "P10", "P42", "P99", "P100", "P505", "P999"])
+def test_valid_participant_ids(pid: str) -> None:
+    assert validate_participant_id(pid, ParticipantIdConfig()) == pid
+
+
+@pytest.mark.parametrize("pid", ["P00", "P0", "P1", "P1000", "p01", "P01\n", " P01", "P001", "X01", ""])
+def test_invalid_participant_ids_name_id_and_pattern(pid: str) -> None:
+    with pytest.raises(ParticipantError, match=r"does not match the pattern \^P"):
+        validate_participant_id(pid, ParticipantIdConfig())
+
+
+def test_ten_participants_split_five_five_and_the_eleventh_is_refused(tmp_path: Path) -> None:
+    registry = Registry(tmp_path)
+    assigned = [assign_condition(registry, CONDITIONS, f"P{n:02d}", seed=3).id for n in range(1, 11)]
+    assert Counter(assigned) == {"vibrotactile_visual": 5, "visual": 5}
+    for k in range(2, 11, 2):  # balanced after every pair
+        assert Counter(assigned[:k])["visual"] == k // 2
+    with pytest.raises(ParticipantError, match=r"P11.*full.*visual 5/5"):
+        assign_condition(registry, CONDITIONS, "P11", seed=3)
+
+
+def test_assignment_is_stable_and_deterministic(tmp_path: Path) -> None:
+    a, b = Registry(tmp_path / "a"), Registry(tmp_path / "b")
+    first = [assign_condition(a, CONDITIONS, f"P{n:02d}", seed=7).id for n in range(1, 7)]
+    second = [assign_condition(b, CONDITIONS, f"P{n:02d}", seed=7).id for n in range(1, 7)]
+    assert first == second
+    assert assign_condition(a, CONDITIONS, "P03", seed=99).id == first[2]
+    assert len(a.entries()) == 6
+
+
+def test_a_withdrawn_participant_frees_a_slot_but_keeps_their_condition(tmp_path: Path) -> None:
+    registry = Registry(tmp_path)
+    for n in range(1, 11):
+        assign_condition(registry, CONDITIONS, f"P{n:02d}", seed=0)
+    registry.update("P04", status="withdrawn")
+    assert choose_condition(registry, CONDITIONS, "P11", seed=0).id == registry.get("P04").condition
+    assert assign_condition(registry, CONDITIONS, "P04", seed=0).id == registry.get("P04").condition
+
+
+def test_registry_update_counts_sessions_and_survives_reload(tmp_path: Path) -> None:
+    registry = Registry(tmp_path)
+    assign_condition(registry, CONDITIONS, "P01", seed=0)
+    registry.update("P01", status="in_progress", new_session=True)
+    entry = Registry(tmp_path).get("P01")
+    assert entry is not None and entry.status == "in_progress" and entry.sessions == 1
+    assert registry.path == tmp_path / "participants" / "participants.csv"
+    with pytest.raises(ParticipantError, match="P02"):
+        registry.update("P02", status="completed")
