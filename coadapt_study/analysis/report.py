@@ -84,15 +84,12 @@ def force_error_caption(result: AnalysisResult, task: int) -> str:
     bad = [t for t in traces if t.source == HUMAN and t.success is False]
     if ok:
         ratio = plain(summarize(100 * t.mae_ratio for t in ok), 1)
-        parts.append(
-            f"successful human-guided models {with_n(summarize(t.mae_n for t in ok), 2, 'N')}"
-            f" ({ratio} % of the reference)"
-        )
+        mae = plain(summarize(t.mae_n for t in ok), 2, "N")
+        parts.append(f"successful human-guided models {mae} ({ratio} % of the reference, n = {len(ok)})")
     if bad:
         ratio = plain(summarize(100 * t.mae_ratio for t in bad), 1)
-        parts.append(
-            f"unsuccessful human-guided models {with_n(summarize(t.mae_n for t in bad), 2, 'N')} ({ratio} %)"
-        )
+        mae = plain(summarize(t.mae_n for t in bad), 2, "N")
+        parts.append(f"unsuccessful human-guided models {mae} ({ratio} %, n = {len(bad)})")
     for source, label in ((BASELINE, "PPO-only"), (RETRAIN, "retrained")):
         sel = [t for t in traces if t.source == source]
         if sel:
@@ -136,11 +133,13 @@ def adaptation_sentences(result: AnalysisResult) -> list[str]:
         bits = []
         for row in per.itertuples(index=False):
             s = Summary(row.reached, row.episodes_to_threshold_mean, row.episodes_to_threshold_sd)
-            value = "–" if s.n == 0 else f"{s.mean:.1f}" if s.n == 1 else s.text(1)
-            bits.append(
-                f"{result.study.condition_label(row.condition)}: {value} episodes "
-                f"({row.reached} of {row.participants} reached it)"
-            )
+            label = result.study.condition_label(row.condition)
+            if s.n == 0:
+                bits.append(f"{label}: nobody reached it (0 of {row.participants})")
+            else:
+                bits.append(
+                    f"{label}: {plain(s, 1)} episodes ({row.reached} of {row.participants} reached it)"
+                )
         line = f"Task {task}: " + "; ".join(bits) + "."
         vib = [
             r

@@ -7,10 +7,8 @@ from typing import Annotated
 
 import typer
 
+from coadapt_study.cli.common import EXIT_ERROR
 from coadapt_study.errors import CoadaptError
-
-#: Exit code for errors the toolkit raises on purpose (bad paths, unusable data).
-EXIT_ERROR = 2
 
 
 def analyze_command(

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from coadapt_study.cli import analyze, bench, devices, protocol
+from coadapt_study.cli import analyze, baseline, bench, devices, protocol
 
 
 def build_app() -> typer.Typer:
@@ -21,6 +21,7 @@ def build_app() -> typer.Typer:
         help="Run, simulate and analyse a human-robot co-adaptation study for contact-rich tasks.",
     )
     protocol.register(app)
+    baseline.register(app)
     bench.register(app)
     devices.register(app)
     analyze.register(app)

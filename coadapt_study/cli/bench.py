@@ -35,6 +35,19 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_control(load_protocol(protocol), batches=batches)), json_out)
 
+    @bench.command("train")
+    def train(
+        task: Annotated[int, typer.Option(min=1, max=3)] = 1,
+        episodes: Annotated[int, typer.Option(min=2, help="Timed episodes.")] = 20,
+        json_out: JsonOpt = False,
+        protocol: ProtocolOpt = None,
+    ) -> None:
+        """PPO training throughput: agent steps/s, episodes/min, projected minutes for 600 episodes."""
+        from coadapt_study.bench.train import bench_train
+        from coadapt_study.protocol.loader import load_protocol
+
+        _emit(run_or_exit(lambda: bench_train(load_protocol(protocol), task, episodes)), json_out)
+
     from coadapt_study.bench.analyze import register_bench as register_analyze
 
     register_analyze(bench)

@@ -7,7 +7,7 @@
 
 The motion starts smoothly: the path parameter ``s(t)`` has a speed that rises from 0 to 1 with a
 quintic smoothstep over ``ramp_s`` (so the path is traced exactly, with no velocity or acceleration
-step), and the reference force rises as ``F_ref * smoothstep(t / ramp_s)``. Positions in m, velocities
+step), and the reference force rises as ``F_ref * smoothstep(t / force_ramp_s)``. Positions in m, velocities
 in m/s, accelerations in m/s^2, forces in N (contact normal force, >= 0).
 """
 
@@ -110,8 +110,8 @@ class TaskTrajectory:
                 vel[1] = a * w * sn * sd
                 acc[0] = -a * w * w * sn * sd * sd + a * w * cs * sdd
                 acc[1] = a * w * w * cs * sd * sd + a * w * sn * sdd
-        ramp = self.ramp
-        out.force_n = self.task.reference_force_n * (smoothstep(t / ramp)[0] if ramp > 0 else 1.0)
+        fr = self.task.force_ramp_s
+        out.force_n = self.task.reference_force_n * (smoothstep(t / fr)[0] if fr > 0 else 1.0)
         return out
 
     def start_position(self) -> np.ndarray:

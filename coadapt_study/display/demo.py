@@ -80,7 +80,9 @@ def demo_state(in_contact: bool) -> DisplayState:
     )
 
 
-def render_demo_screenshot(path: str | Path, in_contact: bool = True, width: int = 1280, height: int = 720) -> Path:
+def render_demo_screenshot(
+    path: str | Path, in_contact: bool = True, width: int = 1280, height: int = 720
+) -> Path:
     """Draw one headless frame of the demo scene and save it as PNG at ``path``; returns the path."""
     from coadapt_study.display.window import StudyDisplay
 

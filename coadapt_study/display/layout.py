@@ -47,7 +47,9 @@ class Layout:
     def for_size(cls, width: int, height: int) -> Layout:
         """The layout of a ``width`` × ``height`` px window."""
         if width < MIN_SIZE[0] or height < MIN_SIZE[1]:
-            raise DisplayError(f"window size {width}x{height} px is below the minimum {MIN_SIZE[0]}x{MIN_SIZE[1]}")
+            raise DisplayError(
+                f"window size {width}x{height} px is below the minimum {MIN_SIZE[0]}x{MIN_SIZE[1]}"
+            )
         scene_w = round(SCENE_WIDTH_FRACTION * width)
         px, pw = scene_w, width - scene_w
         pad = max(8, round(0.05 * pw))  # 19

@@ -65,7 +65,9 @@ class Panel:
             pg.draw.line(track, c, (x, 0), (x, h - 1))
         return track
 
-    def _blit(self, surface: Any, text: str, size: int, color: Color, pos: tuple[int, int], anchor: str = "topleft") -> Any:
+    def _blit(
+        self, surface: Any, text: str, size: int, color: Color, pos: tuple[int, int], anchor: str = "topleft"
+    ) -> Any:
         img = self._text.render(text, size, color)
         rect = img.get_rect(**{anchor: pos})
         surface.blit(img, rect)
@@ -93,7 +95,9 @@ class Panel:
     def _draw_input(self, surface: Any, state: DisplayState) -> None:
         pg, L = self._pg, self.layout
         bx, by, bw, bh = L.input_bar
-        self._blit(surface, "Your input (press force)", L.font_label, TEXT, (L.panel[0] + L.pad, L.input_label_y))
+        self._blit(
+            surface, "Your input (press force)", L.font_label, TEXT, (L.panel[0] + L.pad, L.input_label_y)
+        )
         pg.draw.rect(surface, TRACK, L.input_bar)
         fill_h = round(state.force_fraction * bh)
         if fill_h > 0:
@@ -130,23 +134,37 @@ class Panel:
         value = "–" if state.dominance is None else f"{state.dominance:.2f}"
         self._blit(surface, value, L.font_label, TEXT, (gx + gw, L.dominance_label_y), "topright")
         surface.blit(self._gauge_track, (gx, gy))
-        ly = gy + gh + 4
+        half = max(3, gh // 4)
+        ly = gy + gh + half + 3
         self._blit(surface, "0 human", L.font_tick, HUMAN, (gx, ly))
         self._blit(surface, "robot 1", L.font_tick, ROBOT, (gx + gw, ly), "topright")
         if state.dominance is not None:
             px = gx + round(state.dominance * (gw - 1))
-            half = max(3, gh // 4)
             pg.draw.rect(surface, POINTER, (px - 1, gy - half, 3, gh + 2 * half))
-            pg.draw.polygon(surface, POINTER, [(px - half - 2, gy - 2 * half), (px + half + 2, gy - 2 * half), (px, gy - half)])
+            pg.draw.polygon(
+                surface,
+                POINTER,
+                [(px - half - 2, gy - 2 * half), (px + half + 2, gy - 2 * half), (px, gy - half)],
+            )
 
     def _draw_prompt(self, surface: Any, state: DisplayState) -> None:
+        """The prompt, wrapped; the font shrinks (down to 60 %) until it fits above the progress bar."""
         L = self.layout
         if not state.prompt:
             return
-        x = L.panel[0] + L.pad
-        y = L.prompt_y
-        for line in self._text.wrap(state.prompt, L.font_prompt, L.panel[2] - 2 * L.pad)[:2]:
-            rect = self._blit(surface, line, L.font_prompt, PROMPT, (x, y))
+        x, y = L.panel[0] + L.pad, L.prompt_y
+        width = L.panel[2] - 2 * L.pad
+        room = L.progress_bar[1] - 6 - y
+        size = L.font_prompt
+        lines = self._text.wrap(state.prompt, size, width)
+        while size > 0.6 * L.font_prompt and len(lines) * self._text.font(size).get_linesize() > room:
+            size -= 2
+            lines = self._text.wrap(state.prompt, size, width)
+        max_lines = max(1, room // self._text.font(size).get_linesize())
+        if len(lines) > max_lines:
+            lines = [*lines[: max_lines - 1], lines[max_lines - 1] + " ..."]
+        for line in lines:
+            rect = self._blit(surface, line, size, PROMPT, (x, y))
             y = rect.bottom + 2
 
     def _draw_progress(self, surface: Any, progress: float) -> None:

@@ -110,7 +110,7 @@ class SceneRenderer:
             return mujoco.Renderer(self.model, self.height, self.width)
         except Exception as exc:  # mujoco raises plain RuntimeError / FatalError for GL problems
             raise DisplayError(
-                f"cannot create a MuJoCo OpenGL context ({exc}); on a machine without a screen set MUJOCO_GL=egl"
+                f"cannot create a MuJoCo OpenGL context ({exc}); without a screen set MUJOCO_GL=egl"
             ) from exc
         finally:
             quality.shadowsize, quality.offsamples = saved
@@ -159,8 +159,10 @@ class SceneRenderer:
 
     def _draw_ring(self, scene: mujoco.MjvScene) -> None:
         """Draw the highlight ring around the marker's projected position into the buffer."""
-        cam = scene.camera[0]
-        pos = np.asarray(cam.pos)
+        # the scene holds two eye cameras offset by the inter-pupillary distance; a mono render uses
+        # their average (as mjr_render does)
+        cam, cam_r = scene.camera[0], scene.camera[1]
+        pos = 0.5 * (np.asarray(cam.pos) + np.asarray(cam_r.pos))
         forward = np.asarray(cam.forward)
         up = np.asarray(cam.up)
         right = np.cross(forward, up)

@@ -76,7 +76,8 @@ class DisplayState:
             _in_unit("progress", self.progress)
         if self.episode_limit < 1 or not 0 <= self.episode <= self.episode_limit:
             raise DisplayError(
-                f"DisplayState.episode must be in 0..episode_limit (>= 1), got {self.episode} / {self.episode_limit}"
+                "DisplayState.episode must be in 0..episode_limit (>= 1), "
+                f"got {self.episode} / {self.episode_limit}"
             )
         for name in ("measured_force_n", "reference_force_n"):
             value = getattr(self, name)

@@ -12,9 +12,11 @@ Every frame is composed into one off-screen ``pygame.Surface`` (the same code wi
 with a window that surface is then copied to the screen, so headless frames (``SDL_VIDEODRIVER=dummy``,
 or ``headless=True``) are pixel-identical to the ones shown.
 
+The window has a fixed size (not resizable, so no VIDEORESIZE handling).
+
 Events: :meth:`pump` drains every event *except* joystick / game-controller events, which the PS4 device
-reads itself with ``pygame.event.get(eventtype=...)``; draining the rest keeps SDL's queue from filling up
-with mouse and window events during a long session. The keyboard device reads ``pygame.key.get_pressed()``,
+reads itself with ``pygame.event.get(eventtype=...)``; draining the rest keeps SDL's queue from filling
+up with mouse and window events during a long session. The keyboard device reads ``pygame.key.get_pressed()``,
 which draining does not affect. Open the display before the input device (the keyboard device then
 shares this window instead of opening its own) and close it after the device: closing a window stops
 pygame's video subsystem, which the event queue depends on.
@@ -58,10 +60,12 @@ def _import_pygame() -> Any:
 
 
 def default_headless() -> bool:
-    """True when no window can or should be shown: SDL's dummy/offscreen driver, or Linux without a display."""
+    """True when no window should be shown: SDL's dummy/offscreen driver, or Linux without X/Wayland."""
     if os.environ.get("SDL_VIDEODRIVER", "").lower() in ("dummy", "offscreen"):
         return True
-    return sys.platform.startswith("linux") and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    )
 
 
 class FrameTiming(NamedTuple):
@@ -123,7 +127,7 @@ class StudyDisplay:
             self._frame = pg.Surface((width, height))
             # a Surface over the renderer's buffer: no per-frame allocation or copy
             self._scene_src = pg.image.frombuffer(self.renderer.frame, (rw, rh), "RGB")
-            self._scene_scaled = pg.Surface((sw, sh)) if (rw, rh) != (sw, sh) else None
+            self._scene_scaled = pg.Surface((sw, sh), 0, self._scene_src) if (rw, rh) != (sw, sh) else None
             if not self.headless:
                 self._open_window(width, height, title)
         except BaseException:

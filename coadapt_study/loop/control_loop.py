@@ -43,28 +43,47 @@ class ControlLoop:
         self.t = 0.0  # simulated time since the episode start, s
         self.F_ext = np.zeros(6)
         self.last: TickResult | None = None
-        self._q0_cache: dict[tuple[int, float | None], np.ndarray] = {}
+        self._q0_cache: dict[tuple, np.ndarray] = {}
         self._seed_posture = np.array(protocol.robot.posture_rad)
 
-    def start_posture(self, task: int, z_offset_m: float | None = None, in_air: bool = False) -> np.ndarray:
-        """Joint positions (rad) with the tip at the task's start (touching, or at z_ref if in_air)."""
-        key = (task, z_offset_m if in_air else None)
+    def start_posture(
+        self,
+        task: int,
+        z_offset_m: float | None = None,
+        in_air: bool = False,
+        start_offset_xy_m: tuple[float, float] = (0.0, 0.0),
+    ) -> np.ndarray:
+        """Joint positions (rad) with the tip at the task's start (touching, or at z_ref if in_air),
+        shifted by ``start_offset_xy_m`` (m). Solutions are cached per start."""
+        key = (task, z_offset_m if in_air else None, in_air, start_offset_xy_m)
         if key not in self._q0_cache:
             traj = TaskTrajectory(self.protocol.tasks.get(task), self.plant.touch_height_m, z_offset_m)
             target = traj.sample(0.0).pos.copy() if in_air else traj.start_position()
-            self._q0_cache[key] = solve_tip_pose(
-                self.dynamics, target, traj.sample(0.0).rot, self._seed_posture
-            )
+            target[:2] += start_offset_xy_m
+            seed = self._seed_posture
+            if start_offset_xy_m != (0.0, 0.0):  # start from the nominal solution: same branch, fast
+                seed = self.start_posture(task, z_offset_m, in_air)
+            self._q0_cache[key] = solve_tip_pose(self.dynamics, target, traj.sample(0.0).rot, seed)
+            if len(self._q0_cache) > 256:
+                self._q0_cache.pop(next(iter(self._q0_cache)))
         return self._q0_cache[key].copy()
 
-    def reset(self, task: int, *, z_offset_m: float | None = None, in_air: bool = False) -> None:
+    def reset(
+        self,
+        task: int,
+        *,
+        z_offset_m: float | None = None,
+        in_air: bool = False,
+        start_offset_xy_m: tuple[float, float] = (0.0, 0.0),
+    ) -> None:
         """Start an episode of ``task``: plant at rest at the start posture, t = 0.
 
         ``z_offset_m`` overrides the task's z offset; ``in_air`` starts the tip at z_ref instead of
-        touching the surface (free-space tracking).
+        touching the surface (free-space tracking); ``start_offset_xy_m`` shifts the start (m) while
+        the reference stays where the protocol puts it.
         """
         self.trajectory = TaskTrajectory(self.protocol.tasks.get(task), self.plant.touch_height_m, z_offset_m)
-        self.plant.reset(self.start_posture(task, z_offset_m, in_air))
+        self.plant.reset(self.start_posture(task, z_offset_m, in_air, start_offset_xy_m))
         self.t = 0.0
         self.F_ext[:] = 0.0
         self.last = None

@@ -121,7 +121,8 @@ class TaskReference(StrictModel):
     and ``period_s``), ``circle`` (Task 3: a circle of radius ``amplitude_m`` in x-y).
     The z reference is ``z_offset_m`` above the surface (a positive offset makes the z stiffness pull
     the tool up, so force must be added to hold contact). Motions and the reference force start
-    smoothly over ``ramp_s`` (quintic blend) so no step reaches the controller.
+    smoothly over ``ramp_s`` and the reference force over ``force_ramp_s`` (quintic blends), so no step
+    reaches the controller.
     """
 
     kind: Literal["static", "line_y", "circle"]
@@ -132,6 +133,7 @@ class TaskReference(StrictModel):
     amplitude_m: Annotated[float, Field(ge=0, le=0.3)] = 0.0
     period_s: Annotated[float, Field(gt=0)] = 4.0
     ramp_s: Annotated[float, Field(ge=0)] = 0.5
+    force_ramp_s: Annotated[float, Field(ge=0)] = 0.2
 
     @model_validator(mode="after")
     def _motion_has_amplitude(self) -> TaskReference:

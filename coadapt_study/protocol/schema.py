@@ -7,6 +7,7 @@ from pydantic import Field
 from coadapt_study.protocol.base import StrictModel
 from coadapt_study.protocol.control import ControllerConfig, RobotConfig, SceneConfig, TasksConfig
 from coadapt_study.protocol.human import HumanConfig
+from coadapt_study.protocol.learning import LearningConfig
 from coadapt_study.protocol.study import StudyConfig
 
 
@@ -23,5 +24,6 @@ class Protocol(StrictModel):
     scene: SceneConfig = Field(default_factory=SceneConfig)
     controller: ControllerConfig = Field(default_factory=ControllerConfig)
     tasks: TasksConfig = Field(default_factory=TasksConfig)
+    learning: LearningConfig = Field(default_factory=LearningConfig)
     human: HumanConfig = Field(default_factory=HumanConfig)
     study: StudyConfig | None = None

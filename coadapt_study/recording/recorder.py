@@ -72,7 +72,6 @@ from coadapt_study.recording.records import (
 )
 
 #: Folder under the data root that holds one folder per participant (and the registry).
-PARTICIPANTS_DIR = "participants"
 
 #: Phases of an episode (StepRecord.phase); checkpoints belong to the "human" phase.
 PHASES: tuple[str, ...] = ("human", "test", "autonomous")
@@ -97,8 +96,8 @@ def utc_stamp() -> str:
 
 
 def participant_folder(root: str | Path, participant: str) -> Path:
-    """``<root>/participants/<participant>``."""
-    return Path(root) / PARTICIPANTS_DIR / participant
+    """``<root>/<participant>``: ``root`` is the data folder (``participants/`` by default)."""
+    return Path(root) / participant
 
 
 def model_filename(task: int, episode: int) -> str:
@@ -146,8 +145,21 @@ def _arrow_schema() -> pa.Schema:
         raise RecordingError(f"records.StepRecord: field type {exc} has no Parquet mapping") from None
 
 
+def steps_parquet_bytes(rows: list[tuple] | list[StepRecord]) -> bytes:
+    """A steps Parquet file (STEP_COLUMNS, typed) from StepRecords or their value tuples."""
+    tuples = [r.as_tuple() if isinstance(r, StepRecord) else r for r in rows]
+    schema = _arrow_schema()
+    columns = list(zip(*tuples, strict=True)) if tuples else [[] for _ in schema]
+    table = pa.Table.from_arrays(
+        [pa.array(col, type=schema.field(i).type) for i, col in enumerate(columns)], schema=schema
+    )
+    buf = io.BytesIO()
+    pq.write_table(table, buf)
+    return buf.getvalue()
+
+
 class ParticipantRecorder:
-    """Writes one participant's folder ``<root>/participants/<participant>/`` crash-safely.
+    """Writes one participant's folder ``<root>/<participant>/`` crash-safely (``root`` = the data folder).
 
     Call :meth:`create` first (it fails at start-up if the folder holds data, unless resuming).
     """
@@ -375,15 +387,8 @@ class ParticipantRecorder:
             raise RecordingError("end_episode: no open episode (add_step was never called)")
         line = self._episode_line(episode_row)
         task, phase, episode = self._episode_key
-        columns = list(zip(*self._buffer, strict=True))
-        table = pa.Table.from_arrays(
-            [pa.array(col, type=self._schema.field(i).type) for i, col in enumerate(columns)],
-            schema=self._schema,
-        )
-        buf = io.BytesIO()
-        pq.write_table(table, buf)
         path = atomic_write_bytes(
-            self.folder / STEPS_DIR / steps_filename(task, phase, episode), buf.getvalue()
+            self.folder / STEPS_DIR / steps_filename(task, phase, episode), steps_parquet_bytes(self._buffer)
         )
         append_line(self.folder / EPISODES_FILE, line, header=csv_line(EPISODE_COLUMNS))
         self._completed.add(self._episode_key)

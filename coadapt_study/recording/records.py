@@ -144,6 +144,6 @@ RUN_SUMMARY_KEYS: tuple[str, ...] = (
     "final_test_mae_n",
     "final_test_mae_ratio",
     "final_success",
-    "stiffness_z_final",  # deterministic action of the final policy, 1/s^2
-    "f_ai_final_n",  # N
+    "stiffness_z_final",  # mean K_p,z of the final test episode (deterministic policy), 1/s^2
+    "f_ai_final_n",  # mean AI z press of the final test episode, N
 )

@@ -18,7 +18,7 @@ from coadapt_study.errors import ParticipantError, RecordingError
 from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.readers import read_csv_checked
-from coadapt_study.recording.recorder import PARTICIPANTS_DIR, csv_line, utc_now_iso
+from coadapt_study.recording.recorder import csv_line, utc_now_iso
 from coadapt_study.recording.records import REGISTRY_COLUMNS, REGISTRY_FILE
 
 #: Registry statuses. Participants in FREED_STATUSES do not count against a condition's cap.
@@ -45,10 +45,10 @@ class RegistryEntry:
 
 
 class Registry:
-    """The participant registry at ``<root>/participants/participants.csv``."""
+    """The participant registry at ``<root>/participants.csv`` (``root`` = the data folder)."""
 
     def __init__(self, root: str | Path) -> None:
-        self.path = Path(root) / PARTICIPANTS_DIR / REGISTRY_FILE
+        self.path = Path(root) / REGISTRY_FILE
 
     def entries(self) -> list[RegistryEntry]:
         """All rows in file order (empty when the registry does not exist yet)."""

@@ -14,7 +14,12 @@ from coadapt_study.analysis.api import analyze
 from coadapt_study.analysis.fake_cohort import generate_cohort
 from coadapt_study.recording.records import EPISODES_FILE, STEPS_DIR, steps_filename
 
-FIGURES = ["likert", *(f"{kind}_task{t}" for t in (1, 2, 3) for kind in ("dominance", "curves", "force_error"))]
+from .conftest import episode_row
+
+FIGURES = [
+    "likert",
+    *(f"{kind}_task{t}" for t in (1, 2, 3) for kind in ("dominance", "curves", "force_error")),
+]
 TABLES = ["likert", "dominance", "outcomes", "success_rates", "actions", "episodes_to_success", "adaptation"]
 
 
@@ -38,7 +43,9 @@ def test_every_table_is_written_with_its_columns(small_result):
     dominance = pd.read_csv(small_result.out / "dominance.csv")
     assert list(dominance.columns) == ["participant", "condition", "task", "episode", "dominance"]
     outcomes = pd.read_csv(small_result.out / "outcomes.csv")
-    assert {"condition", "episodes_used", "ended_early", "test_mae_n", "test_mae_ratio", "success"} <= set(outcomes)
+    assert {"condition", "episodes_used", "ended_early", "test_mae_n", "test_mae_ratio", "success"} <= set(
+        outcomes
+    )
     assert len(outcomes) == 4 * 3
     ets = pd.read_csv(small_result.out / "episodes_to_success.csv")
     assert {"human-guided", "PPO-only"} <= set(ets["method"])
@@ -78,8 +85,9 @@ def test_missing_files_are_listed_in_the_report_not_dropped(fresh_cohort, tmp_pa
 
 
 def test_one_participant_without_baseline(tmp_path):
-    cohort = generate_cohort(tmp_path / "c", participants=1, tasks=2, episodes=3, steps=40, seed=2,
-                             baseline_seeds=0, retrain=False)
+    cohort = generate_cohort(
+        tmp_path / "c", participants=1, tasks=2, episodes=3, steps=40, seed=2, baseline_seeds=0, retrain=False
+    )
     result = analyze(cohort.data, None, tmp_path / "out")
     text = result.report.read_text(encoding="utf-8")
     assert "- 1 participant:" in text
@@ -90,8 +98,16 @@ def test_one_participant_without_baseline(tmp_path):
 
 
 def test_many_participants(tmp_path):
-    cohort = generate_cohort(tmp_path / "c", participants=100, tasks=1, episodes=2, steps=20, seed=4,
-                             baseline_seeds=1, baseline_episodes=20)
+    cohort = generate_cohort(
+        tmp_path / "c",
+        participants=100,
+        tasks=1,
+        episodes=2,
+        steps=20,
+        seed=4,
+        baseline_seeds=1,
+        baseline_episodes=20,
+    )
     result = analyze(cohort.data, cohort.baseline, tmp_path / "out")
     assert result.n_participants == 100
     assert result.likert.loc[result.likert["condition"] == "all", "n"].max() == 100
@@ -109,7 +125,18 @@ def test_analysis_never_imports_the_simulator():
         "import sys\n"
         "import coadapt_study.analysis.api, coadapt_study.analysis.fake_cohort\n"
         "import coadapt_study.cli.analyze, coadapt_study.bench.analyze\n"
-        "print([m for m in ('mujoco', 'pinocchio', 'torch', 'stable_baselines3', 'pygame') if m in sys.modules])\n"
+        "heavy = ('mujoco', 'pinocchio', 'torch', 'stable_baselines3', 'pygame')\n"
+        "print([m for m in heavy if m in sys.modules])\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_task_without_any_data_is_stated(make_root, tmp_path):
+    rows = [episode_row("P01", "visual", 1, "human", 1), episode_row("P01", "visual", 1, "test", 1)]
+    root = make_root({"P01": {"condition": "visual", "episodes": rows, "answers": []}}, tasks=3, episodes=1)
+    result = analyze(root, None, tmp_path / "out")
+    text = result.report.read_text(encoding="utf-8")
+    assert result.tasks == [1] and result.empty_tasks == [2, 3]
+    assert "No participant or run has data for task 3." in text
+    assert "| P01 | 2 | no episodes recorded for this task" in text

@@ -25,7 +25,16 @@ def _app() -> typer.Typer:
 def test_analyze_prints_the_report_path(fresh_cohort, tmp_path):
     out = tmp_path / "out"
     result = CliRunner().invoke(
-        _app(), ["analyze", "--data", str(fresh_cohort.data), "--baseline", str(fresh_cohort.baseline), "--out", str(out)]
+        _app(),
+        [
+            "analyze",
+            "--data",
+            str(fresh_cohort.data),
+            "--baseline",
+            str(fresh_cohort.baseline),
+            "--out",
+            str(out),
+        ],
     )
     assert result.exit_code == 0, result.output
     assert f"report: {out / 'report.md'}" in result.output
@@ -34,20 +43,24 @@ def test_analyze_prints_the_report_path(fresh_cohort, tmp_path):
 
 
 def test_missing_data_folder_exits_2_with_one_line(tmp_path):
-    result = CliRunner().invoke(_app(), ["analyze", "--data", str(tmp_path / "nope"), "--out", str(tmp_path / "o")])
+    result = CliRunner().invoke(
+        _app(), ["analyze", "--data", str(tmp_path / "nope"), "--out", str(tmp_path / "o")]
+    )
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and "nope" in lines[0]
 
 
-def test_bench_returns_timing_and_size():
+def test_bench_returns_timing_and_size(monkeypatch):
+    monkeypatch.setattr("coadapt_study.bench.analyze.REPEATS", 1)
     report = bench_analyze(participants=2, tasks=1, episodes=2)
     assert report["seconds"] > 0
     assert (report["participants"], report["episodes_per_task"]) == (2, 2)
     assert report["files"] > 2 * 3
 
 
-def test_bench_command_prints_one_json_object():
+def test_bench_command_prints_one_json_object(monkeypatch):
+    monkeypatch.setattr("coadapt_study.bench.analyze.REPEATS", 1)
     bench = typer.Typer()
 
     @bench.callback()
@@ -55,7 +68,9 @@ def test_bench_command_prints_one_json_object():
         """Local bench app."""
 
     register_bench(bench)
-    result = CliRunner().invoke(bench, ["analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"])
+    result = CliRunner().invoke(
+        bench, ["analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"]
+    )
     assert result.exit_code == 0, result.output
     payload = json.loads(result.stdout)
     assert {"seconds", "participants", "episodes_per_task", "files"} <= set(payload)

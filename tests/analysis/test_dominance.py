@@ -16,10 +16,15 @@ def study(make_root):
         out = [episode_row(pid, cond, 1, "human", i + 1, dominance=v) for i, v in enumerate(values)]
         return [*out, episode_row(pid, cond, 1, "test", 1, dominance=1.0)]
 
-    root = make_root({
-        "P01": {"condition": "vibrotactile_visual", "episodes": rows("P01", "vibrotactile_visual", [0.2, 0.5, 0.9])},
-        "P02": {"condition": "visual", "episodes": rows("P02", "visual", [0.4, 0.7])},
-    })
+    root = make_root(
+        {
+            "P01": {
+                "condition": "vibrotactile_visual",
+                "episodes": rows("P01", "vibrotactile_visual", [0.2, 0.5, 0.9]),
+            },
+            "P02": {"condition": "visual", "episodes": rows("P02", "visual", [0.4, 0.7])},
+        }
+    )
     return load_study(root, check_step_schemas=False)
 
 
@@ -27,7 +32,11 @@ def test_table_holds_human_episodes_only(study):
     table = dominance_table(study.episodes)
     assert list(table.columns) == ["participant", "condition", "task", "episode", "dominance"]
     assert table[["participant", "episode", "dominance"]].values.tolist() == [
-        ["P01", 1, 0.2], ["P01", 2, 0.5], ["P01", 3, 0.9], ["P02", 1, 0.4], ["P02", 2, 0.7],
+        ["P01", 1, 0.2],
+        ["P01", 2, 0.5],
+        ["P01", 3, 0.9],
+        ["P02", 1, 0.4],
+        ["P02", 2, 0.7],
     ]
     assert set(table["condition"]) == {"vibrotactile_visual", "visual"}
 

@@ -18,15 +18,27 @@ VALUES = [1, 2, 3, 3, 4, 4, 4, 5, 5, 5]  # 20 % disagree, 20 % neutral, 60 % agr
 def _ten_participants(make_root, extra=None):
     spec = {}
     for i, value in enumerate(VALUES):
-        answers = [(POST_ID, "vib_intuitive", str(value)), (POST_ID, "vib_helpful", "5"), ("pre", "prior_joystick_use", "1")]
+        answers = [
+            (POST_ID, "vib_intuitive", str(value)),
+            (POST_ID, "vib_helpful", "5"),
+            ("pre", "prior_joystick_use", "1"),
+        ]
         answers += (extra or {}).get(i, [])
-        spec[f"P{i + 1:02d}"] = {"condition": "vibrotactile_visual" if i < 5 else "visual", "answers": answers}
+        spec[f"P{i + 1:02d}"] = {
+            "condition": "vibrotactile_visual" if i < 5 else "visual",
+            "answers": answers,
+        }
     return make_root(spec)
 
 
 def test_shares_of_ten_answers_are_exact():
-    assert shares(np.array(VALUES)) == {"n": 10, "disagree_pct": 20.0, "neutral_pct": 20.0, "agree_pct": 60.0,
-                                        "mean": 3.6}
+    assert shares(np.array(VALUES)) == {
+        "n": 10,
+        "disagree_pct": 20.0,
+        "neutral_pct": 20.0,
+        "agree_pct": 60.0,
+        "mean": 3.6,
+    }
 
 
 @given(st.lists(st.integers(1, 5), min_size=1, max_size=200))
@@ -50,7 +62,16 @@ def test_table_per_condition_and_pooled(make_root):
     assert (vib["disagree_pct"], vib["neutral_pct"], vib["agree_pct"]) == (40.0, 40.0, 20.0)  # 1,2,3,3,4
     vis = table.set_index(["item", "condition"]).loc[("vib_intuitive", "visual")]
     assert vis["agree_pct"] == 100.0  # 4,4,5,5,5
-    assert set(table.columns) >= {"item", "group", "text", "condition", "n", "disagree_pct", "neutral_pct", "agree_pct"}
+    assert set(table.columns) >= {
+        "item",
+        "group",
+        "text",
+        "condition",
+        "n",
+        "disagree_pct",
+        "neutral_pct",
+        "agree_pct",
+    }
 
 
 def test_pre_questionnaire_answers_are_not_counted(make_root):

@@ -25,7 +25,9 @@ def test_clean_cohort_has_no_issues(fresh_cohort):
 def test_missing_step_file_is_an_issue_and_the_episode_is_kept(fresh_cohort):
     (fresh_cohort.data / "P01" / STEPS_DIR / steps_filename(2, "human", 2)).unlink()
     study = load_study(fresh_cohort.data)
-    assert (2, "steps/task2_human_ep002.parquet missing (human episode 2 has a row)") in _reasons(study, "P01")
+    assert (2, "steps/task2_human_ep002.parquet missing (human episode 2 has a row)") in _reasons(
+        study, "P01"
+    )
     assert len(study.participant("P01").episodes.query("task == 2 and phase == 'human'")) == 3
 
 
@@ -61,7 +63,9 @@ def test_stopping_short_without_early_end_is_partial(fresh_cohort):
     frame.to_csv(path, index=False)
     (fresh_cohort.data / "P01" / STEPS_DIR / steps_filename(1, "human", 3)).unlink()
     study = load_study(fresh_cohort.data)
-    assert any(t == 1 and r.startswith("partial task: 2 of 3 human episodes") for t, r in _reasons(study, "P01"))
+    assert any(
+        t == 1 and r.startswith("partial task: 2 of 3 human episodes") for t, r in _reasons(study, "P01")
+    )
 
 
 def test_partial_last_line_is_reported_and_earlier_rows_kept(fresh_cohort):
@@ -97,13 +101,18 @@ def test_registry_and_folders_are_cross_checked(fresh_cohort):
     extra = frame.iloc[[0]].assign(participant="P09", status="withdrawn")
     pd.concat([frame, extra]).to_csv(registry, index=False)
     study = load_study(fresh_cohort.data)
-    assert any(i.participant == "P09" and "no data folder" in i.reason and "withdrawn" in i.reason for i in study.issues)
+    assert any(
+        i.participant == "P09" and "no data folder" in i.reason and "withdrawn" in i.reason
+        for i in study.issues
+    )
 
 
 def test_baseline_run_without_trace_is_an_issue(fresh_cohort):
     (fresh_cohort.baseline / "T1-s0" / "test_trace.parquet").unlink()
     study = load_study(fresh_cohort.data, fresh_cohort.baseline)
-    assert any(i.participant == "baseline:T1-s0" and "test_trace.parquet missing" in i.reason for i in study.issues)
+    assert any(
+        i.participant == "baseline:T1-s0" and "test_trace.parquet missing" in i.reason for i in study.issues
+    )
 
 
 def test_missing_roots_raise_analysis_error(tmp_path, fresh_cohort):

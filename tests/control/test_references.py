@@ -28,7 +28,7 @@ def test_motion_and_force_start_from_rest(protocol, task):
     s = traj.sample(0.0)
     assert np.allclose(s.vel, 0.0) and np.allclose(s.acc, 0.0)
     assert s.force_n == 0.0
-    late = traj.sample(protocol.tasks.get(task).ramp_s + 0.01)
+    late = traj.sample(protocol.tasks.get(task).force_ramp_s + 0.01)
     assert late.force_n == pytest.approx(protocol.tasks.get(task).reference_force_n)
     assert s.pos[2] == pytest.approx(0.31 + protocol.tasks.get(task).z_offset_m)
 

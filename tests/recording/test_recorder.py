@@ -235,4 +235,4 @@ def test_finish_rewrites_manifest_keeping_its_start(recorder: ParticipantRecorde
 def test_unsafe_participant_name_is_refused(tmp_path: Path) -> None:
     with pytest.raises(RecordingError, match="folder name"):
         ParticipantRecorder(tmp_path, "../P01", 1, CONDITION)
-    assert participant_folder(tmp_path, PID) == tmp_path / "participants" / PID
+    assert participant_folder(tmp_path, PID) == tmp_path / PID

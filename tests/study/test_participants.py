@@ -67,6 +67,6 @@ def test_registry_update_counts_sessions_and_survives_reload(tmp_path: Path) -> 
     registry.update("P01", status="in_progress", new_session=True)
     entry = Registry(tmp_path).get("P01")
     assert entry is not None and entry.status == "in_progress" and entry.sessions == 1
-    assert registry.path == tmp_path / "participants" / "participants.csv"
+    assert registry.path == tmp_path / "participants.csv"
     with pytest.raises(ParticipantError, match="P02"):
         registry.update("P02", status="completed")

@@ -1,0 +1,42 @@
+"""``coadapt bench train``: agent steps per second and the projected time of a 600-episode baseline."""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Any
+
+from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.protocol.schema import Protocol
+
+
+def bench_train(protocol: Protocol | None = None, task: int = 1, episodes: int = 20, seed: int = 0) -> dict[str, Any]:
+    """Train ``episodes`` episodes (updates included) and time them; tests excluded from the rate."""
+    proto = protocol or Protocol()
+    trainer = EpisodeTrainer(proto, task, seed)
+    trainer.train_episode()  # warm-up: kernel compile, torch init
+    times = []
+    for _ in range(episodes):
+        t0 = time.perf_counter()
+        trainer.train_episode()
+        times.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    trainer.test()
+    test_s = time.perf_counter() - t0
+    per_ep = statistics.median(times)
+    steps = trainer.n_steps
+    every = proto.learning.evaluation.test_every_episodes
+    n_base = proto.learning.baseline.episodes.get(task, 600)
+    projected_600 = (600 * per_ep + (600 / every) * test_s) / 60.0
+    return {
+        "task": task,
+        "episodes": episodes,
+        "steps_per_episode": steps,
+        "episode_s_median": round(per_ep, 4),
+        "agent_steps_per_s": round(steps / per_ep, 1),
+        "episodes_per_min": round(60.0 / per_ep, 1),
+        "test_episode_s": round(test_s, 4),
+        "projected_min_600": round(projected_600, 2),
+        "projected_min_protocol": round((n_base * per_ep + (n_base / every) * test_s) / 60.0, 2),
+        "protocol_episodes": n_base,
+    }

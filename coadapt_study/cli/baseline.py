@@ -1,0 +1,80 @@
+"""``coadapt baseline``: the PPO-only comparison runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from tqdm import tqdm
+
+from coadapt_study.cli.common import ProtocolOpt, print_json, run_or_exit
+from coadapt_study.errors import ProtocolError
+
+
+def parse_seeds(seed: int | None, seeds: str | None) -> list[int]:
+    """``--seed 0`` or ``--seeds 0,1,2`` (one of them) as a list."""
+    if seeds is None:
+        return [0 if seed is None else seed]
+    try:
+        out = [int(s) for s in seeds.split(",") if s.strip()]
+    except ValueError:
+        raise ProtocolError(f"--seeds: expected comma-separated integers, got {seeds!r}") from None
+    if not out:
+        raise ProtocolError(f"--seeds: no seed in {seeds!r}")
+    return out
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``baseline`` to ``app``."""
+
+    @app.command("baseline")
+    def baseline(
+        task: Annotated[int, typer.Option(min=1, max=3, help="Task 1, 2 or 3.")] = 1,
+        episodes: Annotated[int | None, typer.Option(min=1, help="Episodes (default: the protocol's).")] = None,
+        seed: Annotated[int | None, typer.Option(help="Random seed (one run).")] = None,
+        seeds: Annotated[str | None, typer.Option(help="Several runs, e.g. 0,1,2.")] = None,
+        out: Annotated[
+            Path | None,
+            typer.Option(help="Run folder (one seed) or parent folder (several seeds); default runs/T{task}-s{seed}."),
+        ] = None,
+        protocol: ProtocolOpt = None,
+        json_out: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON.")] = False,
+    ) -> None:
+        """Train PPO alone, one update per episode, with a test episode every N episodes."""
+        from coadapt_study.learning.baseline import run_baseline
+        from coadapt_study.protocol.loader import load_protocol
+
+        def go() -> list[dict]:
+            proto = load_protocol(protocol)
+            seed_list = parse_seeds(seed, seeds)
+            n = episodes or proto.learning.baseline.episodes[task]
+            summaries = []
+            for s in seed_list:
+                if out is None:
+                    folder = Path("runs") / f"T{task}-s{s}"
+                elif len(seed_list) == 1:
+                    folder = out
+                else:
+                    folder = out / f"T{task}-s{s}"
+                bar = tqdm(total=n, desc=f"T{task} seed {s}", unit="ep", disable=json_out)
+
+                def tick(ep: int, row: dict, bar: tqdm = bar) -> None:
+                    bar.update(1)
+                    if row["test_mae_ratio"] != "":
+                        bar.set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}", success=row["success"])
+
+                summary = run_baseline(proto, task, n, s, folder, on_episode=tick)
+                bar.close()
+                d = summary.as_dict() | {"out": str(folder)}
+                summaries.append(d)
+                if not json_out:
+                    typer.echo(
+                        f"{folder}: episodes_to_success = {d['episodes_to_success']}, "
+                        f"final test MAE {d['final_test_mae_n']:.2f} N ({100 * d['final_test_mae_ratio']:.1f} %)"
+                    )
+            return summaries
+
+        result = run_or_exit(go)
+        if json_out:
+            print_json({"runs": result})

@@ -1,0 +1,156 @@
+"""The PPO-only baseline: autonomous training with one update per episode and periodic test episodes.
+
+Also used by ``coadapt retrain`` (continuing a participant's policy autonomously): both write a *run
+folder* (``RUN_*`` files of :mod:`coadapt_study.recording.records`):
+
+- ``learning_curve.csv``: one row per training episode, appended and flushed as it happens
+- ``model.zip``: the final SB3 model (loadable with ``PPO.load``)
+- ``test_trace.parquet``: the final test episode's agent ticks (STEP_COLUMNS)
+- ``summary.json``: ``episodes_to_success`` (the first test after which every later test succeeds) etc.
+
+A run folder is never overwritten: an existing, non-empty folder is refused.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from coadapt_study.errors import RecordingError
+from coadapt_study.learning.evaluation import TestResult
+from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.protocol.schema import Protocol
+from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
+from coadapt_study.recording.recorder import csv_line, steps_parquet_bytes
+from coadapt_study.recording.records import (
+    REWARD_TERMS,
+    RUN_CURVE_COLUMNS,
+    RUN_CURVE_FILE,
+    RUN_MODEL_FILE,
+    RUN_SUMMARY_FILE,
+    RUN_TRACE_FILE,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class RunSummary:
+    """What ``summary.json`` holds (keys = RUN_SUMMARY_KEYS)."""
+
+    kind: str
+    task: int
+    seed: int
+    episodes: int
+    episodes_to_success: int | None
+    prior_episodes: int
+    total_episodes_to_success: int | None
+    final_test_mae_n: float
+    final_test_mae_ratio: float
+    final_success: bool
+    stiffness_z_final: float
+    f_ai_final_n: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready mapping."""
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def episodes_to_success(tests: list[tuple[int, bool]]) -> int | None:
+    """The episode of the first test after which every later test succeeded (None if the last failed).
+
+    ``tests`` are (episode, success) pairs in episode order.
+    """
+    first = None
+    for episode, ok in tests:
+        if ok and first is None:
+            first = episode
+        elif not ok:
+            first = None
+    return first
+
+
+def prepare_run_folder(out: Path) -> None:
+    """Create ``out``; refuse if it exists and is not empty (a run is never overwritten)."""
+    if out.exists() and any(out.iterdir()):
+        raise RecordingError(f"{out}: run folder exists and is not empty; choose another --out")
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def run_autonomous(
+    trainer: EpisodeTrainer,
+    episodes: int,
+    out: Path,
+    *,
+    kind: str = "baseline",
+    prior_episodes: int = 0,
+    test_every: int | None = None,
+    on_episode: Callable[[int, dict[str, Any]], None] | None = None,
+) -> RunSummary:
+    """Train ``trainer`` for ``episodes`` episodes with no human, testing every ``test_every`` episodes.
+
+    Writes the run folder ``out`` as it goes (see the module docstring) and returns the summary.
+    """
+    if trainer.human is not None:
+        raise ValueError("an autonomous run has no human attached")
+    prepare_run_folder(out)
+    every = test_every or trainer.protocol.learning.evaluation.test_every_episodes
+    curve = out / RUN_CURVE_FILE
+    header = csv_line(RUN_CURVE_COLUMNS)
+    tests: list[tuple[int, bool]] = []
+    last_test: TestResult | None = None
+    for ep in range(1, episodes + 1):
+        result = trainer.train_episode()
+        s = result.summary
+        row: dict[str, Any] = {
+            "episode": ep,
+            "return": s.episode_return,
+            **{t: s.term_means[t] for t in REWARD_TERMS},
+            "stiffness_z_mean": s.stiffness_z_mean,
+            "f_ai_mean_n": s.f_ai_mean_n,
+            "test_mae_n": "",
+            "test_mae_ratio": "",
+            "success": "",
+        }
+        if ep % every == 0 or ep == episodes:
+            last_test = trainer.test()
+            tests.append((ep, last_test.success))
+            row.update(test_mae_n=last_test.mae_n, test_mae_ratio=last_test.ratio, success=last_test.success)
+        append_line(curve, csv_line([row[c] for c in RUN_CURVE_COLUMNS]), header=header)
+        if on_episode is not None:
+            on_episode(ep, row)
+    assert last_test is not None
+    trainer.save(out / RUN_MODEL_FILE)
+    records = last_test.trace.step_records(kind, 1, trainer.task, "test", episodes)
+    atomic_write_bytes(out / RUN_TRACE_FILE, steps_parquet_bytes(records))
+    ets = episodes_to_success(tests)
+    summary = RunSummary(
+        kind=kind,
+        task=trainer.task,
+        seed=trainer.seed,
+        episodes=episodes,
+        episodes_to_success=ets,
+        prior_episodes=prior_episodes,
+        total_episodes_to_success=None if ets is None else prior_episodes + ets,
+        final_test_mae_n=last_test.mae_n,
+        final_test_mae_ratio=last_test.ratio,
+        final_success=last_test.success,
+        stiffness_z_final=last_test.summary.stiffness_z_mean,
+        f_ai_final_n=last_test.summary.f_ai_mean_n,
+    )
+    atomic_write_text(out / RUN_SUMMARY_FILE, json.dumps(summary.as_dict(), indent=2) + "\n")
+    return summary
+
+
+def run_baseline(
+    protocol: Protocol,
+    task: int,
+    episodes: int,
+    seed: int,
+    out: Path,
+    on_episode: Callable[[int, dict[str, Any]], None] | None = None,
+) -> RunSummary:
+    """The PPO-only baseline of ``task`` for ``episodes`` episodes with ``seed``, written to ``out``."""
+    trainer = EpisodeTrainer(protocol, task, seed)
+    return run_autonomous(trainer, episodes, out, kind="baseline", on_episode=on_episode)

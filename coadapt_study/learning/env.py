@@ -1,0 +1,197 @@
+"""``CoAdaptEnv``: the gymnasium environment over plant + controller + task reference.
+
+One ``step`` is one agent tick (``agent_rate_hz``, 50 Hz by default) of ``substeps`` control ticks
+(the physics rate, 1 kHz). The action is normalised to [-1, 1] (see :mod:`.actions`), the observation
+is laid out in :mod:`.observation`, the reward is eqs. 8-12 (:mod:`.reward`). An optional human
+force source adds the participant's press to the z force with a unit delay
+(``F_cmd^z = F_tsk^z + F_AI^z + F_human``; see :mod:`.human_seam`).
+
+Episodes last the task's ``duration_s``: ``truncated`` becomes True at the last tick; ``terminated``
+only when the simulation diverges (the episode cannot continue; ``divergence_penalty`` is subtracted).
+Seeded resets are reproducible bit for bit.
+
+``info`` of every step carries ``ai_action``, ``human_force``, ``executed_action`` and the physical
+quantities the recorder and the human's feedback need (see :data:`INFO_KEYS`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from coadapt_study.errors import SimulationDivergedError
+from coadapt_study.learning.actions import ActionMap
+from coadapt_study.learning.human_seam import HumanForceSource
+from coadapt_study.learning.observation import ObservationBuilder
+from coadapt_study.learning.reward import RewardFunction, RewardTerms
+from coadapt_study.loop import ControlLoop, LoopStats
+from coadapt_study.protocol.schema import Protocol
+
+#: Keys of every step's ``info`` (besides gymnasium's own).
+INFO_KEYS: tuple[str, ...] = (
+    "t_s", "step", "ai_action", "executed_action", "human_force", "f_ai_n", "f_press_n", "f_cmd_z_n",
+    "f_meas_n", "f_ref_n", "force_error_n", "contact", "stiffness", "f_ai_x_n", "f_ai_y_n",
+    "tool_pos", "z_ref_m", "reward", *RewardTerms._fields, "saturated_ticks", "diverged",
+)  # fmt: skip
+
+
+class CoAdaptEnv(gym.Env):
+    """The co-adaptation task as a gymnasium env (``coadapt/Task{1,2,3}-v0``)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(
+        self,
+        task: int = 1,
+        protocol: Protocol | None = None,
+        human: HumanForceSource | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__()
+        self.protocol = protocol if protocol is not None else Protocol()
+        self.task = task
+        self.task_cfg = self.protocol.tasks.get(task)
+        lc = self.protocol.learning
+        self.loop = ControlLoop(self.protocol)
+        dt = self.loop.dt
+        self.agent_dt = 1.0 / lc.agent_rate_hz
+        self.substeps = round(self.agent_dt / dt)
+        if self.substeps < 1 or abs(self.substeps * dt - self.agent_dt) > 1e-9:
+            raise ValueError(
+                f"learning.agent_rate_hz = {lc.agent_rate_hz} Hz is not an integer divisor of the physics "
+                f"rate {1.0 / dt:g} Hz"
+            )
+        self.episode_steps = round(self.task_cfg.duration_s / self.agent_dt)
+        st = self.protocol.controller.stiffness
+        self.actions = ActionMap(task, lc.actions, self.protocol.tasks, (st.x, st.y))
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.actions.dim,), dtype=np.float32)
+        start = np.array([*self.task_cfg.start_xy_m, self.loop.plant.touch_height_m])
+        self.obs_builder = ObservationBuilder(
+            lc.observation, self.actions.dim, np.array(self.protocol.robot.torque_limits_nm), start
+        )
+        clip = lc.observation.clip
+        self.observation_space = gym.spaces.Box(-clip, clip, shape=(self.obs_builder.dim,), dtype=np.float32)
+        self.reward_fn = RewardFunction(lc.reward)
+        self.human = human
+        self.render_mode = render_mode
+        self._renderer = None
+        self._step = 0
+        self._prev_action = np.zeros(self.actions.dim)
+        self._human_next = 0.0
+        self._f_prev = 0.0
+        self._F_ext = np.zeros(6)
+
+    # -- gymnasium API -----------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+        """Start an episode: arm at rest with the tip touching the surface at the task's start."""
+        super().reset(seed=seed)
+        noise = self.protocol.learning.reset_noise_m
+        offset = (0.0, 0.0)
+        if noise > 0.0:
+            dx, dy = self.np_random.uniform(-noise, noise, size=2)
+            offset = (float(dx), float(dy))
+        self.loop.reset(self.task, start_offset_xy_m=offset)
+        self._step = 0
+        self._prev_action[:] = 0.0
+        self._human_next = 0.0
+        self._f_prev = 0.0
+        if self.human is not None:
+            self.human.reset()
+        state = self.loop.plant.state()
+        ref = self.loop.trajectory.sample(0.0)
+        obs = self.obs_builder.build(
+            state.tip_pos, state.tip_rot, state.tip_twist, np.zeros(7), state.wrench,
+            ref.pos, ref.force_n, 0.0, self._prev_action,
+        )  # fmt: skip
+        return obs, {"t_s": 0.0, "f_ref_n": ref.force_n, "f_meas_n": float(state.wrench[2])}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One agent tick: superpose the human's delayed press, run the control substeps, score."""
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        cmd = self.actions.command(a, self._human_next)
+        F = self._F_ext
+        F[0], F[1], F[2] = cmd.force_x_n, cmd.force_y_n, -cmd.press_n
+        loop = self.loop
+        loop.set_command(F, cmd.stiffness)
+        stats = LoopStats()
+        diverged = False
+        try:
+            res = loop.substeps(self.substeps, stats)
+            tau = res.tau
+            f_cmd_z = float(res.F_cmd[2])
+        except SimulationDivergedError:
+            diverged = True
+            tau = np.zeros(7)
+            f_cmd_z = float("nan")
+        state = loop.plant.state()
+        t = loop.t
+        ref = loop.trajectory.sample(t)
+        f_meas = float(state.wrench[2])
+        if not np.isfinite(f_meas):
+            diverged, f_meas = True, 0.0
+        terms = self.reward_fn.terms(
+            ref.force_n, f_meas, float(ref.pos[2]), float(state.tip_pos[2]),
+            (f_meas - self._f_prev) / self.agent_dt, float(state.tip_twist[2]),
+        )  # fmt: skip
+        reward = terms.total
+        if diverged:
+            reward -= self.protocol.learning.reward.divergence_penalty
+        self._f_prev = f_meas
+        self._step += 1
+        info: dict[str, Any] = {
+            "t_s": t,
+            "step": self._step - 1,
+            "ai_action": a,
+            "executed_action": cmd.executed_action,
+            "human_force": cmd.human_n,
+            "f_ai_n": cmd.press_ai_n,
+            "f_press_n": cmd.press_n,
+            "f_cmd_z_n": f_cmd_z,
+            "f_meas_n": f_meas,
+            "f_ref_n": float(ref.force_n),
+            "force_error_n": float(ref.force_n) - f_meas,
+            "contact": state.contact,
+            "stiffness": cmd.stiffness,
+            "f_ai_x_n": cmd.force_x_n,
+            "f_ai_y_n": cmd.force_y_n,
+            "tool_pos": state.tip_pos,
+            "z_ref_m": float(ref.pos[2]),
+            "reward": reward,
+            **terms._asdict(),
+            "saturated_ticks": stats.saturated_ticks,
+            "diverged": diverged,
+        }
+        self._prev_action[:] = cmd.executed_action
+        if self.human is not None and not diverged:
+            self._human_next = max(0.0, float(self.human.after_step(info)))
+        obs = self.obs_builder.build(
+            state.tip_pos, state.tip_rot, state.tip_twist, tau, state.wrench,
+            ref.pos, ref.force_n, min(self._step / self.episode_steps, 1.0), self._prev_action,
+        )  # fmt: skip
+        truncated = self._step >= self.episode_steps and not diverged
+        return obs, float(reward), diverged, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame of the scene (``render_mode="rgb_array"``), from the study camera."""
+        if self.render_mode != "rgb_array":
+            return None
+        import mujoco
+
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.loop.plant.model, 480, 640)
+        self.loop.plant.update_marker()
+        self._renderer.update_scene(self.loop.plant.data, camera="study_view")
+        return self._renderer.render()
+
+    def close(self) -> None:
+        """Release the renderer."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- helpers -----------------------------------------------------------------------------------
+    def set_human(self, human: HumanForceSource | None) -> None:
+        """Attach or detach the human force source (takes effect at the next reset)."""
+        self.human = human

@@ -1,0 +1,159 @@
+"""Train PPO one episode at a time: the driver behind the baseline, the study sessions and retraining.
+
+Each call of :meth:`EpisodeTrainer.train_episode` collects exactly one episode (``n_steps`` equals the
+episode length) and runs one PPO update on it, so a caller can show prompts, record, checkpoint or
+stop between episodes. The same PPO hyper-parameters (``protocol.learning.ppo``) serve every run.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from coadapt_study.learning.coppo import CoAdaptivePPO
+from coadapt_study.learning.env import CoAdaptEnv
+from coadapt_study.learning.evaluation import TestResult, run_test_episode
+from coadapt_study.learning.human_seam import HumanForceSource
+from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
+from coadapt_study.protocol.schema import Protocol
+
+
+class _TraceCallback(BaseCallback):
+    """Collects the infos of the rollout (one episode) into a trace; optional per-step hook."""
+
+    def __init__(self, trace: EpisodeTrace, on_step: Callable[[dict], None] | None) -> None:
+        super().__init__()
+        self.trace = trace
+        self.hook = on_step
+
+    def _on_step(self) -> bool:
+        info = self.locals["infos"][0]
+        self.trace.add(info)
+        if self.hook is not None:
+            self.hook(info)
+        return True
+
+
+@dataclass(frozen=True, slots=True)
+class TrainedEpisode:
+    """One training episode: its trace and summary."""
+
+    index: int  # 1-based count of episodes trained by this trainer's model
+    summary: EpisodeSummary
+    trace: EpisodeTrace
+
+
+def make_model(env: DummyVecEnv, protocol: Protocol, n_steps: int, seed: int) -> CoAdaptivePPO:
+    """A fresh co-adaptive PPO with the protocol's hyper-parameters and one update per episode."""
+    p = protocol.learning.ppo
+    return CoAdaptivePPO(
+        "MlpPolicy",
+        env,
+        learning_rate=p.learning_rate,
+        n_steps=n_steps,
+        batch_size=p.batch_size,
+        n_epochs=p.n_epochs,
+        gamma=p.gamma,
+        gae_lambda=p.gae_lambda,
+        clip_range=p.clip_range,
+        ent_coef=p.ent_coef,
+        vf_coef=p.vf_coef,
+        max_grad_norm=p.max_grad_norm,
+        policy_kwargs={"net_arch": list(p.net_arch), "log_std_init": p.log_std_init},
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
+class EpisodeTrainer:
+    """A CoAdaptivePPO model, its training env (optionally with a human) and an autonomous test env."""
+
+    def __init__(
+        self,
+        protocol: Protocol,
+        task: int,
+        seed: int,
+        human: HumanForceSource | None = None,
+        model_path: Path | None = None,
+    ) -> None:
+        self.protocol = protocol
+        self.task = task
+        self.seed = seed
+        self.env = CoAdaptEnv(task, protocol, human)
+        self.vec_env = DummyVecEnv([lambda: self.env])
+        self.n_steps = self.env.episode_steps
+        if model_path is None:
+            self.model = make_model(self.vec_env, protocol, self.n_steps, seed)
+        else:
+            self.model = CoAdaptivePPO.load(model_path, env=self.vec_env, device="cpu")
+            if self.model.n_steps != self.n_steps:
+                raise ValueError(f"{model_path}: model n_steps {self.model.n_steps} != episode length {self.n_steps}")
+        self.test_env = CoAdaptEnv(task, protocol, None)
+        self.episodes_trained = 0
+        self.update_progress: Callable[[float], None] | None = None
+
+    @property
+    def human(self) -> HumanForceSource | None:
+        """The human force source of the training env."""
+        return self.env.human
+
+    def set_human(self, human: HumanForceSource | None) -> None:
+        """Attach or detach the human (takes effect at the next episode's reset)."""
+        self.env.set_human(human)
+
+    def train_episode(self, on_step: Callable[[dict], None] | None = None) -> TrainedEpisode:
+        """Collect one episode with the current policy (plus the human, if any) and update PPO once."""
+        trace = EpisodeTrace()
+        self.model.update_progress = self.update_progress
+        self.model.learn(
+            total_timesteps=self.n_steps,
+            callback=_TraceCallback(trace, on_step),
+            reset_num_timesteps=False,
+            progress_bar=False,
+        )
+        self.episodes_trained += 1
+        return TrainedEpisode(self.episodes_trained, trace.summary(), trace)
+
+    def test(self) -> TestResult:
+        """The deterministic, autonomous test episode (success criterion)."""
+        return run_test_episode(self.model, self.test_env, self.protocol.learning.evaluation.success_threshold)
+
+    # -- persistence -------------------------------------------------------------------------------
+    def save(self, path: Path) -> None:
+        """Write the SB3 model zip (loadable with ``PPO.load`` / ``CoAdaptivePPO.load``)."""
+        self.model.save(path)
+
+    def rng_state(self) -> dict[str, Any]:
+        """Every random state training depends on (torch, numpy global, random, env), for exact resume."""
+        return {
+            "torch": th.get_rng_state(),
+            "numpy": np.random.get_state(),
+            "random": random.getstate(),
+            "env": self.env.np_random.bit_generator.state if self.env._np_random is not None else None,
+            "episodes_trained": self.episodes_trained,
+        }
+
+    def set_rng_state(self, state: dict[str, Any]) -> None:
+        """Restore :meth:`rng_state`."""
+        th.set_rng_state(state["torch"])
+        np.random.set_state(state["numpy"])
+        random.setstate(state["random"])
+        if state.get("env") is not None:
+            self.env.np_random.bit_generator.state = state["env"]
+        self.episodes_trained = int(state["episodes_trained"])
+
+
+def updates_per_episode(protocol: Protocol, n_steps: int) -> int:
+    """Gradient steps of one PPO update (epochs x minibatches)."""
+    p = protocol.learning.ppo
+    return p.n_epochs * math.ceil(n_steps / p.batch_size)

@@ -1,0 +1,231 @@
+"""Parameters of the synthetic participant: personas, cohort weights, jitter, questionnaire mapping.
+
+The numbers live in ``protocols/personas.yaml`` (every field spelled out there; these models have no
+behavioural defaults). :func:`load_personas` reads and validates that file; errors name the file, the
+field's location and the bad value, one per line, like the protocol loader.
+
+Units: forces in N, times in s, rates in N/s, rumble intensities in [0, 1] (eq. 13), Likert offsets in
+scale points.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal
+
+import yaml
+from pydantic import Field, ValidationError, model_validator
+
+from coadapt_study.errors import ProtocolError
+from coadapt_study.protocol.base import StrictModel
+from coadapt_study.protocol.loader import format_validation_errors, repo_protocols_dir
+
+#: The persona file shipped beside the default protocol.
+DEFAULT_PERSONAS_NAME = "personas.yaml"
+
+Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
+NonNeg = Annotated[float, Field(ge=0.0)]
+Positive = Annotated[float, Field(gt=0.0)]
+
+#: What a questionnaire item's answer is based on (see :mod:`coadapt_study.human.synthetic`):
+#: - ``joystick_experience``, ``game_experience``, ``robot_experience``: the persona's traits;
+#: - ``rumble_guidance``: fraction of episode ticks with perceivable rumble (no basis if none was felt);
+#: - ``perceived_success``: mean perceived rumble in the episodes' late parts (no basis if none was felt);
+#: - ``difficulty``: 1 - perceived success;
+#: - ``improvement``: rise of perceived success from the first to the last episode;
+#: - ``control``: 1 - dominance (eq. 14) of the last episodes (falls as the robot took over);
+#: - ``contribution``: 1 - mean dominance over all episodes;
+#: - ``trust``: dominance of the last episodes (the robot was seen doing the work);
+#: - ``overall``: mean of control and perceived success (those with a basis).
+AnswerSource = Literal[
+    "joystick_experience", "game_experience", "robot_experience", "rumble_guidance", "perceived_success",
+    "difficulty", "improvement", "control", "contribution", "trust", "overall",
+]  # fmt: skip
+
+
+class DelayRange(StrictModel):
+    """Reaction delay: each participant's delay is drawn uniformly from ``[low_s, high_s]``, s."""
+
+    low_s: Annotated[float, Field(gt=0.0, le=1.0)]
+    high_s: Annotated[float, Field(gt=0.0, le=1.0)]
+
+    @model_validator(mode="after")
+    def _ordered(self) -> DelayRange:
+        if self.high_s < self.low_s:
+            raise ValueError(f"high_s ({self.high_s}) must be >= low_s ({self.low_s})")
+        return self
+
+
+class MotorConfig(StrictModel):
+    """The hand on the stick: noise, slow drift and speed limit of the press force."""
+
+    noise_sd_n: NonNeg = Field(description="white motor noise on the press force, sd per agent tick, N")
+    drift_sd_n: NonNeg = Field(description="stationary sd of the slow (Ornstein-Uhlenbeck) drift, N")
+    drift_tau_s: Positive = Field(description="time constant of the drift, s")
+    slew_limit_n_per_s: Positive = Field(description="fastest change of the intended press force, N/s")
+
+
+class PerceptionConfig(StrictModel):
+    """Feeling the rumble: absolute threshold, Weber-like threshold on changes, integration time."""
+
+    rumble_threshold: Fraction = Field(description="weakest rumble intensity felt at all (0..1)")
+    weber_fraction: Fraction = Field(description="smallest noticeable change as a fraction of the rumble")
+    integration_s: Positive = Field(description="the felt rumble is the mean over this window, s")
+
+
+class SearchConfig(StrictModel):
+    """Within an episode: sweep while nothing is felt, then hill-climb on the felt rumble."""
+
+    sweep_rate_n_per_s: Positive = Field(description="speed of the search sweep while nothing is felt, N/s")
+    climb_step_n: Positive = Field(description="first hill-climb step, N")
+    step_shrink: Annotated[float, Field(gt=0.0, lt=1.0)] = Field(
+        description="the step is multiplied by this at every reversal"
+    )
+    min_step_n: Positive = Field(description="smallest hill-climb step, N")
+    settle_s: NonNeg = Field(description="wait after a step (besides the reaction delay) before judging, s")
+    converge_reversals: Annotated[int, Field(ge=1)] = Field(
+        description="reversals at the smallest step after which it holds its best input"
+    )
+    resume_drop: Annotated[float, Field(ge=1.0)] = Field(
+        description="while holding, a drop of this many just-noticeable differences restarts the climb"
+    )
+
+    @model_validator(mode="after")
+    def _steps_ordered(self) -> SearchConfig:
+        if self.min_step_n > self.climb_step_n:
+            raise ValueError(f"min_step_n ({self.min_step_n}) must be <= climb_step_n ({self.climb_step_n})")
+        return self
+
+
+class LearningConfig(StrictModel):
+    """Across episodes: memory of the best input, prior guess, exploration, easing off."""
+
+    memory_weight: Fraction = Field(description="weight of the latest best input in the remembered one")
+    prior_guess_mean_n: NonNeg = Field(description="mean of the first guess of the needed press force, N")
+    prior_guess_sd_n: NonNeg = Field(description="sd of that guess across participants, N")
+    explore_sd_n: NonNeg = Field(description="random change of the guess after an episode without rumble, N")
+    easing_gain: NonNeg = Field(description="N of own input given up per N of estimated robot press gained")
+    rumble_expectation: Fraction = Field(description="initial belief that searching will reveal a rumble")
+    expectation_decay: Fraction = Field(description="belief factor after an episode without any rumble felt")
+    search_min_expectation: Fraction = Field(description="it sweeps only while its belief is at least this")
+    judge_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
+        description="late fraction of an episode used to judge the robot's share from the display"
+    )
+
+
+class EndEarlyConfig(StrictModel):
+    """When the participant judges that the robot can do the task alone."""
+
+    dominance_threshold: Fraction = Field(description="episode dominance (eq. 14) at or above which it counts")
+    episodes: Annotated[int, Field(ge=1)] = Field(description="consecutive such episodes before end early")
+
+
+class AnswerTendency(StrictModel):
+    """Traits and response style for the questionnaires."""
+
+    joystick_experience: Fraction
+    game_experience: Fraction
+    robot_experience: Fraction
+    likert_bias: Annotated[float, Field(ge=-2.0, le=2.0)] = Field(description="offset, scale points")
+    likert_noise_sd: NonNeg = Field(description="response noise, scale points")
+    skip_optional_prob: Fraction = Field(description="probability of skipping an optional item")
+    choices: dict[str, str] = Field(default_factory=dict, description="item id -> option text")
+    comments: dict[str, str] = Field(default_factory=dict, description="item id -> free-text answer")
+    default_comment: Annotated[str, Field(min_length=1)]
+
+
+class PersonaParams(StrictModel):
+    """One persona: every parameter of a :class:`~coadapt_study.human.synthetic.SyntheticParticipant`."""
+
+    description: Annotated[str, Field(min_length=1)]
+    reaction_delay_s: DelayRange
+    motor: MotorConfig
+    perception: PerceptionConfig
+    search: SearchConfig
+    learning: LearningConfig
+    end_early: EndEarlyConfig
+    answers: AnswerTendency
+
+
+#: Sections of :class:`PersonaParams` whose numbers may be jittered per participant.
+JitterSection = Literal["reaction_delay_s", "motor", "perception", "search", "learning", "answers"]
+
+
+class JitterConfig(StrictModel):
+    """Per-participant variation: each float of the listed sections times ``exp(relative_sd · z)``."""
+
+    relative_sd: Annotated[float, Field(ge=0.0, le=1.0)]
+    sections: list[JitterSection]
+
+
+class QuestionnaireMapping(StrictModel):
+    """Which :data:`AnswerSource` each Likert item's answer is based on."""
+
+    sources: dict[str, AnswerSource] = Field(description="item id -> source")
+    default_source: AnswerSource = Field(description="source of Likert items not listed")
+    unknown_score: Fraction = Field(description="score (0..1) when a source has no basis, e.g. never felt rumble")
+
+
+class PersonaSet(StrictModel):
+    """All personas, the cohort mix and the per-participant jitter (``protocols/personas.yaml``)."""
+
+    default: str = Field(description="persona of the plain 'synthetic' device")
+    personas: dict[str, PersonaParams] = Field(min_length=1)
+    cohort_weights: dict[str, NonNeg]
+    jitter: JitterConfig
+    questionnaire: QuestionnaireMapping
+
+    @model_validator(mode="after")
+    def _names_known(self) -> PersonaSet:
+        names = sorted(self.personas)
+        if self.default not in self.personas:
+            raise ValueError(f"default persona {self.default!r} is not one of {names}")
+        unknown = sorted(set(self.cohort_weights) - set(self.personas))
+        if unknown:
+            raise ValueError(f"cohort_weights names unknown personas {unknown}; valid: {names}")
+        if sum(self.cohort_weights.values()) <= 0.0:
+            raise ValueError("cohort_weights must have a positive sum")
+        return self
+
+    @property
+    def names(self) -> list[str]:
+        """Persona names, sorted."""
+        return sorted(self.personas)
+
+    def persona(self, name: str) -> PersonaParams:
+        """The persona called ``name``; :class:`ProtocolError` naming it and the valid names otherwise."""
+        try:
+            return self.personas[name]
+        except KeyError:
+            raise ProtocolError(f"unknown persona {name!r}; valid: {', '.join(self.names)}") from None
+
+
+def default_personas_path() -> Path:
+    """``personas.yaml`` in the protocols folder (beside the default protocol)."""
+    return repo_protocols_dir() / DEFAULT_PERSONAS_NAME
+
+
+def load_personas(path: str | Path | None = None) -> PersonaSet:
+    """Read and validate a persona file (the shipped one when ``path`` is None).
+
+    Raises:
+        ProtocolError: missing or unreadable file, invalid YAML, or a value out of range (one line per
+            error: ``file: field.location: message (got value)``).
+    """
+    p = Path(path) if path is not None else default_personas_path()
+    if not p.is_file():
+        raise ProtocolError(f"{p}: persona file not found")
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise ProtocolError(f"{p}:{where} invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ProtocolError(f"{p}: cannot read: {exc}") from None
+    if not isinstance(data, dict):
+        raise ProtocolError(f"{p}: the top level must be a mapping, got {type(data).__name__}")
+    try:
+        return PersonaSet.model_validate(data)
+    except ValidationError as exc:
+        raise ProtocolError("\n".join(format_validation_errors(str(p), exc))) from None

@@ -1,0 +1,173 @@
+# Synthetic participants: personas, cohort mix, per-participant jitter, questionnaire mapping.
+# Validated by coadapt_study/protocol/synthetic.py (every field spelled out; no hidden defaults).
+# Units: forces N, times s, rates N/s, rumble intensity 0..1 (eq. 13), Likert offsets in scale points.
+#
+# A synthetic participant perceives only what a participant perceives: the rumble (0 in the visual-only
+# condition) and the display (contact marker, own input, running dominance). Within an episode it sweeps
+# its press while it feels nothing (if it still expects a rumble) and hill-climbs on the felt rumble
+# once it feels one; across episodes it starts from the input that made the rumble strongest, and eases
+# off by the robot's estimated gain read from the dominance gauge.
+
+default: attentive
+
+cohort_weights:            # relative frequency of each persona in a sampled cohort
+  attentive: 0.3
+  average: 0.5
+  erratic: 0.2
+
+jitter:                    # per participant, each float of these sections times exp(relative_sd * z)
+  relative_sd: 0.15
+  sections: [reaction_delay_s, motor, perception, search, learning]
+
+questionnaire:             # what each Likert item's answer rests on (see AnswerSource in the schema)
+  default_source: overall
+  unknown_score: 0.5       # no basis (e.g. never felt any rumble): answer towards neutral
+  sources:
+    prior_joystick_use: joystick_experience
+    prior_video_games: game_experience
+    prior_robot_interaction: robot_experience
+    task_difficulty: difficulty
+    sense_of_control: control
+    interaction_quality: overall
+    vibration_intuitive: perceived_success
+    vibration_helpful: rumble_guidance
+    vibration_engaging: rumble_guidance
+    comfortable_over_time: improvement
+    joystick_more_effective: improvement
+    understood_robot_reactions: trust
+    adapted_to_vibration: rumble_guidance
+    satisfied_robot_responses: trust
+    collaboration_intuitive: overall
+    input_contributed_success: contribution
+    in_control_most_time: control
+    trusted_robot: trust
+
+personas:
+  attentive:
+    description: quick, precise and focused; uses the vibration well and remembers what worked
+    reaction_delay_s: {low_s: 0.15, high_s: 0.20}
+    motor:
+      noise_sd_n: 0.8            # white noise on the press, sd per tick
+      drift_sd_n: 0.8            # slow drift, stationary sd
+      drift_tau_s: 2.0
+      slew_limit_n_per_s: 250.0
+    perception:
+      rumble_threshold: 0.03     # weakest felt intensity (eq. 13 at |e| ~ 28 N)
+      weber_fraction: 0.08       # smallest noticed relative change
+      integration_s: 0.06
+    search:
+      sweep_rate_n_per_s: 30.0
+      climb_step_n: 5.0
+      step_shrink: 0.6
+      min_step_n: 1.0
+      settle_s: 0.08
+      converge_reversals: 3
+      resume_drop: 2.0
+    learning:
+      memory_weight: 0.8
+      prior_guess_mean_n: 20.0   # first guess of the needed press (it is ~45 N in Task 1)
+      prior_guess_sd_n: 8.0
+      explore_sd_n: 5.0
+      easing_gain: 1.0
+      rumble_expectation: 1.0
+      expectation_decay: 0.3
+      search_min_expectation: 0.5
+      judge_fraction: 0.5
+    end_early: {dominance_threshold: 0.9, episodes: 2}
+    answers:
+      joystick_experience: 0.8
+      game_experience: 0.7
+      robot_experience: 0.4
+      likert_bias: 0.2
+      likert_noise_sd: 0.4
+      skip_optional_prob: 0.1
+      choices: {age_band: "25-34"}
+      comments:
+        comments_feedback_modalities: The vibration told me quickly when I was close to the target.
+        comments_improvements: A clearer sign of when the robot takes over would help.
+      default_comment: The tasks were clear and well paced.
+
+  average:
+    description: a typical participant; somewhat slower and noisier, moderate memory
+    reaction_delay_s: {low_s: 0.18, high_s: 0.25}
+    motor:
+      noise_sd_n: 1.5
+      drift_sd_n: 1.5
+      drift_tau_s: 1.5
+      slew_limit_n_per_s: 180.0
+    perception:
+      rumble_threshold: 0.05
+      weber_fraction: 0.12
+      integration_s: 0.08
+    search:
+      sweep_rate_n_per_s: 25.0
+      climb_step_n: 5.0
+      step_shrink: 0.65
+      min_step_n: 1.5
+      settle_s: 0.12
+      converge_reversals: 3
+      resume_drop: 2.0
+    learning:
+      memory_weight: 0.6
+      prior_guess_mean_n: 20.0
+      prior_guess_sd_n: 10.0
+      explore_sd_n: 6.0
+      easing_gain: 0.8
+      rumble_expectation: 1.0
+      expectation_decay: 0.4
+      search_min_expectation: 0.5
+      judge_fraction: 0.5
+    end_early: {dominance_threshold: 0.85, episodes: 2}
+    answers:
+      joystick_experience: 0.5
+      game_experience: 0.5
+      robot_experience: 0.2
+      likert_bias: 0.0
+      likert_noise_sd: 0.6
+      skip_optional_prob: 0.25
+      choices: {}
+      comments: {}
+      default_comment: It took a few tries to get a feel for how hard to push.
+
+  erratic:
+    description: slow, noisy and forgetful; feels only strong rumble and drifts a lot
+    reaction_delay_s: {low_s: 0.25, high_s: 0.30}
+    motor:
+      noise_sd_n: 3.5
+      drift_sd_n: 4.0
+      drift_tau_s: 1.0
+      slew_limit_n_per_s: 120.0
+    perception:
+      rumble_threshold: 0.10
+      weber_fraction: 0.25
+      integration_s: 0.10
+    search:
+      sweep_rate_n_per_s: 40.0
+      climb_step_n: 8.0
+      step_shrink: 0.75
+      min_step_n: 3.0
+      settle_s: 0.15
+      converge_reversals: 2
+      resume_drop: 1.5
+    learning:
+      memory_weight: 0.4
+      prior_guess_mean_n: 30.0
+      prior_guess_sd_n: 15.0
+      explore_sd_n: 10.0
+      easing_gain: 0.5
+      rumble_expectation: 1.0
+      expectation_decay: 0.5
+      search_min_expectation: 0.4
+      judge_fraction: 0.5
+    end_early: {dominance_threshold: 0.75, episodes: 2}
+    answers:
+      joystick_experience: 0.3
+      game_experience: 0.4
+      robot_experience: 0.1
+      likert_bias: -0.3
+      likert_noise_sd: 0.9
+      skip_optional_prob: 0.5
+      choices: {}
+      comments:
+        comments_improvements: The stick was hard to hold steady.
+      default_comment: I was not always sure what the robot was doing.
