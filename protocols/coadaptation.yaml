@@ -56,6 +56,7 @@ tasks:                       # references; z_ref = touching height + z_offset_m
     start_xy_m: [0.45, 0.0]
     z_offset_m: 0.1
     ramp_s: 0.5
+    force_ramp_s: 0.2        # the reference force rises smoothly over this time, s
   task2:                     # back and forth along y
     kind: line_y
     duration_s: 6.0
@@ -65,6 +66,7 @@ tasks:                       # references; z_ref = touching height + z_offset_m
     amplitude_m: 0.1
     period_s: 6.0
     ramp_s: 0.5
+    force_ramp_s: 0.2
   task3:                     # circle in x-y
     kind: circle
     duration_s: 6.0
@@ -74,6 +76,54 @@ tasks:                       # references; z_ref = touching height + z_offset_m
     amplitude_m: 0.06
     period_s: 6.0
     ramp_s: 0.5
+    force_ramp_s: 0.2
+
+learning:                    # the PPO agent (section II.C)
+  agent_rate_hz: 50.0        # agent tick; physics/control runs at 1/timestep_s (1 kHz) in between
+  reset_noise_m: 0.0         # uniform x-y jitter of the start point at every reset, m
+  actions:                   # normalised action [-1, 1] -> linear map onto these ranges
+    press_force_n: {low: 0.0, high: 300.0}      # AI z press, N (the human adds 0-100 N)
+    stiffness_z: {low: 50.0, high: 150.0}       # K_p,z, 1/s^2
+    lateral_force_n: {low: -50.0, high: 50.0}   # Task 3: x and y forces, N
+    stiffness_xy: {low: 500.0, high: 3000.0}    # Task 3: K_p,x and K_p,y, 1/s^2
+  reward:                    # eqs. 8-12: -w L_delta(x) for the penalties, + w5 exp(-(F-mu)^2/2s^2)
+    w_force: 0.01            # eq. 8, per N^2 of Huber loss of F_ref - F_z
+    w_position: 1.0          # eq. 9, per m^2 (z_ref - z)
+    w_force_rate: 2.0e-5     # eq. 10, per (N/s)^2 (dF_z/dt over one agent tick)
+    w_velocity: 10.0         # eq. 11, per (m/s)^2 (z_dot)
+    w_band: 1.0              # eq. 12, peak of the force-band Gaussian
+    delta_force_n: 5.0
+    delta_position_m: 0.01
+    delta_force_rate_n_s: 50.0
+    delta_velocity_m_s: 0.05
+    band_mu_offset_n: 0.0    # band midpoint mu = F_ref + offset, N
+    band_sigma_n: 6.0        # band width sigma, N
+    divergence_penalty: 100.0
+  observation:               # divisors of the observation blocks (see learning/observation.py)
+    position_m: 0.1
+    linear_velocity_m_s: 0.5
+    angular_velocity_rad_s: 2.0
+    force_n: 100.0
+    torque_nm: 10.0
+    clip: 10.0
+  ppo:                       # stable-baselines3 PPO; n_steps = episode length (one update per episode)
+    learning_rate: 0.0003
+    batch_size: 50
+    n_epochs: 10
+    gamma: 0.99
+    gae_lambda: 0.95
+    clip_range: 0.2
+    ent_coef: 0.0
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    log_std_init: -1.0       # initial exploration sd exp(-1) = 0.37 of the half-range
+    net_arch: [64, 64]
+  evaluation:
+    success_threshold: 0.12  # success: test-episode force MAE <= 12 % of the mean reference force
+    test_every_episodes: 10
+  baseline:                  # PPO-only comparison
+    episodes: {1: 600, 2: 700, 3: 400}
+    seeds: [0, 1, 2]
 
 human:
   feedback:
@@ -260,8 +310,7 @@ study:
     explanation: >-
       You will help a simulated robot arm press a tool onto a table with a target force. The robot
       learns while you help. Use the right analog stick of the gamepad to add downward force
-      (0 to 100 N); release it to add none. The screen shows the measured force, the target force and
-      how much of the work the robot is doing. In the vibration condition the gamepad vibrates more
+      (0 to 100 N); release it to add none. The screen shows the robot, a red sphere where the tool touches the table, your own input and a score of how much of the work the robot is doing. In the vibration condition the gamepad vibrates more
       strongly the closer the force is to the target. An episode is one trial of the task; after each
       episode you may tell the experimenter that you think the robot can do the task alone.
     # force errors f_ref - f_meas demonstrated in turn, N: from far below to far above the target
@@ -294,5 +343,5 @@ study:
 
   participant_id:
     pattern: "^P(0[1-9]|[1-9][0-9]{1,2})$"
-
-  success_threshold: 0.12
+  # The success criterion (test-episode force MAE <= 12 % of the reference) is
+  # learning.evaluation.success_threshold: one number for baselines, sessions and analysis.

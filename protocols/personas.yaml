@@ -73,6 +73,8 @@ personas:
       expectation_decay: 0.3
       search_min_expectation: 0.5
       judge_fraction: 0.5
+      gauge_settle_s: 0.5
+      dominance_jnd: 0.02
     end_early: {dominance_threshold: 0.9, episodes: 2}
     answers:
       joystick_experience: 0.8
@@ -117,6 +119,8 @@ personas:
       expectation_decay: 0.4
       search_min_expectation: 0.5
       judge_fraction: 0.5
+      gauge_settle_s: 0.6
+      dominance_jnd: 0.03
     end_early: {dominance_threshold: 0.85, episodes: 2}
     answers:
       joystick_experience: 0.5
@@ -159,6 +163,8 @@ personas:
       expectation_decay: 0.5
       search_min_expectation: 0.4
       judge_fraction: 0.5
+      gauge_settle_s: 0.8
+      dominance_jnd: 0.05
     end_early: {dominance_threshold: 0.75, episodes: 2}
     answers:
       joystick_experience: 0.3

@@ -123,11 +123,11 @@ def fake_protocol(tasks: int, episodes: int) -> dict:
     """The slice of a protocol mapping the analysis reads (copied into every manifest)."""
     return {
         "version": "fake-cohort-1",
+        "learning": {"evaluation": {"success_threshold": SUCCESS_THRESHOLD}},
         "study": {
             "blocks": [
                 {"task": t, "max_episodes": episodes, "selected_only": False} for t in range(1, tasks + 1)
             ],
-            "success_threshold": SUCCESS_THRESHOLD,
             "conditions": [{**c, "cap": 1000} for c in CONDITIONS],
             "pre_questionnaire": {
                 "id": PRE_ID,

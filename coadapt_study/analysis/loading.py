@@ -46,7 +46,7 @@ from coadapt_study.recording.records import (
     steps_filename,
 )
 
-#: Used when a manifest does not state ``protocol.study.success_threshold`` (the paper's +-12 %).
+#: Used when a manifest does not state ``protocol.learning.evaluation.success_threshold`` (the paper's +-12 %).
 DEFAULT_SUCCESS_THRESHOLD = 0.12
 
 #: Phases of ``episodes.csv`` rows.
@@ -438,7 +438,7 @@ def _resolve_condition(
 
 
 def _manifest_threshold(manifest: dict[str, Any], pid: str, issues: list[DataIssue]) -> float:
-    value = dig(manifest, "protocol", "study", "success_threshold")
+    value = dig(manifest, "protocol", "learning", "evaluation", "success_threshold")
     threshold = as_float(value)
     if not np.isfinite(threshold) or threshold <= 0:
         if manifest:
@@ -446,7 +446,7 @@ def _manifest_threshold(manifest: dict[str, Any], pid: str, issues: list[DataIss
                 DataIssue(
                     pid,
                     None,
-                    f"manifest has no protocol.study.success_threshold; {DEFAULT_SUCCESS_THRESHOLD} used",
+                    f"manifest has no protocol.learning.evaluation.success_threshold; {DEFAULT_SUCCESS_THRESHOLD} used",
                 )
             )
         return DEFAULT_SUCCESS_THRESHOLD

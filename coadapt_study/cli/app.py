@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from coadapt_study.cli import analyze, baseline, bench, devices, protocol
+from coadapt_study.cli import analyze, baseline, bench, devices, protocol, run
 
 
 def build_app() -> typer.Typer:
@@ -20,6 +20,7 @@ def build_app() -> typer.Typer:
         add_completion=False,
         help="Run, simulate and analyse a human-robot co-adaptation study for contact-rich tasks.",
     )
+    run.register(app)
     protocol.register(app)
     baseline.register(app)
     bench.register(app)

@@ -15,7 +15,13 @@ import numpy as np
 from pydantic import BaseModel, ValidationError
 
 from coadapt_study.errors import ProtocolError
-from coadapt_study.protocol.synthetic import DelayRange, JitterConfig, PersonaParams, PersonaSet, load_personas
+from coadapt_study.protocol.synthetic import (
+    DelayRange,
+    JitterConfig,
+    PersonaParams,
+    PersonaSet,
+    load_personas,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,7 +66,10 @@ def _jitter_section(section: BaseModel, relative_sd: float, rng: np.random.Gener
     data: dict[str, Any] = section.model_dump()
     if cls is not DelayRange:
         factors = np.exp(relative_sd * rng.standard_normal(len(names)))
-        trial = {**data, **{n: _clip_to_field(cls, n, data[n] * f) for n, f in zip(names, factors, strict=True)}}
+        trial = {
+            **data,
+            **{n: _clip_to_field(cls, n, data[n] * f) for n, f in zip(names, factors, strict=True)},
+        }
         try:
             return cls.model_validate(trial)
         except ValidationError:

@@ -48,13 +48,16 @@ class CoAdaptEnv(gym.Env):
         protocol: Protocol | None = None,
         human: HumanForceSource | None = None,
         render_mode: str | None = None,
+        loop: ControlLoop | None = None,
     ) -> None:
+        """``loop``: share an existing control loop (one plant for a whole session, e.g. for one
+        display window); by default the env builds its own."""
         super().__init__()
         self.protocol = protocol if protocol is not None else Protocol()
         self.task = task
         self.task_cfg = self.protocol.tasks.get(task)
         lc = self.protocol.learning
-        self.loop = ControlLoop(self.protocol)
+        self.loop = loop if loop is not None else ControlLoop(self.protocol)
         dt = self.loop.dt
         self.agent_dt = 1.0 / lc.agent_rate_hz
         self.substeps = round(self.agent_dt / dt)

@@ -24,6 +24,7 @@ from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.evaluation import TestResult, run_test_episode
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
+from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
 
 
@@ -85,11 +86,13 @@ class EpisodeTrainer:
         seed: int,
         human: HumanForceSource | None = None,
         model_path: Path | None = None,
+        loop: ControlLoop | None = None,
     ) -> None:
+        """``loop`` is shared with the training env only (the test env always has its own plant)."""
         self.protocol = protocol
         self.task = task
         self.seed = seed
-        self.env = CoAdaptEnv(task, protocol, human)
+        self.env = CoAdaptEnv(task, protocol, human, loop=loop)
         self.vec_env = DummyVecEnv([lambda: self.env])
         self.n_steps = self.env.episode_steps
         if model_path is None:

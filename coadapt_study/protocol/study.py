@@ -220,7 +220,6 @@ class StudyConfig(StrictModel):
     conditions: list[ConditionConfig] = Field(min_length=1)
     assignment: AssignmentConfig = Field(default_factory=AssignmentConfig)
     participant_id: ParticipantIdConfig = Field(default_factory=ParticipantIdConfig)
-    success_threshold: Annotated[float, Field(gt=0, lt=1)] = 0.12  # test-episode force MAE / mean reference
 
     @model_validator(mode="after")
     def _consistent(self) -> StudyConfig:

@@ -109,14 +109,22 @@ class LearningConfig(StrictModel):
     expectation_decay: Fraction = Field(description="belief factor after an episode without any rumble felt")
     search_min_expectation: Fraction = Field(description="it sweeps only while its belief is at least this")
     judge_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
-        description="late fraction of an episode used to judge the robot's share from the display"
+        description="late fraction of an episode used to judge the rumble and the robot's share"
+    )
+    gauge_settle_s: NonNeg = Field(
+        description="reads the robot's press off the dominance gauge only after holding still this long, s"
+    )
+    dominance_jnd: Fraction = Field(
+        description="smallest rise of the episode dominance between episodes that it notices (and eases off)"
     )
 
 
 class EndEarlyConfig(StrictModel):
     """When the participant judges that the robot can do the task alone."""
 
-    dominance_threshold: Fraction = Field(description="episode dominance (eq. 14) at or above which it counts")
+    dominance_threshold: Fraction = Field(
+        description="episode dominance (eq. 14) at or above which it counts"
+    )
     episodes: Annotated[int, Field(ge=1)] = Field(description="consecutive such episodes before end early")
 
 
@@ -163,7 +171,9 @@ class QuestionnaireMapping(StrictModel):
 
     sources: dict[str, AnswerSource] = Field(description="item id -> source")
     default_source: AnswerSource = Field(description="source of Likert items not listed")
-    unknown_score: Fraction = Field(description="score (0..1) when a source has no basis, e.g. never felt rumble")
+    unknown_score: Fraction = Field(
+        description="score (0..1) when a source has no basis, e.g. never felt rumble"
+    )
 
 
 class PersonaSet(StrictModel):

@@ -36,7 +36,7 @@ def _step(pid: str, task: int, phase: str, episode: int, i: int, f_human: float)
 
 
 def _record(root, pid: str, condition: str) -> None:
-    rec = ParticipantRecorder(root, pid, 1, condition)
+    rec = ParticipantRecorder(root / "participants", pid, 1, condition)
     rec.create({"protocol": fake_protocol(1, 2), "seeds": {"numpy": 1}, "device": "synthetic"})
     for phase, episode, f_human in (("human", 1, 6.0), ("human", 2, 2.0), ("test", 1, 0.0)):
         for i in range(STEPS):

@@ -38,7 +38,6 @@ def test_fragment_validates_with_the_paper_procedure(section: dict[str, Any]) ->
         ("vibrotactile_visual", True, 5),
         ("visual", False, 5),
     ]
-    assert study.success_threshold == 0.12
     assert "voluntary" in study.consent.text.lower() and study.consent.version == "1"
     groups = {item.group for item in study.post_questionnaire.items}
     assert {"feedback", "adaptation", "agency_trust", "difficulty"} <= groups

@@ -1,6 +1,7 @@
 """Input devices of the human agent and the factory that opens one from a short spec string.
 
-Specs: ``ps4`` (DualShock 4 via pygame/SDL), ``keyboard``, ``scripted:PATH.csv`` (needs ``tick_s``).
+Specs: ``ps4`` (DualShock 4 via pygame/SDL), ``keyboard``, ``scripted:PATH.csv`` (needs ``tick_s``),
+``synthetic[:PERSONA[:SEED]]`` (the synthetic participant; needs ``tick_s``).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from coadapt_study.human.devices.scripted import ScriptedDevice, load_force_scri
 from coadapt_study.protocol.human import DeviceConfig
 
 #: Device specs understood by :func:`open_device` (``scripted`` takes ``:PATH.csv``).
-DEVICE_SPECS = ("ps4", "keyboard", "scripted:PATH.csv")
+DEVICE_SPECS = ("ps4", "keyboard", "scripted:PATH.csv", "synthetic[:PERSONA]")
 
 __all__ = [
     "DEVICE_SPECS",
@@ -34,9 +35,10 @@ def make_device(spec: str, cfg: DeviceConfig, *, tick_s: float | None = None) ->
     """The (not yet opened) device for ``spec``.
 
     Args:
-        spec: ``ps4``, ``keyboard`` or ``scripted:PATH.csv``.
+        spec: ``ps4``, ``keyboard``, ``scripted:PATH.csv`` or ``synthetic[:PERSONA[:SEED]]``.
         cfg: the protocol's ``human.device`` section.
-        tick_s: agent tick period in s; required by ``scripted`` (its time advances one tick per read).
+        tick_s: agent tick period in s; required by ``scripted`` and ``synthetic`` (their time advances
+            one tick per read).
 
     Raises:
         DeviceError: unknown spec (the message lists the valid ones) or missing ``tick_s``.
@@ -51,7 +53,10 @@ def make_device(spec: str, cfg: DeviceConfig, *, tick_s: float | None = None) ->
         if tick_s is None:
             raise DeviceError(f"device {spec!r} needs tick_s (the agent tick period in s)")
         return ScriptedDevice(arg, cfg.force_max_n, tick_s)
-    # Place for ``synthetic[:persona]`` (the synthetic participant), added with the learning core.
+    if kind == "synthetic":
+        from coadapt_study.human.synthetic import make_synthetic_device
+
+        return make_synthetic_device(arg, cfg, tick_s)
     raise DeviceError(f"unknown device {spec!r}; valid: {', '.join(DEVICE_SPECS)}")
 
 

@@ -1,0 +1,558 @@
+"""A synthetic participant: a model of a person on the PS4 pad, seeded and as fast as the CPU allows.
+
+It perceives only what a participant perceives: the rumble intensity arriving through
+:meth:`~coadapt_study.human.devices.base.HumanDevice.send_feedback` (0 in the visual-only condition, where
+:class:`~coadapt_study.human.channel.HumanChannel` sends 0) and the display through :meth:`observe` (a
+:class:`~coadapt_study.human.channel.DisplayPercept`: contact marker, own input, running dominance,
+episode time). It never sees the force error; nothing tells it the condition.
+
+The model (parameters: :class:`~coadapt_study.protocol.synthetic.PersonaParams`):
+
+- **Perception**: the rumble goes through a delay line of the reaction delay (drawn per participant from
+  the persona's range) and is averaged over a short integration window; it is felt above an absolute
+  threshold, and a change is noticed when it exceeds a Weber fraction of the reference intensity.
+- **Motor**: the intended press moves at most ``slew_limit_n_per_s``; white noise and a slow
+  Ornstein-Uhlenbeck drift are added; the result is clipped to ``0 .. force_max_n``.
+- **Within an episode** (extremum seeking): the stick starts released (0 N) and moves to the start input.
+  While nothing is felt it sweeps the press at ``sweep_rate_n_per_s`` (if it still expects a rumble;
+  otherwise it holds its guess). Once it feels a rumble it hill-climbs: step, wait the reaction delay
+  and a settling time, compare; keep the direction while the rumble grows, reverse and shrink the step
+  when it weakens; after a few reversals at the smallest step it holds its best input, and climbs again
+  if the rumble drops noticeably.
+- **Across episodes** (per task): it remembers the input that made the rumble strongest (exponential
+  memory) and starts there; without any rumble its guess of the needed press random-walks (no error
+  signal), and its expectation of a rumble decays, so it stops sweeping. From the display it estimates
+  the robot's press ``H·C/(1-C)`` (own input H, dominance C) and lowers its start by the robot's gain
+  between episodes. When the episode dominance stays above a threshold for some episodes it presses
+  "end early" (the robot can do it alone).
+
+Button events: a :meth:`read` not preceded by :meth:`send_feedback` or :meth:`observe` since the last read
+is a poll outside an episode (e.g. "Press ✕ to start"): the participant has released the stick (0 N) and
+presses confirm; such a poll also closes the episode that ran before. "End early" is reported by the first
+read after the judgement.
+
+Time advances one agent tick (``tick_s``) per read.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum, auto
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from coadapt_study.errors import DeviceError, ProtocolError
+from coadapt_study.human.devices.base import HumanCommand, HumanDevice
+from coadapt_study.protocol.human import DeviceConfig
+from coadapt_study.protocol.study import ChoiceItem, FreeTextItem, LikertItem, Questionnaire
+from coadapt_study.protocol.synthetic import (
+    AnswerSource,
+    PersonaParams,
+    QuestionnaireMapping,
+    load_personas,
+)
+
+if TYPE_CHECKING:
+    from coadapt_study.human.channel import DisplayPercept
+
+#: An answer: a Likert point, a choice option's text, free text, or None for a skipped optional item.
+Answer = int | str | None
+
+#: Episode dominance above which the robot's press cannot be estimated (``C/(1-C)`` blows up).
+_MAX_JUDGED_DOMINANCE = 0.999
+
+
+class _Phase(Enum):
+    APPROACH = auto()  # moving the stick from rest to the start input
+    WAIT = auto()  # after a step: waiting for the rumble to respond before judging
+    SWEEP = auto()  # searching: nothing felt yet
+    HOLD = auto()  # holding the guess: no rumble expected
+    CONVERGED = auto()  # holding the best input found, monitoring the rumble
+
+
+@dataclass(slots=True)
+class _TaskMemory:
+    """What the participant carries from one episode of a task to the next (forces in N)."""
+
+    guess_n: float  # its current guess of the needed press, used while it has no rumble memory
+    remembered_n: float | None = None  # input that made the rumble strongest (exponential memory)
+    robot_estimate_n: float | None = None  # the robot's press estimated from the last episode's display
+    dominance: float | None = None  # the last episode's dominance as read off the gauge
+    high_dominance_streak: int = 0  # consecutive episodes with dominance >= the end-early threshold
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeExperience:
+    """What the participant experienced in one episode (the basis of its questionnaire answers).
+
+    Attributes:
+        task: task number.
+        ticks: agent ticks in the episode.
+        felt_ticks: ticks with a perceivable rumble.
+        late_rumble: mean felt rumble intensity in the episode's late part (``judge_fraction``), 0..1.
+        dominance: mean displayed running dominance in the late part, 0..1.
+        own_input_n: mean displayed own input in the late part, N.
+        start_n: the start input it chose, N.
+        best_n: the input that made the rumble strongest, N (None when nothing was felt).
+    """
+
+    task: int
+    ticks: int
+    felt_ticks: int
+    late_rumble: float
+    dominance: float
+    own_input_n: float
+    start_n: float
+    best_n: float | None
+
+
+class SyntheticParticipant(HumanDevice):
+    """A seeded model of a participant (see the module docstring).
+
+    Args:
+        params: the persona's parameters (e.g. a :class:`~coadapt_study.human.personas.PersonaDraw`'s).
+        tick_s: agent tick period, s (its time advances by this per read).
+        force_max_n: full-scale press force, N (the paper: 100 N).
+        seed: seed of its random streams (motor noise, strategy, questionnaire answers).
+        persona: the persona's name (for :attr:`name`).
+        questionnaire: how items map to answer sources; the shipped ``personas.yaml``'s when None.
+
+    Raises:
+        DeviceError: ``tick_s`` or ``force_max_n`` not positive.
+    """
+
+    def __init__(
+        self,
+        params: PersonaParams,
+        tick_s: float,
+        *,
+        force_max_n: float = 100.0,
+        seed: int = 0,
+        persona: str = "custom",
+        questionnaire: QuestionnaireMapping | None = None,
+    ) -> None:
+        super().__init__()
+        if not (math.isfinite(tick_s) and tick_s > 0.0):
+            raise DeviceError(f"tick_s must be > 0 s, got {tick_s}")
+        if not (math.isfinite(force_max_n) and force_max_n > 0.0):
+            raise DeviceError(f"force_max_n must be > 0 N, got {force_max_n}")
+        self.params = params
+        self.tick_s = float(tick_s)
+        self.force_max_n = float(force_max_n)
+        self.seed = int(seed)
+        self.persona = persona
+        self._mapping = questionnaire
+        motor_ss, strategy_ss, answer_ss = np.random.SeedSequence(self.seed).spawn(3)
+        self._rng_motor = np.random.default_rng(motor_ss)
+        self._rng = np.random.default_rng(strategy_ss)
+        self._rng_answer = np.random.default_rng(answer_ss)
+        d = params.reaction_delay_s
+        #: This participant's reaction delay, s (drawn from the persona's range).
+        self.reaction_delay_s = float(self._rng.uniform(d.low_s, d.high_s))
+        self.delay_ticks = round(self.reaction_delay_s / self.tick_s)
+        self._integ_ticks = max(1, round(params.perception.integration_s / self.tick_s))
+        self._settle_ticks = round(params.search.settle_s / self.tick_s)
+        self._gauge_ticks = round(params.learning.gauge_settle_s / self.tick_s)
+        m = params.motor
+        self._drift_a = math.exp(-self.tick_s / m.drift_tau_s)
+        self._drift_b = m.drift_sd_n * math.sqrt(1.0 - self._drift_a**2)
+        self._slew = m.slew_limit_n_per_s * self.tick_s  # N per tick
+        self._drift = float(self._rng_motor.normal(0.0, m.drift_sd_n))
+        self._expectation = params.learning.rumble_expectation
+        self._memories: dict[int, _TaskMemory] = {}
+        self.task = 1
+        #: One record per finished episode, in order.
+        self.experience: list[EpisodeExperience] = []
+        self._pending_end_early = False
+        self._in_episode = False
+        self._fed = False
+        self._reset_episode_state(0.0)
+
+    # -- HumanDevice --------------------------------------------------------------------------------
+    @property
+    def name(self) -> str:
+        """``synthetic:<persona> (seed N)``."""
+        return f"synthetic:{self.persona} (seed {self.seed})"
+
+    def _open(self) -> None:
+        pass
+
+    def _close(self) -> None:
+        pass
+
+    def _send_feedback(self, intensity: float) -> None:
+        if self._in_episode:
+            self._rumble_in.append(intensity)
+            self._fed = True
+        elif intensity >= self.params.perception.rumble_threshold:
+            self._expectation = 1.0  # felt the rumble outside an episode (the training demonstration)
+
+    def _read(self) -> HumanCommand:
+        end_early = False
+        if not self._fed:  # a poll between episodes: stick released, confirm the prompt
+            self._finish_episode()
+            end_early, self._pending_end_early = self._pending_end_early, False
+            return HumanCommand(force_n=0.0, confirm=True, end_early=end_early)
+        self._fed = False
+        felt = self._felt_rumble()
+        self._strategy(felt)
+        force = self._motor()
+        self._ticks += 1
+        if self._pending_end_early:
+            end_early, self._pending_end_early = True, False
+        return HumanCommand(force_n=force, end_early=end_early)
+
+    # -- what it perceives and is told ------------------------------------------------------------------
+    def observe(self, percept: DisplayPercept) -> None:
+        """Look at the display for this agent tick (contact marker, own input, dominance, time)."""
+        if not self._in_episode:
+            self.new_episode()
+        dominance, own = float(percept.dominance), float(percept.human_force_n)
+        self._dominance_seen.append(dominance)
+        self._own_seen.append(own)
+        if (
+            self._ticks - self._held_since >= self._gauge_ticks
+            and own > 0.0
+            and dominance < _MAX_JUDGED_DOMINANCE
+        ):
+            # holding still long enough for the gauge to settle: C = A / (A + H)  =>  A = H C / (1 - C)
+            self._robot_seen.append(own * dominance / (1.0 - dominance))
+        self._fed = True
+
+    def begin_task(self, task: int) -> None:
+        """The experimenter announces task ``task``: memories are kept per task."""
+        self._finish_episode()
+        self.task = int(task)
+
+    def new_episode(self) -> None:
+        """An episode starts (closes the previous one): the stick is released, the start input chosen."""
+        self._finish_episode()
+        mem = self._memory()
+        start = mem.remembered_n if mem.remembered_n is not None else mem.guess_n
+        self._reset_episode_state(start)
+        if mem.remembered_n is not None:
+            self._dir = 1.0 if self._rng.random() < 0.5 else -1.0  # near the optimum: either way
+        self._in_episode = True
+
+    # -- within an episode --------------------------------------------------------------------------------
+    def _reset_episode_state(self, start_n: float) -> None:
+        self._ticks = 0
+        self._rumble_in: list[float] = []
+        self._felt: list[float] = []
+        self._dominance_seen: list[float] = []
+        self._own_seen: list[float] = []
+        self._robot_seen: list[float] = []  # the robot's press read off the gauge while holding still, N
+        self._held_since = 0  # tick at which the intended press last changed
+        self._u = 0.0  # intended press (the stick), N
+        self._start_n = min(max(start_n, 0.0), self.force_max_n)
+        self._target = self._start_n
+        self._phase = _Phase.APPROACH
+        self._wait = 0
+        self._dir = 1.0
+        self._step = self.params.search.climb_step_n
+        self._r_ref: float | None = None
+        self._min_step_reversals = 0
+        self._converging = False
+        self._best_r = -1.0
+        self._best_u: float | None = None
+
+    def _felt_rumble(self) -> float:
+        """The rumble intensity felt now: delayed by the reaction delay, averaged over the window."""
+        j = len(self._rumble_in) - 1 - self.delay_ticks
+        if j < 0:
+            value = 0.0
+        else:
+            window = self._rumble_in[max(0, j - self._integ_ticks + 1) : j + 1]
+            value = sum(window) / len(window)
+        self._felt.append(value)
+        return value
+
+    def _jnd(self, reference: float) -> float:
+        p = self.params.perception
+        return p.weber_fraction * max(reference, p.rumble_threshold)
+
+    def _strategy(self, r: float) -> None:
+        """Update the intended press from the felt rumble ``r`` (0..1)."""
+        felt = r >= self.params.perception.rumble_threshold
+        phase = self._phase
+        if phase is _Phase.APPROACH:
+            if self._u == self._target:
+                self._phase, self._wait = _Phase.WAIT, self._judge_wait(0.0)
+        elif phase is _Phase.WAIT:
+            self._wait -= 1
+            if self._wait <= 0:
+                self._evaluate(r, felt)
+        elif phase is _Phase.SWEEP:
+            if felt:  # something at last: stop and judge from here, climbing on in the sweep direction
+                self._target = self._u
+                self._phase, self._wait = _Phase.WAIT, self._judge_wait(0.0)
+            else:
+                t = self._target + self._dir * self.params.search.sweep_rate_n_per_s * self.tick_s
+                if t >= self.force_max_n or t <= 0.0:
+                    self._dir = -self._dir
+                self._target = min(max(t, 0.0), self.force_max_n)
+        elif phase is _Phase.HOLD:
+            if felt:  # an unexpected rumble: start judging it
+                self._phase, self._wait = _Phase.WAIT, self._judge_wait(0.0)
+        elif phase is _Phase.CONVERGED:
+            assert self._r_ref is not None
+            if r < self._r_ref - self.params.search.resume_drop * self._jnd(self._r_ref):
+                s = self.params.search
+                self._step = max(s.min_step_n, s.climb_step_n * s.step_shrink)
+                self._min_step_reversals = 0
+                self._r_ref = r
+                self._move()
+
+    def _judge_wait(self, step_n: float) -> int:
+        """Ticks from a step of ``step_n`` N until its effect can be judged: move, delay, settle, feel."""
+        move = math.ceil(step_n / self._slew) if step_n > 0.0 else 0
+        return move + self.delay_ticks + self._settle_ticks + self._integ_ticks
+
+    def _move(self) -> None:
+        t = self._target + self._dir * self._step
+        if t >= self.force_max_n or t <= 0.0:
+            self._dir = -self._dir
+        self._target = min(max(t, 0.0), self.force_max_n)
+        self._phase, self._wait = _Phase.WAIT, self._judge_wait(self._step)
+
+    def _note_best(self, r: float) -> None:
+        if r > self._best_r:
+            self._best_r, self._best_u = r, self._target
+
+    def _evaluate(self, r: float, felt: bool) -> None:
+        """Judge the held input by the felt rumble and choose the next move."""
+        s = self.params.search
+        if self._converging:  # back at the best input: hold it, remembering how strong it feels
+            self._converging = False
+            self._r_ref = r
+            self._phase = _Phase.CONVERGED
+            return
+        if self._r_ref is None:  # first judgement of this episode (or since a hold)
+            if felt:
+                self._r_ref = r
+                self._note_best(r)
+                self._move()
+            elif self._expectation >= self.params.learning.search_min_expectation:
+                self._phase = _Phase.SWEEP
+                self._dir = 1.0 if self._target < 0.5 * self.force_max_n else -1.0
+            else:
+                self._phase = _Phase.HOLD
+            return
+        if felt:
+            self._note_best(r)
+        jnd = self._jnd(self._r_ref)
+        if r > self._r_ref + jnd:  # stronger: keep going
+            self._r_ref = r
+            self._move()
+        elif r < self._r_ref - jnd:  # weaker: reverse, smaller steps
+            self._r_ref = r
+            self._dir = -self._dir
+            at_min = self._step <= s.min_step_n
+            self._step = max(s.min_step_n, self._step * s.step_shrink)
+            self._min_step_reversals += 1 if at_min else 0
+            if self._min_step_reversals >= s.converge_reversals and self._best_u is not None:
+                self._target = self._best_u
+                self._converging = True
+                self._phase, self._wait = _Phase.WAIT, self._judge_wait(self._step)
+            else:
+                self._move()
+        else:  # no noticeable change: keep going the same way
+            self._move()
+
+    def _motor(self) -> float:
+        """The press force of this tick: slew-limited intention + drift + noise, clipped, N."""
+        du = self._target - self._u
+        if du != 0.0:
+            self._u = self._target if abs(du) <= self._slew else self._u + math.copysign(self._slew, du)
+            self._held_since = self._ticks
+        m = self.params.motor
+        z_drift, z_noise = self._rng_motor.standard_normal(2)
+        self._drift = self._drift_a * self._drift + self._drift_b * float(z_drift)
+        force = self._u + self._drift + m.noise_sd_n * float(z_noise)
+        return min(max(force, 0.0), self.force_max_n)
+
+    # -- across episodes ----------------------------------------------------------------------------------
+    def _memory(self) -> _TaskMemory:
+        mem = self._memories.get(self.task)
+        if mem is None:
+            lc = self.params.learning
+            guess = float(self._rng.normal(lc.prior_guess_mean_n, lc.prior_guess_sd_n))
+            mem = _TaskMemory(guess_n=min(max(guess, 0.0), self.force_max_n))
+            self._memories[self.task] = mem
+        return mem
+
+    def _clip(self, value: float) -> float:
+        return min(max(value, 0.0), self.force_max_n)
+
+    def _finish_episode(self) -> None:
+        """Learn from the episode that just ran (once): memory, expectation, easing, end-early judgement."""
+        if not self._in_episode:
+            return
+        self._in_episode = False
+        self._fed = False
+        if self._ticks == 0:
+            return
+        lc = self.params.learning
+        mem = self._memory()
+        threshold = self.params.perception.rumble_threshold
+        felt_ticks = sum(1 for r in self._felt if r >= threshold)
+        if felt_ticks > 0 and self._best_u is not None:
+            best = self._best_u
+            mem.remembered_n = (
+                best
+                if mem.remembered_n is None
+                else (1.0 - lc.memory_weight) * mem.remembered_n + lc.memory_weight * best
+            )
+            self._expectation = 1.0
+        else:
+            self._expectation *= lc.expectation_decay
+            mem.guess_n = self._clip(mem.guess_n + float(self._rng.normal(0.0, lc.explore_sd_n)))
+        late = max(1, math.ceil(lc.judge_fraction * self._ticks))
+        felt_late = self._felt[-late:]
+        dom_late = self._dominance_seen[-late:]
+        own_late = self._own_seen[-late:]
+        dominance = sum(dom_late) / len(dom_late) if dom_late else 1.0
+        own = sum(own_late) / len(own_late) if own_late else 0.0
+        robot = float(np.median(self._robot_seen)) if self._robot_seen else None
+        # Easing off: the gauge rose noticeably and the robot's press went up -> give up that gain.
+        if (
+            robot is not None
+            and mem.robot_estimate_n is not None
+            and mem.dominance is not None
+            and dominance - mem.dominance >= lc.dominance_jnd
+            and robot > mem.robot_estimate_n
+        ):
+            eased = lc.easing_gain * (robot - mem.robot_estimate_n)
+            mem.guess_n = self._clip(mem.guess_n - eased)
+            if mem.remembered_n is not None:
+                mem.remembered_n = self._clip(mem.remembered_n - eased)
+        if robot is not None:
+            mem.robot_estimate_n = robot
+        mem.dominance = dominance
+        ee = self.params.end_early
+        mem.high_dominance_streak = (
+            mem.high_dominance_streak + 1 if dominance >= ee.dominance_threshold else 0
+        )
+        if mem.high_dominance_streak >= ee.episodes:
+            self._pending_end_early = True
+        self.experience.append(
+            EpisodeExperience(
+                task=self.task,
+                ticks=self._ticks,
+                felt_ticks=felt_ticks,
+                late_rumble=sum(felt_late) / len(felt_late) if felt_late else 0.0,
+                dominance=dominance,
+                own_input_n=own,
+                start_n=self._start_n,
+                best_n=self._best_u if felt_ticks > 0 else None,
+            )
+        )
+
+    def remembered_input_n(self, task: int | None = None) -> float | None:
+        """The input it remembers as best for ``task`` (the current one by default), N; None if none yet."""
+        mem = self._memories.get(self.task if task is None else task)
+        return None if mem is None else mem.remembered_n
+
+    # -- questionnaires ---------------------------------------------------------------------------------
+    def source_scores(self) -> dict[AnswerSource, float | None]:
+        """Each answer source in [0, 1] from traits and experience; None where it has no basis."""
+        self._finish_episode()
+        a = self.params.answers
+        eps = self.experience
+        ticks = sum(e.ticks for e in eps)
+        felt = sum(e.felt_ticks for e in eps)
+        felt_eps = [e for e in eps if e.felt_ticks > 0]
+        guidance = felt / ticks if felt > 0 else None
+        success = sum(e.late_rumble for e in eps) / len(eps) if felt_eps else None
+        improvement = (
+            min(1.0, max(0.0, 0.5 + eps[-1].late_rumble - eps[0].late_rumble))
+            if felt_eps and len(eps) >= 2
+            else None
+        )
+        last = eps[-3:]
+        recent_dom = sum(e.dominance for e in last) / len(last) if last else None
+        mean_dom = sum(e.dominance for e in eps) / len(eps) if eps else None
+        control = None if recent_dom is None else 1.0 - recent_dom
+        known = [v for v in (control, success) if v is not None]
+        return {
+            "joystick_experience": a.joystick_experience,
+            "game_experience": a.game_experience,
+            "robot_experience": a.robot_experience,
+            "rumble_guidance": guidance,
+            "perceived_success": success,
+            "difficulty": None if success is None else 1.0 - success,
+            "improvement": improvement,
+            "control": control,
+            "contribution": None if mean_dom is None else 1.0 - mean_dom,
+            "trust": recent_dom,
+            "overall": sum(known) / len(known) if known else None,
+        }
+
+    def answer(self, questionnaire: Questionnaire) -> dict[str, Answer]:
+        """Answers to every item of ``questionnaire``: Likert 1..scale, a choice option, text, or None.
+
+        Likert items: ``1 + (scale-1)·score + likert_bias + noise``, rounded and clipped, where the score
+        comes from the item's source (``questionnaire.sources`` of the persona file); a source without a
+        basis (e.g. vibration items for someone who never felt a rumble) gives ``unknown_score``.
+        Optional items are skipped (None) with ``skip_optional_prob``.
+        """
+        mapping = self._mapping if self._mapping is not None else load_personas().questionnaire
+        a = self.params.answers
+        scores = self.source_scores()
+        rng = self._rng_answer
+        out: dict[str, Answer] = {}
+        for item in questionnaire.items:
+            if item.optional and rng.random() < a.skip_optional_prob:
+                out[item.id] = None
+                continue
+            if isinstance(item, LikertItem):
+                source = mapping.sources.get(item.id, mapping.default_source)
+                score = scores[source]
+                score = mapping.unknown_score if score is None else score
+                raw = 1.0 + (item.scale - 1) * score + a.likert_bias + a.likert_noise_sd * float(rng.normal())
+                out[item.id] = int(min(max(round(raw), 1), item.scale))
+            elif isinstance(item, ChoiceItem):
+                chosen = a.choices.get(item.id)
+                out[item.id] = (
+                    chosen if chosen in item.options else item.options[int(rng.integers(len(item.options)))]
+                )
+            else:
+                assert isinstance(item, FreeTextItem)
+                out[item.id] = a.comments.get(item.id, a.default_comment)[: item.max_length]
+        return out
+
+
+def make_synthetic_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> SyntheticParticipant:
+    """The device of the spec ``synthetic[:PERSONA[:SEED]]`` (``arg`` is the part after ``synthetic:``).
+
+    The persona defaults to the persona file's ``default`` (attentive), the seed to 0.
+
+    Raises:
+        DeviceError: missing ``tick_s``, unknown persona (the message lists the valid ones), bad seed.
+        ProtocolError: the persona file is invalid.
+    """
+    if tick_s is None:
+        raise DeviceError(f"device 'synthetic:{arg}' needs tick_s (the agent tick period in s)")
+    personas = load_personas()
+    name, _, seed_text = arg.partition(":")
+    name = name.strip().lower() or personas.default
+    try:
+        params = personas.persona(name)
+    except ProtocolError:
+        raise DeviceError(f"unknown synthetic persona {name!r}; valid: {', '.join(personas.names)}") from None
+    try:
+        seed = int(seed_text) if seed_text.strip() else 0
+    except ValueError:
+        raise DeviceError(f"synthetic device seed must be an integer, got {seed_text!r}") from None
+    if seed < 0:
+        raise DeviceError(f"synthetic device seed must be >= 0, got {seed}")
+    return SyntheticParticipant(
+        params,
+        tick_s,
+        force_max_n=cfg.force_max_n,
+        seed=seed,
+        persona=name,
+        questionnaire=personas.questionnaire,
+    )

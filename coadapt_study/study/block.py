@@ -1,0 +1,211 @@
+"""One task block: co-adaptive PPO training one episode at a time, then the scored test episode.
+
+Per episode (the recorder's resume rule, see :mod:`coadapt_study.recording.recorder`): the episode's
+steps are buffered, then the policy checkpoint and the random state are saved, and the
+``episodes.csv`` row is written last, which completes the episode. A crash loses at most the episode
+in flight; a resume reloads the last completed episode's checkpoint and random state.
+"""
+
+from __future__ import annotations
+
+import pickle
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from coadapt_study.human.channel import HumanChannel
+from coadapt_study.learning.evaluation import TestResult
+from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
+from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.loop import ControlLoop
+from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.study import TaskBlock
+from coadapt_study.recording.recorder import ParticipantRecorder, utc_now_iso
+from coadapt_study.recording.records import REWARD_TERMS
+
+HUMAN, TEST = "human", "test"
+
+
+@dataclass(frozen=True, slots=True)
+class BlockOutcome:
+    """What a block did: episodes trained, whether the participant ended early, the test result."""
+
+    task: int
+    episodes: int
+    ended_early: bool
+    test: TestResult | None
+
+
+def episode_row(
+    rec: ParticipantRecorder,
+    task: int,
+    phase: str,
+    episode: int,
+    s: EpisodeSummary,
+    *,
+    threshold: float,
+    duration_s: float,
+    ended_early: bool,
+    started_at: str,
+) -> dict[str, Any]:
+    """The ``episodes.csv`` row (EPISODE_COLUMNS) of one episode."""
+    return {
+        "participant": rec.participant,
+        "session": rec.session,
+        "condition": rec.condition,
+        "task": task,
+        "phase": phase,
+        "episode": episode,
+        "steps": s.steps,
+        "return": s.episode_return,
+        **{t: s.term_sums[t] for t in REWARD_TERMS},
+        "dominance": s.dominance,
+        "force_mae_n": s.force_mae_n,
+        "force_mae_ratio": s.force_mae_ratio,
+        "success": (not s.diverged) and s.force_mae_ratio <= threshold,
+        "stiffness_z_mean": s.stiffness_z_mean,
+        "f_ai_mean_n": s.f_ai_mean_n,
+        "f_human_mean_n": s.f_human_mean_n,
+        "duration_s": duration_s,
+        "ended_early": ended_early,
+        "started_at": started_at,
+        "ended_at": utc_now_iso(),
+    }
+
+
+def record_episode(rec: ParticipantRecorder, trace: EpisodeTrace, task: int, phase: str, episode: int) -> None:
+    """Buffer an episode's agent ticks in the recorder (written by ``end_episode``)."""
+    for step in trace.step_records(rec.participant, rec.session, task, phase, episode):
+        rec.add_step(step)
+
+
+class BlockRunner:
+    """Runs one task block for one participant."""
+
+    def __init__(
+        self,
+        protocol: Protocol,
+        block: TaskBlock,
+        rec: ParticipantRecorder,
+        channel: HumanChannel,
+        seed: int,
+        say: Callable[[str], None],
+        *,
+        wait_to_start: Callable[[int, int], None] | None = None,
+        on_learning: Callable[[float], None] | None = None,
+        device_snapshot: Callable[[], Any] | None = None,
+        loop: ControlLoop | None = None,
+        after_episode: Callable[[int], None] | None = None,
+    ) -> None:
+        self.protocol = protocol
+        self.block = block
+        self.task = block.task
+        self.rec = rec
+        self.channel = channel
+        self.seed = seed
+        self.say = say
+        self.wait_to_start = wait_to_start
+        self.on_learning = on_learning
+        self.device_snapshot = device_snapshot
+        self.loop = loop
+        self.after_episode = after_episode
+        #: the episode in progress (1-based), for the display
+        self.current_episode = 0
+        self.threshold = protocol.learning.evaluation.success_threshold
+
+    def run(self, restored_state: dict[str, Any] | None = None) -> BlockOutcome:
+        """Train (resuming after the last completed episode if any), then run and record the test."""
+        rec, task = self.rec, self.task
+        done = rec.completed_episodes(task, HUMAN)
+        ended_early = self._ended_early(done)
+        ckpt = rec.last_checkpoint(task) if done else None
+        trainer = EpisodeTrainer(
+            self.protocol, task, self.seed, human=self.channel,
+            model_path=ckpt.model_path if ckpt else None, loop=self.loop,
+        )  # fmt: skip
+        if ckpt is not None and restored_state is not None:
+            trainer.set_rng_state(restored_state["rng"])
+        trainer.update_progress = self.on_learning
+        self.channel.begin_task(task)
+        start = (max(done) + 1) if done else 1
+        if done:
+            rec.event("block_resumed", task=task, next_episode=start)
+        else:
+            rec.event("block_started", task=task, max_episodes=self.block.max_episodes)
+        episodes = len(done)
+        for ep in range(start, self.block.max_episodes + 1):
+            if ended_early:
+                break
+            if self.wait_to_start is not None:
+                self.wait_to_start(task, ep)
+            self.current_episode = ep
+            started_at, t0 = utc_now_iso(), time.perf_counter()
+            rec.event("episode_started", task=task, phase=HUMAN, episode=ep)
+            trained = trainer.train_episode()
+            events = self.channel.consume_events()
+            ended_early = events.end_early
+            record_episode(rec, trained.trace, task, HUMAN, ep)
+            rec.save_model(task, ep, lambda path: trainer.save(path))
+            state = {"rng": trainer.rng_state()}
+            if self.device_snapshot is not None:
+                state["device"] = self.device_snapshot()
+            rec.save_state(task, ep, state)
+            row = episode_row(
+                rec, task, HUMAN, ep, trained.summary, threshold=self.threshold,
+                duration_s=time.perf_counter() - t0, ended_early=ended_early, started_at=started_at,
+            )  # fmt: skip
+            rec.end_episode(row)
+            episodes = ep
+            s = trained.summary
+            self.say(
+                f"  task {task} episode {ep}/{self.block.max_episodes}: force MAE {s.force_mae_n:5.1f} N "
+                f"({100 * s.force_mae_ratio:4.1f} %), dominance {s.dominance:.2f}"
+                + ("  [ended early by the participant]" if ended_early else "")
+            )
+            if ended_early:
+                rec.event("ended_early", task=task, episode=ep)
+            if self.after_episode is not None:
+                self.after_episode(ep)
+        test = None
+        if not rec.completed_episodes(task, TEST):
+            test = self._test(trainer)
+        rec.event("block_finished", task=task, episodes=episodes, ended_early=ended_early)
+        return BlockOutcome(task, episodes, ended_early, test)
+
+    def _ended_early(self, done: list[int]) -> bool:
+        if not done:
+            return False
+        from coadapt_study.recording.readers import read_episodes
+
+        eps = read_episodes(self.rec.folder)
+        rows = eps[(eps["task"] == self.task) & (eps["phase"] == HUMAN)]
+        return bool(rows["ended_early"].astype(bool).any())
+
+    def _test(self, trainer: EpisodeTrainer) -> TestResult:
+        rec, task = self.rec, self.task
+        started_at, t0 = utc_now_iso(), time.perf_counter()
+        rec.event("episode_started", task=task, phase=TEST, episode=1)
+        result = trainer.test()
+        record_episode(rec, result.trace, task, TEST, 1)
+        rec.end_episode(
+            episode_row(
+                rec, task, TEST, 1, result.summary, threshold=self.threshold,
+                duration_s=time.perf_counter() - t0, ended_early=False, started_at=started_at,
+            )  # fmt: skip
+        )
+        verdict = "SUCCESS" if result.success else "not yet successful"
+        self.say(
+            f"  task {task} test episode (robot alone): force MAE {result.mae_n:.2f} N = "
+            f"{100 * result.ratio:.1f} % of the reference (threshold {100 * self.threshold:.0f} %): {verdict}"
+        )
+        rec.event("test_scored", task=task, mae_n=result.mae_n, ratio=result.ratio, success=result.success)
+        return result
+
+
+def load_state(path) -> dict[str, Any] | None:
+    """The pickled random state saved beside a checkpoint (None if there is none)."""
+    if path is None:
+        return None
+    with open(path, "rb") as fh:
+        return pickle.load(fh)

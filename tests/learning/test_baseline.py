@@ -1,0 +1,45 @@
+"""The PPO-only baseline run folder and `coadapt baseline`."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+from stable_baselines3 import PPO
+from typer.testing import CliRunner
+
+from coadapt_study.cli.app import app
+from coadapt_study.learning.baseline import episodes_to_success
+from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_KEYS, STEP_COLUMNS
+
+
+def test_episodes_to_success_is_the_first_test_of_the_final_successful_streak():
+    assert episodes_to_success([(10, False), (20, True), (30, False), (40, True), (50, True)]) == 40
+    assert episodes_to_success([(10, True), (20, True)]) == 10
+    assert episodes_to_success([(10, True), (20, False)]) is None
+    assert episodes_to_success([]) is None
+
+
+def test_cli_baseline_writes_a_complete_run_folder(tmp_path):
+    out = tmp_path / "T1-s0"
+    res = CliRunner().invoke(app, ["baseline", "--task", "1", "--episodes", "4", "--seed", "0", "--out", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    curve = pd.read_csv(out / "learning_curve.csv")
+    assert list(curve.columns) == RUN_CURVE_COLUMNS and list(curve["episode"]) == [1, 2, 3, 4]
+    assert curve["test_mae_n"].notna().sum() == 1  # test every 10 episodes, and after the last one
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == set(RUN_SUMMARY_KEYS)
+    assert summary["episodes"] == 4 and summary["kind"] == "baseline"
+    assert list(pd.read_parquet(out / "test_trace.parquet").columns) == STEP_COLUMNS
+    model = PPO.load(out / "model.zip", device="cpu")
+    assert model.n_steps == 200
+    # never overwritten
+    again = CliRunner().invoke(app, ["baseline", "--episodes", "2", "--out", str(out)])
+    assert again.exit_code == 2 and "not empty" in again.stderr
+
+
+def test_cli_bench_train_prints_the_projection():
+    res = CliRunner().invoke(app, ["bench", "train", "--episodes", "2", "--json"])
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.stdout)
+    assert obj["projected_min_600"] > 0 and obj["agent_steps_per_s"] > 0 and obj["episodes_per_min"] > 0

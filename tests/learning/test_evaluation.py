@@ -1,0 +1,50 @@
+"""The success criterion and the "neither alone" design of the defaults."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coadapt_study.learning.env import CoAdaptEnv
+from coadapt_study.learning.human_seam import ScriptedForce
+from coadapt_study.learning.trace import EpisodeTrace
+from coadapt_study.learning.training import EpisodeTrainer
+
+
+def _episode_ratio(env: CoAdaptEnv, action: np.ndarray) -> float:
+    env.reset(seed=0)
+    trace = EpisodeTrace()
+    done = False
+    while not done:
+        *_, term, trunc, info = env.step(action)
+        trace.add(info)
+        done = term or trunc
+    return trace.summary().force_mae_ratio
+
+
+def test_test_episode_is_deterministic_and_scored(protocol):
+    trainer = EpisodeTrainer(protocol, 1, seed=0)
+    a, b = trainer.test(), trainer.test()
+    assert a.mae_n == b.mae_n and a.ratio == b.ratio
+    assert a.success == (a.ratio <= protocol.learning.evaluation.success_threshold)
+    f_ref, f_meas = a.trace.array("f_ref_n"), a.trace.array("f_meas_n")
+    assert a.mae_n == np.mean(np.abs(f_ref - f_meas))
+    assert len(a.trace) == trainer.test_env.episode_steps
+
+
+def test_neither_the_human_alone_nor_the_untrained_policy_succeeds_but_together_they_can(protocol):
+    thr = protocol.learning.evaluation.success_threshold
+    act = CoAdaptEnv(1, protocol).actions
+    zero_ai = act.normalised_press(0.0)
+    # the human's full 100 N with the AI's force at zero (stiffness at its default mid value)
+    human_full = _episode_ratio(CoAdaptEnv(1, protocol, ScriptedForce(lambda t: 100.0)), np.array([zero_ai, 0.0]))
+    assert human_full > thr, human_full
+    # the untrained policy
+    untrained = EpisodeTrainer(protocol, 1, seed=0).test()
+    assert not untrained.success, untrained.ratio
+    # a combination: the AI presses 80 N and the human adds what is missing
+    ai_part = act.normalised_press(80.0)
+    together = min(
+        _episode_ratio(CoAdaptEnv(1, protocol, ScriptedForce(lambda t, h=h: h)), np.array([ai_part, 0.0]))
+        for h in (40.0, 45.0, 50.0, 55.0)
+    )
+    assert together <= thr, together
