@@ -41,3 +41,7 @@ class ConsentError(CoadaptError):
 
 class AnalysisError(CoadaptError):
     """Recorded data cannot be analysed (missing columns, unreadable files)."""
+
+
+class InputClosedError(CoadaptError):
+    """The terminal's input ended (EOF) while the session was waiting for an answer."""

@@ -44,7 +44,7 @@ controller:                  # operational-space impedance control, eqs. 1-7
     elbow_min_height_m: 0.55
   manipulability_threshold: 0.02   # below it Lambda is damped (no NaN at singularities)
   max_damping: 0.05
-  max_position_error_m: 0.15       # errors are bounded in norm (smooth, bounded demands)
+  max_position_error_m: 0.3        # errors are bounded in norm (smooth, bounded demands)
   max_orientation_error_rad: 0.5
   divergence_joint_speed_rad_s: 20.0   # faster joints raise SimulationDiverged
 
@@ -54,7 +54,7 @@ tasks:                       # references; z_ref = touching height + z_offset_m
     duration_s: 4.0
     reference_force_n: 80.0
     start_xy_m: [0.45, 0.0]
-    z_offset_m: 0.1
+    z_offset_m: 0.25
     ramp_s: 0.5
     force_ramp_s: 0.2        # the reference force rises smoothly over this time, s
   task2:                     # back and forth along y
@@ -62,7 +62,7 @@ tasks:                       # references; z_ref = touching height + z_offset_m
     duration_s: 6.0
     reference_force_n: 80.0
     start_xy_m: [0.45, 0.0]
-    z_offset_m: 0.1
+    z_offset_m: 0.25
     amplitude_m: 0.1
     period_s: 6.0
     ramp_s: 0.5
@@ -72,7 +72,7 @@ tasks:                       # references; z_ref = touching height + z_offset_m
     duration_s: 6.0
     reference_force_n: 80.0
     start_xy_m: [0.45, 0.0]
-    z_offset_m: 0.1
+    z_offset_m: 0.25
     amplitude_m: 0.06
     period_s: 6.0
     ramp_s: 0.5
@@ -310,9 +310,11 @@ study:
     explanation: >-
       You will help a simulated robot arm press a tool onto a table with a target force. The robot
       learns while you help. Use the right analog stick of the gamepad to add downward force
-      (0 to 100 N); release it to add none. The screen shows the robot, a red sphere where the tool touches the table, your own input and a score of how much of the work the robot is doing. In the vibration condition the gamepad vibrates more
-      strongly the closer the force is to the target. An episode is one trial of the task; after each
-      episode you may tell the experimenter that you think the robot can do the task alone.
+      (0 to 100 N); release it to add none. The screen shows the robot, a red sphere where the tool
+      touches the table, your own input and a score of how much of the work the robot is doing. In
+      the vibration condition the gamepad vibrates more strongly the closer the force is to the
+      target. An episode is one trial of the task; press the triangle button when you think the
+      robot can do the task alone.
     # force errors f_ref - f_meas demonstrated in turn, N: from far below to far above the target
     rumble_sweep_errors_n: [-40, -30, -20, -10, 0, 10, 20, 30, 40]
     sweep_step_s: 2.0

@@ -74,6 +74,7 @@ personas:
       search_min_expectation: 0.5
       judge_fraction: 0.5
       gauge_settle_s: 0.5
+      steady_range_n: 6.0
       dominance_jnd: 0.02
     end_early: {dominance_threshold: 0.9, episodes: 2}
     answers:
@@ -120,6 +121,7 @@ personas:
       search_min_expectation: 0.5
       judge_fraction: 0.5
       gauge_settle_s: 0.6
+      steady_range_n: 8.0
       dominance_jnd: 0.03
     end_early: {dominance_threshold: 0.85, episodes: 2}
     answers:
@@ -164,6 +166,7 @@ personas:
       search_min_expectation: 0.4
       judge_fraction: 0.5
       gauge_settle_s: 0.8
+      steady_range_n: 12.0
       dominance_jnd: 0.05
     end_early: {dominance_threshold: 0.75, episodes: 2}
     answers:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from coadapt_study.cli import analyze, baseline, bench, devices, protocol, run
+from coadapt_study.cli import analyze, baseline, bench, demo, devices, protocol, run
 
 
 def build_app() -> typer.Typer:
@@ -26,6 +26,7 @@ def build_app() -> typer.Typer:
     bench.register(app)
     devices.register(app)
     analyze.register(app)
+    demo.register(app)
     return app
 
 

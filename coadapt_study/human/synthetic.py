@@ -28,8 +28,9 @@ The model (parameters: :class:`~coadapt_study.protocol.synthetic.PersonaParams`)
 
 Button events: a :meth:`read` not preceded by :meth:`send_feedback` or :meth:`observe` since the last read
 is a poll outside an episode (e.g. "Press ✕ to start"): the participant has released the stick (0 N) and
-presses confirm; such a poll also closes the episode that ran before. "End early" is reported by the first
-read after the judgement.
+presses confirm; such a poll also closes the episode that ran before (as do :meth:`end_episode` and
+:meth:`new_episode`). "End early" is pressed on the tick at which it expects the episode to end (episodes of
+a task last as long as the previous one), or, in a task's first episode, on the first read after it closed.
 
 Time advances one agent tick (``tick_s``) per read.
 """
@@ -79,8 +80,10 @@ class _TaskMemory:
     guess_n: float  # its current guess of the needed press, used while it has no rumble memory
     remembered_n: float | None = None  # input that made the rumble strongest (exponential memory)
     robot_estimate_n: float | None = None  # the robot's press estimated from the last episode's display
+    robot_trend_n: float = 0.0  # change of that estimate between the last two episodes, N
     dominance: float | None = None  # the last episode's dominance as read off the gauge
     high_dominance_streak: int = 0  # consecutive episodes with dominance >= the end-early threshold
+    episode_ticks: int | None = None  # length of the last episode, ticks (it expects the next to match)
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,7 +157,8 @@ class SyntheticParticipant(HumanDevice):
         self.delay_ticks = round(self.reaction_delay_s / self.tick_s)
         self._integ_ticks = max(1, round(params.perception.integration_s / self.tick_s))
         self._settle_ticks = round(params.search.settle_s / self.tick_s)
-        self._gauge_ticks = round(params.learning.gauge_settle_s / self.tick_s)
+        self._gauge_ticks = max(1, round(params.learning.gauge_settle_s / self.tick_s))
+        self._steady_range = params.learning.steady_range_n
         m = params.motor
         self._drift_a = math.exp(-self.tick_s / m.drift_tau_s)
         self._drift_b = m.drift_sd_n * math.sqrt(1.0 - self._drift_a**2)
@@ -202,6 +206,14 @@ class SyntheticParticipant(HumanDevice):
         self._ticks += 1
         if self._pending_end_early:
             end_early, self._pending_end_early = True, False
+        mem = self._memories.get(self.task)
+        if mem is not None and self._ticks == mem.episode_ticks and not self._pressed_end_early:
+            # the episode is about to end (it knows how long they last): judge now, press during it
+            dominance, _ = self._late_display()
+            ee = self.params.end_early
+            streak = mem.high_dominance_streak + 1 if dominance >= ee.dominance_threshold else 0
+            end_early = end_early or streak >= ee.episodes
+        self._pressed_end_early |= end_early
         return HumanCommand(force_n=force, end_early=end_early)
 
     # -- what it perceives and is told ------------------------------------------------------------------
@@ -212,12 +224,10 @@ class SyntheticParticipant(HumanDevice):
         dominance, own = float(percept.dominance), float(percept.human_force_n)
         self._dominance_seen.append(dominance)
         self._own_seen.append(own)
-        if (
-            self._ticks - self._held_since >= self._gauge_ticks
-            and own > 0.0
-            and dominance < _MAX_JUDGED_DOMINANCE
-        ):
-            # holding still long enough for the gauge to settle: C = A / (A + H)  =>  A = H C / (1 - C)
+        recent = self._own_seen[-self._gauge_ticks :]
+        steady = len(recent) >= self._gauge_ticks and max(recent) - min(recent) <= self._steady_range
+        if steady and own > 0.0 and dominance < _MAX_JUDGED_DOMINANCE:
+            # its input has been steady for the gauge to settle: C = A / (A + H)  =>  A = H C / (1 - C)
             self._robot_seen.append(own * dominance / (1.0 - dominance))
         self._fed = True
 
@@ -225,6 +235,10 @@ class SyntheticParticipant(HumanDevice):
         """The experimenter announces task ``task``: memories are kept per task."""
         self._finish_episode()
         self.task = int(task)
+
+    def end_episode(self) -> None:
+        """The episode is over (also implied by the next :meth:`new_episode` or a poll): learn from it."""
+        self._finish_episode()
 
     def new_episode(self) -> None:
         """An episode starts (closes the previous one): the stick is released, the start input chosen."""
@@ -243,8 +257,7 @@ class SyntheticParticipant(HumanDevice):
         self._felt: list[float] = []
         self._dominance_seen: list[float] = []
         self._own_seen: list[float] = []
-        self._robot_seen: list[float] = []  # the robot's press read off the gauge while holding still, N
-        self._held_since = 0  # tick at which the intended press last changed
+        self._robot_seen: list[float] = []  # the robot's press read off the gauge while steady, N
         self._u = 0.0  # intended press (the stick), N
         self._start_n = min(max(start_n, 0.0), self.force_max_n)
         self._target = self._start_n
@@ -257,6 +270,7 @@ class SyntheticParticipant(HumanDevice):
         self._converging = False
         self._best_r = -1.0
         self._best_u: float | None = None
+        self._pressed_end_early = False
 
     def _felt_rumble(self) -> float:
         """The rumble intensity felt now: delayed by the reaction delay, averaged over the window."""
@@ -317,6 +331,17 @@ class SyntheticParticipant(HumanDevice):
         self._target = min(max(t, 0.0), self.force_max_n)
         self._phase, self._wait = _Phase.WAIT, self._judge_wait(self._step)
 
+    def _sweep_direction(self) -> float:
+        """Where to search when nothing is felt: +1 press harder, -1 press less.
+
+        Never felt in this task: from its guess towards the middle of the range (from rest: harder).
+        Felt before, not now: the optimum moved; the robot's trend on the gauge says which way.
+        """
+        mem = self._memory()
+        if mem.remembered_n is not None and mem.robot_trend_n != 0.0:
+            return -1.0 if mem.robot_trend_n > 0.0 else 1.0
+        return 1.0 if self._target < 0.5 * self.force_max_n else -1.0
+
     def _note_best(self, r: float) -> None:
         if r > self._best_r:
             self._best_r, self._best_u = r, self._target
@@ -336,7 +361,7 @@ class SyntheticParticipant(HumanDevice):
                 self._move()
             elif self._expectation >= self.params.learning.search_min_expectation:
                 self._phase = _Phase.SWEEP
-                self._dir = 1.0 if self._target < 0.5 * self.force_max_n else -1.0
+                self._dir = self._sweep_direction()
             else:
                 self._phase = _Phase.HOLD
             return
@@ -366,7 +391,6 @@ class SyntheticParticipant(HumanDevice):
         du = self._target - self._u
         if du != 0.0:
             self._u = self._target if abs(du) <= self._slew else self._u + math.copysign(self._slew, du)
-            self._held_since = self._ticks
         m = self.params.motor
         z_drift, z_noise = self._rng_motor.standard_normal(2)
         self._drift = self._drift_a * self._drift + self._drift_b * float(z_drift)
@@ -411,10 +435,7 @@ class SyntheticParticipant(HumanDevice):
             mem.guess_n = self._clip(mem.guess_n + float(self._rng.normal(0.0, lc.explore_sd_n)))
         late = max(1, math.ceil(lc.judge_fraction * self._ticks))
         felt_late = self._felt[-late:]
-        dom_late = self._dominance_seen[-late:]
-        own_late = self._own_seen[-late:]
-        dominance = sum(dom_late) / len(dom_late) if dom_late else 1.0
-        own = sum(own_late) / len(own_late) if own_late else 0.0
+        dominance, own = self._late_display()
         robot = float(np.median(self._robot_seen)) if self._robot_seen else None
         # Easing off: the gauge rose noticeably and the robot's press went up -> give up that gain.
         if (
@@ -429,14 +450,17 @@ class SyntheticParticipant(HumanDevice):
             if mem.remembered_n is not None:
                 mem.remembered_n = self._clip(mem.remembered_n - eased)
         if robot is not None:
+            if mem.robot_estimate_n is not None:
+                mem.robot_trend_n = robot - mem.robot_estimate_n
             mem.robot_estimate_n = robot
         mem.dominance = dominance
         ee = self.params.end_early
         mem.high_dominance_streak = (
             mem.high_dominance_streak + 1 if dominance >= ee.dominance_threshold else 0
         )
-        if mem.high_dominance_streak >= ee.episodes:
+        if mem.high_dominance_streak >= ee.episodes and not self._pressed_end_early:
             self._pending_end_early = True
+        mem.episode_ticks = self._ticks
         self.experience.append(
             EpisodeExperience(
                 task=self.task,
@@ -449,6 +473,15 @@ class SyntheticParticipant(HumanDevice):
                 best_n=self._best_u if felt_ticks > 0 else None,
             )
         )
+
+    def _late_display(self) -> tuple[float, float]:
+        """Mean displayed dominance (0..1) and own input (N) over the late part of the episode so far."""
+        late = max(1, math.ceil(self.params.learning.judge_fraction * self._ticks))
+        dom_late = self._dominance_seen[-late:]
+        own_late = self._own_seen[-late:]
+        dominance = sum(dom_late) / len(dom_late) if dom_late else 1.0
+        own = sum(own_late) / len(own_late) if own_late else 0.0
+        return dominance, own
 
     def remembered_input_n(self, task: int | None = None) -> float | None:
         """The input it remembers as best for ``task`` (the current one by default), N; None if none yet."""

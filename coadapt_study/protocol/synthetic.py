@@ -112,8 +112,9 @@ class LearningConfig(StrictModel):
         description="late fraction of an episode used to judge the rumble and the robot's share"
     )
     gauge_settle_s: NonNeg = Field(
-        description="reads the robot's press off the dominance gauge only after holding still this long, s"
+        description="reads the robot's press off the dominance gauge once its input was steady this long, s"
     )
+    steady_range_n: NonNeg = Field(description="its input counts as steady while it varies less than this, N")
     dominance_jnd: Fraction = Field(
         description="smallest rise of the episode dominance between episodes that it notices (and eases off)"
     )

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import typer
 
+from coadapt_study.errors import InputClosedError
+
 
 @dataclass
 class Terminal:
@@ -15,11 +17,13 @@ class Terminal:
     log: list[str] = field(default_factory=list)
 
     def ask(self, prompt: str) -> str:
-        """One line of input (EOF counts as an empty answer)."""
+        """One line of input; InputClosedError when the input has ended (no one is there to answer)."""
         try:
             return input(prompt)
         except EOFError:
-            return ""
+            raise InputClosedError(
+                f"input ended while asking {prompt.strip()[:60]!r}; answer at the terminal or pass --answers FILE"
+            ) from None
 
     def say(self, text: str) -> None:
         """Print a line for the experimenter and the participant."""

@@ -74,7 +74,7 @@ def test_tracked_path_spans_the_reference(protocol):
     assert np.ptp(ys) > 1.8 * protocol.tasks.task3.amplitude_m * 0.9
 
 
-@pytest.mark.parametrize("press_n", [60.0, 120.0])
+@pytest.mark.parametrize("press_n", [150.0, 190.0])
 def test_contact_force_settles_to_the_static_expectation(protocol, press_n):
     loop = ControlLoop(protocol)
     loop.reset(1)

@@ -122,7 +122,7 @@ def test_presses_stay_in_range_and_respect_the_slew_limit(personas) -> None:
     forces = toy_episode(toy_channel(device), 80.0)
     steps = np.abs(np.diff([0.0, *forces]))
     assert steps.max() <= device.params.motor.slew_limit_n_per_s * DT + 1e-9
-    assert 0.0 <= min(forces) and max(forces) <= 100.0
+    assert min(forces) >= 0.0 and max(forces) <= 100.0
 
 
 # -- within and across episodes --------------------------------------------------------------------------
@@ -139,10 +139,13 @@ def test_it_starts_next_episode_near_the_input_that_made_the_rumble_strongest(pe
     device = participant(personas, seed=0)
     channel = toy_channel(device)
     toy_episode(channel, 80.0)
+    device.end_episode()
     remembered = device.remembered_input_n()
     assert remembered == pytest.approx(REF_N + PULL_N - 80.0, abs=4.0)
     forces = toy_episode(channel, 80.0)
-    assert np.mean(forces[20:60]) == pytest.approx(remembered, abs=3.0)
+    device.end_episode()
+    assert device.experience[1].start_n == pytest.approx(remembered)
+    assert np.mean(forces[12:22]) == pytest.approx(remembered, abs=3.0)  # arrived, not yet judging
 
 
 def test_it_eases_off_as_the_robots_press_grows(personas) -> None:
@@ -153,25 +156,53 @@ def test_it_eases_off_as_the_robots_press_grows(personas) -> None:
         channel = toy_channel(device)
         for k in range(6):
             toy_episode(channel, 70.0 + 6.0 * k)
+        device.end_episode()
         starts[gain] = [e.start_n for e in device.experience[2:]]
     needs = [REF_N + PULL_N - (70.0 + 6.0 * k) for k in range(2, 6)]
     error = {g: np.mean(np.abs(np.subtract(s, needs))) for g, s in starts.items()}
     assert error[1.0] < error[0.0] - 2.0
 
 
-def test_it_presses_end_early_when_the_robot_does_the_task_alone(personas) -> None:
+def test_it_presses_end_early_during_an_episode_when_the_robot_does_the_task_alone(personas) -> None:
+    """Read like the block runner does: the channel's events after each episode, no polls in between."""
     device = participant(personas, seed=0)
     channel = toy_channel(device)
     ended_after = None
     for episode in range(1, 7):
-        toy_episode(channel, REF_N + PULL_N)  # the robot supplies all the force: the human should let go
-        poll = device.read()  # the runner's "press ✕ to start" poll between episodes
-        assert poll.confirm and poll.force_n == 0.0
-        if poll.end_early:
+        toy_episode(channel, REF_N + PULL_N)  # the robot supplies all the force: the human lets go
+        if channel.consume_events().end_early:
             ended_after = episode
             break
     assert ended_after is not None and ended_after <= 4
-    assert device.experience[-1].dominance >= device.params.end_early.dominance_threshold
+    device.end_episode()
+    threshold = device.params.end_early.dominance_threshold
+    assert [e.dominance >= threshold for e in device.experience[-2:]] == [True, True]
+
+
+def test_it_does_not_end_early_while_it_does_a_large_share(personas) -> None:
+    channel = toy_channel(participant(personas, seed=0))
+    for _ in range(4):
+        toy_episode(channel, 80.0)
+        assert not channel.consume_events().end_early
+
+
+def test_a_poll_between_episodes_finds_the_stick_released_and_confirm_pressed(personas) -> None:
+    device = participant(personas, seed=0)
+    first = device.read()  # "press X to start" before the first episode
+    assert first.confirm and first.force_n == 0.0
+    forces = toy_episode(toy_channel(device), 80.0)
+    assert max(forces) > 20.0
+    poll = device.read()
+    assert poll.confirm and poll.force_n == 0.0 and len(device.experience) == 1
+
+
+def test_a_pickled_participant_continues_identically(personas) -> None:
+    import pickle
+
+    device = participant(personas, seed=5)
+    toy_episode(toy_channel(device), 80.0)
+    copy = pickle.loads(pickle.dumps(device))
+    assert toy_episode(toy_channel(device), 80.0) == toy_episode(toy_channel(copy), 80.0)
 
 
 # -- the issue's behaviour test: Task 1, fixed AI action, rumble vs visual only -------------------------

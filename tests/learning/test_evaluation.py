@@ -41,10 +41,20 @@ def test_neither_the_human_alone_nor_the_untrained_policy_succeeds_but_together_
     # the untrained policy
     untrained = EpisodeTrainer(protocol, 1, seed=0).test()
     assert not untrained.success, untrained.ratio
-    # a combination: the AI presses 80 N and the human adds what is missing
-    ai_part = act.normalised_press(80.0)
-    together = min(
-        _episode_ratio(CoAdaptEnv(1, protocol, ScriptedForce(lambda t, h=h: h)), np.array([ai_part, 0.0]))
-        for h in (40.0, 45.0, 50.0, 55.0)
-    )
+    # a combination: the same untrained policy plus a human adding a steady press
+    together = min(_policy_with_human_ratio(protocol, h) for h in (30.0, 35.0, 40.0))
     assert together <= thr, together
+
+
+def _policy_with_human_ratio(protocol, human_n: float) -> float:
+    trainer = EpisodeTrainer(protocol, 1, seed=0)
+    env = CoAdaptEnv(1, protocol, ScriptedForce(lambda t: human_n))
+    obs, _ = env.reset(seed=0)
+    trace = EpisodeTrace()
+    done = False
+    while not done:
+        action, _ = trainer.model.predict(obs, deterministic=True)
+        obs, _, term, trunc, info = env.step(action)
+        trace.add(info)
+        done = term or trunc
+    return trace.summary().force_mae_ratio

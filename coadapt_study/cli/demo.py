@@ -1,0 +1,263 @@
+"""``coadapt demo``: one episode with the display and the rumble, on the session's path, no training.
+
+The episode runs exactly as in ``coadapt run``: ``CoAdaptEnv(task, protocol, human=HumanChannel(device,
+...), loop=shared_loop)``, with the display drawn by the channel. Only the policy differs: a fixed,
+untrained AI action presses :data:`DEMO_AI_PRESS_N` (stiffness action 0 = mid-range), so the contact
+force depends visibly on what the human adds. A person's device (ps4, keyboard) is paced at wall clock
+and waits for the confirm button (the display shows ``PROMPT_START``); the synthetic participant runs
+as fast as the CPU allows, headless unless a display or a screenshot is asked for.
+"""
+
+from __future__ import annotations
+
+import time
+from contextlib import ExitStack
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
+import typer
+
+from coadapt_study.cli.common import ProtocolOpt, run_or_exit
+from coadapt_study.errors import CoadaptError, DeviceError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+#: The fixed AI press of the demo, N (part of Task 1's 80 N reference contact force: the human adds the rest).
+DEMO_AI_PRESS_N = 80.0
+#: The fixed normalised stiffness action(s) of the demo (0 = the middle of the protocol's range).
+DEMO_STIFFNESS_ACTION = 0.0
+#: Devices a person holds: paced at wall clock, display on by default, confirm to start.
+PERSON_DEVICES = ("ps4", "keyboard")
+#: Seed of the demo episode's reset (start offset noise).
+DEMO_SEED = 0
+
+
+class DemoCancelledError(CoadaptError):
+    """The participant closed the demo window."""
+
+
+@dataclass(frozen=True, slots=True)
+class DemoResult:
+    """What the demo episode did (forces in N; dominance 0 = human, 1 = robot; rumble in 0..1)."""
+
+    task: int
+    device: str
+    steps: int
+    sim_s: float
+    wall_s: float
+    force_mae_n: float
+    force_mae_ratio: float
+    f_human_mean_n: float
+    f_ai_n: float
+    dominance: float
+    rumble_mean: float
+    vibrotactile: bool
+    ended_early: bool
+    screenshot: Path | None
+    screenshot_in_contact: bool
+
+
+def fixed_ai_action(env: Any, press_n: float = DEMO_AI_PRESS_N) -> np.ndarray:
+    """The demo's constant normalised action for ``env``: press ``press_n`` N, stiffness mid-range, no
+    lateral force (Task 3)."""
+    import numpy as np
+
+    action = np.zeros(env.actions.dim, dtype=np.float32)  # mid-range: Task 3's lateral forces 0 N
+    action[env.actions.press_index] = env.actions.normalised_press(press_n)
+    action[-1] = DEMO_STIFFNESS_ACTION  # the z stiffness (the last entry in both layouts)
+    return action
+
+
+def _device_kind(spec: str) -> str:
+    return spec.partition(":")[0].strip().lower()
+
+
+def run_demo(
+    device_spec: str,
+    *,
+    protocol_path: Path | None = None,
+    task: int = 1,
+    screenshot: Path | None = None,
+    display: bool | None = None,
+    vibrotactile: bool = True,
+    say=typer.echo,
+) -> DemoResult:
+    """Run one demo episode (see the module docstring).
+
+    Args:
+        device_spec: ``ps4``, ``keyboard``, ``synthetic[:PERSONA[:SEED]]`` (or ``scripted:FILE.csv``).
+        protocol_path: protocol YAML (default: the repository's).
+        task: 1, 2 or 3.
+        screenshot: save one display frame (in contact, from the middle of the episode on) as PNG.
+        display: show the window; None = on for a person's device, off otherwise.
+        vibrotactile: rumble on (eq. 13) or the visual-only condition.
+        say: where the prompts go.
+
+    Raises:
+        CoadaptError: bad protocol, device spec or screenshot path; the device or display cannot start.
+    """
+    import numpy as np
+
+    from coadapt_study.display.errors import DisplayError
+    from coadapt_study.human.channel import HumanChannel
+    from coadapt_study.human.devices import make_device
+    from coadapt_study.learning.trace import EpisodeTrace
+    from coadapt_study.protocol.loader import load_protocol
+
+    if screenshot is not None and Path(screenshot).suffix.lower() != ".png":
+        raise DisplayError(f"--screenshot must end in .png, got {screenshot}")
+    protocol = load_protocol(protocol_path)
+    agent_dt = 1.0 / protocol.learning.agent_rate_hz
+    device = make_device(device_spec, protocol.human.device, tick_s=agent_dt)  # validates the spec first
+    person = _device_kind(device_spec) in PERSON_DEVICES
+    show = person if display is None else display
+    if _device_kind(device_spec) == "keyboard" and not show:
+        raise DeviceError("device 'keyboard' reads keys through the display window; drop --no-display")
+
+    from coadapt_study.learning.env import CoAdaptEnv
+    from coadapt_study.loop import ControlLoop
+
+    loop = ControlLoop(protocol)
+    fmax = protocol.human.device.force_max_n
+    name = f"Task {task}: {protocol.tasks.get(task).kind.replace('_', ' ')}"
+    with ExitStack() as stack:
+        view = None
+        if show or screenshot is not None:
+            from coadapt_study.display import StudyDisplay
+
+            view = StudyDisplay(loop.plant.model, headless=None if show else True)
+            stack.callback(view.close)
+        channel = HumanChannel(
+            device, protocol.human.feedback, vibrotactile, agent_dt, paced=person,
+            display=view, plant=loop.plant if view is not None else None,
+        )  # fmt: skip
+        channel.state_fn = _state_fn(name, fmax)
+        env = CoAdaptEnv(task, protocol, human=channel, loop=loop)
+        stack.callback(env.close)
+        device.open()
+        stack.callback(device.close)
+        channel.begin_task(task)
+        if person:
+            loop.reset(task)  # show the start pose while waiting
+            _wait_for_confirm(channel, view, name, fmax, agent_dt, say, task)
+        action = fixed_ai_action(env)
+        env.reset(seed=DEMO_SEED)
+        trace = EpisodeTrace()
+        middle = env.episode_steps // 2
+        shot_path: Path | None = None
+        shot_contact = False
+        ended_early = False
+        t0 = time.perf_counter()
+        for k in range(env.episode_steps):
+            _, _, terminated, truncated, info = env.step(action)
+            trace.add(info)
+            if view is not None:
+                view.pump()
+                if view.quit_requested:
+                    raise DemoCancelledError("demo cancelled: the window was closed")
+                if screenshot is not None and shot_path is None and k >= middle and info["contact"]:
+                    shot_path, shot_contact = view.screenshot(screenshot), True
+            if channel.consume_events().end_early:
+                ended_early = True
+                break
+            if terminated or truncated:
+                break
+        wall = time.perf_counter() - t0
+        if screenshot is not None and shot_path is None and view is not None:
+            shot_path = view.screenshot(screenshot)  # never in contact after the middle: the last frame
+        device.send_feedback(0.0)
+    s = trace.summary()
+    return DemoResult(
+        task=task, device=device_spec, steps=s.steps, sim_s=s.steps * agent_dt, wall_s=wall,
+        force_mae_n=s.force_mae_n, force_mae_ratio=s.force_mae_ratio, f_human_mean_n=s.f_human_mean_n,
+        f_ai_n=s.f_ai_mean_n, dominance=s.dominance, rumble_mean=float(np.mean(trace.array("rumble"))),
+        vibrotactile=vibrotactile, ended_early=ended_early, screenshot=shot_path,
+        screenshot_in_contact=shot_contact,
+    )  # fmt: skip
+
+
+def _state_fn(name: str, fmax: float):
+    from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
+
+    def state(percept) -> DisplayState:
+        return DisplayState(
+            human_force_n=min(percept.human_force_n, fmax), force_max_n=fmax, dominance=percept.dominance,
+            episode=1, episode_limit=1, task=name, prompt=PROMPT_RUNNING, contact=percept.contact,
+        )  # fmt: skip
+
+    return state
+
+
+def _wait_for_confirm(channel, view, name: str, fmax: float, agent_dt: float, say, task: int) -> None:
+    """Poll the device until its confirm button; the display (if any) shows PROMPT_START meanwhile."""
+    from coadapt_study.display.state import PROMPT_START, DisplayState
+
+    say(f"Task {task} demo: press X (cross) / the confirm key to start")
+    while True:
+        if view is not None:
+            view.pump()
+            if view.quit_requested:
+                raise DemoCancelledError("demo cancelled: the window was closed")
+            channel.plant.update_marker()
+        cmd = channel.device.read()
+        if view is not None:
+            view.draw(
+                channel.plant.data,
+                DisplayState(
+                    human_force_n=min(cmd.force_n, fmax), force_max_n=fmax, episode=0, episode_limit=1,
+                    task=name, prompt=PROMPT_START,
+                ),
+            )  # fmt: skip
+        if cmd.confirm:
+            return
+        time.sleep(agent_dt)
+
+
+def format_summary(r: DemoResult) -> list[str]:
+    """The summary lines printed at the end of the demo."""
+    lines = [
+        f"demo: task {r.task}, device {r.device}, {r.steps} ticks ({r.sim_s:.2f} s simulated, "
+        f"{r.wall_s:.2f} s wall)" + (", ended early" if r.ended_early else ""),
+        f"  force MAE vs reference: {r.force_mae_n:.1f} N ({100 * r.force_mae_ratio:.1f} % of the reference)",
+        f"  mean human force: {r.f_human_mean_n:.1f} N (fixed AI press {r.f_ai_n:.1f} N)",
+        f"  dominance: {r.dominance:.2f} (0 = human, 1 = robot)",
+        f"  rumble mean: {r.rumble_mean:.2f}" + ("" if r.vibrotactile else " (visual only: rumble off)"),
+    ]
+    if r.screenshot is not None:
+        where = "" if r.screenshot_in_contact else " (not in contact)"
+        lines.append(f"  screenshot: {r.screenshot}{where}")
+    return lines
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``demo`` to ``app``."""
+
+    @app.command("demo")
+    def demo(
+        device: Annotated[str, typer.Option(help="ps4 | keyboard | synthetic[:persona]")] = "synthetic",
+        protocol: ProtocolOpt = None,
+        task: Annotated[int, typer.Option(min=1, max=3, help="The task of the episode.")] = 1,
+        screenshot: Annotated[
+            Path | None, typer.Option(help="Save one display frame (in contact, mid-episode) as PNG.")
+        ] = None,
+        display: Annotated[
+            bool | None,
+            typer.Option("--display/--no-display", help="Participant window (default: on for ps4/keyboard)."),
+        ] = None,
+        vibrotactile: Annotated[
+            bool, typer.Option("--vibrotactile/--visual-only", help="Rumble feedback (eq. 13) or none.")
+        ] = True,
+    ) -> None:
+        """One episode with the display and the rumble; a fixed, untrained AI presses, the human adds."""
+
+        def go() -> DemoResult:
+            return run_demo(
+                device, protocol_path=protocol, task=task, screenshot=screenshot, display=display,
+                vibrotactile=vibrotactile,
+            )  # fmt: skip
+
+        result = run_or_exit(go)
+        for line in format_summary(result):
+            typer.echo(line)

@@ -1,0 +1,110 @@
+"""A session killed with SIGKILL at several moments resumes without losing anything completed."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from coadapt_study.protocol import load_protocol
+from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_questionnaires
+from tests.study.conftest import write_short_protocol
+
+
+def _cmd(protocol: Path, data: Path, device: tuple[str, ...], *extra: str) -> list[str]:
+    return [
+        sys.executable, "-m", "coadapt_study", "run", "--participant", "P07", "--task", "1", *device,
+        "--data", str(data), "--protocol", str(protocol), "--seed", "11", *extra,
+    ]  # fmt: skip
+
+
+def _device(kind: str, folder: Path) -> tuple[str, ...]:
+    """``synthetic`` (the persona may end the task early) or a scripted constant 35 N (never ends early)
+    with the questionnaires answered from a file."""
+    if kind == "synthetic":
+        return ("--device", "synthetic")
+    folder.mkdir(parents=True, exist_ok=True)
+    script = folder / "force.csv"
+    script.write_text("t_s,force_n\n0,35\n")
+    study = load_protocol().study
+    answers = {
+        q.id: {item.id: (3 if item.type == "likert" else "fine") for item in q.items if not item.optional}
+        for q in (study.pre_questionnaire, study.post_questionnaire)
+    }
+    answers["consent"] = {"given": "yes"}
+    (folder / "answers.yaml").write_text(yaml.safe_dump(answers))
+    return ("--device", f"scripted:{script}", "--answers", str(folder / "answers.yaml"))
+
+
+def _rows(path: Path) -> int:
+    try:
+        return max(0, len(path.read_text().splitlines()) - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def _kill_after_rows(cmd: list[str], episodes_csv: Path, rows: int, timeout_s: float = 120.0) -> None:
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ.copy())
+    t0 = time.monotonic()
+    try:
+        while _rows(episodes_csv) < rows:
+            if proc.poll() is not None:
+                pytest.fail(f"the session ended before {rows} episodes were recorded")
+            if time.monotonic() - t0 > timeout_s:
+                pytest.fail("timed out waiting for episodes")
+            time.sleep(0.005)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+
+
+def _reference(root: Path, kind: str) -> pd.DataFrame:
+    """The same session, never interrupted."""
+    protocol = write_short_protocol(root / "protocols", episodes=(6, 2, 2))
+    data = root / "participants"
+    subprocess.run(_cmd(protocol, data, _device(kind, root)), check=True, capture_output=True, timeout=120)
+    return read_episodes(data / "P07")
+
+
+@pytest.mark.parametrize(("kind", "kill_after"), [("synthetic", 1), ("scripted", 3)])
+def test_sigkill_then_resume_loses_nothing_completed(tmp_path, kind, kill_after):
+    reference_run = _reference(tmp_path / "reference", kind)
+    assert len(reference_run) > kill_after + 1  # the kill lands while work remains
+    protocol = write_short_protocol(tmp_path / "protocols", episodes=(6, 2, 2))
+    device = _device(kind, tmp_path)
+    data = tmp_path / "participants"
+    folder = data / "P07"
+    _kill_after_rows(_cmd(protocol, data, device), folder / "episodes.csv", kill_after)
+    before = (folder / "episodes.csv").read_bytes()
+    completed_before = read_episodes(folder)
+    assert len(completed_before) >= kill_after
+    # a second run without --resume refuses
+    refused = subprocess.run(_cmd(protocol, data, device), capture_output=True, text=True, timeout=120)
+    assert refused.returncode == 2 and "--resume" in refused.stderr
+    done = subprocess.run(_cmd(protocol, data, device, "--resume"), capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    after = (folder / "episodes.csv").read_bytes()
+    complete_lines = before[: before.rfind(b"\n") + 1]  # a line cut by the kill has no newline yet
+    assert after.startswith(complete_lines)
+    final = read_episodes(folder)
+    # nothing completed was lost or changed
+    pd.testing.assert_frame_equal(final.iloc[: len(completed_before)], completed_before)
+    # every file parses
+    read_manifest(folder)
+    read_questionnaires(folder)
+    events = read_events(folder)
+    assert any(e["event"] == "session_resumed" for e in events)
+    for _, row in final.iterrows():
+        pd.read_parquet(folder / "steps" / f"task{row.task}_{row.phase}_ep{row.episode:03d}.parquet")
+    # resumed with the completed episode's policy and random state: the same episodes as never killed
+    cols = ["task", "phase", "episode", "return", "force_mae_n", "dominance"]
+    pd.testing.assert_frame_equal(
+        final[cols].reset_index(drop=True), reference_run[cols].reset_index(drop=True), check_exact=True
+    )
