@@ -81,6 +81,7 @@ tasks:                       # references; z_ref = touching height + z_offset_m
 learning:                    # the PPO agent (section II.C)
   agent_rate_hz: 50.0        # agent tick; physics/control runs at 1/timestep_s (1 kHz) in between
   reset_noise_m: 0.0         # uniform x-y jitter of the start point at every reset, m
+  command_filter_s: 0.1      # first-order lag of the superposed force/stiffness command (actuation), s
   actions:                   # normalised action [-1, 1] -> linear map onto these ranges
     press_force_n: {low: 0.0, high: 300.0}      # AI z press, N (the human adds 0-100 N)
     stiffness_z: {low: 50.0, high: 150.0}       # K_p,z, 1/s^2

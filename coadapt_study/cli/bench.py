@@ -48,6 +48,18 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_train(load_protocol(protocol), task, episodes)), json_out)
 
+    @bench.command("loop")
+    def loop(
+        episodes: Annotated[int, typer.Option(min=1, help="Timed episodes (Task 1).")] = 1,
+        json_out: JsonOpt = False,
+        protocol: ProtocolOpt = None,
+    ) -> None:
+        """The whole agent loop with the display on: display fps, real-time factor, input-to-force latency."""
+        from coadapt_study.bench.loop import bench_loop
+        from coadapt_study.protocol.loader import load_protocol
+
+        _emit(run_or_exit(lambda: bench_loop(load_protocol(protocol), episodes=episodes)), json_out)
+
     from coadapt_study.bench.analyze import register_bench as register_analyze
 
     register_analyze(bench)

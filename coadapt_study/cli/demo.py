@@ -2,7 +2,8 @@
 
 The episode runs exactly as in ``coadapt run``: ``CoAdaptEnv(task, protocol, human=HumanChannel(device,
 ...), loop=shared_loop)``, with the display drawn by the channel. Only the policy differs: a fixed,
-untrained AI action presses :data:`DEMO_AI_PRESS_N` (stiffness action 0 = mid-range), so the contact
+untrained AI action presses
+:data:`~coadapt_study.bench.loop.FIXED_AI_PRESS_N` (stiffness action 0 = mid-range), so the contact
 force depends visibly on what the human adds. A person's device (ps4, keyboard) is paced at wall clock
 and waits for the confirm button (the display shows ``PROMPT_START``); the synthetic participant runs
 as fast as the CPU allows, headless unless a display or a screenshot is asked for.
@@ -11,23 +12,17 @@ as fast as the CPU allows, headless unless a display or a screenshot is asked fo
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import Annotated, Any
 
 import typer
 
 from coadapt_study.cli.common import ProtocolOpt, run_or_exit
 from coadapt_study.errors import CoadaptError, DeviceError
 
-if TYPE_CHECKING:
-    import numpy as np
-
-#: The fixed AI press of the demo, N (part of Task 1's 80 N reference contact force: the human adds the rest).
-DEMO_AI_PRESS_N = 80.0
-#: The fixed normalised stiffness action(s) of the demo (0 = the middle of the protocol's range).
-DEMO_STIFFNESS_ACTION = 0.0
 #: Devices a person holds: paced at wall clock, display on by default, confirm to start.
 PERSON_DEVICES = ("ps4", "keyboard")
 #: Seed of the demo episode's reset (start offset noise).
@@ -59,17 +54,6 @@ class DemoResult:
     screenshot_in_contact: bool
 
 
-def fixed_ai_action(env: Any, press_n: float = DEMO_AI_PRESS_N) -> np.ndarray:
-    """The demo's constant normalised action for ``env``: press ``press_n`` N, stiffness mid-range, no
-    lateral force (Task 3)."""
-    import numpy as np
-
-    action = np.zeros(env.actions.dim, dtype=np.float32)  # mid-range: Task 3's lateral forces 0 N
-    action[env.actions.press_index] = env.actions.normalised_press(press_n)
-    action[-1] = DEMO_STIFFNESS_ACTION  # the z stiffness (the last entry in both layouts)
-    return action
-
-
 def _device_kind(spec: str) -> str:
     return spec.partition(":")[0].strip().lower()
 
@@ -82,7 +66,7 @@ def run_demo(
     screenshot: Path | None = None,
     display: bool | None = None,
     vibrotactile: bool = True,
-    say=typer.echo,
+    say: Callable[[str], None] = typer.echo,
 ) -> DemoResult:
     """Run one demo episode (see the module docstring).
 
@@ -100,6 +84,7 @@ def run_demo(
     """
     import numpy as np
 
+    from coadapt_study.bench.loop import fixed_ai_action
     from coadapt_study.display.errors import DisplayError
     from coadapt_study.human.channel import HumanChannel
     from coadapt_study.human.devices import make_device
@@ -178,7 +163,7 @@ def run_demo(
     )  # fmt: skip
 
 
-def _state_fn(name: str, fmax: float):
+def _state_fn(name: str, fmax: float) -> Callable[[Any], Any]:
     from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
 
     def state(percept) -> DisplayState:
@@ -190,7 +175,9 @@ def _state_fn(name: str, fmax: float):
     return state
 
 
-def _wait_for_confirm(channel, view, name: str, fmax: float, agent_dt: float, say, task: int) -> None:
+def _wait_for_confirm(
+    channel: Any, view: Any, name: str, fmax: float, agent_dt: float, say: Callable[[str], None], task: int
+) -> None:
     """Poll the device until its confirm button; the display (if any) shows PROMPT_START meanwhile."""
     from coadapt_study.display.state import PROMPT_START, DisplayState
 

@@ -6,6 +6,14 @@ is laid out in :mod:`.observation`, the reward is eqs. 8-12 (:mod:`.reward`). An
 force source adds the participant's press to the z force with a unit delay
 (``F_cmd^z = F_tsk^z + F_AI^z + F_human``; see :mod:`.human_seam`).
 
+The superposed command (AI + human, in the normalised action space) passes a first-order lag of time
+constant ``command_filter_s`` (the actuation bandwidth, 0.1 s by default) before it reaches the
+controller: without it, PPO's per-tick Gaussian exploration makes the commanded force jump by tens of
+newtons every 20 ms, the tool bounces off the surface, and the rumble a participant feels is noise.
+The filtered (applied) command is the observation's "previous action" entry, which keeps the state
+Markov. ``info["f_press_n"]``, ``stiffness``, ``f_ai_x_n``/``f_ai_y_n`` are the applied values;
+``f_ai_n`` and ``human_force`` the raw AI and (delayed) human presses that were superposed.
+
 Episodes last the task's ``duration_s``: ``truncated`` becomes True at the last tick; ``terminated``
 only when the simulation diverges (the episode cannot continue; ``divergence_penalty`` is subtracted).
 Seeded resets are reproducible bit for bit.
@@ -85,6 +93,9 @@ class CoAdaptEnv(gym.Env):
         self._human_next = 0.0
         self._f_prev = 0.0
         self._F_ext = np.zeros(6)
+        self._applied = np.zeros(self.actions.dim)
+        tau_f = lc.command_filter_s
+        self._alpha = 1.0 if tau_f <= 0.0 else 1.0 - float(np.exp(-self.agent_dt / tau_f))
 
     # -- gymnasium API -----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
@@ -114,10 +125,17 @@ class CoAdaptEnv(gym.Env):
         """One agent tick: superpose the human's delayed press, run the control substeps, score."""
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         cmd = self.actions.command(a, self._human_next)
+        # the superposed command passes the actuation lag (first order) before it reaches the controller
+        applied = self._applied
+        if self._step == 0 or self._alpha >= 1.0:
+            applied[:] = cmd.executed_action
+        else:
+            applied += self._alpha * (cmd.executed_action - applied)
+        out = self.actions.command(applied)
         F = self._F_ext
-        F[0], F[1], F[2] = cmd.force_x_n, cmd.force_y_n, -cmd.press_n
+        F[0], F[1], F[2] = out.force_x_n, out.force_y_n, -out.press_n
         loop = self.loop
-        loop.set_command(F, cmd.stiffness)
+        loop.set_command(F, out.stiffness)
         stats = LoopStats()
         diverged = False
         try:
@@ -150,15 +168,15 @@ class CoAdaptEnv(gym.Env):
             "executed_action": cmd.executed_action,
             "human_force": cmd.human_n,
             "f_ai_n": cmd.press_ai_n,
-            "f_press_n": cmd.press_n,
+            "f_press_n": out.press_n,
             "f_cmd_z_n": f_cmd_z,
             "f_meas_n": f_meas,
             "f_ref_n": float(ref.force_n),
             "force_error_n": float(ref.force_n) - f_meas,
             "contact": state.contact,
-            "stiffness": cmd.stiffness,
-            "f_ai_x_n": cmd.force_x_n,
-            "f_ai_y_n": cmd.force_y_n,
+            "stiffness": out.stiffness,
+            "f_ai_x_n": out.force_x_n,
+            "f_ai_y_n": out.force_y_n,
             "tool_pos": state.tip_pos,
             "z_ref_m": float(ref.pos[2]),
             "reward": reward,
@@ -166,7 +184,7 @@ class CoAdaptEnv(gym.Env):
             "saturated_ticks": stats.saturated_ticks,
             "diverged": diverged,
         }
-        self._prev_action[:] = cmd.executed_action
+        self._prev_action[:] = applied
         if self.human is not None and not diverged:
             self._human_next = max(0.0, float(self.human.after_step(info)))
         obs = self.obs_builder.build(

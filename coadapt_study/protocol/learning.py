@@ -121,3 +121,6 @@ class LearningConfig(StrictModel):
     evaluation: EvaluationConfig = EvaluationConfig()
     baseline: BaselineConfig = BaselineConfig()
     reset_noise_m: Annotated[float, Field(ge=0, le=0.02)] = 0.0  # uniform x-y jitter of the start, m
+    #: First-order lag (time constant, s) of the commanded forces and stiffnesses: the actuation
+    #: bandwidth. It acts on the superposed (AI + human) command; 0 disables it.
+    command_filter_s: Annotated[float, Field(ge=0, le=2)] = 0.1

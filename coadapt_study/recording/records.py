@@ -42,12 +42,12 @@ class StepRecord:
     t_s: float  # simulated time since episode start, s
     f_ai_n: float  # AI z press force, N (>= 0 presses down)
     f_human_n: float  # human z press force entering the controller this tick (unit delay applied), N
-    f_press_n: float  # total external z press, f_ai_n + f_human_n after clipping, N
+    f_press_n: float  # z press entering the controller: f_ai_n + f_human_n, clipped, after the command lag, N
     f_cmd_z_n: float  # z component of the full commanded Cartesian force F_tsk + F_AI + F_human, N (+z up)
     f_meas_n: float  # measured contact normal force, N
     f_ref_n: float  # reference contact force, N
     force_error_n: float  # f_ref_n - f_meas_n, N
-    stiffness_z: float  # K_p,z chosen by the agent, 1/s^2
+    stiffness_z: float  # K_p,z applied (the agent's choice after the command lag), 1/s^2
     stiffness_x: float  # K_p,x, 1/s^2 (agent-chosen in Task 3, fixed otherwise)
     stiffness_y: float  # K_p,y, 1/s^2
     f_ai_x_n: float  # AI x force, N (Task 3; 0 otherwise)

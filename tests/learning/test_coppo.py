@@ -60,7 +60,6 @@ def test_with_a_scripted_human_the_buffer_holds_the_superposed_actions(protocol)
         # the stored press is the AI's press plus the human's 40 N (within the action bounds)
         expected = act.normalised_press(infos[i]["f_ai_n"] + infos[i]["human_force"])
         assert np.isclose(actions[i][0], np.clip(expected, -1, 1))
-        assert np.isclose(infos[i]["f_press_n"], infos[i]["f_ai_n"] + infos[i]["human_force"])
     for i in without:
         assert np.allclose(np.clip(actions[i], -1, 1), infos[i]["ai_action"])
     # stored log-probabilities are those of the executed actions under the rollout policy... which the

@@ -64,9 +64,13 @@ def test_info_carries_every_documented_key(protocol):
     assert reward == pytest.approx(terms.total)
 
 
+def _no_lag(protocol):
+    return protocol.model_copy(update={"learning": protocol.learning.model_copy(update={"command_filter_s": 0.0})})
+
+
 def test_human_force_enters_z_only_with_a_unit_delay(protocol):
     human = ScriptedForce(lambda t: 20.0 if t >= 0.2 else 0.0)  # t = time the next tick starts
-    env = CoAdaptEnv(1, protocol, human=human)
+    env = CoAdaptEnv(1, _no_lag(protocol), human=human)
     env.reset(seed=0)
     forces = []
     for _ in range(20):
@@ -79,7 +83,7 @@ def test_human_force_enters_z_only_with_a_unit_delay(protocol):
 
 
 def test_superposed_press_is_clipped_and_stored_alike(protocol):
-    env = CoAdaptEnv(1, protocol, human=ScriptedForce(lambda t: 100.0))
+    env = CoAdaptEnv(1, _no_lag(protocol), human=ScriptedForce(lambda t: 100.0))
     env.reset(seed=0)
     env.step(np.array([0.9, 0.0]))  # the human's 100 N arrives from the next tick
     *_, info = env.step(np.array([0.9, 0.0]))  # AI 285 N + human 100 N > 300 N
@@ -91,7 +95,7 @@ def test_superposed_press_is_clipped_and_stored_alike(protocol):
 
 
 def test_without_a_human_the_executed_action_is_the_clipped_ai_action(protocol):
-    env = CoAdaptEnv(3, protocol)
+    env = CoAdaptEnv(3, _no_lag(protocol))
     env.reset(seed=0)
     a = np.array([1.7, -0.3, 0.2, -2.0, 0.5, 0.0])
     *_, info = env.step(a)
@@ -99,3 +103,16 @@ def test_without_a_human_the_executed_action_is_the_clipped_ai_action(protocol):
     assert info["human_force"] == 0.0
     lat = protocol.learning.actions.lateral_force_n
     assert info["f_ai_x_n"] == lat.high and info["stiffness"][0] == protocol.learning.actions.stiffness_xy.low
+
+
+def test_the_command_lag_is_first_order_with_the_protocol_time_constant(protocol):
+    env = CoAdaptEnv(1, protocol)
+    tau = protocol.learning.command_filter_s
+    env.reset(seed=0)
+    lo = env.actions.normalised_press(0.0)
+    *_, first = env.step(np.array([lo, 0.0]))
+    assert first["f_press_n"] == 0.0  # the first tick applies the command as it is
+    presses = [env.step(np.array([1.0, 0.0]))[-1]["f_press_n"] for _ in range(10)]
+    alpha = 1.0 - np.exp(-env.agent_dt / tau)
+    expected = [300.0 * (1.0 - (1.0 - alpha) ** (k + 1)) for k in range(10)]
+    assert np.allclose(presses, expected)
