@@ -344,6 +344,18 @@ study:
     method: counterbalanced
     seed: 0
 
+  # how `coadapt simulate` picks the participants of selected_only blocks (Task 3): the best and the
+  # worst performer of the Task-2 test episode, as in the paper
+  selection:
+    method: best_and_worst
+    by_task: 2
+
+  # autonomous fine-tuning of human-trained models (`coadapt retrain`; `coadapt simulate` runs these):
+  # III.C continues the worst failed Task-2 model for 150 episodes; III.D fine-tunes the Task-3 models
+  retrain:
+    - {task: 2, episodes: 150, select: worst_failed}
+    - {task: 3, episodes: 150, select: all}
+
   participant_id:
     pattern: "^P(0[1-9]|[1-9][0-9]{1,2})$"
   # The success criterion (test-episode force MAE <= 12 % of the reference) is

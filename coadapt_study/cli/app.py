@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from coadapt_study.cli import analyze, baseline, bench, demo, devices, protocol, run
+from coadapt_study.cli import analyze, baseline, bench, demo, devices, protocol, retrain, run, simulate
 
 
 def build_app() -> typer.Typer:
@@ -21,6 +21,8 @@ def build_app() -> typer.Typer:
         help="Run, simulate and analyse a human-robot co-adaptation study for contact-rich tasks.",
     )
     run.register(app)
+    retrain.register(app)
+    simulate.register(app)
     protocol.register(app)
     baseline.register(app)
     bench.register(app)

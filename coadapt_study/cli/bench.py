@@ -60,6 +60,18 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_loop(load_protocol(protocol), episodes=episodes)), json_out)
 
+    @bench.command("simulate")
+    def simulate_bench(
+        cohort: Annotated[int, typer.Option(min=1, help="Participants to time.")] = 2,
+        workers: Annotated[int, typer.Option(min=1, help="Workers the projection assumes.")] = 2,
+        json_out: JsonOpt = False,
+        protocol: ProtocolOpt = None,
+    ) -> None:
+        """Median minutes per synthetic participant and the projected 10-participant cohort with baselines."""
+        from coadapt_study.bench.simulate import bench_simulate
+
+        _emit(run_or_exit(lambda: bench_simulate(cohort, protocol, workers)), json_out)
+
     from coadapt_study.bench.analyze import register_bench as register_analyze
 
     register_analyze(bench)

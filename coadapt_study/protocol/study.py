@@ -198,6 +198,27 @@ class TaskBlock(StrictModel):
     questionnaire_after: SnakeId | None = None  # id of a questionnaire administered after this block
 
 
+class RetrainPlan(StrictModel):
+    """Autonomous fine-tuning of human-trained models (section III.C/D), as ``coadapt simulate`` runs it.
+
+    ``select``: ``worst_failed`` (the participant with the highest test MAE among those who failed the
+    task, as in III.C), ``failed`` (every failed participant), ``all`` (every participant who did the
+    task, as for Task 3's human-initialised fine-tuning).
+    """
+
+    task: Literal[1, 2, 3]
+    episodes: Annotated[int, Field(ge=1, le=100_000)]
+    select: Literal["worst_failed", "failed", "all"]
+
+
+class SelectionConfig(StrictModel):
+    """How participants are picked for ``selected_only`` blocks in a simulated study (the paper: the
+    best and the worst performer of ``by_task``'s test episode)."""
+
+    method: Literal["best_and_worst"] = "best_and_worst"
+    by_task: Literal[1, 2] = 2
+
+
 class TrainingStep(StrictModel):
     """The training before the tasks: an explanation and a demonstration sweep of the rumble feedback."""
 
@@ -219,6 +240,8 @@ class StudyConfig(StrictModel):
     blocks: list[TaskBlock] = Field(min_length=1)
     conditions: list[ConditionConfig] = Field(min_length=1)
     assignment: AssignmentConfig = Field(default_factory=AssignmentConfig)
+    selection: SelectionConfig = Field(default_factory=SelectionConfig)
+    retrain: list[RetrainPlan] = Field(default_factory=list)
     participant_id: ParticipantIdConfig = Field(default_factory=ParticipantIdConfig)
 
     @model_validator(mode="after")

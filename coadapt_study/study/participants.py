@@ -7,9 +7,12 @@ registered participant keeps their condition) and respects each condition's cap.
 
 from __future__ import annotations
 
+import fcntl
+import os
 import random
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
@@ -22,7 +25,7 @@ from coadapt_study.recording.recorder import csv_line, utc_now_iso
 from coadapt_study.recording.records import REGISTRY_COLUMNS, REGISTRY_FILE
 
 #: Registry statuses. Participants in FREED_STATUSES do not count against a condition's cap.
-STATUSES: tuple[str, ...] = ("assigned", "in_progress", "completed", "withdrawn")
+STATUSES: tuple[str, ...] = ("assigned", "in_progress", "interrupted", "completed", "withdrawn")
 FREED_STATUSES: frozenset[str] = frozenset({"withdrawn"})
 
 
@@ -49,6 +52,29 @@ class Registry:
 
     def __init__(self, root: str | Path) -> None:
         self.path = Path(root) / REGISTRY_FILE
+        self._depth = 0
+        self._lock_fd: int | None = None
+
+    @contextmanager
+    def locked(self) -> Iterator[None]:
+        """Hold an exclusive lock (``participants.csv.lock``, flock) across a read-modify-write, so that
+        parallel sessions (``coadapt simulate --workers N``) never lose each other's updates. Re-entrant."""
+        if self._depth == 0:
+            try:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                self._lock_fd = os.open(self.path.with_name(self.path.name + ".lock"), os.O_CREAT | os.O_RDWR)
+            except OSError as exc:
+                raise RecordingError(f"{self.path}: cannot lock the registry: {exc.strerror}") from None
+            fcntl.flock(self._lock_fd, fcntl.LOCK_EX)
+        self._depth += 1
+        try:
+            yield
+        finally:
+            self._depth -= 1
+            if self._depth == 0 and self._lock_fd is not None:
+                fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
+                os.close(self._lock_fd)
+                self._lock_fd = None
 
     def entries(self) -> list[RegistryEntry]:
         """All rows in file order (empty when the registry does not exist yet)."""
@@ -69,6 +95,10 @@ class Registry:
             raise ParticipantError(
                 f"{self.path}: status {entry.status!r} of {entry.participant} not in {STATUSES}"
             )
+        with self.locked():
+            self._upsert(entry)
+
+    def _upsert(self, entry: RegistryEntry) -> None:
         rows = [e for e in self.entries() if e.participant != entry.participant]
         rows.append(entry)
         lines = [csv_line(REGISTRY_COLUMNS)]
@@ -83,6 +113,10 @@ class Registry:
         self, participant: str, *, status: str | None = None, new_session: bool = False
     ) -> RegistryEntry:
         """Change a registered participant's status and/or count a new session; returns the new row."""
+        with self.locked():
+            return self._update(participant, status, new_session)
+
+    def _update(self, participant: str, status: str | None, new_session: bool) -> RegistryEntry:
         entry = self.get(participant)
         if entry is None:
             raise ParticipantError(f"{self.path}: participant {participant} is not registered")
@@ -142,7 +176,8 @@ def assign_condition(
     registry: Registry, conditions: Sequence[ConditionConfig], participant: str, seed: int
 ) -> ConditionConfig:
     """Assign (and register, status ``assigned``) a condition; a registered participant keeps theirs."""
-    condition = choose_condition(registry, conditions, participant, seed)
-    if registry.get(participant) is None:
-        registry.upsert(RegistryEntry(participant, condition.id, "assigned", 0, utc_now_iso()))
+    with registry.locked():
+        condition = choose_condition(registry, conditions, participant, seed)
+        if registry.get(participant) is None:
+            registry.upsert(RegistryEntry(participant, condition.id, "assigned", 0, utc_now_iso()))
     return condition

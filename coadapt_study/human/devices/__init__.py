@@ -53,6 +53,10 @@ def make_device(spec: str, cfg: DeviceConfig, *, tick_s: float | None = None) ->
         if tick_s is None:
             raise DeviceError(f"device {spec!r} needs tick_s (the agent tick period in s)")
         return ScriptedDevice(arg, cfg.force_max_n, tick_s)
+    if kind == "synthetic" and arg.startswith("cohort:"):
+        from coadapt_study.human.cohort_device import make_cohort_device
+
+        return make_cohort_device(arg, cfg, tick_s)
     if kind == "synthetic":
         from coadapt_study.human.synthetic import make_synthetic_device
 

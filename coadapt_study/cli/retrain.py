@@ -1,0 +1,52 @@
+"""``coadapt retrain``: continue a human-trained model autonomously."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from tqdm import tqdm
+
+from coadapt_study.cli.common import ProtocolOpt, print_json, run_or_exit
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``retrain`` to ``app``."""
+
+    @app.command("retrain")
+    def retrain(
+        participant: Annotated[str, typer.Option(help="Participant id, e.g. P07.")],
+        task: Annotated[int, typer.Option(min=1, max=3)],
+        episodes: Annotated[int, typer.Option(min=1, help="Autonomous episodes (the paper: 150).")] = 150,
+        seed: Annotated[int, typer.Option(help="Random seed of the autonomous run.")] = 0,
+        data: Annotated[Path, typer.Option(help="Data folder.")] = Path("participants"),
+        protocol: ProtocolOpt = None,
+        json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+    ) -> None:
+        """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
+        from coadapt_study.study.retrain import retrain_folder, retrain_participant
+
+        bar = tqdm(total=episodes, desc=f"{participant} T{task} retrain", unit="ep", disable=json_out)
+
+        def tick(ep: int, row: dict) -> None:
+            bar.update(1)
+            if row["test_mae_ratio"] != "":
+                bar.set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
+
+        summary = run_or_exit(
+            lambda: retrain_participant(
+                participant, task, episodes, seed=seed, data=data, protocol_path=protocol, on_episode=tick
+            )
+        )
+        bar.close()
+        d = summary.as_dict() | {"out": str(retrain_folder(data, participant, task, seed))}
+        if json_out:
+            print_json(d)
+        else:
+            total = d["total_episodes_to_success"]
+            typer.echo(
+                f"{participant} task {task}: {d['prior_episodes']} human + {episodes} autonomous episodes; "
+                f"episodes to success (human + autonomous) = {total if total is not None else 'not reached'}; "
+                f"final test MAE {d['final_test_mae_n']:.2f} N ({100 * d['final_test_mae_ratio']:.1f} %)"
+            )

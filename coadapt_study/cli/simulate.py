@@ -1,0 +1,48 @@
+"""``coadapt simulate``: the whole study in silico with a synthetic cohort."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from coadapt_study.cli.common import ProtocolOpt, run_or_exit
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``simulate`` to ``app``."""
+
+    @app.command("simulate")
+    def simulate_cmd(
+        cohort: Annotated[int, typer.Option(min=1, help="Number of synthetic participants.")] = 10,
+        protocol: ProtocolOpt = None,
+        seed: Annotated[int, typer.Option(min=0, help="Cohort seed (personas, sessions, baselines).")] = 0,
+        out: Annotated[Path, typer.Option(help="Output folder: participants/, runs/, analysis/.")] = Path(
+            "simulation"
+        ),
+        workers: Annotated[int | None, typer.Option(min=1, help="Worker processes (default: CPU count).")] = None,
+        ray: Annotated[
+            str | None, typer.Option(help="Run the jobs as Ray tasks: a cluster address, or 'local'.")
+        ] = None,
+        baselines: Annotated[bool, typer.Option("--baselines/--no-baselines", help="Run the PPO-only runs.")] = True,
+    ) -> None:
+        """Sample a cohort, run every participant's protocol, the baselines and the retraining, then analyse."""
+        from coadapt_study.simulate.runner import SimulationOptions, simulate
+
+        opts = SimulationOptions(
+            cohort=cohort, protocol_path=protocol, seed=seed, out=out, workers=workers or os.cpu_count() or 1,
+            ray=ray, baselines=baselines,
+        )  # fmt: skip
+        result = run_or_exit(lambda: simulate(opts))
+        ok = [r for r in result.results if r.ok]
+        typer.echo(f"{len(ok)}/{len(result.results)} jobs finished; data in {result.out}")
+        for r in result.failed:
+            typer.echo(f"FAILED {r.name}: {r.error}", err=True)
+        if result.report is not None:
+            typer.echo(f"report: {result.report}")
+        if result.reproduction is not None:
+            typer.echo(f"reproduction: {result.reproduction}")
+        if result.failed:
+            raise typer.Exit(1)

@@ -1,0 +1,38 @@
+"""The synthetic participant of a sampled cohort: device spec ``synthetic:cohort:SEED:INDEX``.
+
+``sample_cohort(n, SEED)[INDEX]`` depends only on (SEED, INDEX), so a participant of a simulated study
+is re-created exactly, with its persona's per-participant jitter, from the spec recorded in its manifest.
+"""
+
+from __future__ import annotations
+
+from coadapt_study.errors import DeviceError
+from coadapt_study.human.personas import sample_cohort
+from coadapt_study.human.synthetic import SyntheticParticipant
+from coadapt_study.protocol.human import DeviceConfig
+from coadapt_study.protocol.synthetic import load_personas
+
+
+def cohort_spec(cohort_seed: int, index: int) -> str:
+    """The device spec of participant ``index`` (0-based) of the cohort sampled with ``cohort_seed``."""
+    return f"synthetic:cohort:{cohort_seed}:{index}"
+
+
+def make_cohort_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> SyntheticParticipant:
+    """The device for ``cohort:SEED:INDEX`` (the part after ``synthetic:``)."""
+    parts = arg.split(":")
+    try:
+        _, seed_text, index_text = parts
+        seed, index = int(seed_text), int(index_text)
+    except ValueError:
+        raise DeviceError(f"device 'synthetic:{arg}': expected synthetic:cohort:SEED:INDEX") from None
+    if seed < 0 or index < 0:
+        raise DeviceError(f"device 'synthetic:{arg}': seed and index must be >= 0")
+    if tick_s is None:
+        raise DeviceError(f"device 'synthetic:{arg}' needs tick_s (the agent tick period in s)")
+    personas = load_personas()
+    draw = sample_cohort(index + 1, seed, personas)[index]
+    return SyntheticParticipant(
+        draw.params, tick_s, force_max_n=cfg.force_max_n, seed=draw.seed, persona=draw.persona,
+        questionnaire=personas.questionnaire,
+    )  # fmt: skip

@@ -1,0 +1,1 @@
+"""``coadapt simulate``: the whole study in silico with a synthetic cohort."""

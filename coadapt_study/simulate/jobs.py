@@ -1,0 +1,168 @@
+"""The units of work of a simulated study, as plain picklable descriptions and module-level functions.
+
+Every job runs through the same library code as the interactive commands: a participant job is
+``coadapt run --device synthetic:<persona>:<seed>``, a baseline job is ``coadapt baseline``, a retrain
+job is ``coadapt retrain``. Each job writes only its own folder. Jobs never raise: a failure is
+returned as a :class:`JobResult` with the error, so one crash cannot stop the others. Each job pins
+torch to one thread, so results do not depend on how many jobs share the machine (and are identical
+between local worker processes and Ray tasks).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+@dataclass(frozen=True, slots=True)
+class ParticipantJob:
+    """One synthetic participant's session (the non-selected blocks, or one ``task``)."""
+
+    participant: str
+    persona: str
+    seed: int  # the session's base seed (PPO)
+    cohort_seed: int  # the participant is sample_cohort(..., cohort_seed)[index]
+    index: int
+    protocol: Path
+    data: Path
+    task: int | None = None
+    fail: bool = False  # test seam: raise inside the job (to check that the others finish)
+
+    @property
+    def name(self) -> str:
+        """Label for progress and reports."""
+        return f"{self.participant}" + (f" task {self.task}" if self.task else "")
+
+
+@dataclass(frozen=True, slots=True)
+class BaselineJob:
+    """One PPO-only baseline run."""
+
+    task: int
+    seed: int
+    episodes: int
+    protocol: Path
+    out: Path
+
+    @property
+    def name(self) -> str:
+        """Label for progress and reports."""
+        return f"baseline T{self.task} s{self.seed}"
+
+
+@dataclass(frozen=True, slots=True)
+class RetrainJob:
+    """Autonomous fine-tuning of a participant's model."""
+
+    participant: str
+    task: int
+    episodes: int
+    seed: int
+    protocol: Path
+    data: Path
+
+    @property
+    def name(self) -> str:
+        """Label for progress and reports."""
+        return f"retrain {self.participant} T{self.task}"
+
+
+@dataclass(frozen=True, slots=True)
+class JobResult:
+    """What a job did."""
+
+    name: str
+    ok: bool
+    seconds: float
+    error: str | None = None
+    detail: dict[str, Any] = field(default_factory=dict)
+
+
+def _single_thread() -> None:
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    import torch
+
+    torch.set_num_threads(1)
+
+
+def run_job(job: ParticipantJob | BaselineJob | RetrainJob) -> JobResult:
+    """Run one job (in whatever process or Ray worker calls it) and report, never raising."""
+    t0 = time.perf_counter()
+    try:
+        _single_thread()
+        if isinstance(job, ParticipantJob):
+            detail = _participant(job)
+        elif isinstance(job, BaselineJob):
+            detail = _baseline(job)
+        else:
+            detail = _retrain(job)
+        return JobResult(job.name, True, time.perf_counter() - t0, detail=detail)
+    except BaseException as exc:  # noqa: BLE001 - reported, never propagated: the other jobs go on
+        tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
+        return JobResult(job.name, False, time.perf_counter() - t0, error=tb)
+
+
+def _participant(job: ParticipantJob) -> dict[str, Any]:
+    from coadapt_study.human.cohort_device import cohort_spec
+    from coadapt_study.recording.records import MANIFEST_FILE
+    from coadapt_study.study.session import SessionOptions, run_session
+    from coadapt_study.study.terminal import Terminal
+
+    if job.fail:
+        raise RuntimeError(f"injected failure of {job.participant}")
+    resume = (job.data / job.participant / MANIFEST_FILE).exists()
+    opts = SessionOptions(
+        participant=job.participant, task=job.task, protocol_path=job.protocol,
+        device=cohort_spec(job.cohort_seed, job.index), data=job.data, resume=resume, display=False,
+        seed=job.seed,
+    )  # fmt: skip
+    result = run_session(opts, Terminal(echo=False))
+    return {
+        "condition": result.condition,
+        "blocks": [
+            {"task": b.task, "episodes": b.episodes, "ended_early": b.ended_early,
+             "test_ratio": None if b.test is None else b.test.ratio}
+            for b in result.blocks
+        ],
+    }  # fmt: skip
+
+
+def _baseline(job: BaselineJob) -> dict[str, Any]:
+    import json
+
+    from coadapt_study.learning.baseline import run_baseline
+    from coadapt_study.protocol.loader import load_protocol
+    from coadapt_study.recording.records import RUN_SUMMARY_FILE
+
+    done = job.out / RUN_SUMMARY_FILE
+    if done.is_file():  # finished in an earlier run of the simulation: keep it
+        return json.loads(done.read_text()) | {"reused": True}
+    _set_aside_partial(job.out)
+    return run_baseline(load_protocol(job.protocol), job.task, job.episodes, job.seed, job.out).as_dict()
+
+
+def _retrain(job: RetrainJob) -> dict[str, Any]:
+    import json
+
+    from coadapt_study.recording.records import RUN_SUMMARY_FILE
+    from coadapt_study.study.retrain import retrain_folder, retrain_participant
+
+    out = retrain_folder(job.data, job.participant, job.task, job.seed)
+    if (out / RUN_SUMMARY_FILE).is_file():
+        return json.loads((out / RUN_SUMMARY_FILE).read_text()) | {"reused": True}
+    _set_aside_partial(out)
+    return retrain_participant(
+        job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol_path=job.protocol
+    ).as_dict()
+
+
+def _set_aside_partial(folder: Path) -> None:
+    """A run folder left incomplete by a crash is renamed (never deleted) so the run can start again."""
+    if folder.exists() and any(folder.iterdir()):
+        from coadapt_study.recording.recorder import utc_stamp
+
+        folder.rename(folder.with_name(f"{folder.name}.incomplete-{utc_stamp()}"))

@@ -1,0 +1,234 @@
+"""``coadapt simulate``: sample a synthetic cohort and run the whole study, baselines and retraining.
+
+Phases (each phase's jobs run in parallel):
+
+1. every participant's session of the protocol's regular blocks (Tasks 1-2, questionnaires answered
+   by the persona) and every PPO-only baseline (tasks of the protocol, seeds from the protocol);
+2. the ``selected_only`` blocks (Task 3) for the participants the protocol's selection picks (best and
+   worst of the Task-2 test episode), and the retraining plans of the regular tasks (the worst failed
+   Task-2 model, 150 episodes);
+3. the retraining plans of the selected tasks (Task 3's human-initialised fine-tuning);
+4. ``coadapt analyze`` on the result and the reproduction report (paper beside ours).
+
+Conditions are assigned by the protocol's counterbalancing in participant order before any session
+starts, so the assignment does not depend on which worker finishes first. A failed job is reported and
+the others finish; running the same command again resumes (finished jobs are kept, interrupted
+sessions resume from their last completed episode).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+from tqdm import tqdm
+
+from coadapt_study.errors import ProtocolError
+from coadapt_study.human.personas import PersonaDraw, sample_cohort
+from coadapt_study.protocol.loader import default_protocol_path, load_protocol
+from coadapt_study.recording.readers import read_episodes
+from coadapt_study.recording.recorder import participant_folder
+from coadapt_study.simulate.executors import RayExecutor, run_local
+from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
+from coadapt_study.study.participants import Registry, assign_condition
+
+
+@dataclass
+class SimulationOptions:
+    """What ``coadapt simulate`` was asked to do."""
+
+    cohort: int
+    protocol_path: Path | None = None
+    seed: int = 0
+    out: Path = Path("simulation")
+    workers: int = 2
+    ray: str | None = None
+    baselines: bool = True
+    analyze: bool = True
+    fail_participants: tuple[str, ...] = ()  # test seam: these participants' jobs raise
+    progress: bool = True
+
+
+@dataclass
+class SimulationResult:
+    """Every job's result and where things were written."""
+
+    out: Path
+    participants: list[PersonaDraw]
+    results: list[JobResult] = field(default_factory=list)
+    selected: dict[int, list[str]] = field(default_factory=dict)
+    report: Path | None = None
+    reproduction: Path | None = None
+
+    @property
+    def failed(self) -> list[JobResult]:
+        """The jobs that failed."""
+        return [r for r in self.results if not r.ok]
+
+
+def participant_id(index: int) -> str:
+    """P01, P02, ... P999 (the protocol's default id pattern)."""
+    return f"P{index + 1:02d}"
+
+
+class Simulation:
+    """One ``coadapt simulate`` invocation."""
+
+    def __init__(self, opts: SimulationOptions) -> None:
+        self.opts = opts
+        self.protocol_path = Path(opts.protocol_path or default_protocol_path()).resolve()
+        self.protocol = load_protocol(self.protocol_path)
+        if self.protocol.study is None:
+            raise ProtocolError(f"{self.protocol_path}: has no study section; `coadapt simulate` needs one")
+        self.study = self.protocol.study
+        if opts.cohort < 1:
+            raise ProtocolError(f"--cohort must be >= 1, got {opts.cohort}")
+        self.out = Path(opts.out).resolve()
+        self.data = self.out / "participants"
+        self.runs = self.out / "runs"
+        self.draws = sample_cohort(opts.cohort, opts.seed)
+        self._ray: RayExecutor | None = None
+        self._bar: tqdm | None = None
+
+    # -- execution ---------------------------------------------------------------------------------
+    def _execute(self, jobs: list) -> list[JobResult]:
+        if not jobs:
+            return []
+        bar = self._bar
+        if bar is not None:
+            bar.total = (bar.total or 0) + len(jobs)
+            bar.refresh()
+
+        def done(r: JobResult) -> None:
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix_str(("ok " if r.ok else "FAILED ") + r.name)
+
+        if self._ray is not None:
+            return self._ray.run(jobs, done)
+        return run_local(jobs, self.opts.workers, done)
+
+    def run(self) -> SimulationResult:
+        """All phases (see the module docstring)."""
+        self.data.mkdir(parents=True, exist_ok=True)
+        self.runs.mkdir(parents=True, exist_ok=True)
+        self._assign_conditions()
+        result = SimulationResult(self.out, self.draws)
+        if self.opts.ray:
+            self._ray = RayExecutor(self.opts.ray, self.opts.workers)
+        self._bar = tqdm(total=0, desc="simulate", unit="job", disable=not self.opts.progress)
+        try:
+            result.results += self._execute(self._participant_jobs() + self._baseline_jobs())
+            selected = self._select()
+            result.selected = selected
+            phase2 = [self._pjob(pid, task) for task, pids in selected.items() for pid in pids]
+            phase2 += self._retrain_jobs(regular=True)
+            result.results += self._execute(phase2)
+            result.results += self._execute(self._retrain_jobs(regular=False, selected=selected))
+        finally:
+            self._bar.close()
+            if self._ray is not None:
+                self._ray.shutdown()
+        (self.out / "jobs.json").write_text(
+            json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str)
+        )
+        if self.opts.analyze:
+            from coadapt_study.analysis.api import analyze
+            from coadapt_study.simulate.reproduction import write_reproduction
+
+            analysis = analyze(self.data, self.runs if self.opts.baselines else None, self.out / "analysis")
+            result.report = analysis.report
+            result.reproduction = write_reproduction(analysis, self.out / "analysis", result)
+        return result
+
+    # -- planning ----------------------------------------------------------------------------------
+    def _assign_conditions(self) -> None:
+        registry = Registry(self.data)
+        for d in self.draws:
+            assign_condition(registry, self.study.conditions, participant_id(d.index), self.study.assignment.seed)
+
+    def _pjob(self, pid: str, task: int | None = None) -> ParticipantJob:
+        d = self.draws[int(pid[1:]) - 1]
+        return ParticipantJob(
+            participant=pid, persona=d.persona, seed=self.opts.seed * 1000 + d.index, cohort_seed=self.opts.seed,
+            index=d.index, protocol=self.protocol_path, data=self.data, task=task,
+            fail=pid in self.opts.fail_participants,
+        )  # fmt: skip
+
+    def _participant_jobs(self) -> list[ParticipantJob]:
+        return [self._pjob(participant_id(d.index)) for d in self.draws]
+
+    def _baseline_jobs(self) -> list[BaselineJob]:
+        if not self.opts.baselines:
+            return []
+        base = self.protocol.learning.baseline
+        tasks = sorted({b.task for b in self.study.blocks})
+        return [
+            BaselineJob(task, seed, base.episodes[task], self.protocol_path, self.runs / f"T{task}-s{seed}")
+            for task in tasks
+            for seed in base.seeds
+        ]
+
+    def _test_ratios(self, task: int) -> dict[str, float]:
+        ratios = {}
+        for d in self.draws:
+            pid = participant_id(d.index)
+            folder = participant_folder(self.data, pid)
+            if not (folder / "episodes.csv").exists():
+                continue
+            eps = read_episodes(folder)
+            test = eps[(eps["task"] == task) & (eps["phase"] == "test")]
+            if len(test):
+                ratios[pid] = float(test["force_mae_ratio"].iloc[-1])
+        return ratios
+
+    def _select(self) -> dict[int, list[str]]:
+        """Participants of each selected_only block: best and worst of the selection task's test."""
+        sel = self.study.selection
+        ratios = self._test_ratios(sel.by_task)
+        out: dict[int, list[str]] = {}
+        if not ratios:
+            return out
+        ranked = sorted(ratios, key=lambda p: (ratios[p], p))
+        picks = list(dict.fromkeys([ranked[0], ranked[-1]]))
+        for b in self.study.blocks:
+            if b.selected_only:
+                out[b.task] = picks
+        return out
+
+    def _retrain_jobs(self, regular: bool, selected: dict[int, list[str]] | None = None) -> list[RetrainJob]:
+        selected_tasks = {b.task for b in self.study.blocks if b.selected_only}
+        threshold = self.protocol.learning.evaluation.success_threshold
+        jobs = []
+        for plan in self.study.retrain:
+            if (plan.task in selected_tasks) == regular:
+                continue
+            ratios = self._test_ratios(plan.task)
+            if selected and plan.task in selected:
+                ratios = {p: r for p, r in ratios.items() if p in selected[plan.task]}
+            failed = {p: r for p, r in ratios.items() if r > threshold}
+            if plan.select == "worst_failed":
+                pids = [max(failed, key=lambda p: (failed[p], p))] if failed else []
+            elif plan.select == "failed":
+                pids = sorted(failed)
+            else:
+                pids = sorted(ratios)
+            for pid in pids:
+                seed = self.opts.seed * 1000 + int(pid[1:]) - 1
+                jobs.append(RetrainJob(pid, plan.task, plan.episodes, seed, self.protocol_path, self.data))
+        return jobs
+
+
+def simulate(opts: SimulationOptions, on_result: Callable[[JobResult], None] | None = None) -> SimulationResult:
+    """Run a simulated study (see :class:`Simulation`)."""
+    return Simulation(opts).run()
+
+
+def episodes_frame(data: Path) -> pd.DataFrame:
+    """All participants' ``episodes.csv`` rows (for comparisons between runs)."""
+    frames = [read_episodes(p) for p in sorted(data.iterdir()) if (p / "episodes.csv").is_file()]
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
