@@ -15,7 +15,7 @@ if not _os.environ.get("DISPLAY") and not _os.environ.get("WAYLAND_DISPLAY"):
 
 __version__ = "0.1.0"
 
-from coadapt_study.learning.registration import register_envs  # noqa: E402
+from coadapt_study.learning.registration import register_envs
 
 register_envs()
 

@@ -17,7 +17,7 @@ cohort_weights:            # relative frequency of each persona in a sampled coh
 
 jitter:                    # per participant, each float of these sections times exp(relative_sd * z)
   relative_sd: 0.15
-  sections: [reaction_delay_s, motor, perception, search, learning]
+  sections: [reaction_delay_s, motor, perception, search, learning, handover]
 
 questionnaire:             # what each Likert item's answer rests on (see AnswerSource in the schema)
   default_source: overall
@@ -54,18 +54,20 @@ personas:
     perception:
       rumble_threshold: 0.03     # weakest felt intensity (eq. 13 at |e| ~ 28 N)
       weber_fraction: 0.08       # smallest noticed relative change
-      integration_s: 0.06
+      integration_s: 0.3         # felt intensity: mean over this window (the rumble flickers with PPO noise)
+      flicker_fraction: 0.3      # a change must also exceed 0.3 x the flicker (sd in the window)
     search:
       sweep_rate_n_per_s: 30.0
       climb_step_n: 5.0
       step_shrink: 0.6
       min_step_n: 1.0
       settle_s: 0.08
-      converge_reversals: 3
+      converge_reversals: 2
+      plateau_steps: 2
       resume_drop: 2.0
     learning:
       memory_weight: 0.8
-      prior_guess_mean_n: 20.0   # first guess of the needed press (it is ~45 N in Task 1)
+      prior_guess_mean_n: 25.0   # first guess of the needed press (~35 N in Task 1 with the untrained AI)
       prior_guess_sd_n: 8.0
       explore_sd_n: 5.0
       easing_gain: 1.0
@@ -76,7 +78,16 @@ personas:
       gauge_settle_s: 0.5
       steady_range_n: 6.0
       dominance_jnd: 0.02
-    end_early: {dominance_threshold: 0.9, episodes: 2}
+    handover: {from_episode: 2, hold_s: 0.5, release_rate_n_per_s: 30.0}
+    end_early:
+      min_episodes: 4
+      late_s: 0.8
+      rumble_strong_fraction: 0.8
+      small_input_fraction: 0.25
+      rumble_episodes: 2
+      plateau_dominance: 0.97
+      plateau_rise: 0.01
+      plateau_episodes: 3
     answers:
       joystick_experience: 0.8
       game_experience: 0.7
@@ -101,14 +112,16 @@ personas:
     perception:
       rumble_threshold: 0.05
       weber_fraction: 0.12
-      integration_s: 0.08
+      integration_s: 0.35
+      flicker_fraction: 0.4
     search:
       sweep_rate_n_per_s: 25.0
       climb_step_n: 5.0
       step_shrink: 0.65
       min_step_n: 1.5
       settle_s: 0.12
-      converge_reversals: 3
+      converge_reversals: 2
+      plateau_steps: 2
       resume_drop: 2.0
     learning:
       memory_weight: 0.6
@@ -123,7 +136,16 @@ personas:
       gauge_settle_s: 0.6
       steady_range_n: 8.0
       dominance_jnd: 0.03
-    end_early: {dominance_threshold: 0.85, episodes: 2}
+    handover: {from_episode: 3, hold_s: 0.6, release_rate_n_per_s: 30.0}
+    end_early:
+      min_episodes: 5
+      late_s: 0.8
+      rumble_strong_fraction: 0.75
+      small_input_fraction: 0.3
+      rumble_episodes: 2
+      plateau_dominance: 0.96
+      plateau_rise: 0.015
+      plateau_episodes: 3
     answers:
       joystick_experience: 0.5
       game_experience: 0.5
@@ -146,14 +168,16 @@ personas:
     perception:
       rumble_threshold: 0.10
       weber_fraction: 0.25
-      integration_s: 0.10
+      integration_s: 0.4
+      flicker_fraction: 0.5
     search:
       sweep_rate_n_per_s: 40.0
       climb_step_n: 8.0
       step_shrink: 0.75
       min_step_n: 3.0
       settle_s: 0.15
-      converge_reversals: 2
+      converge_reversals: 1
+      plateau_steps: 2
       resume_drop: 1.5
     learning:
       memory_weight: 0.4
@@ -168,7 +192,16 @@ personas:
       gauge_settle_s: 0.8
       steady_range_n: 12.0
       dominance_jnd: 0.05
-    end_early: {dominance_threshold: 0.75, episodes: 2}
+    handover: {from_episode: 2, hold_s: 0.4, release_rate_n_per_s: 40.0}
+    end_early:
+      min_episodes: 3
+      late_s: 0.8
+      rumble_strong_fraction: 0.6
+      small_input_fraction: 0.4
+      rumble_episodes: 1
+      plateau_dominance: 0.93
+      plateau_rise: 0.03
+      plateau_episodes: 2
     answers:
       joystick_experience: 0.3
       game_experience: 0.4

@@ -46,7 +46,7 @@ from coadapt_study.recording.records import (
     steps_filename,
 )
 
-#: Used when a manifest does not state ``protocol.learning.evaluation.success_threshold`` (the paper's +-12 %).
+#: Used when a manifest lacks ``protocol.learning.evaluation.success_threshold`` (the paper's +-12 %).
 DEFAULT_SUCCESS_THRESHOLD = 0.12
 
 #: Phases of ``episodes.csv`` rows.
@@ -446,7 +446,8 @@ def _manifest_threshold(manifest: dict[str, Any], pid: str, issues: list[DataIss
                 DataIssue(
                     pid,
                     None,
-                    f"manifest has no protocol.learning.evaluation.success_threshold; {DEFAULT_SUCCESS_THRESHOLD} used",
+                    "manifest has no protocol.learning.evaluation.success_threshold; "
+                    f"{DEFAULT_SUCCESS_THRESHOLD} used",
                 )
             )
         return DEFAULT_SUCCESS_THRESHOLD

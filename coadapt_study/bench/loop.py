@@ -27,9 +27,10 @@ from coadapt_study.protocol.schema import Protocol
 WARMUP_TICKS = 5
 #: The device of the benchmark (no person: as fast as the CPU allows, deterministic).
 BENCH_DEVICE = "synthetic"
-#: The fixed, untrained AI press of the benchmark and of ``coadapt demo``, N. At the mid-range stiffness
-#: it alone does not reach the surface: the contact force comes from what the human adds.
-FIXED_AI_PRESS_N = 80.0
+#: The fixed AI press of the benchmark and of ``coadapt demo``, N: the middle of the action range, where
+#: an untrained policy presses. At the mid-range stiffness it reaches only ~45 of the 80 N reference:
+#: the participant must add ~35 N.
+FIXED_AI_PRESS_N = 150.0
 #: The fixed normalised z-stiffness action (0 = the middle of the protocol's range).
 FIXED_STIFFNESS_ACTION = 0.0
 

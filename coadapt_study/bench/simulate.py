@@ -28,10 +28,10 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
     with tempfile.TemporaryDirectory() as tmp:
         sim = Simulation(SimulationOptions(cohort=cohort, protocol_path=path, out=Path(tmp), progress=False))
         sim.data.mkdir(parents=True)
-        sim._assign_conditions()  # noqa: SLF001 - the benchmark drives the simulation's phases itself
+        sim._assign_conditions()
         minutes = []
         for d in sim.draws:
-            job: ParticipantJob = sim._pjob(participant_id(d.index))  # noqa: SLF001
+            job: ParticipantJob = sim._pjob(participant_id(d.index))
             t0 = time.perf_counter()
             r = run_job(job)
             if not r.ok:
@@ -51,7 +51,9 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
     retrain_min = 0.0
     for plan in study.retrain if study else []:
         n = 2 if plan.select == "all" else 1
-        retrain_min += n * (plan.episodes * per_episode[plan.task] + plan.episodes / every * test_s[plan.task]) / 60
+        retrain_min += (
+            n * (plan.episodes * per_episode[plan.task] + plan.episodes / every * test_s[plan.task]) / 60
+        )
     participant_min = statistics.median(minutes)
     total_cpu = 10 * participant_min + baseline_min + task3_min + retrain_min
     return {

@@ -10,7 +10,9 @@ from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 
 
-def bench_train(protocol: Protocol | None = None, task: int = 1, episodes: int = 20, seed: int = 0) -> dict[str, Any]:
+def bench_train(
+    protocol: Protocol | None = None, task: int = 1, episodes: int = 20, seed: int = 0
+) -> dict[str, Any]:
     """Train ``episodes`` episodes (updates included) and time them; tests excluded from the rate."""
     proto = protocol or Protocol()
     trainer = EpisodeTrainer(proto, task, seed)

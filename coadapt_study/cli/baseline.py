@@ -31,12 +31,16 @@ def register(app: typer.Typer) -> None:
     @app.command("baseline")
     def baseline(
         task: Annotated[int, typer.Option(min=1, max=3, help="Task 1, 2 or 3.")] = 1,
-        episodes: Annotated[int | None, typer.Option(min=1, help="Episodes (default: the protocol's).")] = None,
+        episodes: Annotated[
+            int | None, typer.Option(min=1, help="Episodes (default: the protocol's).")
+        ] = None,
         seed: Annotated[int | None, typer.Option(help="Random seed (one run).")] = None,
         seeds: Annotated[str | None, typer.Option(help="Several runs, e.g. 0,1,2.")] = None,
         out: Annotated[
             Path | None,
-            typer.Option(help="Run folder (one seed) or parent folder (several seeds); default runs/T{task}-s{seed}."),
+            typer.Option(
+                help="With --seed: the run folder; with --seeds: the parent of T{task}-s{seed}/ folders."
+            ),
         ] = None,
         protocol: ProtocolOpt = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON.")] = False,
@@ -53,7 +57,7 @@ def register(app: typer.Typer) -> None:
             for s in seed_list:
                 if out is None:
                     folder = Path("runs") / f"T{task}-s{s}"
-                elif len(seed_list) == 1:
+                elif seeds is None:  # --seed: --out is the run folder itself
                     folder = out
                 else:
                     folder = out / f"T{task}-s{s}"
@@ -71,7 +75,8 @@ def register(app: typer.Typer) -> None:
                 if not json_out:
                     typer.echo(
                         f"{folder}: episodes_to_success = {d['episodes_to_success']}, "
-                        f"final test MAE {d['final_test_mae_n']:.2f} N ({100 * d['final_test_mae_ratio']:.1f} %)"
+                        f"final test MAE {d['final_test_mae_n']:.2f} N "
+                        f"({100 * d['final_test_mae_ratio']:.1f} %)"
                     )
             return summaries
 

@@ -47,6 +47,7 @@ def register(app: typer.Typer) -> None:
             total = d["total_episodes_to_success"]
             typer.echo(
                 f"{participant} task {task}: {d['prior_episodes']} human + {episodes} autonomous episodes; "
-                f"episodes to success (human + autonomous) = {total if total is not None else 'not reached'}; "
+                f"episodes to success (human + autonomous) = "
+                f"{total if total is not None else 'not reached'}; "
                 f"final test MAE {d['final_test_mae_n']:.2f} N ({100 * d['final_test_mae_ratio']:.1f} %)"
             )

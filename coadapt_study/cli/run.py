@@ -19,7 +19,9 @@ def register(app: typer.Typer) -> None:
 
     @app.command("run")
     def run(
-        participant: Annotated[str, typer.Option(help="Pseudonymous id, e.g. P03 (pattern in the protocol).")],
+        participant: Annotated[
+            str, typer.Option(help="Pseudonymous id, e.g. P03 (pattern in the protocol).")
+        ],
         task: Annotated[int | None, typer.Option(min=1, max=3, help="Run only this task's block.")] = None,
         protocol: ProtocolOpt = None,
         device: Annotated[

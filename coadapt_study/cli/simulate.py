@@ -22,13 +22,17 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path, typer.Option(help="Output folder: participants/, runs/, analysis/.")] = Path(
             "simulation"
         ),
-        workers: Annotated[int | None, typer.Option(min=1, help="Worker processes (default: CPU count).")] = None,
+        workers: Annotated[
+            int | None, typer.Option(min=1, help="Worker processes (default: CPU count).")
+        ] = None,
         ray: Annotated[
             str | None, typer.Option(help="Run the jobs as Ray tasks: a cluster address, or 'local'.")
         ] = None,
-        baselines: Annotated[bool, typer.Option("--baselines/--no-baselines", help="Run the PPO-only runs.")] = True,
+        baselines: Annotated[
+            bool, typer.Option("--baselines/--no-baselines", help="Run the PPO-only runs.")
+        ] = True,
     ) -> None:
-        """Sample a cohort, run every participant's protocol, the baselines and the retraining, then analyse."""
+        """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
         from coadapt_study.simulate.runner import SimulationOptions, simulate
 
         opts = SimulationOptions(

@@ -18,8 +18,8 @@ from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
 from coadapt_study.protocol import Protocol
 from coadapt_study.sim.plant import MujocoPlant
 
-#: The participant's demo press command along z, N (-z presses down; ~56 N contact force after ~0.3 s).
-DEMO_PRESS_N = -100.0
+#: The demo press command along z, N (-z presses down; ~75 N contact force against the stiffness pull).
+DEMO_PRESS_N = -180.0
 #: The command that lifts the tool off the surface, N.
 DEMO_LIFT_N = 60.0
 #: Physics steps (1 kHz) run before a demo frame: 0.5 s, enough to settle into contact.

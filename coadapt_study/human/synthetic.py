@@ -71,6 +71,8 @@ class _Phase(Enum):
     SWEEP = auto()  # searching: nothing felt yet
     HOLD = auto()  # holding the guess: no rumble expected
     CONVERGED = auto()  # holding the best input found, monitoring the rumble
+    RELEASE = auto()  # letting go slowly: does the rumble stay strong without its input?
+    RELEASED = auto()  # let go (input at 0) and the rumble stayed: monitoring it
 
 
 @dataclass(slots=True)
@@ -82,7 +84,12 @@ class _TaskMemory:
     robot_estimate_n: float | None = None  # the robot's press estimated from the last episode's display
     robot_trend_n: float = 0.0  # change of that estimate between the last two episodes, N
     dominance: float | None = None  # the last episode's dominance as read off the gauge
-    high_dominance_streak: int = 0  # consecutive episodes with dominance >= the end-early threshold
+    episodes: int = 0  # episodes of the task finished
+    felt: bool = False  # it has felt a rumble in this task (then it judges by the rumble, else the gauge)
+    target_feel: float | None = None  # remembered rumble while holding its best input (0..1)
+    peak_input_n: float = 0.0  # the largest input that made the rumble strongest in an episode, N
+    end_dominance: float | None = None  # the last episode's dominance at its end (end_early.late_s)
+    end_streak: int = 0  # consecutive episodes in which it judged that the robot does it alone
     episode_ticks: int | None = None  # length of the last episode, ticks (it expects the next to match)
 
 
@@ -99,6 +106,11 @@ class EpisodeExperience:
         own_input_n: mean displayed own input in the late part, N.
         start_n: the start input it chose, N.
         best_n: the input that made the rumble strongest, N (None when nothing was felt).
+        end_rumble: mean felt rumble over the episode's last ``end_early.late_s``, 0..1.
+        end_input_n: mean displayed own input over that last part, N.
+        end_dominance: mean displayed running dominance over that last part, 0..1.
+        let_go: it let go completely and the rumble stayed (it judged the robot held the target).
+        judged_alone: the episode counted towards "end early" (the robot can do it alone).
     """
 
     task: int
@@ -109,6 +121,11 @@ class EpisodeExperience:
     own_input_n: float
     start_n: float
     best_n: float | None
+    end_rumble: float
+    end_input_n: float
+    end_dominance: float
+    let_go: bool
+    judged_alone: bool
 
 
 class SyntheticParticipant(HumanDevice):
@@ -157,6 +174,9 @@ class SyntheticParticipant(HumanDevice):
         self.delay_ticks = round(self.reaction_delay_s / self.tick_s)
         self._integ_ticks = max(1, round(params.perception.integration_s / self.tick_s))
         self._settle_ticks = round(params.search.settle_s / self.tick_s)
+        self._hold_ticks_needed = round(params.handover.hold_s / self.tick_s)
+        self._release_step = params.handover.release_rate_n_per_s * self.tick_s  # N per tick
+        self._late_ticks = max(1, round(params.end_early.late_s / self.tick_s))
         self._gauge_ticks = max(1, round(params.learning.gauge_settle_s / self.tick_s))
         self._steady_range = params.learning.steady_range_n
         m = params.motor
@@ -209,10 +229,7 @@ class SyntheticParticipant(HumanDevice):
         mem = self._memories.get(self.task)
         if mem is not None and self._ticks == mem.episode_ticks and not self._pressed_end_early:
             # the episode is about to end (it knows how long they last): judge now, press during it
-            dominance, _ = self._late_display()
-            ee = self.params.end_early
-            streak = mem.high_dominance_streak + 1 if dominance >= ee.dominance_threshold else 0
-            end_early = end_early or streak >= ee.episodes
+            end_early = end_early or self._judge_end(mem)[1]
         self._pressed_end_early |= end_early
         return HumanCommand(force_n=force, end_early=end_early)
 
@@ -266,26 +283,35 @@ class SyntheticParticipant(HumanDevice):
         self._dir = 1.0
         self._step = self.params.search.climb_step_n
         self._r_ref: float | None = None
-        self._min_step_reversals = 0
+        self._reversals = 0
+        self._unchanged = 0  # consecutive steps without a noticeable change
         self._converging = False
         self._best_r = -1.0
         self._best_u: float | None = None
+        self._flicker = 0.0  # sd of the delayed rumble over the integration window
+        self._targets: list[float] = []  # intended press per tick, N
+        self._hold_ticks = 0  # ticks held at the best input (CONVERGED)
+        self._hold_sum = 0.0  # felt rumble summed over them
+        self._hold_feel: float | None = None  # mean felt rumble while holding the best input
+        self._tried_letting_go = False
         self._pressed_end_early = False
 
     def _felt_rumble(self) -> float:
         """The rumble intensity felt now: delayed by the reaction delay, averaged over the window."""
         j = len(self._rumble_in) - 1 - self.delay_ticks
         if j < 0:
-            value = 0.0
+            value, self._flicker = 0.0, 0.0
         else:
             window = self._rumble_in[max(0, j - self._integ_ticks + 1) : j + 1]
             value = sum(window) / len(window)
+            self._flicker = math.sqrt(max(0.0, sum(x * x for x in window) / len(window) - value * value))
         self._felt.append(value)
         return value
 
     def _jnd(self, reference: float) -> float:
+        """Smallest noticed change of the felt rumble: Weber fraction, masked by the rumble's flicker."""
         p = self.params.perception
-        return p.weber_fraction * max(reference, p.rumble_threshold)
+        return p.weber_fraction * max(reference, p.rumble_threshold) + p.flicker_fraction * self._flicker
 
     def _strategy(self, r: float) -> None:
         """Update the intended press from the felt rumble ``r`` (0..1)."""
@@ -312,16 +338,46 @@ class SyntheticParticipant(HumanDevice):
                 self._phase, self._wait = _Phase.WAIT, self._judge_wait(0.0)
         elif phase is _Phase.CONVERGED:
             assert self._r_ref is not None
-            if r < self._r_ref - self.params.search.resume_drop * self._jnd(self._r_ref):
+            self._hold_ticks += 1
+            self._hold_sum += r
+            if self._weakened(r):
                 s = self.params.search
                 self._step = max(s.min_step_n, s.climb_step_n * s.step_shrink)
-                self._min_step_reversals = 0
+                self._reversals = self._unchanged = 0
                 self._r_ref = r
                 self._move()
+            elif self._may_let_go():
+                self._hold_feel = self._hold_sum / self._hold_ticks
+                self._r_ref = self._hold_feel
+                self._tried_letting_go = True
+                self._phase = _Phase.RELEASE
+        elif phase in (_Phase.RELEASE, _Phase.RELEASED):
+            if self._weakened(r):  # the robot cannot hold it alone yet: press back to the best input
+                self._target = self._best_u if self._best_u is not None else self._start_n
+                self._converging = True
+                self._phase, self._wait = _Phase.WAIT, self._judge_wait(self._target - self._u)
+            elif phase is _Phase.RELEASE:
+                self._target = max(0.0, self._target - self._release_step)
+                if self._target == 0.0:
+                    self._phase = _Phase.RELEASED
+        self._targets.append(self._target)
+
+    def _weakened(self, r: float) -> bool:
+        """The felt rumble dropped noticeably (``resume_drop`` just-noticeable differences) below the reference."""
+        assert self._r_ref is not None
+        return r < self._r_ref - self.params.search.resume_drop * self._jnd(self._r_ref)
+
+    def _may_let_go(self) -> bool:
+        """Time to try letting go: held its best input long enough, in a late enough episode, not yet tried."""
+        return (
+            not self._tried_letting_go
+            and self._hold_ticks >= max(1, self._hold_ticks_needed)
+            and self._memory().episodes + 1 >= self.params.handover.from_episode
+        )
 
     def _judge_wait(self, step_n: float) -> int:
         """Ticks from a step of ``step_n`` N until its effect can be judged: move, delay, settle, feel."""
-        move = math.ceil(step_n / self._slew) if step_n > 0.0 else 0
+        move = math.ceil(abs(step_n) / self._slew) if step_n != 0.0 else 0
         return move + self.delay_ticks + self._settle_ticks + self._integ_ticks
 
     def _move(self) -> None:
@@ -352,6 +408,7 @@ class SyntheticParticipant(HumanDevice):
         if self._converging:  # back at the best input: hold it, remembering how strong it feels
             self._converging = False
             self._r_ref = r
+            self._hold_ticks, self._hold_sum = 1, r
             self._phase = _Phase.CONVERGED
             return
         if self._r_ref is None:  # first judgement of this episode (or since a hold)
@@ -370,21 +427,32 @@ class SyntheticParticipant(HumanDevice):
         jnd = self._jnd(self._r_ref)
         if r > self._r_ref + jnd:  # stronger: keep going
             self._r_ref = r
+            self._unchanged = 0
             self._move()
         elif r < self._r_ref - jnd:  # weaker: reverse, smaller steps
             self._r_ref = r
             self._dir = -self._dir
-            at_min = self._step <= s.min_step_n
             self._step = max(s.min_step_n, self._step * s.step_shrink)
-            self._min_step_reversals += 1 if at_min else 0
-            if self._min_step_reversals >= s.converge_reversals and self._best_u is not None:
-                self._target = self._best_u
-                self._converging = True
-                self._phase, self._wait = _Phase.WAIT, self._judge_wait(self._step)
+            self._reversals += 1
+            self._unchanged = 0
+            if self._reversals >= s.converge_reversals and self._best_u is not None:
+                self._hold_best()
             else:
                 self._move()
-        else:  # no noticeable change: keep going the same way
-            self._move()
+        else:  # no noticeable change: keep going the same way (on a plateau: settle)
+            self._unchanged += 1
+            if felt and self._unchanged >= s.plateau_steps and self._best_u is not None:
+                self._hold_best()
+            else:
+                self._move()
+
+    def _hold_best(self) -> None:
+        """Go back to the input that made the rumble strongest and hold it."""
+        assert self._best_u is not None
+        step = self._best_u - self._target
+        self._target = self._best_u
+        self._converging = True
+        self._phase, self._wait = _Phase.WAIT, self._judge_wait(step)
 
     def _motor(self) -> float:
         """The press force of this tick: slew-limited intention + drift + noise, clipped, N."""
@@ -422,12 +490,23 @@ class SyntheticParticipant(HumanDevice):
         mem = self._memory()
         threshold = self.params.perception.rumble_threshold
         felt_ticks = sum(1 for r in self._felt if r >= threshold)
+        counts, ends = self._judge_end(mem)
+        let_go = self._phase is _Phase.RELEASED
         if felt_ticks > 0 and self._best_u is not None:
-            best = self._best_u
+            mem.felt = True
+            # let go and the rumble stayed: the input that works is none (the robot does it)
+            best = 0.0 if let_go else self._best_u
+            mem.peak_input_n = max(mem.peak_input_n, self._best_u)
             mem.remembered_n = (
                 best
                 if mem.remembered_n is None
                 else (1.0 - lc.memory_weight) * mem.remembered_n + lc.memory_weight * best
+            )
+            feel = self._holding_feel()
+            mem.target_feel = (
+                feel
+                if mem.target_feel is None
+                else (1.0 - lc.memory_weight) * mem.target_feel + lc.memory_weight * feel
             )
             self._expectation = 1.0
         else:
@@ -453,12 +532,12 @@ class SyntheticParticipant(HumanDevice):
             if mem.robot_estimate_n is not None:
                 mem.robot_trend_n = robot - mem.robot_estimate_n
             mem.robot_estimate_n = robot
+        end_rumble, end_input, end_dominance = self._end_display()
         mem.dominance = dominance
-        ee = self.params.end_early
-        mem.high_dominance_streak = (
-            mem.high_dominance_streak + 1 if dominance >= ee.dominance_threshold else 0
-        )
-        if mem.high_dominance_streak >= ee.episodes and not self._pressed_end_early:
+        mem.end_dominance = end_dominance
+        mem.end_streak = mem.end_streak + 1 if counts else 0
+        mem.episodes += 1
+        if ends and not self._pressed_end_early:
             self._pending_end_early = True
         mem.episode_ticks = self._ticks
         self.experience.append(
@@ -471,8 +550,56 @@ class SyntheticParticipant(HumanDevice):
                 own_input_n=own,
                 start_n=self._start_n,
                 best_n=self._best_u if felt_ticks > 0 else None,
+                end_rumble=end_rumble,
+                end_input_n=end_input,
+                end_dominance=end_dominance,
+                let_go=let_go,
+                judged_alone=counts,
             )
         )
+
+    def _holding_feel(self) -> float:
+        """How strong the rumble felt at its best input: the mean while holding it, else the best judged."""
+        if self._hold_feel is not None:
+            return self._hold_feel
+        if self._hold_ticks > 0:
+            return self._hold_sum / self._hold_ticks
+        return max(self._best_r, 0.0)
+
+    def _end_display(self) -> tuple[float, float, float]:
+        """Mean felt rumble, own input (N) and dominance over the last ``end_early.late_s`` of the episode."""
+        n = self._late_ticks
+        felt, own, dom = self._felt[-n:], self._own_seen[-n:], self._dominance_seen[-n:]
+        return (
+            sum(felt) / len(felt) if felt else 0.0,
+            sum(own) / len(own) if own else 0.0,
+            sum(dom) / len(dom) if dom else 1.0,
+        )
+
+    def _judge_end(self, mem: _TaskMemory) -> tuple[bool, bool]:
+        """Does this episode (so far) say the robot does the task alone, and is it time to end early?
+
+        With a rumble to go on (felt in this task): the rumble at the end stays strong (relative to how it
+        felt at its best input) while its own input there is a small fraction of the input that used to
+        make it strongest. Without one: the dominance gauge is high and has stopped rising.
+        """
+        ee = self.params.end_early
+        felt_now = any(r >= self.params.perception.rumble_threshold for r in self._felt)
+        end_rumble, end_input, end_dominance = self._end_display()
+        if mem.felt or felt_now:
+            reference = mem.target_feel if mem.target_feel is not None else self._holding_feel()
+            peak = max(mem.peak_input_n, self._best_u or 0.0)
+            counts = (
+                end_rumble >= max(ee.rumble_strong_fraction * reference, self.params.perception.rumble_threshold)
+                and end_input <= ee.small_input_fraction * peak
+            )
+            needed = ee.rumble_episodes
+        else:
+            rise = 0.0 if mem.end_dominance is None else end_dominance - mem.end_dominance
+            counts = end_dominance >= ee.plateau_dominance and rise < ee.plateau_rise
+            needed = ee.plateau_episodes
+        streak = mem.end_streak + 1 if counts else 0
+        return counts, streak >= needed and mem.episodes + 1 >= ee.min_episodes
 
     def _late_display(self) -> tuple[float, float]:
         """Mean displayed dominance (0..1) and own input (N) over the late part of the episode so far."""

@@ -41,7 +41,9 @@ def _to_norm(x: float, r: Range) -> float:
 class ActionMap:
     """Action layout and mapping for one task."""
 
-    def __init__(self, task: int, actions: ActionConfig, tasks: TasksConfig, default_xy_stiffness: tuple[float, float]):
+    def __init__(
+        self, task: int, actions: ActionConfig, tasks: TasksConfig, default_xy_stiffness: tuple[float, float]
+    ):
         if task not in (1, 2, 3):
             raise ValueError(f"task must be 1, 2 or 3, got {task!r}")
         self.task = task

@@ -24,7 +24,7 @@ quantities the recorder and the human's feedback need (see :data:`INFO_KEYS`).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -48,7 +48,7 @@ INFO_KEYS: tuple[str, ...] = (
 class CoAdaptEnv(gym.Env):
     """The co-adaptation task as a gymnasium env (``coadapt/Task{1,2,3}-v0``)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(
         self,
@@ -98,7 +98,9 @@ class CoAdaptEnv(gym.Env):
         self._alpha = 1.0 if tau_f <= 0.0 else 1.0 - float(np.exp(-self.agent_dt / tau_f))
 
     # -- gymnasium API -----------------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         """Start an episode: arm at rest with the tip touching the surface at the task's start."""
         super().reset(seed=seed)
         noise = self.protocol.learning.reset_noise_m

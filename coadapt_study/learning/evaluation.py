@@ -26,7 +26,9 @@ class TestResult:
     trace: EpisodeTrace  # per-step trace
 
 
-def run_test_episode(model: BaseAlgorithm, env: CoAdaptEnv, threshold: float, seed: int | None = 0) -> TestResult:
+def run_test_episode(
+    model: BaseAlgorithm, env: CoAdaptEnv, threshold: float, seed: int | None = 0
+) -> TestResult:
     """Run one deterministic episode of ``model`` on ``env`` with no human attached and score it."""
     if env.human is not None:
         raise ValueError("the test episode is autonomous: the env must have no human attached")

@@ -11,4 +11,6 @@ def register_envs() -> None:
     """Idempotent registration; the env module is only imported by ``gym.make``."""
     for task, env_id in ENV_IDS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point="coadapt_study.learning.env:CoAdaptEnv", kwargs={"task": task})
+            gym.register(
+                id=env_id, entry_point="coadapt_study.learning.env:CoAdaptEnv", kwargs={"task": task}
+            )

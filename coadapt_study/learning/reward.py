@@ -50,7 +50,13 @@ class RewardFunction:
         self.cfg = cfg
 
     def terms(
-        self, f_ref_n: float, f_meas_n: float, z_ref_m: float, z_m: float, force_rate_n_s: float, z_dot_m_s: float
+        self,
+        f_ref_n: float,
+        f_meas_n: float,
+        z_ref_m: float,
+        z_m: float,
+        force_rate_n_s: float,
+        z_dot_m_s: float,
     ) -> RewardTerms:
         """The five weighted terms for one tick's quantities (units as in the module docstring)."""
         c = self.cfg

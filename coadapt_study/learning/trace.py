@@ -104,23 +104,46 @@ class EpisodeTrace:
             diverged=self.diverged,
         )
 
-    def step_records(self, participant: str, session: int, task: int, phase: str, episode: int) -> list[StepRecord]:
+    def step_records(
+        self, participant: str, session: int, task: int, phase: str, episode: int
+    ) -> list[StepRecord]:
         """The episode as recorded rows (the column contract of :mod:`coadapt_study.recording.records`)."""
         r = self.rows
         out = []
         for i in range(len(self)):
             out.append(
                 StepRecord(
-                    participant=participant, session=session, task=task, phase=phase, episode=episode, step=i,
-                    t_s=r["t_s"][i], f_ai_n=r["f_ai_n"][i], f_human_n=r["f_human_n"][i],
-                    f_press_n=r["f_press_n"][i], f_cmd_z_n=r["f_cmd_z_n"][i], f_meas_n=r["f_meas_n"][i],
-                    f_ref_n=r["f_ref_n"][i], force_error_n=r["force_error_n"][i],
-                    stiffness_z=r["stiffness_z"][i], stiffness_x=r["stiffness_x"][i],
-                    stiffness_y=r["stiffness_y"][i], f_ai_x_n=r["f_ai_x_n"][i], f_ai_y_n=r["f_ai_y_n"][i],
-                    rumble=r["rumble"][i], dominance_running=r["dominance_running"][i], reward=r["reward"][i],
-                    r_force=r["r_force"][i], r_position=r["r_position"][i], r_force_rate=r["r_force_rate"][i],
-                    r_velocity=r["r_velocity"][i], r_band=r["r_band"][i], tool_x_m=r["tool_x_m"][i],
-                    tool_y_m=r["tool_y_m"][i], tool_z_m=r["tool_z_m"][i], contact=r["contact"][i],
-                )  # fmt: skip
+                    participant=participant,
+                    session=session,
+                    task=task,
+                    phase=phase,
+                    episode=episode,
+                    step=i,
+                    t_s=r["t_s"][i],
+                    f_ai_n=r["f_ai_n"][i],
+                    f_human_n=r["f_human_n"][i],
+                    f_press_n=r["f_press_n"][i],
+                    f_cmd_z_n=r["f_cmd_z_n"][i],
+                    f_meas_n=r["f_meas_n"][i],
+                    f_ref_n=r["f_ref_n"][i],
+                    force_error_n=r["force_error_n"][i],
+                    stiffness_z=r["stiffness_z"][i],
+                    stiffness_x=r["stiffness_x"][i],
+                    stiffness_y=r["stiffness_y"][i],
+                    f_ai_x_n=r["f_ai_x_n"][i],
+                    f_ai_y_n=r["f_ai_y_n"][i],
+                    rumble=r["rumble"][i],
+                    dominance_running=r["dominance_running"][i],
+                    reward=r["reward"][i],
+                    r_force=r["r_force"][i],
+                    r_position=r["r_position"][i],
+                    r_force_rate=r["r_force_rate"][i],
+                    r_velocity=r["r_velocity"][i],
+                    r_band=r["r_band"][i],
+                    tool_x_m=r["tool_x_m"][i],
+                    tool_y_m=r["tool_y_m"][i],
+                    tool_z_m=r["tool_z_m"][i],
+                    contact=r["contact"][i],
+                )
             )
         return out

@@ -100,7 +100,9 @@ class EpisodeTrainer:
         else:
             self.model = CoAdaptivePPO.load(model_path, env=self.vec_env, device="cpu")
             if self.model.n_steps != self.n_steps:
-                raise ValueError(f"{model_path}: model n_steps {self.model.n_steps} != episode length {self.n_steps}")
+                raise ValueError(
+                    f"{model_path}: model n_steps {self.model.n_steps} != episode length {self.n_steps}"
+                )
         self.test_env = CoAdaptEnv(task, protocol, None)
         self.episodes_trained = 0
         self.update_progress: Callable[[float], None] | None = None
@@ -129,7 +131,9 @@ class EpisodeTrainer:
 
     def test(self) -> TestResult:
         """The deterministic, autonomous test episode (success criterion)."""
-        return run_test_episode(self.model, self.test_env, self.protocol.learning.evaluation.success_threshold)
+        return run_test_episode(
+            self.model, self.test_env, self.protocol.learning.evaluation.success_threshold
+        )
 
     # -- persistence -------------------------------------------------------------------------------
     def save(self, path: Path) -> None:

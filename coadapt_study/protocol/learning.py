@@ -42,7 +42,7 @@ class ActionConfig(StrictModel):
 
 
 class RewardConfig(StrictModel):
-    """Eqs. 8-12. Penalty terms are ``-w_i L_delta_i(x)`` (Huber), the band term ``+w5 exp(-(F-mu)^2/(2 s^2))``.
+    """Eqs. 8-12. Penalties ``-w_i L_delta_i(x)`` (Huber), the band term ``+w5 exp(-(F-mu)^2/(2 s^2))``.
 
     ``delta_force_n`` (N), ``delta_position_m`` (m), ``delta_force_rate_n_s`` (N/s), ``delta_velocity_m_s``
     (m/s). Weights are per unit of the Huber loss of that quantity (e.g. 1/N^2 for the force term).

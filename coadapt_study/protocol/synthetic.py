@@ -71,6 +71,10 @@ class PerceptionConfig(StrictModel):
     rumble_threshold: Fraction = Field(description="weakest rumble intensity felt at all (0..1)")
     weber_fraction: Fraction = Field(description="smallest noticeable change as a fraction of the rumble")
     integration_s: Positive = Field(description="the felt rumble is the mean over this window, s")
+    flicker_fraction: NonNeg = Field(
+        description="a change must also exceed this fraction of the rumble's flicker (its sd over the "
+        "integration window) to be noticed: a flickering vibration masks small changes"
+    )
 
 
 class SearchConfig(StrictModel):
@@ -84,7 +88,10 @@ class SearchConfig(StrictModel):
     min_step_n: Positive = Field(description="smallest hill-climb step, N")
     settle_s: NonNeg = Field(description="wait after a step (besides the reaction delay) before judging, s")
     converge_reversals: Annotated[int, Field(ge=1)] = Field(
-        description="reversals at the smallest step after which it holds its best input"
+        description="reversals (the rumble weakened noticeably) after which it holds its best input"
+    )
+    plateau_steps: Annotated[int, Field(ge=1)] = Field(
+        description="consecutive steps without a noticeable change after which it holds its best input"
     )
     resume_drop: Annotated[float, Field(ge=1.0)] = Field(
         description="while holding, a drop of this many just-noticeable differences restarts the climb"
@@ -120,13 +127,40 @@ class LearningConfig(StrictModel):
     )
 
 
-class EndEarlyConfig(StrictModel):
-    """When the participant judges that the robot can do the task alone."""
+class HandoverConfig(StrictModel):
+    """Letting go to see whether the robot holds the target alone (judged by the rumble)."""
 
-    dominance_threshold: Fraction = Field(
-        description="episode dominance (eq. 14) at or above which it counts"
+    from_episode: Annotated[int, Field(ge=1)] = Field(
+        description="first episode of a task in which it tries letting go"
     )
-    episodes: Annotated[int, Field(ge=1)] = Field(description="consecutive such episodes before end early")
+    hold_s: NonNeg = Field(description="it holds its best input this long before it starts letting go, s")
+    release_rate_n_per_s: Positive = Field(description="how fast it lets go, N/s")
+
+
+class EndEarlyConfig(StrictModel):
+    """When the participant judges that the robot can do the task alone ("end early").
+
+    With a rumble to go on (it felt one in this task): the rumble of the episode's last ``late_s`` stays
+    strong while its own input there is small. Without (it never felt one): only the gauge, when the
+    episode dominance has plateaued high. Never before ``min_episodes`` episodes of the task.
+    """
+
+    min_episodes: Annotated[int, Field(ge=1)] = Field(description="never ends a task before this many episodes")
+    late_s: Positive = Field(description="the last part of an episode it judges, s")
+    rumble_strong_fraction: Fraction = Field(
+        description="strong: late felt rumble >= this x the rumble it remembers at its best input"
+    )
+    small_input_fraction: Fraction = Field(
+        description="small: late own input <= this x the largest input that made the rumble strongest"
+    )
+    rumble_episodes: Annotated[int, Field(ge=1)] = Field(
+        description="consecutive episodes with strong rumble at small input before it ends early"
+    )
+    plateau_dominance: Fraction = Field(description="no rumble: late episode dominance (eq. 14) at least this")
+    plateau_rise: Fraction = Field(description="... and risen less than this since the previous episode")
+    plateau_episodes: Annotated[int, Field(ge=1)] = Field(
+        description="consecutive such (high, no longer rising) episodes before it ends early"
+    )
 
 
 class AnswerTendency(StrictModel):
@@ -152,12 +186,15 @@ class PersonaParams(StrictModel):
     perception: PerceptionConfig
     search: SearchConfig
     learning: LearningConfig
+    handover: HandoverConfig
     end_early: EndEarlyConfig
     answers: AnswerTendency
 
 
 #: Sections of :class:`PersonaParams` whose numbers may be jittered per participant.
-JitterSection = Literal["reaction_delay_s", "motor", "perception", "search", "learning", "answers"]
+JitterSection = Literal[
+    "reaction_delay_s", "motor", "perception", "search", "learning", "handover", "end_early", "answers"
+]
 
 
 class JitterConfig(StrictModel):

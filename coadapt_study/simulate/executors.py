@@ -60,7 +60,7 @@ class RayExecutor:
                 ray.init(num_cpus=workers, **kwargs)
             else:
                 ray.init(address=address, **kwargs)
-        except Exception as exc:  # noqa: BLE001 - Ray raises many kinds; report in one line
+        except Exception as exc:
             raise ClusterError(f"cannot connect to Ray at {address!r}: {exc}") from None
         self._remote = ray.remote(num_cpus=1)(run_job)
 
@@ -74,7 +74,7 @@ class RayExecutor:
             job = pending.pop(ref)
             try:
                 r = self.ray.get(ref)
-            except Exception as exc:  # noqa: BLE001 - a task that died is reported like a failed job
+            except Exception as exc:
                 r = JobResult(job.name, False, 0.0, error=f"Ray task failed: {exc}")
             results.append(r)
             if on_done:

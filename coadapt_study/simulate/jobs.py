@@ -101,7 +101,7 @@ def run_job(job: ParticipantJob | BaselineJob | RetrainJob) -> JobResult:
         else:
             detail = _retrain(job)
         return JobResult(job.name, True, time.perf_counter() - t0, detail=detail)
-    except BaseException as exc:  # noqa: BLE001 - reported, never propagated: the other jobs go on
+    except BaseException as exc:
         tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
         return JobResult(job.name, False, time.perf_counter() - t0, error=tb)
 

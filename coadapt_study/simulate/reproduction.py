@@ -75,11 +75,23 @@ def comparisons(result: AnalysisResult, sim: Any | None = None) -> list[Comparis
         if human is not None and not pd.isna(human.get("mean")):
             ours += f" (human-guided n = {int(human['n'])}, not reached {int(human.get('not_reached', 0))})"
         if h is None or p is None or pd.isna(h) or pd.isna(p):
-            verdict = "cannot compare: " + ("no successful participant" if h is None or pd.isna(h) else "no baseline")
+            verdict = "cannot compare: " + (
+                "no successful participant" if h is None or pd.isna(h) else "no baseline"
+            )
         else:
             ratio = p / h if h > 0 else float("inf")
-            verdict = f"ours: PPO-only needs {ratio:.1f}x the episodes (paper: ≈ 40-60x for Tasks 1-2, ≈ 4x for 3)"
-        out.append(Comparison(f"Task {task}", "episodes to success, human-guided vs PPO-only", f"{paper_h} vs {paper_p}", ours, verdict))
+            verdict = (
+                f"ours: PPO-only needs {ratio:.1f}x the episodes (paper: ≈ 40-60x for Tasks 1-2, ≈ 4x for 3)"
+            )
+        out.append(
+            Comparison(
+                f"Task {task}",
+                "episodes to success, human-guided vs PPO-only",
+                f"{paper_h} vs {paper_p}",
+                ours,
+                verdict,
+            )
+        )
 
     rt = result.retrain
     if rt is not None and not rt.empty:
@@ -89,19 +101,29 @@ def comparisons(result: AnalysisResult, sim: Any | None = None) -> list[Comparis
             p = None if ppo is None else ppo.get("mean")
             out.append(
                 Comparison(
-                    f"Task {int(r['task'])}", f"retrain {r['participant']}: total episodes to success vs PPO-only",
+                    f"Task {int(r['task'])}",
+                    f"retrain {r['participant']}: total episodes to success vs PPO-only",
                     PAPER_RETRAIN if int(r["task"]) == 2 else "6 + ≈ 100 vs ≈ 400",
-                    f"{_fmt(total, 0)} ({_fmt(r.get('prior_episodes'), 0)} human + {_fmt(r.get('episodes_to_success'), 0)}) vs {_fmt(p)}",
-                    "reached" if total is not None and not pd.isna(total) else "the retrained model did not meet the criterion",
-                )  # fmt: skip
+                    f"{_fmt(total, 0)} ({_fmt(r.get('prior_episodes'), 0)} human + "
+                    f"{_fmt(r.get('episodes_to_success'), 0)}) vs {_fmt(p)}",
+                    "reached"
+                    if total is not None and not pd.isna(total)
+                    else "the retrained model did not meet the criterion",
+                )
             )
     else:
-        out.append(Comparison("Task 2", "retrain total episodes", PAPER_RETRAIN, "n/a", "no retrain run recorded"))
+        out.append(
+            Comparison("Task 2", "retrain total episodes", PAPER_RETRAIN, "n/a", "no retrain run recorded")
+        )
 
     sr = result.success_rates
     for task in (1, 2, 3):
         r = _row(sr, task=task, condition="all")
-        ours = "n/a" if r is None else f"{int(r['successful'])}/{int(r['tested'])} ({_fmt(r['success_rate_pct'], 0)} %)"
+        ours = (
+            "n/a"
+            if r is None
+            else f"{int(r['successful'])}/{int(r['tested'])} ({_fmt(r['success_rate_pct'], 0)} %)"
+        )
         paper = PAPER_SUCCESS.get(task, "not stated")
         verdict = ""
         if r is not None and task in PAPER_SUCCESS:
@@ -112,17 +134,21 @@ def comparisons(result: AnalysisResult, sim: Any | None = None) -> list[Comparis
     for task in (1, 2, 3):
         d = dom[dom["task"] == task] if not dom.empty else dom
         if d.empty:
-            out.append(Comparison(f"Task {task}", "dominance over episodes", "rises toward 1", "n/a", "no data"))
+            out.append(
+                Comparison(f"Task {task}", "dominance over episodes", "rises toward 1", "n/a", "no data")
+            )
             continue
         first = d[d["episode"] == d["episode"].min()]["dominance"].mean()
         per_p_last = d.sort_values("episode").groupby("participant").tail(1)["dominance"].mean()
         delta = per_p_last - first
         out.append(
             Comparison(
-                f"Task {task}", "dominance C: first episode -> each participant's last episode (mean)",
-                "rises toward 1 (figs. 4, 7, 11)", f"{first:.2f} -> {per_p_last:.2f}",
+                f"Task {task}",
+                "dominance C: first episode -> each participant's last episode (mean)",
+                "rises toward 1 (figs. 4, 7, 11)",
+                f"{first:.2f} -> {per_p_last:.2f}",
                 "rises, as in the paper" if delta > 0.01 else f"does not rise ({delta:+.2f})",
-            )  # fmt: skip
+            )
         )
 
     ad = result.adaptation
@@ -134,13 +160,22 @@ def comparisons(result: AnalysisResult, sim: Any | None = None) -> list[Comparis
         vm, wm = v.get("episodes_to_threshold_mean"), w.get("episodes_to_threshold_mean")
         ours = (
             f"vibrotactile {_fmt(vm)} (reached {int(v['reached'])}/{int(v['participants'])}) vs visual only "
-            f"{_fmt(wm)} (reached {int(w['reached'])}/{int(w['participants'])}) episodes to a training episode within the band"
+            f"{_fmt(wm)} (reached {int(w['reached'])}/{int(w['participants'])}) "
+            "episodes to a training episode within the band"
         )
         if int(v["reached"]) > int(w["reached"]) or (not pd.isna(vm) and not pd.isna(wm) and vm < wm):
             verdict = "vibrotactile faster, as in the paper"
         else:
             verdict = "vibrotactile not faster here"
-        out.append(Comparison(f"Task {task}", "adaptation speed by feedback condition", "vibrotactile adapted faster", ours, verdict))
+        out.append(
+            Comparison(
+                f"Task {task}",
+                "adaptation speed by feedback condition",
+                "vibrotactile adapted faster",
+                ours,
+                verdict,
+            )
+        )
 
     lk = result.likert
     for item, pct in PAPER_LIKERT.items():
@@ -149,7 +184,10 @@ def comparisons(result: AnalysisResult, sim: Any | None = None) -> list[Comparis
             continue
         diff = r["agree_pct"] - pct
         out.append(
-            Comparison("post-questionnaire", f"agree: {item}", f"{pct} %", f"{_fmt(r['agree_pct'], 0)} % (n = {int(r['n'])})", f"{diff:+.0f} points")
+            Comparison(
+                "post-questionnaire", f"agree: {item}", f"{pct} %",
+                f"{_fmt(r['agree_pct'], 0)} % (n = {int(r['n'])})", f"{diff:+.0f} points",
+            )
         )  # fmt: skip
     return out
 
@@ -163,7 +201,8 @@ def write_reproduction(result: AnalysisResult, out: Path, sim: Any | None = None
         "# Reproduction: the paper beside this simulated cohort",
         "",
         f"Participants: {result.n_participants}. Every number below is computed from the recorded files by "
-        "`coadapt analyze`; 'n/a' means the data does not contain it. Where ours differs, the last column says "
+        "`coadapt analyze`; 'n/a' means the data does not contain it. Where ours differs, the last column "
+        "says "
         "by how much.",
         "",
         "| task | quantity | paper | ours | agreement |",

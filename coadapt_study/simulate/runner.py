@@ -149,12 +149,15 @@ class Simulation:
     def _assign_conditions(self) -> None:
         registry = Registry(self.data)
         for d in self.draws:
-            assign_condition(registry, self.study.conditions, participant_id(d.index), self.study.assignment.seed)
+            assign_condition(
+                registry, self.study.conditions, participant_id(d.index), self.study.assignment.seed
+            )
 
     def _pjob(self, pid: str, task: int | None = None) -> ParticipantJob:
         d = self.draws[int(pid[1:]) - 1]
         return ParticipantJob(
-            participant=pid, persona=d.persona, seed=self.opts.seed * 1000 + d.index, cohort_seed=self.opts.seed,
+            participant=pid, persona=d.persona, seed=self.opts.seed * 1000 + d.index,
+            cohort_seed=self.opts.seed,
             index=d.index, protocol=self.protocol_path, data=self.data, task=task,
             fail=pid in self.opts.fail_participants,
         )  # fmt: skip
@@ -223,7 +226,9 @@ class Simulation:
         return jobs
 
 
-def simulate(opts: SimulationOptions, on_result: Callable[[JobResult], None] | None = None) -> SimulationResult:
+def simulate(
+    opts: SimulationOptions, on_result: Callable[[JobResult], None] | None = None
+) -> SimulationResult:
     """Run a simulated study (see :class:`Simulation`)."""
     return Simulation(opts).run()
 

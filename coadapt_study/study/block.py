@@ -74,7 +74,9 @@ def episode_row(
     }
 
 
-def record_episode(rec: ParticipantRecorder, trace: EpisodeTrace, task: int, phase: str, episode: int) -> None:
+def record_episode(
+    rec: ParticipantRecorder, trace: EpisodeTrace, task: int, phase: str, episode: int
+) -> None:
     """Buffer an episode's agent ticks in the recorder (written by ``end_episode``)."""
     for step in trace.step_records(rec.participant, rec.session, task, phase, episode):
         rec.add_step(step)
@@ -190,9 +192,16 @@ class BlockRunner:
         record_episode(rec, result.trace, task, TEST, 1)
         rec.end_episode(
             episode_row(
-                rec, task, TEST, 1, result.summary, threshold=self.threshold,
-                duration_s=time.perf_counter() - t0, ended_early=False, started_at=started_at,
-            )  # fmt: skip
+                rec,
+                task,
+                TEST,
+                1,
+                result.summary,
+                threshold=self.threshold,
+                duration_s=time.perf_counter() - t0,
+                ended_early=False,
+                started_at=started_at,
+            )
         )
         verdict = "SUCCESS" if result.success else "not yet successful"
         self.say(

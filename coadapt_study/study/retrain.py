@@ -45,7 +45,9 @@ def retrain_participant(
     eps = read_episodes(folder)
     human = eps[(eps["task"] == task) & (eps["phase"] == "human")]
     if human.empty:
-        raise ParticipantError(f"participant {participant}: no human-phase episodes of task {task} in {folder}")
+        raise ParticipantError(
+            f"participant {participant}: no human-phase episodes of task {task} in {folder}"
+        )
     last = int(human["episode"].max())
     model = folder / MODELS_DIR / model_filename(task, last)
     if not model.is_file():

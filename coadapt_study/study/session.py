@@ -33,11 +33,16 @@ from coadapt_study.protocol.loader import default_protocol_path, load_protocol, 
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
 from coadapt_study.recording.readers import read_events
-from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder, utc_now_iso
+from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder
 from coadapt_study.recording.records import MANIFEST_FILE
-from coadapt_study.study.block import HUMAN, TEST, BlockOutcome, BlockRunner, load_state
+from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
 from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
-from coadapt_study.study.participants import Registry, assign_condition, choose_condition, validate_participant_id
+from coadapt_study.study.participants import (
+    Registry,
+    assign_condition,
+    choose_condition,
+    validate_participant_id,
+)
 from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire, load_answers
 from coadapt_study.study.terminal import Terminal
 
@@ -119,7 +124,9 @@ class Session:
         self.seed = participant_seed(self.pid, opts.seed)
         self.blocks = self._requested_blocks()
         self.answers = (
-            load_answers(opts.answers, [self.study.pre_questionnaire.id, self.study.post_questionnaire.id, "consent"])
+            load_answers(
+                opts.answers, [self.study.pre_questionnaire.id, self.study.post_questionnaire.id, "consent"]
+            )
             if opts.answers
             else None
         )
@@ -183,7 +190,9 @@ class Session:
         todo = [b for b in self.blocks if state[b.task] != "done"]
         if exists and not todo and self._questionnaires_done():
             self.term.say(f"{self.pid}: everything requested is already recorded in {self.folder}")
-            return SessionResult(self.pid, self._registered_condition(), skipped=[f"task {b.task}" for b in self.blocks])
+            return SessionResult(
+                self.pid, self._registered_condition(), skipped=[f"task {b.task}" for b in self.blocks]
+            )
         with ExitStack() as stack:
             device = self._make_device()
             version = self.study.consent.version
@@ -192,7 +201,9 @@ class Session:
                 raise ConsentError(
                     f"consent (version {version}) not given by {self.pid}; nothing was recorded"
                 )
-            condition = assign_condition(self.registry, self.study.conditions, self.pid, self.study.assignment.seed)
+            condition = assign_condition(
+                self.registry, self.study.conditions, self.pid, self.study.assignment.seed
+            )
             entry = self.registry.update(self.pid, status="in_progress", new_session=True)
             rec = ParticipantRecorder(self.data, self.pid, entry.sessions, condition.id)
             rec.create(self._manifest(condition), resume=exists)
@@ -244,7 +255,7 @@ class Session:
         if snap is None:
             return make_device(self.opts.device, self.protocol.human.device, tick_s=self.agent_dt)
         device = pickle.loads(snap)
-        device._is_open = False  # noqa: SLF001 - reopened by the session like a fresh device
+        device._is_open = False
         return device
 
     def _device_snapshot(self, device: HumanDevice) -> Callable[[], bytes] | None:
@@ -274,7 +285,9 @@ class Session:
             self.term.say(f"consent (version {self.study.consent.version}) from the answers file: {given}")
             return given
         if self.kind == "synthetic":
-            self.term.say(f"consent (version {self.study.consent.version}): the synthetic participant consents")
+            self.term.say(
+                f"consent (version {self.study.consent.version}): the synthetic participant consents"
+            )
             return True
         return request_consent(self.study.consent, self.term.ask, self.term.say)
 
@@ -366,7 +379,12 @@ class Session:
         return progress
 
     def _block(
-        self, rec: ParticipantRecorder, device: HumanDevice, condition: ConditionConfig, block: TaskBlock, display
+        self,
+        rec: ParticipantRecorder,
+        device: HumanDevice,
+        condition: ConditionConfig,
+        block: TaskBlock,
+        display,
     ) -> BlockOutcome:
         self.term.say(f"Task {block.task}: at most {block.max_episodes} episodes")
         channel = HumanChannel(

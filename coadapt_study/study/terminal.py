@@ -22,7 +22,8 @@ class Terminal:
             return input(prompt)
         except EOFError:
             raise InputClosedError(
-                f"input ended while asking {prompt.strip()[:60]!r}; answer at the terminal or pass --answers FILE"
+                f"input ended while asking {prompt.strip()[:60]!r}; "
+                "answer at the terminal or pass --answers FILE"
             ) from None
 
     def say(self, text: str) -> None:

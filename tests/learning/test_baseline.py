@@ -22,7 +22,9 @@ def test_episodes_to_success_is_the_first_test_of_the_final_successful_streak():
 
 def test_cli_baseline_writes_a_complete_run_folder(tmp_path):
     out = tmp_path / "T1-s0"
-    res = CliRunner().invoke(app, ["baseline", "--task", "1", "--episodes", "4", "--seed", "0", "--out", str(out), "--json"])
+    res = CliRunner().invoke(
+        app, ["baseline", "--task", "1", "--episodes", "4", "--seed", "0", "--out", str(out), "--json"]
+    )
     assert res.exit_code == 0, res.output
     curve = pd.read_csv(out / "learning_curve.csv")
     assert list(curve.columns) == RUN_CURVE_COLUMNS and list(curve["episode"]) == [1, 2, 3, 4]

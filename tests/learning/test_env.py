@@ -39,7 +39,9 @@ def test_rates_and_episode_length_come_from_the_protocol(protocol):
 
 
 def test_seeded_resets_are_reproducible_bit_for_bit(protocol):
-    noisy = protocol.model_copy(update={"learning": protocol.learning.model_copy(update={"reset_noise_m": 0.005})})
+    noisy = protocol.model_copy(
+        update={"learning": protocol.learning.model_copy(update={"reset_noise_m": 0.005})}
+    )
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, size=(60, 2))
 
@@ -65,7 +67,9 @@ def test_info_carries_every_documented_key(protocol):
 
 
 def _no_lag(protocol):
-    return protocol.model_copy(update={"learning": protocol.learning.model_copy(update={"command_filter_s": 0.0})})
+    return protocol.model_copy(
+        update={"learning": protocol.learning.model_copy(update={"command_filter_s": 0.0})}
+    )
 
 
 def test_human_force_enters_z_only_with_a_unit_delay(protocol):

@@ -36,7 +36,9 @@ def test_neither_the_human_alone_nor_the_untrained_policy_succeeds_but_together_
     act = CoAdaptEnv(1, protocol).actions
     zero_ai = act.normalised_press(0.0)
     # the human's full 100 N with the AI's force at zero (stiffness at its default mid value)
-    human_full = _episode_ratio(CoAdaptEnv(1, protocol, ScriptedForce(lambda t: 100.0)), np.array([zero_ai, 0.0]))
+    human_full = _episode_ratio(
+        CoAdaptEnv(1, protocol, ScriptedForce(lambda t: 100.0)), np.array([zero_ai, 0.0])
+    )
     assert human_full > thr, human_full
     # the untrained policy
     untrained = EpisodeTrainer(protocol, 1, seed=0).test()

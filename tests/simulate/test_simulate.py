@@ -19,7 +19,8 @@ WALL_CLOCK = ["duration_s", "started_at", "ended_at"]
 def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     out = tmp_path / "sim"
     res = CliRunner().invoke(
-        app, ["simulate", "--cohort", "2", "--protocol", str(tiny_protocol), "--out", str(out), "--workers", "2"]
+        app,
+        ["simulate", "--cohort", "2", "--protocol", str(tiny_protocol), "--out", str(out), "--workers", "2"],
     )
     assert res.exit_code == 0, res.output
     jobs = json.loads((out / "jobs.json").read_text())
@@ -38,7 +39,9 @@ def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     assert (repro["quantity"] == "episodes to success, human-guided vs PPO-only").sum() == 3
     # rerunning resumes: nothing is redone, nothing changes
     before = eps.drop(columns=WALL_CLOCK)
-    again = simulate(SimulationOptions(cohort=2, protocol_path=tiny_protocol, out=out, workers=1, progress=False))
+    again = simulate(
+        SimulationOptions(cohort=2, protocol_path=tiny_protocol, out=out, workers=1, progress=False)
+    )
     assert not again.failed
     pd.testing.assert_frame_equal(episodes_frame(out / "participants").drop(columns=WALL_CLOCK), before)
 
@@ -47,7 +50,8 @@ def test_a_failing_participant_is_reported_and_the_others_finish(tmp_path, tiny_
     out = tmp_path / "sim"
     result = simulate(
         SimulationOptions(
-            cohort=3, protocol_path=tiny_protocol, out=out, workers=2, baselines=False, fail_participants=("P02",),
+            cohort=3, protocol_path=tiny_protocol, out=out, workers=2, baselines=False,
+            fail_participants=("P02",),
             progress=False,
         )
     )  # fmt: skip

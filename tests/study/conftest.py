@@ -11,7 +11,9 @@ import yaml
 from coadapt_study.protocol import default_protocol_path
 
 
-def write_short_protocol(folder: Path, episodes: tuple[int, int, int] = (3, 2, 2), duration_s: float = 1.0) -> Path:
+def write_short_protocol(
+    folder: Path, episodes: tuple[int, int, int] = (3, 2, 2), duration_s: float = 1.0
+) -> Path:
     """A copy of the shipped protocol with short episodes and small episode limits, in ``folder``."""
     src = default_protocol_path()
     data = yaml.safe_load(src.read_text())

@@ -88,7 +88,9 @@ def test_sigkill_then_resume_loses_nothing_completed(tmp_path, kind, kill_after)
     # a second run without --resume refuses
     refused = subprocess.run(_cmd(protocol, data, device), capture_output=True, text=True, timeout=120)
     assert refused.returncode == 2 and "--resume" in refused.stderr
-    done = subprocess.run(_cmd(protocol, data, device, "--resume"), capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        _cmd(protocol, data, device, "--resume"), capture_output=True, text=True, timeout=120
+    )
     assert done.returncode == 0, done.stderr
     after = (folder / "episodes.csv").read_bytes()
     complete_lines = before[: before.rfind(b"\n") + 1]  # a line cut by the kill has no newline yet

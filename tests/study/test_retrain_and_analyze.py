@@ -30,14 +30,18 @@ def test_retrain_leaves_the_human_phase_byte_identical_and_analyze_reads_it_all(
         res = runner.invoke(app, ["run", "--participant", pid, "--device", "synthetic", *common])
         assert res.exit_code == 0, res.output
     before = _hashes(data / "P01")
-    res = runner.invoke(app, ["retrain", "--participant", "P01", "--task", "2", "--episodes", "3", *common, "--json"])
+    res = runner.invoke(
+        app, ["retrain", "--participant", "P01", "--task", "2", "--episodes", "3", *common, "--json"]
+    )
     assert res.exit_code == 0, res.output
     summary = json.loads(res.stdout)
     assert summary["kind"] == "retrain" and summary["episodes"] == 3
     human_eps = pd.read_csv(data / "P01" / "episodes.csv").query("task == 2 and phase == 'human'")
     assert summary["prior_episodes"] == len(human_eps)
     if summary["episodes_to_success"] is not None:
-        assert summary["total_episodes_to_success"] == summary["prior_episodes"] + summary["episodes_to_success"]
+        assert (
+            summary["total_episodes_to_success"] == summary["prior_episodes"] + summary["episodes_to_success"]
+        )
     run = data / "P01" / "retrain" / "task2" / "s0"
     assert list(pd.read_csv(run / "learning_curve.csv").columns) == RUN_CURVE_COLUMNS
     assert _hashes(data / "P01") == before
@@ -55,8 +59,15 @@ def test_retrain_leaves_the_human_phase_byte_identical_and_analyze_reads_it_all(
     res = runner.invoke(app, ["analyze", "--data", str(data), "--baseline", str(baseline), "--out", str(out)])
     assert res.exit_code == 0, res.output
     report = (out / "report.md").read_text()
-    for name in ("likert.csv", "dominance.csv", "outcomes.csv", "dominance_task1.png", "curves_task1.png",
-                 "force_error_task1.png", "curves_task2.png"):
+    for name in (
+        "likert.csv",
+        "dominance.csv",
+        "outcomes.csv",
+        "dominance_task1.png",
+        "curves_task1.png",
+        "force_error_task1.png",
+        "curves_task2.png",
+    ):
         assert (out / name).is_file(), name
     outcomes = pd.read_csv(out / "outcomes.csv")
     assert {"P01", "P02"} <= set(outcomes["participant"])

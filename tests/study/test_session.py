@@ -27,7 +27,16 @@ def _run(*args: str):
 
 def test_whole_synthetic_participant_runs_and_every_file_matches_the_contract(tmp_path, short_protocol):
     data = tmp_path / "participants"
-    res = _run("--participant", "P01", "--device", "synthetic", "--data", str(data), "--protocol", str(short_protocol))
+    res = _run(
+        "--participant",
+        "P01",
+        "--device",
+        "synthetic",
+        "--data",
+        str(data),
+        "--protocol",
+        str(short_protocol),
+    )
     assert res.exit_code == 0, res.output
     folder = data / "P01"
     episodes = pd.read_csv(folder / "episodes.csv")
@@ -50,8 +59,17 @@ def test_whole_synthetic_participant_runs_and_every_file_matches_the_contract(tm
     reg = pd.read_csv(data / "participants.csv")
     assert list(reg.columns) == REGISTRY_COLUMNS and reg.loc[0, "status"] == "completed"
     manifest = json.loads((folder / "manifest.json").read_text())
-    for key in ("protocol", "protocol_sha256", "package_version", "git_commit", "seeds", "device", "condition",
-                "started_at", "ended_at"):
+    for key in (
+        "protocol",
+        "protocol_sha256",
+        "package_version",
+        "git_commit",
+        "seeds",
+        "device",
+        "condition",
+        "started_at",
+        "ended_at",
+    ):
         assert key in manifest, key
     events = [json.loads(line) for line in (folder / "events.jsonl").read_text().splitlines()]
     names = [e["event"] for e in events]
@@ -79,7 +97,16 @@ def test_consent_refused_records_nothing(tmp_path, short_protocol):
     data = tmp_path / "participants"
     answers = tmp_path / "answers.yaml"
     answers.write_text(yaml.safe_dump({"consent": {"given": "no"}}))
-    res = _run("--participant", "P03", "--data", str(data), "--protocol", str(short_protocol), "--answers", str(answers))
+    res = _run(
+        "--participant",
+        "P03",
+        "--data",
+        str(data),
+        "--protocol",
+        str(short_protocol),
+        "--answers",
+        str(answers),
+    )
     assert res.exit_code == 3
     assert "consent" in res.stderr and "nothing was recorded" in res.stderr
     assert not (data / "P03").exists()
