@@ -23,9 +23,9 @@ scene:
     height_m: 0.30           # top surface height
     center_xy_m: [0.45, 0.0]
     half_size_m: [0.35, 0.45, 0.05]
-    stiffness: 20000.0       # MuJoCo direct solref (-stiffness, -damping), per unit constraint mass
-    damping: 300.0
-    friction: 0.1            # sliding friction coefficient tip-surface
+    stiffness: 5000.0        # MuJoCo direct solref (-stiffness, -damping), per unit constraint mass:
+    damping: 150.0           # a compliant work surface (stiffer ones make the sliding tip chatter)
+    friction: 0.05           # sliding friction tip-surface (0.1 gave stick-slip chatter in Task 2)
     solimp: [0.95, 0.99, 0.001]
 
 controller:                  # operational-space impedance control, eqs. 1-7
@@ -165,6 +165,11 @@ human:
         confirm: return
         end_early: e
         pause: p
+  display:                   # the participant's window
+    width: 1280              # px
+    height: 720              # px
+    render_scale: 0.5        # the scene is rendered at this fraction of its panel and scaled up (speed)
+    draw_every: 1            # draw every n-th agent tick (50 Hz / n frames per second)
 
 study:
   consent:

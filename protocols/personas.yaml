@@ -54,16 +54,17 @@ personas:
     perception:
       rumble_threshold: 0.03     # weakest felt intensity (eq. 13 at |e| ~ 28 N)
       weber_fraction: 0.08       # smallest noticed relative change
-      integration_s: 0.3         # felt intensity: mean over this window (the rumble flickers with PPO noise)
+      integration_s: 0.5         # felt intensity: mean over this window (the rumble flickers with PPO noise)
       flicker_fraction: 0.3      # a change must also exceed 0.3 x the flicker (sd in the window)
     search:
       sweep_rate_n_per_s: 30.0
-      climb_step_n: 5.0
+      climb_step_n: 8.0
       step_shrink: 0.6
       min_step_n: 1.0
       settle_s: 0.08
-      converge_reversals: 2
+      converge_reversals: 1
       plateau_steps: 2
+      plateau_feel: 0.8
       resume_drop: 2.0
     learning:
       memory_weight: 0.8
@@ -78,6 +79,7 @@ personas:
       gauge_settle_s: 0.5
       steady_range_n: 6.0
       dominance_jnd: 0.02
+      robot_gain_jnd: 0.05
     handover: {from_episode: 2, hold_s: 0.5, release_rate_n_per_s: 30.0}
     end_early:
       min_episodes: 4
@@ -112,16 +114,17 @@ personas:
     perception:
       rumble_threshold: 0.05
       weber_fraction: 0.12
-      integration_s: 0.35
+      integration_s: 0.6
       flicker_fraction: 0.4
     search:
       sweep_rate_n_per_s: 25.0
-      climb_step_n: 5.0
+      climb_step_n: 8.0
       step_shrink: 0.65
       min_step_n: 1.5
       settle_s: 0.12
-      converge_reversals: 2
+      converge_reversals: 1
       plateau_steps: 2
+      plateau_feel: 0.8
       resume_drop: 2.0
     learning:
       memory_weight: 0.6
@@ -136,6 +139,7 @@ personas:
       gauge_settle_s: 0.6
       steady_range_n: 8.0
       dominance_jnd: 0.03
+      robot_gain_jnd: 0.08
     handover: {from_episode: 3, hold_s: 0.6, release_rate_n_per_s: 30.0}
     end_early:
       min_episodes: 5
@@ -168,7 +172,7 @@ personas:
     perception:
       rumble_threshold: 0.10
       weber_fraction: 0.25
-      integration_s: 0.4
+      integration_s: 0.7
       flicker_fraction: 0.5
     search:
       sweep_rate_n_per_s: 40.0
@@ -178,6 +182,7 @@ personas:
       settle_s: 0.15
       converge_reversals: 1
       plateau_steps: 2
+      plateau_feel: 0.8
       resume_drop: 1.5
     learning:
       memory_weight: 0.4
@@ -192,6 +197,7 @@ personas:
       gauge_settle_s: 0.8
       steady_range_n: 12.0
       dominance_jnd: 0.05
+      robot_gain_jnd: 0.12
     handover: {from_episode: 2, hold_s: 0.4, release_rate_n_per_s: 40.0}
     end_early:
       min_episodes: 3

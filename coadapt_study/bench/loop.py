@@ -83,7 +83,10 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     latency_ms: list[float] = []
     episode_wall: list[float] = []
     episode_sim: list[float] = []
-    with StudyDisplay(loop.plant.model, headless=True) as display:
+    dc = proto.human.display
+    with StudyDisplay(
+        loop.plant.model, dc.width, dc.height, headless=True, render_scale=dc.render_scale
+    ) as display:
         device = make_device(BENCH_DEVICE, proto.human.device, tick_s=agent_dt)
         with device.open():
             channel = HumanChannel(

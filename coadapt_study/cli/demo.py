@@ -112,7 +112,11 @@ def run_demo(
         if show or screenshot is not None:
             from coadapt_study.display import StudyDisplay
 
-            view = StudyDisplay(loop.plant.model, headless=None if show else True)
+            dc = protocol.human.display
+            view = StudyDisplay(
+                loop.plant.model, dc.width, dc.height, headless=None if show else True,
+                render_scale=dc.render_scale,
+            )
             stack.callback(view.close)
         channel = HumanChannel(
             device, protocol.human.feedback, vibrotactile, agent_dt, paced=person,

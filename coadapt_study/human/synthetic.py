@@ -263,8 +263,6 @@ class SyntheticParticipant(HumanDevice):
         mem = self._memory()
         start = mem.remembered_n if mem.remembered_n is not None else mem.guess_n
         self._reset_episode_state(start)
-        if mem.remembered_n is not None:
-            self._dir = 1.0 if self._rng.random() < 0.5 else -1.0  # near the optimum: either way
         self._in_episode = True
 
     # -- within an episode --------------------------------------------------------------------------------
@@ -289,11 +287,15 @@ class SyntheticParticipant(HumanDevice):
         self._best_r = -1.0
         self._best_u: float | None = None
         self._flicker = 0.0  # sd of the delayed rumble over the integration window
+        self._dwells: list[tuple[float, float]] = []  # (held input N, felt rumble) of each judgement
         self._targets: list[float] = []  # intended press per tick, N
         self._hold_ticks = 0  # ticks held at the best input (CONVERGED)
         self._hold_sum = 0.0  # felt rumble summed over them
         self._hold_feel: float | None = None  # mean felt rumble while holding the best input
         self._tried_letting_go = False
+        self._release_ticks = 0  # ticks letting go (RELEASE)
+        self._released_ticks = 0  # ticks let go (RELEASED)
+        self._released_sum = 0.0  # felt rumble summed over them
         self._pressed_end_early = False
 
     def _felt_rumble(self) -> float:
@@ -352,15 +354,32 @@ class SyntheticParticipant(HumanDevice):
                 self._tried_letting_go = True
                 self._phase = _Phase.RELEASE
         elif phase in (_Phase.RELEASE, _Phase.RELEASED):
-            if self._weakened(r):  # the robot cannot hold it alone yet: press back to the best input
-                self._target = self._best_u if self._best_u is not None else self._start_n
-                self._converging = True
-                self._phase, self._wait = _Phase.WAIT, self._judge_wait(self._target - self._u)
+            if phase is _Phase.RELEASED:
+                self._released_ticks += 1
+                self._released_sum += r
+            if self._weakened(r) or (self._released_ticks >= self._late_ticks and not self._stayed_strong()):
+                # the robot cannot hold it alone yet: press back to where it felt strongest (letting go
+                # may have shown that less than its old best input feels stronger)
+                self._released_ticks, self._released_sum = 0, 0.0
+                self._hold_best()
             elif phase is _Phase.RELEASE:
+                self._release_ticks += 1
+                if self._release_ticks % self._integ_ticks == 0:
+                    # what it feels now, it felt for the input of a reaction delay and half a window ago
+                    lag = self.delay_ticks + self._integ_ticks // 2
+                    if len(self._targets) > lag:
+                        self._dwells.append((self._targets[-lag - 1], r))
                 self._target = max(0.0, self._target - self._release_step)
                 if self._target == 0.0:
                     self._phase = _Phase.RELEASED
         self._targets.append(self._target)
+
+    def _stayed_strong(self) -> bool:
+        """Let go, the rumble has stayed strong: its mean since letting go vs how it felt when holding."""
+        if self._released_ticks == 0 or self._hold_feel is None:
+            return False
+        strong = self.params.end_early.rumble_strong_fraction * self._hold_feel
+        return self._released_sum / self._released_ticks >= max(strong, self.params.perception.rumble_threshold)
 
     def _weakened(self, r: float) -> bool:
         """The felt rumble dropped noticeably (``resume_drop`` just-noticeable differences) below the reference."""
@@ -369,11 +388,17 @@ class SyntheticParticipant(HumanDevice):
 
     def _may_let_go(self) -> bool:
         """Time to try letting go: held its best input long enough, in a late enough episode, not yet tried."""
-        return (
-            not self._tried_letting_go
-            and self._hold_ticks >= max(1, self._hold_ticks_needed)
-            and self._memory().episodes + 1 >= self.params.handover.from_episode
-        )
+        mem = self._memory()
+        if (
+            self._tried_letting_go
+            or self._hold_ticks < max(1, self._hold_ticks_needed)
+            or mem.episodes + 1 < self.params.handover.from_episode
+            or mem.episode_ticks is None
+        ):
+            return False
+        # enough of the episode left to let go and then feel whether the rumble stays
+        needed = math.ceil(self._target / self._release_step) + self.delay_ticks + self._late_ticks
+        return mem.episode_ticks - self._ticks >= needed
 
     def _judge_wait(self, step_n: float) -> int:
         """Ticks from a step of ``step_n`` N until its effect can be judged: move, delay, settle, feel."""
@@ -391,16 +416,35 @@ class SyntheticParticipant(HumanDevice):
         """Where to search when nothing is felt: +1 press harder, -1 press less.
 
         Never felt in this task: from its guess towards the middle of the range (from rest: harder).
-        Felt before, not now: the optimum moved; the robot's trend on the gauge says which way.
+        Felt before, weaker now: the optimum moved; the robot's trend on the gauge says which way when it
+        changed noticeably (``robot_gain_jnd``), else either way.
         """
         mem = self._memory()
-        if mem.remembered_n is not None and mem.robot_trend_n != 0.0:
-            return -1.0 if mem.robot_trend_n > 0.0 else 1.0
+        if mem.remembered_n is not None:
+            estimate = mem.robot_estimate_n
+            jnd = self.params.learning.robot_gain_jnd * (estimate or 0.0)
+            if estimate is not None and abs(mem.robot_trend_n) >= jnd > 0.0:
+                return -1.0 if mem.robot_trend_n > 0.0 else 1.0
+            if mem.remembered_n <= 0.0:
+                return 1.0
+            return 1.0 if self._rng.random() < 0.5 else -1.0  # no idea which way
         return 1.0 if self._target < 0.5 * self.force_max_n else -1.0
 
     def _note_best(self, r: float) -> None:
+        self._dwells.append((self._target, r))
         if r > self._best_r:
             self._best_r, self._best_u = r, self._target
+
+    def _strongest_input(self) -> float:
+        """Where the rumble felt strongest on the whole: the judged inputs weighted by the felt rumble².
+
+        (The single strongest judgement would chase the rumble's flicker: one lucky burst.)
+        """
+        weights = [(u, r * r) for u, r in self._dwells if r >= self.params.perception.rumble_threshold]
+        total = sum(w for _, w in weights)
+        if total <= 0.0:
+            return self._best_u if self._best_u is not None else self._target
+        return sum(u * w for u, w in weights) / total
 
     def _evaluate(self, r: float, felt: bool) -> None:
         """Judge the held input by the felt rumble and choose the next move."""
@@ -415,6 +459,16 @@ class SyntheticParticipant(HumanDevice):
             if felt:
                 self._r_ref = r
                 self._note_best(r)
+                mem = self._memory()
+                feel = mem.target_feel
+                if mem.remembered_n is not None and feel is not None and r >= s.plateau_feel * feel:
+                    # it feels as it did at its best input last time: hold it
+                    self._best_u = self._target
+                    self._hold_ticks, self._hold_sum = 1, r
+                    self._phase = _Phase.CONVERGED
+                    return
+                if mem.remembered_n is not None:
+                    self._dir = self._sweep_direction()
                 self._move()
             elif self._expectation >= self.params.learning.search_min_expectation:
                 self._phase = _Phase.SWEEP
@@ -441,14 +495,16 @@ class SyntheticParticipant(HumanDevice):
                 self._move()
         else:  # no noticeable change: keep going the same way (on a plateau: settle)
             self._unchanged += 1
-            if felt and self._unchanged >= s.plateau_steps and self._best_u is not None:
+            feel = self._memory().target_feel
+            on_plateau = feel is not None and r >= s.plateau_feel * feel
+            if on_plateau and self._unchanged >= s.plateau_steps and self._best_u is not None:
                 self._hold_best()
             else:
                 self._move()
 
     def _hold_best(self) -> None:
         """Go back to the input that made the rumble strongest and hold it."""
-        assert self._best_u is not None
+        self._best_u = self._strongest_input()
         step = self._best_u - self._target
         self._target = self._best_u
         self._converging = True
@@ -491,7 +547,11 @@ class SyntheticParticipant(HumanDevice):
         threshold = self.params.perception.rumble_threshold
         felt_ticks = sum(1 for r in self._felt if r >= threshold)
         counts, ends = self._judge_end(mem)
-        let_go = self._phase is _Phase.RELEASED
+        if self._phase in (_Phase.APPROACH, _Phase.WAIT, _Phase.SWEEP) and self._dwells and not self._converging:
+            self._best_u = self._strongest_input()  # still searching at the end: where it felt strongest
+        let_go = (
+            self._phase is _Phase.RELEASED and self._released_ticks >= self._late_ticks and self._stayed_strong()
+        )
         if felt_ticks > 0 and self._best_u is not None:
             mem.felt = True
             # let go and the rumble stayed: the input that works is none (the robot does it)
@@ -522,7 +582,7 @@ class SyntheticParticipant(HumanDevice):
             and mem.robot_estimate_n is not None
             and mem.dominance is not None
             and dominance - mem.dominance >= lc.dominance_jnd
-            and robot > mem.robot_estimate_n
+            and robot >= (1.0 + lc.robot_gain_jnd) * mem.robot_estimate_n
         ):
             eased = lc.easing_gain * (robot - mem.robot_estimate_n)
             mem.guess_n = self._clip(mem.guess_n - eased)

@@ -61,9 +61,9 @@ class SurfaceConfig(StrictModel):
     height_m: Annotated[float, Field(gt=0.0, lt=1.0)] = 0.30
     center_xy_m: tuple[float, float] = (0.45, 0.0)
     half_size_m: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (0.35, 0.45, 0.05)
-    stiffness: PositiveFloat = 20000.0
-    damping: NonNegFloat = 300.0
-    friction: Annotated[float, Field(ge=0, le=2)] = 0.1
+    stiffness: PositiveFloat = 5000.0
+    damping: NonNegFloat = 150.0
+    friction: Annotated[float, Field(ge=0, le=2)] = 0.05
     solimp: tuple[float, float, float] = (0.95, 0.99, 0.001)
 
 

@@ -22,6 +22,7 @@ pad it opened; the indices are used as raw joystick indices only when SDL has no
 from __future__ import annotations
 
 import re
+from typing import Annotated
 
 from pydantic import Field, field_validator, model_validator
 
@@ -143,8 +144,20 @@ class DeviceConfig(StrictModel):
     keyboard: KeyboardConfig = KeyboardConfig()
 
 
+class DisplayConfig(StrictModel):
+    """The participant's window: size in pixels, the scene's render scale (the MuJoCo image is rendered at
+    this fraction of its panel and scaled up: 0.5 renders ~4x fewer pixels), and how often to draw
+    (every ``draw_every`` agent ticks)."""
+
+    width: Annotated[int, Field(ge=320, le=3840)] = 1280
+    height: Annotated[int, Field(ge=240, le=2160)] = 720
+    render_scale: Annotated[float, Field(ge=0.1, le=1.0)] = 0.5
+    draw_every: Annotated[int, Field(ge=1, le=50)] = 1
+
+
 class HumanConfig(StrictModel):
     """The ``human:`` protocol section; ``HumanConfig()`` is the paper's setting."""
 
     feedback: FeedbackConfig = FeedbackConfig()
     device: DeviceConfig = DeviceConfig()
+    display: DisplayConfig = DisplayConfig()

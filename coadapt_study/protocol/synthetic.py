@@ -91,8 +91,10 @@ class SearchConfig(StrictModel):
         description="reversals (the rumble weakened noticeably) after which it holds its best input"
     )
     plateau_steps: Annotated[int, Field(ge=1)] = Field(
-        description="consecutive steps without a noticeable change after which it holds its best input"
+        description="consecutive steps without a noticeable change after which it holds its best input, "
+        "once the rumble feels at least plateau_feel x how it felt at its best input in earlier episodes"
     )
+    plateau_feel: Fraction = Field(description="see plateau_steps")
     resume_drop: Annotated[float, Field(ge=1.0)] = Field(
         description="while holding, a drop of this many just-noticeable differences restarts the climb"
     )
@@ -124,6 +126,9 @@ class LearningConfig(StrictModel):
     steady_range_n: NonNeg = Field(description="its input counts as steady while it varies less than this, N")
     dominance_jnd: Fraction = Field(
         description="smallest rise of the episode dominance between episodes that it notices (and eases off)"
+    )
+    robot_gain_jnd: Fraction = Field(
+        description="smallest relative rise of the robot's press read off the gauge that it believes"
     )
 
 

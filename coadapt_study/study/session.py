@@ -342,7 +342,10 @@ class Session:
             return None
         from coadapt_study.display import StudyDisplay
 
-        display = StudyDisplay(self.loop.plant.model, headless=not self.show_display)
+        dc = self.protocol.human.display
+        display = StudyDisplay(
+            self.loop.plant.model, dc.width, dc.height, headless=not self.show_display, render_scale=dc.render_scale
+        )
         stack.callback(display.close)
         return display
 
@@ -390,6 +393,7 @@ class Session:
         channel = HumanChannel(
             device, self.protocol.human.feedback, condition.vibrotactile, self.agent_dt, paced=self.person,
             display=display, plant=self.loop.plant if display is not None else None,
+            draw_every=self.protocol.human.display.draw_every,
         )  # fmt: skip
         ckpt = rec.last_checkpoint(block.task)
         state = load_state(ckpt.state_path) if ckpt is not None else None
