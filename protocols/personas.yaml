@@ -5,8 +5,12 @@
 # A synthetic participant perceives only what a participant perceives: the rumble (0 in the visual-only
 # condition) and the display (contact marker, own input, running dominance). Within an episode it sweeps
 # its press while it feels nothing (if it still expects a rumble) and hill-climbs on the felt rumble
-# once it feels one; across episodes it starts from the input that made the rumble strongest, and eases
-# off by the robot's estimated gain read from the dominance gauge.
+# once it feels one, then tries letting go (handover); across episodes it starts from the input that made
+# the rumble strongest, a little lower each episode (handover.fade_fraction), and eases off by the robot's
+# estimated gain read from the dominance gauge. It ends a task early when the rumble stays strong while
+# its own input is small (with rumble), or when the gauge has plateaued high (without any rumble felt).
+# Task 1 with the untrained policy (~150 N press, exploration sd ~0.37): the participant must add ~35 N;
+# the mean rumble is ~0.07 at 0 N, ~0.25 at 15 N, ~0.38 at 35 N (flat within ~25-45 N), bursts of ~0.2 s.
 
 default: attentive
 
@@ -57,8 +61,8 @@ personas:
       integration_s: 0.5         # felt intensity: mean over this window (the rumble flickers with PPO noise)
       flicker_fraction: 0.3      # a change must also exceed 0.3 x the flicker (sd in the window)
     search:
-      sweep_rate_n_per_s: 30.0
-      climb_step_n: 8.0
+      sweep_rate_n_per_s: 30.0   # from the first guess (~25 N) the needed ~35 N within ~1 s
+      climb_step_n: 8.0          # a step is judged after delay + settle + integration (~0.75 s)
       step_shrink: 0.6
       min_step_n: 1.0
       settle_s: 0.08
@@ -78,14 +82,14 @@ personas:
       judge_fraction: 0.5
       gauge_settle_s: 0.5
       steady_range_n: 6.0
-      dominance_jnd: 0.02
-      robot_gain_jnd: 0.05
-    handover: {from_episode: 2, hold_s: 0.5, release_rate_n_per_s: 30.0}
-    end_early:
+      robot_gain_jnd: 0.03
+    handover: {from_episode: 2, fade_fraction: 0.15, hold_s: 0.5, release_rate_n_per_s: 30.0}
+    end_early:                   # "the robot can do it alone"
       min_episodes: 4
       late_s: 0.8
       rumble_strong_fraction: 0.8
-      small_input_fraction: 0.25
+      rumble_strong_min: 0.25
+      small_input_fraction: 0.15
       rumble_episodes: 2
       plateau_dominance: 0.97
       plateau_rise: 0.01
@@ -138,14 +142,14 @@ personas:
       judge_fraction: 0.5
       gauge_settle_s: 0.6
       steady_range_n: 8.0
-      dominance_jnd: 0.03
-      robot_gain_jnd: 0.08
-    handover: {from_episode: 3, hold_s: 0.6, release_rate_n_per_s: 30.0}
+      robot_gain_jnd: 0.05
+    handover: {from_episode: 3, fade_fraction: 0.1, hold_s: 0.6, release_rate_n_per_s: 30.0}
     end_early:
       min_episodes: 5
       late_s: 0.8
       rumble_strong_fraction: 0.75
-      small_input_fraction: 0.3
+      rumble_strong_min: 0.25
+      small_input_fraction: 0.2
       rumble_episodes: 2
       plateau_dominance: 0.96
       plateau_rise: 0.015
@@ -196,14 +200,14 @@ personas:
       judge_fraction: 0.5
       gauge_settle_s: 0.8
       steady_range_n: 12.0
-      dominance_jnd: 0.05
-      robot_gain_jnd: 0.12
-    handover: {from_episode: 2, hold_s: 0.4, release_rate_n_per_s: 40.0}
+      robot_gain_jnd: 0.08
+    handover: {from_episode: 2, fade_fraction: 0.2, hold_s: 0.4, release_rate_n_per_s: 40.0}
     end_early:
       min_episodes: 3
       late_s: 0.8
       rumble_strong_fraction: 0.6
-      small_input_fraction: 0.4
+      rumble_strong_min: 0.2
+      small_input_fraction: 0.3
       rumble_episodes: 1
       plateau_dominance: 0.93
       plateau_rise: 0.03

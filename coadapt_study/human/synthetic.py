@@ -9,22 +9,39 @@ episode time). It never sees the force error; nothing tells it the condition.
 The model (parameters: :class:`~coadapt_study.protocol.synthetic.PersonaParams`):
 
 - **Perception**: the rumble goes through a delay line of the reaction delay (drawn per participant from
-  the persona's range) and is averaged over a short integration window; it is felt above an absolute
-  threshold, and a change is noticed when it exceeds a Weber fraction of the reference intensity.
+  the persona's range) and is averaged over an integration window (~0.5 s: with the untrained policy's
+  exploration the rumble flickers, bursts of ~0.2 s); it is felt above an absolute threshold, and a change
+  is noticed when it exceeds a Weber fraction of the reference intensity plus a fraction of the rumble's
+  flicker (its sd in the window: a flickering vibration masks small changes).
 - **Motor**: the intended press moves at most ``slew_limit_n_per_s``; white noise and a slow
   Ornstein-Uhlenbeck drift are added; the result is clipped to ``0 .. force_max_n``.
 - **Within an episode** (extremum seeking): the stick starts released (0 N) and moves to the start input.
   While nothing is felt it sweeps the press at ``sweep_rate_n_per_s`` (if it still expects a rumble;
-  otherwise it holds its guess). Once it feels a rumble it hill-climbs: step, wait the reaction delay
-  and a settling time, compare; keep the direction while the rumble grows, reverse and shrink the step
-  when it weakens; after a few reversals at the smallest step it holds its best input, and climbs again
-  if the rumble drops noticeably.
+  otherwise it holds its guess). Once it feels a rumble it hill-climbs: step, wait the reaction delay,
+  a settling time and the integration window, compare; keep the direction while the rumble grows or
+  does not change noticeably, reverse and shrink the step when it weakens. After ``converge_reversals``
+  reversals, or some unchanged steps while it feels as strong as it remembers, it holds the input where
+  the rumble felt strongest on the whole (the judged inputs weighted by the felt rumble², not the single
+  strongest judgement, which would chase one burst), and climbs again if the rumble drops noticeably.
+  If the start already feels as strong as it remembers, it holds it. **Handing over** (from
+  ``handover.from_episode``): after holding for ``hold_s`` it lets go slowly; if the rumble weakens it
+  presses back (to where it felt strongest, including what it felt while letting go); if it reaches 0 N
+  and the rumble stays strong it stays let go (the robot holds the target alone).
 - **Across episodes** (per task): it remembers the input that made the rumble strongest (exponential
-  memory) and starts there; without any rumble its guess of the needed press random-walks (no error
-  signal), and its expectation of a rumble decays, so it stops sweeping. From the display it estimates
-  the robot's press ``H·C/(1-C)`` (own input H, dominance C) and lowers its start by the robot's gain
-  between episodes. When the episode dominance stays above a threshold for some episodes it presses
-  "end early" (the robot can do it alone).
+  memory; 0 N after a successful let-go) and how strong the rumble felt there, and starts from it, less
+  ``handover.fade_fraction`` (it tries a little less each episode, to let the robot take over); without
+  any rumble its guess of the needed press random-walks (no error signal) and fades likewise, and its
+  expectation of a rumble decays, so it stops sweeping. From the display it estimates the robot's press
+  ``H·C/(1-C)`` (own input H, dominance C) and lowers its start by the robot's gain between episodes when
+  that gain is noticeable (``robot_gain_jnd``).
+- **End early** (the robot can do it alone; never before ``end_early.min_episodes`` episodes of the task):
+  with a rumble to go on (it felt one in this task), when over the episode's last ``late_s`` the rumble
+  stays strong (``rumble_strong_fraction`` of how it felt at its best input, and at least
+  ``rumble_strong_min``) while its own input there is small (``small_input_fraction`` of the largest best
+  input of the task), for ``rumble_episodes`` consecutive episodes. Without one (visual only) it can judge
+  only from the gauge: when the episode's dominance is high (``plateau_dominance``) and no longer rising
+  (no new high by more than ``plateau_rise``) for ``plateau_episodes`` consecutive episodes. Which rule it
+  uses follows from what it felt, not from the condition.
 
 Button events: a :meth:`read` not preceded by :meth:`send_feedback` or :meth:`observe` since the last read
 is a poll outside an episode (e.g. "Press ✕ to start"): the participant has released the stick (0 N) and
@@ -88,7 +105,7 @@ class _TaskMemory:
     felt: bool = False  # it has felt a rumble in this task (then it judges by the rumble, else the gauge)
     target_feel: float | None = None  # remembered rumble while holding its best input (0..1)
     peak_input_n: float = 0.0  # the largest input that made the rumble strongest in an episode, N
-    end_dominance: float | None = None  # the last episode's dominance at its end (end_early.late_s)
+    top_dominance: float | None = None  # the highest dominance at an episode's end (end_early.late_s)
     end_streak: int = 0  # consecutive episodes in which it judged that the robot does it alone
     episode_ticks: int | None = None  # length of the last episode, ticks (it expects the next to match)
 
@@ -262,6 +279,9 @@ class SyntheticParticipant(HumanDevice):
         self._finish_episode()
         mem = self._memory()
         start = mem.remembered_n if mem.remembered_n is not None else mem.guess_n
+        h = self.params.handover
+        if mem.episodes + 1 >= h.from_episode:
+            start *= 1.0 - h.fade_fraction  # handing over: it tries a little less than last time
         self._reset_episode_state(start)
         self._in_episode = True
 
@@ -378,16 +398,17 @@ class SyntheticParticipant(HumanDevice):
         """Let go, the rumble has stayed strong: its mean since letting go vs how it felt when holding."""
         if self._released_ticks == 0 or self._hold_feel is None:
             return False
-        strong = self.params.end_early.rumble_strong_fraction * self._hold_feel
-        return self._released_sum / self._released_ticks >= max(strong, self.params.perception.rumble_threshold)
+        ee = self.params.end_early
+        strong = max(ee.rumble_strong_fraction * self._hold_feel, ee.rumble_strong_min)
+        return self._released_sum / self._released_ticks >= strong
 
     def _weakened(self, r: float) -> bool:
-        """The felt rumble dropped noticeably (``resume_drop`` just-noticeable differences) below the reference."""
+        """The felt rumble dropped noticeably (``resume_drop`` noticeable differences) below the reference."""
         assert self._r_ref is not None
         return r < self._r_ref - self.params.search.resume_drop * self._jnd(self._r_ref)
 
     def _may_let_go(self) -> bool:
-        """Time to try letting go: held its best input long enough, in a late enough episode, not yet tried."""
+        """Time to let go: held its best input long enough, in a late enough episode, not tried yet."""
         mem = self._memory()
         if (
             self._tried_letting_go
@@ -417,7 +438,8 @@ class SyntheticParticipant(HumanDevice):
 
         Never felt in this task: from its guess towards the middle of the range (from rest: harder).
         Felt before, weaker now: the optimum moved; the robot's trend on the gauge says which way when it
-        changed noticeably (``robot_gain_jnd``), else either way.
+        changed noticeably (``robot_gain_jnd``); else, if it started below its remembered input (handing
+        over), back up; else either way.
         """
         mem = self._memory()
         if mem.remembered_n is not None:
@@ -425,8 +447,8 @@ class SyntheticParticipant(HumanDevice):
             jnd = self.params.learning.robot_gain_jnd * (estimate or 0.0)
             if estimate is not None and abs(mem.robot_trend_n) >= jnd > 0.0:
                 return -1.0 if mem.robot_trend_n > 0.0 else 1.0
-            if mem.remembered_n <= 0.0:
-                return 1.0
+            if mem.remembered_n <= 0.0 or self._start_n < mem.remembered_n:
+                return 1.0  # it started below its remembered input (handing over): back up
             return 1.0 if self._rng.random() < 0.5 else -1.0  # no idea which way
         return 1.0 if self._target < 0.5 * self.force_max_n else -1.0
 
@@ -547,10 +569,16 @@ class SyntheticParticipant(HumanDevice):
         threshold = self.params.perception.rumble_threshold
         felt_ticks = sum(1 for r in self._felt if r >= threshold)
         counts, ends = self._judge_end(mem)
-        if self._phase in (_Phase.APPROACH, _Phase.WAIT, _Phase.SWEEP) and self._dwells and not self._converging:
+        if (
+            self._phase in (_Phase.APPROACH, _Phase.WAIT, _Phase.SWEEP)
+            and self._dwells
+            and not self._converging
+        ):
             self._best_u = self._strongest_input()  # still searching at the end: where it felt strongest
         let_go = (
-            self._phase is _Phase.RELEASED and self._released_ticks >= self._late_ticks and self._stayed_strong()
+            self._phase is _Phase.RELEASED
+            and self._released_ticks >= self._late_ticks
+            and self._stayed_strong()
         )
         if felt_ticks > 0 and self._best_u is not None:
             mem.felt = True
@@ -576,12 +604,10 @@ class SyntheticParticipant(HumanDevice):
         felt_late = self._felt[-late:]
         dominance, own = self._late_display()
         robot = float(np.median(self._robot_seen)) if self._robot_seen else None
-        # Easing off: the gauge rose noticeably and the robot's press went up -> give up that gain.
+        # Easing off: the robot's press read off the gauge went up noticeably -> give up that gain.
         if (
             robot is not None
             and mem.robot_estimate_n is not None
-            and mem.dominance is not None
-            and dominance - mem.dominance >= lc.dominance_jnd
             and robot >= (1.0 + lc.robot_gain_jnd) * mem.robot_estimate_n
         ):
             eased = lc.easing_gain * (robot - mem.robot_estimate_n)
@@ -594,7 +620,9 @@ class SyntheticParticipant(HumanDevice):
             mem.robot_estimate_n = robot
         end_rumble, end_input, end_dominance = self._end_display()
         mem.dominance = dominance
-        mem.end_dominance = end_dominance
+        mem.top_dominance = (
+            end_dominance if mem.top_dominance is None else max(mem.top_dominance, end_dominance)
+        )
         mem.end_streak = mem.end_streak + 1 if counts else 0
         mem.episodes += 1
         if ends and not self._pressed_end_early:
@@ -641,7 +669,7 @@ class SyntheticParticipant(HumanDevice):
 
         With a rumble to go on (felt in this task): the rumble at the end stays strong (relative to how it
         felt at its best input) while its own input there is a small fraction of the input that used to
-        make it strongest. Without one: the dominance gauge is high and has stopped rising.
+        make it strongest. Without one: the dominance gauge is high and has stopped rising (no new high).
         """
         ee = self.params.end_early
         felt_now = any(r >= self.params.perception.rumble_threshold for r in self._felt)
@@ -649,13 +677,11 @@ class SyntheticParticipant(HumanDevice):
         if mem.felt or felt_now:
             reference = mem.target_feel if mem.target_feel is not None else self._holding_feel()
             peak = max(mem.peak_input_n, self._best_u or 0.0)
-            counts = (
-                end_rumble >= max(ee.rumble_strong_fraction * reference, self.params.perception.rumble_threshold)
-                and end_input <= ee.small_input_fraction * peak
-            )
+            strong = max(ee.rumble_strong_fraction * reference, ee.rumble_strong_min)
+            counts = end_rumble >= strong and end_input <= ee.small_input_fraction * peak
             needed = ee.rumble_episodes
         else:
-            rise = 0.0 if mem.end_dominance is None else end_dominance - mem.end_dominance
+            rise = 0.0 if mem.top_dominance is None else end_dominance - mem.top_dominance  # a new high?
             counts = end_dominance >= ee.plateau_dominance and rise < ee.plateau_rise
             needed = ee.plateau_episodes
         streak = mem.end_streak + 1 if counts else 0

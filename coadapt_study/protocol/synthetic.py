@@ -124,19 +124,21 @@ class LearningConfig(StrictModel):
         description="reads the robot's press off the dominance gauge once its input was steady this long, s"
     )
     steady_range_n: NonNeg = Field(description="its input counts as steady while it varies less than this, N")
-    dominance_jnd: Fraction = Field(
-        description="smallest rise of the episode dominance between episodes that it notices (and eases off)"
-    )
     robot_gain_jnd: Fraction = Field(
-        description="smallest relative rise of the robot's press read off the gauge that it believes"
+        description="smallest relative change of the robot's press read off the gauge that it believes "
+        "(a rise makes it ease off by easing_gain x the rise)"
     )
 
 
 class HandoverConfig(StrictModel):
-    """Letting go to see whether the robot holds the target alone (judged by the rumble)."""
+    """Handing the task over: starting a little lower each episode, and letting go (judged by the rumble)
+    to see whether the robot holds the target alone."""
 
     from_episode: Annotated[int, Field(ge=1)] = Field(
-        description="first episode of a task in which it tries letting go"
+        description="first episode of a task in which it hands over (starts lower, tries letting go)"
+    )
+    fade_fraction: Fraction = Field(
+        description="it starts each such episode this fraction below its remembered input or guess"
     )
     hold_s: NonNeg = Field(description="it holds its best input this long before it starts letting go, s")
     release_rate_n_per_s: Positive = Field(description="how fast it lets go, N/s")
@@ -150,19 +152,26 @@ class EndEarlyConfig(StrictModel):
     episode dominance has plateaued high. Never before ``min_episodes`` episodes of the task.
     """
 
-    min_episodes: Annotated[int, Field(ge=1)] = Field(description="never ends a task before this many episodes")
+    min_episodes: Annotated[int, Field(ge=1)] = Field(
+        description="never ends a task before this many episodes"
+    )
     late_s: Positive = Field(description="the last part of an episode it judges, s")
     rumble_strong_fraction: Fraction = Field(
         description="strong: late felt rumble >= this x the rumble it remembers at its best input"
     )
+    rumble_strong_min: Fraction = Field(description="... and at least this (0..1) in any case")
     small_input_fraction: Fraction = Field(
         description="small: late own input <= this x the largest input that made the rumble strongest"
     )
     rumble_episodes: Annotated[int, Field(ge=1)] = Field(
         description="consecutive episodes with strong rumble at small input before it ends early"
     )
-    plateau_dominance: Fraction = Field(description="no rumble: late episode dominance (eq. 14) at least this")
-    plateau_rise: Fraction = Field(description="... and risen less than this since the previous episode")
+    plateau_dominance: Fraction = Field(
+        description="no rumble: late episode dominance (eq. 14) at least this"
+    )
+    plateau_rise: Fraction = Field(
+        description="... and no longer rising: at most this above the highest of the earlier episodes"
+    )
     plateau_episodes: Annotated[int, Field(ge=1)] = Field(
         description="consecutive such (high, no longer rising) episodes before it ends early"
     )

@@ -24,8 +24,9 @@ from coadapt_study.protocol.synthetic import PersonaParams, PersonaSet, default_
 from coadapt_study.study.questionnaire import answer_from_mapping
 
 DT = 0.02  # agent tick, s
-#: The AI's constant action in Task 1: ~80 N press at z stiffness 100, leaving ~45 N to the human.
-AI_ACTION = np.array([-0.467, 0.0])
+#: The AI's constant action in Task 1: the untrained policy's mean, ~150 N press at mid z stiffness (100),
+#: leaving ~35 N to the human (the stiffness pulls the tool up by ~105 N).
+AI_ACTION = np.array([0.0, 0.0])
 SEEDS = (0, 1, 2)
 BAND_EPISODES_RUMBLE = 3  # the rumble condition must reach the band within this many episodes
 VISUAL_EPISODES = 8  # episodes given to the visual-only condition
@@ -47,8 +48,9 @@ def participant(personas: PersonaSet, name: str = "attentive", seed: int = 0, **
 
 
 # -- a toy plant (no physics): fast checks of the participant's logic -----------------------------------
-PULL_N = 47.0  # the z stiffness pulls the tool up with ~47 N in Task 1
+PULL_N = 105.0  # the z stiffness pulls the tool up with ~105 N in Task 1 (mid stiffness)
 REF_N = 80.0
+AI_N = 150.0  # the untrained policy's mean press: the human must add ~35 N
 
 
 def toy_episode(
@@ -94,7 +96,7 @@ def test_flipping_the_force_error_sign_at_equal_rumble_does_not_change_its_press
     plain = toy_channel(participant(personas, seed=3))
     scrambled = toy_channel(participant(personas, seed=3))
     for _ in range(2):
-        assert toy_episode(plain, 80.0) == toy_episode(scrambled, 80.0, perturb=scramble)
+        assert toy_episode(plain, AI_N) == toy_episode(scrambled, AI_N, perturb=scramble)
 
 
 def test_shuffled_force_error_without_rumble_does_not_change_its_presses(personas) -> None:
@@ -106,20 +108,20 @@ def test_shuffled_force_error_without_rumble_does_not_change_its_presses(persona
     plain = toy_channel(participant(personas, seed=4), vibrotactile=False)
     shuffled = toy_channel(participant(personas, seed=4), vibrotactile=False)
     for _ in range(2):
-        assert toy_episode(plain, 80.0) == toy_episode(shuffled, 80.0, perturb=shuffle)
+        assert toy_episode(plain, AI_N) == toy_episode(shuffled, AI_N, perturb=shuffle)
 
 
 def test_same_seed_same_presses_other_seed_other_presses(personas) -> None:
-    a = toy_episode(toy_channel(participant(personas, seed=1)), 80.0)
-    b = toy_episode(toy_channel(participant(personas, seed=1)), 80.0)
-    c = toy_episode(toy_channel(participant(personas, seed=2)), 80.0)
+    a = toy_episode(toy_channel(participant(personas, seed=1)), AI_N)
+    b = toy_episode(toy_channel(participant(personas, seed=1)), AI_N)
+    c = toy_episode(toy_channel(participant(personas, seed=2)), AI_N)
     assert a == b and a != c
     assert all(0.0 <= f <= 100.0 for f in a)
 
 
 def test_presses_stay_in_range_and_respect_the_slew_limit(personas) -> None:
     device = participant(personas, "erratic", seed=0, motor={"noise_sd_n": 0.0, "drift_sd_n": 0.0})
-    forces = toy_episode(toy_channel(device), 80.0)
+    forces = toy_episode(toy_channel(device), AI_N)
     steps = np.abs(np.diff([0.0, *forces]))
     assert steps.max() <= device.params.motor.slew_limit_n_per_s * DT + 1e-9
     assert min(forces) >= 0.0 and max(forces) <= 100.0
@@ -128,69 +130,121 @@ def test_presses_stay_in_range_and_respect_the_slew_limit(personas) -> None:
 # -- within and across episodes --------------------------------------------------------------------------
 def test_without_any_rumble_it_stops_sweeping_and_holds_a_guess(personas) -> None:
     channel = toy_channel(participant(personas, seed=0), vibrotactile=False)
-    first = toy_episode(channel, 80.0)
-    later = [toy_episode(channel, 80.0) for _ in range(3)]
+    first = toy_episode(channel, AI_N)
+    later = [toy_episode(channel, AI_N) for _ in range(3)]
     assert max(first) - min(first[20:]) > 40.0  # searched for a vibration that never came
     for episode in later:
         assert np.std(episode[30:]) < 3.0  # then holds its guess (motor noise only)
 
 
-def test_it_starts_next_episode_near_the_input_that_made_the_rumble_strongest(personas) -> None:
-    device = participant(personas, seed=0)
+@pytest.mark.parametrize("fade", [0.0, 0.2])
+def test_it_starts_next_episode_near_the_input_that_made_the_rumble_strongest(personas, fade: float) -> None:
+    """... less the hand-over fade (it tries a little less each episode from ``handover.from_episode``)."""
+    device = participant(personas, seed=0, handover={"from_episode": 2, "fade_fraction": fade})
     channel = toy_channel(device)
-    toy_episode(channel, 80.0)
+    toy_episode(channel, AI_N)
     device.end_episode()
     remembered = device.remembered_input_n()
-    assert remembered == pytest.approx(REF_N + PULL_N - 80.0, abs=4.0)
-    forces = toy_episode(channel, 80.0)
+    assert remembered == pytest.approx(REF_N + PULL_N - AI_N, abs=4.0)
+    forces = toy_episode(channel, AI_N)
     device.end_episode()
-    assert device.experience[1].start_n == pytest.approx(remembered)
-    assert np.mean(forces[12:22]) == pytest.approx(remembered, abs=3.0)  # arrived, not yet judging
+    start = remembered * (1.0 - fade)
+    assert device.experience[1].start_n == pytest.approx(start)
+    assert np.mean(forces[12:22]) == pytest.approx(start, abs=3.0)  # arrived, not yet judging
 
 
 def test_it_eases_off_as_the_robots_press_grows(personas) -> None:
     """Robot press +6 N per episode: easing (read off the dominance gauge) starts it nearer the need."""
     starts: dict[float, list[float]] = {}
     for gain in (1.0, 0.0):
-        device = participant(personas, seed=2, learning={"easing_gain": gain})
+        device = participant(
+            personas, seed=2, learning={"easing_gain": gain}, handover={"fade_fraction": 0.0}
+        )
         channel = toy_channel(device)
         for k in range(6):
-            toy_episode(channel, 70.0 + 6.0 * k)
+            toy_episode(channel, AI_N - 10.0 + 6.0 * k)
         device.end_episode()
         starts[gain] = [e.start_n for e in device.experience[2:]]
-    needs = [REF_N + PULL_N - (70.0 + 6.0 * k) for k in range(2, 6)]
+    needs = [REF_N + PULL_N - (AI_N - 10.0 + 6.0 * k) for k in range(2, 6)]
     error = {g: np.mean(np.abs(np.subtract(s, needs))) for g, s in starts.items()}
     assert error[1.0] < error[0.0] - 2.0
 
 
-def test_it_presses_end_early_during_an_episode_when_the_robot_does_the_task_alone(personas) -> None:
-    """Read like the block runner does: the channel's events after each episode, no polls in between."""
-    device = participant(personas, seed=0)
-    channel = toy_channel(device)
-    ended_after = None
-    for episode in range(1, 7):
-        toy_episode(channel, REF_N + PULL_N)  # the robot supplies all the force: the human lets go
+def _episodes_until_end_early(channel: HumanChannel, ai_n: Callable[[int], float], limit: int) -> int | None:
+    """Episodes (1-based) until it pressed "end early", read like the block runner does (the channel's
+    events after each episode, no polls in between); None if it never did within ``limit``."""
+    for episode in range(1, limit + 1):
+        toy_episode(channel, ai_n(episode))
         if channel.consume_events().end_early:
-            ended_after = episode
-            break
-    assert ended_after is not None and ended_after <= 4
+            return episode
+    return None
+
+
+def test_it_ends_early_when_its_input_became_small_and_the_rumble_stays_strong(personas) -> None:
+    """The robot supplies all the force: letting go keeps the rumble strong -> end early, not too soon."""
+    device = participant(personas, seed=0)
+    ee = device.params.end_early
+    ended = _episodes_until_end_early(toy_channel(device), lambda _: REF_N + PULL_N, 8)
+    assert ended is not None and ee.min_episodes <= ended <= ee.min_episodes + 1
     device.end_episode()
-    threshold = device.params.end_early.dominance_threshold
-    assert [e.dominance >= threshold for e in device.experience[-2:]] == [True, True]
+    judged = device.experience[-ee.rumble_episodes :]
+    assert all(e.judged_alone and e.let_go for e in judged)
+    peak = max(e.best_n or 0.0 for e in device.experience)
+    assert all(e.end_input_n <= ee.small_input_fraction * max(peak, 1.0) for e in judged)
+    assert all(e.end_rumble >= 0.8 for e in judged)  # the rumble at the end: near the target
 
 
-def test_it_does_not_end_early_while_it_does_a_large_share(personas) -> None:
-    channel = toy_channel(participant(personas, seed=0))
-    for _ in range(4):
-        toy_episode(channel, 80.0)
-        assert not channel.consume_events().end_early
+def test_it_does_not_end_early_while_its_input_is_still_needed(personas) -> None:
+    """The robot presses ~150 N: the participant's ~35 N is needed; letting go weakens the rumble."""
+    device = participant(personas, seed=0)
+    assert _episodes_until_end_early(toy_channel(device), lambda _: AI_N, 8) is None
+    device.end_episode()
+    assert not any(e.let_go or e.judged_alone for e in device.experience)
+    assert np.mean([e.own_input_n for e in device.experience[1:]]) > 20.0
+
+
+def test_it_ends_early_only_after_the_robot_has_taken_over(personas) -> None:
+    """The robot's press grows 7 N per episode (the need falls from 35 N to 0 by episode 6): it ends once
+    the robot leaves it at most a small fraction of its first input, not before."""
+    for seed in SEEDS:
+        device = participant(personas, seed=seed)
+        ended = _episodes_until_end_early(toy_channel(device), lambda k: min(AI_N + 7.0 * (k - 1), 185.0), 10)
+        assert ended is not None and ended >= 5, (seed, ended)  # episode 5: the robot leaves 7 N
+        device.end_episode()
+        first = device.experience[0].own_input_n
+        assert device.experience[-1].end_input_n <= device.params.end_early.small_input_fraction * first
+
+
+def test_without_rumble_it_ends_early_when_the_gauge_has_plateaued_high(personas) -> None:
+    """Visual only: the robot's press rises 12 N per episode up to all the force; the participant eases
+    off by what it reads off the gauge, and ends once the dominance is high and no longer rising."""
+    device = participant(personas, seed=1)
+    ee = device.params.end_early
+    ended = _episodes_until_end_early(
+        toy_channel(device, vibrotactile=False), lambda k: min(AI_N + 12.0 * (k - 1), 185.0), 10
+    )
+    assert ended is not None and ended >= ee.min_episodes
+    device.end_episode()
+    judged = device.experience[-ee.plateau_episodes :]
+    assert all(e.judged_alone and e.end_dominance >= ee.plateau_dominance for e in judged)
+    assert all(e.felt_ticks == 0 for e in device.experience)
+
+
+def test_without_rumble_it_does_not_end_early_while_the_gauge_still_rises_or_stays_low(personas) -> None:
+    still = participant(personas, seed=1)
+    assert _episodes_until_end_early(toy_channel(still, vibrotactile=False), lambda _: AI_N, 8) is None
+    rising = participant(personas, seed=1, end_early={"plateau_rise": 0.0})  # any rise counts as rising
+    assert (
+        _episodes_until_end_early(toy_channel(rising, vibrotactile=False), lambda k: AI_N + 12.0 * (k - 1), 8)
+        is None
+    )
 
 
 def test_a_poll_between_episodes_finds_the_stick_released_and_confirm_pressed(personas) -> None:
     device = participant(personas, seed=0)
     first = device.read()  # "press X to start" before the first episode
     assert first.confirm and first.force_n == 0.0
-    forces = toy_episode(toy_channel(device), 80.0)
+    forces = toy_episode(toy_channel(device), AI_N)
     assert max(forces) > 20.0
     poll = device.read()
     assert poll.confirm and poll.force_n == 0.0 and len(device.experience) == 1
@@ -200,9 +254,9 @@ def test_a_pickled_participant_continues_identically(personas) -> None:
     import pickle
 
     device = participant(personas, seed=5)
-    toy_episode(toy_channel(device), 80.0)
+    toy_episode(toy_channel(device), AI_N)
     copy = pickle.loads(pickle.dumps(device))
-    assert toy_episode(toy_channel(device), 80.0) == toy_episode(toy_channel(copy), 80.0)
+    assert toy_episode(toy_channel(device), AI_N) == toy_episode(toy_channel(copy), AI_N)
 
 
 # -- the issue's behaviour test: Task 1, fixed AI action, rumble vs visual only -------------------------
@@ -353,7 +407,7 @@ def test_answers_are_valid_for_the_studys_questionnaires(personas) -> None:
             pre = device.answer(study.pre_questionnaire)
             answer_from_mapping(study.pre_questionnaire, pre)  # raises on an invalid value
             channel = toy_channel(device)
-            toy_episode(channel, 80.0)
+            toy_episode(channel, AI_N)
             post = device.answer(study.post_questionnaire)
             answer_from_mapping(study.post_questionnaire, post)
             assert set(post) == set(study.post_questionnaire.item_ids)
@@ -365,8 +419,8 @@ def test_answers_are_valid_for_the_studys_questionnaires(personas) -> None:
 def test_vibration_answers_follow_the_rumble_it_felt_and_are_neutral_without_it(personas) -> None:
     post = load_protocol().study.post_questionnaire
     calm = {"answers": {"likert_noise_sd": 0.0, "likert_bias": 0.0}}
-    felt = _session(personas, True, [80.0] * 3, **calm).answer(post)
-    none = _session(personas, False, [80.0] * 3, **calm).answer(post)
+    felt = _session(personas, True, [AI_N] * 3, **calm).answer(post)
+    none = _session(personas, False, [AI_N] * 3, **calm).answer(post)
     for item in ("vibration_helpful", "vibration_engaging", "adapted_to_vibration"):
         assert none[item] == 3  # never felt any rumble: no basis, neutral
         assert felt[item] >= 4
@@ -376,8 +430,10 @@ def test_vibration_answers_follow_the_rumble_it_felt_and_are_neutral_without_it(
 def test_feeling_in_control_falls_as_the_robot_took_over(personas) -> None:
     post = load_protocol().study.post_questionnaire
     calm = {"answers": {"likert_noise_sd": 0.0, "likert_bias": 0.0}}
-    human_heavy = _session(personas, True, [60.0] * 3, **calm).answer(post)
-    robot_heavy = _session(personas, True, [60.0, 90.0, 120.0], **calm).answer(post)
+    human_heavy = _session(personas, True, [AI_N - 20.0] * 4, **calm).answer(post)
+    robot_heavy = _session(
+        personas, True, [AI_N - 20.0, AI_N + 10.0, AI_N + 40.0, AI_N + 40.0], **calm
+    ).answer(post)
     assert robot_heavy["in_control_most_time"] < human_heavy["in_control_most_time"]
     assert robot_heavy["trusted_robot"] > human_heavy["trusted_robot"]
 
