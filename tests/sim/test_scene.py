@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import subprocess
 from pathlib import Path
 
 import mujoco
@@ -16,8 +17,9 @@ def test_urdf_comes_from_the_installed_package_not_the_repo():
     path = find_panda_urdf()
     repo = Path(coadapt_study.__file__).resolve().parent.parent
     assert path.is_file() and "example-robot-data" in str(path)
-    assert repo not in path.resolve().parents
-    assert not list(repo.rglob("*.urdf"))
+    assert "site-packages" in path.parts  # an installed distribution (a venv may live inside the checkout)
+    tracked = subprocess.run(["git", "ls-files"], cwd=repo, capture_output=True, text=True, check=False).stdout
+    assert not [f for f in tracked.splitlines() if f.endswith((".urdf", ".stl", ".dae"))]
 
 
 def test_scene_settings_come_from_the_protocol(loop, protocol):
