@@ -114,7 +114,10 @@ def run_demo(
 
             dc = protocol.human.display
             view = StudyDisplay(
-                loop.plant.model, dc.width, dc.height, headless=None if show else True,
+                loop.plant.model,
+                dc.width,
+                dc.height,
+                headless=None if show else True,
                 render_scale=dc.render_scale,
             )
             stack.callback(view.close)

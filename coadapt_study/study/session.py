@@ -276,9 +276,6 @@ class Session:
             "vibrotactile": condition.vibrotactile,
         }
 
-    def _ask(self, device: HumanDevice, prompt: str) -> str:
-        return self.term.ask(prompt)
-
     def _ask_consent(self, device: HumanDevice) -> bool:
         if self.answers is not None and "consent" in self.answers:
             given = str(self.answers["consent"].get("given", "")).strip().lower() in ("yes", "true", "1")
@@ -344,7 +341,11 @@ class Session:
 
         dc = self.protocol.human.display
         display = StudyDisplay(
-            self.loop.plant.model, dc.width, dc.height, headless=not self.show_display, render_scale=dc.render_scale
+            self.loop.plant.model,
+            dc.width,
+            dc.height,
+            headless=not self.show_display,
+            render_scale=dc.render_scale,
         )
         stack.callback(display.close)
         return display
@@ -438,4 +439,4 @@ def run_session(opts: SessionOptions, terminal: Terminal | None = None) -> Sessi
     return Session(opts, terminal).run()
 
 
-__all__ = ["DisplayPercept", "SessionOptions", "SessionResult", "run_session"]
+__all__ = ["SessionOptions", "SessionResult", "run_session"]

@@ -18,7 +18,8 @@ def test_urdf_comes_from_the_installed_package_not_the_repo():
     repo = Path(coadapt_study.__file__).resolve().parent.parent
     assert path.is_file() and "example-robot-data" in str(path)
     assert "site-packages" in path.parts  # an installed distribution (a venv may live inside the checkout)
-    tracked = subprocess.run(["git", "ls-files"], cwd=repo, capture_output=True, text=True, check=False).stdout
+    git = subprocess.run(["git", "ls-files"], cwd=repo, capture_output=True, text=True, check=False)
+    tracked = git.stdout
     assert not [f for f in tracked.splitlines() if f.endswith((".urdf", ".stl", ".dae"))]
 
 
