@@ -114,6 +114,7 @@ class OperationalSpaceImpedance:
         prm[kn.P_LAM2MAX] = self.lam2_max
         prm[kn.P_EPOS] = self.e_pos_max
         prm[kn.P_EROT] = self.e_rot_max
+        prm[kn.P_V2MAX] = self.v2_max
         self.out = np.zeros(kn.N_OUT)
         o = self.out
         self.tau = o[kn.O_TAU : kn.O_TAU + n]
@@ -126,6 +127,7 @@ class OperationalSpaceImpedance:
         s = config.stiffness
         self.set_stiffness(s.x, s.y, s.z)
         self._zero6 = np.zeros(6)
+        self._bind_views()
 
     def set_stiffness(self, kx: float, ky: float, kz: float, k_rot: float | None = None) -> None:
         """Set the translational K_p diagonal (1/s^2) and, optionally, the rotational one."""
@@ -145,39 +147,67 @@ class OperationalSpaceImpedance:
 
         ``F_ext`` (N, N m; world axes, +z up) is added to F_tsk before eq. 1.
         """
-        if float(v @ v) > self.v2_max or not math.isfinite(float(q.sum())):
+        n_sat, xi, lam2 = self.tick(q, v, ref.packed, self._zero6 if F_ext is None else F_ext)
+        return TickResult(
+            self.tau, self.F_tsk, self.F_cmd, self.saturated, n_sat, xi, lam2, float(self.out[kn.O_SCALE])
+        )
+
+    def tick(
+        self, q: np.ndarray, v: np.ndarray, ref_packed: np.ndarray, F_ext: np.ndarray
+    ) -> tuple[int, float, float]:
+        """The hot path of :meth:`torque`: fills the controller's buffers (``tau`` etc.) and returns
+        (n_saturated, manipulability, singular damping); raises SimulationDivergedError.
+
+        Pinocchio's routines write into ``data``; the arrays handed to the kernel are numpy views of
+        ``data``'s members taken once (:meth:`_bind_views`), so no wrapper is created per tick.
+        """
+        model, data = self._model, self._data
+        self._jjtv(model, data, q, v)
+        self._ufp(model, data)
+        self._hess(model, data)
+        self._minv(model, data, q)
+        self._grav(model, data, q)
+        self._nle(model, data, q, v)
+        hess = self._get_hess(model, data, self._flange, WORLD)
+        n_sat, xi, lam2 = kn.osc_tick(
+            self._J, self._dJ, hess, self._Minv, self._g, self._nle_v, q, v, self._tip_t, self._tip_R,
+            self._elbow_t, ref_packed, F_ext, self.cfg_vec, self.out,
+        )  # fmt: skip
+        if n_sat < 0:
+            self._raise_diverged(n_sat, q, v)
+        return n_sat, xi, lam2
+
+    def _bind_views(self) -> None:
+        """Views of Pinocchio's ``data`` members (they stay valid: ``data`` is never resized)."""
+        dyn = self.dyn
+        model, data = dyn.model, dyn.data
+        q0 = pin.neutral(model)
+        pin.computeJointJacobiansTimeVariation(model, data, q0, np.zeros(model.nv))
+        pin.updateFramePlacements(model, data)
+        pin.computeMinverse(model, data, q0)
+        pin.computeGeneralizedGravity(model, data, q0)
+        pin.nonLinearEffects(model, data, q0, np.zeros(model.nv))
+        self._model, self._data = model, data
+        self._J, self._dJ, self._Minv, self._g, self._nle_v = data.J, data.dJ, data.Minv, data.g, data.nle
+        tip = data.oMf[dyn.tip_id]
+        self._tip_t, self._tip_R = tip.translation, tip.rotation
+        self._elbow_t = data.oMf[dyn.elbow_id].translation
+        self._flange = dyn.flange_joint_id
+        self._jjtv = pin.computeJointJacobiansTimeVariation
+        self._ufp = pin.updateFramePlacements
+        self._hess = pin.computeJointKinematicHessians
+        self._get_hess = pin.getJointKinematicHessian
+        self._minv = pin.computeMinverse
+        self._grav = pin.computeGeneralizedGravity
+        self._nle = pin.nonLinearEffects
+
+    def _raise_diverged(self, code: int, q: np.ndarray, v: np.ndarray) -> None:
+        if code == kn.DIVERGED_STATE:
             raise SimulationDivergedError(
                 f"joint state diverged: |q_dot| = {math.sqrt(float(v @ v)):.3g} rad/s "
                 f"(bound {math.sqrt(self.v2_max):.3g}), q finite = {bool(np.isfinite(q).all())}"
             )
-        dyn = self.dyn
-        model, data = dyn.model, dyn.data
-        pin.computeJointJacobiansTimeVariation(model, data, q, v)
-        pin.updateFramePlacements(model, data)
-        pin.computeJointKinematicHessians(model, data)
-        tip = data.oMf[dyn.tip_id]
-        n_sat, xi, lam2 = kn.osc_tick(
-            data.J,
-            data.dJ,
-            pin.getJointKinematicHessian(model, data, dyn.flange_joint_id, WORLD),
-            pin.computeMinverse(model, data, q),
-            pin.computeGeneralizedGravity(model, data, q),
-            pin.nonLinearEffects(model, data, q, v),
-            q,
-            v,
-            tip.translation,
-            tip.rotation,
-            data.oMf[dyn.elbow_id].translation,
-            ref.packed,
-            self._zero6 if F_ext is None else F_ext,
-            self.cfg_vec,
-            self.out,
-        )
-        if n_sat < 0:
-            raise SimulationDivergedError(f"controller torque is not finite: {self.tau_raw}")
-        return TickResult(
-            self.tau, self.F_tsk, self.F_cmd, self.saturated, n_sat, xi, lam2, float(self.out[kn.O_SCALE])
-        )
+        raise SimulationDivergedError(f"controller torque is not finite: {self.tau_raw}")
 
     def operational_inertia(self, q: np.ndarray) -> np.ndarray:
         """Lambda(q) (6x6; kg for the linear rows, kg m^2 for the angular ones), undamped."""

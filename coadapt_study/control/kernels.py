@@ -19,8 +19,10 @@ _JIT = {"cache": True, "nogil": True, "fastmath": False, "boundscheck": False}
 C_KP, C_KD, C_W, C_TAUMAX, C_QMID, C_QRANGE2, C_TAUEXTRA = 0, 6, 12, 19, 26, 33, 40
 C_PARAMS = 47
 P_K1, P_K2, P_K3, P_K4, P_K5 = 0, 1, 2, 3, 4
-P_ELBOW_MIN, P_XI0, P_LAM2MAX, P_EPOS, P_EROT = 5, 6, 7, 8, 9
-N_PARAMS = 10
+P_ELBOW_MIN, P_XI0, P_LAM2MAX, P_EPOS, P_EROT, P_V2MAX = 5, 6, 7, 8, 9, 10
+N_PARAMS = 11
+#: ``osc_tick`` return codes (in place of the saturation count)
+DIVERGED_TORQUE, DIVERGED_STATE = -1, -2
 N_CFG = C_PARAMS + N_PARAMS
 
 # Layout of the output vector ``out`` (float64): results of the tick.
@@ -101,7 +103,8 @@ def log3(R: np.ndarray, out: np.ndarray) -> None:
 def osc_tick(
     Jw, dJw, H_raw, Minv_upper, g, nle, q, v, tip_pos, tip_rot, elbow_pos, ref, F_ext, cfg, out
 ):  # pragma: no cover - compiled; exercised through OperationalSpaceImpedance
-    """One tick of eqs. 1-7. Returns (n_saturated (-1 if not finite), xi, lambda^2).
+    """One tick of eqs. 1-7. Returns (n_saturated, xi, lambda^2); n_saturated is DIVERGED_STATE when
+    the joint speed exceeds its bound or q is not finite, DIVERGED_TORQUE when the torque is not finite.
 
     Inputs straight from Pinocchio: ``Jw``/``dJw`` are the WORLD-frame joint Jacobian of the flange
     joint and its time variation (``data.J``, ``data.dJ``: all 7 joints are its ancestors); the
@@ -111,6 +114,13 @@ def osc_tick(
     The elbow's dz/dq row is ``(Jw_lin + Jw_ang x p_elbow)[z]`` over joints 1-4.
     """
     n = 7
+    vv = 0.0
+    qs = 0.0
+    for j in range(n):
+        vv += v[j] * v[j]
+        qs += q[j]
+    if not (vv <= cfg[C_PARAMS + P_V2MAX]) or not math.isfinite(qs):
+        return DIVERGED_STATE, 0.0, 0.0
     Kp = cfg[C_KP : C_KP + 6]
     Kd = cfg[C_KD : C_KD + 6]
     W = cfg[C_W : C_W + n]
@@ -328,5 +338,5 @@ def osc_tick(
         tau[j] = min(lim, max(-lim, t))
     out[O_SCALE] = scale
     if not finite:
-        n_sat = -1
+        n_sat = DIVERGED_TORQUE
     return n_sat, xi, lam2

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 
+from coadapt_study.control import kernels as kn
 from coadapt_study.control.dynamics import RobotDynamics
 from coadapt_study.control.ik import solve_tip_pose
 from coadapt_study.control.impedance import OperationalSpaceImpedance, TickResult
@@ -103,17 +105,27 @@ class ControlLoop:
         if traj is None:
             raise RuntimeError("ControlLoop.reset(task) must be called first")
         plant, ctl, F_ext, dt = self.plant, self.controller, self.F_ext, self.dt
-        q, qd = plant.q, plant.qd
+        # the hot loop: locals only, the controller's buffers are written in place, tau goes straight
+        # into MuJoCo's applied forces (this is what `coadapt bench control` times)
+        q, qd, tau, qfrc = plant.q, plant.qd, ctl.tau, plant.data.qfrc_applied[: plant.nq]
+        model, data, mj_step, tick, sample = plant.model, plant.data, mujoco.mj_step, ctl.tick, traj.sample
         t = self.t
-        res = self.last
+        n_sat = xi = lam2 = 0
+        saturated = 0
         for _ in range(n):
-            res = ctl.torque(q, qd, traj.sample(t), F_ext)
-            plant.step(res.tau)
+            n_sat, xi, lam2 = tick(q, qd, sample(t).packed, F_ext)
+            qfrc[:] = tau
+            mj_step(model, data)
             t += dt
-            if stats is not None:
-                stats.ticks += 1
-                if res.n_saturated:
-                    stats.saturated_ticks += 1
+            if n_sat:
+                saturated += 1
         self.t = t
+        if stats is not None:
+            stats.ticks += n
+            stats.saturated_ticks += saturated
+        if n == 0 and self.last is not None:
+            return self.last
+        o = ctl.out
+        res = TickResult(ctl.tau, ctl.F_tsk, ctl.F_cmd, ctl.saturated, n_sat, xi, lam2, float(o[kn.O_SCALE]))
         self.last = res
-        return res  # type: ignore[return-value]
+        return res
