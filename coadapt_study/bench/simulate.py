@@ -37,8 +37,9 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
             if not r.ok:
                 raise RuntimeError(f"benchmark participant failed: {r.error}")
             minutes.append((time.perf_counter() - t0) / 60.0)
-    per_episode = {t: bench_train(proto, t, episodes=5)["episode_s_median"] for t in (1, 2, 3)}
-    test_s = {t: per_episode[t] * 0.6 for t in (1, 2, 3)}  # a test episode has no update
+    timed = {t: bench_train(proto, t, episodes=5) for t in (1, 2, 3)}
+    per_episode = {t: r["episode_s_median"] for t, r in timed.items()}
+    test_s = {t: r["test_episode_s"] for t, r in timed.items()}  # measured, not estimated
     base = proto.learning.baseline
     every = proto.learning.evaluation.test_every_episodes
     baseline_min = sum(

@@ -122,7 +122,7 @@ class OperationalSpaceImpedance:
         self.F_tsk = o[kn.O_FTSK : kn.O_FTSK + 6]
         self.F_cmd = o[kn.O_FCMD : kn.O_FCMD + 6]
         self.e = o[kn.O_E : kn.O_E + 6]
-        self.saturated = o[kn.O_SAT : kn.O_SAT + n]  # 1.0 where the joint was clipped
+        self.saturated = o[kn.O_SAT : kn.O_SAT + n]  # 1.0 where the joint's torque hit its limit
         self.J_tip = o[kn.O_J : kn.O_J + 6 * n].reshape(6, n)
         s = config.stiffness
         self.set_stiffness(s.x, s.y, s.z)

@@ -26,8 +26,7 @@ class LoopStats:
     """Counters over a batch of substeps."""
 
     ticks: int = 0
-    saturated_ticks: int = 0  # ticks where at least one joint torque was clipped
-    max_tau_ratio: float = 0.0  # max |tau_i| / tau_max_i seen (<= 1 by construction)
+    saturated_ticks: int = 0  # ticks where at least one joint torque hit its limit
 
 
 class ControlLoop:

@@ -61,7 +61,7 @@ def _row(table: pd.DataFrame, **where: Any) -> pd.Series | None:
     return None if sel.empty else sel.iloc[0]
 
 
-def comparisons(result: AnalysisResult, sim: Any | None = None) -> list[Comparison]:
+def comparisons(result: AnalysisResult) -> list[Comparison]:
     """Every paper-vs-ours line that the data supports (missing data is stated, not skipped)."""
     out: list[Comparison] = []
     ets = result.episodes_to_success
@@ -194,7 +194,7 @@ def comparisons(result: AnalysisResult, sim: Any | None = None) -> list[Comparis
 
 def write_reproduction(result: AnalysisResult, out: Path, sim: Any | None = None) -> Path:
     """Write ``reproduction.md`` and ``reproduction.csv`` under ``out``; returns the markdown path."""
-    rows = comparisons(result, sim)
+    rows = comparisons(result)
     frame = pd.DataFrame([dataclasses.asdict(r) for r in rows])
     frame.to_csv(out / "reproduction.csv", index=False)
     lines = [

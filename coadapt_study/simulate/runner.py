@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -226,9 +225,7 @@ class Simulation:
         return jobs
 
 
-def simulate(
-    opts: SimulationOptions, on_result: Callable[[JobResult], None] | None = None
-) -> SimulationResult:
+def simulate(opts: SimulationOptions) -> SimulationResult:
     """Run a simulated study (see :class:`Simulation`)."""
     return Simulation(opts).run()
 
