@@ -2,6 +2,11 @@
 
 Both are measured in the same run, on the same scene, in the same state (the tool pressing on the
 table in Task 1), in interleaved batches so machine noise hits both alike; medians are reported.
+
+- ``mj_step_us``: a bare ``mujoco.mj_step``; ``tick_us``: one step of ``ControlLoop.substeps`` (the
+  controller's hot path -- Pinocchio's routines and the compiled kernel, reference included -- then
+  ``mj_step``); ``ratio`` = tick_us / mj_step_us; ``controller_us``: the hot-path controller tick alone;
+  ``numpy_tick_us``: the numpy reference controller plus ``mj_step``, for comparison.
 """
 
 from __future__ import annotations
@@ -63,13 +68,10 @@ def bench_control(
 
     def time_controller_only() -> float:
         restore()
-        q, v = plant.q, plant.qd
-        ref = loop.trajectory.sample(loop.t)
-        F = loop.F_ext
-        ctl = loop.controller
+        tick, t = loop.controller.tick, loop.t
         t0 = time.perf_counter()
         for _ in range(batch_ticks):
-            ctl.torque(q, v, ref, F)
+            tick(t)
         return (time.perf_counter() - t0) / batch_ticks * 1e6
 
     def time_numpy_tick() -> float:

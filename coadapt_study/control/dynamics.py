@@ -1,7 +1,12 @@
 """The controller's robot model: Pinocchio built from the same prepared description as the simulator.
 
-:class:`RobotDynamics` evaluates, for one (q, q_dot), every quantity eqs. 1-7 need, calling
-Pinocchio's C++ routines and writing into preallocated arrays:
+The controller's hot path (:meth:`~coadapt_study.control.impedance.OperationalSpaceImpedance.tick`)
+calls three of Pinocchio's routines on this model's ``data`` -- ``crba`` (WORLD convention: M, joint
+placements, WORLD Jacobian), ``nonLinearEffects`` and ``computeGeneralizedGravity`` -- and derives the
+rest in its compiled kernel (see :mod:`coadapt_study.control.kernels`).
+
+:meth:`RobotDynamics.update` evaluates the same quantities with Pinocchio's dedicated routines, for the
+numpy reference controller, the tests and tools, writing into preallocated arrays:
 
 - ``Minv``: M(q)^-1 (7x7, full symmetric), from ``computeMinverse`` (ABA-based, no explicit inversion)
 - ``g``: gravity torque g(q) (N m); ``c``: Coriolis/centrifugal torque C(q, q_dot) q_dot (N m)

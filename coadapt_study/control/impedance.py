@@ -34,6 +34,13 @@ joint is within its limit (the torque's direction is kept; clipping joints one b
 made the arm whirl under a 2000 N command), and every tick reports which joints saturated and the
 scale. A non-finite torque or a joint speed above the protocol's bound
 raises :class:`~coadapt_study.errors.SimulationDivergedError`.
+
+Computation: per tick Pinocchio's ``crba``, ``nonLinearEffects`` and ``computeGeneralizedGravity``
+evaluate M, C q_dot + g, g, the joint placements and the WORLD Jacobian; one compiled kernel
+(:mod:`coadapt_study.control.kernels`) derives J_dot and the kinematic Hessian from the Jacobian's
+columns (exact Lie-bracket identities), applies M^-1 through Cholesky solves and evaluates every term
+above. :mod:`coadapt_study.control.impedance_reference` computes the same tick in numpy from
+Pinocchio's own M^-1, J_dot and Hessian routines; the tests hold the two equal to 1e-9.
 """
 
 from __future__ import annotations
@@ -45,10 +52,12 @@ import numpy as np
 import pinocchio as pin
 
 from coadapt_study.control import kernels as kn
-from coadapt_study.control.dynamics import WORLD, RobotDynamics
-from coadapt_study.control.references import ReferenceSample
+from coadapt_study.control.dynamics import RobotDynamics
+from coadapt_study.control.references import TOOL_DOWN, ReferenceSample, TaskTrajectory
 from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.protocol.control import ControllerConfig
+
+_WORLD_CONVENTION = pin.Convention.WORLD  # crba then also fills data.oMi and the WORLD Jacobian data.J
 
 
 class TickResult(NamedTuple):
@@ -69,8 +78,33 @@ def critical_damping(stiffness: np.ndarray, damping_ratio: float = 1.0) -> np.nd
     return 2.0 * damping_ratio * np.sqrt(stiffness)
 
 
+def _address(arr: np.ndarray, shape: tuple[int, ...], what: str) -> int:
+    """Address of a float64 array the kernel reads through a raw pointer (see ``kernels``).
+
+    Vectors must be contiguous, matrices column-major (Eigen's order, as Pinocchio hands them out).
+    """
+    ok = arr.dtype == np.float64 and arr.shape == shape
+    ok = ok and (arr.flags.c_contiguous if len(shape) == 1 else arr.flags.f_contiguous)
+    if not ok:
+        order = "contiguous" if len(shape) == 1 else "column-major"
+        raise ValueError(
+            f"{what}: expected a {order} float64 array of shape {shape}, got {arr.dtype} {arr.shape} "
+            f"(flags C={arr.flags.c_contiguous} F={arr.flags.f_contiguous})"
+        )
+    return int(arr.ctypes.data)
+
+
 class OperationalSpaceImpedance:
-    """The paper's controller. Call :meth:`set_stiffness` when the agent changes K_p, then :meth:`torque`."""
+    """The paper's controller. Call :meth:`set_stiffness` when the agent changes K_p, then :meth:`torque`.
+
+    Two ways to run a tick:
+
+    - :meth:`torque` ``(q, v, ref, F_ext)``: any state and reference; returns a :class:`TickResult`.
+    - the bound hot path: :meth:`bind` the plant's state, command and torque arrays once,
+      :meth:`set_trajectory` per episode, then :meth:`tick` ``(t)`` per physics step. It evaluates the
+      task reference at ``t`` inside the compiled kernel and writes tau straight into the plant's
+      applied-force buffer (this is what ``coadapt bench control`` times).
+    """
 
     def __init__(
         self,
@@ -115,6 +149,15 @@ class OperationalSpaceImpedance:
         prm[kn.P_EPOS] = self.e_pos_max
         prm[kn.P_EROT] = self.e_rot_max
         prm[kn.P_V2MAX] = self.v2_max
+        model = dynamics.model
+        tip = model.frames[dynamics.tip_id]
+        elbow = model.frames[dynamics.elbow_id]
+        if tip.parentJoint != dynamics.flange_joint_id:
+            raise ValueError(f"the tip frame must hang on the flange joint, not joint {tip.parentJoint}")
+        cv[kn.C_TIP_T : kn.C_TIP_T + 3] = tip.placement.translation
+        cv[kn.C_TIP_R : kn.C_TIP_R + 9] = tip.placement.rotation.reshape(-1)  # row-major
+        cv[kn.C_ELBOW_T : kn.C_ELBOW_T + 3] = elbow.placement.translation
+        self._elbow_joint = int(elbow.parentJoint)
         self.out = np.zeros(kn.N_OUT)
         o = self.out
         self.tau = o[kn.O_TAU : kn.O_TAU + n]
@@ -124,10 +167,22 @@ class OperationalSpaceImpedance:
         self.e = o[kn.O_E : kn.O_E + 6]
         self.saturated = o[kn.O_SAT : kn.O_SAT + n]  # 1.0 where the joint's torque hit its limit
         self.J_tip = o[kn.O_J : kn.O_J + 6 * n].reshape(6, n)
+        self.tip_pos = o[kn.O_TIP : kn.O_TIP + 3]
+        self.dJv = o[kn.O_DJV : kn.O_DJV + 6]
+        #: the reference sample the last tick used
+        self.reference = ReferenceSample(o[kn.O_REF : kn.O_REF + kn.N_REF])
+        self.reference.rot[:] = TOOL_DOWN
         s = config.stiffness
         self.set_stiffness(s.x, s.y, s.z)
-        self._zero6 = np.zeros(6)
-        self._bind_views()
+        self._q = np.zeros(n)
+        self._v = np.zeros(n)
+        self._F = np.zeros(6)
+        self._ws = np.zeros(kn.N_WS)  # the kernel's scratch space
+        self._bind_pinocchio()
+        self._io_own = self._table(self._q, self._v, self._F, None, kn.REF_GIVEN)
+        # until bind(): the controller's own buffers, reference evaluated at t
+        self._io_bound = self._table(self._q, self._v, self._F, None, kn.REF_FROM_TRAJECTORY)
+        self._bound_q, self._bound_v = self._q, self._v
 
     def set_stiffness(self, kx: float, ky: float, kz: float, k_rot: float | None = None) -> None:
         """Set the translational K_p diagonal (1/s^2) and, optionally, the rotational one."""
@@ -135,6 +190,10 @@ class OperationalSpaceImpedance:
         self.Kp[0], self.Kp[1], self.Kp[2] = kx, ky, kz
         self.Kp[3:] = kr
         self.Kd[:] = critical_damping(self.Kp, self.cfg.damping_ratio)
+
+    def set_trajectory(self, trajectory: TaskTrajectory) -> None:
+        """The task reference the bound :meth:`tick` evaluates (copied; set it at each episode start)."""
+        self.cfg_vec[kn.C_TRAJ : kn.C_TRAJ + kn.N_TRAJ] = trajectory.params
 
     def torque(
         self,
@@ -147,59 +206,94 @@ class OperationalSpaceImpedance:
 
         ``F_ext`` (N, N m; world axes, +z up) is added to F_tsk before eq. 1.
         """
-        n_sat, xi, lam2 = self.tick(q, v, ref.packed, self._zero6 if F_ext is None else F_ext)
-        return TickResult(
-            self.tau, self.F_tsk, self.F_cmd, self.saturated, n_sat, xi, lam2, float(self.out[kn.O_SCALE])
-        )
+        self._q[:] = q
+        self._v[:] = v
+        self._F[:] = 0.0 if F_ext is None else F_ext
+        self.reference.packed[:] = ref.packed
+        model, data, q_, v_ = self._model, self._data, self._q, self._v
+        self._crba(model, data, q_, _WORLD_CONVENTION)
+        self._nle(model, data, q_, v_)
+        self._grav(model, data, q_)
+        code = kn.osc_tick(self._io_own, 0.0, self.cfg_vec, self.out)
+        if code < 0:
+            self._raise_diverged(code, q_, v_)
+        return self.result(code)
 
-    def tick(
-        self, q: np.ndarray, v: np.ndarray, ref_packed: np.ndarray, F_ext: np.ndarray
-    ) -> tuple[int, float, float]:
-        """The hot path of :meth:`torque`: fills the controller's buffers (``tau`` etc.) and returns
-        (n_saturated, manipulability, singular damping); raises SimulationDivergedError.
+    def bind(self, q: np.ndarray, v: np.ndarray, F_ext: np.ndarray, tau_out: np.ndarray) -> None:
+        """Bind the arrays the hot path :meth:`tick` reads and writes, by address (kept alive here).
 
-        Pinocchio's routines write into ``data``; the arrays handed to the kernel are numpy views of
-        ``data``'s members taken once (:meth:`_bind_views`), so no wrapper is created per tick.
+        ``q`` (rad), ``v`` (rad/s): the plant's joint state (7, e.g. views of MuJoCo's qpos/qvel);
+        ``F_ext``: the external wrench command (6; N, N m); ``tau_out``: where tau (N m) is written
+        each tick as well (e.g. a view of MuJoCo's qfrc_applied).
         """
-        model, data = self._model, self._data
-        self._jjtv(model, data, q, v)
-        self._ufp(model, data)
-        self._hess(model, data)
-        self._minv(model, data, q)
-        self._grav(model, data, q)
-        self._nle(model, data, q, v)
-        hess = self._get_hess(model, data, self._flange, WORLD)
-        n_sat, xi, lam2 = kn.osc_tick(
-            self._J, self._dJ, hess, self._Minv, self._g, self._nle_v, q, v, self._tip_t, self._tip_R,
-            self._elbow_t, ref_packed, F_ext, self.cfg_vec, self.out,
-        )  # fmt: skip
-        if n_sat < 0:
-            self._raise_diverged(n_sat, q, v)
-        return n_sat, xi, lam2
+        self._io_bound = self._table(q, v, F_ext, tau_out, kn.REF_FROM_TRAJECTORY)
+        self._bound_q, self._bound_v = q, v
+        self._bound_keep = (F_ext, tau_out)  # the arrays behind the table's addresses stay alive
 
-    def _bind_views(self) -> None:
-        """Views of Pinocchio's ``data`` members (they stay valid: ``data`` is never resized)."""
+    def tick(self, t: float) -> int:
+        """The hot path: one tick on the bound arrays at reference time ``t`` (s) since the episode start.
+
+        Fills the controller's buffers (``tau``, ``F_cmd``, ``reference`` ...) and the bound torque
+        destination; returns the number of saturated joints; raises SimulationDivergedError.
+        """
+        model, data, q, v = self._model, self._data, self._bound_q, self._bound_v
+        self._crba(model, data, q, _WORLD_CONVENTION)
+        self._nle(model, data, q, v)
+        self._grav(model, data, q)
+        code = kn.osc_tick(self._io_bound, t, self.cfg_vec, self.out)
+        if code < 0:
+            self._raise_diverged(code, q, v)
+        return code
+
+    def result(self, n_saturated: int) -> TickResult:
+        """The last tick as a :class:`TickResult` (its arrays are the controller's buffers)."""
+        o = self.out
+        return TickResult(
+            self.tau, self.F_tsk, self.F_cmd, self.saturated, n_saturated,
+            float(o[kn.O_XI]), float(o[kn.O_LAM2]), float(o[kn.O_SCALE]),
+        )  # fmt: skip
+
+    def _bind_pinocchio(self) -> None:
+        """Take the addresses of Pinocchio's ``data`` members once (``data`` is never resized)."""
         dyn = self.dyn
         model, data = dyn.model, dyn.data
+        n = model.nv
         q0 = pin.neutral(model)
-        pin.computeJointJacobiansTimeVariation(model, data, q0, np.zeros(model.nv))
-        pin.updateFramePlacements(model, data)
-        pin.computeMinverse(model, data, q0)
+        pin.crba(model, data, q0, _WORLD_CONVENTION)
+        pin.nonLinearEffects(model, data, q0, np.zeros(n))
         pin.computeGeneralizedGravity(model, data, q0)
-        pin.nonLinearEffects(model, data, q0, np.zeros(model.nv))
         self._model, self._data = model, data
-        self._J, self._dJ, self._Minv, self._g, self._nle_v = data.J, data.dJ, data.Minv, data.g, data.nle
-        tip = data.oMf[dyn.tip_id]
-        self._tip_t, self._tip_R = tip.translation, tip.rotation
-        self._elbow_t = data.oMf[dyn.elbow_id].translation
-        self._flange = dyn.flange_joint_id
-        self._jjtv = pin.computeJointJacobiansTimeVariation
-        self._ufp = pin.updateFramePlacements
-        self._hess = pin.computeJointKinematicHessians
-        self._get_hess = pin.getJointKinematicHessian
-        self._minv = pin.computeMinverse
-        self._grav = pin.computeGeneralizedGravity
+        flange, elbow = data.oMi[dyn.flange_joint_id], data.oMi[self._elbow_joint]
+        self._pin_arrays = [  # the views whose addresses the tables hold (kept alive here)
+            (data.J, (6, n), "pinocchio data.J"),
+            (data.M, (n, n), "pinocchio data.M"),
+            (data.nle, (n,), "pinocchio data.nle"),
+            (data.g, (n,), "pinocchio data.g"),
+            (flange.translation, (3,), "pinocchio data.oMi[flange].translation"),
+            (flange.rotation, (3, 3), "pinocchio data.oMi[flange].rotation"),
+            (elbow.translation, (3,), "pinocchio data.oMi[elbow].translation"),
+            (elbow.rotation, (3, 3), "pinocchio data.oMi[elbow].rotation"),
+        ]
+        self._crba = pin.crba
         self._nle = pin.nonLinearEffects
+        self._grav = pin.computeGeneralizedGravity
+
+    def _table(
+        self, q: np.ndarray, v: np.ndarray, F_ext: np.ndarray, tau_out: np.ndarray | None, ref_mode: int
+    ) -> np.ndarray:
+        n = self.dyn.nv
+        io = np.zeros(kn.N_IO, dtype=np.int64)
+        io[kn.IO_Q] = _address(q, (n,), "q")
+        io[kn.IO_V] = _address(v, (n,), "v")
+        io[kn.IO_FEXT] = _address(F_ext, (6,), "F_ext")
+        io[kn.IO_TAU_DST] = 0 if tau_out is None else _address(tau_out, (n,), "tau_out")
+        slots = (kn.IO_J, kn.IO_M, kn.IO_NLE, kn.IO_G, kn.IO_P_FLANGE, kn.IO_R_FLANGE, kn.IO_P_ELBOWJ,
+                 kn.IO_R_ELBOWJ)  # fmt: skip
+        for slot, (arr, shape, what) in zip(slots, self._pin_arrays, strict=True):
+            io[slot] = _address(arr, shape, what)
+        io[kn.IO_REF_MODE] = ref_mode
+        io[kn.IO_WS] = _address(self._ws, (kn.N_WS,), "workspace")
+        return io
 
     def _raise_diverged(self, code: int, q: np.ndarray, v: np.ndarray) -> None:
         if code == kn.DIVERGED_STATE:

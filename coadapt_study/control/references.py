@@ -17,49 +17,47 @@ import math
 
 import numpy as np
 
+from coadapt_study.control import kernels as kn
 from coadapt_study.protocol.control import TaskReference
 
 #: Tool orientation reference: the tool axis (flange +z) points straight down.
 TOOL_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 
 
-def smoothstep(u: float) -> tuple[float, float, float]:
-    """Quintic smoothstep on [0, 1] and its first two derivatives with respect to u."""
-    if u <= 0.0:
-        return 0.0, 0.0, 0.0
-    if u >= 1.0:
-        return 1.0, 0.0, 0.0
-    u2 = u * u
-    u3 = u2 * u
-    return (
-        u3 * (10.0 - 15.0 * u + 6.0 * u2),
-        30.0 * u2 * (1.0 - 2.0 * u + u2),
-        60.0 * u * (1.0 - 3.0 * u + 2.0 * u2),
-    )
+_KIND_CODE = {"static": kn.KIND_STATIC, "line_y": kn.KIND_LINE_Y, "circle": kn.KIND_CIRCLE}
 
 
 class ReferenceSample:
     """One sample of a reference; arrays are reused from call to call.
 
     ``pos``, ``vel``, ``acc`` (3,) and ``rot`` (3x3) are views into one packed buffer ``packed``
-    (18 floats: position, velocity, acceleration, row-major rotation), which the compiled controller
-    kernel reads in one argument.
+    (layout ``kernels.R_*``: position, velocity, acceleration, row-major rotation, reference force),
+    which the compiled controller kernel reads.
     """
 
-    __slots__ = ("acc", "force_n", "packed", "pos", "rot", "vel")
+    __slots__ = ("acc", "packed", "pos", "rot", "vel")
 
-    def __init__(self) -> None:
-        self.packed = np.zeros(18)
-        self.pos = self.packed[0:3]
-        self.vel = self.packed[3:6]
-        self.acc = self.packed[6:9]
-        self.rot = self.packed[9:18].reshape(3, 3)
-        self.rot[:] = TOOL_DOWN
-        self.force_n = 0.0
+    def __init__(self, packed: np.ndarray | None = None) -> None:
+        self.packed = np.zeros(kn.N_REF) if packed is None else packed
+        self.pos = self.packed[kn.R_POS : kn.R_POS + 3]
+        self.vel = self.packed[kn.R_VEL : kn.R_VEL + 3]
+        self.acc = self.packed[kn.R_ACC : kn.R_ACC + 3]
+        self.rot = self.packed[kn.R_ROT : kn.R_ROT + 9].reshape(3, 3)
+        if packed is None:
+            self.rot[:] = TOOL_DOWN
+
+    @property
+    def force_n(self) -> float:
+        """Reference contact force (N, >= 0)."""
+        return float(self.packed[kn.R_FORCE])
 
 
 class TaskTrajectory:
-    """The reference of one task, evaluated at simulated time ``t`` (s) since the episode start."""
+    """The reference of one task, evaluated at simulated time ``t`` (s) since the episode start.
+
+    The evaluation itself is :func:`coadapt_study.control.kernels.reference_into`, compiled, so the
+    controller kernel can evaluate the same reference inside its tick; ``params`` holds its inputs.
+    """
 
     def __init__(self, task: TaskReference, touch_height_m: float, z_offset_m: float | None = None) -> None:
         """``touch_height_m``: tip-centre height at which the tip touches the surface (m).
@@ -73,46 +71,18 @@ class TaskTrajectory:
         self.amp = task.amplitude_m
         self.ramp = task.ramp_s
         self.kind = task.kind
+        p = np.zeros(kn.N_TRAJ)
+        p[kn.T_KIND] = _KIND_CODE[task.kind]
+        p[kn.T_X0], p[kn.T_Y0], p[kn.T_Z] = self.x0, self.y0, self.z_ref
+        p[kn.T_OMEGA], p[kn.T_AMP], p[kn.T_RAMP] = self.omega, self.amp, self.ramp
+        p[kn.T_FREF], p[kn.T_FRAMP] = task.reference_force_n, task.force_ramp_s
+        self.params = p
         self.sample_out = ReferenceSample()
-
-    def _path(self, t: float) -> tuple[float, float, float]:
-        """Path parameter s(t) (s) and its first two time derivatives."""
-        r = self.ramp
-        if r <= 0.0:
-            return t, 1.0, 0.0
-        if t >= r:
-            return t - 0.5 * r, 1.0, 0.0
-        u = t / r
-        u4 = u**4
-        s = r * u4 * (2.5 - 3.0 * u + u * u)  # integral of smoothstep
-        sd, sdd, _ = smoothstep(u)
-        return s, sd, sdd / r
 
     def sample(self, t: float) -> ReferenceSample:
         """The reference at time ``t`` (s); the returned object is reused by the next call."""
-        out = self.sample_out
-        pos, vel, acc = out.pos, out.vel, out.acc
-        pos[0], pos[1], pos[2] = self.x0, self.y0, self.z_ref
-        vel[:] = 0.0
-        acc[:] = 0.0
-        if self.kind != "static":
-            s, sd, sdd = self._path(t)
-            w, a = self.omega, self.amp
-            sn, cs = math.sin(w * s), math.cos(w * s)
-            if self.kind == "line_y":
-                pos[1] += a * sn
-                vel[1] = a * w * cs * sd
-                acc[1] = -a * w * w * sn * sd * sd + a * w * cs * sdd
-            else:  # circle
-                pos[0] += a * sn
-                pos[1] += a * (1.0 - cs)
-                vel[0] = a * w * cs * sd
-                vel[1] = a * w * sn * sd
-                acc[0] = -a * w * w * sn * sd * sd + a * w * cs * sdd
-                acc[1] = a * w * w * cs * sd * sd + a * w * sn * sdd
-        fr = self.task.force_ramp_s
-        out.force_n = self.task.reference_force_n * (smoothstep(t / fr)[0] if fr > 0 else 1.0)
-        return out
+        kn.reference_into(self.params, t, self.sample_out.packed)
+        return self.sample_out
 
     def start_position(self) -> np.ndarray:
         """Where the tip starts: the path's start point, touching the surface (m)."""

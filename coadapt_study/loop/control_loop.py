@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from coadapt_study.control import kernels as kn
 from coadapt_study.control.dynamics import RobotDynamics
 from coadapt_study.control.ik import solve_tip_pose
 from coadapt_study.control.impedance import OperationalSpaceImpedance, TickResult
@@ -40,9 +39,12 @@ class ControlLoop:
             self.dynamics, protocol.controller, protocol.robot.torque_limits_nm
         )
         self.dt = self.plant.dt
+        plant = self.plant
+        self.F_ext = np.zeros(6)
+        # the controller's hot path reads q, q_dot and F_ext and writes tau into MuJoCo's qfrc_applied
+        self.controller.bind(plant.q, plant.qd, self.F_ext, plant.data.qfrc_applied[: plant.nq])
         self.trajectory: TaskTrajectory | None = None
         self.t = 0.0  # simulated time since the episode start, s
-        self.F_ext = np.zeros(6)
         self.last: TickResult | None = None
         self._q0_cache: dict[tuple, np.ndarray] = {}
         self._seed_posture = np.array(protocol.robot.posture_rad)
@@ -84,6 +86,7 @@ class ControlLoop:
         the reference stays where the protocol puts it.
         """
         self.trajectory = TaskTrajectory(self.protocol.tasks.get(task), self.plant.touch_height_m, z_offset_m)
+        self.controller.set_trajectory(self.trajectory)
         self.plant.reset(self.start_posture(task, z_offset_m, in_air, start_offset_xy_m))
         self.t = 0.0
         self.F_ext[:] = 0.0
@@ -100,20 +103,23 @@ class ControlLoop:
 
     def substeps(self, n: int, stats: LoopStats | None = None) -> TickResult:
         """Run ``n`` control ticks (1 per physics step) with the current command; returns the last."""
-        traj = self.trajectory
-        if traj is None:
+        if self.trajectory is None:
             raise RuntimeError("ControlLoop.reset(task) must be called first")
-        plant, ctl, F_ext, dt = self.plant, self.controller, self.F_ext, self.dt
-        # the hot loop: locals only, the controller's buffers are written in place, tau goes straight
-        # into MuJoCo's applied forces (this is what `coadapt bench control` times)
-        q, qd, tau, qfrc = plant.q, plant.qd, ctl.tau, plant.data.qfrc_applied[: plant.nq]
-        model, data, mj_step, tick, sample = plant.model, plant.data, mujoco.mj_step, ctl.tick, traj.sample
+        # the hot loop (what `coadapt bench control` times): the controller reads the plant's state
+        # and the command by address, evaluates the reference at t and writes tau into MuJoCo's
+        # applied forces, so only the tick and mj_step remain here
+        model, data, mj_step, tick, dt = (
+            self.plant.model,
+            self.plant.data,
+            mujoco.mj_step,
+            self.controller.tick,
+            self.dt,
+        )
         t = self.t
-        n_sat = xi = lam2 = 0
+        n_sat = 0
         saturated = 0
         for _ in range(n):
-            n_sat, xi, lam2 = tick(q, qd, sample(t).packed, F_ext)
-            qfrc[:] = tau
+            n_sat = tick(t)
             mj_step(model, data)
             t += dt
             if n_sat:
@@ -124,7 +130,5 @@ class ControlLoop:
             stats.saturated_ticks += saturated
         if n == 0 and self.last is not None:
             return self.last
-        o = ctl.out
-        res = TickResult(ctl.tau, ctl.F_tsk, ctl.F_cmd, ctl.saturated, n_sat, xi, lam2, float(o[kn.O_SCALE]))
-        self.last = res
-        return res
+        self.last = self.controller.result(n_sat)
+        return self.last

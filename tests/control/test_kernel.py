@@ -1,0 +1,99 @@
+"""The compiled tick's derived terms and its bound hot path, checked against Pinocchio and numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from coadapt_study.control import kernels as kn
+from coadapt_study.control.impedance import OperationalSpaceImpedance
+from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImpedance
+
+
+def _random_states(dyn, n, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        yield rng.uniform(dyn.q_lower, dyn.q_upper), rng.normal(scale=0.8, size=7)
+
+
+def test_tip_pose_jacobian_and_jdot_equal_pinocchios_frame_routines(loop, protocol):
+    """The kernel derives them from crba's joint placements and WORLD Jacobian (Lie brackets for J_dot)."""
+    dyn = loop.dynamics
+    ctl = OperationalSpaceImpedance(dyn, protocol.controller, protocol.robot.torque_limits_nm)
+    loop.reset(3)
+    sample = loop.trajectory.sample(1.0)
+    for q, v in _random_states(dyn, 30, seed=3):
+        ctl.torque(q, v, sample)
+        tip, J, dJv = ctl.tip_pos.copy(), ctl.J_tip.copy(), ctl.dJv.copy()
+        dyn.update(q, v)  # Pinocchio's frame routines: getFrameJacobian(TimeVariation), oMf
+        assert np.allclose(tip, dyn.tip_pos, atol=1e-12)
+        assert np.allclose(J, dyn.J, atol=1e-12)
+        assert np.allclose(dJv, dyn.dJ @ v, rtol=1e-10, atol=1e-10)
+
+
+def test_manipulability_gradient_equals_the_one_from_pinocchios_hessian(loop, protocol):
+    """With a large k3 the manipulability term dominates tau_nl; kernel (Lie-bracket Hessian, suffix
+    sums) and numpy reference (Pinocchio's computeJointKinematicHessians) must still agree."""
+    dyn = loop.dynamics
+    ns = protocol.controller.null_space
+    strong = protocol.controller.model_copy(update={"null_space": ns.model_copy(update={"k3": 200.0})})
+    off = protocol.controller.model_copy(update={"null_space": ns.model_copy(update={"k3": 0.0})})
+    limits = protocol.robot.torque_limits_nm
+    fast, ref = (
+        OperationalSpaceImpedance(dyn, strong, limits),
+        NumpyOperationalSpaceImpedance(dyn, strong, limits),
+    )
+    fast_off = OperationalSpaceImpedance(dyn, off, limits)
+    loop.reset(1)
+    sample = loop.trajectory.sample(0.5)
+    for q, v in _random_states(dyn, 20, seed=11):
+        fast.torque(q, v, sample)
+        raw = fast.tau_raw.copy()
+        fast_off.torque(q, v, sample)
+        ref.torque(q, v, sample)
+        assert np.abs(raw - fast_off.tau_raw).max() > 1e-3  # the term is really there
+        assert np.allclose(raw, ref.tau_raw, rtol=1e-9, atol=1e-8)
+
+
+def test_bound_hot_path_equals_the_general_call_and_writes_mujocos_torque(protocol):
+    from coadapt_study.loop import ControlLoop
+
+    loop = ControlLoop(protocol)
+    loop.reset(2)
+    F = np.array([3.0, -2.0, -40.0, 0.1, 0.0, -0.2])
+    loop.set_command(F, stiffness_xyz=(2500.0, 2500.0, 90.0))
+    loop.substeps(700)
+    plant, ctl = loop.plant, loop.controller
+    q, v, t = plant.q.copy(), plant.qd.copy(), loop.t
+    ctl.tick(t)
+    tau_bound, ref_bound = ctl.tau.copy(), ctl.reference.packed.copy()
+    assert np.array_equal(plant.data.qfrc_applied[:7], tau_bound)
+    expected_ref = loop.trajectory.sample(t)
+    assert np.array_equal(ref_bound, expected_ref.packed)
+    assert expected_ref.force_n > 0.0
+    res = ctl.torque(q, v, expected_ref, F)
+    assert np.allclose(res.tau, tau_bound, rtol=1e-12, atol=1e-12)
+    assert res.F_cmd[2] == pytest.approx(res.F_tsk[2] + F[2])
+
+
+def test_binding_a_strided_array_is_refused_with_its_name(loop, protocol):
+    ctl = OperationalSpaceImpedance(loop.dynamics, protocol.controller, protocol.robot.torque_limits_nm)
+    strided = np.zeros(14)[::2]
+    with pytest.raises(ValueError, match="q: expected a contiguous float64 array of shape"):
+        ctl.bind(strided, np.zeros(7), np.zeros(6), np.zeros(7))
+    with pytest.raises(ValueError, match="F_ext"):
+        ctl.bind(np.zeros(7), np.zeros(7), np.zeros(6, dtype=np.float32), np.zeros(7))
+
+
+def test_cholesky_helpers_solve_and_give_the_determinant():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(6, 9))
+    A = X @ X.T + 0.1 * np.eye(6)
+    L = np.zeros((6, 6))
+    assert kn.cholesky_inplace(A, L)
+    b = rng.normal(size=6)
+    x = np.zeros(6)
+    kn.cholesky_solve(L, b, x)
+    assert np.allclose(x, np.linalg.solve(A, b), rtol=1e-12)
+    assert np.prod(np.diag(L)) ** -2 == pytest.approx(np.linalg.det(A), rel=1e-10)
+    assert not kn.cholesky_inplace(-A, L)
