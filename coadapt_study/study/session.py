@@ -254,9 +254,7 @@ class Session:
         snap = (state or {}).get("device")
         if snap is None:
             return make_device(self.opts.device, self.protocol.human.device, tick_s=self.agent_dt)
-        device = pickle.loads(snap)
-        device._is_open = False
-        return device
+        return pickle.loads(snap)  # restored closed (HumanDevice.__getstate__); the session opens it
 
     def _device_snapshot(self, device: HumanDevice) -> Callable[[], bytes] | None:
         if self.kind != "synthetic":

@@ -255,8 +255,19 @@ def test_a_pickled_participant_continues_identically(personas) -> None:
 
     device = participant(personas, seed=5)
     toy_episode(toy_channel(device), AI_N)
-    copy = pickle.loads(pickle.dumps(device))
+    copy = pickle.loads(pickle.dumps(device)).open()  # a pickled device comes back closed
     assert toy_episode(toy_channel(device), AI_N) == toy_episode(toy_channel(copy), AI_N)
+
+
+def test_a_pickled_open_device_comes_back_closed_and_reopens(personas) -> None:
+    import pickle
+
+    device = participant(personas, seed=5).open()
+    copy = pickle.loads(pickle.dumps(device))
+    assert device.is_open and not copy.is_open
+    with pytest.raises(DeviceError):
+        copy.read()
+    assert copy.open().is_open
 
 
 # -- the behaviour test: Task 1, fixed AI action, rumble vs visual only -------------------------

@@ -17,7 +17,7 @@ import os
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from types import ModuleType, TracebackType
-from typing import Self
+from typing import Any, Self
 
 from coadapt_study.errors import DeviceError
 
@@ -72,6 +72,13 @@ class HumanDevice(ABC):
 
     def __init__(self) -> None:
         self._is_open = False
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A pickled device comes back closed: open handles (a pad, a window) do not survive pickling,
+        so the restored device is opened again with :meth:`open` (a resumed synthetic session does so)."""
+        state = self.__dict__.copy()
+        state["_is_open"] = False
+        return state
 
     @property
     @abstractmethod
