@@ -158,6 +158,9 @@ class OperationalSpaceImpedance:
         cv[kn.C_TIP_R : kn.C_TIP_R + 9] = tip.placement.rotation.reshape(-1)  # row-major
         cv[kn.C_ELBOW_T : kn.C_ELBOW_T + 3] = elbow.placement.translation
         self._elbow_joint = int(elbow.parentJoint)
+        # a serial chain: the elbow frame moves with the joints up to its parent (Jacobian columns 0..k-1)
+        ej = model.joints[self._elbow_joint]
+        prm[kn.P_ELBOW_NV] = ej.idx_v + ej.nv
         self.out = np.zeros(kn.N_OUT)
         o = self.out
         self.tau = o[kn.O_TAU : kn.O_TAU + n]
@@ -169,6 +172,7 @@ class OperationalSpaceImpedance:
         self.J_tip = o[kn.O_J : kn.O_J + 6 * n].reshape(6, n)
         self.tip_pos = o[kn.O_TIP : kn.O_TIP + 3]
         self.dJv = o[kn.O_DJV : kn.O_DJV + 6]
+        self.tau_nl = o[kn.O_TAUNL : kn.O_TAUNL + n]  # eq. 7, before the projection (N m)
         #: the reference sample the last tick used
         self.reference = ReferenceSample(o[kn.O_REF : kn.O_REF + kn.N_REF])
         self.reference.rot[:] = TOOL_DOWN
@@ -184,6 +188,14 @@ class OperationalSpaceImpedance:
         self._io_bound = self._table(self._q, self._v, self._F, None, kn.REF_FROM_TRAJECTORY)
         self._bound_q, self._bound_v = self._q, self._v
 
+    def __reduce__(self) -> None:
+        """Refused: the address tables point into this process's Pinocchio and MuJoCo buffers, and a
+        copy would carry them to memory it does not own."""
+        raise TypeError(
+            "OperationalSpaceImpedance holds raw addresses of Pinocchio/MuJoCo buffers and cannot be "
+            "pickled or copied; build a new controller (or ControlLoop) instead"
+        )
+
     def set_stiffness(self, kx: float, ky: float, kz: float, k_rot: float | None = None) -> None:
         """Set the translational K_p diagonal (1/s^2) and, optionally, the rotational one."""
         kr = self.cfg.stiffness.rotation if k_rot is None else k_rot
@@ -192,7 +204,8 @@ class OperationalSpaceImpedance:
         self.Kd[:] = critical_damping(self.Kp, self.cfg.damping_ratio)
 
     def set_trajectory(self, trajectory: TaskTrajectory) -> None:
-        """The task reference the bound :meth:`tick` evaluates (copied; set it at each episode start)."""
+        """The task reference the bound :meth:`tick` evaluates. Its parameters are copied: a later change
+        to ``trajectory`` takes effect only through another call (ControlLoop.reset makes one)."""
         self.cfg_vec[kn.C_TRAJ : kn.C_TRAJ + kn.N_TRAJ] = trajectory.params
 
     def torque(
@@ -264,7 +277,9 @@ class OperationalSpaceImpedance:
         pin.computeGeneralizedGravity(model, data, q0)
         self._model, self._data = model, data
         flange, elbow = data.oMi[dyn.flange_joint_id], data.oMi[self._elbow_joint]
-        self._pin_arrays = [  # the views whose addresses the tables hold (kept alive here)
+        # the views whose addresses the tables hold; they do not own their memory: ``self._data``
+        # (and ``self.dyn``) keep Pinocchio's data alive, and its members are never reallocated
+        self._pin_arrays = [
             (data.J, (6, n), "pinocchio data.J"),
             (data.M, (n, n), "pinocchio data.M"),
             (data.nle, (n,), "pinocchio data.nle"),

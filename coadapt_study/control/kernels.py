@@ -41,7 +41,8 @@ C_KP, C_KD, C_W, C_TAUMAX, C_QMID, C_QRANGE2, C_TAUEXTRA = 0, 6, 12, 19, 26, 33,
 C_PARAMS = 47
 P_K1, P_K2, P_K3, P_K4, P_K5 = 0, 1, 2, 3, 4
 P_ELBOW_MIN, P_XI0, P_LAM2MAX, P_EPOS, P_EROT, P_V2MAX = 5, 6, 7, 8, 9, 10
-N_PARAMS = 11
+P_ELBOW_NV = 11  # number of joints moving the elbow frame (its ancestors: Jacobian columns 0..n-1)
+N_PARAMS = 12
 C_TIP_T = C_PARAMS + N_PARAMS  # tip placement in the flange joint's frame: translation (m)
 C_TIP_R = C_TIP_T + 3  # ... and rotation, row-major
 C_ELBOW_T = C_TIP_R + 9  # elbow frame translation in its parent joint's frame (m)
@@ -64,7 +65,8 @@ O_XI = O_SCALE + 1  # manipulability sqrt(det(J J^T))
 O_LAM2 = O_XI + 1  # damping lambda^2 added to eq. 3 (1/kg)
 O_TIP = O_LAM2 + 1  # tip position (m)
 O_DJV = O_TIP + 3  # J_dot q_dot of the tip (LOCAL_WORLD_ALIGNED; m/s^2, rad/s^2)
-O_REF = O_DJV + 6  # the reference sample the tick used (layout R_*)
+O_TAUNL = O_DJV + 6  # eq. 7 null-space torque tau_nl before the projection N_p (N m)
+O_REF = O_TAUNL + 7  # the reference sample the tick used (layout R_*)
 N_OUT = O_REF + N_REF
 
 # Layout of the address table ``io`` (int64): where the tick reads and writes.
@@ -97,12 +99,11 @@ W_LJ = 277  # 36
 W_LL = 313  # 36
 W_U = 349  # 6
 W_TAU_TSK = 355  # 7
-W_TAU_NL = 362  # 7
-W_COL = 369  # 6
-W_FSUM = 375  # 6
-W_Y = 381  # 6
-W_Z = 387  # 6
-N_WS = 393
+W_COL = 362  # 6
+W_FSUM = 368  # 6
+W_Y = 374  # 6
+W_Z = 380  # 6
+N_WS = 386
 
 #: ``osc_tick`` return codes (in place of the saturation count)
 DIVERGED_TORQUE, DIVERGED_STATE = -1, -2
@@ -322,7 +323,7 @@ def _osc(q, v, Jw, Mu, nle, g, p7, R7, pj, Rj, F_ext, ref, cfg, out, ws):  # pra
     triangle valid; ``p7``/``R7``: flange joint placement; ``pj``/``Rj``: the elbow frame's parent joint.
     The tip's LOCAL_WORLD_ALIGNED Jacobian is ``J_lin = Jw_lin + Jw_ang x p_tip``, its derivative
     ``dJ_lin = dJw_lin + dJw_ang x p_tip + Jw_ang x (J_lin v)``; the elbow's dz/dq row is
-    ``(Jw_lin + Jw_ang x p_elbow)[z]`` over joints 1-4.
+    ``(Jw_lin + Jw_ang x p_elbow)[z]`` over the elbow's ancestor joints (1-4 on the Panda).
     """
     n = 7
     vv = 0.0
@@ -515,7 +516,7 @@ def _osc(q, v, Jw, Mu, nle, g, p7, R7, pj, Rj, F_ext, ref, cfg, out, ws):  # pra
     for j in range(n):
         row[j] = W[j] * tau_tsk[j]
     cholesky_solve(Lm, row, sol)
-    tau_nl = ws[W_TAU_NL : W_TAU_NL + 7]
+    tau_nl = out[O_TAUNL : O_TAUNL + n]
     for j in range(n):
         tau_nl[j] = (
             -params[P_K1] * sol[j]
@@ -543,7 +544,7 @@ def _osc(q, v, Jw, Mu, nle, g, p7, R7, pj, Rj, F_ext, ref, cfg, out, ws):  # pra
             tau_nl[j - 1] += k3xi * s
     dz = ez - params[P_ELBOW_MIN]
     if dz < 0.0:
-        for j in range(4):
+        for j in range(int(params[P_ELBOW_NV])):
             jz = Jw[2, j] + Jw[3, j] * ey - Jw[4, j] * ex
             tau_nl[j] -= params[P_K5] * dz * jz
     # eqs. 5, 6: tau = tau_tsk + g + tau_nl - J^T Lambda (A tau_nl)

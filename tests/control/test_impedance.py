@@ -31,6 +31,8 @@ def test_compiled_kernel_equals_the_numpy_reference(loop, protocol):
         assert np.allclose(raw_fast, ref_ctl.tau_raw, rtol=1e-9, atol=1e-8)
         assert np.allclose(a.F_tsk, b.F_tsk, rtol=1e-9, atol=1e-8)
         assert a.n_saturated == b.n_saturated
+        assert a.manipulability == pytest.approx(b.manipulability, rel=1e-9)
+        assert a.singular_damping == pytest.approx(b.singular_damping, rel=1e-9, abs=1e-15)
 
 
 def test_critical_damping_formula():

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import copy
+import pickle
+
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from coadapt_study.control import kernels as kn
+from coadapt_study.control.dynamics import RobotDynamics
 from coadapt_study.control.impedance import OperationalSpaceImpedance
 from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImpedance
 
@@ -31,28 +36,76 @@ def test_tip_pose_jacobian_and_jdot_equal_pinocchios_frame_routines(loop, protoc
         assert np.allclose(dJv, dyn.dJ @ v, rtol=1e-10, atol=1e-10)
 
 
-def test_manipulability_gradient_equals_the_one_from_pinocchios_hessian(loop, protocol):
-    """With a large k3 the manipulability term dominates tau_nl; kernel (Lie-bracket Hessian, suffix
-    sums) and numpy reference (Pinocchio's computeJointKinematicHessians) must still agree."""
-    dyn = loop.dynamics
+def _with_null_space(protocol, **gains):
     ns = protocol.controller.null_space
-    strong = protocol.controller.model_copy(update={"null_space": ns.model_copy(update={"k3": 200.0})})
-    off = protocol.controller.model_copy(update={"null_space": ns.model_copy(update={"k3": 0.0})})
+    return protocol.controller.model_copy(update={"null_space": ns.model_copy(update=gains)})
+
+
+@pytest.mark.parametrize(
+    "gains",
+    [
+        {"k3": 200.0},  # manipulability gradient (Lie-bracket Hessian, suffix sums) dominates tau_nl
+        {"k5": 400.0, "elbow_min_height_m": 2.0},  # the elbow is always "too low": the k5 term acts
+    ],
+    ids=["manipulability", "elbow"],
+)
+def test_null_space_torque_equals_the_one_from_pinocchios_routines(loop, protocol, gains):
+    """tau_nl is compared as a 7-vector, before the projector N_p (which removes any J^T y and so
+    would hide most directions of an error); the numpy reference uses Pinocchio's kinematic Hessian
+    and frame Jacobians."""
+    dyn = loop.dynamics
     limits = protocol.robot.torque_limits_nm
-    fast, ref = (
-        OperationalSpaceImpedance(dyn, strong, limits),
-        NumpyOperationalSpaceImpedance(dyn, strong, limits),
-    )
-    fast_off = OperationalSpaceImpedance(dyn, off, limits)
+    cfg = _with_null_space(protocol, **gains)
+    fast, ref = OperationalSpaceImpedance(dyn, cfg, limits), NumpyOperationalSpaceImpedance(dyn, cfg, limits)
+    fast_off = OperationalSpaceImpedance(dyn, _with_null_space(protocol, k3=0.0, k5=0.0), limits)
     loop.reset(1)
     sample = loop.trajectory.sample(0.5)
     for q, v in _random_states(dyn, 20, seed=11):
         fast.torque(q, v, sample)
-        raw = fast.tau_raw.copy()
+        tau_nl, raw = fast.tau_nl.copy(), fast.tau_raw.copy()
         fast_off.torque(q, v, sample)
         ref.torque(q, v, sample)
-        assert np.abs(raw - fast_off.tau_raw).max() > 1e-3  # the term is really there
+        assert np.abs(tau_nl - fast_off.tau_nl).max() > 1e-2  # the term is really there
+        assert np.allclose(tau_nl, ref.tau_nl, rtol=1e-10, atol=1e-10)
         assert np.allclose(raw, ref.tau_raw, rtol=1e-9, atol=1e-8)
+
+
+def test_arbitrary_tip_and_elbow_frame_placements(loop, protocol):
+    """Frames with random placements (rotation included) on other joints: the kernel's oMi * placement,
+    Jacobian shift and elbow column count must match Pinocchio's frame routines."""
+    rng = np.random.default_rng(5)
+    dyn = RobotDynamics(loop.plant.description)
+    model = dyn.model
+
+    def placement() -> pin.SE3:
+        return pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(scale=0.1, size=3))
+
+    tip = model.addFrame(pin.Frame("test_tip", dyn.flange_joint_id, placement(), pin.FrameType.OP_FRAME))
+    elbow = model.addFrame(pin.Frame("test_elbow", 3, placement(), pin.FrameType.OP_FRAME))
+    dyn.data = model.createData()
+    dyn.tip_id, dyn.elbow_id = tip, elbow
+    cfg = _with_null_space(protocol, k5=400.0, elbow_min_height_m=2.0)
+    limits = protocol.robot.torque_limits_nm
+    fast, ref = OperationalSpaceImpedance(dyn, cfg, limits), NumpyOperationalSpaceImpedance(dyn, cfg, limits)
+    assert fast.cfg_vec[kn.C_PARAMS + kn.P_ELBOW_NV] == 3
+    loop.reset(2)
+    for q, v in _random_states(dyn, 20, seed=2):
+        sample = loop.trajectory.sample(rng.uniform(0.0, 5.0))
+        a = fast.torque(q, v, sample)
+        e, tau_nl, tip_pos = fast.e.copy(), fast.tau_nl.copy(), fast.tip_pos.copy()
+        b = ref.torque(q, v, sample)
+        assert np.allclose(tip_pos, dyn.tip_pos, atol=1e-12)
+        assert np.allclose(e, ref.e, atol=1e-10)  # orientation error: the tip rotation is used right
+        assert np.allclose(tau_nl, ref.tau_nl, rtol=1e-10, atol=1e-10)
+        assert np.allclose(a.F_tsk, b.F_tsk, rtol=1e-9, atol=1e-8)
+
+
+def test_a_controller_refuses_to_be_pickled_or_copied(loop, protocol):
+    ctl = OperationalSpaceImpedance(loop.dynamics, protocol.controller, protocol.robot.torque_limits_nm)
+    with pytest.raises(TypeError, match="raw addresses"):
+        pickle.dumps(ctl)
+    with pytest.raises(TypeError, match="raw addresses"):
+        copy.deepcopy(ctl)
 
 
 def test_bound_hot_path_equals_the_general_call_and_writes_mujocos_torque(protocol):
