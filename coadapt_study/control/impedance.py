@@ -53,7 +53,7 @@ import pinocchio as pin
 
 from coadapt_study.control import kernels as kn
 from coadapt_study.control.dynamics import RobotDynamics
-from coadapt_study.control.references import TOOL_DOWN, ReferenceSample, TaskTrajectory
+from coadapt_study.control.references import ReferenceSample, TaskTrajectory
 from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.protocol.control import ControllerConfig
 
@@ -175,7 +175,6 @@ class OperationalSpaceImpedance:
         self.tau_nl = o[kn.O_TAUNL : kn.O_TAUNL + n]  # eq. 7, before the projection (N m)
         #: the reference sample the last tick used
         self.reference = ReferenceSample(o[kn.O_REF : kn.O_REF + kn.N_REF])
-        self.reference.rot[:] = TOOL_DOWN
         s = config.stiffness
         self.set_stiffness(s.x, s.y, s.z)
         self._q = np.zeros(n)
@@ -223,14 +222,7 @@ class OperationalSpaceImpedance:
         self._v[:] = v
         self._F[:] = 0.0 if F_ext is None else F_ext
         self.reference.packed[:] = ref.packed
-        model, data, q_, v_ = self._model, self._data, self._q, self._v
-        self._crba(model, data, q_, _WORLD_CONVENTION)
-        self._nle(model, data, q_, v_)
-        self._grav(model, data, q_)
-        code = kn.osc_tick(self._io_own, 0.0, self.cfg_vec, self.out)
-        if code < 0:
-            self._raise_diverged(code, q_, v_)
-        return self.result(code)
+        return self.result(self._evaluate(self._io_own, self._q, self._v, 0.0))
 
     def bind(self, q: np.ndarray, v: np.ndarray, F_ext: np.ndarray, tau_out: np.ndarray) -> None:
         """Bind the arrays the hot path :meth:`tick` reads and writes, by address (kept alive here).
@@ -249,11 +241,16 @@ class OperationalSpaceImpedance:
         Fills the controller's buffers (``tau``, ``F_cmd``, ``reference`` ...) and the bound torque
         destination; returns the number of saturated joints; raises SimulationDivergedError.
         """
-        model, data, q, v = self._model, self._data, self._bound_q, self._bound_v
+        return self._evaluate(self._io_bound, self._bound_q, self._bound_v, t)
+
+    def _evaluate(self, io: np.ndarray, q: np.ndarray, v: np.ndarray, t: float) -> int:
+        """Pinocchio's three routines at (q, v), then the kernel on the table ``io`` (which points at
+        the same q and v); returns the saturation count, raises SimulationDivergedError."""
+        model, data = self._model, self._data
         self._crba(model, data, q, _WORLD_CONVENTION)
         self._nle(model, data, q, v)
         self._grav(model, data, q)
-        code = kn.osc_tick(self._io_bound, t, self.cfg_vec, self.out)
+        code = kn.osc_tick(io, t, self.cfg_vec, self.out)
         if code < 0:
             self._raise_diverged(code, q, v)
         return code

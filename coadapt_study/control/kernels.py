@@ -49,7 +49,8 @@ C_ELBOW_T = C_TIP_R + 9  # elbow frame translation in its parent joint's frame (
 C_TRAJ = C_ELBOW_T + 3  # task reference parameters (layout T_*)
 # Layout of the task reference parameters.
 T_KIND, T_X0, T_Y0, T_Z, T_OMEGA, T_AMP, T_RAMP, T_FREF, T_FRAMP = range(9)
-N_TRAJ = 9
+T_ROT = 9  # the tool orientation reference, row-major (9)
+N_TRAJ = 18
 KIND_STATIC, KIND_LINE_Y, KIND_CIRCLE = 0.0, 1.0, 2.0
 N_CFG = C_TRAJ + N_TRAJ
 
@@ -176,10 +177,8 @@ def reference_into(p: np.ndarray, t: float, ref: np.ndarray) -> None:
             ref[R_VEL + 1] = a * w * sn * sd
             ref[R_ACC] = -a * w * w * sn * sd * sd + a * w * cs * sdd
             ref[R_ACC + 1] = a * w * w * cs * sd * sd + a * w * sn * sdd
-    # the tool points straight down: rows of diag(1, -1, -1)
     for i in range(9):
-        ref[R_ROT + i] = 0.0
-    ref[R_ROT], ref[R_ROT + 4], ref[R_ROT + 8] = 1.0, -1.0, -1.0
+        ref[R_ROT + i] = p[T_ROT + i]
     fr = p[T_FRAMP]
     ref[R_FORCE] = p[T_FREF] * (smoothstep(t / fr)[0] if fr > 0.0 else 1.0)
 

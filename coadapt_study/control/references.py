@@ -38,13 +38,13 @@ class ReferenceSample:
     __slots__ = ("acc", "packed", "pos", "rot", "vel")
 
     def __init__(self, packed: np.ndarray | None = None) -> None:
+        """``packed``: a buffer to view (N_REF floats; its rotation is set to TOOL_DOWN), or a new one."""
         self.packed = np.zeros(kn.N_REF) if packed is None else packed
         self.pos = self.packed[kn.R_POS : kn.R_POS + 3]
         self.vel = self.packed[kn.R_VEL : kn.R_VEL + 3]
         self.acc = self.packed[kn.R_ACC : kn.R_ACC + 3]
         self.rot = self.packed[kn.R_ROT : kn.R_ROT + 9].reshape(3, 3)
-        if packed is None:
-            self.rot[:] = TOOL_DOWN
+        self.rot[:] = TOOL_DOWN
 
     @property
     def force_n(self) -> float:
@@ -67,15 +67,16 @@ class TaskTrajectory:
         offset = task.z_offset_m if z_offset_m is None else z_offset_m
         self.z_ref = touch_height_m + offset
         self.touch_height_m = touch_height_m
-        self.omega = 2.0 * math.pi / task.period_s
-        self.amp = task.amplitude_m
-        self.ramp = task.ramp_s
-        self.kind = task.kind
         p = np.zeros(kn.N_TRAJ)
         p[kn.T_KIND] = _KIND_CODE[task.kind]
         p[kn.T_X0], p[kn.T_Y0], p[kn.T_Z] = self.x0, self.y0, self.z_ref
-        p[kn.T_OMEGA], p[kn.T_AMP], p[kn.T_RAMP] = self.omega, self.amp, self.ramp
+        p[kn.T_OMEGA], p[kn.T_AMP], p[kn.T_RAMP] = (
+            2.0 * math.pi / task.period_s,
+            task.amplitude_m,
+            task.ramp_s,
+        )
         p[kn.T_FREF], p[kn.T_FRAMP] = task.reference_force_n, task.force_ramp_s
+        p[kn.T_ROT : kn.T_ROT + 9] = TOOL_DOWN.reshape(-1)
         self.params = p
         self.sample_out = ReferenceSample()
 

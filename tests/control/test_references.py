@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coadapt_study.control.references import TaskTrajectory
+from coadapt_study.control.references import TOOL_DOWN, TaskTrajectory
 
 
 @pytest.mark.parametrize("task", [1, 2, 3])
@@ -20,6 +20,7 @@ def test_derivatives_match_finite_differences(protocol, task):
         s = traj.sample(t)
         assert np.allclose((p_p - p_m) / (2 * h), s.vel, atol=1e-6)
         assert np.allclose((v_p - v_m) / (2 * h), s.acc, atol=1e-4)
+        assert np.array_equal(s.rot, TOOL_DOWN)  # the tool points down all along
 
 
 @pytest.mark.parametrize("task", [1, 2, 3])
