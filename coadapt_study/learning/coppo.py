@@ -45,6 +45,10 @@ class CoAdaptivePPO(PPO):
     #: Optional hook called with the update's progress (0..1) after every minibatch (for the display).
     update_progress: Callable[[float], None] | None = None
 
+    def _excluded_save_params(self) -> list[str]:
+        """SB3's save hook: the progress hook is a live callback (it may hold a window), never saved."""
+        return [*super()._excluded_save_params(), "update_progress"]
+
     def train(self) -> None:
         """PPO's update; reports progress through :attr:`update_progress` when it is set.
 

@@ -89,3 +89,22 @@ def test_executed_action_log_prob_is_recomputed_under_the_rollout_policy(protoco
     with th.no_grad():
         _, lp, _ = trainer.model.policy.evaluate_actions(obs, acts)
     assert np.allclose(buf.log_probs.reshape(-1)[1:], lp.numpy()[1:], atol=1e-5)
+
+
+def test_a_model_with_a_display_progress_hook_saves_and_loads(protocol, tmp_path):
+    """The display's hook holds unpicklable objects (a pygame Surface, ctypes); it must not be saved."""
+    import ctypes
+
+    class Unpicklable:
+        buf = ctypes.pointer(ctypes.c_int(1))
+
+    seen: list[float] = []
+    holder = Unpicklable()
+    trainer = EpisodeTrainer(protocol, 1, seed=1)
+    trainer.update_progress = lambda p: seen.append(p) or holder
+    trainer.train_episode()
+    assert seen and seen[-1] == 1.0
+    trainer.save(tmp_path / "m.zip")
+    loaded = type(trainer.model).load(tmp_path / "m.zip", device="cpu")
+    assert loaded.update_progress is None
+    assert trainer.model.update_progress is not None
