@@ -1,4 +1,10 @@
-"""The base of every protocol model: frozen, no unknown fields, validated on construction."""
+"""The base of every protocol model: frozen, no unknown fields, finite numbers, validated on construction.
+
+``allow_inf_nan=False`` rejects ``.nan`` and ``.inf`` in every float field (nested tuples and lists
+included): a NaN passes every comparison-based bound (``nan > 0`` and ``nan <= 1`` are both False, so
+``Field(gt=0)`` alone would not catch ``nan`` in every check) and makes ``min(1.0, nan)`` 1.0.
+Every field also has an upper bound from physics or the study (see each section's docstring).
+"""
 
 from __future__ import annotations
 
@@ -8,4 +14,4 @@ from pydantic import BaseModel, ConfigDict
 class StrictModel(BaseModel):
     """A frozen pydantic model that refuses unknown fields (typos in a protocol are errors)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)

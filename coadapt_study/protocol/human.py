@@ -39,12 +39,16 @@ class FeedbackConfig(StrictModel):
     its peak ``a + b`` so the rumble intensity is in [0, 1] and 1 at ``e = mu``.
     """
 
-    a: float = Field(0.75, ge=0.0, description="weight of the wide Gaussian (dimensionless)")
-    b: float = Field(1.0, ge=0.0, description="weight of the narrow Gaussian (dimensionless)")
-    sigma_w: float = Field(12.0, gt=0.0, description="width of the wide Gaussian, N of force error")
-    sigma_n: float = Field(6.0, gt=0.0, description="width of the narrow Gaussian, N of force error")
-    mu: float = Field(0.0, description="force error of peak feedback, N")
-    dominance_window_s: float = Field(1.0, gt=0.0, description="window of the display's running dominance, s")
+    a: float = Field(0.75, ge=0.0, le=10.0, description="weight of the wide Gaussian (dimensionless)")
+    b: float = Field(1.0, ge=0.0, le=10.0, description="weight of the narrow Gaussian (dimensionless)")
+    sigma_w: float = Field(12.0, gt=0.0, le=500.0, description="width of the wide Gaussian, N of force error")
+    sigma_n: float = Field(
+        6.0, gt=0.0, le=500.0, description="width of the narrow Gaussian, N of force error"
+    )
+    mu: float = Field(0.0, ge=-500.0, le=500.0, description="force error of peak feedback, N")
+    dominance_window_s: float = Field(
+        1.0, gt=0.0, le=60.0, description="window of the display's running dominance, s"
+    )
 
     @model_validator(mode="after")
     def _weights_not_both_zero(self) -> FeedbackConfig:
@@ -56,9 +60,9 @@ class FeedbackConfig(StrictModel):
 class DualShockButtons(StrictModel):
     """Buttons that produce events, as SDL game-controller button indices (see the module docstring)."""
 
-    confirm: int = Field(0, ge=0, description="✕ (cross, SDL 'a'): confirm / start the episode")
-    end_early: int = Field(3, ge=0, description="△ (triangle, SDL 'y'): end the episode early")
-    pause: int = Field(6, ge=0, description="OPTIONS (SDL 'start'): pause / resume")
+    confirm: int = Field(0, ge=0, le=31, description="✕ (cross, SDL 'a'): confirm / start the episode")
+    end_early: int = Field(3, ge=0, le=31, description="△ (triangle, SDL 'y'): end the episode early")
+    pause: int = Field(6, ge=0, le=31, description="OPTIONS (SDL 'start'): pause / resume")
 
     @model_validator(mode="after")
     def _distinct(self) -> DualShockButtons:
@@ -76,11 +80,15 @@ class DualShockConfig(StrictModel):
         "PS4|DualShock|Wireless Controller|Sony",
         description="regular expression on the SDL name; a pad matches by vendor id or by this name",
     )
-    index: int | None = Field(None, ge=0, description="SDL device index to use; overrides the matching")
+    index: int | None = Field(
+        None, ge=0, le=63, description="SDL device index to use; overrides the matching"
+    )
     resolve_from_mapping: bool = Field(
         True, description="translate axis/buttons through SDL's game-controller mapping of the pad"
     )
-    axis: int = Field(3, ge=0, description="press axis: SDL game-controller axis 3 = right stick vertical")
+    axis: int = Field(
+        3, ge=0, le=15, description="press axis: SDL game-controller axis 3 = right stick vertical"
+    )
     dead_zone: float = Field(0.08, ge=0.0, le=0.5, description="stick deflection read as zero (fraction)")
     invert: bool = Field(
         True, description="true: pushing the stick forward (SDL negative) presses harder; pulling gives 0"
@@ -99,7 +107,7 @@ class DualShockConfig(StrictModel):
     )
     buttons: DualShockButtons = DualShockButtons()
     unplug_ramp_s: float = Field(
-        0.5, ge=0.0, description="force ramps to zero over this time when unplugged, s"
+        0.5, ge=0.0, le=10.0, description="force ramps to zero over this time when unplugged, s"
     )
 
     @field_validator("name_pattern")
@@ -132,14 +140,18 @@ class KeyboardKeys(StrictModel):
 class KeyboardConfig(StrictModel):
     """Keyboard fallback: holding a key ramps the press force at a fixed rate."""
 
-    ramp_rate_n_per_s: float = Field(100.0, gt=0.0, description="force change while up/down is held, N/s")
+    ramp_rate_n_per_s: float = Field(
+        100.0, gt=0.0, le=10_000.0, description="force change while up/down is held, N/s"
+    )
     keys: KeyboardKeys = KeyboardKeys()
 
 
 class DeviceConfig(StrictModel):
     """Input devices of the human agent."""
 
-    force_max_n: float = Field(100.0, gt=0.0, description="full-scale press force (stick fully forward), N")
+    force_max_n: float = Field(
+        100.0, gt=0.0, le=300.0, description="full-scale press force (stick fully forward), N"
+    )
     dualshock: DualShockConfig = DualShockConfig()
     keyboard: KeyboardConfig = KeyboardConfig()
 

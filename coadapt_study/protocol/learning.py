@@ -5,21 +5,23 @@ Units: forces in N, stiffnesses in 1/s^2 (the K_p of eq. 2), times in s, rates i
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
 from coadapt_study.protocol.base import StrictModel
 
-PositiveFloat = Annotated[float, Field(gt=0)]
-NonNegFloat = Annotated[float, Field(ge=0)]
+#: A reward weight: non-negative, at most 1e3 per unit of its loss.
+Weight = Annotated[float, Field(ge=0, le=1e3)]
+#: A Huber delta or a scale divisor: positive, at most 1e4 in its unit.
+Scale = Annotated[float, Field(gt=0, le=1e4)]
 
 
 class Range(StrictModel):
-    """A closed interval [low, high] that a normalised action in [-1, 1] maps onto linearly."""
+    """A closed interval [low, high] (|bounds| <= 1e5) that a normalised action in [-1, 1] maps onto."""
 
-    low: float
-    high: float
+    low: Annotated[float, Field(ge=-1e5, le=1e5)]
+    high: Annotated[float, Field(ge=-1e5, le=1e5)]
 
     @model_validator(mode="after")
     def _ordered(self) -> Range:
@@ -40,6 +42,21 @@ class ActionConfig(StrictModel):
     lateral_force_n: Range = Range(low=-50.0, high=50.0)
     stiffness_xy: Range = Range(low=500.0, high=3000.0)
 
+    @model_validator(mode="after")
+    def _physical(self) -> ActionConfig:
+        # press forces: a press magnitude (>= 0) at most 1000 N, far beyond what the Panda's joints hold;
+        # stiffnesses: positive (a K_p <= 0 is no spring); lateral forces: |F| <= 500 N.
+        checks = (
+            ("press_force_n", self.press_force_n, 0.0, 1000.0),
+            ("stiffness_z", self.stiffness_z, 1e-6, 1e5),
+            ("lateral_force_n", self.lateral_force_n, -500.0, 500.0),
+            ("stiffness_xy", self.stiffness_xy, 1e-6, 1e5),
+        )
+        for name, r, lo, hi in checks:
+            if r.low < lo or r.high > hi:
+                raise ValueError(f"{name}: [{r.low}, {r.high}] must lie within [{lo:g}, {hi:g}]")
+        return self
+
 
 class RewardConfig(StrictModel):
     """Eqs. 8-12. Penalties ``-w_i L_delta_i(x)`` (Huber), the band term ``+w5 exp(-(F-mu)^2/(2 s^2))``.
@@ -50,29 +67,31 @@ class RewardConfig(StrictModel):
     its width (N).
     """
 
-    w_force: NonNegFloat = 0.01
-    w_position: NonNegFloat = 1.0
-    w_force_rate: NonNegFloat = 2e-5
-    w_velocity: NonNegFloat = 10.0
-    w_band: NonNegFloat = 1.0
-    delta_force_n: PositiveFloat = 5.0
-    delta_position_m: PositiveFloat = 0.01
-    delta_force_rate_n_s: PositiveFloat = 50.0
-    delta_velocity_m_s: PositiveFloat = 0.05
-    band_mu_offset_n: float = 0.0
-    band_sigma_n: PositiveFloat = 6.0
-    divergence_penalty: NonNegFloat = 100.0  # subtracted once when the simulation diverges (terminated)
+    w_force: Weight = 0.01
+    w_position: Weight = 1.0
+    w_force_rate: Weight = 2e-5
+    w_velocity: Weight = 10.0
+    w_band: Weight = 1.0
+    delta_force_n: Scale = 5.0
+    delta_position_m: Annotated[float, Field(gt=0, le=1.0)] = 0.01
+    delta_force_rate_n_s: Scale = 50.0
+    delta_velocity_m_s: Annotated[float, Field(gt=0, le=10.0)] = 0.05
+    band_mu_offset_n: Annotated[float, Field(ge=-500, le=500)] = 0.0
+    band_sigma_n: Annotated[float, Field(gt=0, le=500)] = 6.0
+    divergence_penalty: Annotated[float, Field(ge=0, le=1e6)] = (
+        100.0  # subtracted once when the simulation diverges (terminated)
+    )
 
 
 class ObservationScale(StrictModel):
     """Divisors that bring each observation block to order one (see the env's layout table)."""
 
-    position_m: PositiveFloat = 0.1
-    linear_velocity_m_s: PositiveFloat = 0.5
-    angular_velocity_rad_s: PositiveFloat = 2.0
-    force_n: PositiveFloat = 100.0
-    torque_nm: PositiveFloat = 10.0
-    clip: PositiveFloat = 10.0  # every entry is clipped to [-clip, clip]
+    position_m: Scale = 0.1
+    linear_velocity_m_s: Scale = 0.5
+    angular_velocity_rad_s: Scale = 2.0
+    force_n: Scale = 100.0
+    torque_nm: Scale = 10.0
+    clip: Annotated[float, Field(gt=0, le=1e3)] = 10.0  # every entry is clipped to [-clip, clip]
 
 
 class PPOConfig(StrictModel):
@@ -82,17 +101,20 @@ class PPOConfig(StrictModel):
     PPO update per episode (as in the paper's one-update-per-episode protocol).
     """
 
-    learning_rate: PositiveFloat = 3e-4
-    batch_size: Annotated[int, Field(ge=8)] = 50
-    n_epochs: Annotated[int, Field(ge=1)] = 10
+    learning_rate: Annotated[float, Field(gt=0, le=1.0)] = 3e-4
+    batch_size: Annotated[int, Field(ge=8, le=100_000)] = 50
+    n_epochs: Annotated[int, Field(ge=1, le=1000)] = 10
     gamma: Annotated[float, Field(gt=0, le=1)] = 0.99
     gae_lambda: Annotated[float, Field(gt=0, le=1)] = 0.95
-    clip_range: PositiveFloat = 0.2
-    ent_coef: NonNegFloat = 0.0
-    vf_coef: PositiveFloat = 0.5
-    max_grad_norm: PositiveFloat = 0.5
-    log_std_init: float = -1.0  # initial exploration sd exp(-1) = 0.37 of the half-range (~55 N)
-    net_arch: list[Annotated[int, Field(ge=1)]] = Field(default_factory=lambda: [64, 64])
+    clip_range: Annotated[float, Field(gt=0, le=1.0)] = 0.2
+    ent_coef: Annotated[float, Field(ge=0, le=1.0)] = 0.0
+    vf_coef: Annotated[float, Field(gt=0, le=10.0)] = 0.5
+    max_grad_norm: Annotated[float, Field(gt=0, le=1e3)] = 0.5
+    #: initial exploration sd exp(-1) = 0.37 of the half-range (~55 N); exp(-10)..exp(2) = 4.5e-5..7.4
+    log_std_init: Annotated[float, Field(ge=-10, le=2)] = -1.0
+    net_arch: list[Annotated[int, Field(ge=1, le=4096)]] = Field(
+        default_factory=lambda: [64, 64], min_length=1, max_length=8
+    )
 
 
 class EvaluationConfig(StrictModel):
@@ -100,20 +122,25 @@ class EvaluationConfig(StrictModel):
     force MAE is at most ``success_threshold`` times the mean reference force."""
 
     success_threshold: Annotated[float, Field(gt=0, lt=1)] = 0.12
-    test_every_episodes: Annotated[int, Field(ge=1)] = 10
+    test_every_episodes: Annotated[int, Field(ge=1, le=100_000)] = 10
 
 
 class BaselineConfig(StrictModel):
     """The PPO-only comparison runs."""
 
-    episodes: dict[int, Annotated[int, Field(ge=1)]] = Field(default_factory=lambda: {1: 600, 2: 700, 3: 400})
-    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1)
+    episodes: dict[Literal[1, 2, 3], Annotated[int, Field(ge=1, le=1_000_000)]] = Field(
+        default_factory=lambda: {1: 600, 2: 700, 3: 400}
+    )
+    seeds: list[Annotated[int, Field(ge=0, le=2**31 - 1)]] = Field(
+        default_factory=lambda: [0, 1, 2], min_length=1
+    )
 
 
 class LearningConfig(StrictModel):
     """Everything the agent's learning depends on."""
 
-    agent_rate_hz: Annotated[float, Field(gt=0, le=500)] = 50.0
+    #: at least 1 Hz (an episode of a few seconds needs ticks); at most 500 Hz (2 control ticks at 1 kHz)
+    agent_rate_hz: Annotated[float, Field(ge=1, le=500)] = 50.0
     actions: ActionConfig = ActionConfig()
     reward: RewardConfig = RewardConfig()
     observation: ObservationScale = ObservationScale()

@@ -69,6 +69,10 @@ def load_protocol(path: str | Path | None = None) -> Protocol:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
         raise ProtocolError(f"{p}:{where} invalid YAML: {getattr(exc, 'problem', exc)}") from None
+    except UnicodeDecodeError as exc:
+        raise ProtocolError(
+            f"{p}: not UTF-8 text (byte {exc.start}: {exc.object[exc.start : exc.start + 1]!r})"
+        ) from None
     except OSError as exc:
         raise ProtocolError(f"{p}: cannot read: {exc.strerror}") from None
     return protocol_from_mapping(data, source=str(p), base_dir=p.parent)

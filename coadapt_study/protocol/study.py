@@ -121,7 +121,7 @@ class FreeTextItem(_Item):
     """An open-ended answer (one line of text)."""
 
     type: Literal["free_text"] = "free_text"
-    max_length: Annotated[int, Field(ge=1)] = 2000  # characters
+    max_length: Annotated[int, Field(ge=1, le=100_000)] = 2000  # characters
 
 
 QuestionnaireItem = Annotated[LikertItem | ChoiceItem | FreeTextItem, Field(discriminator="type")]
@@ -164,14 +164,16 @@ class ConditionConfig(StrictModel):
     id: SnakeId
     label: Annotated[str, Field(min_length=1)]
     vibrotactile: bool  # the pad rumbles (eq. 13); the visual display is always on
-    cap: Annotated[int, Field(ge=1)]  # maximum number of participants assigned to this condition
+    cap: Annotated[int, Field(ge=1, le=100_000)]  # maximum number of participants assigned to this condition
 
 
 class AssignmentConfig(StrictModel):
     """How new participants are assigned to conditions (see ``study.participants.assign_condition``)."""
 
     method: Literal["counterbalanced"] = "counterbalanced"
-    seed: int = 0  # seeds the permutation that breaks ties between equally filled conditions
+    seed: Annotated[int, Field(ge=0, le=2**31 - 1)] = (
+        0  # seeds the permutation that breaks ties between equally filled conditions
+    )
 
 
 class ParticipantIdConfig(StrictModel):
@@ -223,7 +225,9 @@ class TrainingStep(StrictModel):
     """The training before the tasks: an explanation and a demonstration sweep of the rumble feedback."""
 
     explanation: Annotated[str, Field(min_length=1)]
-    rumble_sweep_errors_n: list[float] = Field(min_length=1)  # force errors f_ref - f_meas shown in turn, N
+    rumble_sweep_errors_n: list[Annotated[float, Field(ge=-500, le=500)]] = Field(
+        min_length=1, max_length=100
+    )  # force errors f_ref - f_meas shown in turn, N
     sweep_step_s: Annotated[float, Field(gt=0, le=60)] = 2.0  # time each error is held, s
 
 

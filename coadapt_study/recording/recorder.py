@@ -27,6 +27,7 @@ import json
 import os
 import pickle
 import re
+import zipfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from datetime import UTC, datetime
@@ -77,7 +78,7 @@ from coadapt_study.recording.records import (
 PHASES: tuple[str, ...] = ("human", "test", "autonomous")
 CHECKPOINT_PHASE = "human"
 
-_SAFE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+_SAFE_NAME = re.compile(r"\A[A-Za-z0-9][A-Za-z0-9_-]*\Z")
 _STEPS_NAME = re.compile(r"^task(\d+)_([a-z]+)_ep(\d+)\.parquet$")
 _MODEL_NAME = re.compile(r"^task(\d+)_ep(\d+)\.(zip|state\.pkl)$")
 _APPEND_ONLY_FILES: tuple[str, ...] = (EVENTS_FILE, EPISODES_FILE, QUESTIONNAIRES_FILE)
@@ -96,8 +97,21 @@ def utc_stamp() -> str:
 
 
 def participant_folder(root: str | Path, participant: str) -> Path:
-    """``<root>/<participant>``: ``root`` is the data folder (``participants/`` by default)."""
-    return Path(root) / participant
+    """``<root>/<participant>``: ``root`` is the data folder (``participants/`` by default).
+
+    The id must be a plain name (letters, digits, ``_``, ``-``; no separator, no ``..``) and the folder
+    must resolve inside ``root`` (a symlinked participant folder pointing elsewhere is refused):
+    RecordingError naming the id otherwise. Every reader and writer of a participant folder comes here.
+    """
+    if not isinstance(participant, str) or not _SAFE_NAME.match(participant):
+        raise RecordingError(
+            f"participant id {participant!r}: only letters, digits, '_' and '-' (no path) are allowed"
+        )
+    folder = Path(root) / participant
+    base = Path(root).resolve()
+    if folder.resolve().parent != base:
+        raise RecordingError(f"participant {participant}: {folder} resolves outside the data folder {base}")
+    return folder
 
 
 def model_filename(task: int, episode: int) -> str:
@@ -182,6 +196,7 @@ class ParticipantRecorder:
         self._buffer: list[tuple] = []
         self._episode_key: tuple[int, str, int] | None = None
         self._schema = _arrow_schema()
+        self._fallbacks: set[tuple[int, int]] = set()
 
     # --- opening ---------------------------------------------------------------------------------------
     def create(self, manifest: Mapping[str, Any], *, resume: bool = False) -> ResumeReport:
@@ -474,12 +489,24 @@ class ParticipantRecorder:
         return sorted(e for t, p, e in self._completed if t == task and p == phase)
 
     def last_checkpoint(self, task: int) -> Checkpoint | None:
-        """The checkpoint of the latest completed human episode of ``task`` that has a model, or None."""
+        """The checkpoint of the latest completed human episode of ``task`` that is whole, or None.
+
+        Every checkpoint is kept. A torn one (a model zip that does not pass ``zipfile``'s CRC check, or
+        a state file that does not unpickle) is passed over for the one before it, and the fallback is
+        logged as a ``checkpoint_fallback`` event (once per torn checkpoint and session).
+        """
         for episode in reversed(self.completed_episodes(task, CHECKPOINT_PHASE)):
             model = self.folder / MODELS_DIR / model_filename(task, episode)
-            if model.is_file():
-                state = self.folder / MODELS_DIR / state_filename(task, episode)
-                return Checkpoint(task, episode, model, state if state.is_file() else None)
+            if not model.is_file():
+                continue
+            state_path = self.folder / MODELS_DIR / state_filename(task, episode)
+            state = state_path if state_path.is_file() else None
+            reason = torn_reason(model, state)
+            if reason is None:
+                return Checkpoint(task, episode, model, state)
+            if (task, episode) not in self._fallbacks:
+                self._fallbacks.add((task, episode))
+                self.event("checkpoint_fallback", task=task, episode=episode, reason=reason)
         return None
 
     # --- closing ---------------------------------------------------------------------------------------
@@ -497,6 +524,24 @@ class ParticipantRecorder:
         manifest.update({"ended_at": utc_now_iso(), "status": status, "last_session": self.session})
         text = _to_json(manifest, where=str(self.folder / MANIFEST_FILE), indent=2)
         atomic_write_text(self.folder / MANIFEST_FILE, text + "\n", replace=True)
+
+
+def torn_reason(model: Path, state: Path | None) -> str | None:
+    """Why a checkpoint cannot be used (a torn zip or state file), or None when it is whole."""
+    try:
+        with zipfile.ZipFile(model) as zf:
+            bad = zf.testzip()
+        if bad is not None:
+            return f"{model.name}: member {bad} fails its CRC check"
+    except (OSError, zipfile.BadZipFile) as exc:
+        return f"{model.name}: not a whole zip ({exc})"
+    if state is not None:
+        try:
+            with open(state, "rb") as fh:
+                pickle.load(fh)
+        except (OSError, EOFError, pickle.UnpicklingError, ValueError, TypeError, AttributeError) as exc:
+            return f"{state.name}: does not unpickle ({type(exc).__name__})"
+    return None
 
 
 def _key_name(key: tuple[int, str, int] | None) -> str:

@@ -20,9 +20,9 @@ from pathlib import Path
 from coadapt_study.errors import ParticipantError, RecordingError
 from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
 from coadapt_study.recording.atomic import atomic_write_text
-from coadapt_study.recording.readers import read_csv_checked
+from coadapt_study.recording.readers import read_csv_checked, read_manifest
 from coadapt_study.recording.recorder import csv_line, utc_now_iso
-from coadapt_study.recording.records import REGISTRY_COLUMNS, REGISTRY_FILE
+from coadapt_study.recording.records import MANIFEST_FILE, REGISTRY_COLUMNS, REGISTRY_FILE
 
 #: Registry statuses. Participants in FREED_STATUSES do not count against a condition's cap.
 STATUSES: tuple[str, ...] = ("assigned", "in_progress", "interrupted", "completed", "withdrawn")
@@ -181,3 +181,44 @@ def assign_condition(
         if registry.get(participant) is None:
             registry.upsert(RegistryEntry(participant, condition.id, "assigned", 0, utc_now_iso()))
     return condition
+
+
+def _status_from_manifest(manifest: dict) -> str:
+    """A registry status for a participant known only from their manifest."""
+    statuses = {"completed": "completed", "partial": "in_progress"}
+    return statuses.get(str(manifest.get("status")), "interrupted")
+
+
+def reconcile_registry(registry: Registry) -> list[str]:
+    """Make the registry agree with the participant folders' manifests (the manifests are the record).
+
+    A participant with a ``manifest.json`` but no registry row (e.g. the registry was deleted) gets a
+    row rebuilt from the manifest: its condition, its session count, and a status from the manifest's
+    ``status`` (``completed``; ``partial`` -> ``in_progress``; none, i.e. a session that never finished
+    -> ``interrupted``). A row whose condition contradicts the manifest is a ParticipantError. Returns
+    the ids of the rebuilt rows.
+    """
+    root = registry.path.parent
+    if not root.is_dir():
+        return []
+    rebuilt: list[str] = []
+    with registry.locked():
+        known = {e.participant: e for e in registry.entries()}
+        for manifest_path in sorted(root.glob(f"*/{MANIFEST_FILE}")):
+            manifest = read_manifest(manifest_path.parent)
+            pid = str(manifest["participant"])
+            entry = known.get(pid)
+            if entry is not None:
+                if entry.condition != str(manifest["condition"]):
+                    raise ParticipantError(
+                        f"{registry.path}: {pid} is in condition {entry.condition!r} but {manifest_path} "
+                        f"says {manifest['condition']!r}; fix the registry"
+                    )
+                continue
+            sessions = int(manifest.get("last_session", manifest["session"]))
+            registry.upsert(
+                RegistryEntry(pid, str(manifest["condition"]), _status_from_manifest(manifest), sessions,
+                              utc_now_iso())
+            )  # fmt: skip
+            rebuilt.append(pid)
+    return rebuilt

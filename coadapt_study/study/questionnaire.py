@@ -163,6 +163,8 @@ def load_answers(
     p = Path(path)
     try:
         data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ProtocolError(f"{p}: answers file is not UTF-8 text (byte {exc.start})") from None
     except OSError as exc:
         raise ProtocolError(f"{p}: cannot read answers file: {exc.strerror}") from None
     except yaml.YAMLError as exc:

@@ -25,22 +25,24 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study import __version__
-from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, ProtocolError
+from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, ProtocolError, RecordingError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
 from coadapt_study.human.devices import DEVICE_SPECS, HumanDevice, make_device
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
-from coadapt_study.recording.readers import read_events
-from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder
+from coadapt_study.recording.readers import read_events, read_manifest
+from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder, torn_reason
 from coadapt_study.recording.records import MANIFEST_FILE
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
 from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
+from coadapt_study.study.lock import acquire_participant_lock
 from coadapt_study.study.participants import (
     Registry,
     assign_condition,
     choose_condition,
+    reconcile_registry,
     validate_participant_id,
 )
 from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire, load_answers
@@ -48,6 +50,10 @@ from coadapt_study.study.terminal import Terminal
 
 PERSON_DEVICES = ("ps4", "keyboard")
 TRAINING_EVENT = "training_done"
+#: The answers file's consent section (``consent: {given: yes}``) and the values it accepts.
+CONSENT_KEY = "consent"
+CONSENT_YES = frozenset({"yes", "true", "1"})
+CONSENT_VALUES = CONSENT_YES | {"no", "false", "0"}
 
 
 @dataclass
@@ -123,16 +129,13 @@ class Session:
         self.folder = participant_folder(self.data, self.pid)
         self.seed = participant_seed(self.pid, opts.seed)
         self.blocks = self._requested_blocks()
-        self.answers = (
-            load_answers(
-                opts.answers, [self.study.pre_questionnaire.id, self.study.post_questionnaire.id, "consent"]
-            )
-            if opts.answers
-            else None
-        )
+        self.answers = self._load_answers(opts.answers) if opts.answers else None
+        if opts.screenshot is not None and Path(opts.screenshot).suffix.lower() != ".png":
+            raise RecordingError(f"--screenshot {opts.screenshot}: the file name must end in .png")
         self.registry = Registry(self.data)
         self.agent_dt = 1.0 / self.protocol.learning.agent_rate_hz
         self._loop = None
+        self._screenshot_saved = False
 
     @property
     def loop(self):
@@ -144,6 +147,24 @@ class Session:
         return self._loop
 
     # -- start-up checks (write nothing) ---------------------------------------------------------------
+    def _load_answers(self, path: Path) -> dict[str, dict[str, Any]]:
+        """Read the answers file and validate every answer in it now, not when its questionnaire comes."""
+        qs = [self.study.pre_questionnaire, self.study.post_questionnaire]
+        answers = load_answers(path, [q.id for q in qs] + [CONSENT_KEY])
+        for q in qs:
+            if q.id in answers:
+                try:
+                    answer_from_mapping(q, answers[q.id])
+                except ProtocolError as exc:
+                    raise ProtocolError(f"{path}: {exc}") from None
+        if CONSENT_KEY in answers:
+            given = str(answers[CONSENT_KEY].get("given", "")).strip().lower()
+            if given not in CONSENT_VALUES:
+                raise ProtocolError(
+                    f"{path}: consent.given must be one of {sorted(CONSENT_VALUES)} (got {given!r})"
+                )
+        return answers
+
     def _requested_blocks(self) -> list[TaskBlock]:
         if self.opts.task is not None:
             return [self.study.block(self.opts.task)]
@@ -171,6 +192,8 @@ class Session:
             raise ParticipantError(f"{self.folder}: holds files but no {MANIFEST_FILE}; refusing to mix data")
         if self.opts.resume and not exists:
             raise ParticipantError(f"--resume: participant {self.pid} has no data in {self.data}")
+        if exists:
+            self._check_same_study()
         if not self.opts.resume:
             started = [t for t, s in state.items() if s != "none"]
             if started:
@@ -181,9 +204,41 @@ class Session:
         if not exists:
             choose_condition(self.registry, self.study.conditions, self.pid, self.study.assignment.seed)
 
+    def _check_same_study(self) -> None:
+        """A participant's later sessions run the protocol (by content) and the device they started with."""
+        manifest = read_manifest(self.folder)
+        started = manifest.get("protocol_sha256")
+        now = protocol_hash(self.protocol_path)
+        if started is not None and started != now:
+            raise ParticipantError(
+                f"{self.protocol_path}: differs from the protocol {self.pid} started with "
+                f"({manifest.get('protocol_file')}, sha256 {str(started)[:12]}, now {now[:12]}); "
+                "continue with the original protocol or use a new participant id"
+            )
+        device = manifest.get("device")
+        if device is not None and device != self.opts.device:
+            raise ParticipantError(
+                f"--device {self.opts.device}: {self.pid} started with --device {device}; "
+                "a participant keeps their device"
+            )
+
     # -- the session -----------------------------------------------------------------------------------
     def run(self) -> SessionResult:
-        """Run the requested part of the protocol (see the module docstring)."""
+        """Run the requested part of the protocol (see the module docstring), holding the participant's
+        lock throughout: a second session of the same participant is refused at once."""
+        self._check_can_start(self._existing_state())  # refuse what can be refused before writing anything
+        lock = acquire_participant_lock(self.data, self.pid)
+        try:
+            return self._run_locked()
+        finally:
+            lock.release()
+
+    def _run_locked(self) -> SessionResult:
+        reconcile_registry(self.registry)
+        entry = self.registry.get(self.pid)
+        if entry is not None and entry.status == "in_progress":
+            # we hold the participant's lock, so the session that left this status is no longer running
+            self.registry.update(self.pid, status="interrupted")
         state = self._existing_state()
         self._check_can_start(state)
         exists = (self.folder / MANIFEST_FILE).exists()
@@ -194,7 +249,11 @@ class Session:
                 self.pid, self._registered_condition(), skipped=[f"task {b.task}" for b in self.blocks]
             )
         with ExitStack() as stack:
+            # start-up checks that need the hardware, before consent: the window, then the device
+            display = self._open_display(stack)
             device = self._make_device()
+            device.open()
+            stack.callback(device.close)
             version = self.study.consent.version
             consented_before = exists and consent_recorded(self.folder, version)
             if not consented_before and not self._ask_consent(device):
@@ -211,9 +270,6 @@ class Session:
                 rec.event("consent", **consent_event_fields(self.study.consent, True))
             result = SessionResult(self.pid, condition.id, folder=rec.folder)
             try:
-                display = self._open_display(stack)
-                device.open()
-                stack.callback(device.close)
                 self._questionnaire(rec, device, self.study.pre_questionnaire)
                 self._training(rec, device, condition)
                 for block in self.blocks:
@@ -224,13 +280,27 @@ class Session:
                     if block.questionnaire_after:
                         self._questionnaire(rec, device, self.study.questionnaire(block.questionnaire_after))
             except BaseException as exc:
-                rec.event("session_interrupted", error=type(exc).__name__, message=str(exc)[:200])
-                self.registry.update(self.pid, status="interrupted")
+                self._mark_interrupted(rec, exc)
                 raise
             complete = self._all_done(rec)
             self.registry.update(self.pid, status="completed" if complete else "in_progress")
             rec.finish("completed" if complete else "partial")
             return result
+
+    def _mark_interrupted(self, rec: ParticipantRecorder, exc: BaseException) -> None:
+        """Log the interruption and mark the registry ``interrupted``; a failure of either (e.g. the disk is
+        full) is told on the terminal and never replaces ``exc``, the error that stopped the session."""
+        try:
+            rec.event("session_interrupted", error=type(exc).__name__, message=str(exc)[:200])
+        except Exception as secondary:  # reported; the original error propagates
+            self.term.say(f"warning: could not log the interruption in events.jsonl: {secondary}")
+        try:
+            self.registry.update(self.pid, status="interrupted")
+        except Exception as secondary:  # reported; the original error propagates
+            self.term.say(
+                f"warning: could not mark {self.pid} interrupted in the registry ({secondary}); "
+                "the next session of this participant does it"
+            )
 
     def _registered_condition(self) -> str:
         entry = self.registry.get(self.pid)
@@ -242,12 +312,17 @@ class Session:
         return make_device(self.opts.device, self.protocol.human.device, tick_s=self.agent_dt)
 
     def _snapshot_path(self) -> Path | None:
-        """The state file of the most recent checkpoint (any task), for restoring a synthetic participant."""
+        """The state file of the most recent whole checkpoint (any task), for restoring a synthetic
+        participant; torn ones are passed over (the block logs the fallback)."""
         models = self.folder / "models"
         if not models.is_dir():
             return None
-        states = sorted(models.glob("task*_ep*.state.pkl"), key=lambda p: p.stat().st_mtime)
-        return states[-1] if states else None
+        states = sorted(models.glob("task*_ep*.state.pkl"), key=lambda p: p.stat().st_mtime, reverse=True)
+        for state in states:
+            model = state.with_name(state.name.removesuffix(".state.pkl") + ".zip")
+            if model.is_file() and torn_reason(model, state) is None:
+                return state
+        return None
 
     def _restore_device(self) -> HumanDevice:
         state = load_state(self._snapshot_path())
@@ -275,8 +350,8 @@ class Session:
         }
 
     def _ask_consent(self, device: HumanDevice) -> bool:
-        if self.answers is not None and "consent" in self.answers:
-            given = str(self.answers["consent"].get("given", "")).strip().lower() in ("yes", "true", "1")
+        if self.answers is not None and CONSENT_KEY in self.answers:
+            given = str(self.answers[CONSENT_KEY].get("given", "")).strip().lower() in CONSENT_YES
             self.term.say(f"consent (version {self.study.consent.version}) from the answers file: {given}")
             return given
         if self.kind == "synthetic":
@@ -396,15 +471,18 @@ class Session:
         )  # fmt: skip
         ckpt = rec.last_checkpoint(block.task)
         state = load_state(ckpt.state_path) if ckpt is not None else None
-        shot = self.opts.screenshot
 
         def after_episode(ep: int) -> None:
-            nonlocal shot
-            if shot is not None and display is not None and display.frames_drawn:
+            shot = self.opts.screenshot
+            if (
+                shot is not None
+                and not self._screenshot_saved
+                and display is not None
+                and display.frames_drawn
+            ):
                 display.screenshot(shot)
                 rec.event("screenshot_saved", path=str(shot))
-                shot = None
-                self.opts.screenshot = None
+                self._screenshot_saved = True
 
         runner = BlockRunner(
             self.protocol, block, rec, channel, self.seed + block.task, self.term.say,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 
 import pandas as pd
@@ -165,12 +166,18 @@ def test_resume_finds_completed_episodes_and_renames_orphan_parquet(
     assert renamed.exists()
 
 
+def write_zip(path: Path, payload: bytes = b"policy") -> None:
+    """A small but whole zip, standing in for an SB3 model archive."""
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("policy.pth", payload * 200)
+
+
 def test_checkpoint_counts_only_for_completed_episodes(recorder: ParticipantRecorder, tmp_path: Path) -> None:
     for ep in (1, 2):
-        recorder.save_model(1, ep, lambda p: p.write_bytes(b"zip"))
+        recorder.save_model(1, ep, write_zip)
         recorder.save_state(1, ep, {"rng": ep})
         run_episode(recorder, 1, "human", ep)
-    recorder.save_model(1, 3, lambda p: p.write_bytes(b"zip"))  # crash before episode 3's row
+    recorder.save_model(1, 3, write_zip)  # crash before episode 3's row
     cp = recorder.last_checkpoint(1)
     assert cp is not None and cp.episode == 2 and cp.model_path.name == "task1_ep002.zip"
     assert cp.state_path is not None and cp.state_path.name == "task1_ep002.state.pkl"
@@ -236,3 +243,24 @@ def test_unsafe_participant_name_is_refused(tmp_path: Path) -> None:
     with pytest.raises(RecordingError, match="folder name"):
         ParticipantRecorder(tmp_path, "../P01", 1, CONDITION)
     assert participant_folder(tmp_path, PID) == tmp_path / PID
+
+
+@pytest.mark.parametrize("torn", ["model", "state"])
+def test_a_torn_last_checkpoint_falls_back_to_the_one_before_and_logs_it(
+    recorder: ParticipantRecorder, tmp_path: Path, torn: str
+) -> None:
+    for ep in (1, 2, 3):
+        recorder.save_model(1, ep, write_zip)
+        recorder.save_state(1, ep, {"rng": ep})
+        run_episode(recorder, 1, "human", ep)
+    models = recorder.folder / "models"
+    victim = models / ("task1_ep003.zip" if torn == "model" else "task1_ep003.state.pkl")
+    data = victim.read_bytes()
+    victim.write_bytes(data[: len(data) // 2])  # a torn write (e.g. power loss on a bad disk)
+    rec = reopen(tmp_path)
+    cp = rec.last_checkpoint(1)
+    assert cp is not None and cp.episode == 2
+    assert rec.last_checkpoint(1).episode == 2
+    fallbacks = [e for e in read_events(rec.folder) if e["event"] == "checkpoint_fallback"]
+    assert len(fallbacks) == 1 and fallbacks[0]["episode"] == 3 and victim.name in fallbacks[0]["reason"]
+    assert victim.exists()  # the torn file is kept, never deleted

@@ -1,0 +1,47 @@
+"""One session per participant at a time: a ``filelock`` lock held for a whole ``coadapt run``.
+
+The lock file is ``<data>/.locks/<ID>.lock`` (outside the participant folder, so that taking it records
+nothing before consent). A second session of the same participant is refused at once, in one line; the
+lock is released when the session ends, however it ends (the OS drops it if the process dies).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from filelock import FileLock, Timeout
+
+from coadapt_study.errors import ParticipantError, RecordingError
+from coadapt_study.recording.recorder import participant_folder
+
+#: Folder under the data root that holds the per-participant lock files.
+LOCKS_DIR = ".locks"
+
+
+def participant_lock_path(data: str | Path, participant: str) -> Path:
+    """``<data>/.locks/<ID>.lock`` (the id is checked like every participant folder name)."""
+    participant_folder(data, participant)  # refuses ids that are not plain folder names
+    return Path(data) / LOCKS_DIR / f"{participant}.lock"
+
+
+def acquire_participant_lock(data: str | Path, participant: str) -> FileLock:
+    """Take the participant's lock without waiting; ParticipantError if another session holds it.
+
+    The caller releases it (``lock.release()``, or use it as a context manager). RecordingError when the
+    data folder cannot hold the lock file (not creatable, not writable, not a folder).
+    """
+    path = participant_lock_path(data, participant)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise RecordingError(f"{path.parent}: cannot create the data folder: {exc.strerror}") from None
+    lock = FileLock(path, timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise ParticipantError(
+            f"participant {participant} is in a session right now (lock {path}); wait for it to end"
+        ) from None
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot take the participant lock: {exc.strerror}") from None
+    return lock
