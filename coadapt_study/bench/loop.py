@@ -1,8 +1,9 @@
 """``coadapt bench loop``: the session's whole agent loop with the display on (env step + channel + draw).
 
-The loop is the one ``coadapt run`` and ``coadapt demo`` run: ``CoAdaptEnv(task, protocol,
-human=HumanChannel(device, display=...), loop=...)``, unpaced, a synthetic participant as the device, a
-headless display drawn every agent tick, and a fixed AI action (the demo's) instead of a policy.
+The loop is the one a person's ``coadapt run`` runs: ``CoAdaptEnv(task, protocol,
+human=HumanChannel(device, display=..., paced=True), loop=...)``, paced to the wall clock, the threaded
+headless display, a synthetic participant as the device, and a fixed AI action (the demo's) instead of a
+policy.
 
 Input-to-force latency: the channel stamps ``last_read_time`` when ``device.read()`` returns at the end
 of tick k; the env applies that force at tick k+1. A :class:`TimedControlLoop` (a subclass used only
@@ -59,17 +60,22 @@ class TimedControlLoop(ControlLoop):
 
 
 def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 1) -> dict[str, Any]:
-    """Run ``episodes`` Task-``task`` episodes of the full loop with a headless display and time them.
+    """Run ``episodes`` Task-``task`` episodes of the session's paced loop with the display on; time them.
+
+    The loop is a person's session: wall-clock pacing at the agent rate, the threaded display (frames
+    dropped, never ticks), a synthetic participant as the device and a fixed AI action.
 
     Returns:
-        ``fps``: display frames per second (one frame per agent tick, physics included), from the median
-        tick time; ``real_time_factor``: simulated s per wall s of an episode (median over episodes);
-        ``input_to_force_ms``: median time from ``device.read()`` returning to the next tick's first
-        control substep; ``frames``: frames timed; ``episode_s``: median wall time of one episode, s;
-        ``render_ms``: median MuJoCo scene render time per frame; ``tick_ms``: median wall time per tick.
+        ``real_time_factor``: simulated s per wall s of an episode (median over episodes; 1 = real time);
+        ``late_tick_fraction``: ticks whose device read came more than ``LATE_TOLERANCE`` of a tick after
+        its deadline, over all ticks; ``fps``: frames the display finished per wall second (median over
+        episodes); ``frames_dropped``: snapshots the display skipped; ``input_to_force_ms``: median time
+        from ``device.read()`` returning to the next tick's first control substep; ``render_ms``: the
+        last MuJoCo scene render time; ``episode_s``: median wall time of one episode, s;
+        ``compute_ms``: median time of a tick's work before it waits for its deadline.
     """
     from coadapt_study.display import StudyDisplay
-    from coadapt_study.human.channel import HumanChannel
+    from coadapt_study.human.channel import LATE_TOLERANCE, HumanChannel
     from coadapt_study.human.devices import make_device
     from coadapt_study.learning.env import CoAdaptEnv
 
@@ -78,54 +84,65 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     proto = protocol or Protocol()
     agent_dt = 1.0 / proto.learning.agent_rate_hz
     loop = TimedControlLoop(proto)
-    tick_s: list[float] = []
-    render_ms: list[float] = []
     latency_ms: list[float] = []
+    compute_ms: list[float] = []
     episode_wall: list[float] = []
     episode_sim: list[float] = []
+    episode_fps: list[float] = []
     dc = proto.human.display
     with StudyDisplay(
-        loop.plant.model, dc.width, dc.height, headless=True, render_scale=dc.render_scale
+        loop.plant.model, dc.width, dc.height, headless=True, render_scale=dc.render_scale, threaded=True
     ) as display:
         device = make_device(BENCH_DEVICE, proto.human.device, tick_s=agent_dt)
         with device.open():
             channel = HumanChannel(
-                device, proto.human.feedback, True, agent_dt, paced=False, display=display, plant=loop.plant
-            )
+                device, proto.human.feedback, True, agent_dt, paced=True, display=display, plant=loop.plant,
+                draw_every=dc.draw_every,
+            )  # fmt: skip
             env = CoAdaptEnv(task, proto, human=channel, loop=loop)
             channel.begin_task(task)
             action = fixed_ai_action(env)
             env.reset(seed=0)
             for _ in range(WARMUP_TICKS):
                 env.step(action)
+            display.wait_for_frame()
+            ticks0, late0 = channel.ticks, channel.overrun_ticks
+            dropped0 = display.frames_dropped
             for ep in range(episodes):
                 env.reset(seed=ep)
+                frames0 = display.frames_drawn
                 t_ep = time.perf_counter()
                 for k in range(env.episode_steps):
                     read_at = channel.last_read_time if k > 0 else None
                     t0 = time.perf_counter()
                     _, _, terminated, truncated, _ = env.step(action)
-                    t1 = time.perf_counter()
-                    tick_s.append(t1 - t0)
-                    render_ms.append(display.last_timing.render_ms)
                     if read_at is not None and loop.substeps_started_at is not None:
                         latency_ms.append(1e3 * (loop.substeps_started_at - read_at))
+                        compute_ms.append(1e3 * (t0 - read_at))
                     if terminated or truncated:
                         break
-                episode_wall.append(time.perf_counter() - t_ep)
+                wall = time.perf_counter() - t_ep
+                episode_wall.append(wall)
                 episode_sim.append(loop.t)
+                episode_fps.append((display.frames_drawn - frames0) / wall)
+            ticks = channel.ticks - ticks0
+            late = channel.overrun_ticks - late0
+            dropped = display.frames_dropped - dropped0
+            render_ms = display.last_timing.render_ms
             env.close()
-    median_tick = statistics.median(tick_s)
     rtf = [sim / wall for sim, wall in zip(episode_sim, episode_wall, strict=True)]
     return {
-        "fps": round(1.0 / median_tick, 2),
-        "real_time_factor": round(statistics.median(rtf), 3),
+        "real_time_factor": round(statistics.median(rtf), 4),
+        "late_tick_fraction": round(late / ticks, 4) if ticks else 0.0,
+        "fps": round(statistics.median(episode_fps), 2),
+        "frames_dropped": dropped,
+        "ticks": ticks,
+        "late_tolerance_ms": round(1e3 * LATE_TOLERANCE * agent_dt, 3),
         "input_to_force_ms": round(statistics.median(latency_ms), 4),
-        "frames": len(tick_s),
+        "render_ms": round(render_ms, 3),
         "episode_s": round(statistics.median(episode_wall), 3),
-        "render_ms": round(statistics.median(render_ms), 3),
-        "tick_ms": round(1e3 * median_tick, 3),
         "episodes": episodes,
         "task": task,
         "agent_dt_ms": round(1e3 * agent_dt, 3),
+        "paced": True,
     }

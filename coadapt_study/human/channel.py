@@ -29,6 +29,11 @@ from coadapt_study.human.feedback import RunningDominance, vibrotactile_intensit
 from coadapt_study.protocol.human import FeedbackConfig
 
 
+#: A paced tick counts as late (``overrun_ticks``) when its read comes more than this fraction of a tick
+#: after its deadline (2 ms at 50 Hz: far below what a person perceives, well above sleep jitter).
+LATE_TOLERANCE = 0.1
+
+
 @dataclass(frozen=True, slots=True)
 class DisplayPercept:
     """What the participant's display shows at one agent tick: all a participant can see.
@@ -122,6 +127,9 @@ class HumanChannel:
         self.last_percept: DisplayPercept | None = None
         #: Paced ticks that were more than one tick late (the schedule was re-anchored), since creation.
         self.late_ticks = 0
+        #: Paced ticks whose device read came more than ``LATE_TOLERANCE`` of a tick after its deadline
+        #: (late at all, by the schedule's own measure), since creation.
+        self.overrun_ticks = 0
         #: Ticks handled since creation.
         self.ticks = 0
         self._confirm = self._end_early = self._pause = False
@@ -198,7 +206,10 @@ class HumanChannel:
         now = self._clock()
         if now < deadline:
             self._sleep(deadline - now)
-        elif now - deadline > self.agent_dt_s:
+            now = self._clock()  # a sleep that overshoots makes the tick late too
+        if now - deadline > LATE_TOLERANCE * self.agent_dt_s:
+            self.overrun_ticks += 1
+        if now - deadline > self.agent_dt_s:
             self.late_ticks += 1
             self._t0 = now - self._k * self.agent_dt_s
 

@@ -144,7 +144,9 @@ class BlockRunner:
             self.current_episode = ep
             started_at, t0 = utc_now_iso(), time.perf_counter()
             rec.event("episode_started", task=task, phase=HUMAN, episode=ep)
+            pacing = self._pacing_counts()
             trained = trainer.train_episode()
+            self._log_pacing(task, ep, pacing)
             events = self.channel.consume_events()
             ended_early = events.end_early
             record_episode(rec, trained.trace, task, HUMAN, ep)
@@ -174,6 +176,22 @@ class BlockRunner:
             test = self._test(trainer)
         rec.event("block_finished", task=task, episodes=episodes, ended_early=ended_early)
         return BlockOutcome(task, episodes, ended_early, test)
+
+    def _pacing_counts(self) -> tuple[int, int, int, int]:
+        ch = self.channel
+        display = ch.display
+        frames = (display.frames_drawn, display.frames_dropped) if display is not None else (0, 0)
+        return ch.ticks, ch.overrun_ticks, *frames
+
+    def _log_pacing(self, task: int, episode: int, before: tuple[int, int, int, int]) -> None:
+        """A paced episode's timing in the events: ticks, late ticks, frames drawn and dropped."""
+        if not self.channel.paced:
+            return
+        ticks, late, drawn, dropped = (a - b for a, b in zip(self._pacing_counts(), before, strict=True))
+        self.rec.event(
+            "pacing", task=task, episode=episode, ticks=ticks, late_ticks=late,
+            late_fraction=late / ticks if ticks else 0.0, frames_drawn=drawn, frames_dropped=dropped,
+        )  # fmt: skip
 
     def _ended_early(self, done: list[int]) -> bool:
         if not done:

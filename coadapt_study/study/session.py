@@ -419,6 +419,7 @@ class Session:
             dc.height,
             headless=not self.show_display,
             render_scale=dc.render_scale,
+            threaded=self.person,  # a paced session never waits for a frame (drops frames, not ticks)
         )
         stack.callback(display.close)
         return display

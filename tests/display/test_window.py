@@ -172,3 +172,41 @@ def test_half_scale_render_fills_the_scene_region(contact_scene) -> None:
         assert d.renderer.width == round(0.5 * d.layout.scene[2])
         assert red_mask(scene).sum() > 20
         assert scene[:, -1].std() > 0.0  # the right-most column is rendered, not left black
+
+
+def test_threaded_frames_equal_synchronous_frames(display, contact_scene) -> None:
+    """The worker draws from a snapshot of the joint and marker positions: the same picture as a
+    synchronous draw of those positions (after mj_step the plant's own xpos lag its qpos by a step)."""
+    import mujoco
+
+    model, data = contact_scene.plant.model, contact_scene.plant.data
+    current = mujoco.MjData(model)
+    current.qpos[:], current.mocap_pos[:], current.mocap_quat[:] = data.qpos, data.mocap_pos, data.mocap_quat
+    mujoco.mj_forward(model, current)
+    state = DisplayState(human_force_n=42.0, dominance=0.3, episode=2, episode_limit=10, contact=True)
+    display.draw(current, state)
+    sync = display.frame_array()
+    with StudyDisplay(contact_scene.plant.model, 1280, 720, headless=True, threaded=True) as threaded:
+        threaded.draw(contact_scene.plant.data, state)
+        assert threaded.wait_for_frame()
+        assert threaded.frames_drawn == 1
+        assert np.array_equal(threaded.frame_array(), sync)
+
+
+def test_threaded_draw_returns_at_once_and_drops_frames_it_cannot_draw(contact_scene) -> None:
+    """The caller never waits for a render: 50 draws take far less than 50 renders would."""
+    import time
+
+    state = DisplayState(human_force_n=10.0, dominance=0.5, contact=True)
+    with StudyDisplay(contact_scene.plant.model, 1280, 720, headless=True, threaded=True) as threaded:
+        threaded.draw(contact_scene.plant.data, state)
+        threaded.wait_for_frame()
+        render_s = threaded.last_timing.render_ms / 1e3
+        t0 = time.perf_counter()
+        for _ in range(50):
+            threaded.draw(contact_scene.plant.data, state)
+        submit_s = time.perf_counter() - t0
+        assert threaded.wait_for_frame()
+        assert submit_s < 50 * render_s / 2
+        assert threaded.frames_dropped > 0
+        assert threaded.frames_drawn + threaded.frames_dropped == 51

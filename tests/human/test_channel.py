@@ -269,3 +269,26 @@ def test_a_display_without_the_plant_is_refused() -> None:
     device = ListDevice([HumanCommand(0.0)]).open()
     with pytest.raises(DeviceError, match="plant"):
         HumanChannel(device, FeedbackConfig(), True, DT, display=FakeDisplay())
+
+
+def test_a_tick_read_past_its_deadline_counts_as_an_overrun() -> None:
+    """late_ticks counts stalls (> 1 tick, re-anchored); overrun_ticks counts every read that came more
+    than LATE_TOLERANCE of a tick after its deadline, including a sleep that overshoots."""
+    from coadapt_study.human.channel import LATE_TOLERANCE
+
+    clock = FakeClock()
+    device = ListDevice([HumanCommand(0.0)]).open()
+
+    def oversleep(dt: float) -> None:
+        clock.sleep(dt + 0.5 * DT)
+
+    channel = HumanChannel(device, FeedbackConfig(), False, DT, paced=True, clock=clock, sleep=clock.sleep)
+    channel.reset()
+    clock.work(0.5 * LATE_TOLERANCE * DT)
+    channel.after_step(_info(0))  # on time
+    clock.work(DT + 2 * LATE_TOLERANCE * DT)
+    channel.after_step(_info(1))  # past its deadline by 2 tolerances, less than a tick
+    assert (channel.overrun_ticks, channel.late_ticks) == (1, 0)
+    channel._sleep = oversleep
+    channel.after_step(_info(2))  # slept, but woke half a tick late
+    assert (channel.overrun_ticks, channel.late_ticks) == (2, 0)
