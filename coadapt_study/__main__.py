@@ -1,5 +1,7 @@
 """``python -m coadapt_study`` = the ``coadapt`` command."""
 
+import sys
+
 from coadapt_study.cli.app import main
 
-main()
+sys.exit(main())

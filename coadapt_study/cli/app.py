@@ -7,9 +7,11 @@ codes.
 
 from __future__ import annotations
 
+import click
 import typer
 
 from coadapt_study.cli import analyze, baseline, bench, demo, devices, protocol, retrain, run, simulate
+from coadapt_study.cli.common import EXIT_ERROR
 
 
 def build_app() -> typer.Typer:
@@ -35,6 +37,31 @@ def build_app() -> typer.Typer:
 app = build_app()
 
 
-def main() -> None:
-    """Console-script entry point."""
-    app()
+def one_line_usage_error(exc: click.UsageError) -> str:
+    """A usage error (bad option value, unknown option, missing option) as one line naming the option
+    and the value given, e.g. ``coadapt run: Invalid value for '--task': 7 is not in the range 1<=x<=3.``"""
+    command = exc.ctx.command_path if exc.ctx is not None else "coadapt"
+    message = " ".join(exc.format_message().split())
+    return f"error: {command}: {message}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console-script entry point; returns the exit code (``python -m coadapt_study`` exits with it).
+
+    Click's own usage errors are printed as one line (:func:`one_line_usage_error`) with exit code 2,
+    instead of Typer's boxed help; ``--help`` and the commands themselves behave as usual.
+    """
+    try:
+        code = app(args=argv, standalone_mode=False)
+    except click.exceptions.NoArgsIsHelpError as exc:
+        typer.echo(exc.ctx.get_help() if exc.ctx is not None else str(exc))
+        return 0
+    except click.UsageError as exc:
+        typer.echo(one_line_usage_error(exc), err=True)
+        return EXIT_ERROR
+    except click.exceptions.Abort:
+        typer.echo("error: aborted", err=True)
+        return 130
+    except click.exceptions.Exit as exc:
+        return exc.exit_code
+    return code if isinstance(code, int) else 0

@@ -64,6 +64,8 @@ _JOYSTICK_EVENT_NAMES = (
 
 def _import_pygame() -> Any:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    # the pad is read even while the window lacks focus (see human.devices.base.pygame_with_events)
+    os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
     import pygame
 
     return pygame
@@ -148,6 +150,9 @@ class StudyDisplay:
         self._window: Any = None
         self._frame_count = 0
         self.threaded = bool(threaded)
+        self._shot_request: Path | None = None
+        #: Screenshots saved through :meth:`request_screenshot` (paths, in order).
+        self.screenshots_saved: list[Path] = []
         #: Snapshots the worker skipped because a newer one arrived first (threaded mode).
         self.frames_dropped = 0
 
@@ -239,6 +244,7 @@ class StudyDisplay:
                     self._frame, self._back = self._back, self._frame
                     self._frame_count += 1
                     self._drawn = seen
+                self._save_requested()
                 self.fps_meter.tick()
         except BaseException as exc:  # reported by the next draw() on the caller's thread
             self._worker_error = exc
@@ -273,6 +279,7 @@ class StudyDisplay:
         if self.renderer is None:
             raise DisplayError("draw() on a closed StudyDisplay")
         self._compose(data, state, self._frame)
+        self._save_requested()
         t = time.perf_counter()
         self._present_frame()
         self.last_timing = FrameTiming(self.last_timing.render_ms, self.last_timing.compose_ms + 1e3 * (
@@ -359,6 +366,22 @@ class StudyDisplay:
             with self._lock:
                 return np.ascontiguousarray(self._pg.surfarray.array3d(self._frame).transpose(1, 0, 2))
         return np.ascontiguousarray(self._pg.surfarray.array3d(self._frame).transpose(1, 0, 2))
+
+    def request_screenshot(self, path: str | Path) -> None:
+        """Save the *next* frame drawn as PNG at ``path``, on the drawing thread: the caller (the control
+        loop) does not wait. The path is appended to :attr:`screenshots_saved` once it is written."""
+        path = Path(path)
+        if path.suffix.lower() != ".png":
+            raise DisplayError(f"screenshot path must end in .png, got {path}")
+        self._shot_request = path
+
+    def _save_requested(self) -> None:
+        path, self._shot_request = self._shot_request, None
+        if path is None:
+            return
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._pg.image.save(self._frame, str(path))
+        self.screenshots_saved.append(path)
 
     def screenshot(self, path: str | Path) -> Path:
         """Save the last frame as PNG at ``path`` (parent folders are created); returns the path."""

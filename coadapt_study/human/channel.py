@@ -28,7 +28,6 @@ from coadapt_study.human.devices.base import HumanDevice
 from coadapt_study.human.feedback import RunningDominance, vibrotactile_intensity
 from coadapt_study.protocol.human import FeedbackConfig
 
-
 #: A paced tick counts as late (``overrun_ticks``) when its read comes more than this fraction of a tick
 #: after its deadline (2 ms at 50 Hz: far below what a person perceives, well above sleep jitter).
 LATE_TOLERANCE = 0.1

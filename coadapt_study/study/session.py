@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import pickle
 import subprocess
-import time
 import zlib
 from collections.abc import Callable
 from contextlib import ExitStack
@@ -38,6 +37,7 @@ from coadapt_study.recording.records import MANIFEST_FILE
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
 from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
 from coadapt_study.study.lock import acquire_participant_lock
+from coadapt_study.study.pacing import REAL_TIME, Pacing
 from coadapt_study.study.participants import (
     Registry,
     assign_condition,
@@ -70,6 +70,7 @@ class SessionOptions:
     display: bool | None = None  # None: on for a person's device, off for synthetic/scripted
     seed: int | None = None  # None: derived from the participant id (stable)
     screenshot: Path | None = None  # save one display frame (first episode) as PNG
+    pacing: Pacing = REAL_TIME  # the clock a person's session keeps (accelerated in end-to-end tests)
 
 
 @dataclass
@@ -402,7 +403,7 @@ class Session:
                 device.send_feedback(level)
                 self.term.say(f"  error {err:+6.1f} N -> vibration {level:.2f}")
                 if self.person:
-                    time.sleep(tr.sweep_step_s)
+                    self.opts.pacing.sleep(tr.sweep_step_s)
             device.send_feedback(0.0)
         rec.event(TRAINING_EVENT, vibrotactile_demo=condition.vibrotactile)
 
@@ -424,13 +425,21 @@ class Session:
         stack.callback(display.close)
         return display
 
-    def _display_state_fn(self, runner: BlockRunner, block: TaskBlock) -> Callable[[DisplayPercept], Any]:
+    def _display_state_fn(
+        self, runner: BlockRunner, block: TaskBlock, display: Any
+    ) -> Callable[[DisplayPercept], Any]:
         from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
 
-        name = f"Task {block.task}: {self.protocol.tasks.get(block.task).kind.replace('_', ' ')}"
+        task = self.protocol.tasks.get(block.task)
+        name = f"Task {block.task}: {task.kind.replace('_', ' ')}"
         fmax = self.protocol.human.device.force_max_n
+        # --screenshot: the task screen half-way through the first episode, saved by the drawing thread
+        shot_step = round(0.5 * task.duration_s / self.agent_dt)
 
         def state(percept: DisplayPercept) -> DisplayState:
+            shot = self.opts.screenshot
+            if shot is not None and percept.step == shot_step and not display.screenshots_saved:
+                display.request_screenshot(shot)
             return DisplayState(
                 human_force_n=min(percept.human_force_n, fmax), force_max_n=fmax, dominance=percept.dominance,
                 episode=runner.current_episode, episode_limit=block.max_episodes, task=name,
@@ -469,21 +478,19 @@ class Session:
             device, self.protocol.human.feedback, condition.vibrotactile, self.agent_dt, paced=self.person,
             display=display, plant=self.loop.plant if display is not None else None,
             draw_every=self.protocol.human.display.draw_every,
+            clock=self.opts.pacing.clock, sleep=self.opts.pacing.sleep,
         )  # fmt: skip
         ckpt = rec.last_checkpoint(block.task)
         state = load_state(ckpt.state_path) if ckpt is not None else None
 
         def after_episode(ep: int) -> None:
             shot = self.opts.screenshot
-            if (
-                shot is not None
-                and not self._screenshot_saved
-                and display is not None
-                and display.frames_drawn
-            ):
-                display.screenshot(shot)
-                rec.event("screenshot_saved", path=str(shot))
-                self._screenshot_saved = True
+            if shot is not None and not self._screenshot_saved and display is not None:
+                if display.threaded:
+                    display.wait_for_frame()  # between episodes: the loop may wait for the drawing thread
+                if shot in display.screenshots_saved:
+                    rec.event("screenshot_saved", path=str(shot))
+                    self._screenshot_saved = True
 
         runner = BlockRunner(
             self.protocol, block, rec, channel, self.seed + block.task, self.term.say,
@@ -491,7 +498,7 @@ class Session:
             device_snapshot=self._device_snapshot(device), loop=self.loop, after_episode=after_episode,
         )  # fmt: skip
         if display is not None:
-            channel.state_fn = self._display_state_fn(runner, block)
+            channel.state_fn = self._display_state_fn(runner, block, display)
             runner.on_learning = self._learning_hook(display, runner, block)
         return runner.run(state)
 
@@ -502,7 +509,7 @@ class Session:
                 cmd = channel.device.read()
                 if cmd.confirm:
                     return
-                time.sleep(self.agent_dt)
+                self.opts.pacing.sleep(self.agent_dt)
 
         return wait
 

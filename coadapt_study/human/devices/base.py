@@ -26,9 +26,13 @@ def pygame_with_events() -> ModuleType:
     """Import pygame with its event system and joystick module started (imported lazily, no banner).
 
     pygame's event queue needs the video subsystem, so this runs ``pygame.display.init()`` (no window is
-    opened). Headless machines need ``SDL_VIDEODRIVER=dummy``.
+    opened). Headless machines need ``SDL_VIDEODRIVER=dummy``. Pad events are delivered even when the
+    participant's window does not have the keyboard focus (``SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS``).
     """
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    # SDL drops pad input while its window is not focused; in a session the experimenter's terminal may
+    # well have the focus, so the pad must be read regardless (SDL reads the hint when joysticks start).
+    os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
     import pygame
 
     try:
