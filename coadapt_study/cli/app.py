@@ -7,8 +7,11 @@ codes.
 
 from __future__ import annotations
 
-import click
 import typer
+from pydantic import ValidationError
+
+# Typer >= 0.22 vendors Click: its usage errors are these classes, not the click package's.
+from typer._click import exceptions as click_exc
 
 from coadapt_study.cli import analyze, baseline, bench, demo, devices, protocol, retrain, run, simulate
 from coadapt_study.cli.common import EXIT_ERROR
@@ -37,11 +40,15 @@ def build_app() -> typer.Typer:
 app = build_app()
 
 
-def one_line_usage_error(exc: click.UsageError) -> str:
-    """A usage error (bad option value, unknown option, missing option) as one line naming the option
-    and the value given, e.g. ``coadapt run: Invalid value for '--task': 7 is not in the range 1<=x<=3.``"""
+def one_line_usage_error(exc: click_exc.UsageError) -> str:
+    """A usage error (bad option value, unknown option, missing option) as one line naming the command,
+    the option and the value given, e.g.
+    ``error: coadapt run: Invalid value for '--task': Input should be less than or equal to 3 (got '7')``."""
     command = exc.ctx.command_path if exc.ctx is not None else "coadapt"
-    message = " ".join(exc.format_message().split())
+    message = " ".join(exc.format_message().split()).rstrip(".")
+    cause = exc.__cause__
+    if isinstance(cause, ValidationError) and cause.errors():
+        message += f" (got {cause.errors()[0].get('input')!r})"
     return f"error: {command}: {message}"
 
 
@@ -53,15 +60,15 @@ def main(argv: list[str] | None = None) -> int:
     """
     try:
         code = app(args=argv, standalone_mode=False)
-    except click.exceptions.NoArgsIsHelpError as exc:
+    except click_exc.NoArgsIsHelpError as exc:
         typer.echo(exc.ctx.get_help() if exc.ctx is not None else str(exc))
         return 0
-    except click.UsageError as exc:
+    except click_exc.UsageError as exc:
         typer.echo(one_line_usage_error(exc), err=True)
         return EXIT_ERROR
-    except click.exceptions.Abort:
+    except typer.Abort:
         typer.echo("error: aborted", err=True)
         return 130
-    except click.exceptions.Exit as exc:
+    except typer.Exit as exc:
         return exc.exit_code
     return code if isinstance(code, int) else 0

@@ -101,6 +101,7 @@ class CoAdaptivePPO(PPO):
         assert self._last_obs is not None, "No previous observation was provided"
         self.policy.set_training_mode(False)
         n_steps = 0
+        rollout_buffer.buffer_size = n_rollout_steps  # a short (terminated) rollout shrank it last time
         rollout_buffer.reset()
         if self.use_sde:
             self.policy.reset_noise(env.num_envs)
@@ -167,6 +168,10 @@ class CoAdaptivePPO(PPO):
             )
             self._last_obs = new_obs  # type: ignore[assignment]
             self._last_episode_starts = dones
+            if dones.any() and n_steps < n_rollout_steps:
+                # one rollout is one episode: a terminated episode (the simulation diverged) ends it early
+                _shrink(rollout_buffer, n_steps)
+                break
 
         with th.no_grad():
             values = self.policy.predict_values(obs_as_tensor(new_obs, self.device))  # type: ignore[arg-type]
@@ -174,3 +179,18 @@ class CoAdaptivePPO(PPO):
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+
+#: The per-step arrays of SB3's RolloutBuffer (first axis: the step).
+_BUFFER_ARRAYS = ("observations", "actions", "rewards", "returns", "episode_starts", "values", "log_probs",
+                  "advantages")  # fmt: skip
+
+
+def _shrink(buffer: RolloutBuffer, n_steps: int) -> None:
+    """Keep the first ``n_steps`` steps of ``buffer`` and mark it full, so GAE and the update use exactly
+    the collected episode (the next ``collect_rollouts`` restores the size before ``reset``)."""
+    for name in _BUFFER_ARRAYS:
+        setattr(buffer, name, getattr(buffer, name)[:n_steps])
+    buffer.buffer_size = n_steps
+    buffer.pos = n_steps
+    buffer.full = True

@@ -120,8 +120,10 @@ class EpisodeTrainer:
         """Collect one episode with the current policy (plus the human, if any) and update PPO once."""
         trace = EpisodeTrace()
         self.model.update_progress = self.update_progress
+        # total_timesteps=1 with reset_num_timesteps=False: exactly one rollout (of n_steps, or shorter when
+        # the episode terminates) and one update, however long the rollout was
         self.model.learn(
-            total_timesteps=self.n_steps,
+            total_timesteps=1,
             callback=_TraceCallback(trace, on_step),
             reset_num_timesteps=False,
             progress_bar=False,

@@ -150,6 +150,8 @@ class BlockRunner:
             events = self.channel.consume_events()
             ended_early = events.end_early
             record_episode(rec, trained.trace, task, HUMAN, ep)
+            if trained.summary.diverged:
+                rec.event("episode_diverged", task=task, phase=HUMAN, episode=ep, steps=trained.summary.steps)
             rec.save_model(task, ep, lambda path: trainer.save(path))
             state = {"rng": trainer.rng_state()}
             if self.device_snapshot is not None:
