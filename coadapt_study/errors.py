@@ -45,3 +45,7 @@ class AnalysisError(CoadaptError):
 
 class InputClosedError(CoadaptError):
     """The terminal's input ended (EOF) while the session was waiting for an answer."""
+
+
+class SimulationInterruptedError(CoadaptError):
+    """``coadapt simulate`` was stopped (Ctrl-C); what finished is kept and a rerun resumes."""

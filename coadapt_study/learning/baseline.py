@@ -24,6 +24,7 @@ from coadapt_study.learning.evaluation import TestResult
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
+from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.recorder import csv_line, steps_parquet_bytes
 from coadapt_study.recording.records import (
     REWARD_TERMS,
@@ -73,9 +74,9 @@ def episodes_to_success(tests: list[tuple[int, bool]]) -> int | None:
 
 def prepare_run_folder(out: Path) -> None:
     """Create ``out``; refuse if it exists and is not empty (a run is never overwritten)."""
-    if out.exists() and any(out.iterdir()):
+    if out.is_dir() and any(out.iterdir()):
         raise RecordingError(f"{out}: run folder exists and is not empty; choose another --out")
-    out.mkdir(parents=True, exist_ok=True)
+    output_folder(out)
 
 
 def run_autonomous(

@@ -32,7 +32,8 @@ def run_local(
             if on_done:
                 on_done(r)
         return results
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    try:
         futures = {pool.submit(run_job, job): job for job in jobs}
         for fut in as_completed(futures):
             try:
@@ -42,6 +43,12 @@ def run_local(
             results.append(r)
             if on_done:
                 on_done(r)
+    except KeyboardInterrupt:
+        # Ctrl-C reached the workers too (same process group): their sessions log the interruption and
+        # stop; queued jobs never start. Wait for the workers, then let the interruption propagate.
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
     return results
 
 

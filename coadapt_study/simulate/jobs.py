@@ -90,7 +90,11 @@ def _single_thread() -> None:
 
 
 def run_job(job: ParticipantJob | BaselineJob | RetrainJob) -> JobResult:
-    """Run one job (in whatever process or Ray worker calls it) and report, never raising."""
+    """Run one job (in whatever process or Ray worker calls it) and report its failure as a result.
+
+    Only errors are caught: Ctrl-C (KeyboardInterrupt) and SystemExit propagate, so an interrupted
+    simulation stops instead of recording the interruption as a failed job.
+    """
     t0 = time.perf_counter()
     try:
         _single_thread()
@@ -101,7 +105,7 @@ def run_job(job: ParticipantJob | BaselineJob | RetrainJob) -> JobResult:
         else:
             detail = _retrain(job)
         return JobResult(job.name, True, time.perf_counter() - t0, detail=detail)
-    except BaseException as exc:
+    except Exception as exc:
         tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
         return JobResult(job.name, False, time.perf_counter() - t0, error=tb)
 

@@ -24,15 +24,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
-from tqdm import tqdm
 
-from coadapt_study.errors import ProtocolError
+from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.human.personas import PersonaDraw, sample_cohort
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
+from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
+from coadapt_study.simulate.progress import EpisodeProgress
 from coadapt_study.study.participants import Registry, assign_condition
 
 
@@ -91,21 +92,17 @@ class Simulation:
         self.runs = self.out / "runs"
         self.draws = sample_cohort(opts.cohort, opts.seed)
         self._ray: RayExecutor | None = None
-        self._bar: tqdm | None = None
+        self._progress: EpisodeProgress | None = None
 
     # -- execution ---------------------------------------------------------------------------------
     def _execute(self, jobs: list) -> list[JobResult]:
         if not jobs:
             return []
-        bar = self._bar
-        if bar is not None:
-            bar.total = (bar.total or 0) + len(jobs)
-            bar.refresh()
+        progress = self._progress
 
         def done(r: JobResult) -> None:
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix_str(("ok " if r.ok else "FAILED ") + r.name)
+            if progress is not None:
+                progress.note(("ok " if r.ok else "FAILED ") + r.name)
 
         if self._ray is not None:
             return self._ray.run(jobs, done)
@@ -113,23 +110,35 @@ class Simulation:
 
     def run(self) -> SimulationResult:
         """All phases (see the module docstring)."""
+        output_folder(self.out)
         self.data.mkdir(parents=True, exist_ok=True)
         self.runs.mkdir(parents=True, exist_ok=True)
         self._assign_conditions()
         result = SimulationResult(self.out, self.draws)
         if self.opts.ray:
             self._ray = RayExecutor(self.opts.ray, self.opts.workers)
-        self._bar = tqdm(total=0, desc="simulate", unit="job", disable=not self.opts.progress)
+        phase1 = self._participant_jobs() + self._baseline_jobs()
+        self._progress = EpisodeProgress(self.out, self._budget(phase1), enabled=self.opts.progress)
         try:
-            result.results += self._execute(self._participant_jobs() + self._baseline_jobs())
+            result.results += self._execute(phase1)
             selected = self._select()
             result.selected = selected
             phase2 = [self._pjob(pid, task) for task, pids in selected.items() for pid in pids]
             phase2 += self._retrain_jobs(regular=True)
+            phase3 = self._retrain_jobs(regular=False, selected=selected, planned=True)
+            self._progress.set_total(self._budget(phase1 + phase2 + phase3))
             result.results += self._execute(phase2)
-            result.results += self._execute(self._retrain_jobs(regular=False, selected=selected))
+            phase3 = self._retrain_jobs(regular=False, selected=selected)
+            self._progress.set_total(self._budget(phase1 + phase2 + phase3))
+            result.results += self._execute(phase3)
+        except KeyboardInterrupt:
+            done = sum(r.ok for r in result.results)
+            raise SimulationInterruptedError(
+                f"interrupted after {done} finished jobs; run the same command again to resume "
+                f"(finished jobs are kept in {self.out}, interrupted sessions resume)"
+            ) from None
         finally:
-            self._bar.close()
+            self._progress.close()
             if self._ray is not None:
                 self._ray.shutdown()
         (self.out / "jobs.json").write_text(
@@ -145,6 +154,19 @@ class Simulation:
         return result
 
     # -- planning ----------------------------------------------------------------------------------
+    def _budget(self, jobs: list) -> int:
+        """Episodes ``jobs`` may record: a participant job's block limits plus one test episode per
+        block, a baseline's or a retrain's episodes (the progress bar's total)."""
+        total = 0
+        regular = [b for b in self.study.blocks if not b.selected_only]
+        for job in jobs:
+            if isinstance(job, ParticipantJob):
+                blocks = regular if job.task is None else [self.study.block(job.task)]
+                total += sum(b.max_episodes + 1 for b in blocks)
+            else:
+                total += job.episodes
+        return total
+
     def _assign_conditions(self) -> None:
         registry = Registry(self.data)
         for d in self.draws:
@@ -202,7 +224,11 @@ class Simulation:
                 out[b.task] = picks
         return out
 
-    def _retrain_jobs(self, regular: bool, selected: dict[int, list[str]] | None = None) -> list[RetrainJob]:
+    def _retrain_jobs(
+        self, regular: bool, selected: dict[int, list[str]] | None = None, *, planned: bool = False
+    ) -> list[RetrainJob]:
+        """The retraining jobs of the regular (or the selected) tasks. ``planned``: before the tasks'
+        test results exist, assume every selected participant fails (an upper bound, for the budget)."""
         selected_tasks = {b.task for b in self.study.blocks if b.selected_only}
         threshold = self.protocol.learning.evaluation.success_threshold
         jobs = []
@@ -210,6 +236,8 @@ class Simulation:
             if (plan.task in selected_tasks) == regular:
                 continue
             ratios = self._test_ratios(plan.task)
+            if planned and selected and plan.task in selected:
+                ratios = dict.fromkeys(selected[plan.task], 1.0)
             if selected and plan.task in selected:
                 ratios = {p: r for p, r in ratios.items() if p in selected[plan.task]}
             failed = {p: r for p, r in ratios.items() if r > threshold}

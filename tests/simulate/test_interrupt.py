@@ -1,0 +1,62 @@
+"""Ctrl-C stops `coadapt simulate` cleanly (no job recorded as failed) and the same command resumes."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from coadapt_study.recording.readers import read_events
+from coadapt_study.simulate.progress import recorded_episodes
+
+
+def _cmd(protocol, out) -> list[str]:
+    return [sys.executable, "-m", "coadapt_study", "simulate", "--cohort", "2", "--protocol", str(protocol),
+            "--out", str(out), "--workers", "2", "--no-baselines"]  # fmt: skip
+
+
+def test_ctrl_c_stops_the_simulation_and_a_rerun_resumes(tmp_path, tiny_protocol) -> None:
+    out = tmp_path / "sim"
+    env = {**os.environ, "MUJOCO_GL": "egl", "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy"}
+    proc = subprocess.Popen(
+        _cmd(tiny_protocol, out), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True,
+    )  # fmt: skip
+    deadline = time.monotonic() + 240
+    while recorded_episodes(out) < 1 and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    assert proc.poll() is None, proc.communicate()
+    os.killpg(proc.pid, signal.SIGINT)  # Ctrl-C at a terminal signals the whole process group
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    lines = [ln for ln in err.splitlines() if ln.startswith("error:")]
+    assert len(lines) == 1 and "run the same command again to resume" in lines[0]
+    assert "FAILED" not in err
+    assert not (out / "jobs.json").exists()  # nothing was recorded as a finished (or failed) job
+    interrupted = [
+        p.name for p in (out / "participants").iterdir()
+        if p.is_dir() and not p.name.startswith(".")
+        and any(e["event"] == "session_interrupted" for e in read_events(p))
+    ]  # fmt: skip
+    assert interrupted  # the sessions in flight logged the interruption
+    done = subprocess.run(_cmd(tiny_protocol, out), env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    jobs = json.loads((out / "jobs.json").read_text())
+    assert all(j["ok"] for j in jobs)
+    for pid in interrupted:
+        assert any(e["event"] == "session_resumed" for e in read_events(out / "participants" / pid))
+
+
+def test_recorded_episodes_counts_rows_and_skips_set_aside_data(tmp_path) -> None:
+    (tmp_path / "participants" / "P01").mkdir(parents=True)
+    (tmp_path / "participants" / "P01" / "episodes.csv").write_text("h\n1\n2\n3")  # a partial last line
+    run = tmp_path / "runs" / "T1-s0"
+    run.mkdir(parents=True)
+    (run / "learning_curve.csv").write_text("h\n1\n2\n")
+    aside = tmp_path / "runs" / "T1-s1.incomplete-20260101T000000Z"
+    aside.mkdir(parents=True)
+    (aside / "learning_curve.csv").write_text("h\n1\n2\n")
+    assert recorded_episodes(tmp_path) == 2 + 2
