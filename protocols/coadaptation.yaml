@@ -156,6 +156,7 @@ human:
         confirm: 0           # cross: confirm / start the episode
         end_early: 3         # triangle: end the episode early
         pause: 6             # options: pause / resume
+        back: 1              # circle: go back on a questionnaire page
       unplug_ramp_s: 0.5     # when the pad is unplugged the force ramps linearly to 0 N over this time, s
     keyboard:
       ramp_rate_n_per_s: 100.0   # force change while up/down is held, N/s

@@ -59,12 +59,13 @@ class DualShockButtons(StrictModel):
     confirm: int = Field(0, ge=0, description="✕ (cross, SDL 'a'): confirm / start the episode")
     end_early: int = Field(3, ge=0, description="△ (triangle, SDL 'y'): end the episode early")
     pause: int = Field(6, ge=0, description="OPTIONS (SDL 'start'): pause / resume")
+    back: int = Field(1, ge=0, description="○ (circle, SDL 'b'): go back on a questionnaire page")
 
     @model_validator(mode="after")
     def _distinct(self) -> DualShockButtons:
-        chosen = [self.confirm, self.end_early, self.pause]
+        chosen = [self.confirm, self.end_early, self.pause, self.back]
         if len(set(chosen)) != len(chosen):
-            raise ValueError(f"buttons must be distinct (got confirm, end_early, pause = {chosen})")
+            raise ValueError(f"buttons must be distinct (got confirm, end_early, pause, back = {chosen})")
         return self
 
 

@@ -8,6 +8,11 @@ A device is a context manager::
 
 Subclasses implement the protected hooks ``_open``, ``_close``, ``_read`` and ``_send_feedback``; the public
 methods check the device state and the values crossing the boundary.
+
+Outside the task (consent, questionnaires, breaks) the participant moves through pages:
+:meth:`HumanDevice.navigate` returns the menu moves made on the device since the last call
+(:class:`MenuEvent`). A device without a menu input (keyboard: its keys reach the page through the
+window; scripts) returns none by default.
 """
 
 from __future__ import annotations
@@ -16,6 +21,7 @@ import math
 import os
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from enum import StrEnum
 from types import ModuleType, TracebackType
 from typing import Any, Self
 
@@ -67,6 +73,38 @@ class HumanCommand:
             raise DeviceError(f"HumanCommand.force_n must be a finite press force >= 0 N, got {self.force_n}")
 
 
+class MenuAction(StrEnum):
+    """A move on a participant page: the pad's d-pad / stick, ✕ and ○, or their keyboard and mouse keys."""
+
+    UP = "up"
+    DOWN = "down"
+    LEFT = "left"
+    RIGHT = "right"
+    CONFIRM = "confirm"  # ✕ (cross), Enter, a click on the focused control
+    BACK = "back"  # ○ (circle), Escape
+    TEXT = "text"  # typed characters (``MenuEvent.text``), keyboard only
+    ERASE = "erase"  # Backspace in a text field
+    CLICK = "click"  # a mouse click at ``MenuEvent.pos`` (window px)
+    SCROLL = "scroll"  # a mouse wheel step (``MenuEvent.amount``: + up, - down)
+
+
+@dataclass(frozen=True, slots=True)
+class MenuEvent:
+    """One input on a participant page.
+
+    Attributes:
+        action: what was done.
+        text: the typed characters (``TEXT`` only).
+        pos: the click position in window px (``CLICK`` only).
+        amount: wheel steps, + = up (``SCROLL`` only).
+    """
+
+    action: MenuAction
+    text: str = ""
+    pos: tuple[int, int] | None = None
+    amount: int = 0
+
+
 class HumanDevice(ABC):
     """An input device of the human agent (PS4 pad, keyboard, script, synthetic participant)."""
 
@@ -107,6 +145,18 @@ class HumanDevice(ABC):
         """The command for this agent tick; button events are those since the previous read."""
         self._require_open("read")
         return self._read()
+
+    def navigate(self) -> list[MenuEvent]:
+        """Menu moves made on the device since the last call (pages between the tasks), oldest first.
+
+        Calling it also consumes the device's pending button presses, so a ✕ that confirmed a page does not
+        start the next episode. The default gives none (see the module docstring).
+        """
+        self._require_open("navigate")
+        return self._navigate()
+
+    def _navigate(self) -> list[MenuEvent]:
+        return []
 
     def send_feedback(self, intensity: float) -> None:
         """Set the vibrotactile intensity in [0, 1] (eq. 13); call once per agent tick."""

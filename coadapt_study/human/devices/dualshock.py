@@ -16,6 +16,10 @@ value to zero over ``unplug_ramp_s`` (the clock is injectable). A matching pad t
 
 Only joystick and game-controller events are taken from pygame's queue; other events (keys, window) are
 left for the display.
+
+Pages (:meth:`navigate`): the d-pad (SDL buttons ``dpup`` .. ``dpright`` or hat 0, whichever the pad's
+mapping uses) and the left stick (past :data:`MENU_STICK_THRESHOLD`, repeating while held) move, ✕
+confirms and ○ (``buttons.back``) goes back.
 """
 
 from __future__ import annotations
@@ -27,7 +31,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from coadapt_study.errors import DeviceError
-from coadapt_study.human.devices.base import HumanCommand, HumanDevice, pygame_with_events
+from coadapt_study.human.devices.base import (
+    HumanCommand,
+    HumanDevice,
+    MenuAction,
+    MenuEvent,
+    pygame_with_events,
+)
 from coadapt_study.protocol.human import DualShockConfig
 
 #: SDL game-controller axis and button names, in SDL's enum order (the indices of ``DualShockConfig``).
@@ -37,6 +47,13 @@ SDL_CONTROLLER_BUTTONS = (
     "dpup", "dpdown", "dpleft", "dpright", "misc1", "paddle1", "paddle2", "paddle3", "paddle4", "touchpad",
 )  # fmt: skip
 _AXIS_SCALE = 32768.0
+#: Stick deflection (fraction of full scale) that counts as a menu move on a page.
+MENU_STICK_THRESHOLD = 0.5
+#: A stick held past the threshold repeats its move after this delay, then at this period, s.
+MENU_REPEAT_DELAY_S = 0.45
+MENU_REPEAT_PERIOD_S = 0.15
+_DPAD = (("dpup", MenuAction.UP), ("dpdown", MenuAction.DOWN), ("dpleft", MenuAction.LEFT),
+         ("dpright", MenuAction.RIGHT))  # fmt: skip
 
 
 def guid_vendor_product(guid: str) -> tuple[int, int] | None:
@@ -171,6 +188,42 @@ def resolve_layout(cfg: DualShockConfig, mapping: dict[str, str]) -> _Layout:
     return _Layout(raw_axis, sign, button(b.confirm), button(b.end_early), button(b.pause))
 
 
+@dataclass(frozen=True, slots=True)
+class MenuLayout:
+    """Raw joystick indices used on pages: confirm / back buttons, d-pad buttons, left stick axes."""
+
+    confirm: int
+    back: int | None
+    dpad: tuple[tuple[int, MenuAction], ...]  # raw button -> move (empty when the d-pad is a hat)
+    stick_x: int
+    stick_y: int
+
+
+def resolve_menu_layout(cfg: DualShockConfig, mapping: dict[str, str], confirm: int) -> MenuLayout:
+    """Raw indices for page navigation, through SDL's mapping when allowed (``confirm`` already resolved)."""
+    use = cfg.resolve_from_mapping and bool(mapping)
+
+    def bound(name: str, kind: str, default: int) -> int | None:
+        if use:
+            parsed = _parse_binding(mapping.get(name), kind)
+            return parsed[0] if parsed is not None else None
+        return default
+
+    back = (
+        bound(SDL_CONTROLLER_BUTTONS[cfg.buttons.back], "b", cfg.buttons.back)
+        if (cfg.buttons.back < len(SDL_CONTROLLER_BUTTONS))
+        else cfg.buttons.back
+    )
+    dpad = []
+    for name, action in _DPAD:
+        raw = bound(name, "b", SDL_CONTROLLER_BUTTONS.index(name))
+        if raw is not None:
+            dpad.append((raw, action))
+    sx = bound("leftx", "a", 0)
+    sy = bound("lefty", "a", 1)
+    return MenuLayout(confirm, back, tuple(dpad), 0 if sx is None else sx, 1 if sy is None else sy)
+
+
 def stick_to_force(value: float, cfg: DualShockConfig, force_max_n: float) -> float:
     """Press force in N for a stick value in [-1, 1] (SDL sign), per the module docstring."""
     u = -value if cfg.invert else value
@@ -212,6 +265,10 @@ class DualShockDevice(HumanDevice):
         self._removed_at = 0.0
         self._pause_pending = False
         self._event_types: list[int] = []
+        self._menu: MenuLayout | None = None
+        self._menu_prev: dict[int, bool] = {}
+        self._stick_dir: MenuAction | None = None
+        self._stick_next = 0.0
 
     @property
     def name(self) -> str:
@@ -266,9 +323,60 @@ class DualShockDevice(HumanDevice):
         self._connected = False
 
     def _read(self) -> HumanCommand:
+        pressed_raw, _ = self._poll()
+        if not self._connected:
+            return self._disconnected_command()
+        return self._connected_command(pressed_raw)
+
+    def _navigate(self) -> list[MenuEvent]:
+        pressed_raw, hats = self._poll()
+        if not self._connected or self._joy is None or self._menu is None:
+            return []
+        menu, joy = self._menu, self._joy
+        out: list[MenuEvent] = []
+        buttons = [(menu.confirm, MenuAction.CONFIRM), *menu.dpad]
+        if menu.back is not None and menu.back < joy.get_numbuttons():
+            buttons.append((menu.back, MenuAction.BACK))
+        for raw, action in buttons:
+            held = bool(joy.get_button(raw))
+            if (held and not self._menu_prev.get(raw, False)) or raw in pressed_raw:
+                out.append(MenuEvent(action))
+            self._menu_prev[raw] = held
+        for x, y in hats:
+            for hit, action in ((y > 0, MenuAction.UP), (y < 0, MenuAction.DOWN), (x < 0, MenuAction.LEFT),
+                                (x > 0, MenuAction.RIGHT)):  # fmt: skip
+                if hit:
+                    out.append(MenuEvent(action))
+        out.extend(self._stick_moves(joy, menu))
+        self._prev = self._button_state()  # a ✕ used on a page is no episode start
+        return out
+
+    def _stick_moves(self, joy: Any, menu: MenuLayout) -> list[MenuEvent]:
+        """The left stick as a menu move: once when pushed past the threshold, then repeating while held."""
+        n = joy.get_numaxes()
+        x = joy.get_axis(menu.stick_x) if menu.stick_x < n else 0.0
+        y = joy.get_axis(menu.stick_y) if menu.stick_y < n else 0.0
+        direction: MenuAction | None = None
+        if abs(y) >= MENU_STICK_THRESHOLD and abs(y) >= abs(x):
+            direction = MenuAction.UP if y < 0 else MenuAction.DOWN
+        elif abs(x) >= MENU_STICK_THRESHOLD:
+            direction = MenuAction.LEFT if x < 0 else MenuAction.RIGHT
+        now = self._clock()
+        if direction != self._stick_dir:
+            self._stick_dir = direction
+            self._stick_next = now + MENU_REPEAT_DELAY_S
+            return [MenuEvent(direction)] if direction is not None else []
+        if direction is not None and now >= self._stick_next:
+            self._stick_next = now + MENU_REPEAT_PERIOD_S
+            return [MenuEvent(direction)]
+        return []
+
+    def _poll(self) -> tuple[set[int], list[tuple[int, int]]]:
+        """Drain the pad's events, follow unplug / re-plug; button-down indices and hat values since last."""
         pg = self._pg
         removed = added = False
         pressed_raw: set[int] = set()
+        hats: list[tuple[int, int]] = []
         for event in pg.event.get(eventtype=self._event_types):
             if (
                 event.type == pg.JOYDEVICEREMOVED
@@ -282,6 +390,8 @@ class DualShockDevice(HumanDevice):
                 event.type == pg.JOYBUTTONDOWN and self._connected and event.instance_id == self._instance_id
             ):
                 pressed_raw.add(event.button)
+            elif event.type == pg.JOYHATMOTION and self._connected and event.instance_id == self._instance_id:
+                hats.append((int(event.value[0]), int(event.value[1])))
         count = pg.joystick.get_count()
         if self._connected:
             if removed or (count != self._last_count and not self._still_present()):
@@ -291,10 +401,9 @@ class DualShockDevice(HumanDevice):
             if index is not None:
                 self._acquire(index)
                 pressed_raw.clear()  # buttons held while plugging in are not presses
+                hats.clear()
         self._last_count = pg.joystick.get_count()
-        if not self._connected:
-            return self._disconnected_command()
-        return self._connected_command(pressed_raw)
+        return pressed_raw, hats
 
     def _send_feedback(self, intensity: float) -> None:
         if not self._connected or self._joy is None:
@@ -324,11 +433,15 @@ class DualShockDevice(HumanDevice):
             joy.init()
         self._joy = joy
         self._instance_id = joy.get_instance_id()
-        self._layout = resolve_layout(self.cfg, _controller_mapping(index))
+        mapping = _controller_mapping(index)
+        self._layout = resolve_layout(self.cfg, mapping)
         self._check_layout(joy)
+        self._menu = resolve_menu_layout(self.cfg, mapping, self._layout.confirm)
         self._pad_name = f"PS4 pad {joy.get_name()!r} (#{index})"
         pg.event.get(eventtype=self._event_types)  # stale events from before the acquisition
         self._prev = self._button_state()
+        self._menu_prev = {i: bool(joy.get_button(i)) for i in range(joy.get_numbuttons())}
+        self._stick_dir = None
         self._connected = True
         self._last_count = pg.joystick.get_count()
 
