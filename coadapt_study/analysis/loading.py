@@ -33,6 +33,7 @@ from coadapt_study.analysis.files import (
 )
 from coadapt_study.analysis.runs import RunData, load_baseline, load_retrain
 from coadapt_study.errors import AnalysisError
+from coadapt_study.recording.readers import last_answers
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     EPISODES_FILE,
@@ -558,7 +559,7 @@ def _load_questionnaires(
             DataIssue(pid, None, f"{QUESTIONNAIRES_FILE} lacks columns {', '.join(missing)}; ignored")
         )
         return empty
-    frame = frame[QUESTIONNAIRE_COLUMNS].astype(object)
+    frame = last_answers(frame[QUESTIONNAIRE_COLUMNS].astype(object))  # a changed answer supersedes
     other = frame["participant"] != pid
     if other.any():
         issues.append(

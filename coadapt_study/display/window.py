@@ -27,8 +27,9 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NamedTuple, Self
+from typing import Any, NamedTuple, Self, TypeVar
 
 import mujoco
 import numpy as np
@@ -43,6 +44,7 @@ from coadapt_study.display.text import TextCache
 from coadapt_study.sim.scene import CAMERA
 
 WINDOW_TITLE = "coadapt-study"
+T = TypeVar("T")
 
 _JOYSTICK_EVENT_NAMES = (
     "JOYAXISMOTION", "JOYBALLMOTION", "JOYHATMOTION", "JOYBUTTONDOWN", "JOYBUTTONUP", "JOYDEVICEADDED",
@@ -172,6 +174,25 @@ class StudyDisplay:
         self.fps_meter.tick()
         self._frame_count += 1
         return frame
+
+    def show(self, paint: Callable[[Any], T]) -> T:
+        """Let ``paint(frame)`` draw the whole frame (a participant page, no scene), then show it.
+
+        Returns what ``paint`` returned. Counts as a drawn frame (screenshots, :attr:`frames_drawn`).
+        """
+        if self.renderer is None:
+            raise DisplayError("show() on a closed StudyDisplay")
+        result = paint(self._frame)
+        if self._window is not None:
+            self._window.blit(self._frame, (0, 0))
+            self._pg.display.flip()
+        self._frame_count += 1
+        return result
+
+    @property
+    def pygame(self) -> Any:
+        """The pygame module the display draws with."""
+        return self._pg
 
     @property
     def frame(self) -> Any:

@@ -124,6 +124,9 @@ class HumanChannel:
         self.late_ticks = 0
         #: Ticks handled since creation.
         self.ticks = 0
+        #: Called as ``on_tick(info)`` every tick after the display was drawn (``info`` holds the rumble and
+        #: the running dominance): the experimenter's live view, screenshots of the task screen.
+        self.on_tick: Callable[[MutableMapping[str, Any]], None] | None = None
         self._confirm = self._end_early = self._pause = False
         self._connected = True
         self._t0: float | None = None
@@ -161,6 +164,8 @@ class HumanChannel:
         self.last_percept = percept
         if self.display is not None and percept.step % self.draw_every == 0:
             self._draw(percept)
+        if self.on_tick is not None:
+            self.on_tick(info)
         if self._observe is not None:
             self._observe(percept)
         if self.paced:

@@ -127,10 +127,24 @@ def read_episodes(folder: str | Path) -> pd.DataFrame:
     return read_csv_checked(Path(folder) / EPISODES_FILE, EPISODE_COLUMNS, EPISODE_DTYPES)
 
 
-def read_questionnaires(folder: str | Path) -> pd.DataFrame:
-    """``questionnaires.csv``, long format; ``value`` is text (missing for a skipped optional item)."""
+def read_questionnaires(folder: str | Path, *, history: bool = False) -> pd.DataFrame:
+    """``questionnaires.csv``, long format; ``value`` is text (missing for a skipped optional item).
+
+    A changed answer is a later row for the same (questionnaire, item): by default only the last row per
+    item is returned (the answer that counts), in file order of those rows; ``history=True`` returns every
+    row as written.
+    """
     dtypes = dict.fromkeys(QUESTIONNAIRE_COLUMNS, "str")
-    return read_csv_checked(Path(folder) / QUESTIONNAIRES_FILE, QUESTIONNAIRE_COLUMNS, dtypes, text_na=False)
+    frame = read_csv_checked(Path(folder) / QUESTIONNAIRES_FILE, QUESTIONNAIRE_COLUMNS, dtypes, text_na=False)
+    if history:
+        return frame
+    return last_answers(frame)
+
+
+def last_answers(frame: pd.DataFrame) -> pd.DataFrame:
+    """The last row per (participant, questionnaire, item): changed answers superseded by later rows."""
+    keys = [c for c in ("participant", "questionnaire", "item") if c in frame.columns]
+    return frame.drop_duplicates(keys, keep="last").reset_index(drop=True)
 
 
 def read_events(folder: str | Path) -> list[dict[str, Any]]:

@@ -417,15 +417,19 @@ class ParticipantRecorder:
         return csv_line([_csv_value(c, row[c]) for c in EPISODE_COLUMNS])
 
     # --- questionnaires --------------------------------------------------------------------------------
-    def answer(self, questionnaire: str, item: str, value: Any) -> None:
+    def answer(self, questionnaire: str, item: str, value: Any, *, revised: bool = False) -> None:
         """Append one answer to ``questionnaires.csv`` now. ``None`` records a skipped optional item.
 
         Line breaks in text answers are replaced by spaces (one record is one line). Answering the same
-        item twice is refused: answers are never overwritten.
+        item twice is refused unless ``revised`` (the participant went back and changed it): the change is
+        a new row that supersedes the earlier one, which stays in the file (the last row per item is the
+        answer; nothing is overwritten).
         """
         self._require_open()
-        if (questionnaire, item) in self._answered:
+        if (questionnaire, item) in self._answered and not revised:
             raise RecordingError(f"{QUESTIONNAIRES_FILE}: {questionnaire}.{item} already answered")
+        if revised and (questionnaire, item) not in self._answered:
+            raise RecordingError(f"{QUESTIONNAIRES_FILE}: {questionnaire}.{item} revised before any answer")
         if value is None:
             text = ""
         elif isinstance(value, bool) or not isinstance(value, str | Integral):
