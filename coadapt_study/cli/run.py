@@ -42,6 +42,16 @@ def register(app: typer.Typer) -> None:
         screenshot: Annotated[
             Path | None, typer.Option(help="Save one display frame (after the first episode) as PNG.")
         ] = None,
+        screenshot_dir: Annotated[
+            Path | None,
+            typer.Option(help="Save one PNG per distinct participant page (consent, items, breaks, task)."),
+        ] = None,
+        rerun: Annotated[
+            bool, typer.Option("--rerun", help="Live experimenter view: spawn the Rerun viewer.")
+        ] = False,
+        rerun_save: Annotated[
+            Path | None, typer.Option(help="Record the live experimenter view to this .rrd file.")
+        ] = None,
     ) -> None:
         """Consent, questionnaires, co-adaptive task blocks with test episodes; recorded crash-safely.
 
@@ -53,6 +63,7 @@ def register(app: typer.Typer) -> None:
         opts = SessionOptions(
             participant=participant, task=task, protocol_path=protocol, device=device, data=data,
             resume=resume, answers=answers, display=display, seed=seed, screenshot=screenshot,
+            screenshot_dir=screenshot_dir, rerun=rerun, rerun_save=rerun_save,
         )  # fmt: skip
         try:
             result = run_session(opts)

@@ -256,6 +256,11 @@ class PageFlow:
         page.scroll = min(max(0, page.scroll - steps * self._drawn.scroll_step), self._drawn.max_scroll)
 
     # -- pages ----------------------------------------------------------------------------------------------
+    def present(self, page: Page) -> None:
+        """Draw ``page`` once without waiting for input (e.g. a step of the feedback demonstration)."""
+        self._show(page)
+        self.display.pump()
+
     def info(self, page: InfoPage) -> None:
         """Show an info page until it is confirmed (✕, Enter, a click on its button)."""
         while True:
@@ -475,6 +480,44 @@ def _edit(page: ItemPage, ev: MenuEvent) -> None:
     else:
         page.selected = max(0, page.selected - 1)
     page.message = ""
+
+
+def feedback_demo_md(shown: list[tuple[float, float]], done: bool = False) -> str:
+    """The feedback demonstration page: each force error shown so far and the vibration it gives."""
+    rows = "\n".join(
+        f"- force error **{err:+.0f} N**: vibration **{100 * level:.0f} %**" for err, level in shown
+    )
+    tail = (
+        "That was the whole range. The closer the force is to the target, the stronger the vibration."
+        if done
+        else "*Feel the gamepad: this is how it vibrates for this force error.*"
+    )
+    return (
+        "The gamepad now vibrates as it will during the tasks, for a series of force errors "
+        "(target force minus measured force).\n\n" + rows + "\n\n" + tail
+    )
+
+
+def block_page(task: int, kind: str, max_episodes: int, *, first: bool) -> InfoPage:
+    """The page before a task: its start ("press ✕ to start") or, after an earlier task, a break."""
+    start = (
+        f"Task {task} ({kind}) has up to **{max_episodes} trials**. Before each trial the screen asks you to "
+        "press **✕** to start; press **△** during a trial when you think the robot can do the task alone."
+    )
+    if first:
+        return InfoPage(f"start_task{task}", f"Task {task}", start, button=f"Start Task {task}")
+    body = (
+        "The previous task is finished. Thank you!\n\n"
+        "Take a short break: rest your hands and eyes, and tell the experimenter if anything is "
+        "uncomfortable.\n\n" + start + "\n\nWhen you are ready, press **✕** to start."
+    )
+    return InfoPage(f"break_before_task{task}", "Break", body, button=f"Start Task {task}")
+
+
+def start_pressed(display: Any) -> bool:
+    """Whether Enter, ✕ on the window's keyboard or a click arrived in the window since the last poll."""
+    events = window_events(display.pygame, display.pump())
+    return any(e.action in (MenuAction.CONFIRM, MenuAction.CLICK) for e in events)
 
 
 def scripted_answers(q: Questionnaire, given: Mapping[str, Any]) -> dict[str, Answer]:

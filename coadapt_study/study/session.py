@@ -64,6 +64,9 @@ class SessionOptions:
     display: bool | None = None  # None: on for a person's device, off for synthetic/scripted
     seed: int | None = None  # None: derived from the participant id (stable)
     screenshot: Path | None = None  # save one display frame (first episode) as PNG
+    screenshot_dir: Path | None = None  # one PNG per distinct participant page and task screen
+    rerun: bool = False  # stream the experimenter's live view to a spawned Rerun viewer
+    rerun_save: Path | None = None  # record the live view to this .rrd file
 
 
 @dataclass
@@ -104,6 +107,12 @@ def git_commit() -> str | None:
 
 class Session:
     """One invocation of ``coadapt run``."""
+
+    _display: Any = None  # the participant's window, once opened
+    _flow: Any = None  # the participant pages in that window (study.pages.PageFlow)
+    _shots: Any = None  # --screenshot-dir (study.pages.ScreenshotSink)
+    _live: Any = None  # --rerun / --rerun-save (live.rerun_view.RerunView)
+    _blocks_started = 0
 
     def __init__(self, opts: SessionOptions, terminal: Terminal | None = None) -> None:
         self.opts = opts
@@ -197,7 +206,7 @@ class Session:
             device = self._make_device()
             version = self.study.consent.version
             consented_before = exists and consent_recorded(self.folder, version)
-            if not consented_before and not self._ask_consent(device):
+            if not consented_before and not self._ask_consent(device, stack):
                 raise ConsentError(
                     f"consent (version {version}) not given by {self.pid}; nothing was recorded"
                 )
@@ -274,11 +283,20 @@ class Session:
             "vibrotactile": condition.vibrotactile,
         }
 
-    def _ask_consent(self, device: HumanDevice) -> bool:
+    def _ask_consent(self, device: HumanDevice, stack: ExitStack | None = None) -> bool:
+        scripted: bool | None = None
         if self.answers is not None and "consent" in self.answers:
-            given = str(self.answers["consent"].get("given", "")).strip().lower() in ("yes", "true", "1")
-            self.term.say(f"consent (version {self.study.consent.version}) from the answers file: {given}")
-            return given
+            scripted = str(self.answers["consent"].get("given", "")).strip().lower() in ("yes", "true", "1")
+        elif self.kind == "synthetic":
+            scripted = True
+        flow = self._page_flow(device, stack)
+        if flow is not None and (flow.responder is None) == (scripted is None):
+            if flow.responder is not None:
+                flow.responder.consent = bool(scripted)
+            return flow.consent(self.study.consent)
+        if self.answers is not None and "consent" in self.answers:
+            self.term.say(f"consent (version {self.study.consent.version}) from the answers file: {scripted}")
+            return bool(scripted)
         if self.kind == "synthetic":
             self.term.say(
                 f"consent (version {self.study.consent.version}): the synthetic participant consents"
@@ -286,17 +304,65 @@ class Session:
             return True
         return request_consent(self.study.consent, self.term.ask, self.term.say)
 
+    def _page_flow(self, device: HumanDevice, stack: ExitStack | None = None) -> Any:
+        """The participant pages in the window (a person answers; a script answers with the same moves), or
+        None without a window. Opens the window (with ``stack``) and the device on first use."""
+        if self._flow is not None:
+            return self._flow
+        if not (self.show_display or self.opts.screenshot_dir):
+            return None
+        if self._display is None:
+            if stack is None:
+                return None
+            self._make_display(stack)
+        if not device.is_open:
+            device.open()
+            if stack is not None:
+                stack.callback(device.close)
+        from coadapt_study.study.mirror import PageMirror
+        from coadapt_study.study.pages import PageFlow, ScriptedResponder
+
+        self._flow = PageFlow(
+            self._display, device, mirror=PageMirror(self.term), screenshots=self._screenshots(),
+            responder=None if self.person else ScriptedResponder(),
+        )  # fmt: skip
+        return self._flow
+
+    def _screenshots(self) -> Any:
+        if self._shots is None and self.opts.screenshot_dir is not None:
+            from coadapt_study.study.pages import ScreenshotSink
+
+            self._shots = ScreenshotSink(self.opts.screenshot_dir)
+        return self._shots
+
     def _questionnaire(self, rec: ParticipantRecorder, device: HumanDevice, q: Questionnaire) -> None:
         answered = rec.answered(q.id)
         if all(item.id in answered for item in q.items):
             return
         rec.event("questionnaire_started", questionnaire=q.id)
+        script = None
         if self.answers is not None and q.id in self.answers:
-            for item, value in answer_from_mapping(q, self.answers[q.id], answered):
-                rec.answer(q.id, item, value)
+            script = answer_from_mapping(q, self.answers[q.id], answered)
         elif self.kind == "synthetic":
-            given = device.answer(q)  # type: ignore[attr-defined]
-            for item, value in answer_from_mapping(q, given, answered):
+            script = answer_from_mapping(q, device.answer(q), answered)  # type: ignore[attr-defined]
+        flow = self._page_flow(device)
+        if flow is not None and (flow.responder is None) == (script is None):
+            from coadapt_study.display.pages import InfoPage
+            from coadapt_study.study.pages import INSTRUCTIONS_MD
+
+            if flow.responder is not None:
+                flow.responder.answers[q.id] = dict(script or [])
+            if "instructions" not in flow.visited:
+                flow.info(InfoPage("instructions", "Instructions", INSTRUCTIONS_MD, button="Start"))
+
+            def record(item: str, value: Any, revised: bool) -> None:
+                rec.answer(q.id, item, value, revised=revised)
+                if revised:
+                    rec.event("answer_changed", questionnaire=q.id, item=item)
+
+            flow.questionnaire(q, record, answered)
+        elif script is not None:
+            for item, value in script:
                 rec.answer(q.id, item, value)
         else:
             ask_questionnaire(q, self.term.ask, self.term.say, lambda i, v: rec.answer(q.id, i, v), answered)
@@ -318,22 +384,52 @@ class Session:
     def _training(self, rec: ParticipantRecorder, device: HumanDevice, condition: ConditionConfig) -> None:
         if any(e.get("event") == TRAINING_EVENT for e in read_events(rec.folder)):
             return
+        from coadapt_study.display.pages import InfoPage
+        from coadapt_study.study.pages import feedback_demo_md
+
         tr = self.study.training
-        self.term.say(tr.explanation.strip())
+        flow = self._page_flow(device)
+        if flow is not None:
+            flow.info(InfoPage("training", "Training", tr.explanation.strip()))
+        else:
+            self.term.say(tr.explanation.strip())
         if condition.vibrotactile:
             self.term.say("Feedback demonstration: the pad vibrates as it will for these force errors (N):")
+            shown: list[tuple[float, float]] = []
             for err in tr.rumble_sweep_errors_n:
                 level = vibrotactile_intensity(err, self.protocol.human.feedback)
                 device.send_feedback(level)
+                shown.append((err, level))
                 self.term.say(f"  error {err:+6.1f} N -> vibration {level:.2f}")
+                if flow is not None:
+                    flow.present(InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown)))
                 if self.person:
                     time.sleep(tr.sweep_step_s)
             device.send_feedback(0.0)
+            if flow is not None:
+                flow.info(
+                    InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown, done=True))
+                )
         rec.event(TRAINING_EVENT, vibrotactile_demo=condition.vibrotactile)
 
     def _open_display(self, stack: ExitStack) -> Any:
+        """After consent: the experimenter's live view (``--rerun``) and the participant's window."""
+        if self._live is None and (self.opts.rerun or self.opts.rerun_save is not None):
+            from coadapt_study.live.rerun_view import RerunView
+
+            self._live = RerunView(
+                f"{self.pid} ({self.opts.device})", spawn=self.opts.rerun, save=self.opts.rerun_save,
+                success_threshold=self.protocol.learning.evaluation.success_threshold,
+                agent_rate_hz=self.protocol.learning.agent_rate_hz, plant=self.loop.plant,
+            )  # fmt: skip
+            stack.callback(self._live.close)
+        return self._make_display(stack)
+
+    def _make_display(self, stack: ExitStack) -> Any:
         """The participant's window (or a headless one for ``--screenshot``), on the shared plant."""
-        if not self.show_display and self.opts.screenshot is None:
+        if self._display is not None:
+            return self._display
+        if not self.show_display and self.opts.screenshot is None and self.opts.screenshot_dir is None:
             return None
         from coadapt_study.display import StudyDisplay
 
@@ -346,6 +442,7 @@ class Session:
             render_scale=dc.render_scale,
         )
         stack.callback(display.close)
+        self._display = display
         return display
 
     def _display_state_fn(self, runner: BlockRunner, block: TaskBlock) -> Callable[[DisplayPercept], Any]:
@@ -389,6 +486,12 @@ class Session:
         display,
     ) -> BlockOutcome:
         self.term.say(f"Task {block.task}: at most {block.max_episodes} episodes")
+        self._blocks_started += 1
+        if self._flow is not None:
+            from coadapt_study.study.pages import block_page
+
+            kind = self.protocol.tasks.get(block.task).kind.replace("_", " ")
+            self._flow.info(block_page(block.task, kind, block.max_episodes, first=self._blocks_started == 1))
         channel = HumanChannel(
             device, self.protocol.human.feedback, condition.vibrotactile, self.agent_dt, paced=self.person,
             display=display, plant=self.loop.plant if display is not None else None,
@@ -414,15 +517,62 @@ class Session:
         if display is not None:
             channel.state_fn = self._display_state_fn(runner, block)
             runner.on_learning = self._learning_hook(display, runner, block)
-        return runner.run(state)
+        channel.on_tick = self._tick_hook(runner, block, display)
+        outcome = runner.run(state)
+        if self._live is not None and outcome.test is not None:
+            self._live.marker(
+                f"task {block.task} {TEST} episode (robot alone): force MAE {outcome.test.mae_n:.2f} N, "
+                + ("success" if outcome.test.success else "no success")
+            )
+        return outcome
+
+    def _tick_hook(self, runner: BlockRunner, block: TaskBlock, display: Any) -> Callable[[Any], None] | None:
+        """Per agent tick: the Rerun view (an episode marker at its first tick) and, with
+        ``--screenshot-dir``, the task screen once, half-way through the block's first episode."""
+        live, shots = self._live, self._screenshots()
+        if live is None and (shots is None or display is None):
+            return None
+        steps = round(self.protocol.tasks.get(block.task).duration_s * self.protocol.learning.agent_rate_hz)
+        every = self.protocol.human.display.draw_every
+        shot_step = steps // 2 - (steps // 2) % every
+
+        def on_tick(info: Any) -> None:
+            step = int(info["step"])
+            if live is not None:
+                if step == 0:
+                    ep = runner.current_episode
+                    live.marker(f"task {block.task} human episode {ep} of {block.max_episodes}", ep)
+                live.log_tick(info)
+            if shots is not None and display is not None and step == shot_step:
+                shots.take(display, f"task{block.task}")
+
+        return on_tick
 
     def _wait_to_start(self, channel: HumanChannel) -> Callable[[int, int], None]:
+        from coadapt_study.display.state import PROMPT_START, DisplayState
+        from coadapt_study.study.pages import start_pressed
+
+        display = channel.display
+        fmax = self.protocol.human.device.force_max_n
+
         def wait(task: int, episode: int) -> None:
             self.term.say(f"Task {task}, episode {episode}: press X (cross) to start")
+            limit = self.study.block(task).max_episodes
             while True:
                 cmd = channel.device.read()
-                if cmd.confirm:
+                if cmd.confirm or (display is not None and start_pressed(display)):
                     return
+                if display is not None:
+                    self.loop.plant.update_marker()
+                    display.draw(
+                        self.loop.plant.data,
+                        DisplayState(
+                            human_force_n=min(cmd.force_n, fmax), force_max_n=fmax, episode=episode,
+                            episode_limit=limit, task=f"Task {task}", prompt=PROMPT_START,
+                        ),
+                    )  # fmt: skip
+                    if self._screenshots() is not None:
+                        self._shots.take(display, f"task{task}_start")
                 time.sleep(self.agent_dt)
 
         return wait
