@@ -20,7 +20,7 @@ and, with ``screenshot_dir``, saved once per distinct page as ``<page_id>.png`` 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Collection, Iterator, Mapping
+from collections.abc import Callable, Collection, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -226,6 +226,11 @@ class PageFlow:
         self._questionnaire = ""
         #: Page ids in the order they were shown (one entry per visit).
         self.visited: list[str] = []
+
+    @property
+    def drawn(self) -> Drawn:
+        """Click targets and scroll range of the page drawn last."""
+        return self._drawn
 
     # -- the loop -----------------------------------------------------------------------------------------
     def _show(self, page: Page) -> None:
@@ -518,10 +523,3 @@ def start_pressed(display: Any) -> bool:
     """Whether Enter, ✕ on the window's keyboard or a click arrived in the window since the last poll."""
     events = window_events(display.pygame, display.pump())
     return any(e.action in (MenuAction.CONFIRM, MenuAction.CLICK) for e in events)
-
-
-def scripted_answers(q: Questionnaire, given: Mapping[str, Any]) -> dict[str, Answer]:
-    """Validated script answers of ``q`` by item id (see :func:`~.questionnaire.answer_from_mapping`)."""
-    from coadapt_study.study.questionnaire import answer_from_mapping
-
-    return dict(answer_from_mapping(q, given))
