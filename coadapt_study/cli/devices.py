@@ -1,27 +1,23 @@
 """``coadapt devices``: list the pads SDL sees, optionally test one live (stick, force, rumble).
 
 ``--virtual`` first attaches the virtual PS4 pad (:mod:`coadapt_study.human.devices.virtual`) so the command
-works on a machine without a pad; in ``--test`` mode its stick then sweeps by itself. The pad selection and
+works on a machine without a pad; in ``--test`` mode its stick then sweeps and its buttons are pressed by
+themselves. ``--test`` shows the pad check page (:mod:`coadapt_study.display.padtest`): the stick as a force,
+a rumble sweep along eq. 13, the button checklist. The pad selection and
 shaping are the paper's defaults (``HumanConfig().device``).
 """
 
 from __future__ import annotations
 
-import math
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
 
 import typer
 
 from coadapt_study.errors import CoadaptError, DeviceError
 from coadapt_study.protocol.human import DeviceConfig, HumanConfig
-
-#: Live-test print period, s; rumble alternates on/off every RUMBLE_PULSE_S.
-TEST_PRINT_PERIOD_S = 0.1
-RUMBLE_PULSE_S = 0.5
-#: Period of the virtual stick's sweep in ``--virtual --test``, s.
-VIRTUAL_SWEEP_PERIOD_S = 2.0
 
 
 @contextmanager
@@ -57,29 +53,35 @@ def list_command(cfg: DeviceConfig, require: bool) -> int:
     return matching
 
 
-def live_test(cfg: DeviceConfig, seconds: float, virtual_pad: object | None) -> None:
-    """Show stick value and force for ``seconds`` and pulse the rumble on/off."""
-    from coadapt_study.human.devices import DualShockDevice
+def live_test(
+    cfg: HumanConfig,
+    seconds: float,
+    virtual_pad: object | None,
+    *,
+    window: bool = True,
+    screenshot: Path | None = None,
+) -> None:
+    """The pad check page (:mod:`coadapt_study.display.padtest`) for ``seconds``, with a line every 0.1 s."""
+    from coadapt_study.display.padtest import run_pad_test
 
-    with DualShockDevice(cfg.dualshock, cfg.force_max_n) as device:
-        typer.echo(f"testing {device.name} for {seconds:g} s (stick forward = press; rumble pulses)")
-        start = time.monotonic()
-        while (t := time.monotonic() - start) < seconds:
-            if virtual_pad is not None and device.layout is not None:
-                virtual_pad.set_axis(
-                    device.layout.axis, -0.5 - 0.5 * math.sin(2 * math.pi * t / VIRTUAL_SWEEP_PERIOD_S)
-                )  # type: ignore[attr-defined]
-            cmd = device.read()
-            rumble = 1.0 if int(t / RUMBLE_PULSE_S) % 2 == 0 else 0.0
-            device.send_feedback(rumble)
-            stick = device.stick_value() if cmd.connected else float("nan")
-            flags = " ".join(n for n in ("confirm", "end_early", "pause") if getattr(cmd, n))
-            state = "" if cmd.connected else "  (unplugged)"
-            typer.echo(
-                f"t={t:5.2f} s  stick={stick:+.3f}  force={cmd.force_n:6.2f} N  "
-                f"rumble={rumble:.0f}  {flags}{state}"
-            )
-            time.sleep(TEST_PRINT_PERIOD_S)
+    def line(check) -> None:
+        state = "" if check.connected else "  (unplugged)"
+        held = " ".join(k for k, v in check.held.items() if v)
+        typer.echo(
+            f"t={check.t_s:5.2f} s  stick={check.stick:+.3f}  force={check.force_n:6.2f} N  "
+            f"error={check.error_n:+7.2f} N  rumble={check.rumble:.3f}  {held}{state}"
+        )
+
+    typer.echo(f"testing the PS4 pad for {seconds:g} s (stick forward = press; rumble sweeps eq. 13)")
+    result = run_pad_test(
+        cfg, seconds, window=window, virtual_pad=virtual_pad, screenshot=screenshot, report=line
+    )
+    typer.echo(
+        f"tested {result.pad_name}: max force {result.max_force_n:.0f} N, "
+        f"{result.rumble_commands} rumble commands, buttons seen: {', '.join(result.buttons_seen) or 'none'}"
+    )
+    if screenshot is not None:
+        typer.echo(f"screenshot: {screenshot}")
 
 
 def register(app: typer.Typer) -> None:
@@ -93,14 +95,18 @@ def register(app: typer.Typer) -> None:
         virtual: bool = typer.Option(
             False, "--virtual", help="Attach a virtual PS4 pad first (headless demo)."
         ),
+        window: Annotated[
+            bool, typer.Option("--window/--no-window", help="Show the --test page in a window.")
+        ] = True,
+        screenshot: Annotated[Path | None, typer.Option(help="Save the --test page as PNG.")] = None,
     ) -> None:
         """List the game pads SDL sees and whether each matches the PS4 selection; optionally test one."""
-        cfg = HumanConfig().device
+        cfg = HumanConfig()
         try:
             with _maybe_virtual(virtual) as pad:
-                list_command(cfg, require or test)
+                list_command(cfg.device, require or test)
                 if test:
-                    live_test(cfg, seconds, pad)
+                    live_test(cfg, seconds, pad, window=window, screenshot=screenshot)
         except CoadaptError as exc:
             typer.echo(f"error: {exc}", err=True)
             raise typer.Exit(code=2) from None

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import re
+
+import pytest
 import typer
 from typer.testing import CliRunner
 
 from coadapt_study.cli.devices import register
+from coadapt_study.human.feedback import vibrotactile_intensity
+from coadapt_study.protocol.human import HumanConfig
 
 
 def _app() -> typer.Typer:
@@ -34,8 +39,23 @@ def test_devices_require_without_pad_exits_2_with_one_line(pygame_events) -> Non
     assert result.stderr.count("\n") == 1
 
 
-def test_devices_virtual_test_shows_force_and_rumbles(pygame_events) -> None:
-    result = CliRunner().invoke(_app(), ["devices", "--virtual", "--test", "--seconds", "0.3"])
+def test_devices_virtual_test_shows_force_and_rumbles(pygame_events, tmp_path) -> None:
+    shot = tmp_path / "pad.png"
+    result = CliRunner().invoke(
+        _app(), ["devices", "--virtual", "--test", "--seconds", "2.2", "--screenshot", str(shot)]
+    )
     assert result.exit_code == 0, result.output
-    assert "testing PS4 pad 'Wireless Controller'" in result.stdout
-    assert " N  rumble=1" in result.stdout
+    assert "tested PS4 pad 'Wireless Controller'" in result.stdout
+    lines = [line for line in result.stdout.splitlines() if line.startswith("t=")]
+    assert len(lines) >= 10
+    fb = HumanConfig().feedback
+    for line in lines:  # the rumble sent follows eq. 13 of the sweep's force error
+        fields = dict(re.findall(r"(\w+)=\s*([-+\d.]+)", line))
+        expected = vibrotactile_intensity(float(fields["error"]), fb)
+        assert float(fields["rumble"]) == pytest.approx(expected, abs=2e-3)
+    forces = [float(re.search(r"force=\s*([\d.]+) N", line).group(1)) for line in lines]
+    assert max(forces) > 90.0 and min(forces) < 60.0  # the virtual stick sweeps
+    assert "buttons seen: confirm, back, end_early, pause, up, down, left, right" in result.stdout
+    img = pygame_events.image.load(str(shot))
+    assert img.get_size() == (1280, 720)
+    assert pygame_events.surfarray.array3d(img).std() > 10.0

@@ -32,9 +32,12 @@ def pygame_with_events() -> ModuleType:
     """Import pygame with its event system and joystick module started (imported lazily, no banner).
 
     pygame's event queue needs the video subsystem, so this runs ``pygame.display.init()`` (no window is
-    opened). Headless machines need ``SDL_VIDEODRIVER=dummy``.
+    opened). Headless machines need ``SDL_VIDEODRIVER=dummy``. The pad keeps reporting while the window is
+    not focused (``SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS=1``; SDL's default drops pad input then), so an
+    experimenter typing in the terminal does not freeze the participant's input.
     """
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
     import pygame
 
     try:

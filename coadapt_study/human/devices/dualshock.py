@@ -291,6 +291,33 @@ class DualShockDevice(HumanDevice):
             return 0.0
         return min(1.0, max(-1.0, self._layout.axis_sign * self._joy.get_axis(self._layout.axis)))
 
+    @property
+    def event_types(self) -> list[int]:
+        """The pygame event types this device takes from the queue (others are left for the window)."""
+        return list(self._event_types)
+
+    def held_buttons(self) -> dict[str, bool]:
+        """Which controls are held now: ``confirm``, ``back``, ``end_early``, ``pause`` and the d-pad ``up`` /
+        ``down`` / ``left`` / ``right`` (buttons or hat 0), as of the last read; all False while unplugged."""
+        names = ("confirm", "back", "end_early", "pause", "up", "down", "left", "right")
+        held = dict.fromkeys(names, False)
+        joy, lay, menu = self._joy, self._layout, self._menu
+        if not self._connected or joy is None or lay is None or menu is None:
+            return held
+        n = joy.get_numbuttons()
+        for name, raw in (("confirm", lay.confirm), ("end_early", lay.end_early), ("pause", lay.pause),
+                          ("back", menu.back)):  # fmt: skip
+            held[name] = raw is not None and raw < n and bool(joy.get_button(raw))
+        for raw, action in menu.dpad:
+            held[action.value] = held[action.value] or (raw < n and bool(joy.get_button(raw)))
+        if joy.get_numhats():
+            x, y = joy.get_hat(0)
+            held["up"] |= y > 0
+            held["down"] |= y < 0
+            held["left"] |= x < 0
+            held["right"] |= x > 0
+        return held
+
     # -- HumanDevice hooks ------------------------------------------------------------------------------
     def _open(self) -> None:
         pg = pygame_with_events()
