@@ -32,12 +32,19 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-os.environ["TELEMETRY_ENABLED"] = "false"  # the SDK's OpenTelemetry tracing: off, set before the import
-
-import rerun as rr
-
 from coadapt_study.errors import CoadaptError
 from coadapt_study.recording.records import REWARD_TERMS
+
+
+class RerunViewError(CoadaptError):
+    """The Rerun view could not be started (SDK or viewer missing, file not writable)."""
+
+
+os.environ["TELEMETRY_ENABLED"] = "false"  # the SDK's OpenTelemetry tracing: off, set before the import
+try:
+    import rerun as rr
+except ImportError as exc:  # pragma: no cover - rerun-sdk is a dependency
+    raise RerunViewError(f"--rerun needs the rerun-sdk package ({exc}); pip install rerun-sdk") from None
 
 #: The timeline every value is logged on: one sequence step per agent tick.
 TIMELINE = "tick"
@@ -62,10 +69,6 @@ _SERIES: dict[str, tuple[str, tuple[int, int, int]]] = {
     **{f"reward/{t}": (t, (120, 120, 120)) for t in REWARD_TERMS},
     "session/episode": ("episode", (60, 60, 60)),
 }
-
-
-class RerunViewError(CoadaptError):
-    """The Rerun view could not be started (viewer missing, file not writable)."""
 
 
 def rerun_executable() -> str:
