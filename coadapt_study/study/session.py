@@ -558,21 +558,23 @@ class Session:
         def wait(task: int, episode: int) -> None:
             self.term.say(f"Task {task}, episode {episode}: press X (cross) to start")
             limit = self.study.block(task).max_episodes
+            force = 0.0
             while True:
-                cmd = channel.device.read()
-                if cmd.confirm or (display is not None and start_pressed(display)):
-                    return
-                if display is not None:
+                if display is not None:  # the task screen with the start prompt, then the inputs
                     self.loop.plant.update_marker()
                     display.draw(
                         self.loop.plant.data,
                         DisplayState(
-                            human_force_n=min(cmd.force_n, fmax), force_max_n=fmax, episode=episode,
+                            human_force_n=min(force, fmax), force_max_n=fmax, episode=episode,
                             episode_limit=limit, task=f"Task {task}", prompt=PROMPT_START,
                         ),
                     )  # fmt: skip
                     if self._screenshots() is not None:
                         self._shots.take(display, f"task{task}_start")
+                cmd = channel.device.read()
+                force = cmd.force_n
+                if cmd.confirm or (display is not None and start_pressed(display)):
+                    return
                 time.sleep(self.agent_dt)
 
         return wait
