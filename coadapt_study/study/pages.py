@@ -490,7 +490,8 @@ def _edit(page: ItemPage, ev: MenuEvent) -> None:
 def feedback_demo_md(shown: list[tuple[float, float]], done: bool = False) -> str:
     """The feedback demonstration page: each force error shown so far and the vibration it gives."""
     rows = "\n".join(
-        f"- force error **{err:+.0f} N**: vibration **{100 * level:.0f} %**" for err, level in shown
+        f"- force error **{err:+.0f} N**: vibration **{100 * level:.0f} %**".replace("+0 N", "0 N")
+        for err, level in shown
     )
     tail = (
         "That was the whole range. The closer the force is to the target, the stronger the vibration."
