@@ -2,7 +2,8 @@
 
 Imported only when one of those flags is given, so a session without them never loads the Rerun SDK.
 
-Logged on one timeline, ``tick`` (one step per agent tick, counted over the whole session):
+Logged on one timeline, ``tick`` (one step per agent tick, counted over the whole session; the scalars
+are sent in columns every :data:`BATCH_S`):
 
 - ``force/measured``, ``force/reference`` and the success band ``force/band_low`` / ``force/band_high``
   (reference ∓ ``learning.evaluation.success_threshold`` of it), N;
@@ -52,6 +53,8 @@ TIMELINE = "tick"
 CAMERA_HZ = 5.0
 #: Size of the scene-camera images, px.
 CAMERA_SIZE = (320, 240)
+#: Scalars are sent in batches of this many seconds of ticks (the live view lags by at most this much).
+BATCH_S = 0.2
 #: The viewer's gRPC port (Rerun's default).
 VIEWER_PORT = 9876
 
@@ -145,6 +148,9 @@ class RerunView:
         self.threshold = float(success_threshold)
         self.tick = 0
         self.camera_every = max(1, round(agent_rate_hz / camera_hz))
+        self.batch_ticks = max(1, round(agent_rate_hz * BATCH_S))
+        self._ticks: list[int] = []
+        self._values: dict[str, list[float]] = {}
         self.rec = rr.RecordingStream("coadapt_study", send_properties=False)
         self.viewer: subprocess.Popen | None = None
         sinks: list[Any] = []
@@ -170,6 +176,7 @@ class RerunView:
 
     def marker(self, text: str, episode: int | None = None) -> None:
         """A text marker at the current tick (an episode or phase starts)."""
+        self.flush()
         self.rec.set_time(TIMELINE, sequence=self.tick)
         self.rec.log("session/markers", rr.TextLog(text, level="INFO"))
         if episode is not None:
@@ -195,16 +202,30 @@ class RerunView:
         }
         if stiffness is not None:
             values["stiffness/z"] = float(stiffness[2]) if hasattr(stiffness, "__len__") else float(stiffness)
+        self._ticks.append(self.tick)
         for entity, value in values.items():
-            rec.log(entity, rr.Scalars(value))
+            self._values.setdefault(entity, []).append(value)
         if self._renderer is not None and self.tick % self.camera_every == 0:
             frame = self._renderer.render(self._plant.data)
             rec.log("scene/camera", rr.Image(frame).compress(jpeg_quality=80))
         self.tick += 1
+        if len(self._ticks) >= self.batch_ticks:
+            self.flush()
+
+    def flush(self) -> None:
+        """Send the buffered ticks (one column per entity: about half the cost of a log call per value)."""
+        if not self._ticks:
+            return
+        index = [rr.TimeColumn(TIMELINE, sequence=self._ticks)]
+        for entity, values in self._values.items():
+            if len(values) == len(self._ticks):
+                self.rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=values))
+        self._ticks, self._values = [], {}
 
     def close(self) -> None:
         """Flush and close the sinks (the viewer keeps running). Safe to call twice."""
         if self.rec is not None:
+            self.flush()
             self.rec.flush()
             self.rec.disconnect()
             self.rec = None  # type: ignore[assignment]
