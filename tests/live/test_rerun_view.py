@@ -13,6 +13,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -21,7 +22,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from coadapt_study.recording.readers import read_events, read_questionnaires
+from coadapt_study.recording.readers import read_episodes, read_events, read_questionnaires
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_short_protocol
@@ -90,6 +91,15 @@ def test_rerun_recording_verifies_and_holds_force_and_press_entities(session, tm
                    "/feedback/rumble", "/feedback/dominance", "/reward/total", "/session/markers",
                    "/scene/camera"):  # fmt: skip
         assert entity in printed.stdout, entity
+    # one /force/measured value per agent tick of the human episodes (the channel's ticks), none lost
+    rows = sum(
+        int(m.group(1))
+        for m in re.finditer(
+            r"with (\d+) rows .* - /force/measured - data columns: \[Scalars:scalars\]", printed.stdout
+        )
+    )
+    episodes = read_episodes(session["result"].folder)
+    assert rows == int(episodes.loc[episodes["phase"] == "human", "steps"].sum()) > 0
 
 
 def test_a_session_without_the_flags_never_imports_rerun(tmp_path) -> None:
