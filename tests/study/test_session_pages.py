@@ -17,6 +17,9 @@ import threading
 import time
 from pathlib import Path
 
+import pytest
+
+from coadapt_study.errors import ConsentError
 from coadapt_study.human.devices.base import pygame_with_events
 from coadapt_study.recording.readers import read_events, read_questionnaires
 from coadapt_study.study.session import SessionOptions, run_session
@@ -76,3 +79,32 @@ def test_keyboard_participant_answers_consent_questionnaires_and_starts_episodes
         "task1_start",
         "break_before_task2",
     } <= names
+
+
+class DeclinePresser(KeyPresser):
+    """Posts ▶ (focus "I do not agree") then Enter."""
+
+    def run(self) -> None:
+        pg = self.pg
+        while not self.stop.is_set():
+            for key in (pg.K_RIGHT, pg.K_RETURN):
+                pg.event.post(pg.event.Event(pg.KEYDOWN, key=key, mod=0, unicode="", scancode=0))
+            time.sleep(self.period_s)
+
+
+def test_declining_on_the_consent_page_records_nothing(tmp_path: Path) -> None:
+    protocol = write_short_protocol(tmp_path / "protocols", episodes=(1, 1, 1))
+    data = tmp_path / "data"
+    presser = DeclinePresser()
+    presser.pg.event.clear()
+    presser.start()
+    try:
+        with pytest.raises(ConsentError, match="not given"):
+            run_session(
+                SessionOptions(participant="P06", protocol_path=protocol, device="keyboard", data=data),
+                Terminal(echo=False),
+            )
+    finally:
+        presser.stop.set()
+        presser.join()
+    assert not (data / "P06").exists()
