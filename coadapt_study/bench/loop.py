@@ -69,7 +69,8 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
         ``real_time_factor``: simulated s per wall s of an episode (median over episodes; 1 = real time);
         ``late_tick_fraction``: ticks whose device read came more than ``LATE_TOLERANCE`` of a tick after
         its deadline, over all ticks; ``fps``: frames the display finished per wall second (median over
-        episodes); ``frames_dropped``: snapshots the display skipped; ``input_to_force_ms``: median time
+        episodes); ``frames``: frames finished in the timed episodes; ``frames_dropped``: snapshots the
+        display skipped; ``input_to_force_ms``: median time
         from ``device.read()`` returning to the next tick's first control substep; ``render_ms``: the
         last MuJoCo scene render time; ``episode_s``: median wall time of one episode, s;
         ``compute_ms``: median time of a tick's work before it waits for its deadline.
@@ -89,6 +90,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     episode_wall: list[float] = []
     episode_sim: list[float] = []
     episode_fps: list[float] = []
+    frames = 0
     dc = proto.human.display
     with StudyDisplay(
         loop.plant.model, dc.width, dc.height, headless=True, render_scale=dc.render_scale, threaded=True
@@ -125,6 +127,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
                 episode_wall.append(wall)
                 episode_sim.append(loop.t)
                 episode_fps.append((display.frames_drawn - frames0) / wall)
+                frames += display.frames_drawn - frames0
             ticks = channel.ticks - ticks0
             late = channel.overrun_ticks - late0
             dropped = display.frames_dropped - dropped0
@@ -135,6 +138,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
         "real_time_factor": round(statistics.median(rtf), 4),
         "late_tick_fraction": round(late / ticks, 4) if ticks else 0.0,
         "fps": round(statistics.median(episode_fps), 2),
+        "frames": frames,
         "frames_dropped": dropped,
         "ticks": ticks,
         "late_tolerance_ms": round(1e3 * LATE_TOLERANCE * agent_dt, 3),

@@ -37,8 +37,9 @@ import os
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, NamedTuple, Self
+from typing import Any, NamedTuple, Self, TypeVar
 
 import mujoco
 import numpy as np
@@ -53,6 +54,7 @@ from coadapt_study.display.text import TextCache
 from coadapt_study.sim.scene import CAMERA
 
 WINDOW_TITLE = "coadapt-study"
+T = TypeVar("T")
 
 _JOYSTICK_EVENT_NAMES = (
     "JOYAXISMOTION", "JOYBALLMOTION", "JOYHATMOTION", "JOYBUTTONDOWN", "JOYBUTTONUP", "JOYDEVICEADDED",
@@ -342,12 +344,37 @@ class StudyDisplay:
         deadline = time.perf_counter() + timeout_s
         while time.perf_counter() < deadline:
             with self._lock:
-                if self._frame_count > 0 and self._drawn == self._snap_seq:
+                if self._drawn == self._snap_seq:  # every snapshot handed over has been drawn
                     return True
             if self._worker is None or not self._worker.is_alive():
                 return False
             time.sleep(0.002)
         return False
+
+    def show(self, paint: Callable[[Any], T]) -> T:
+        """Let ``paint(frame)`` draw the whole frame (a participant page, no scene), then show it.
+
+        Returns what ``paint`` returned. Counts as a drawn frame (screenshots, :attr:`frames_drawn`).
+        """
+        if self.renderer is None:
+            raise DisplayError("show() on a closed StudyDisplay")
+        if self.threaded:
+            self.wait_for_frame()  # the drawing thread is idle: it swaps no buffer under the page
+            with self._lock:
+                result = paint(self._frame)
+                self._frame_count += 1
+                self._drawn = self._snap_seq
+        else:
+            result = paint(self._frame)
+            self._frame_count += 1
+        self._save_requested()
+        self._present_frame()
+        return result
+
+    @property
+    def pygame(self) -> Any:
+        """The pygame module the display draws with."""
+        return self._pg
 
     @property
     def frame(self) -> Any:

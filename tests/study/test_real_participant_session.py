@@ -1,8 +1,9 @@
 """End to end, the configuration a real participant sits in: the PS4 pad, the display on, paced.
 
-SDL's virtual DualShock 4 stands in for the pad and a thread stands in for the person holding it (the
-right stick pushed forward, ✕ tapped to start each episode). The display window is open on SDL's dummy
-video driver, the session is paced by an accelerated wall clock, and one frame is saved as a screenshot.
+SDL's virtual DualShock 4 stands in for the pad and a thread stands in for the person holding it: the
+right stick pushed forward all along, and on every page d-pad ◀ then ✕ (agree to the consent form, pick a
+point on each scale, go on, submit, start each episode). The display window is open on SDL's dummy video
+driver, the session is paced by an accelerated wall clock, and one frame is saved as a screenshot.
 Afterwards every file the session wrote is read back.
 """
 
@@ -40,26 +41,14 @@ from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_short_protocol
 
-RIGHT_Y, CROSS = 3, 0
+RIGHT_Y, CROSS, DPAD_LEFT = 3, 0, 13
 #: The accelerated clock: the paced session runs this many times faster than real time.
 SPEED = 4.0
 STICK = -0.7  # pushed forward: (0.7 - 0.08) / 0.92 of full scale = 67.4 N
 
 
-class ScriptedTerminal(Terminal):
-    """The experimenter's terminal with the participant's typed consent."""
-
-    def __init__(self, replies: list[str]) -> None:
-        super().__init__(echo=False)
-        self.replies = list(replies)
-
-    def ask(self, prompt: str) -> str:
-        self.log.append(prompt)
-        return self.replies.pop(0)
-
-
 class PadHolder:
-    """A person at the pad: the right stick held forward, ✕ tapped every ``tap_s`` (wall) seconds."""
+    """A person at the pad: the right stick held forward; d-pad ◀ then ✕, each tapped for ``tap_s``."""
 
     def __init__(self, pad: VirtualPad, tap_s: float = 0.05) -> None:
         self.pad = pad
@@ -70,10 +59,11 @@ class PadHolder:
     def _run(self) -> None:
         self.pad.set_axis(RIGHT_Y, STICK)
         while not self._stop.is_set():
-            self.pad.set_button(CROSS, True)
-            self._stop.wait(self.tap_s)
-            self.pad.set_button(CROSS, False)
-            self._stop.wait(self.tap_s)
+            for button in (DPAD_LEFT, CROSS):
+                self.pad.set_button(button, True)
+                self._stop.wait(self.tap_s)
+                self.pad.set_button(button, False)
+                self._stop.wait(self.tap_s)
 
     def __enter__(self) -> PadHolder:
         self._thread.start()
@@ -107,16 +97,6 @@ def _protocol(folder: Path) -> Path:
     return path
 
 
-def _answers(path: Path) -> Path:
-    study = load_protocol().study
-    answers = {
-        q.id: {item.id: (4 if item.type == "likert" else "fine") for item in q.items if not item.optional}
-        for q in (study.pre_questionnaire, study.post_questionnaire)
-    }
-    path.write_text(yaml.safe_dump(answers))
-    return path
-
-
 def test_a_pad_participant_with_the_display_on_runs_a_whole_session(tmp_path, virtual_pad) -> None:
     protocol = _protocol(tmp_path / "protocols")
     data = tmp_path / "participants"
@@ -128,9 +108,9 @@ def test_a_pad_participant_with_the_display_on_runs_a_whole_session(tmp_path, vi
     shot = tmp_path / "shots" / "task.png"
     opts = SessionOptions(
         participant="P01", protocol_path=protocol, device="ps4", data=data, display=True,
-        answers=_answers(tmp_path / "answers.yaml"), screenshot=shot, pacing=Pacing.accelerated(SPEED),
+        screenshot=shot, pacing=Pacing.accelerated(SPEED),
     )  # fmt: skip
-    terminal = ScriptedTerminal(["yes"])
+    terminal = Terminal(echo=False)  # nothing is typed: consent and answers come through the pad
     with PadHolder(virtual_pad):
         result = run_session(opts, terminal)
 
@@ -166,8 +146,11 @@ def test_a_pad_participant_with_the_display_on_runs_a_whole_session(tmp_path, vi
     study = load_protocol(protocol).study
     answers = read_questionnaires(folder)
     for q in (study.pre_questionnaire, study.post_questionnaire):
-        rows = answers[answers["questionnaire"] == q.id]
-        assert set(rows["item"]) == set(q.item_ids)  # optional items recorded as skipped
+        rows = answers[answers["questionnaire"] == q.id].set_index("item")
+        assert set(rows.index) == set(q.item_ids)  # optional items recorded as skipped
+        for item in q.items:
+            if item.type == "likert":  # ◀ picks the middle point first, each further ◀ one lower
+                assert 1 <= int(rows.loc[item.id, "value"]) <= 3, item.id
     events = read_events(folder)
     names = [e["event"] for e in events]
     assert names.count("consent") == 1 and "screenshot_saved" in names
