@@ -68,8 +68,10 @@ def register(app: typer.Typer) -> None:
                     if row["test_mae_ratio"] != "":
                         bar.set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}", success=row["success"])
 
-                summary = run_baseline(proto, task, n, s, folder, on_episode=tick)
-                bar.close()
+                try:
+                    summary = run_baseline(proto, task, n, s, folder, on_episode=tick)
+                finally:
+                    bar.close()  # the bar ends its line before any error is printed
                 d = summary.as_dict() | {"out": str(folder)}
                 summaries.append(d)
                 if not json_out:

@@ -34,12 +34,15 @@ def register(app: typer.Typer) -> None:
             if row["test_mae_ratio"] != "":
                 bar.set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
 
-        summary = run_or_exit(
-            lambda: retrain_participant(
-                participant, task, episodes, seed=seed, data=data, protocol_path=protocol, on_episode=tick
-            )
-        )
-        bar.close()
+        def run() -> object:
+            try:
+                return retrain_participant(
+                    participant, task, episodes, seed=seed, data=data, protocol_path=protocol, on_episode=tick
+                )
+            finally:
+                bar.close()  # the bar ends its line before any error is printed
+
+        summary = run_or_exit(run)
         d = summary.as_dict() | {"out": str(retrain_folder(data, participant, task, seed))}
         if json_out:
             print_json(d)
