@@ -7,14 +7,31 @@ codes.
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
 from pydantic import ValidationError
 
 # Typer >= 0.22 vendors Click: its usage errors are these classes, not the click package's.
 from typer._click import exceptions as click_exc
 
+from coadapt_study import __version__
 from coadapt_study.cli import analyze, baseline, bench, demo, devices, protocol, retrain, run, simulate
 from coadapt_study.cli.common import EXIT_ERROR
+
+
+def _print_version(value: bool) -> None:
+    """``--version``: print the package version and exit 0."""
+    if value:
+        typer.echo(f"coadapt-study {__version__}")
+        raise typer.Exit(0)
+
+
+#: The root's ``--version`` option (eager: handled before any command is parsed).
+VersionOpt = Annotated[
+    bool,
+    typer.Option("--version", help="Print the version and exit.", is_eager=True, callback=_print_version),
+]
 
 
 def build_app() -> typer.Typer:
@@ -22,9 +39,21 @@ def build_app() -> typer.Typer:
     app = typer.Typer(
         name="coadapt",
         no_args_is_help=True,
-        add_completion=False,
+        add_completion=True,  # --install-completion / --show-completion (Typer's shell completion)
         help="Run, simulate and analyse a human-robot co-adaptation study for contact-rich tasks.",
     )
+
+    @app.callback()
+    def _root(
+        version: Annotated[
+            bool,
+            typer.Option(
+                "--version", help="Print the version and exit.", is_eager=True, callback=_print_version
+            ),
+        ] = False,
+    ) -> None:
+        """Run, simulate and analyse a human-robot co-adaptation study for contact-rich tasks."""
+
     run.register(app)
     retrain.register(app)
     simulate.register(app)

@@ -35,3 +35,10 @@ def test_help_and_no_arguments_print_help_and_succeed(capsys) -> None:
     assert "Usage" in capsys.readouterr().out
     assert main([]) == 0
     assert "run" in capsys.readouterr().out
+
+
+def test_version_prints_the_package_version(capsys) -> None:
+    from coadapt_study import __version__
+
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"coadapt-study {__version__}"
