@@ -25,6 +25,7 @@ import pyarrow.parquet as pq
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     EPISODES_FILE,
+    EVENTS_FILE,
     MANIFEST_FILE,
     QUESTIONNAIRE_COLUMNS,
     QUESTIONNAIRES_FILE,
@@ -209,6 +210,14 @@ def generate_cohort(
                 )
         writer.csv(folder / EPISODES_FILE, pd.DataFrame(rows, columns=EPISODE_COLUMNS))
         writer.csv(folder / QUESTIONNAIRES_FILE, _questionnaires(rng, pid, cond))
+        events = [
+            {"time": started.isoformat(), "participant": pid, "session": 1, "event": "session_started",
+             "condition": cond["id"]},
+            {"time": (started + timedelta(hours=2)).isoformat(), "participant": pid, "session": 1,
+             "event": "session_ended", "status": "completed"},
+        ]  # fmt: skip
+        (folder / EVENTS_FILE).write_text("".join(json.dumps(e) + "\n" for e in events), encoding="utf-8")
+        writer.files += 1
         registry.append(
             {
                 "participant": pid,

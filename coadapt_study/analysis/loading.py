@@ -32,11 +32,12 @@ from coadapt_study.analysis.files import (
     one_line,
 )
 from coadapt_study.analysis.runs import RunData, load_baseline, load_retrain
-from coadapt_study.errors import AnalysisError
-from coadapt_study.recording.readers import last_answers
+from coadapt_study.errors import AnalysisError, RecordingError
+from coadapt_study.recording.readers import last_answers, read_events
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     EPISODES_FILE,
+    EVENTS_FILE,
     MANIFEST_FILE,
     QUESTIONNAIRE_COLUMNS,
     QUESTIONNAIRES_FILE,
@@ -228,6 +229,8 @@ def load_study(data: Path, baseline: Path | None = None, *, check_step_schemas: 
     conditions = _collect_conditions(participants)
     items = _collect_items(participants, issues)
     _check_questionnaire_values(participants, items, issues)
+    for p in participants:
+        _check_pre_answers(p, issues)
     runs = load_baseline(Path(baseline), issues) if baseline is not None else []
     return StudyData(
         root=data,
@@ -294,6 +297,7 @@ def _load_participant(
     questionnaires = _load_questionnaires(folder, pid, issues, post_id)
     retrain = load_retrain(folder, pid, issues)
     _note_set_aside_files(folder, pid, issues)
+    _note_events(folder, pid, issues)
     return ParticipantData(
         id=pid,
         path=folder,
@@ -306,6 +310,51 @@ def _load_participant(
         retrain=retrain,
         post_questionnaire=post_id,
     )
+
+
+#: Text columns of episodes.csv (every other column is a number or a flag).
+_TEXT_EPISODE_COLUMNS = ("participant", "condition", "phase", "started_at", "ended_at")
+#: Events of events.jsonl that a reader of the results must know about, with how to say them.
+_NOTABLE_EVENTS = {
+    "session_interrupted": "session {session} interrupted ({error}: {message})",
+    "checkpoint_fallback": (
+        "task {task}: checkpoint of episode {episode} torn ({reason}); resumed from the one before"
+    ),
+    "episode_diverged": "task {task} {phase} episode {episode}: the simulation diverged after {steps} ticks",
+    "truncated_record_moved": "a partial last line of {file} was set aside on resume",
+    "orphan_renamed": "{file} of an unfinished episode was set aside on resume",
+}
+#: A paced episode is reported when more than this fraction of its ticks were late.
+LATE_FRACTION_REPORTED = 0.01
+
+
+def _note_events(folder: Path, pid: str, issues: list[DataIssue]) -> None:
+    """What ``events.jsonl`` says happened beside the data: interruptions, fallbacks, divergence, late
+    ticks of paced episodes (each becomes a data issue of the report)."""
+    if not (folder / EVENTS_FILE).is_file():
+        issues.append(DataIssue(pid, None, f"{EVENTS_FILE} missing: the session's events are unknown"))
+        return
+    try:
+        events = read_events(folder)
+    except RecordingError as exc:
+        issues.append(DataIssue(pid, None, f"{EVENTS_FILE} unreadable: {one_line(exc)}"))
+        return
+    for e in events:
+        name = e.get("event")
+        if name in _NOTABLE_EVENTS:
+            try:
+                text = _NOTABLE_EVENTS[name].format(**e)
+            except (KeyError, IndexError, ValueError):
+                text = f"event {name}"
+            task = e.get("task")
+            issues.append(DataIssue(pid, int(task) if isinstance(task, int) else None, text))
+        elif name == "pacing" and float(e.get("late_fraction") or 0.0) > LATE_FRACTION_REPORTED:
+            issues.append(
+                DataIssue(
+                    pid, e.get("task"), f"task {e.get('task')} episode {e.get('episode')}: "
+                    f"{100 * float(e['late_fraction']):.1f} % of the paced ticks were late",
+                )
+            )  # fmt: skip
 
 
 def _load_manifest(folder: Path, pid: str, issues: list[DataIssue]) -> dict[str, Any]:
@@ -363,7 +412,9 @@ def _load_episodes(folder: Path, pid: str, issues: list[DataIssue]) -> pd.DataFr
         )
         for c in missing:
             frame[c] = np.nan
-    frame = _type_episodes(frame[EPISODE_COLUMNS].copy())
+    raw = frame[EPISODE_COLUMNS].copy()
+    frame = _type_episodes(raw)
+    _report_unparsed_numbers(raw, frame, pid, issues)
     if frame.empty:
         issues.append(DataIssue(pid, None, f"{EPISODES_FILE} has no episode rows"))
         return frame
@@ -395,11 +446,28 @@ def _load_episodes(folder: Path, pid: str, issues: list[DataIssue]) -> pd.DataFr
     return frame.sort_values(["task", "phase", "episode"], kind="stable").reset_index(drop=True)
 
 
+def _report_unparsed_numbers(
+    raw: pd.DataFrame, typed: pd.DataFrame, pid: str, issues: list[DataIssue]
+) -> None:
+    """A value in a numeric column that is not a number (typed as missing) is named, never silent."""
+    for c in EPISODE_COLUMNS:
+        if c in _TEXT_EPISODE_COLUMNS or c in _BOOL_EPISODE_COLUMNS:
+            continue
+        lost = raw[c].notna() & typed[c].isna() & (raw[c].astype(str).str.strip() != "")
+        for row, value in raw.loc[lost, c].items():
+            issues.append(
+                DataIssue(
+                    pid, None, f"{EPISODES_FILE} row {int(row) + 1}: {c} = {value!r} is not a number; "
+                    "treated as missing"
+                )
+            )  # fmt: skip
+
+
 def _type_episodes(frame: pd.DataFrame) -> pd.DataFrame:
     """Numbers as floats/ints, flags as booleans (pandas infers neither reliably from CSV with gaps)."""
     out = frame.copy()
     for c in EPISODE_COLUMNS:
-        if c in ("participant", "condition", "phase", "started_at", "ended_at"):
+        if c in _TEXT_EPISODE_COLUMNS:
             out[c] = out[c].astype(object).where(out[c].notna(), None)
         elif c in _BOOL_EPISODE_COLUMNS:
             out[c] = out[c].map(as_bool).astype(object)
@@ -616,6 +684,35 @@ def _check_questionnaire_values(
         if unanswered:
             issues.append(
                 DataIssue(p.id, None, f"Likert item(s) unanswered or skipped: {', '.join(unanswered)}")
+            )
+
+
+def _check_pre_answers(p: ParticipantData, issues: list[DataIssue]) -> None:
+    """The pre-questionnaire's answers against its items in the participant's own protocol: a Likert
+    point outside 1..scale or a choice not among the options is reported (the analysis does not use them
+    in any statistic, but a reader of the data must know)."""
+    spec = dig(p.manifest, "protocol", "study", "pre_questionnaire") or {}
+    qid = spec.get("id")
+    if not qid:
+        return
+    answers = p.questionnaires.loc[p.questionnaires["questionnaire"] == qid]
+    by_id = {str(i.get("id")): i for i in spec.get("items") or [] if isinstance(i, dict)}
+    for item_id, value in answers[["item", "value"]].itertuples(index=False):
+        item = by_id.get(str(item_id))
+        text = str(value).strip()
+        if item is None:
+            issues.append(DataIssue(p.id, None, f"{qid} answer for an item not in the protocol: {item_id!r}"))
+        elif not text:
+            continue
+        elif item.get("type") == "likert":
+            scale = int(item.get("scale") or 5)
+            if not (text.isdigit() and 1 <= int(text) <= scale):
+                issues.append(
+                    DataIssue(p.id, None, f"{qid} item {item_id!r} has value {value!r} (expected 1..{scale})")
+                )
+        elif item.get("type") == "choice" and text not in [str(o) for o in item.get("options") or []]:
+            issues.append(
+                DataIssue(p.id, None, f"{qid} item {item_id!r} has value {value!r}, not one of its options")
             )
 
 
