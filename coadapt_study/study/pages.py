@@ -284,11 +284,9 @@ class PageFlow:
             self._show(page)
             for ev in self._events(page):
                 a = ev.action
-                if a in (MenuAction.UP, MenuAction.DOWN):
-                    self._scroll(page, 1 if a == MenuAction.UP else -1)
-                elif a == MenuAction.SCROLL:
-                    self._scroll(page, ev.amount)
-                elif a == MenuAction.CONFIRM or (a == MenuAction.CLICK and self._hit(ev) == ("next",)):
+                if self._scrolled(page, ev):
+                    continue
+                if a == MenuAction.CONFIRM or (a == MenuAction.CLICK and self._hit(ev) == ("next",)):
                     self._confirmed(page)
                     if self.mirror is not None:
                         self.mirror.note(f"{page.title}: confirmed")
@@ -301,11 +299,9 @@ class PageFlow:
             self._show(page)
             for ev in self._events(page):
                 a = ev.action
-                if a in (MenuAction.UP, MenuAction.DOWN):
-                    self._scroll(page, 1 if a == MenuAction.UP else -1)
-                elif a == MenuAction.SCROLL:
-                    self._scroll(page, ev.amount)
-                elif a in (MenuAction.LEFT, MenuAction.RIGHT):
+                if self._scrolled(page, ev):
+                    continue
+                if a in (MenuAction.LEFT, MenuAction.RIGHT):
                     page.focus = 0 if a == MenuAction.LEFT else 1
                     page.message = ""
                 elif a == MenuAction.CLICK and self._hit(ev) in (("agree",), ("decline",)):
@@ -316,6 +312,16 @@ class PageFlow:
                         page.message = "Choose ◀ “I agree” or ▶ “I do not agree”, then press ✕."
                     else:
                         return self._consent_decided(page)
+
+    def _scrolled(self, page: Any, ev: Any) -> bool:
+        """Up/down and the mouse wheel scroll a long page; True when ``ev`` was such a move."""
+        if ev.action in (MenuAction.UP, MenuAction.DOWN):
+            self._scroll(page, 1 if ev.action == MenuAction.UP else -1)
+        elif ev.action == MenuAction.SCROLL:
+            self._scroll(page, ev.amount)
+        else:
+            return False
+        return True
 
     def _consent_decided(self, page: ConsentPage) -> bool:
         self._show(page)

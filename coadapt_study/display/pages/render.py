@@ -257,7 +257,6 @@ class PageRenderer:
         return drawn
 
     def _likert(self, surface: Any, page: ItemPage, y: int, drawn: Drawn) -> None:
-        pg = self._pg
         options = page.options
         n = len(options)
         gap = self.px(16)
@@ -268,19 +267,25 @@ class PageRenderer:
             bx = self.margin + i * (bw + gap)
             rect = (bx, y, bw, bh)
             chosen = page.selected == i
-            radius = self.px(10)
-            if chosen:
-                pg.draw.rect(surface, st.ACCENT, rect, border_radius=radius)
-            else:
-                pg.draw.rect(surface, st.BOX, rect, border_radius=radius)
-                pg.draw.rect(surface, st.RULE, rect, width=max(1, self.px(2)), border_radius=radius)
-            color = st.ACCENT_TEXT if chosen else st.INK
+            color = self._option_box(surface, rect, chosen, self.px(10))
             self.text(surface, str(i + 1), 34, color, (bx + bw // 2, y + self.px(14)), "midtop", bold=True)
             ly = y + self.px(62)
             for line in wrap(label_font, label, bw - self.px(16)):
                 self.text(surface, line, 20, color, (bx + bw // 2, ly), "midtop")
                 ly += label_font.get_linesize()
             drawn.hits.append(Hit(rect, ("option", i)))
+
+    def _option_box(
+        self, surface: Any, rect: tuple[int, int, int, int], chosen: bool, radius: int
+    ) -> st.Color:
+        """An answer box: filled in the accent colour when chosen, else outlined; returns its text colour."""
+        pg = self._pg
+        if chosen:
+            pg.draw.rect(surface, st.ACCENT, rect, border_radius=radius)
+            return st.ACCENT_TEXT
+        pg.draw.rect(surface, st.BOX, rect, border_radius=radius)
+        pg.draw.rect(surface, st.RULE, rect, width=max(1, self.px(2)), border_radius=radius)
+        return st.INK
 
     def _choice(self, surface: Any, page: ItemPage, y: int, drawn: Drawn) -> None:
         pg = self._pg
@@ -289,13 +294,7 @@ class PageRenderer:
         for i, option in enumerate(page.options):
             rect = (self.margin, y, width, rh - self.px(6))
             chosen = page.selected == i
-            radius = self.px(8)
-            if chosen:
-                pg.draw.rect(surface, st.ACCENT, rect, border_radius=radius)
-            else:
-                pg.draw.rect(surface, st.BOX, rect, border_radius=radius)
-                pg.draw.rect(surface, st.RULE, rect, width=max(1, self.px(2)), border_radius=radius)
-            color = st.ACCENT_TEXT if chosen else st.INK
+            color = self._option_box(surface, rect, chosen, self.px(8))
             cx, cy, r = self.margin + self.px(22), y + (rh - self.px(6)) // 2, self.px(9)
             pg.draw.circle(surface, color, (cx, cy), r, width=max(1, self.px(2)))
             if chosen:
