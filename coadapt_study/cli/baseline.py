@@ -61,17 +61,20 @@ def register(app: typer.Typer) -> None:
                     folder = out
                 else:
                     folder = out / f"T{task}-s{s}"
-                bar = tqdm(total=n, desc=f"T{task} seed {s}", unit="ep", disable=json_out)
+                bars: list[tqdm] = []  # the bar appears with the first episode, after the checks passed
 
-                def tick(ep: int, row: dict, bar: tqdm = bar) -> None:
-                    bar.update(1)
+                def tick(ep: int, row: dict, bars: list[tqdm] = bars, s: int = s) -> None:
+                    if not bars:
+                        bars.append(tqdm(total=n, desc=f"T{task} seed {s}", unit="ep", disable=json_out))
+                    bars[0].update(1)
                     if row["test_mae_ratio"] != "":
-                        bar.set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}", success=row["success"])
+                        bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}", success=row["success"])
 
                 try:
                     summary = run_baseline(proto, task, n, s, folder, on_episode=tick)
                 finally:
-                    bar.close()  # the bar ends its line before any error is printed
+                    for bar in bars:
+                        bar.close()  # the bar ends its line before any error is printed
                 d = summary.as_dict() | {"out": str(folder)}
                 summaries.append(d)
                 if not json_out:

@@ -27,12 +27,16 @@ def register(app: typer.Typer) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
         from coadapt_study.study.retrain import retrain_folder, retrain_participant
 
-        bar = tqdm(total=episodes, desc=f"{participant} T{task} retrain", unit="ep", disable=json_out)
+        bars: list[tqdm] = []  # the bar appears with the first episode, after every check has passed
 
         def tick(ep: int, row: dict) -> None:
-            bar.update(1)
+            if not bars:
+                bars.append(
+                    tqdm(total=episodes, desc=f"{participant} T{task} retrain", unit="ep", disable=json_out)
+                )
+            bars[0].update(1)
             if row["test_mae_ratio"] != "":
-                bar.set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
+                bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
 
         def run() -> object:
             try:
@@ -40,7 +44,8 @@ def register(app: typer.Typer) -> None:
                     participant, task, episodes, seed=seed, data=data, protocol_path=protocol, on_episode=tick
                 )
             finally:
-                bar.close()  # the bar ends its line before any error is printed
+                for bar in bars:
+                    bar.close()  # the bar ends its line before any error is printed
 
         summary = run_or_exit(run)
         d = summary.as_dict() | {"out": str(retrain_folder(data, participant, task, seed))}
