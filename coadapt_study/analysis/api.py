@@ -11,11 +11,13 @@ from coadapt_study.analysis import figures, report
 from coadapt_study.analysis.curves import human_band, human_curves, retrain_curves, runs_band
 from coadapt_study.analysis.dominance import dominance_matrix, dominance_table
 from coadapt_study.analysis.force_error import collect_test_traces
+from coadapt_study.analysis.inference import arm_of_conditions, participant_measures, planned_tests
 from coadapt_study.analysis.likert import (
     agreement_sentences,
     choice_counts,
     free_text_answers,
     group_agreement,
+    likert_answers,
     likert_table,
 )
 from coadapt_study.analysis.loading import load_study
@@ -59,6 +61,12 @@ def analyze(data: Path, baseline: Path | None, out: Path) -> AnalysisResult:
     likert = likert_table(study.post_answers, study.items, conditions)
     groups = group_agreement(likert)
     retrain = retrain_table(study.retrain_runs)
+    dominance = dominance_table(episodes)
+    arm_of = arm_of_conditions({c: info.vibrotactile for c, info in study.conditions.items()})
+    measures = participant_measures(
+        outcomes, dominance, likert_answers(study.post_answers, study.items), arm_of
+    )
+    likert_items = [(i.id, i.text) for i in study.items if i.type == "likert"]
     result = AnalysisResult(
         out=out,
         study=study,
@@ -70,7 +78,7 @@ def analyze(data: Path, baseline: Path | None, out: Path) -> AnalysisResult:
         likert_sentences=agreement_sentences(likert, groups),
         choices=choice_counts(study.post_answers, study.items),
         free_text=free_text_answers(study.post_answers, study.items),
-        dominance=dominance_table(episodes),
+        dominance=dominance,
         curves=human_curves(episodes),
         outcomes=outcomes,
         success_rates=success_rates(outcomes, data_tasks, conditions),
@@ -79,6 +87,7 @@ def analyze(data: Path, baseline: Path | None, out: Path) -> AnalysisResult:
         adaptation=adaptation_table(outcomes, data_tasks, conditions),
         retrain=retrain,
         traces=traces,
+        stats=planned_tests(measures, data_tasks, likert_items),
     )
     _write_tables(result)
     _write_figures(result, labels, conditions)
@@ -146,6 +155,7 @@ def _write_tables(result: AnalysisResult) -> None:
         "retrain": result.retrain,
         "test_traces": traces,
         "issues": issues,
+        "stats": result.stats,
     }
     for name, frame in tables.items():
         path = result.out / f"{name}.csv"

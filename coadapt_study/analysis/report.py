@@ -157,7 +157,7 @@ def adaptation_sentences(result: AnalysisResult) -> list[str]:
             line += (
                 f" Participants {who} vibrotactile feedback got there {abs(diff):.1f} episode(s) sooner"
                 " on average"
-                " (descriptive; no significance test)."
+                " (descriptive; the planned tests are under “Statistics”)."
             )
         lines.append(line)
     return lines
@@ -246,6 +246,7 @@ def render(result: AnalysisResult) -> str:
     for task in result.empty_tasks:
         out += [f"## Task {task}", "", f"No participant or run has data for task {task}.", ""]
     out += _outcomes_section(result)
+    out += _statistics_section(result)
     out += _questionnaire_section(result)
     out += _issues_section(result)
     out += [
@@ -349,6 +350,68 @@ def _outcomes_section(result: AnalysisResult) -> list[str]:
         "",
     ]
     return lines
+
+
+def _p_text(p: float) -> str:
+    return "p < 0.001" if p < 0.001 else f"p = {p:.3f}"
+
+
+def _ci_text(row: Any, digits: int = 2) -> str:
+    if not (np.isfinite(row.ci_low) and np.isfinite(row.ci_high)):
+        return ""
+    return f" (95 % CI {row.ci_low:.{digits}f} to {row.ci_high:.{digits}f})"
+
+
+def stats_sentences(frame: pd.DataFrame) -> list[str]:
+    """One plain sentence per planned test of ``stats.csv`` (median rows are left to the table)."""
+    lines = []
+    for row in frame.loc[frame["family"] != "median"].itertuples(index=False):
+        if not np.isfinite(row.p):
+            lines.append(f"{row.outcome}: {row.test} ({row.groups}).")
+            continue
+        adj = f", Holm-adjusted {_p_text(row.p_adj)}" if row.family == "likert" else ""
+        if row.family == "success_rate":
+            effect = (
+                f"odds ratio {row.effect:.2f}{_ci_text(row)}"
+                if np.isfinite(row.effect)
+                else "odds ratio undefined (nobody or everybody succeeded)"
+            )
+            lines.append(f"{row.outcome}: {row.groups}; Fisher's exact {_p_text(row.p)}; {effect}.")
+        elif row.family == "dominance":
+            lines.append(
+                f"{row.outcome}: Wilcoxon W = {row.statistic:g}, {_p_text(row.p)} ({row.groups}); "
+                f"matched-pairs rank-biserial r = {row.effect:.2f}{_ci_text(row)}."
+            )
+        else:
+            lines.append(
+                f"{row.outcome}: Mann–Whitney U = {row.statistic:g}, {_p_text(row.p)}{adj} ({row.groups}); "
+                f"rank-biserial r = {row.effect:.2f}{_ci_text(row)}."
+            )
+    return lines
+
+
+def _statistics_section(result: AnalysisResult) -> list[str]:
+    lines = [
+        "## Statistics",
+        "",
+        "Vibrotactile + visual vs visual-only feedback, every planned test with its effect size "
+        "(all in `stats.csv`): Fisher's exact test on test success per task (odds ratio with exact CI); "
+        "Mann–Whitney U on episodes to success and on each Likert item (exact p for small samples; "
+        "rank-biserial r, which equals Cliff's δ, with a bootstrap CI; Holm-adjusted across the Likert "
+        "items); Wilcoxon signed-rank on each participant's first vs last dominance; bootstrap 95 % CIs "
+        "of the medians per arm. Tests are two-sided. With samples this small a p above 0.05 is not "
+        "evidence of no difference: read the effect sizes and their intervals.",
+        "",
+    ]
+    sentences = stats_sentences(result.stats)
+    lines += [f"- {s}" for s in sentences] or ["- No test could be set up (no conditions with data)."]
+    medians = result.stats.loc[result.stats["family"] == "median"]
+    if len(medians):
+        table = medians[["outcome", "groups", "effect", "ci_low", "ci_high", "test"]].rename(
+            columns={"effect": "median"}
+        )
+        lines += ["", "### Medians per arm (bootstrap 95 % CI)", "", markdown_table(table), ""]
+    return [*lines, ""]
 
 
 def _questionnaire_section(result: AnalysisResult) -> list[str]:

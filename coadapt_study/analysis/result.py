@@ -35,6 +35,7 @@ class AnalysisResult:
     adaptation: pd.DataFrame
     retrain: pd.DataFrame
     traces: list[TestTrace]
+    stats: pd.DataFrame  # the planned tests, STATS_COLUMNS of analysis.inference (stats.csv)
     tables: dict[str, Path] = field(default_factory=dict)  # name -> CSV path
     figures: dict[str, Path] = field(default_factory=dict)  # name (e.g. "dominance_task1") -> PNG path
     captions: dict[str, str] = field(default_factory=dict)  # figure name -> computed finding

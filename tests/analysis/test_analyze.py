@@ -140,3 +140,14 @@ def test_task_without_any_data_is_stated(make_root, tmp_path):
     assert result.tasks == [1] and result.empty_tasks == [2, 3]
     assert "No participant or run has data for task 3." in text
     assert "| P01 | 2 | no episodes recorded for this task" in text
+
+
+def test_analyze_writes_stats_csv_with_the_planned_tests(small_result):
+    from coadapt_study.analysis.inference import STATS_COLUMNS
+
+    frame = pd.read_csv(small_result.out / "stats.csv")
+    assert list(frame.columns) == STATS_COLUMNS
+    assert {"success_rate", "likert", "dominance"} <= set(frame["family"])
+    ran = frame.loc[frame["p"].notna()]
+    assert ((ran["p"] >= 0) & (ran["p"] <= 1) & (ran["p_adj"] >= ran["p"] - 1e-12)).all()
+    assert "stats.csv" in small_result.report.read_text(encoding="utf-8")
