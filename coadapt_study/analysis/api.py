@@ -1,4 +1,4 @@
-"""``analyze``: recorded study data in, tables (CSV), figures (PNG) and ``report.md`` out."""
+"""``analyze``: recorded study data in; tables (CSV, ``stats.csv``), figures (PDF + PNG), report out."""
 
 from __future__ import annotations
 
@@ -13,10 +13,12 @@ from coadapt_study.analysis.dominance import dominance_matrix, dominance_table
 from coadapt_study.analysis.force_error import collect_test_traces
 from coadapt_study.analysis.inference import arm_of_conditions, participant_measures, planned_tests
 from coadapt_study.analysis.likert import (
+    ALL_CONDITIONS,
     agreement_sentences,
     choice_counts,
     free_text_answers,
     group_agreement,
+    level_table,
     likert_answers,
     likert_table,
 )
@@ -164,8 +166,11 @@ def _write_tables(result: AnalysisResult) -> None:
 
 
 def _write_figures(result: AnalysisResult, labels: dict[str, str], conditions: list[str]) -> None:
+    """Every figure with data (PDF + PNG); a figure without data is skipped with the reason."""
     out, study = result.out, result.study
-    colours = figures.condition_colours(conditions)
+    colours = figures.condition_colours(list(dict.fromkeys([*study.conditions, *conditions])))
+    thresholds = sorted(set(study.thresholds.values()))
+    threshold = thresholds[0] if len(thresholds) == 1 else None
     human_eps = (
         result.outcomes.groupby("participant")["episodes_used"].max().to_dict()
         if len(result.outcomes)
@@ -173,9 +178,11 @@ def _write_figures(result: AnalysisResult, labels: dict[str, str], conditions: l
     )
     for task in result.tasks:
         matrix = dominance_matrix(result.dominance, task)
-        result.figures[f"dominance_task{task}"] = figures.dominance_figure(
-            matrix, labels, colours, out / f"dominance_task{task}.png"
-        )
+        name = f"dominance_task{task}"
+        if matrix.values.size == 0:
+            result.skipped_figures[name] = f"no human-phase episodes in task {task}"
+        else:
+            result.figures[name] = figures.dominance_figure(matrix, labels, colours, out / f"{name}.png")
         ets = result.episodes_to_success.loc[result.episodes_to_success["task"] == task]
         markers = {
             row.method: float(row.mean) for row in ets.itertuples(index=False) if np.isfinite(row.mean)
@@ -184,16 +191,27 @@ def _write_figures(result: AnalysisResult, labels: dict[str, str], conditions: l
             r.participant: int(r.episodes_used)
             for r in result.outcomes.loc[result.outcomes["task"] == task].itertuples(index=False)
         } or human_eps
-        result.figures[f"curves_task{task}"] = figures.curves_figure(
-            task,
-            result.curves.loc[result.curves["task"] == task],
-            human_band(result.curves, task),
-            runs_band(study.baseline, task),
-            retrain_curves(study.retrain_runs, task, per_task_eps),
-            markers,
-            out / f"curves_task{task}.png",
-        )
-        result.figures[f"force_error_task{task}"] = figures.force_error_figure(
-            task, result.traces, out / f"force_error_task{task}.png"
-        )
-    result.figures["likert"] = figures.likert_figure(result.likert, labels, out / "likert.png")
+        task_curves = result.curves.loc[result.curves["task"] == task]
+        bands = {c: human_band(result.curves, task, c) for c in dict.fromkeys(task_curves["condition"])}
+        baseline = runs_band(study.baseline, task)
+        retrain = retrain_curves(study.retrain_runs, task, per_task_eps)
+        name = f"curves_task{task}"
+        if task_curves.empty and baseline.empty and not retrain:
+            result.skipped_figures[name] = f"no episode returns in task {task}"
+        else:
+            result.figures[name] = figures.curves_figure(
+                task, task_curves, bands, baseline, retrain, markers, labels, colours, out / f"{name}.png"
+            )
+        name = f"force_error_task{task}"
+        if not any(t.task == task for t in result.traces):
+            result.skipped_figures[name] = f"no test-episode traces in task {task}"
+        else:
+            result.figures[name] = figures.force_error_figure(
+                task, result.traces, threshold, labels, colours, out / f"{name}.png"
+            )
+    levels = level_table(study.post_answers, study.items, conditions)
+    if levels.empty or not levels["n"].any():
+        result.skipped_figures["likert"] = "no post-questionnaire Likert answers"
+    else:
+        items = result.likert.loc[result.likert["condition"] == ALL_CONDITIONS, ["item", "group", "text"]]
+        result.figures["likert"] = figures.likert_figure(levels, items, labels, out / "likert.png")

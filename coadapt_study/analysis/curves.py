@@ -7,27 +7,31 @@ episode ``k`` is drawn at ``prior_episodes + k``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 
 from coadapt_study.analysis.loading import HUMAN_PHASE
 from coadapt_study.analysis.runs import RunData
-from coadapt_study.analysis.stats import band
+from coadapt_study.analysis.stats import band, quantile_band
 
 CURVE_COLUMNS = ["participant", "condition", "task", "episode", "return"]
 
 
 @dataclass(frozen=True, slots=True)
 class CurveBand:
-    """Mean and sd across curves per episode; ``n`` curves contribute at each episode."""
+    """Mean and sd, median and interquartile range across curves per episode; ``n`` curves contribute at
+    each episode."""
 
     episode: np.ndarray
     mean: np.ndarray
     sd: np.ndarray
     n: np.ndarray
     curves: int  # how many curves (participants or seeds)
+    median: np.ndarray = field(default_factory=lambda: np.array([]))
+    q25: np.ndarray = field(default_factory=lambda: np.array([]))
+    q75: np.ndarray = field(default_factory=lambda: np.array([]))
 
     @property
     def empty(self) -> bool:
@@ -52,17 +56,26 @@ def human_curves(episodes: pd.DataFrame) -> pd.DataFrame:
     return sub.sort_values(["task", "participant", "episode"], kind="stable").reset_index(drop=True)
 
 
-def human_band(curves: pd.DataFrame, task: int) -> CurveBand:
+def _curve_band(wide: pd.DataFrame) -> CurveBand:
+    values = wide.to_numpy(dtype=float)
+    mean, sd, n = band(values)
+    median, q25, q75, _ = quantile_band(values)
+    return CurveBand(wide.columns.to_numpy(dtype=float), mean, sd, n, len(wide), median, q25, q75)
+
+
+def human_band(curves: pd.DataFrame, task: int, condition: str | None = None) -> CurveBand:
+    """Across participants of ``task`` (of one ``condition`` if given)."""
     sub = curves.loc[curves["task"] == task]
+    if condition is not None:
+        sub = sub.loc[sub["condition"] == condition]
     if sub.empty:
         return EMPTY_BAND
     wide = sub.pivot_table(index="participant", columns="episode", values="return", aggfunc="last")
-    mean, sd, n = band(wide.to_numpy(dtype=float))
-    return CurveBand(wide.columns.to_numpy(dtype=float), mean, sd, n, len(wide))
+    return _curve_band(wide)
 
 
 def runs_band(runs: list[RunData], task: int, column: str = "return") -> CurveBand:
-    """Mean +- sd over the runs (seeds) of one task, aligned on the episode number."""
+    """Mean +- sd and median / IQR over the runs (seeds) of one task, aligned on the episode number."""
     frames = [
         r.curve[["episode", column]].assign(run=r.name) for r in runs if r.task == task and len(r.curve)
     ]
@@ -70,8 +83,7 @@ def runs_band(runs: list[RunData], task: int, column: str = "return") -> CurveBa
         return EMPTY_BAND
     long = pd.concat(frames, ignore_index=True)
     wide = long.pivot_table(index="run", columns="episode", values=column, aggfunc="last")
-    mean, sd, n = band(wide.to_numpy(dtype=float))
-    return CurveBand(wide.columns.to_numpy(dtype=float), mean, sd, n, len(wide))
+    return _curve_band(wide)
 
 
 def retrain_curves(runs: list[RunData], task: int, human_episodes: dict[str, int]) -> list[RetrainCurve]:

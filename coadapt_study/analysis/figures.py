@@ -1,9 +1,14 @@
-"""Figures as PNG files, drawn on bare :class:`matplotlib.figure.Figure` objects with the Agg canvas.
+"""Print-ready figures: each one as a vector PDF and a PNG at :data:`DPI` dpi, side by side.
 
-No pyplot and no global backend switch: importing this module changes no matplotlib state.
+Drawn on bare :class:`matplotlib.figure.Figure` objects with the Agg canvas: no pyplot and no global
+backend switch, so importing this module changes no matplotlib state.
 
-Each function takes already computed data, writes one file and returns its path. Colours: one per
-feedback condition, PPO-only in black (dashed for test traces), retrained models in red.
+Each function takes already computed data that is not empty (the caller skips a figure without data
+and says so in the report), writes ``<name>.png`` and ``<name>.pdf`` and returns the PNG path.
+
+Colours are fixed throughout: one per feedback condition (Okabe-Ito, colour-blind safe, in the
+protocol's condition order), PPO-only in black, retrained models in vermillion. Curves show the
+median across participants (or seeds) with the interquartile range as a band.
 """
 
 from __future__ import annotations
@@ -16,105 +21,127 @@ import numpy as np
 import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 from matplotlib.ticker import MaxNLocator
 
 from coadapt_study.analysis.curves import CurveBand, RetrainCurve, smooth
 from coadapt_study.analysis.dominance import DominanceMatrix
 from coadapt_study.analysis.force_error import BASELINE, HUMAN, RETRAIN, TestTrace, error_band
-from coadapt_study.analysis.likert import ALL_CONDITIONS, group_label
+from coadapt_study.analysis.likert import LEVELS, group_label
+from coadapt_study.analysis.stats import quantile_band
 
-DPI = 100
-HUMAN_COLOUR = "tab:blue"
+DPI = 300  # PNG resolution; the PDF is vector
 BASELINE_COLOUR = "black"
-RETRAIN_COLOUR = "tab:red"
-LIKERT_COLOURS = {"disagree": "#d6604d", "neutral": "#bababa", "agree": "#4393c3"}
-_CONDITION_PALETTE = ["tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink"]
+RETRAIN_COLOUR = "#D55E00"  # vermillion
+THRESHOLD_COLOUR = "#009E73"  # bluish green: the success band
+#: Okabe-Ito colours for the feedback conditions, in the protocol's order.
+CONDITION_PALETTE = ["#0072B2", "#E69F00", "#CC79A7", "#56B4E9", "#F0E442", "#8C510A"]
+UNKNOWN_COLOUR = "0.5"
+#: Diverging colours of the answers 1 (strongly disagree) .. 5 (strongly agree), ColorBrewer RdBu.
+LIKERT_LEVEL_COLOURS = ["#ca0020", "#f4a582", "#d9d9d9", "#92c5de", "#0571b0"]
+LIKERT_LEVEL_LABELS = ["strongly disagree", "disagree", "neutral", "agree", "strongly agree"]
+ITEM_WRAP = 42  # characters per line of a wrapped Likert item text
 
 
 def condition_colours(conditions: Sequence[str]) -> dict[str, str]:
-    return {c: _CONDITION_PALETTE[i % len(_CONDITION_PALETTE)] for i, c in enumerate(conditions)}
+    """One fixed colour per condition id, in the given (protocol) order."""
+    return {c: CONDITION_PALETTE[i % len(CONDITION_PALETTE)] for i, c in enumerate(conditions)}
 
 
 def _figure(width: float, height: float, ncols: int = 1, sharey: bool = False):
-    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, ncols, sharey=sharey, squeeze=False)[0]
     return fig, axes
 
 
 def _save(fig: Figure, path: Path) -> Path:
+    """Write ``path`` (PNG, :data:`DPI` dpi) and the same figure as a vector PDF beside it."""
+    path = path.with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
+    fig.savefig(path.with_suffix(".pdf"))
     return path
 
 
-def _note(ax, text: str) -> None:
-    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, color="0.4")
+def _integer_episodes(ax, episodes: np.ndarray) -> None:
+    if episodes.size and np.nanmax(episodes) <= 25:
+        ax.set_xticks(np.arange(1, int(np.nanmax(episodes)) + 1))
+    else:
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+def _median_iqr(ax, x, median, q25, q75, colour, label, lw=2.0, ls="-") -> None:
+    ok = np.isfinite(median)
+    ax.fill_between(np.asarray(x)[ok], q25[ok], q75[ok], color=colour, alpha=0.2, lw=0)
+    ax.plot(np.asarray(x)[ok], median[ok], color=colour, lw=lw, ls=ls, label=label)
 
 
 # --- Likert -------------------------------------------------------------------------------------------
 
 
-def likert_figure(table: pd.DataFrame, labels: dict[str, str], path: Path) -> Path:
-    """Diverging stacked bars per item: disagree left of 0, neutral centred on 0, agree right; one panel
-    per condition plus the pooled panel, items grouped with a bold group header."""
-    conditions = list(dict.fromkeys(table["condition"])) if len(table) else [ALL_CONDITIONS]
-    pooled = table.loc[table["condition"] == ALL_CONDITIONS] if len(table) else table
-    items = pooled[["item", "group", "text"]].drop_duplicates("item") if len(pooled) else pooled
-    # Row layout: a header row per group, then its items; y grows downwards.
+def likert_figure(
+    levels: pd.DataFrame,
+    items: pd.DataFrame,
+    labels: dict[str, str],
+    path: Path,
+) -> Path:
+    """Diverging stacked bars, one row per item and one panel per condition: the answers 1..5 as shares
+    of that condition's answers, the neutral share centred on 0, disagreement to the left.
+
+    ``levels``: :func:`coadapt_study.analysis.likert.level_table`; ``items``: item, group, text in
+    questionnaire order. Item texts are shown in full, wrapped; items are grouped under a bold header.
+    """
+    conditions = [
+        c for c in dict.fromkeys(levels["condition"]) if levels.loc[levels["condition"] == c, "n"].any()
+    ]
     ypos, yticks, ylabels, headers = {}, [], [], []
     y = 0.0
     for group, g in items.groupby("group", sort=False):
         headers.append((y, group_label(str(group))))
-        y += 1
+        y += 0.9
         for row in g.itertuples(index=False):
+            text = textwrap.fill(str(row.text), ITEM_WRAP)
+            lines = text.count("\n") + 1
+            y += 0.25 * (lines - 1)
             ypos[row.item] = y
             yticks.append(y)
-            ylabels.append(textwrap.shorten(str(row.text), 48, placeholder="…"))
-            y += 1
-        y += 0.4
-    height = max(2.5, 0.32 * max(y, 1) + 1.4)
-    fig, axes = _figure(3.2 * len(conditions) + 3.2, height, ncols=len(conditions), sharey=True)
+            ylabels.append(text)
+            y += 1 + 0.25 * (lines - 1)
+        y += 0.3
+    height = max(2.8, 0.3 * y + 1.3)
+    fig, axes = _figure(2.9 * len(conditions) + 3.4, height, ncols=len(conditions), sharey=True)
     for ax, cond in zip(axes, conditions, strict=True):
-        sub = table.loc[table["condition"] == cond]
-        n_max = int(sub["n"].max()) if len(sub) else 0
-        ax.set_title(f"{labels.get(cond, cond)} (n ≤ {n_max})", fontsize=9)
-        ax.axvline(0, color="0.3", lw=0.8)
+        sub = levels.loc[(levels["condition"] == cond) & levels["item"].isin(list(ypos))]
+        ax.set_title(f"{labels.get(cond, cond)} (n ≤ {int(sub['n'].max())})", fontsize=9)
+        ax.axvline(0, color="0.3", lw=0.8, zorder=3)
         ax.set_xlim(-100, 100)
         ax.set_xticks([-100, -50, 0, 50, 100], ["100", "50", "0", "50", "100"])
-        ax.set_xlabel("% of answers", fontsize=8)
-        if not ypos:
-            _note(ax, "no Likert answers")
-            continue
-        rows = sub.loc[sub["item"].isin(list(ypos))].fillna(
-            {"disagree_pct": 0, "neutral_pct": 0, "agree_pct": 0}
-        )
-        ys = rows["item"].map(ypos).to_numpy()
-        dis, neu, agr = (rows[c].to_numpy(dtype=float) for c in ("disagree_pct", "neutral_pct", "agree_pct"))
-        kw = {"height": 0.75, "edgecolor": "white", "linewidth": 0.4}
-        ax.barh(ys, dis, left=-neu / 2 - dis, color=LIKERT_COLOURS["disagree"], label="disagree (1–2)", **kw)
-        ax.barh(ys, neu, left=-neu / 2, color=LIKERT_COLOURS["neutral"], label="neutral (3)", **kw)
-        ax.barh(ys, agr, left=neu / 2, color=LIKERT_COLOURS["agree"], label="agree (4–5)", **kw)
-        for yv, n in zip(ys, rows["n"], strict=True):
+        ax.set_xlabel("% of answers (disagree ← | → agree)", fontsize=8)
+        ax.tick_params(axis="x", labelsize=7)
+        ys = sub["item"].map(ypos).to_numpy(dtype=float)
+        pct = np.nan_to_num(sub[[f"pct_{v}" for v in LEVELS]].to_numpy(dtype=float))
+        left = -(pct[:, 0] + pct[:, 1] + pct[:, 2] / 2)
+        for k, (colour, name) in enumerate(zip(LIKERT_LEVEL_COLOURS, LIKERT_LEVEL_LABELS, strict=True)):
+            ax.barh(ys, pct[:, k], left=left, height=0.72, color=colour, edgecolor="white", linewidth=0.4,
+                    label=f"{k + 1} {name}")  # fmt: skip
+            left = left + pct[:, k]
+        for yv, n in zip(ys, sub["n"], strict=True):
             if n == 0:
-                ax.text(0, yv, "no answers", ha="center", va="center", fontsize=6, color="0.4")
+                ax.text(0, yv, "not answered", ha="center", va="center", fontsize=6.5, color="0.35")
+            else:
+                ax.text(1.01, yv, f"n = {n}", ha="left", va="center", fontsize=6, color="0.25",
+                        transform=ax.get_yaxis_transform())  # fmt: skip
         ax.tick_params(axis="y", length=0, labelsize=7)
+        ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(yticks, ylabels)
     for yh, label in headers:
-        axes[0].text(
-            -0.02,
-            yh,
-            label,
-            transform=axes[0].get_yaxis_transform(),
-            ha="right",
-            va="center",
-            fontsize=8,
-            fontweight="bold",
-        )
-    axes[0].set_ylim(max(y, 1), -1)
-    handles, names = axes[0].get_legend_handles_labels()
-    if handles:
-        fig.legend(handles, names, loc="outside lower center", ncols=3, fontsize=8, frameon=False)
+        axes[0].text(-0.02, yh, label, transform=axes[0].get_yaxis_transform(), ha="right", va="center",
+                     fontsize=8, fontweight="bold")  # fmt: skip
+    axes[0].set_ylim(y, -0.8)
+    handles = [Patch(color=c, label=f"{k + 1} {n}") for k, (c, n) in
+               enumerate(zip(LIKERT_LEVEL_COLOURS, LIKERT_LEVEL_LABELS, strict=True))]  # fmt: skip
+    fig.legend(handles=handles, loc="outside lower center", ncols=5, fontsize=7.5, frameon=False)
     return _save(fig, path)
 
 
@@ -124,42 +151,28 @@ def likert_figure(table: pd.DataFrame, labels: dict[str, str], path: Path) -> Pa
 def dominance_figure(
     matrix: DominanceMatrix, labels: dict[str, str], colours: dict[str, str], path: Path
 ) -> Path:
-    """C per episode: one thin line per participant (coloured by condition), mean +- sd bold with band."""
+    """C per episode: one thin line per participant, the median and IQR per condition (its colour)."""
     fig, (ax,) = _figure(6.4, 3.8)
     ax.set_title(f"Task {matrix.task}: dominance score per training episode", fontsize=10)
     ax.set_xlabel("human-guided training episode")
     ax.set_ylabel("dominance C (0 human, 1 robot)")
     ax.set_ylim(-0.02, 1.05)
-    if matrix.values.size == 0:
-        _note(ax, "no human-phase episodes")
-        return _save(fig, path)
-    alpha = max(0.15, min(0.6, 3.0 / len(matrix.participants)))
-    seen = set()
-    for row, cond in zip(matrix.values, matrix.conditions, strict=True):
-        label = labels.get(cond, cond) if cond not in seen else None
-        seen.add(cond)
-        ax.plot(matrix.episodes, row, color=colours.get(cond, "0.5"), lw=0.8, alpha=alpha, label=label)
-    mean, sd, n = matrix.band
-    ok = n > 0
-    ax.fill_between(matrix.episodes[ok], (mean - sd)[ok], (mean + sd)[ok], color="0.2", alpha=0.18, lw=0)
-    ax.plot(
-        matrix.episodes[ok],
-        mean[ok],
-        color="black",
-        lw=2.2,
-        label=f"mean ± sd (n = {len(matrix.participants)})",
-    )
+    alpha = max(0.12, min(0.5, 3.0 / len(matrix.participants)))
+    conds = list(dict.fromkeys(matrix.conditions))
+    for cond in conds:
+        rows = np.array([c == cond for c in matrix.conditions])
+        colour = colours.get(cond, UNKNOWN_COLOUR)
+        for row in matrix.values[rows]:
+            ax.plot(matrix.episodes, row, color=colour, lw=0.6, alpha=alpha)
+        median, q25, q75, _ = quantile_band(matrix.values[rows])
+        _median_iqr(
+            ax, matrix.episodes, median, q25, q75, colour,
+            f"{labels.get(cond, cond)}: median, IQR (n = {int(rows.sum())})",
+        )  # fmt: skip
     _integer_episodes(ax, matrix.episodes)
     ax.legend(fontsize=7, loc="lower right", frameon=False)
     ax.grid(alpha=0.3)
     return _save(fig, path)
-
-
-def _integer_episodes(ax, episodes: np.ndarray) -> None:
-    if episodes.size and episodes.max() <= 25:
-        ax.set_xticks(np.arange(1, int(episodes.max()) + 1))
-    else:
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
 
 
 # --- learning curves ----------------------------------------------------------------------------------
@@ -168,150 +181,140 @@ def _integer_episodes(ax, episodes: np.ndarray) -> None:
 def curves_figure(
     task: int,
     participant_curves: pd.DataFrame,
-    human: CurveBand,
+    human: dict[str, CurveBand],
     baseline: CurveBand,
     retrain: list[RetrainCurve],
     markers: dict[str, float],
+    labels: dict[str, str],
+    colours: dict[str, str],
     path: Path,
 ) -> Path:
-    """Left: the human phase (participants thin, mean +- sd bold, PPO-only's first episodes dashed).
-    Right: the whole horizon on a log axis with PPO-only mean +- sd over seeds and retrain curves
-    appended after the human phase; vertical lines mark mean episodes to success."""
-    fig, (left, right) = _figure(12.5, 4.0, ncols=2)
+    """Left: the human phase (participants thin, per-condition median and IQR, the PPO-only median over
+    seeds for the same episodes dashed). Right, only when there is a baseline or a retrain run: the whole
+    horizon on a log axis with the PPO-only median and IQR over seeds, retrain curves appended after the
+    human phase, vertical lines at the mean episodes to success."""
+    human = {c: b for c, b in human.items() if not b.empty}
+    long_view = not baseline.empty or bool(retrain)
+    fig, axes = _figure(12.5 if long_view else 6.8, 4.0, ncols=2 if long_view else 1)
     fig.suptitle(f"Task {task}: episode return", fontsize=10)
+    left = axes[0]
     left.set_title("human-guided phase", fontsize=9)
     left.set_xlabel("episode")
     left.set_ylabel("episode return")
-    if human.empty:
-        _note(left, "no human-phase episodes")
-    else:
-        alpha = max(0.15, min(0.6, 3.0 / max(human.curves, 1)))
-        for _, g in participant_curves.groupby("participant"):
-            left.plot(g["episode"], g["return"], color=HUMAN_COLOUR, lw=0.7, alpha=alpha)
-        left.fill_between(
-            human.episode, human.mean - human.sd, human.mean + human.sd, color=HUMAN_COLOUR, alpha=0.2, lw=0
-        )
-        left.plot(
-            human.episode,
-            human.mean,
-            color=HUMAN_COLOUR,
-            lw=2.2,
-            label=f"human-guided mean ± sd (n = {human.curves})",
-        )
+    if human:
+        n_curves = sum(b.curves for b in human.values())
+        alpha = max(0.12, min(0.5, 3.0 / max(n_curves, 1)))
+        for (_, cond), g in participant_curves.groupby(["participant", "condition"], dropna=False):
+            left.plot(g["episode"], g["return"], color=colours.get(cond, UNKNOWN_COLOUR), lw=0.6, alpha=alpha)
+        for cond, b in human.items():
+            _median_iqr(left, b.episode, b.median, b.q25, b.q75, colours.get(cond, UNKNOWN_COLOUR),
+                        f"{labels.get(cond, cond)}: median, IQR (n = {b.curves})")  # fmt: skip
+        last = max(float(np.nanmax(b.episode)) for b in human.values())
         if not baseline.empty:
-            upto = baseline.episode <= human.episode.max()
-            left.plot(
-                baseline.episode[upto],
-                baseline.mean[upto],
-                color=BASELINE_COLOUR,
-                ls="--",
-                lw=1.4,
-                label="PPO-only, same episodes",
-            )
-        _integer_episodes(left, human.episode)
+            upto = baseline.episode <= last
+            left.plot(baseline.episode[upto], baseline.median[upto], color=BASELINE_COLOUR, ls="--", lw=1.4,
+                      label=f"PPO-only median ({baseline.curves} seed(s)), same episodes")  # fmt: skip
+        _integer_episodes(left, np.concatenate([b.episode for b in human.values()]))
         left.legend(fontsize=7, frameon=False)
+    else:
+        left.text(0.5, 0.5, "no human-guided episodes", ha="center", va="center",
+                  transform=left.transAxes, color="0.4")  # fmt: skip
     left.grid(alpha=0.3)
+    if long_view:
+        _horizon(axes[1], human, baseline, retrain, markers, labels, colours)
+    return _save(fig, path)
 
-    right.set_title("full training horizon (log scale)", fontsize=9)
-    right.set_xlabel("episode (log)")
-    right.set_xscale("log")
+
+def _horizon(ax, human, baseline, retrain, markers, labels, colours) -> None:
+    ax.set_title("full training horizon (log scale)", fontsize=9)
+    ax.set_xlabel("episode (log)")
+    ax.set_xscale("log")
     if not baseline.empty:
         window = max(1, baseline.episode.size // 60)
-        m, s = smooth(baseline.mean, window), smooth(baseline.sd, window)
-        right.fill_between(baseline.episode, m - s, m + s, color="0.5", alpha=0.25, lw=0)
-        right.plot(
-            baseline.episode,
-            m,
-            color=BASELINE_COLOUR,
-            lw=1.5,
-            label=f"PPO-only mean ± sd ({baseline.curves} seed(s))",
-        )
-    if not human.empty:
-        right.fill_between(
-            human.episode, human.mean - human.sd, human.mean + human.sd, color=HUMAN_COLOUR, alpha=0.2, lw=0
-        )
-        right.plot(human.episode, human.mean, color=HUMAN_COLOUR, lw=2.2, label="human-guided mean")
+        m, lo, hi = (smooth(v, window) for v in (baseline.median, baseline.q25, baseline.q75))
+        _median_iqr(ax, baseline.episode, m, lo, hi, BASELINE_COLOUR,
+                    f"PPO-only median, IQR ({baseline.curves} seed(s))", lw=1.5)  # fmt: skip
+    else:
+        ax.text(0.02, 0.02, "no PPO-only baseline given", transform=ax.transAxes, fontsize=7, color="0.4")
+    for cond, b in human.items():
+        _median_iqr(ax, b.episode, b.median, b.q25, b.q75, colours.get(cond, UNKNOWN_COLOUR),
+                    f"{labels.get(cond, cond)}: median")  # fmt: skip
     for i, rc in enumerate(retrain):
         window = max(1, rc.value.size // 40)
-        right.plot(
-            rc.episode,
-            smooth(rc.value, window),
-            color=RETRAIN_COLOUR,
-            lw=1.2,
-            alpha=0.9,
-            label="retrained after human phase" if i == 0 else None,
-        )
-    styles = {
-        "PPO-only": BASELINE_COLOUR,
-        "human-guided": HUMAN_COLOUR,
-        "human-guided + retrain": RETRAIN_COLOUR,
-    }
+        ax.plot(rc.episode, smooth(rc.value, window), color=RETRAIN_COLOUR, lw=1.2, alpha=0.9,
+                label="retrained after human phase" if i == 0 else None)  # fmt: skip
+    styles = {"PPO-only": BASELINE_COLOUR, "human-guided": "0.35", "human-guided + retrain": RETRAIN_COLOUR}
     for name, x in markers.items():
         if np.isfinite(x) and x > 0:
-            right.axvline(
-                x, color=styles.get(name, "0.4"), ls=":", lw=1.2, label=f"{name}: success at ~{x:.0f}"
-            )
-    if baseline.empty and human.empty and not retrain:
-        _note(right, "no data")
-    elif baseline.empty:
-        right.text(
-            0.02, 0.02, "no PPO-only baseline given", transform=right.transAxes, fontsize=7, color="0.4"
-        )
-    right.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    right.grid(alpha=0.3)
-    return _save(fig, path)
+            ax.axvline(x, color=styles.get(name, "0.4"), ls=":", lw=1.2, label=f"{name}: success at ~{x:.0f}")
+    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.grid(alpha=0.3)
 
 
 # --- force error in the test episode ------------------------------------------------------------------
 
 
-def force_error_figure(task: int, traces: list[TestTrace], path: Path) -> Path:
-    """e = f_ref - f_meas over the test episode: successful human-guided models as mean +- sd (blue),
-    unsuccessful ones as thin grey lines, PPO-only black dashed (mean over seeds), retrained red."""
-    fig, (ax,) = _figure(6.8, 3.8)
+def force_error_figure(
+    task: int,
+    traces: list[TestTrace],
+    threshold: float | None,
+    labels: dict[str, str],
+    colours: dict[str, str],
+    path: Path,
+) -> Path:
+    """e = f_ref - f_meas over the test episode: per condition, the successful human-guided models'
+    median and IQR and the unsuccessful ones as thin dotted lines; PPO-only median over seeds black
+    dashed; retrained vermillion. The shaded band is ± ``threshold`` x the mean reference force: an
+    episode whose mean |e| stays inside it meets the success criterion."""
+    fig, (ax,) = _figure(6.8, 3.9)
     ax.set_title(f"Task {task}: force error in the test episode", fontsize=10)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("force error f_ref − f_meas (N)")
     ax.axhline(0, color="0.6", lw=0.8)
     task_traces = [t for t in traces if t.task == task]
-    if not task_traces:
-        _note(ax, "no test traces")
-        return _save(fig, path)
-    human_ok = [t for t in task_traces if t.source == HUMAN and t.success is not False]
-    human_bad = [t for t in task_traces if t.source == HUMAN and t.success is False]
-    for i, t in enumerate(human_bad):
-        ax.plot(
-            t.t_s,
-            t.error_n,
-            color="0.55",
-            lw=0.6,
-            alpha=0.7,
-            label=f"human-guided, unsuccessful (n = {len(human_bad)})" if i == 0 else None,
-        )
-    band = error_band(human_ok)
-    if band is not None:
-        ax.fill_between(
-            band.t_s, band.mean - band.sd, band.mean + band.sd, color=HUMAN_COLOUR, alpha=0.25, lw=0
-        )
-        ax.plot(
-            band.t_s,
-            band.mean,
-            color=HUMAN_COLOUR,
-            lw=1.6,
-            label=f"human-guided mean ± sd (n = {band.traces})",
-        )
+    refs = [t.ref_mean_n for t in task_traces if np.isfinite(t.ref_mean_n)]
+    if threshold is not None and refs:
+        half = threshold * float(np.median(refs))
+        ax.axhspan(-half, half, color=THRESHOLD_COLOUR, alpha=0.12, lw=0,
+                   label=f"±{100 * threshold:.0f} % of mean reference force (±{half:.1f} N)")  # fmt: skip
+    human = [t for t in task_traces if t.source == HUMAN]
+    for cond in dict.fromkeys(t.condition for t in human):
+        colour, name = colours.get(cond, UNKNOWN_COLOUR), labels.get(cond, cond or "unknown")
+        bad = [t for t in human if t.condition == cond and t.success is False]
+        for i, t in enumerate(bad):
+            ax.plot(t.t_s, t.error_n, color=colour, lw=0.6, ls=":", alpha=0.8,
+                    label=f"{name}, unsuccessful (n = {len(bad)})" if i == 0 else None)  # fmt: skip
+        band = error_band([t for t in human if t.condition == cond and t.success is not False])
+        if band is not None:
+            _median_iqr(ax, band.t_s, band.median, band.q25, band.q75, colour,
+                        f"{name}, successful: median, IQR (n = {band.traces})", lw=1.5)  # fmt: skip
     base = error_band([t for t in task_traces if t.source == BASELINE])
     if base is not None:
-        ax.plot(
-            base.t_s,
-            base.mean,
-            color=BASELINE_COLOUR,
-            ls="--",
-            lw=1.4,
-            label=f"PPO-only ({base.traces} seed{'s' if base.traces != 1 else ''})",
-        )
+        ax.plot(base.t_s, base.median, color=BASELINE_COLOUR, ls="--", lw=1.3,
+                label=f"PPO-only median ({base.traces} seed{'s' if base.traces != 1 else ''})")  # fmt: skip
     for i, t in enumerate(t for t in task_traces if t.source == RETRAIN):
-        ax.plot(t.t_s, t.error_n, color=RETRAIN_COLOUR, lw=1.3, label="retrained" if i == 0 else None)
-    ax.legend(fontsize=7, frameon=False, loc="upper right")
+        ax.plot(t.t_s, t.error_n, color=RETRAIN_COLOUR, lw=1.2, label="retrained" if i == 0 else None)
+    ax.legend(fontsize=6.5, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def power_figure(power: pd.DataFrame, colours: dict[str, str], path: Path) -> Path:
+    """Power (share of resampled cohorts with p_adj < alpha) against the cohort size n per condition,
+    one line per planned test with its Clopper-Pearson 95 % CI as error bars."""
+    fig, (ax,) = _figure(7.6, 4.2)
+    ax.set_title("In-silico power of the planned tests (synthetic participants)", fontsize=10)
+    ax.set_xlabel("participants per condition (n)")
+    ax.set_ylabel("power (share of cohorts with p_adj < 0.05)")
+    ax.set_ylim(-0.02, 1.02)
+    ax.axhline(0.8, color="0.5", ls="--", lw=0.8, label="0.8")
+    for i, (outcome, g) in enumerate(power.groupby("outcome", sort=False)):
+        g = g.sort_values("n")
+        colour = colours.get(outcome, CONDITION_PALETTE[i % len(CONDITION_PALETTE)])
+        yerr = np.vstack([g["power"] - g["ci_low"], g["ci_high"] - g["power"]])
+        ax.errorbar(g["n"], g["power"], yerr=yerr, color=colour, marker="o", ms=3.5, lw=1.3, capsize=2.5,
+                    label=textwrap.shorten(str(outcome), 60, placeholder="…"))  # fmt: skip
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.legend(fontsize=6.5, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(alpha=0.3)
     return _save(fig, path)

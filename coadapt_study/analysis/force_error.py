@@ -15,7 +15,7 @@ import pandas as pd
 
 from coadapt_study.analysis.files import DataIssue, load_trace
 from coadapt_study.analysis.loading import TEST_PHASE, StudyData
-from coadapt_study.analysis.stats import band
+from coadapt_study.analysis.stats import band, quantile_band
 
 TRACE_COLUMNS = ("t_s", "force_error_n", "f_ref_n", "stiffness_z", "f_ai_n")
 
@@ -39,6 +39,7 @@ class TestTrace:
     mae_ratio: float
     stiffness_z_mean: float
     f_ai_mean_n: float
+    ref_mean_n: float = float("nan")  # mean |f_ref| over the episode, N (the success threshold's scale)
 
 
 def collect_test_traces(study: StudyData, outcomes: pd.DataFrame, issues: list[DataIssue]) -> list[TestTrace]:
@@ -86,18 +87,23 @@ def _trace(
         mae_ratio=mae / mean_ref if mean_ref and np.isfinite(mean_ref) else float("nan"),
         stiffness_z_mean=float(np.nanmean(frame["stiffness_z"])) if len(frame) else float("nan"),
         f_ai_mean_n=float(np.nanmean(frame["f_ai_n"])) if len(frame) else float("nan"),
+        ref_mean_n=mean_ref,
     )
 
 
 @dataclass(frozen=True, slots=True)
 class ErrorBand:
-    """Mean and sd of the error across traces per agent tick; ``t_s`` is the median time of that tick."""
+    """Mean, sd, median and IQR of the error across traces per agent tick; ``t_s`` is the median time of
+    that tick."""
 
     t_s: np.ndarray
     mean: np.ndarray
     sd: np.ndarray
     n: np.ndarray
     traces: int
+    median: np.ndarray
+    q25: np.ndarray
+    q75: np.ndarray
 
 
 def error_band(traces: list[TestTrace]) -> ErrorBand | None:
@@ -111,9 +117,10 @@ def error_band(traces: list[TestTrace]) -> ErrorBand | None:
         err[i, : t.error_n.size] = t.error_n
         times[i, : t.t_s.size] = t.t_s
     mean, sd, n = band(err)
+    median, q25, q75, _ = quantile_band(err)
     with np.errstate(all="ignore"):
         t_s = np.nanmedian(times, axis=0)
-    return ErrorBand(t_s, mean, sd, n, len(traces))
+    return ErrorBand(t_s, mean, sd, n, len(traces), median, q25, q75)
 
 
 def traces_of(

@@ -175,3 +175,21 @@ def _clause(text: str) -> str:
 
 def _quote(text: str) -> str:
     return f"“{text.strip()}”"
+
+
+LEVELS = (1, 2, 3, 4, 5)
+LEVEL_COLUMNS = ["item", "condition", "n", *(f"pct_{v}" for v in LEVELS)]
+
+
+def level_table(answers: pd.DataFrame, items: Sequence[ItemSpec], conditions: Sequence[str]) -> pd.DataFrame:
+    """Per Likert item and condition: n and the percentage of each answer 1..5 (NaN when n = 0)."""
+    valid = likert_answers(answers, items)
+    rows = []
+    for cond in conditions:
+        sub = valid.loc[valid["condition"] == cond]
+        for spec in _ordered_by_group([i for i in items if i.type == "likert"]):
+            values = sub.loc[sub["item"] == spec.id, "value"].to_numpy(dtype=int)
+            n = int(values.size)
+            pct = {f"pct_{v}": 100.0 * np.count_nonzero(values == v) / n if n else np.nan for v in LEVELS}
+            rows.append({"item": spec.id, "condition": cond, "n": n, **pct})
+    return pd.DataFrame(rows, columns=LEVEL_COLUMNS)

@@ -235,14 +235,9 @@ def render(result: AnalysisResult) -> str:
         ):
             name = f"{key}_task{task}"
             if name in result.figures:
-                out += [
-                    f"### {title}",
-                    "",
-                    f"![{title}, task {task}]({_rel(result.figures[name], result.out)})",
-                    "",
-                    result.captions.get(name, ""),
-                    "",
-                ]
+                out += [f"### {title}", "", *_figure_lines(result, name, f"{title}, task {task}")]
+            elif name in result.skipped_figures:
+                out += [f"### {title}", "", f"No figure: {result.skipped_figures[name]}.", ""]
     for task in result.empty_tasks:
         out += [f"## Task {task}", "", f"No participant or run has data for task {task}.", ""]
     out += _outcomes_section(result)
@@ -417,12 +412,9 @@ def _statistics_section(result: AnalysisResult) -> list[str]:
 def _questionnaire_section(result: AnalysisResult) -> list[str]:
     lines = ["## Post-questionnaire", ""]
     if "likert" in result.figures:
-        lines += [
-            f"![Likert items]({_rel(result.figures['likert'], result.out)})",
-            "",
-            result.captions.get("likert", ""),
-            "",
-        ]
+        lines += _figure_lines(result, "likert", "Likert items")
+    elif "likert" in result.skipped_figures:
+        lines += [f"No Likert figure: {result.skipped_figures['likert']}.", ""]
     lines += [f"- {s}" for s in result.likert_sentences] or ["- No Likert answers."]
     lines += ["", "### Agreement per item group", "", markdown_table(result.likert_groups, 1), ""]
     pooled = result.likert.loc[result.likert["condition"] == ALL_CONDITIONS].drop(columns=["condition"])
@@ -453,6 +445,17 @@ def _issues_section(result: AnalysisResult) -> list[str]:
         f"{len(result.issues)} issue(s); the analyses above use whatever data is present.",
         "",
         markdown_table(frame),
+        "",
+    ]
+
+
+def _figure_lines(result: AnalysisResult, name: str, alt: str) -> list[str]:
+    png = result.figures[name]
+    pdf = _rel(png.with_suffix(".pdf"), result.out)
+    return [
+        f"![{alt}]({_rel(png, result.out)})",
+        "",
+        f"{result.captions.get(name, '')} (Vector version: [{png.stem}.pdf]({pdf}).)",
         "",
     ]
 

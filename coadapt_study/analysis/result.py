@@ -38,6 +38,7 @@ class AnalysisResult:
     stats: pd.DataFrame  # the planned tests, STATS_COLUMNS of analysis.inference (stats.csv)
     tables: dict[str, Path] = field(default_factory=dict)  # name -> CSV path
     figures: dict[str, Path] = field(default_factory=dict)  # name (e.g. "dominance_task1") -> PNG path
+    skipped_figures: dict[str, str] = field(default_factory=dict)  # name -> why it has no figure
     captions: dict[str, str] = field(default_factory=dict)  # figure name -> computed finding
     report: Path | None = None
 
@@ -48,5 +49,6 @@ class AnalysisResult:
     @property
     def written(self) -> list[Path]:
         """Every file this analysis wrote."""
-        paths = [*self.tables.values(), *self.figures.values()]
+        pdfs = [p.with_suffix(".pdf") for p in self.figures.values()]
+        paths = [*self.tables.values(), *self.figures.values(), *pdfs]
         return [*paths, self.report] if self.report else paths

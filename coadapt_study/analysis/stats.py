@@ -1,4 +1,5 @@
-"""Descriptive statistics shared by the analysis modules: mean +- sample sd with the n they rest on."""
+"""Descriptive statistics shared by the analysis modules: mean +- sample sd (or median and IQR) with the n
+they rest on."""
 
 from __future__ import annotations
 
@@ -52,3 +53,18 @@ def band(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         dev = np.where(np.isfinite(matrix), matrix - mean, 0.0)
         var = np.where(counts > 1, np.sum(dev**2, axis=0) / np.maximum(counts - 1, 1), 0.0)
     return mean, np.sqrt(var), counts
+
+
+def quantile_band(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Column-wise median, 25th and 75th percentile (linear interpolation) and count of a 2-D array with
+    NaN gaps; NaN where a column has no value."""
+    matrix = np.asarray(matrix, dtype=float)
+    counts = np.sum(np.isfinite(matrix), axis=0)
+    if matrix.size == 0:
+        empty = np.full(matrix.shape[1] if matrix.ndim == 2 else 0, np.nan)
+        return empty, empty, empty, counts
+    q = np.full((3, matrix.shape[1]), np.nan)
+    ok = counts > 0
+    if ok.any():
+        q[:, ok] = np.nanpercentile(matrix[:, ok], [50, 25, 75], axis=0)
+    return q[0], q[1], q[2], counts
