@@ -9,6 +9,7 @@ import pandas as pd
 
 from coadapt_study.analysis import figures, report
 from coadapt_study.analysis.curves import human_band, human_curves, retrain_curves, runs_band
+from coadapt_study.analysis.datapackage import write_analysis_package
 from coadapt_study.analysis.dominance import dominance_matrix, dominance_table
 from coadapt_study.analysis.force_error import collect_test_traces
 from coadapt_study.analysis.inference import arm_of_conditions, participant_measures, planned_tests
@@ -163,6 +164,7 @@ def _write_tables(result: AnalysisResult) -> None:
         path = result.out / f"{name}.csv"
         frame.to_csv(path, index=False)
         result.tables[name] = path
+    result.datapackage = write_analysis_package(result.out, result.tables)
 
 
 def _write_figures(result: AnalysisResult, labels: dict[str, str], conditions: list[str]) -> None:

@@ -41,6 +41,7 @@ class AnalysisResult:
     skipped_figures: dict[str, str] = field(default_factory=dict)  # name -> why it has no figure
     captions: dict[str, str] = field(default_factory=dict)  # figure name -> computed finding
     report: Path | None = None
+    datapackage: Path | None = None  # datapackage.json describing the tables
 
     @property
     def n_participants(self) -> int:
@@ -51,4 +52,5 @@ class AnalysisResult:
         """Every file this analysis wrote."""
         pdfs = [p.with_suffix(".pdf") for p in self.figures.values()]
         paths = [*self.tables.values(), *self.figures.values(), *pdfs]
-        return [*paths, self.report] if self.report else paths
+        paths += [p for p in (self.datapackage, self.report) if p is not None]
+        return paths

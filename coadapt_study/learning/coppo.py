@@ -115,6 +115,7 @@ class CoAdaptivePPO(PPO):
                 obs_tensor = obs_as_tensor(self._last_obs, self.device)  # type: ignore[arg-type]
                 actions, values, log_probs = self.policy(obs_tensor)
             actions = actions.cpu().numpy()
+            sampled_actions = actions  # the raw policy sample, kept for the recorder (callback locals)
             clipped_actions = actions
             if isinstance(self.action_space, spaces.Box):
                 if self.policy.squash_output:

@@ -19,7 +19,9 @@ only when the simulation diverges (the episode cannot continue; ``divergence_pen
 Seeded resets are reproducible bit for bit.
 
 ``info`` of every step carries ``ai_action``, ``human_force``, ``executed_action`` and the physical
-quantities the recorder and the human's feedback need (see :data:`INFO_KEYS`).
+quantities the recorder and the human's feedback need (see :data:`INFO_KEYS`); for offline learning
+also ``obs`` (the observation the action was chosen on, a copy) and the joint state ``q`` (rad) and
+``qd`` (rad/s) at the end of the tick.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ from coadapt_study.protocol.schema import Protocol
 INFO_KEYS: tuple[str, ...] = (
     "t_s", "step", "ai_action", "executed_action", "human_force", "f_ai_n", "f_press_n", "f_cmd_z_n",
     "f_meas_n", "f_ref_n", "force_error_n", "contact", "stiffness", "f_ai_x_n", "f_ai_y_n",
-    "tool_pos", "z_ref_m", "reward", *RewardTerms._fields, "saturated_ticks", "diverged",
+    "tool_pos", "z_ref_m", "reward", *RewardTerms._fields, "saturated_ticks", "diverged", "obs", "q", "qd",
 )  # fmt: skip
 
 
@@ -94,6 +96,7 @@ class CoAdaptEnv(gym.Env):
         self._f_prev = 0.0
         self._F_ext = np.zeros(6)
         self._applied = np.zeros(self.actions.dim)
+        self._obs_prev = np.zeros(self.obs_builder.dim, dtype=np.float32)
         tau_f = lc.command_filter_s
         self._alpha = 1.0 if tau_f <= 0.0 else 1.0 - float(np.exp(-self.agent_dt / tau_f))
 
@@ -121,6 +124,7 @@ class CoAdaptEnv(gym.Env):
             state.tip_pos, state.tip_rot, state.tip_twist, np.zeros(7), state.wrench,
             ref.pos, ref.force_n, 0.0, self._prev_action,
         )  # fmt: skip
+        self._obs_prev = obs.copy()
         return obs, {"t_s": 0.0, "f_ref_n": ref.force_n, "f_meas_n": float(state.wrench[2])}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -185,6 +189,9 @@ class CoAdaptEnv(gym.Env):
             **terms._asdict(),
             "saturated_ticks": stats.saturated_ticks,
             "diverged": diverged,
+            "obs": self._obs_prev,
+            "q": state.q,
+            "qd": state.qd,
         }
         self._prev_action[:] = applied
         if self.human is not None and not diverged:
@@ -193,6 +200,7 @@ class CoAdaptEnv(gym.Env):
             state.tip_pos, state.tip_rot, state.tip_twist, tau, state.wrench,
             ref.pos, ref.force_n, min(self._step / self.episode_steps, 1.0), self._prev_action,
         )  # fmt: skip
+        self._obs_prev = obs.copy()
         truncated = self._step >= self.episode_steps and not diverged
         return obs, float(reward), diverged, truncated, info
 

@@ -9,13 +9,14 @@ from typing import Any
 import numpy as np
 
 from coadapt_study.human.feedback import dominance_score
-from coadapt_study.recording.records import REWARD_TERMS, StepRecord
+from coadapt_study.recording.records import REWARD_TERMS, VECTOR_FIELDS, StepRecord
 
 #: Per-tick arrays an :class:`EpisodeTrace` keeps (names of the recorded StepRecord columns).
 _FIELDS = (
     "t_s", "f_ai_n", "f_human_n", "f_press_n", "f_cmd_z_n", "f_meas_n", "f_ref_n", "force_error_n",
     "stiffness_x", "stiffness_y", "stiffness_z", "f_ai_x_n", "f_ai_y_n", "rumble", "dominance_running",
     "reward", *REWARD_TERMS, "tool_x_m", "tool_y_m", "tool_z_m", "contact", "saturated_ticks",
+    *VECTOR_FIELDS,
 )  # fmt: skip
 
 
@@ -47,8 +48,12 @@ class EpisodeTrace:
     def __len__(self) -> int:
         return len(self.rows["t_s"])
 
-    def add(self, info: Mapping[str, Any]) -> None:
-        """Add one step's info (as returned by :meth:`CoAdaptEnv.step`)."""
+    def add(self, info: Mapping[str, Any], sampled_action: np.ndarray | None = None) -> None:
+        """Add one step's info (as returned by :meth:`CoAdaptEnv.step`).
+
+        ``sampled_action``: the policy's raw (unclipped) sample of this tick, when training; without it
+        the recorded ``action_ai`` is the action the env received (``info["ai_action"]``, clipped).
+        """
         r = self.rows
         k = info["stiffness"]
         pos = info["tool_pos"]
@@ -75,6 +80,11 @@ class EpisodeTrace:
         r["tool_z_m"].append(float(pos[2]))
         r["contact"].append(bool(info["contact"]))
         r["saturated_ticks"].append(int(info["saturated_ticks"]))
+        r["obs"].append(info["obs"])
+        r["action_ai"].append(np.array(info["ai_action"] if sampled_action is None else sampled_action))
+        r["action_exec"].append(np.array(info["executed_action"]))
+        r["q"].append(info["q"])
+        r["qd"].append(info["qd"])
         self.diverged = self.diverged or bool(info["diverged"])
 
     def array(self, name: str) -> np.ndarray:
@@ -144,6 +154,11 @@ class EpisodeTrace:
                     tool_y_m=r["tool_y_m"][i],
                     tool_z_m=r["tool_z_m"][i],
                     contact=r["contact"][i],
+                    obs=r["obs"][i],
+                    action_ai=r["action_ai"][i],
+                    action_exec=r["action_exec"][i],
+                    q=r["q"][i],
+                    qd=r["qd"][i],
                 )
             )
         return out

@@ -38,7 +38,8 @@ class _TraceCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         info = self.locals["infos"][0]
-        self.trace.add(info)
+        sampled = self.locals.get("sampled_actions")
+        self.trace.add(info, sampled_action=None if sampled is None else sampled[0])
         if self.hook is not None:
             self.hook(info)
         return True

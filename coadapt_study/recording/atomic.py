@@ -41,14 +41,27 @@ def fsync_dir(folder: str | Path) -> None:
         os.close(fd)
 
 
+def file_mode() -> int:
+    """The mode a plain ``open()`` would give a new file: 0o666 minus the process umask (0o644 under
+    umask 022). ``mkstemp`` creates 0o600 files; recorded files get this mode instead."""
+    mask = os.umask(0o022)  # the umask can only be read by setting it; restored at once
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def temp_path_for(target: str | Path) -> Path:
-    """A fresh, empty temporary file beside ``target`` that keeps its suffix (SB3 appends .zip otherwise)."""
+    """A fresh, empty temporary file beside ``target`` that keeps its suffix (SB3 appends .zip otherwise);
+    its mode follows the umask (:func:`file_mode`), so the committed file does too."""
     target = Path(target)
     try:
         fd, name = tempfile.mkstemp(dir=target.parent, prefix=TEMP_PREFIX, suffix=f"-{target.name}")
     except OSError as exc:
         raise RecordingError(f"{target.parent}: cannot create a temporary file: {exc.strerror}") from None
-    os.close(fd)
+    try:
+        with contextlib.suppress(OSError, AttributeError):  # fchmod: not on Windows
+            os.fchmod(fd, file_mode())
+    finally:
+        os.close(fd)
     return Path(name)
 
 
@@ -96,7 +109,7 @@ def atomic_write_bytes(path: str | Path, data: bytes, *, replace: bool = False) 
         raise RecordingError(f"{path}: already exists; recorded data are never overwritten")
     tmp = temp_path_for(path)
     try:
-        with open(tmp, "wb") as fh:
+        with open(tmp, "wb") as fh:  # the temporary file's mode (umask) carries over to the target
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())

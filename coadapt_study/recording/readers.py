@@ -28,7 +28,9 @@ from coadapt_study.recording.records import (
     REWARD_TERMS,
     STEP_COLUMNS,
     STEPS_DIR,
+    step_columns,
     steps_filename,
+    vector_field_of,
 )
 
 #: Keys the manifest must hold (written by ``ParticipantRecorder.create``).
@@ -173,7 +175,8 @@ def read_manifest(folder: str | Path) -> dict[str, Any]:
 
 
 def read_steps(folder: str | Path, task: int, phase: str, episode: int) -> pd.DataFrame:
-    """One episode's agent ticks (``steps/task{T}_{phase}_ep{NNN}.parquet``) with exactly STEP_COLUMNS."""
+    """One episode's agent ticks (``steps/task{T}_{phase}_ep{NNN}.parquet``): exactly STEP_COLUMNS, then
+    the numbered learning columns (``obs_0 ..``, see records.step_columns) in the contract's order."""
     path = Path(folder) / STEPS_DIR / steps_filename(task, phase, episode)
     if not path.is_file():
         raise RecordingError(f"{path}: steps file not found")
@@ -181,7 +184,14 @@ def read_steps(folder: str | Path, task: int, phase: str, episode: int) -> pd.Da
         frame = pd.read_parquet(path)
     except (OSError, ValueError) as exc:
         raise RecordingError(f"{path}: unreadable Parquet: {exc}") from None
-    if list(frame.columns) != STEP_COLUMNS:
-        difference = column_difference(list(frame.columns), STEP_COLUMNS)
+    found = list(frame.columns)
+    sizes: dict[str, int] = {}
+    for column in found[len(STEP_COLUMNS) :]:
+        vec = vector_field_of(column)
+        if vec is not None:
+            sizes[vec[0]] = max(sizes.get(vec[0], 0), vec[1] + 1)
+    expected = step_columns(sizes)
+    if found != expected:
+        difference = column_difference(found, expected)
         raise RecordingError(f"{path}: columns differ from the contract ({difference})")
     return frame

@@ -1,9 +1,11 @@
 """The crash-safe recorder of one participant folder (``participants/<ID>/``), per the contract in records.py.
 
 Write-once files: ``manifest.json`` (at start), ``steps/*.parquet`` (one per finished episode) and
-``models/*`` (checkpoints). Append-only files, fsync'd per line: ``events.jsonl``, ``episodes.csv``,
-``questionnaires.csv``. Every row and event is stamped with participant (and session where the contract
-has the column).
+``models/*`` (checkpoints). At :meth:`ParticipantRecorder.finish` the manifest is rewritten with the end
+time and ``datapackage.json`` (the Frictionless descriptor of the folder, see :mod:`.datapackage`) is
+(re)written. Every file's mode follows the umask (0o644 under umask 022). Append-only files, fsync'd
+per line: ``events.jsonl``, ``episodes.csv``, ``questionnaires.csv``. Every row and event is stamped
+with participant (and session where the contract has the column).
 
 Granularity: an episode's agent ticks (at most ~1000 rows) are buffered in memory and written when the
 episode ends, because an unfinished episode cannot be resumed anyway (PPO restarts it from the last
@@ -35,6 +37,7 @@ from operator import attrgetter
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -49,6 +52,7 @@ from coadapt_study.recording.atomic import (
     rename_no_replace,
     temp_path_for,
 )
+from coadapt_study.recording.datapackage import package_json, participant_package
 from coadapt_study.recording.readers import (
     EPISODE_DTYPES,
     committed_text,
@@ -57,6 +61,7 @@ from coadapt_study.recording.readers import (
     read_questionnaires,
 )
 from coadapt_study.recording.records import (
+    DATAPACKAGE_FILE,
     EPISODE_COLUMNS,
     EPISODES_FILE,
     EVENT_KEYS,
@@ -67,7 +72,9 @@ from coadapt_study.recording.records import (
     QUESTIONNAIRES_FILE,
     STEP_COLUMNS,
     STEPS_DIR,
+    VECTOR_FIELDS,
     StepRecord,
+    step_field_doc,
     steps_filename,
 )
 
@@ -82,7 +89,7 @@ _STEPS_NAME = re.compile(r"^task(\d+)_([a-z]+)_ep(\d+)\.parquet$")
 _MODEL_NAME = re.compile(r"^task(\d+)_ep(\d+)\.(zip|state\.pkl)$")
 _APPEND_ONLY_FILES: tuple[str, ...] = (EVENTS_FILE, EPISODES_FILE, QUESTIONNAIRES_FILE)
 _ARROW_TYPES = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
-_step_values = attrgetter(*STEP_COLUMNS)
+_step_values = attrgetter(*STEP_COLUMNS, *VECTOR_FIELDS)
 
 
 def utc_now_iso() -> str:
@@ -137,22 +144,49 @@ class ResumeReport:
     temp_removed: tuple[Path, ...] = ()
 
 
+def _documented(name: str, type_: pa.DataType) -> pa.Field:
+    """A Parquet field carrying the contract's unit and description as field metadata."""
+    doc = step_field_doc(name)
+    return pa.field(name, type_, metadata={"unit": doc.unit, "description": doc.description})
+
+
 def _arrow_schema() -> pa.Schema:
-    """Parquet schema of the steps files, from StepRecord's annotations."""
+    """Parquet schema of the scalar step columns, from StepRecord's annotations, with units."""
     try:
-        return pa.schema([(f.name, _ARROW_TYPES[str(f.type)]) for f in fields(StepRecord)])
+        return pa.schema(
+            [
+                _documented(f.name, _ARROW_TYPES[str(f.type)])
+                for f in fields(StepRecord)
+                if f.name in STEP_COLUMNS
+            ]
+        )
     except KeyError as exc:
         raise RecordingError(f"records.StepRecord: field type {exc} has no Parquet mapping") from None
 
 
 def steps_parquet_bytes(rows: list[tuple] | list[StepRecord]) -> bytes:
-    """A steps Parquet file (STEP_COLUMNS, typed) from StepRecords or their value tuples."""
-    tuples = [r.as_tuple() if isinstance(r, StepRecord) else r for r in rows]
+    """A steps Parquet file from StepRecords or their value tuples (scalars, then the vector fields):
+    STEP_COLUMNS typed, then each vector field as float64 columns ``<name>_0 ..``, all with units."""
+    tuples = [_step_values(r) if isinstance(r, StepRecord) else r for r in rows]
     schema = _arrow_schema()
-    columns = list(zip(*tuples, strict=True)) if tuples else [[] for _ in schema]
-    table = pa.Table.from_arrays(
-        [pa.array(col, type=schema.field(i).type) for i, col in enumerate(columns)], schema=schema
-    )
+    n_scalar = len(STEP_COLUMNS)
+    width = n_scalar + len(VECTOR_FIELDS)
+    if any(len(t) != width for t in tuples):
+        raise RecordingError(f"steps rows must have {width} values (scalars and vectors)")
+    columns = list(zip(*tuples, strict=True)) if tuples else [[] for _ in range(width)]
+    arrays = [pa.array(columns[i], type=schema.field(i).type) for i in range(n_scalar)]
+    out_fields = list(schema)
+    for name, values in zip(VECTOR_FIELDS, columns[n_scalar:], strict=True):
+        try:
+            matrix = np.asarray(values, dtype=np.float64).reshape(len(values), -1) if len(values) else None
+        except ValueError:
+            raise RecordingError(f"steps column {name}: the vectors differ in length between ticks") from None
+        if matrix is None or matrix.shape[1] == 0:
+            continue
+        for k in range(matrix.shape[1]):
+            out_fields.append(_documented(f"{name}_{k}", pa.float64()))
+            arrays.append(pa.array(matrix[:, k]))
+    table = pa.Table.from_arrays(arrays, schema=pa.schema(out_fields))
     buf = io.BytesIO()
     pq.write_table(table, buf)
     return buf.getvalue()
@@ -497,6 +531,16 @@ class ParticipantRecorder:
         manifest.update({"ended_at": utc_now_iso(), "status": status, "last_session": self.session})
         text = _to_json(manifest, where=str(self.folder / MANIFEST_FILE), indent=2)
         atomic_write_text(self.folder / MANIFEST_FILE, text + "\n", replace=True)
+        self.write_datapackage(manifest)
+
+    def write_datapackage(self, manifest: Mapping[str, Any] | None = None) -> Path:
+        """(Re)write ``datapackage.json``: the Frictionless descriptor of the files now in the folder.
+
+        Like the manifest it is state, not data (it lists what is there), so it is replaced atomically.
+        """
+        manifest = manifest if manifest is not None else read_manifest(self.folder)
+        text = package_json(participant_package(self.folder, manifest))
+        return atomic_write_text(self.folder / DATAPACKAGE_FILE, text, replace=True)
 
 
 def _key_name(key: tuple[int, str, int] | None) -> str:

@@ -12,7 +12,9 @@ scaled by the operational-space inertia Lambda, so the physical stiffness is ``L
 
 from __future__ import annotations
 
+import re
 from dataclasses import astuple, dataclass, fields
+from typing import NamedTuple
 
 #: Files of one participant folder (relative to ``participants/<ID>/``).
 MANIFEST_FILE = "manifest.json"
@@ -64,18 +66,50 @@ class StepRecord:
     tool_y_m: float
     tool_z_m: float
     contact: bool  # tool tip touches the surface
+    # --- learning columns (vectors, each written as <name>_0 .. <name>_{k-1}; see VECTOR_FIELDS) ---
+    obs: tuple = ()  # the agent's observation the action was chosen on (start of the tick), as PPO saw it
+    action_ai: tuple = ()  # the policy's sampled action, normalised (beyond +-1 it was clipped before use)
+    action_exec: tuple = ()  # the executed (AI + human, clipped) action, normalised to [-1, 1]
+    q: tuple = ()  # joint positions q_0..q_6 at the end of the tick, rad
+    qd: tuple = ()  # joint velocities qd_0..qd_6 at the end of the tick, rad/s
 
     @classmethod
     def columns(cls) -> list[str]:
-        """Column names in file order."""
-        return [f.name for f in fields(cls)]
+        """Scalar column names in file order (the vector fields follow, see :func:`step_columns`)."""
+        return [f.name for f in fields(cls) if f.name not in VECTOR_FIELDS]
 
     def as_tuple(self) -> tuple:
-        """Values in column order."""
+        """Values in field order (scalars, then the vectors)."""
         return astuple(self)
 
 
+#: Vector fields of StepRecord, each expanded into numbered columns ``<name>_<i>`` after the scalars.
+VECTOR_FIELDS: tuple[str, ...] = ("obs", "action_ai", "action_exec", "q", "qd")
+
+#: The scalar columns every steps file starts with, in this order.
 STEP_COLUMNS: list[str] = StepRecord.columns()
+
+_VECTOR_COLUMN = re.compile(r"^(obs|action_ai|action_exec|q|qd)_(\d+)$")
+
+
+def vector_columns(name: str, size: int) -> list[str]:
+    """``obs_0 .. obs_{size-1}`` for the vector field ``name``."""
+    if name not in VECTOR_FIELDS:
+        raise ValueError(f"{name!r} is not a vector field of StepRecord ({VECTOR_FIELDS})")
+    return [f"{name}_{i}" for i in range(size)]
+
+
+def step_columns(sizes: dict[str, int] | None = None) -> list[str]:
+    """Every column of a steps file: STEP_COLUMNS, then each vector field's numbered columns."""
+    sizes = sizes or {}
+    return [*STEP_COLUMNS, *(c for name in VECTOR_FIELDS for c in vector_columns(name, sizes.get(name, 0)))]
+
+
+def vector_field_of(column: str) -> tuple[str, int] | None:
+    """(field, index) of a numbered learning column such as ``obs_12``; None for any other column."""
+    m = _VECTOR_COLUMN.match(column)
+    return (m[1], int(m[2])) if m else None
+
 
 #: Reward-term columns shared by step and episode files.
 REWARD_TERMS: tuple[str, ...] = ("r_force", "r_position", "r_force_rate", "r_velocity", "r_band")
@@ -147,3 +181,125 @@ RUN_SUMMARY_KEYS: tuple[str, ...] = (
     "stiffness_z_final",  # mean K_p,z of the final test episode (deterministic policy), 1/s^2
     "f_ai_final_n",  # mean AI z press of the final test episode, N
 )
+
+
+# --- the data dictionary: type, unit and description of every recorded column ---------------------------
+
+
+class FieldDoc(NamedTuple):
+    """A column's Table-Schema type (string, integer, number, boolean), unit ('' if none) and meaning."""
+
+    type: str
+    unit: str
+    description: str
+
+
+_ID = {
+    "participant": FieldDoc("string", "", "participant id (e.g. P07)"),
+    "session": FieldDoc("integer", "", "session number, 1-based"),
+    "condition": FieldDoc("string", "", "feedback condition id (protocol study.conditions)"),
+    "task": FieldDoc("integer", "", "task number (1: constant force, 2: varying force, 3: planar path)"),
+    "phase": FieldDoc("string", "", "human (co-adaptive training) | test (autonomous scoring) | autonomous"),
+    "episode": FieldDoc("integer", "", "episode number, 1-based within (task, phase)"),
+}
+_REWARD_DOCS = {
+    "r_force": "force-tracking reward term (eq. 8, weighted)",
+    "r_position": "position reward term (eq. 9)",
+    "r_force_rate": "force-rate penalty term (eq. 10)",
+    "r_velocity": "velocity penalty term (eq. 11)",
+    "r_band": "force-band reward term (eq. 12)",
+}
+
+#: Every scalar steps column (the vector columns are described by VECTOR_DOCS).
+STEP_FIELD_DOCS: dict[str, FieldDoc] = {
+    **{k: v for k, v in _ID.items() if k != "condition"},
+    "step": FieldDoc("integer", "", "agent tick within the episode, 0-based"),
+    "t_s": FieldDoc("number", "s", "simulated time since the episode start, at the end of the tick"),
+    "f_ai_n": FieldDoc("number", "N", "AI press force along -z (>= 0 presses down)"),
+    "f_human_n": FieldDoc("number", "N", "human press force entering the controller this tick (unit delay)"),
+    "f_press_n": FieldDoc("number", "N", "total z press after the command lag: f_ai_n + f_human_n, clipped"),
+    "f_cmd_z_n": FieldDoc("number", "N", "z component of the commanded Cartesian force (+z up)"),
+    "f_meas_n": FieldDoc("number", "N", "measured contact normal force on the tool"),
+    "f_ref_n": FieldDoc("number", "N", "reference contact force"),
+    "force_error_n": FieldDoc("number", "N", "force error f_ref_n - f_meas_n"),
+    "stiffness_z": FieldDoc("number", "1/s^2", "applied controller stiffness K_p,z (after the command lag)"),
+    "stiffness_x": FieldDoc("number", "1/s^2", "controller stiffness K_p,x (agent-chosen in Task 3)"),
+    "stiffness_y": FieldDoc("number", "1/s^2", "controller stiffness K_p,y"),
+    "f_ai_x_n": FieldDoc("number", "N", "AI force along x (Task 3; 0 otherwise)"),
+    "f_ai_y_n": FieldDoc("number", "N", "AI force along y (Task 3; 0 otherwise)"),
+    "rumble": FieldDoc("number", "1", "vibrotactile intensity sent to the pad, 0..1"),
+    "dominance_running": FieldDoc("number", "1", "windowed dominance score C (eq. 14), 0 human .. 1 robot"),
+    "reward": FieldDoc("number", "1", "total reward of this tick"),
+    **{k: FieldDoc("number", "1", v) for k, v in _REWARD_DOCS.items()},
+    "tool_x_m": FieldDoc("number", "m", "tool tip x position, world frame"),
+    "tool_y_m": FieldDoc("number", "m", "tool tip y position, world frame"),
+    "tool_z_m": FieldDoc("number", "m", "tool tip z position, world frame (+z up)"),
+    "contact": FieldDoc("boolean", "", "the tool tip touches the surface"),
+}
+
+#: The learning vectors: (unit, description) of each element ``<name>_<i>``.
+VECTOR_DOCS: dict[str, tuple[str, str]] = {
+    "obs": ("1", "element {i} of the agent's (normalised, clipped) observation the action was chosen on"),
+    "action_ai": ("1", "element {i} of the policy's sampled action, normalised (clipped to +-1 before use)"),
+    "action_exec": ("1", "element {i} of the executed AI + human action, normalised to [-1, 1]"),
+    "q": ("rad", "position of joint {j} (panda_joint{j}) at the end of the tick"),
+    "qd": ("rad/s", "velocity of joint {j} (panda_joint{j}) at the end of the tick"),
+}
+
+#: Every episodes.csv column.
+EPISODE_FIELD_DOCS: dict[str, FieldDoc] = {
+    **_ID,
+    "steps": FieldDoc("integer", "", "agent ticks in the episode"),
+    "return": FieldDoc("number", "1", "sum of the tick rewards"),
+    **{k: FieldDoc("number", "1", f"{v}, summed over the episode") for k, v in _REWARD_DOCS.items()},
+    "dominance": FieldDoc("number", "1", "dominance score C (eq. 14) over the episode; 1.0 without a human"),
+    "force_mae_n": FieldDoc("number", "N", "mean |f_ref - f_meas| over the episode"),
+    "force_mae_ratio": FieldDoc("number", "1", "force_mae_n / mean reference force"),
+    "success": FieldDoc("boolean", "", "force_mae_ratio <= the protocol's success threshold"),
+    "stiffness_z_mean": FieldDoc("number", "1/s^2", "mean K_p,z over the episode"),
+    "f_ai_mean_n": FieldDoc("number", "N", "mean AI z press over the episode"),
+    "f_human_mean_n": FieldDoc("number", "N", "mean human z press over the episode"),
+    "duration_s": FieldDoc("number", "s", "wall-clock duration of the episode"),
+    "ended_early": FieldDoc("boolean", "", "the participant ended the task after this episode"),
+    "started_at": FieldDoc("string", "", "episode start, ISO-8601 UTC"),
+    "ended_at": FieldDoc("string", "", "episode end, ISO-8601 UTC"),
+}
+
+#: Every questionnaires.csv column.
+QUESTIONNAIRE_FIELD_DOCS: dict[str, FieldDoc] = {
+    "participant": _ID["participant"],
+    "questionnaire": FieldDoc("string", "", "questionnaire id (protocol study questionnaires)"),
+    "item": FieldDoc("string", "", "item id within the questionnaire"),
+    "value": FieldDoc("string", "", "the answer as text (Likert 1..5, choice, free text); empty = skipped"),
+}
+
+#: Every participants.csv (registry) column.
+REGISTRY_FIELD_DOCS: dict[str, FieldDoc] = {
+    "participant": _ID["participant"],
+    "condition": _ID["condition"],
+    "status": FieldDoc("string", "", "registered | in_progress | interrupted | completed"),
+    "sessions": FieldDoc("integer", "", "sessions started"),
+    "updated_at": FieldDoc("string", "", "last change, ISO-8601 UTC"),
+}
+
+
+def step_field_doc(column: str) -> FieldDoc:
+    """The FieldDoc of any steps column, scalar or numbered learning column (KeyError if unknown)."""
+    if column in STEP_FIELD_DOCS:
+        return STEP_FIELD_DOCS[column]
+    vec = vector_field_of(column)
+    if vec is None:
+        raise KeyError(column)
+    unit, text = VECTOR_DOCS[vec[0]]
+    return FieldDoc("number", unit, text.format(i=vec[1], j=vec[1] + 1))
+
+
+#: Descriptions of the files of a participant folder (for the data package).
+FILE_DESCRIPTIONS: dict[str, str] = {
+    MANIFEST_FILE: "session metadata: protocol, seeds, software versions, condition, start/end",
+    EPISODES_FILE: "one row per finished episode",
+    QUESTIONNAIRES_FILE: "questionnaire answers, long format: one row per answered item",
+    EVENTS_FILE: "the session's event log, one JSON object per line (time, participant, session, event)",
+    STEPS_DIR: "one Parquet file per finished episode, one row per agent tick",
+}
+DATAPACKAGE_FILE = "datapackage.json"

@@ -32,6 +32,7 @@ from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
+from coadapt_study.recording.datapackage import software_versions
 from coadapt_study.recording.readers import read_events
 from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder
 from coadapt_study.recording.records import MANIFEST_FILE
@@ -267,6 +268,7 @@ class Session:
             "protocol_file": str(self.protocol_path),
             "protocol_sha256": protocol_hash(self.protocol_path),
             "package_version": __version__,
+            "versions": software_versions(),
             "git_commit": git_commit(),
             "seeds": {"base": self.seed, **{f"task{b.task}": self.seed + b.task for b in self.study.blocks}},
             "device": self.opts.device,

@@ -151,3 +151,22 @@ def test_analyze_writes_stats_csv_with_the_planned_tests(small_result):
     ran = frame.loc[frame["p"].notna()]
     assert ((ran["p"] >= 0) & (ran["p"] <= 1) & (ran["p_adj"] >= ran["p"] - 1e-12)).all()
     assert "stats.csv" in small_result.report.read_text(encoding="utf-8")
+
+
+def test_analysis_output_has_a_datapackage_that_frictionless_validates(small_result):
+    import json
+
+    import frictionless
+
+    path = small_result.out / "datapackage.json"
+    report = frictionless.validate(str(path))
+    assert report.valid, report.flatten(["rowNumber", "fieldName", "type", "note"])
+    package = json.loads(path.read_text(encoding="utf-8"))
+    names = {r["path"] for r in package["resources"]}
+    assert {"stats.csv", "outcomes.csv", "likert.csv"} <= names
+    stats = next(r for r in package["resources"] if r["path"] == "stats.csv")
+    assert [f["name"] for f in stats["schema"]["fields"]][:3] == ["family", "outcome", "test"]
+    outcomes = next(r for r in package["resources"] if r["path"] == "outcomes.csv")
+    units = {f["name"]: f.get("unit") for f in outcomes["schema"]["fields"]}
+    assert units["test_mae_n"] == "N" and units["test_stiffness_z"] == "1/s^2"
+    assert all(f["description"] for r in package["resources"] for f in r["schema"]["fields"])

@@ -10,7 +10,8 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.learning.baseline import episodes_to_success
-from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_KEYS, STEP_COLUMNS
+from coadapt_study.learning.env import CoAdaptEnv
+from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_KEYS, step_columns
 
 
 def test_episodes_to_success_is_the_first_test_of_the_final_successful_streak():
@@ -32,7 +33,10 @@ def test_cli_baseline_writes_a_complete_run_folder(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == set(RUN_SUMMARY_KEYS)
     assert summary["episodes"] == 4 and summary["kind"] == "baseline"
-    assert list(pd.read_parquet(out / "test_trace.parquet").columns) == STEP_COLUMNS
+    env = CoAdaptEnv(1)
+    n_obs, n_act = env.observation_space.shape[0], env.action_space.shape[0]
+    sizes = {"obs": n_obs, "action_ai": n_act, "action_exec": n_act, "q": 7, "qd": 7}
+    assert list(pd.read_parquet(out / "test_trace.parquet").columns) == step_columns(sizes)
     model = PPO.load(out / "model.zip", device="cpu")
     assert model.n_steps == 200
     # never overwritten

@@ -10,12 +10,14 @@ import yaml
 from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
+from coadapt_study.learning.env import CoAdaptEnv
+from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_questionnaires
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     QUESTIONNAIRE_COLUMNS,
     REGISTRY_COLUMNS,
-    STEP_COLUMNS,
+    step_columns,
 )
 
 runner = CliRunner()
@@ -50,9 +52,20 @@ def test_whole_synthetic_participant_runs_and_every_file_matches_the_contract(tm
         assert list(human["episode"]) == list(range(1, len(human) + 1))
     for _, row in episodes.iterrows():
         steps = pd.read_parquet(folder / "steps" / f"task{row.task}_{row.phase}_ep{row.episode:03d}.parquet")
-        assert list(steps.columns) == STEP_COLUMNS
+        env = CoAdaptEnv(int(row.task), load_protocol(short_protocol))
+        n_obs, n_act = env.observation_space.shape[0], env.action_space.shape[0]
+        sizes = {"obs": n_obs, "action_ai": n_act, "action_exec": n_act, "q": 7, "qd": 7}
+        assert list(steps.columns) == step_columns(sizes)
         assert len(steps) == row.steps == 50  # 1 s at 50 Hz
         assert (steps["participant"] == "P01").all()
+    versions = read_manifest(folder)["versions"]
+    assert {"python", "numpy", "mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame"} <= set(
+        versions
+    )
+    import frictionless
+
+    report = frictionless.validate(str(folder / "datapackage.json"))
+    assert report.valid, report.flatten(["rowNumber", "fieldName", "type", "note"])
     q = pd.read_csv(folder / "questionnaires.csv")
     assert list(q.columns) == QUESTIONNAIRE_COLUMNS
     assert {"pre", "post_task2"} <= set(q["questionnaire"])
