@@ -299,22 +299,30 @@ def force_error_figure(
     return _save(fig, path)
 
 
-def power_figure(power: pd.DataFrame, colours: dict[str, str], path: Path) -> Path:
-    """Power (share of resampled cohorts with p_adj < alpha) against the cohort size n per condition,
-    one line per planned test with its Clopper-Pearson 95 % CI as error bars."""
-    fig, (ax,) = _figure(7.6, 4.2)
-    ax.set_title("In-silico power of the planned tests (synthetic participants)", fontsize=10)
-    ax.set_xlabel("participants per condition (n)")
-    ax.set_ylabel("power (share of cohorts with p_adj < 0.05)")
-    ax.set_ylim(-0.02, 1.02)
-    ax.axhline(0.8, color="0.5", ls="--", lw=0.8, label="0.8")
-    for i, (outcome, g) in enumerate(power.groupby("outcome", sort=False)):
-        g = g.sort_values("n")
-        colour = colours.get(outcome, CONDITION_PALETTE[i % len(CONDITION_PALETTE)])
-        yerr = np.vstack([g["power"] - g["ci_low"], g["ci_high"] - g["power"]])
-        ax.errorbar(g["n"], g["power"], yerr=yerr, color=colour, marker="o", ms=3.5, lw=1.3, capsize=2.5,
-                    label=textwrap.shorten(str(outcome), 60, placeholder="…"))  # fmt: skip
-    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.legend(fontsize=6.5, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax.grid(alpha=0.3)
+def power_figure(power: pd.DataFrame, path: Path) -> Path:
+    """Power (share of resampled cohorts with p_adj < alpha) against the cohort size n per condition: one
+    panel per planned test, one line per outcome with its Clopper-Pearson 95 % CI as error bars."""
+    tests = list(dict.fromkeys(power["test"]))
+    fig, axes = _figure(3.3 * len(tests) + 1.0, 4.4, ncols=len(tests), sharey=True)
+    fig.suptitle(
+        "In-silico power of the planned tests (synthetic participants; two-sided, α = 0.05)", fontsize=10
+    )
+    for ax, test in zip(axes, tests, strict=True):
+        ax.set_title(textwrap.fill(test, 34), fontsize=8)
+        ax.set_xlabel("participants per condition (n)", fontsize=8)
+        ax.set_ylim(-0.02, 1.02)
+        ax.axhline(0.8, color="0.5", ls="--", lw=0.8)
+        sub = power.loc[power["test"] == test]
+        step = 0.2 / max(sub["outcome"].nunique(), 1)  # small x offsets keep the error bars apart
+        for i, (outcome, g) in enumerate(sub.groupby("outcome", sort=False)):
+            g = g.sort_values("n")
+            colour = CONDITION_PALETTE[i % len(CONDITION_PALETTE)] if i < len(CONDITION_PALETTE) else f"C{i}"
+            yerr = np.vstack([g["power"] - g["ci_low"], g["ci_high"] - g["power"]])
+            ax.errorbar(g["n"] + step * i, g["power"], yerr=yerr, color=colour, marker="o", ms=3, lw=1.1,
+                        capsize=2, label=textwrap.shorten(str(outcome), 44, placeholder="…"))  # fmt: skip
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=5.5, frameon=False, loc="upper left")
+    axes[0].set_ylabel("power (share of cohorts with p_adj < 0.05)", fontsize=8)
     return _save(fig, path)

@@ -1,6 +1,6 @@
 """Inferential statistics of the study: the planned tests, their effect sizes and confidence intervals.
 
-Every test comes from scipy.stats (Holm's correction from statsmodels); nothing here re-implements a
+Every test comes from scipy.stats (Holm's correction from pingouin); nothing here re-implements a
 test. The two arms are the protocol's conditions with ``vibrotactile: true`` and ``vibrotactile: false``.
 
 Planned tests (one row each in ``stats.csv``, :data:`STATS_COLUMNS`):
@@ -37,7 +37,6 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 from scipy.stats.contingency import odds_ratio
-from statsmodels.stats.multitest import multipletests
 
 STATS_COLUMNS = [
     "family",
@@ -151,6 +150,7 @@ def planned_tests(
     the rank-biserial correlations and the median rows are left out (the power analysis needs p only).
     """
     rng = np.random.default_rng(seed)
+    measures = _Values(measures)  # type: ignore[assignment]
     rows: list[StatRow] = []
     for task in tasks:
         rows.append(fisher_success(measures, task))
@@ -193,9 +193,29 @@ def _as_dict(row: StatRow) -> dict:
     return {c: getattr(row, c) for c in STATS_COLUMNS}
 
 
-def _arm_values(measures: pd.DataFrame, task: int, outcome: str) -> tuple[np.ndarray, np.ndarray]:
-    sub = measures.loc[(measures["task"] == task) & (measures["outcome"] == outcome)]
-    return tuple(sub.loc[sub["arm"] == arm, "value"].to_numpy(dtype=float) for arm in ARMS)  # type: ignore[return-value]
+class _Values:
+    """The measures grouped once: (task, outcome, arm) -> values, (task, outcome) -> {participant: value}."""
+
+    def __init__(self, measures: pd.DataFrame) -> None:
+        self.by_arm: dict[tuple, np.ndarray] = {}
+        self.by_participant: dict[tuple, dict[str, float]] = {}
+        if measures.empty:
+            return
+        keys = list(zip(measures["task"], measures["outcome"], measures["arm"], strict=True))
+        values = measures["value"].to_numpy(dtype=float)
+        lists: dict[tuple, list[float]] = {}
+        for key, pid, v in zip(keys, measures["participant"], values, strict=True):
+            lists.setdefault(key, []).append(v)
+            self.by_participant.setdefault(key[:2], {})[pid] = v
+        self.by_arm = {k: np.asarray(v, dtype=float) for k, v in lists.items()}
+
+
+_EMPTY = np.array([], dtype=float)
+
+
+def _arm_values(measures: pd.DataFrame | _Values, task: int, outcome: str) -> tuple[np.ndarray, np.ndarray]:
+    index = measures if isinstance(measures, _Values) else _Values(measures)
+    return tuple(index.by_arm.get((task, outcome, arm), _EMPTY) for arm in ARMS)  # type: ignore[return-value]
 
 
 def _groups(x: np.ndarray, y: np.ndarray) -> str:
@@ -214,7 +234,7 @@ def _too_few(x: np.ndarray, y: np.ndarray, who: str = "participant") -> str | No
 # --- the tests ------------------------------------------------------------------------------------------
 
 
-def fisher_success(measures: pd.DataFrame, task: int) -> StatRow:
+def fisher_success(measures: pd.DataFrame | _Values, task: int) -> StatRow:
     """Fisher's exact test of test success, vibrotactile vs visual-only, in ``task``."""
     x, y = _arm_values(measures, task, SUCCESS)
     outcome = f"task {task}: test success"
@@ -266,19 +286,22 @@ def mann_whitney(
 
 
 def dominance_change(
-    measures: pd.DataFrame, task: int, rng: np.random.Generator | None = None, bootstrap: bool = True
+    measures: pd.DataFrame | _Values,
+    task: int,
+    rng: np.random.Generator | None = None,
+    bootstrap: bool = True,
 ) -> StatRow:
     """Wilcoxon signed-rank test of each participant's first vs last human-phase dominance in ``task``."""
-    sub = measures.loc[
-        (measures["task"] == task) & measures["outcome"].isin([DOMINANCE_FIRST, DOMINANCE_LAST])
-    ]
-    wide = sub.pivot_table(index="participant", columns="outcome", values="value", aggfunc="last")
+    index = measures if isinstance(measures, _Values) else _Values(measures)
+    first_of = index.by_participant.get((task, DOMINANCE_FIRST), {})
+    last_of = index.by_participant.get((task, DOMINANCE_LAST), {})
+    pids = sorted(set(first_of) & set(last_of))
     outcome = f"task {task}: dominance, first vs last human episode"
-    if wide.empty or DOMINANCE_LAST not in wide:
+    if not pids:
         return StatRow("dominance", outcome, "Wilcoxon signed-rank: not run: no participant has 2+ episodes",
                        "all participants (pairs n = 0)", 0)  # fmt: skip
-    first = wide[DOMINANCE_FIRST].to_numpy(dtype=float)
-    last = wide[DOMINANCE_LAST].to_numpy(dtype=float)
+    first = np.array([first_of[p] for p in pids], dtype=float)
+    last = np.array([last_of[p] for p in pids], dtype=float)
     return wilcoxon_paired("dominance", outcome, first, last, rng, bootstrap)
 
 
@@ -325,11 +348,13 @@ def median_ci(outcome: str, arm: str, values: np.ndarray, rng: np.random.Generat
 
 
 def holm(rows: list[StatRow]) -> list[StatRow]:
-    """Holm-adjusted p (statsmodels ``multipletests``) across the rows that ran."""
+    """Holm-adjusted p (``pingouin.multicomp``) across the rows that ran."""
+    from pingouin import multicomp  # imported here: it is only needed once tests have run
+
     ran = [i for i, r in enumerate(rows) if np.isfinite(r.p)]
     if not ran:
         return rows
-    _, adjusted, _, _ = multipletests([rows[i].p for i in ran], alpha=ALPHA, method="holm")
+    _, adjusted = multicomp(np.array([rows[i].p for i in ran]), alpha=ALPHA, method="holm")
     out = list(rows)
     for i, p_adj in zip(ran, adjusted, strict=True):
         r = rows[i]

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from coadapt_study.cli import analyze, baseline, bench, demo, devices, protocol, retrain, run, simulate
+from coadapt_study.cli import analyze, baseline, bench, demo, devices, power, protocol, retrain, run, simulate
 
 
 def build_app() -> typer.Typer:
@@ -28,6 +28,7 @@ def build_app() -> typer.Typer:
     bench.register(app)
     devices.register(app)
     analyze.register(app)
+    power.register(app)
     demo.register(app)
     return app
 

@@ -72,6 +72,17 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_simulate(cohort, protocol, workers)), json_out)
 
+    @bench.command("power")
+    def power_bench(
+        workers: Annotated[int, typer.Option(min=1, help="Workers the projection assumes.")] = 2,
+        json_out: JsonOpt = False,
+        protocol: ProtocolOpt = None,
+    ) -> None:
+        """Minutes to simulate a power-analysis pool of 40 synthetic participants per condition."""
+        from coadapt_study.bench.power import bench_power
+
+        _emit(run_or_exit(lambda: bench_power(protocol, workers)), json_out)
+
     from coadapt_study.bench.analyze import register_bench as register_analyze
 
     register_analyze(bench)

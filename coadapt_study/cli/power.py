@@ -1,0 +1,68 @@
+"""``coadapt power``: in-silico power of the planned tests from a pool of synthetic participants."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from coadapt_study.cli.common import ProtocolOpt, run_or_exit
+
+
+def parse_sizes(text: str) -> list[int]:
+    """``"5,10,20"`` -> ``[5, 10, 20]``; a bad value is a one-line error naming it."""
+    try:
+        sizes = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise typer.BadParameter(f"{text!r}: expected comma-separated integers, e.g. 5,10,20") from None
+    if not sizes:
+        raise typer.BadParameter(f"{text!r}: give at least one cohort size")
+    return sizes
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``power`` to ``app``."""
+
+    @app.command("power")
+    def power_cmd(
+        pool: Annotated[int, typer.Option(min=1, help="Synthetic participants per condition in the pool.")],
+        n: Annotated[str, typer.Option("--n", help="Cohort sizes per condition, e.g. 5,10,20.")],
+        resamples: Annotated[int, typer.Option(min=1, help="Cohorts drawn per size.")] = 1000,
+        out: Annotated[Path, typer.Option(help="Output folder (the pool is kept in it and reused).")] = Path(
+            "power"
+        ),
+        protocol: ProtocolOpt = None,
+        seed: Annotated[int, typer.Option(min=0, help="Pool and resampling seed.")] = 0,
+        workers: Annotated[
+            int | None, typer.Option(min=1, help="Worker processes (default: CPU count).")
+        ] = None,
+        ray: Annotated[
+            str | None,
+            typer.Option(help="Run the pool's sessions as Ray tasks: a cluster address, or 'local'."),
+        ] = None,
+    ) -> None:
+        """Simulate a pool of synthetic participants once, resample cohorts of n per condition, and report
+        how often each planned test of `coadapt analyze` finds the difference (power.csv, power.md)."""
+        from coadapt_study.simulate.power import run_power
+
+        sizes = parse_sizes(n)
+        result = run_or_exit(
+            lambda: run_power(
+                pool,
+                sizes,
+                resamples,
+                out,
+                protocol_path=protocol,
+                seed=seed,
+                workers=workers or os.cpu_count() or 1,
+                ray=ray,
+                progress=True,
+            )
+        )
+        p = result.pool
+        reused = "reused" if p.simulated == 0 else f"{p.simulated} simulated in {p.seconds / 60:.1f} min"
+        typer.echo(f"pool: {p.participants} participants ({reused}) in {p.folder}")
+        typer.echo(f"power: {result.paths['csv']}  report: {result.paths['report']}")
+        typer.echo("note: power is only as good as the synthetic participant model")

@@ -1,0 +1,56 @@
+"""`coadapt power`: a pool simulated through the session path once, reused, and resampled."""
+
+from __future__ import annotations
+
+import pandas as pd
+from typer.testing import CliRunner
+
+from coadapt_study.analysis.power import POWER_COLUMNS
+from coadapt_study.cli.app import app
+from coadapt_study.simulate.pool import pool_folder
+
+runner = CliRunner()
+
+
+def test_power_writes_power_csv_and_reuses_the_pool(tmp_path, tiny_protocol):
+    out = tmp_path / "power"
+    args = ["power", "--pool", "1", "--n", "2,3", "--resamples", "3", "--workers", "1",
+            "--protocol", str(tiny_protocol), "--out", str(out)]  # fmt: skip
+    first = runner.invoke(app, args)
+    assert first.exit_code == 0, first.output
+    assert "2 simulated" in first.output
+    table = pd.read_csv(out / "power.csv")
+    assert list(table.columns) == POWER_COLUMNS
+    assert set(table["n"]) == {2, 3}
+    assert table["power"].between(0, 1).all() and (table["ci_low"] <= table["ci_high"]).all()
+    assert {"Fisher's exact test", "Wilcoxon signed-rank (first vs last dominance)"} <= set(table["test"])
+    report = (out / "power.md").read_text(encoding="utf-8")
+    assert "only as good as that model" in report
+    assert (out / "power.png").is_file() and (out / "power.pdf").is_file()
+    registry = pd.read_csv(pool_folder(out, 1, 0) / "participants" / "participants.csv")
+    assert sorted(registry["condition"]) == ["vibrotactile_visual", "visual"]
+    assert (registry["status"] == "completed").all()
+
+    again = runner.invoke(app, args)
+    assert again.exit_code == 0, again.output
+    assert "reused" in again.output
+    pd.testing.assert_frame_equal(pd.read_csv(out / "power.csv"), table)
+
+
+def test_power_refuses_bad_cohort_sizes(tmp_path):
+    res = runner.invoke(app, ["power", "--pool", "1", "--n", "2,x", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "comma-separated integers" in res.output
+    res = runner.invoke(app, ["power", "--pool", "1", "--n", "1", "--out", str(tmp_path)])
+    assert res.exit_code == 2 and "must be integers >= 2" in res.output
+
+
+def test_bench_power_projects_a_pool_of_40_per_condition(tiny_protocol):
+    import json
+
+    res = runner.invoke(app, ["bench", "power", "--json", "--workers", "2", "--protocol", str(tiny_protocol)])
+    assert res.exit_code == 0, res.output
+    obj = json.loads(res.stdout)
+    assert obj["participant_minutes"] > 0 and obj["conditions"] == 2
+    expected = 40 * obj["conditions"] * obj["participant_minutes"] / obj["workers"]
+    assert abs(obj["projected_min_pool40"] - expected) <= 0.01 + 0.01 * expected
+    assert obj["met"] == (obj["projected_min_pool40"] <= obj["goal_min"])
