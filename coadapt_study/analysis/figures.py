@@ -7,7 +7,7 @@ Each function takes already computed data that is not empty (the caller skips a 
 and says so in the report), writes ``<name>.png`` and ``<name>.pdf`` and returns the PNG path.
 
 Colours are fixed throughout: one per feedback condition (Okabe-Ito, colour-blind safe, in the
-protocol's condition order), PPO-only in black, retrained models in vermillion. Curves show the
+protocol's condition order), PPO-only in black, retrained models in bluish green. Curves show the
 median across participants (or seeds) with the interquartile range as a band.
 """
 
@@ -32,8 +32,8 @@ from coadapt_study.analysis.stats import quantile_band
 
 DPI = 300  # PNG resolution; the PDF is vector
 BASELINE_COLOUR = "black"
-RETRAIN_COLOUR = "#D55E00"  # vermillion
-THRESHOLD_COLOUR = "#009E73"  # bluish green: the success band
+RETRAIN_COLOUR = "#009E73"  # bluish green (far from every condition colour)
+THRESHOLD_COLOUR = "0.55"  # grey: the success band
 #: Okabe-Ito colours for the feedback conditions, in the protocol's order.
 CONDITION_PALETTE = ["#0072B2", "#E69F00", "#CC79A7", "#56B4E9", "#F0E442", "#8C510A"]
 UNKNOWN_COLOUR = "0.5"
@@ -264,7 +264,7 @@ def force_error_figure(
 ) -> Path:
     """e = f_ref - f_meas over the test episode: per condition, the successful human-guided models'
     median and IQR and the unsuccessful ones as thin dotted lines; PPO-only median over seeds black
-    dashed; retrained vermillion. The shaded band is ± ``threshold`` x the mean reference force: an
+    dashed; retrained bluish green. The shaded band is ± ``threshold`` x the mean reference force: an
     episode whose mean |e| stays inside it meets the success criterion."""
     fig, (ax,) = _figure(6.8, 3.9)
     ax.set_title(f"Task {task}: force error in the test episode", fontsize=10)
@@ -275,7 +275,7 @@ def force_error_figure(
     refs = [t.ref_mean_n for t in task_traces if np.isfinite(t.ref_mean_n)]
     if threshold is not None and refs:
         half = threshold * float(np.median(refs))
-        ax.axhspan(-half, half, color=THRESHOLD_COLOUR, alpha=0.12, lw=0,
+        ax.axhspan(-half, half, color=THRESHOLD_COLOUR, alpha=0.18, lw=0,
                    label=f"±{100 * threshold:.0f} % of mean reference force (±{half:.1f} N)")  # fmt: skip
     human = [t for t in task_traces if t.source == HUMAN]
     for cond in dict.fromkeys(t.condition for t in human):
