@@ -60,6 +60,7 @@ def _save(fig: Figure, path: Path) -> Path:
     path = path.with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=DPI)
+    fig.set_layout_engine("none")  # keep the layout just computed; the PDF need not solve it again
     fig.savefig(path.with_suffix(".pdf"))
     return path
 

@@ -68,7 +68,8 @@ class StepRecord:
     contact: bool  # tool tip touches the surface
     # --- learning columns (vectors, each written as <name>_0 .. <name>_{k-1}; see VECTOR_FIELDS) ---
     obs: tuple = ()  # the agent's observation the action was chosen on (start of the tick), as PPO saw it
-    action_ai: tuple = ()  # the policy's sampled action, normalised (beyond +-1 it was clipped before use)
+    action_ai: tuple = ()  # the policy's action, normalised: raw sample in training (clipped to +-1 before
+    # use), the deterministic action in test episodes
     action_exec: tuple = ()  # the executed (AI + human, clipped) action, normalised to [-1, 1]
     q: tuple = ()  # joint positions q_0..q_6 at the end of the tick, rad
     qd: tuple = ()  # joint velocities qd_0..qd_6 at the end of the tick, rad/s
@@ -240,7 +241,11 @@ STEP_FIELD_DOCS: dict[str, FieldDoc] = {
 #: The learning vectors: (unit, description) of each element ``<name>_<i>``.
 VECTOR_DOCS: dict[str, tuple[str, str]] = {
     "obs": ("1", "element {i} of the agent's (normalised, clipped) observation the action was chosen on"),
-    "action_ai": ("1", "element {i} of the policy's sampled action, normalised (clipped to +-1 before use)"),
+    "action_ai": (
+        "1",
+        "element {i} of the policy's action, normalised: raw sample in training (clipped to "
+        "+-1 before use), deterministic action in test episodes",
+    ),
     "action_exec": ("1", "element {i} of the executed AI + human action, normalised to [-1, 1]"),
     "q": ("rad", "position of joint {j} (panda_joint{j}) at the end of the tick"),
     "qd": ("rad/s", "velocity of joint {j} (panda_joint{j}) at the end of the tick"),

@@ -15,6 +15,7 @@ participants whose session is not completed are (re)run (an interrupted one resu
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,8 +87,6 @@ def simulate_pool(
     progress: bool = False,
 ) -> PoolResult:
     """Simulate (or reuse) ``pool`` synthetic participants per condition under ``out``."""
-    import time
-
     if pool < 1:
         raise PoolError(f"--pool must be >= 1, got {pool}")
     source = Path(protocol_path or default_protocol_path()).resolve()
