@@ -158,6 +158,24 @@ CAVEAT = (
 )
 
 
+def size_warnings(ns: Sequence[int], sizes: dict[str, int]) -> list[str]:
+    """Why power at a cohort size is not an estimate: n equal to an arm's pool (every cohort is the whole
+    arm, so the power is 0 or 1) or larger (drawn with replacement: duplicates make it optimistic)."""
+    smallest = min(sizes.values()) if sizes else 0
+    out = []
+    for n in sorted(set(ns)):
+        where = f"n = {n} {{}} the smallest arm of the pool ({smallest}): "
+        if n == smallest:
+            text = (
+                "every cohort is that whole arm, so its power can only be 0 or 1; it is not a power estimate."
+            )
+            out.append(where.format("equals") + text + " Use a larger pool.")
+        elif n > smallest:
+            text = "cohorts are drawn with replacement; duplicates shrink the spread, so power is optimistic."
+            out.append(where.format("exceeds") + text + " Use a pool several times larger than n.")
+    return out
+
+
 def write_power_outputs(
     out: Path, table: pd.DataFrame, draws: pd.DataFrame, pool: dict, resamples: int
 ) -> dict[str, Path]:
@@ -180,6 +198,8 @@ def write_power_outputs(
         "which a test could not run counts as not significant. CIs: Clopper–Pearson 95 %.",
         "",
         f"**Caveat.** {CAVEAT}",
+        "",
+        *(f"- **Warning:** {w}" for w in pool.get("warnings", [])),
         "",
     ]
     if "figure" in paths:

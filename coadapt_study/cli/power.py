@@ -65,4 +65,6 @@ def register(app: typer.Typer) -> None:
         reused = "reused" if p.simulated == 0 else f"{p.simulated} simulated in {p.seconds / 60:.1f} min"
         typer.echo(f"pool: {p.participants} participants ({reused}) in {p.folder}")
         typer.echo(f"power: {result.paths['csv']}  report: {result.paths['report']}")
+        for warning in result.warnings:
+            typer.echo(f"warning: {warning}", err=True)
         typer.echo("note: power is only as good as the synthetic participant model")

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+from tqdm import tqdm
 
 from coadapt_study.errors import ProtocolError
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
@@ -121,15 +122,23 @@ def simulate_pool(
             pending.append(sim._pjob(pid))
     t0 = time.perf_counter()
     results: list[JobResult] = []
-    if pending:
-        if ray:
+    bar = tqdm(total=len(pending), desc="pool", unit="participant", disable=not progress or not pending)
+
+    def done(r: JobResult) -> None:
+        bar.update(1)
+        bar.set_postfix_str(("ok " if r.ok else "FAILED ") + r.name)
+
+    try:
+        if pending and ray:
             executor = RayExecutor(ray, workers)
             try:
-                results = executor.run(pending)
+                results = executor.run(pending, done)
             finally:
                 executor.shutdown()
-        else:
-            results = run_local(pending, workers)
+        elif pending:
+            results = run_local(pending, workers, done)
+    finally:
+        bar.close()
     seconds = time.perf_counter() - t0
     failed = tuple(r for r in results if not r.ok)
     meta.write_text(json.dumps({**spec, "participants": total, "conditions": n_conditions}, indent=2) + "\n")

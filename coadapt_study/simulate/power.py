@@ -24,6 +24,7 @@ class PowerResult:
     table: pd.DataFrame
     paths: dict[str, Path]
     pool_sizes: dict[str, int]
+    warnings: list[str]  # cohort sizes whose power is not an estimate (see analysis.power.size_warnings)
 
 
 def pool_measures(data: Path) -> tuple[pd.DataFrame, list[int], list[tuple[str, str]]]:
@@ -58,7 +59,7 @@ def run_power(
     progress: bool = False,
 ) -> PowerResult:
     """The whole power analysis; writes ``power.csv``, ``power.png``/``.pdf`` and ``power.md`` in ``out``."""
-    from coadapt_study.analysis.power import pool_sizes, simulate_power, write_power_outputs
+    from coadapt_study.analysis.power import pool_sizes, simulate_power, size_warnings, write_power_outputs
 
     if not ns or any(n < 2 for n in ns):
         raise PowerError(f"--n: cohort sizes must be integers >= 2, got {ns}")
@@ -80,6 +81,7 @@ def run_power(
         "participants": result.participants,
         "per_arm": ", ".join(f"{k}: {v}" for k, v in sizes.items()),
         "folder": result.folder,
+        "warnings": size_warnings(ns, sizes),
     }
     paths = write_power_outputs(out, table, draws, info, resamples)
-    return PowerResult(result, table, paths, sizes)
+    return PowerResult(result, table, paths, sizes, info["warnings"])

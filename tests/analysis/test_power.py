@@ -50,3 +50,13 @@ def test_power_is_reproducible_for_a_seed():
     a, _ = simulate_power(_separated(), [3], 10, [1], [], seed=4)
     b, _ = simulate_power(_separated(), [3], 10, [1], [], seed=4)
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_cohort_sizes_at_or_above_the_pool_are_flagged():
+    from coadapt_study.analysis.power import size_warnings
+
+    warnings = size_warnings([5, 10, 20], {VIBROTACTILE: 10, VISUAL_ONLY: 12})
+    assert len(warnings) == 2
+    assert warnings[0].startswith("n = 10 equals") and "0 or 1" in warnings[0]
+    assert warnings[1].startswith("n = 20 exceeds") and "optimistic" in warnings[1]
+    assert size_warnings([5], {VIBROTACTILE: 10, VISUAL_ONLY: 10}) == []
