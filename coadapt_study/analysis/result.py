@@ -35,10 +35,13 @@ class AnalysisResult:
     adaptation: pd.DataFrame
     retrain: pd.DataFrame
     traces: list[TestTrace]
+    stats: pd.DataFrame  # the planned tests, STATS_COLUMNS of analysis.inference (stats.csv)
     tables: dict[str, Path] = field(default_factory=dict)  # name -> CSV path
     figures: dict[str, Path] = field(default_factory=dict)  # name (e.g. "dominance_task1") -> PNG path
+    skipped_figures: dict[str, str] = field(default_factory=dict)  # name -> why it has no figure
     captions: dict[str, str] = field(default_factory=dict)  # figure name -> computed finding
     report: Path | None = None
+    datapackage: Path | None = None  # datapackage.json describing the tables
 
     @property
     def n_participants(self) -> int:
@@ -47,5 +50,7 @@ class AnalysisResult:
     @property
     def written(self) -> list[Path]:
         """Every file this analysis wrote."""
-        paths = [*self.tables.values(), *self.figures.values()]
-        return [*paths, self.report] if self.report else paths
+        pdfs = [p.with_suffix(".pdf") for p in self.figures.values()]
+        paths = [*self.tables.values(), *self.figures.values(), *pdfs]
+        paths += [p for p in (self.datapackage, self.report) if p is not None]
+        return paths

@@ -140,3 +140,33 @@ def test_task_without_any_data_is_stated(make_root, tmp_path):
     assert result.tasks == [1] and result.empty_tasks == [2, 3]
     assert "No participant or run has data for task 3." in text
     assert "| P01 | 2 | no episodes recorded for this task" in text
+
+
+def test_analyze_writes_stats_csv_with_the_planned_tests(small_result):
+    from coadapt_study.analysis.inference import STATS_COLUMNS
+
+    frame = pd.read_csv(small_result.out / "stats.csv")
+    assert list(frame.columns) == STATS_COLUMNS
+    assert {"success_rate", "likert", "dominance"} <= set(frame["family"])
+    ran = frame.loc[frame["p"].notna()]
+    assert ((ran["p"] >= 0) & (ran["p"] <= 1) & (ran["p_adj"] >= ran["p"] - 1e-12)).all()
+    assert "stats.csv" in small_result.report.read_text(encoding="utf-8")
+
+
+def test_analysis_output_has_a_datapackage_that_frictionless_validates(small_result):
+    import json
+
+    import frictionless
+
+    path = small_result.out / "datapackage.json"
+    report = frictionless.validate(str(path))
+    assert report.valid, report.flatten(["rowNumber", "fieldName", "type", "note"])
+    package = json.loads(path.read_text(encoding="utf-8"))
+    names = {r["path"] for r in package["resources"]}
+    assert {"stats.csv", "outcomes.csv", "likert.csv"} <= names
+    stats = next(r for r in package["resources"] if r["path"] == "stats.csv")
+    assert [f["name"] for f in stats["schema"]["fields"]][:3] == ["family", "outcome", "test"]
+    outcomes = next(r for r in package["resources"] if r["path"] == "outcomes.csv")
+    units = {f["name"]: f.get("unit") for f in outcomes["schema"]["fields"]}
+    assert units["test_mae_n"] == "N" and units["test_stiffness_z"] == "1/s^2"
+    assert all(f["description"] for r in package["resources"] for f in r["schema"]["fields"])
