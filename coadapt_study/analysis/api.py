@@ -45,8 +45,8 @@ def analyze(data: Path, baseline: Path | None, out: Path) -> AnalysisResult:
     incomplete participant data is reported in ``result.issues`` and the report.
     """
     data, out = Path(data), Path(out)
+    study = load_study(data, baseline)  # a missing data folder is refused before out/ is created
     _check_out(data, out)
-    study = load_study(data, baseline)
     issues = study.issues
     present = {p.condition for p in study.participants if p.condition}
     conditions = [c for c in study.conditions if c in present]

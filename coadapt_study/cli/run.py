@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import EXIT_ERROR, ProtocolOpt
+from coadapt_study.cli.common import EXIT_ERROR, EXIT_INTERRUPTED, ProtocolOpt
 from coadapt_study.errors import CoadaptError, ConsentError
 
 #: Exit code when the participant does not consent (nothing recorded).
@@ -38,7 +38,9 @@ def register(app: typer.Typer) -> None:
             bool | None,
             typer.Option("--display/--no-display", help="Participant window (default: on for ps4/keyboard)."),
         ] = None,
-        seed: Annotated[int | None, typer.Option(help="Base seed (default: derived from the id).")] = None,
+        seed: Annotated[
+            int | None, typer.Option(min=0, help="Base seed (default: derived from the id).")
+        ] = None,
         screenshot: Annotated[
             Path | None, typer.Option(help="Save one display frame (after the first episode) as PNG.")
         ] = None,
@@ -70,6 +72,13 @@ def register(app: typer.Typer) -> None:
         except ConsentError as exc:
             typer.echo(f"error: {exc}", err=True)
             raise typer.Exit(EXIT_NO_CONSENT) from None
+        except KeyboardInterrupt:
+            typer.echo(
+                f"error: interrupted (Ctrl-C); the completed episodes of {participant} are kept: "
+                "run the same command with --resume to continue",
+                err=True,
+            )
+            raise typer.Exit(EXIT_INTERRUPTED) from None
         except CoadaptError as exc:
             for line in str(exc).splitlines():
                 typer.echo(f"error: {line}", err=True)

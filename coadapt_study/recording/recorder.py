@@ -574,11 +574,21 @@ class ParticipantRecorder:
         return atomic_write_text(self.folder / DATAPACKAGE_FILE, text, replace=True)
 
 
+#: Members every checkpoint zip holds (stable-baselines3's ``save``: the JSON ``data`` and the policy's
+#: state). The policy members are themselves zip archives stored uncompressed, so a checkpoint cut in
+#: the middle can still open as "a zip" (the inner archive's directory): their absence gives it away.
+CHECKPOINT_MEMBERS: tuple[str, ...] = ("data", "policy.pth")
+
+
 def torn_reason(model: Path, state: Path | None) -> str | None:
     """Why a checkpoint cannot be used (a torn zip or state file), or None when it is whole."""
     try:
         with zipfile.ZipFile(model) as zf:
+            names = set(zf.namelist())
             bad = zf.testzip()
+        missing = [m for m in CHECKPOINT_MEMBERS if m not in names]
+        if missing:
+            return f"{model.name}: lacks {', '.join(missing)} (cut short)"
         if bad is not None:
             return f"{model.name}: member {bad} fails its CRC check"
     except (OSError, zipfile.BadZipFile) as exc:

@@ -45,3 +45,21 @@ def acquire_participant_lock(data: str | Path, participant: str) -> FileLock:
     except OSError as exc:
         raise RecordingError(f"{path}: cannot take the participant lock: {exc.strerror}") from None
     return lock
+
+
+def ensure_not_locked(data: str | Path, participant: str) -> None:
+    """Refuse at once (ParticipantError) when another session holds the participant's lock; writes
+    nothing. A quick check before the slow start-up work; :func:`acquire_participant_lock` decides."""
+    path = participant_lock_path(data, participant)
+    if not path.is_file():
+        return
+    lock = FileLock(path, timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise ParticipantError(
+            f"participant {participant} is in a session right now (lock {path}); wait for it to end"
+        ) from None
+    except OSError:
+        return  # not ours to judge here: acquire_participant_lock reports it
+    lock.release()

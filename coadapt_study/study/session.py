@@ -37,7 +37,7 @@ from coadapt_study.recording.recorder import ParticipantRecorder, participant_fo
 from coadapt_study.recording.records import MANIFEST_FILE
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
 from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
-from coadapt_study.study.lock import acquire_participant_lock
+from coadapt_study.study.lock import acquire_participant_lock, ensure_not_locked
 from coadapt_study.study.pacing import REAL_TIME, Pacing
 from coadapt_study.study.participants import (
     Registry,
@@ -221,9 +221,13 @@ class Session:
         started = manifest.get("protocol_sha256")
         now = protocol_hash(self.protocol_path)
         if started is not None and started != now:
+            changed = _changed_fields(manifest.get("protocol"), self.protocol.model_dump(mode="json"))
+            what = f"changed: {', '.join(changed[:3])}{' …' if len(changed) > 3 else ''}" if changed else (
+                "the same values; only comments or formatting differ"
+            )  # fmt: skip
             raise ParticipantError(
                 f"{self.protocol_path}: differs from the protocol {self.pid} started with "
-                f"({manifest.get('protocol_file')}, sha256 {str(started)[:12]}, now {now[:12]}); "
+                f"({manifest.get('protocol_file')}, sha256 {str(started)[:12]}, now {now[:12]}; {what}); "
                 "continue with the original protocol or use a new participant id"
             )
         device = manifest.get("device")
@@ -236,20 +240,24 @@ class Session:
     # -- the session -----------------------------------------------------------------------------------
     def run(self) -> SessionResult:
         """Run the requested part of the protocol (see the module docstring), holding the participant's
-        lock throughout: a second session of the same participant is refused at once."""
-        self._check_can_start(self._existing_state())  # refuse what can be refused before writing anything
-        lock = acquire_participant_lock(self.data, self.pid)
-        try:
-            return self._run_locked()
-        finally:
-            lock.release()
+        lock throughout: a second session of the same participant is refused at once.
 
-    def _run_locked(self) -> SessionResult:
+        Everything that can be refused is refused before anything is written: a participant in a session
+        right now, the state of their data, then the hardware (the window, then the device).
+        """
+        ensure_not_locked(self.data, self.pid)
+        self._check_can_start(self._existing_state())
+        with ExitStack() as stack:
+            display = self._make_display(stack)
+            device = self._make_device()
+            device.open()
+            stack.callback(device.close)
+            lock = acquire_participant_lock(self.data, self.pid)
+            stack.callback(lock.release)
+            return self._run_locked(stack, display, device)
+
+    def _run_locked(self, stack: ExitStack, display: Any, device: HumanDevice) -> SessionResult:
         reconcile_registry(self.registry)
-        entry = self.registry.get(self.pid)
-        if entry is not None and entry.status == "in_progress":
-            # we hold the participant's lock, so the session that left this status is no longer running
-            self.registry.update(self.pid, status="interrupted")
         state = self._existing_state()
         self._check_can_start(state)
         exists = (self.folder / MANIFEST_FILE).exists()
@@ -259,45 +267,41 @@ class Session:
             return SessionResult(
                 self.pid, self._registered_condition(), skipped=[f"task {b.task}" for b in self.blocks]
             )
-        with ExitStack() as stack:
-            # start-up checks that need the hardware, before consent: the window, then the device
-            display = self._make_display(stack)
-            device = self._make_device()
-            device.open()
-            stack.callback(device.close)
-            version = self.study.consent.version
-            consented_before = exists and consent_recorded(self.folder, version)
-            if not consented_before and not self._ask_consent(device, stack):
-                raise ConsentError(
-                    f"consent (version {version}) not given by {self.pid}; nothing was recorded"
-                )
-            condition = assign_condition(
-                self.registry, self.study.conditions, self.pid, self.study.assignment.seed
-            )
-            entry = self.registry.update(self.pid, status="in_progress", new_session=True)
-            rec = ParticipantRecorder(self.data, self.pid, entry.sessions, condition.id)
-            rec.create(self._manifest(condition), resume=exists)
-            if not consented_before:
-                rec.event("consent", **consent_event_fields(self.study.consent, True))
-            result = SessionResult(self.pid, condition.id, folder=rec.folder)
-            try:
-                self._open_live_view(stack)
-                self._questionnaire(rec, device, self.study.pre_questionnaire)
-                self._training(rec, device, condition)
-                for block in self.blocks:
-                    if state[block.task] == "done":
-                        result.skipped.append(f"task {block.task} (already completed)")
-                    else:
-                        result.blocks.append(self._block(rec, device, condition, block, display))
-                    if block.questionnaire_after:
-                        self._questionnaire(rec, device, self.study.questionnaire(block.questionnaire_after))
-            except BaseException as exc:
-                self._mark_interrupted(rec, exc)
-                raise
-            complete = self._all_done(rec)
-            self.registry.update(self.pid, status="completed" if complete else "in_progress")
-            rec.finish("completed" if complete else "partial")
-            return result
+        entry = self.registry.get(self.pid)
+        if entry is not None and entry.status == "in_progress":
+            # we hold the participant's lock, so the session that left this status is no longer running
+            self.registry.update(self.pid, status="interrupted")
+        version = self.study.consent.version
+        consented_before = exists and consent_recorded(self.folder, version)
+        if not consented_before and not self._ask_consent(device, stack):
+            raise ConsentError(f"consent (version {version}) not given by {self.pid}; nothing was recorded")
+        condition = assign_condition(
+            self.registry, self.study.conditions, self.pid, self.study.assignment.seed
+        )
+        entry = self.registry.update(self.pid, status="in_progress", new_session=True)
+        rec = ParticipantRecorder(self.data, self.pid, entry.sessions, condition.id)
+        rec.create(self._manifest(condition), resume=exists)
+        if not consented_before:
+            rec.event("consent", **consent_event_fields(self.study.consent, True))
+        result = SessionResult(self.pid, condition.id, folder=rec.folder)
+        try:
+            self._open_live_view(stack)
+            self._questionnaire(rec, device, self.study.pre_questionnaire)
+            self._training(rec, device, condition)
+            for block in self.blocks:
+                if state[block.task] == "done":
+                    result.skipped.append(f"task {block.task} (already completed)")
+                else:
+                    result.blocks.append(self._block(rec, device, condition, block, display))
+                if block.questionnaire_after:
+                    self._questionnaire(rec, device, self.study.questionnaire(block.questionnaire_after))
+        except BaseException as exc:
+            self._mark_interrupted(rec, exc)
+            raise
+        complete = self._all_done(rec)
+        self.registry.update(self.pid, status="completed" if complete else "in_progress")
+        rec.finish("completed" if complete else "partial")
+        return result
 
     def _mark_interrupted(self, rec: ParticipantRecorder, exc: BaseException) -> None:
         """Log the interruption and mark the registry ``interrupted``; a failure of either (e.g. the disk is
@@ -670,6 +674,16 @@ class Session:
     def _all_done(self, rec: ParticipantRecorder) -> bool:
         blocks = [b for b in self.study.blocks if not b.selected_only]
         return all(rec.completed_episodes(b.task, TEST) for b in blocks) and self._questionnaires_done()
+
+
+def _changed_fields(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """Dotted paths where two protocol dumps differ (``tasks.task1.reference_force_n``)."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        out: list[str] = []
+        for key in sorted(set(old) | set(new), key=str):
+            out += _changed_fields(old.get(key), new.get(key), f"{prefix}{key}.")
+        return out
+    return [] if old == new else [prefix.rstrip(".") or "<protocol>"]
 
 
 def run_session(opts: SessionOptions, terminal: Terminal | None = None) -> SessionResult:

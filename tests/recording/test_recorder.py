@@ -169,6 +169,7 @@ def test_resume_finds_completed_episodes_and_renames_orphan_parquet(
 def write_zip(path: Path, payload: bytes = b"policy") -> None:
     """A small but whole zip, standing in for an SB3 model archive."""
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("data", "{}")
         zf.writestr("policy.pth", payload * 200)
 
 
@@ -264,3 +265,19 @@ def test_a_torn_last_checkpoint_falls_back_to_the_one_before_and_logs_it(
     fallbacks = [e for e in read_events(rec.folder) if e["event"] == "checkpoint_fallback"]
     assert len(fallbacks) == 1 and fallbacks[0]["episode"] == 3 and victim.name in fallbacks[0]["reason"]
     assert victim.exists()  # the torn file is kept, never deleted
+
+
+def test_a_real_checkpoint_cut_anywhere_is_recognised_as_torn(tmp_path: Path) -> None:
+    """An SB3 zip holds uncompressed inner zips: a cut can leave a file that opens as the inner zip."""
+    from coadapt_study.learning.training import EpisodeTrainer
+    from coadapt_study.protocol import Protocol
+    from coadapt_study.recording.recorder import torn_reason
+
+    model = tmp_path / "m.zip"
+    EpisodeTrainer(Protocol(), 1, seed=0).save(model)
+    assert torn_reason(model, None) is None
+    data = model.read_bytes()
+    cut = tmp_path / "cut.zip"
+    for size in (1, 1000, len(data) // 10, len(data) // 4, len(data) // 2, 2 * len(data) // 3, len(data) - 1):
+        cut.write_bytes(data[:size])
+        assert torn_reason(cut, None) is not None, size

@@ -75,7 +75,7 @@ def test_a_missing_pad_is_found_before_consent(tmp_path, short_protocol, monkeyp
     monkeypatch.setattr(term, "ask", lambda prompt: asked.append(prompt) or "yes")
     with pytest.raises(DeviceError, match="PS4"):
         run_session(_opts(short_protocol, data, device="ps4", display=False), term)
-    assert asked == [] and _nothing_written(data)
+    assert asked == [] and not data.exists()  # not even the lock folder
 
 
 def _one_session(protocol: Path, data: Path) -> None:
@@ -89,7 +89,10 @@ def test_resume_refuses_a_changed_protocol_and_a_changed_device(tmp_path, short_
     changed["tasks"]["task2"]["reference_force_n"] = 40.0
     other = short_protocol.with_name("changed.yaml")
     other.write_text(yaml.safe_dump(changed, sort_keys=False))
-    with pytest.raises(ParticipantError, match=r"changed\.yaml: differs from the protocol P01 started with"):
+    with pytest.raises(
+        ParticipantError,
+        match=r"changed\.yaml: differs from the protocol P01 .*changed: tasks\.task2\.reference_force_n",
+    ):
         run_session(_opts(other, data, task=2, resume=True), QUIET)
     script = tmp_path / "f.csv"
     script.write_text("t_s,force_n\n0,10\n")
