@@ -44,25 +44,43 @@ controller:                  # operational-space impedance control, eqs. 1-7
     elbow_min_height_m: 0.55
   manipulability_threshold: 0.02   # below it Lambda is damped (no NaN at singularities)
   max_damping: 0.05
-  max_position_error_m: 0.3        # errors are bounded in norm (smooth, bounded demands)
+  max_position_error_m: 0.6        # errors are bounded in norm (smooth, bounded demands); above the tasks'
+                                   # z offset (0.4375 m) so the bound never cuts the z spring in contact
   max_orientation_error_rad: 0.5
   divergence_joint_speed_rad_s: 20.0   # faster joints raise SimulationDiverged
 
 tasks:                       # references; z_ref = touching height + z_offset_m
+  # THE PAPER'S REGIME (derivation in docs/regime.md; the earlier, easy regime is coadaptation-easy.yaml).
+  # The paper reports two converged Task-1 actions that both succeeded (section III, Fig. 5):
+  #   PPO-only (k_z 62.04, press 182.98 N), human-guided (k_z 103.10, press 262.67 N).
+  # The z stiffness pulls the tool up by Lambda_zz * k_z * z_offset, so contact ~ press - c k_z + b with
+  # c = Lambda_zz * z_offset. Both pairs succeed only if they give (about) the same contact force, i.e.
+  # c = (262.67 - 182.98) / (103.10 - 62.04) = 1.94 N per unit of k_z. Measured in our plant (one action
+  # held for a whole episode, mean contact over the last second): z_offset 0.4375 m gives 68.5 N and 68.2 N
+  # for the two pairs (fit c = 1.95, b = +6.4 N, the tool's weight and the table's compliance), so the
+  # reference force is that common value, 68 N. Consequences (tested in tests/learning/test_regime.py):
+  #   - the untrained policy's mean (press 150 N, k_z 100) gives 150 - 195 + 6 < 0: no contact at all in
+  #     Tasks 1-3; PPO gets no force gradient until exploration touches the surface;
+  #   - the untrained mean plus the human's full 100 N makes contact at ~62 N, just short of the band:
+  #     the human's press is what makes the first contact;
+  #   - joint torques stay inside the Panda's limits at the reference (no saturated tick).
+  # The paper's Task-2 pairs, held in Task 2 here, give 59.7 N (PPO-only, MAE 10.3 %: succeeds) and 77.5 N
+  # (human-guided, MAE 21 %: fails); their own linear fit (c = 2.52, a 14 N reference) disagrees with
+  # Task 1's, so one geometry cannot make both succeed; we keep Task 1's for all tasks (docs/regime.md).
   task1:                     # static contact force
     kind: static
     duration_s: 4.0
-    reference_force_n: 80.0
+    reference_force_n: 68.0
     start_xy_m: [0.45, 0.0]
-    z_offset_m: 0.25
+    z_offset_m: 0.4375
     ramp_s: 0.5
     force_ramp_s: 0.2        # the reference force rises smoothly over this time, s
   task2:                     # back and forth along y
     kind: line_y
     duration_s: 6.0
-    reference_force_n: 80.0
+    reference_force_n: 68.0
     start_xy_m: [0.45, 0.0]
-    z_offset_m: 0.25
+    z_offset_m: 0.4375
     amplitude_m: 0.1
     period_s: 6.0
     ramp_s: 0.5
@@ -70,9 +88,9 @@ tasks:                       # references; z_ref = touching height + z_offset_m
   task3:                     # circle in x-y
     kind: circle
     duration_s: 6.0
-    reference_force_n: 80.0
+    reference_force_n: 68.0
     start_xy_m: [0.45, 0.0]
-    z_offset_m: 0.25
+    z_offset_m: 0.4375
     amplitude_m: 0.06
     period_s: 6.0
     ramp_s: 0.5

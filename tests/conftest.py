@@ -20,6 +20,14 @@ def protocol() -> Protocol:
 
 
 @pytest.fixture(scope="session")
+def easy_protocol() -> Protocol:
+    """The earlier, easy regime (protocols/coadaptation-easy.yaml): the untrained policy already presses."""
+    from coadapt_study.protocol.loader import repo_protocols_dir
+
+    return load_protocol(repo_protocols_dir() / "coadaptation-easy.yaml")
+
+
+@pytest.fixture(scope="session")
 def loop(protocol: Protocol):
     """One closed control loop (plant + controller) shared by the control and sim tests."""
     from coadapt_study.loop import ControlLoop

@@ -32,7 +32,7 @@ def _settle_in_contact(loop: ControlLoop, press_n: float) -> None:
 
 
 def bench_control(
-    protocol: Protocol | None = None, batches: int = 15, batch_ticks: int = 1000, press_n: float = 180.0
+    protocol: Protocol | None = None, batches: int = 15, batch_ticks: int = 1000, press_n: float = 250.0
 ) -> dict[str, Any]:
     """Median per-call times in microseconds and derived ratios (see the module docstring)."""
     proto = protocol or Protocol()

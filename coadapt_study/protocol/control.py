@@ -108,7 +108,7 @@ class ControllerConfig(StrictModel):
     manipulability_threshold: PositiveFloat = 0.02
     max_damping: PositiveFloat = 0.05
     #: The position and orientation errors are bounded to these norms (m, rad) before use.
-    max_position_error_m: PositiveFloat = 0.3
+    max_position_error_m: PositiveFloat = 0.6
     max_orientation_error_rad: PositiveFloat = 0.5
     #: A joint speed above this (rad/s) or a non-finite state raises SimulationDivergedError.
     divergence_joint_speed_rad_s: PositiveFloat = 20.0
@@ -129,7 +129,9 @@ class TaskReference(StrictModel):
     duration_s: Annotated[float, Field(gt=0, le=120)]
     reference_force_n: Annotated[float, Field(gt=0, le=500)]
     start_xy_m: tuple[float, float] = (0.45, 0.0)
-    z_offset_m: Annotated[float, Field(ge=0, le=0.3)] = 0.25
+    #: Up to 1 m: the z reference is only the anchor of the z spring (never reached in contact), so the cap
+    #: is a sanity bound, not a workspace limit; the force it gives is bounded by ``max_position_error_m``.
+    z_offset_m: Annotated[float, Field(ge=0, le=1.0)] = 0.4375
     amplitude_m: Annotated[float, Field(ge=0, le=0.3)] = 0.0
     period_s: Annotated[float, Field(gt=0)] = 4.0
     ramp_s: Annotated[float, Field(ge=0)] = 0.5
@@ -144,12 +146,12 @@ class TaskReference(StrictModel):
 
 def _default_tasks() -> dict[int, TaskReference]:
     return {
-        1: TaskReference(kind="static", duration_s=4.0, reference_force_n=80.0),
+        1: TaskReference(kind="static", duration_s=4.0, reference_force_n=68.0),
         2: TaskReference(
-            kind="line_y", duration_s=6.0, reference_force_n=80.0, amplitude_m=0.1, period_s=6.0
+            kind="line_y", duration_s=6.0, reference_force_n=68.0, amplitude_m=0.1, period_s=6.0
         ),
         3: TaskReference(
-            kind="circle", duration_s=6.0, reference_force_n=80.0, amplitude_m=0.06, period_s=6.0
+            kind="circle", duration_s=6.0, reference_force_n=68.0, amplitude_m=0.06, period_s=6.0
         ),
     }
 

@@ -10,6 +10,10 @@ from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImped
 from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.loop import ControlLoop, LoopStats
 
+#: Free-space tests track a reference this far above the surface (reachable; the task's own z reference,
+#: 0.44 m up in the paper's regime, is only the anchor of the z spring and out of reach in free space).
+FREE_SPACE_OFFSET_M = 0.25
+
 
 def test_compiled_kernel_equals_the_numpy_reference(loop, protocol):
     dyn = loop.dynamics
@@ -41,7 +45,7 @@ def test_critical_damping_formula():
 
 
 def test_gravity_compensation_holds_a_pose_for_5_s(loop):
-    loop.reset(1, in_air=True)
+    loop.reset(1, z_offset_m=FREE_SPACE_OFFSET_M, in_air=True)
     plant, dyn = loop.plant, loop.dynamics
     x0 = plant.state().tip_pos
     for _ in range(5000):
@@ -53,7 +57,7 @@ def test_gravity_compensation_holds_a_pose_for_5_s(loop):
 @pytest.mark.parametrize("task", [2, 3])
 def test_free_space_tracking_at_high_stiffness(protocol, task):
     loop = ControlLoop(protocol)
-    loop.reset(task, in_air=True)
+    loop.reset(task, z_offset_m=FREE_SPACE_OFFSET_M, in_air=True)
     loop.set_command(stiffness_xyz=(2500.0, 2500.0, 2500.0))
     traj, plant = loop.trajectory, loop.plant
     n = int(protocol.tasks.get(task).duration_s / loop.dt)
@@ -68,7 +72,7 @@ def test_free_space_tracking_at_high_stiffness(protocol, task):
 
 def test_tracked_path_spans_the_reference(protocol):
     loop = ControlLoop(protocol)
-    loop.reset(3, in_air=True)
+    loop.reset(3, z_offset_m=FREE_SPACE_OFFSET_M, in_air=True)
     ys = []
     for _ in range(60):
         loop.substeps(100)
@@ -76,7 +80,7 @@ def test_tracked_path_spans_the_reference(protocol):
     assert np.ptp(ys) > 1.8 * protocol.tasks.task3.amplitude_m * 0.9
 
 
-@pytest.mark.parametrize("press_n", [150.0, 190.0])
+@pytest.mark.parametrize("press_n", [220.0, 260.0])  # in contact: above the ~195 N pull of k_z 100
 def test_contact_force_settles_to_the_static_expectation(protocol, press_n):
     loop = ControlLoop(protocol)
     loop.reset(1)
@@ -97,7 +101,7 @@ def test_contact_force_settles_to_the_static_expectation(protocol, press_n):
 
 def test_null_space_torque_moves_the_elbow_not_the_tool(protocol):
     loop = ControlLoop(protocol)
-    loop.reset(1, in_air=True)
+    loop.reset(1, z_offset_m=FREE_SPACE_OFFSET_M, in_air=True)
     loop.set_command(stiffness_xyz=(2500.0, 2500.0, 2500.0))
     loop.substeps(500)
     plant, ctl = loop.plant, loop.controller

@@ -31,7 +31,11 @@ def test_test_episode_is_deterministic_and_scored(protocol):
     assert len(a.trace) == trainer.test_env.episode_steps
 
 
-def test_neither_the_human_alone_nor_the_untrained_policy_succeeds_but_together_they_can(protocol):
+def test_in_the_easy_regime_neither_alone_succeeds_but_the_untrained_policy_plus_a_small_press_can(
+    easy_protocol,
+):
+    """The earlier regime (coadaptation-easy.yaml); the paper's regime is tests/learning/test_regime.py."""
+    protocol = easy_protocol
     thr = protocol.learning.evaluation.success_threshold
     act = CoAdaptEnv(1, protocol).actions
     zero_ai = act.normalised_press(0.0)

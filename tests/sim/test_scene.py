@@ -41,14 +41,14 @@ def test_marker_hidden_in_the_air_and_at_the_contact_point_in_contact(protocol):
     from coadapt_study.loop import ControlLoop
 
     loop = ControlLoop(protocol)
-    loop.reset(1, in_air=True)
+    loop.reset(1, z_offset_m=0.25, in_air=True)  # in free space, reachable
     loop.substeps(100)
     st = loop.plant.state()
     g = loop.plant.marker_geom
     assert not st.contact and loop.plant.model.geom_rgba[g][3] == 0.0
     loop.reset(1)
     F = np.zeros(6)
-    F[2] = -120.0
+    F[2] = -250.0  # the untrained mean press (150 N) plus the human's full 100 N: contact
     loop.set_command(F)
     loop.substeps(800)
     st = loop.plant.state()
