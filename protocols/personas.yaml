@@ -6,11 +6,30 @@
 # condition) and the display (contact marker, own input, running dominance). Within an episode it sweeps
 # its press while it feels nothing (if it still expects a rumble) and hill-climbs on the felt rumble
 # once it feels one, then tries letting go (handover); across episodes it starts from the input that made
-# the rumble strongest, a little lower each episode (handover.fade_fraction), and eases off by the robot's
+# the rumble strongest, a little lower each episode once it perceived the target held at the end of the last
+# (handover.fade_fraction), and eases off by the robot's
 # estimated gain read from the dominance gauge. It ends a task early when the rumble stays strong while
 # its own input is small (with rumble), or when the gauge has plateaued high (without any rumble felt).
-# Task 1 with the untrained policy (~150 N press, exploration sd ~0.37): the participant must add ~35 N;
-# the mean rumble is ~0.07 at 0 N, ~0.25 at 15 N, ~0.38 at 35 N (flat within ~25-45 N), bursts of ~0.2 s.
+# It sees the contact marker: with no contact and no rumble it presses harder (vision.push_rate_n_per_s)
+# until the marker shows; having felt a rumble once (training), it searches when none is felt.
+# In the paper's regime (protocols/coadaptation.yaml) the untrained policy makes no contact: the participant
+# must add ~40 N to touch the surface and ~100 N to reach the band. In the easy regime
+# (coadaptation-easy.yaml) it adds ~35 N to the untrained policy's 45 N.
+# Nothing here is fitted to episode counts (tests/human/test_synthetic_regimes.py runs a family of regimes).
+
+# Rationale of the parameters (values are chosen within these ranges per persona, never fitted to outcomes):
+# - reaction_delay_s: simple reaction times to vibrotactile and visual onsets are ~0.15-0.25 s in young
+#   adults (e.g. the classic ~0.2 s visual simple RT, Welford 1980; touch is a little faster).
+# - perception.weber_fraction: vibrotactile intensity discrimination thresholds are ~1-2 dB, i.e. ~0.1-0.25
+#   in relative amplitude (Craig 1972); the attentive persona's 0.08 is at the optimistic end.
+# - perception.integration_s: temporal summation of vibrotactile intensity extends over ~0.5-1 s
+#   (Verrillo 1965), hence the 0.5-0.6 s felt-intensity window.
+# - motor.noise_sd_n / drift: isometric force variability is ~1-3 % of the produced force (Slifkin & Newell
+#   1999), ~1-2 N at the 50-100 N a participant presses here.
+# - motor.slew_limit_n_per_s, vision.push_rate_n_per_s: a thumb on an analog stick crosses its full travel
+#   in ~0.3-0.5 s when moved ballistically (the slew limit), but visually guided ramps are several times
+#   slower (the push rate: 0 -> 100 N in ~1.7-2.5 s).
+# - handover / end_early: behavioural assumptions of ours (no published values), each stated beside it.
 
 default: attentive
 
@@ -21,7 +40,7 @@ cohort_weights:            # relative frequency of each persona in a sampled coh
 
 jitter:                    # per participant, each float of these sections times exp(relative_sd * z)
   relative_sd: 0.15
-  sections: [reaction_delay_s, motor, perception, search, learning, handover]
+  sections: [reaction_delay_s, motor, perception, search, vision, learning, handover]
 
 questionnaire:             # what each Likert item's answer rests on (see AnswerSource in the schema)
   default_source: overall
@@ -83,6 +102,12 @@ personas:
       gauge_settle_s: 0.5
       steady_range_n: 6.0
       robot_gain_jnd: 0.03
+    vision:                      # the red contact marker, seen through the same reaction delay
+      # no marker and no rumble: the tool is off the surface, press harder until the marker shows.
+      # A deliberate, visually guided ramp (0 -> 100 N in ~1.7 s), well below the ballistic slew limit
+      # (250 N/s); visually guided isometric force ramps run at a few tenths of full scale per second
+      # (e.g. Vaillancourt & Russell 2002; Slifkin & Newell 1999). Not fitted to any outcome.
+      push_rate_n_per_s: 60.0
     handover: {from_episode: 2, fade_fraction: 0.15, hold_s: 0.5, release_rate_n_per_s: 30.0}
     end_early:                   # "the robot can do it alone"
       min_episodes: 4
@@ -143,6 +168,8 @@ personas:
       gauge_settle_s: 0.6
       steady_range_n: 8.0
       robot_gain_jnd: 0.05
+    vision:
+      push_rate_n_per_s: 45.0    # slower than attentive, as its slew limit (180 vs 250 N/s)
     handover: {from_episode: 3, fade_fraction: 0.1, hold_s: 0.6, release_rate_n_per_s: 30.0}
     end_early:
       min_episodes: 5
@@ -201,6 +228,8 @@ personas:
       gauge_settle_s: 0.8
       steady_range_n: 12.0
       robot_gain_jnd: 0.08
+    vision:
+      push_rate_n_per_s: 60.0    # hasty rather than slow; its noise and drift make it erratic
     handover: {from_episode: 2, fade_fraction: 0.2, hold_s: 0.4, release_rate_n_per_s: 40.0}
     end_early:
       min_episodes: 3

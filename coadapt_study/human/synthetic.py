@@ -27,11 +27,21 @@ The model (parameters: :class:`~coadapt_study.protocol.synthetic.PersonaParams`)
   ``handover.from_episode``): after holding for ``hold_s`` it lets go slowly; if the rumble weakens it
   presses back (to where it felt strongest, including what it felt while letting go); if it reaches 0 N
   and the rumble stays strong it stays let go (the robot holds the target alone).
+- **Seeing the contact marker** (through the same reaction delay): while it sees no contact and feels no
+  rumble, the tool is plainly off the surface, so it presses harder at ``vision.push_rate_n_per_s`` (up
+  to its maximum) whatever phase it was in; when the marker comes back it judges afresh from there and
+  searches upward (less lost the contact), and it remembers that press as a floor for the next episode.
+  Once it has felt a rumble (the training demonstration or an episode) it knows the rumble exists:
+  feeling none while in contact means the error is large, so it searches (sweeps) instead of holding;
+  only a participant who never felt one loses its expectation and holds its guess.
 - **Across episodes** (per task): it remembers the input that made the rumble strongest (exponential
   memory; 0 N after a successful let-go) and how strong the rumble felt there, and starts from it, less
   ``handover.fade_fraction`` (it tries a little less each episode, to let the robot take over); without
-  any rumble its guess of the needed press random-walks (no error signal) and fades likewise, and its
-  expectation of a rumble decays, so it stops sweeping. From the display it estimates the robot's press
+  any rumble its guess of the needed press random-walks (no error signal), and (if it never felt one) its
+  expectation of a rumble decays, so it stops sweeping. It starts lower (hands over) only after an
+  episode that ended, as it perceived it, with the target held: a strong rumble at the end, or (never
+  having felt one) the contact marker on throughout the end; and it tries letting go only while the
+  rumble it holds is strong. From the display it estimates the robot's press
   ``H·C/(1-C)`` (own input H, dominance C) and lowers its start by the robot's gain between episodes when
   that gain is noticeable (``robot_gain_jnd``).
 - **End early** (the robot can do it alone; never before ``end_early.min_episodes`` episodes of the task):
@@ -90,6 +100,7 @@ class _Phase(Enum):
     CONVERGED = auto()  # holding the best input found, monitoring the rumble
     RELEASE = auto()  # letting go slowly: does the rumble stay strong without its input?
     RELEASED = auto()  # let go (input at 0) and the rumble stayed: monitoring it
+    PUSH = auto()  # no contact marker and no rumble: the tool is off the surface, pressing harder
 
 
 @dataclass(slots=True)
@@ -108,6 +119,8 @@ class _TaskMemory:
     top_dominance: float | None = None  # the highest dominance at an episode's end (end_early.late_s)
     end_streak: int = 0  # consecutive episodes in which it judged that the robot does it alone
     episode_ticks: int | None = None  # length of the last episode, ticks (it expects the next to match)
+    contact_n: float | None = None  # the press at which it last saw the lost contact come back, N
+    perceived_success: bool = False  # the last episode ended with the target held, as far as it perceives
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,6 +215,8 @@ class SyntheticParticipant(HumanDevice):
         self._slew = m.slew_limit_n_per_s * self.tick_s  # N per tick
         self._drift = float(self._rng_motor.normal(0.0, m.drift_sd_n))
         self._expectation = params.learning.rumble_expectation
+        self._felt_ever = False  # felt a rumble (training demonstration or an episode): it knows it exists
+        self._push_step = params.vision.push_rate_n_per_s * self.tick_s  # N per tick
         self._memories: dict[int, _TaskMemory] = {}
         self.task = 1
         #: One record per finished episode, in order.
@@ -229,6 +244,7 @@ class SyntheticParticipant(HumanDevice):
             self._fed = True
         elif intensity >= self.params.perception.rumble_threshold:
             self._expectation = 1.0  # felt the rumble outside an episode (the training demonstration)
+            self._felt_ever = True
 
     def _read(self) -> HumanCommand:
         end_early = False
@@ -256,6 +272,7 @@ class SyntheticParticipant(HumanDevice):
         if not self._in_episode:
             self.new_episode()
         dominance, own = float(percept.dominance), float(percept.human_force_n)
+        self._contact_seen.append(bool(percept.contact))
         self._dominance_seen.append(dominance)
         self._own_seen.append(own)
         recent = self._own_seen[-self._gauge_ticks :]
@@ -280,8 +297,12 @@ class SyntheticParticipant(HumanDevice):
         mem = self._memory()
         start = mem.remembered_n if mem.remembered_n is not None else mem.guess_n
         h = self.params.handover
-        if mem.episodes + 1 >= h.from_episode:
-            start *= 1.0 - h.fade_fraction  # handing over: it tries a little less than last time
+        if mem.episodes + 1 >= h.from_episode and mem.perceived_success:
+            # handing over, only after an episode that ended (as it perceived) with the target held:
+            # it tries a little less than last time
+            start *= 1.0 - h.fade_fraction
+        if mem.contact_n is not None:
+            start = max(start, mem.contact_n)  # less than this lost the contact last time
         self._reset_episode_state(start)
         self._in_episode = True
 
@@ -291,7 +312,12 @@ class SyntheticParticipant(HumanDevice):
         self._rumble_in: list[float] = []
         self._felt: list[float] = []
         self._dominance_seen: list[float] = []
+        self._contact_seen: list[bool] = []
         self._own_seen: list[float] = []
+        self._regained_n: float | None = None  # the press at which the lost contact came back, N
+        self._peak_felt = 0.0  # the strongest rumble felt in this episode (0..1)
+        self._peak_felt_u: float | None = None  # ... and the input that produced it, N
+        self._lost_contact = False  # it saw the contact lost (and pressed for it) in this episode
         self._robot_seen: list[float] = []  # the robot's press read off the gauge while steady, N
         self._u = 0.0  # intended press (the stick), N
         self._start_n = min(max(start_n, 0.0), self.force_max_n)
@@ -328,7 +354,33 @@ class SyntheticParticipant(HumanDevice):
             value = sum(window) / len(window)
             self._flicker = math.sqrt(max(0.0, sum(x * x for x in window) / len(window) - value * value))
         self._felt.append(value)
+        lag = self.delay_ticks + self._integ_ticks // 2
+        if value > self._peak_felt and len(self._targets) > lag:
+            # what it feels now it felt for the input of a reaction delay and half a window ago
+            self._peak_felt, self._peak_felt_u = value, self._targets[-lag - 1]
         return value
+
+    def _contact_now(self) -> bool:
+        """The contact marker as seen now: the display of a reaction delay ago (touching at the start)."""
+        j = len(self._contact_seen) - 1 - self.delay_ticks
+        return True if j < 0 else self._contact_seen[j]
+
+    def _push(self, felt: bool) -> bool:
+        """No contact seen and no rumble felt: press harder (True: this tick's move is made)."""
+        if felt or self._contact_now():
+            if self._phase is _Phase.PUSH:  # the marker is back (or a rumble): judge afresh from here
+                self._regained_n = self._target
+                self._r_ref = None
+                self._dir = 1.0  # less lost the contact: search upward from here
+                self._phase, self._wait = _Phase.WAIT, self._judge_wait(0.0)
+                self._targets.append(self._target)
+                return True
+            return False
+        self._phase = _Phase.PUSH
+        self._lost_contact = True
+        self._target = min(self.force_max_n, self._target + self._push_step)
+        self._targets.append(self._target)
+        return True
 
     def _jnd(self, reference: float) -> float:
         """Smallest noticed change of the felt rumble: Weber fraction, masked by the rumble's flicker."""
@@ -338,6 +390,10 @@ class SyntheticParticipant(HumanDevice):
     def _strategy(self, r: float) -> None:
         """Update the intended press from the felt rumble ``r`` (0..1)."""
         felt = r >= self.params.perception.rumble_threshold
+        if felt:
+            self._felt_ever = True
+        if self._push(felt):
+            return
         phase = self._phase
         if phase is _Phase.APPROACH:
             if self._u == self._target:
@@ -358,11 +414,15 @@ class SyntheticParticipant(HumanDevice):
         elif phase is _Phase.HOLD:
             if felt:  # an unexpected rumble: start judging it
                 self._phase, self._wait = _Phase.WAIT, self._judge_wait(0.0)
+            elif self._felt_ever:  # it knows the rumble exists: none means far off, search
+                self._start_sweep()
         elif phase is _Phase.CONVERGED:
             assert self._r_ref is not None
             self._hold_ticks += 1
             self._hold_sum += r
-            if self._weakened(r):
+            if not felt and self._felt_ever and self._hold_ticks > self._integ_ticks:
+                self._start_sweep()  # holding, but nothing is felt: far off the target, search
+            elif self._weakened(r):
                 s = self.params.search
                 self._step = max(s.min_step_n, s.climb_step_n * s.step_shrink)
                 self._reversals = self._unchanged = 0
@@ -394,6 +454,12 @@ class SyntheticParticipant(HumanDevice):
                     self._phase = _Phase.RELEASED
         self._targets.append(self._target)
 
+    def _start_sweep(self) -> None:
+        """Search: nothing is felt (but it knows a rumble exists or still expects one)."""
+        self._r_ref = None
+        self._phase = _Phase.SWEEP
+        self._dir = self._sweep_direction()
+
     def _stayed_strong(self) -> bool:
         """Let go, the rumble has stayed strong: its mean since letting go vs how it felt when holding."""
         if self._released_ticks == 0 or self._hold_feel is None:
@@ -412,6 +478,7 @@ class SyntheticParticipant(HumanDevice):
         mem = self._memory()
         if (
             self._tried_letting_go
+            or self._hold_sum < self.params.end_early.rumble_strong_min * self._hold_ticks  # not on target
             or self._hold_ticks < max(1, self._hold_ticks_needed)
             or mem.episodes + 1 < self.params.handover.from_episode
             or mem.episode_ticks is None
@@ -442,6 +509,9 @@ class SyntheticParticipant(HumanDevice):
         over), back up; else either way.
         """
         mem = self._memory()
+        floor = self._regained_n if self._regained_n is not None else mem.contact_n
+        if floor is not None and self._target < floor + self.params.search.climb_step_n:
+            return 1.0  # pressing (not much more than) this lost the contact: search upward
         if mem.remembered_n is not None:
             estimate = mem.robot_estimate_n
             jnd = self.params.learning.robot_gain_jnd * (estimate or 0.0)
@@ -492,7 +562,7 @@ class SyntheticParticipant(HumanDevice):
                 if mem.remembered_n is not None:
                     self._dir = self._sweep_direction()
                 self._move()
-            elif self._expectation >= self.params.learning.search_min_expectation:
+            elif self._felt_ever or self._expectation >= self.params.learning.search_min_expectation:
                 self._phase = _Phase.SWEEP
                 self._dir = self._sweep_direction()
             else:
@@ -575,6 +645,9 @@ class SyntheticParticipant(HumanDevice):
             and not self._converging
         ):
             self._best_u = self._strongest_input()  # still searching at the end: where it felt strongest
+        elif self._best_u is None and self._peak_felt >= self.params.perception.rumble_threshold:
+            self._best_u = self._peak_felt_u  # felt a rumble but never judged a step: where it peaked
+            self._best_r = self._peak_felt
         let_go = (
             self._phase is _Phase.RELEASED
             and self._released_ticks >= self._late_ticks
@@ -597,9 +670,15 @@ class SyntheticParticipant(HumanDevice):
                 else (1.0 - lc.memory_weight) * mem.target_feel + lc.memory_weight * feel
             )
             self._expectation = 1.0
-        else:
+        elif not self._felt_ever:  # it has never felt a rumble: its belief in one fades
             self._expectation *= lc.expectation_decay
             mem.guess_n = self._clip(mem.guess_n + float(self._rng.normal(0.0, lc.explore_sd_n)))
+        else:  # it knows the rumble exists and felt none: the guess wanders (no error signal)
+            mem.guess_n = self._clip(mem.guess_n + float(self._rng.normal(0.0, lc.explore_sd_n)))
+        if self._regained_n is not None:
+            mem.contact_n = self._regained_n
+        elif not self._lost_contact and let_go:
+            mem.contact_n = None  # let go and the contact stayed: the robot makes it alone
         late = max(1, math.ceil(lc.judge_fraction * self._ticks))
         felt_late = self._felt[-late:]
         dominance, own = self._late_display()
@@ -619,6 +698,7 @@ class SyntheticParticipant(HumanDevice):
                 mem.robot_trend_n = robot - mem.robot_estimate_n
             mem.robot_estimate_n = robot
         end_rumble, end_input, end_dominance = self._end_display()
+        mem.perceived_success = self._ended_on_target(mem, end_rumble)
         mem.dominance = dominance
         mem.top_dominance = (
             end_dominance if mem.top_dominance is None else max(mem.top_dominance, end_dominance)
@@ -645,6 +725,19 @@ class SyntheticParticipant(HumanDevice):
                 judged_alone=counts,
             )
         )
+
+    def _ended_on_target(self, mem: _TaskMemory, end_rumble: float) -> bool:
+        """The episode ended with the target held, as it perceives it.
+
+        With a rumble to go on: the rumble over the last ``end_early.late_s`` was strong (as in the
+        end-early rule). Without (never felt one): the contact marker stayed on over that last part.
+        """
+        ee = self.params.end_early
+        if mem.felt:
+            reference = mem.target_feel if mem.target_feel is not None else self._holding_feel()
+            return end_rumble >= max(ee.rumble_strong_fraction * reference, ee.rumble_strong_min)
+        late = self._contact_seen[-self._late_ticks :]
+        return bool(late) and all(late)
 
     def _holding_feel(self) -> float:
         """How strong the rumble felt at its best input: the mean while holding it, else the best judged."""

@@ -130,6 +130,19 @@ class LearningConfig(StrictModel):
     )
 
 
+class VisionConfig(StrictModel):
+    """Seeing the contact marker (the red sphere where the tool touches the surface).
+
+    The marker is seen through the same reaction delay as the rumble is felt. With no marker visible and
+    no rumble felt, the tool is plainly off the surface: it presses harder at ``push_rate_n_per_s`` (up to
+    its maximum) until it sees contact again, and remembers the press that brought the contact back.
+    """
+
+    push_rate_n_per_s: Positive = Field(
+        description="how fast it presses harder while it sees no contact and feels no rumble, N/s"
+    )
+
+
 class HandoverConfig(StrictModel):
     """Handing the task over: starting a little lower each episode, and letting go (judged by the rumble)
     to see whether the robot holds the target alone."""
@@ -199,6 +212,7 @@ class PersonaParams(StrictModel):
     motor: MotorConfig
     perception: PerceptionConfig
     search: SearchConfig
+    vision: VisionConfig
     learning: LearningConfig
     handover: HandoverConfig
     end_early: EndEarlyConfig
@@ -207,7 +221,15 @@ class PersonaParams(StrictModel):
 
 #: Sections of :class:`PersonaParams` whose numbers may be jittered per participant.
 JitterSection = Literal[
-    "reaction_delay_s", "motor", "perception", "search", "learning", "handover", "end_early", "answers"
+    "reaction_delay_s",
+    "motor",
+    "perception",
+    "search",
+    "vision",
+    "learning",
+    "handover",
+    "end_early",
+    "answers",
 ]
 
 

@@ -18,7 +18,7 @@ from coadapt_study.human.devices import open_device
 from coadapt_study.human.personas import sample_cohort
 from coadapt_study.human.synthetic import SyntheticParticipant
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.protocol import Protocol, load_protocol
+from coadapt_study.protocol import load_protocol
 from coadapt_study.protocol.human import DeviceConfig, FeedbackConfig
 from coadapt_study.protocol.synthetic import PersonaParams, PersonaSet, default_personas_path, load_personas
 from coadapt_study.study.questionnaire import answer_from_mapping
@@ -291,10 +291,16 @@ def _episodes_to_band(env: CoAdaptEnv, device: SyntheticParticipant, vibrotactil
     return limit + 1
 
 
-def test_rumble_brings_an_attentive_participant_into_the_band_faster_than_visual_only(personas) -> None:
+def test_rumble_brings_an_attentive_participant_into_the_band_faster_than_visual_only(
+    personas, easy_protocol
+) -> None:
     """Each seed separately (not the mean): the claim is about every participant, and a mean would hide a
-    seed where visual-only wins; visual-only can only land in the band by chance (no error signal)."""
-    env = CoAdaptEnv(task=1, protocol=Protocol())
+    seed where visual-only wins; visual-only can only land in the band by chance (no error signal).
+
+    In the easy regime (coadaptation-easy.yaml), where a whole episode can be in the band with the AI held
+    at its untrained mean; in the paper's regime that needs 100 N from the first tick (see
+    test_synthetic_regimes.py for the paper's regime and the family between)."""
+    env = CoAdaptEnv(task=1, protocol=easy_protocol)
     result = {}
     for seed in SEEDS:
         rumble = _episodes_to_band(env, participant(personas, seed=seed), True, BAND_EPISODES_RUMBLE)
