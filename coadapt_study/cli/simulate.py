@@ -31,13 +31,29 @@ def register(app: typer.Typer) -> None:
         baselines: Annotated[
             bool, typer.Option("--baselines/--no-baselines", help="Run the PPO-only runs.")
         ] = True,
+        arms: Annotated[
+            str,
+            typer.Option(
+                help="Ablation arms, comma-separated (ppo_only, coadaptive, disturbance, scripted_teacher, "
+                "dapg), 'all' or 'none'."
+            ),
+        ] = "all",
+        seeds: Annotated[
+            int | None, typer.Option(min=1, help="Baseline seeds 0..K-1 (default: the protocol's).")
+        ] = None,
+        baseline_episodes: Annotated[
+            int | None,
+            typer.Option(min=1, help="Cap on episodes per baseline and arm run (default: the protocol's)."),
+        ] = None,
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
+        from coadapt_study.simulate.arms import parse_arms
         from coadapt_study.simulate.runner import SimulationOptions, simulate
 
+        chosen = run_or_exit(lambda: parse_arms(arms))
         opts = SimulationOptions(
             cohort=cohort, protocol_path=protocol, seed=seed, out=out, workers=workers or os.cpu_count() or 1,
-            ray=ray, baselines=baselines,
+            ray=ray, baselines=baselines, arms=chosen, seeds=seeds, baseline_episodes=baseline_episodes,
         )  # fmt: skip
         result = run_or_exit(lambda: simulate(opts))
         ok = [r for r in result.results if r.ok]
@@ -48,5 +64,7 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"report: {result.report}")
         if result.reproduction is not None:
             typer.echo(f"reproduction: {result.reproduction}")
+        if result.comparison is not None:
+            typer.echo(f"comparison: {result.comparison}")
         if result.failed:
             raise typer.Exit(1)

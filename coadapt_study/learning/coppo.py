@@ -20,12 +20,26 @@ single rollout of human-driven data can move the policy.
 Ticks where no human force was added store exactly what stock PPO stores (the sampled action, before
 clipping, and its original log-probability), so with no human attached this class *is* PPO (tested:
 identical parameters after a rollout and an update with the same seed).
+
+Ablation switches (``coadapt simulate``'s arms, :mod:`coadapt_study.simulate.arms`):
+
+- :attr:`CoAdaptivePPO.store_executed` False: the buffer keeps the *sampled* action even where the human
+  pushed, so the human is just part of the environment (the ``disturbance`` arm).
+- :attr:`CoAdaptivePPO.demo_weight` ``(lambda0, lambda1)``: DAPG's decaying behaviour-cloning term
+  (Rajeswaran et al., 2018, eq. 6): in each PPO update the log-likelihood of the executed actions of the
+  human-moved ticks is raised with weight ``lambda0 * lambda1**k`` (k = updates so far) in units of the
+  normalised advantage, summed over those ticks and divided by the rollout's length, as in the authors'
+  mjrl ``dapg.py`` (there the demonstrations join the policy-gradient batch; here the term is added to
+  the gradient of every PPO minibatch step, see :meth:`CoAdaptivePPO._with_demo_term`).
+- :attr:`CoAdaptivePPO.record_diagnostics`: per update, how the policy moved on the human-moved ticks
+  (:meth:`CoAdaptivePPO.diagnostics`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import torch as th
@@ -44,12 +58,29 @@ class CoAdaptivePPO(PPO):
     replaced_last_rollout: int = 0
     #: Optional hook called with the update's progress (0..1) after every minibatch (for the display).
     update_progress: Callable[[float], None] | None = None
+    #: Store the executed (superposed) action on human-moved ticks (the paper); False: the sampled one.
+    store_executed: bool = True
+    #: DAPG's (lambda0, lambda1): a decaying behaviour-cloning term on the human-moved ticks, or None.
+    demo_weight: tuple[float, float] | None = None
+    #: Record :class:`UpdateDiagnostics` for every update into :attr:`update_log`.
+    record_diagnostics: bool = False
 
     def _excluded_save_params(self) -> list[str]:
         """SB3's save hook: the progress hook is a live callback (it may hold a window), never saved."""
-        return [*super()._excluded_save_params(), "update_progress"]
+        live = ["update_progress", "_update_log", "_human_rows", "_executed_actions"]
+        return [*super()._excluded_save_params(), *live]
 
     def train(self) -> None:
+        """PPO's update, then DAPG's term (if :attr:`demo_weight`) and the diagnostics (if recorded)."""
+        before = self._policy_snapshot() if self.record_diagnostics else None
+        if self.demo_weight is None:
+            self._ppo_update()
+        else:
+            self._with_demo_term(self._ppo_update)
+        if before is not None:
+            self.update_log.append(self._diagnose(before))
+
+    def _ppo_update(self) -> None:
         """PPO's update; reports progress through :attr:`update_progress` when it is set.
 
         Progress is counted by wrapping the rollout buffer's minibatch generator for this call only;
@@ -106,6 +137,8 @@ class CoAdaptivePPO(PPO):
             self.policy.reset_noise(env.num_envs)
         callback.on_rollout_start()
         self.replaced_last_rollout = 0
+        self._human_rows: list[bool] = []  # per rollout step: a human force was added
+        self._executed_actions: list[np.ndarray] = []  # per rollout step: the executed action
 
         while n_steps < n_rollout_steps:
             if self.use_sde and self.sde_sample_freq > 0 and n_steps % self.sde_sample_freq == 0:
@@ -127,7 +160,11 @@ class CoAdaptivePPO(PPO):
 
             # --- co-adaptation: store the executed action and its log-probability -------------------
             rows = self._executed(infos, np.asarray(clipped_actions))
-            if rows is not None:
+            self._human_rows.append(rows is not None and bool(rows[0]))
+            self._executed_actions.append(
+                np.asarray(infos[0].get("executed_action", clipped_actions[0]), dtype=np.float32)
+            )
+            if rows is not None and self.store_executed:
                 actions = np.array(actions, copy=True)
                 for i in np.flatnonzero(rows):
                     actions[i] = np.asarray(infos[i]["executed_action"], dtype=actions.dtype)
@@ -174,3 +211,147 @@ class CoAdaptivePPO(PPO):
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+    # -- DAPG and diagnostics ----------------------------------------------------------------------------
+    def _human_batch(self) -> tuple[th.Tensor, th.Tensor, np.ndarray] | None:
+        """Observations and executed actions of the last rollout's human-moved ticks, and their mask."""
+        mask = np.asarray(getattr(self, "_human_rows", []), dtype=bool)
+        if not mask.any():
+            return None
+        obs = self.rollout_buffer.observations.reshape(len(mask), -1)
+        executed = np.stack(self._executed_actions)
+        return (
+            th.as_tensor(obs[mask], device=self.device),
+            th.as_tensor(executed[mask], device=self.device),
+            mask,
+        )
+
+    def _with_demo_term(self, update: Callable[[], None]) -> None:
+        """Run ``update`` (PPO's) with DAPG's term added to every gradient step (module docstring).
+
+        PPO's loss per minibatch step is ``-mean_batch(clipped ratio x normalised advantage)``; the
+        demonstration term added to it is ``-w * sum_D log pi(a_executed|s) / N`` (D: the rollout's
+        human-moved ticks, N: its length, w = lambda0 * lambda1**k), so that over an epoch the
+        demonstrations weigh ``w`` per tick against the policy samples' normalised advantages, as in
+        DAPG's augmented gradient. SB3's optimiser step is wrapped for this update only (its gradient
+        clipping has already run: the demonstration gradient is added after it).
+        """
+        assert self.demo_weight is not None
+        lam0, lam1 = self.demo_weight
+        k = getattr(self, "_demo_updates", 0)
+        self._demo_updates = k + 1
+        batch = self._human_batch()
+        if batch is None:
+            update()
+            return
+        obs, executed, mask = batch
+        weight = lam0 * lam1**k
+        optimizer = self.policy.optimizer
+        original = optimizer.step
+
+        def step_with_demo(*args, **kwargs):
+            _, log_prob, _ = self.policy.evaluate_actions(obs, executed)
+            (-weight * log_prob.sum() / len(mask)).backward()
+            return original(*args, **kwargs)
+
+        optimizer.step = step_with_demo  # type: ignore[method-assign]
+        try:
+            update()
+        finally:
+            del optimizer.step
+
+    def _policy_snapshot(self) -> dict[str, np.ndarray] | None:
+        """pi_old on the rollout: means, sd, stored actions and their log-probabilities, advantages."""
+        mask = np.asarray(getattr(self, "_human_rows", []), dtype=bool)
+        if len(mask) == 0:
+            return None
+        buf = self.rollout_buffer
+        obs = th.as_tensor(buf.observations.reshape(len(mask), -1), device=self.device)
+        with th.no_grad():
+            dist = self.policy.get_distribution(obs).distribution
+        return {
+            "obs": buf.observations.reshape(len(mask), -1).copy(),
+            "stored": buf.actions.reshape(len(mask), -1).copy(),
+            "log_prob_old": buf.log_probs.reshape(-1).copy(),
+            "advantages": buf.advantages.reshape(-1).copy(),
+            "mean_old": dist.mean.cpu().numpy(),
+            "sigma": dist.stddev.cpu().numpy()[0],
+            "executed": np.stack(self._executed_actions),
+            "mask": mask,
+        }
+
+    def _diagnose(self, before: dict[str, np.ndarray] | None) -> UpdateDiagnostics:
+        """How the update moved the policy on the human-moved ticks (see :class:`UpdateDiagnostics`)."""
+        index = len(self.update_log) + 1
+        if before is None:
+            return UpdateDiagnostics(index, 0, *([float("nan")] * 8))
+        mask = before["mask"]
+        obs = th.as_tensor(before["obs"], device=self.device)
+        with th.no_grad():
+            dist = self.policy.get_distribution(obs)
+            mean_new = dist.distribution.mean.cpu().numpy()
+            log_prob_new = dist.log_prob(th.as_tensor(before["stored"], device=self.device)).cpu().numpy()
+        ratio = np.exp(log_prob_new - before["log_prob_old"])
+        clipped = np.abs(ratio - 1.0) > float(self.clip_range(self._current_progress_remaining))
+        adv = before["advantages"]
+        sigma = before["sigma"]
+        nan = float("nan")
+        if mask.any():
+            d = before["executed"][mask] - before["mean_old"][mask]  # from pi_old's mean to the executed
+            moved = mean_new[mask] - before["mean_old"][mask]
+            norm2 = np.maximum(np.sum(d * d, axis=1), 1e-12)
+            toward = float(np.mean(np.sum(moved * d, axis=1) / norm2))
+            tail = float(np.mean(np.sqrt(np.sum((d / sigma) ** 2, axis=1))))
+            clip_h, adv_h = float(np.mean(clipped[mask])), float(np.mean(adv[mask]))
+        else:
+            toward = tail = clip_h = adv_h = nan
+        rest = ~mask
+        return UpdateDiagnostics(
+            update=index,
+            human_ticks=int(mask.sum()),
+            mean_shift_toward_executed=toward,
+            executed_tail_sigmas=tail,
+            clip_fraction_human=clip_h,
+            clip_fraction_other=float(np.mean(clipped[rest])) if rest.any() else nan,
+            sigma_mean=float(np.mean(sigma)),
+            advantage_human_mean=adv_h,
+            advantage_other_mean=float(np.mean(adv[rest])) if rest.any() else nan,
+            advantage_sd=float(np.std(adv)),
+        )
+
+    @property
+    def update_log(self) -> list[UpdateDiagnostics]:
+        """The diagnostics of every update since the model was made (with :attr:`record_diagnostics`)."""
+        log = self.__dict__.get("_update_log")
+        if log is None:
+            log = self.__dict__["_update_log"] = []
+        return log
+
+
+@dataclass(frozen=True, slots=True)
+class UpdateDiagnostics:
+    """One PPO update seen from the human-moved ticks of its rollout (actions normalised to [-1, 1]).
+
+    Attributes:
+        update: 1-based update count.
+        human_ticks: ticks of the rollout where a human force was added.
+        mean_shift_toward_executed: how far the policy mean moved toward the executed action, as a
+            fraction of the distance from pi_old's mean (0: not at all, 1: all the way), mean over ticks.
+        executed_tail_sigmas: distance of the executed action from pi_old's mean in exploration sds.
+        clip_fraction_human: fraction of human-moved ticks whose ratio pi_new/pi_old of the *stored*
+            action left 1 +/- clip_range after the update; clip_fraction_other: the same, other ticks.
+        sigma_mean: exploration sd of pi_old (mean over action dimensions).
+        advantage_human_mean / advantage_other_mean: mean GAE advantage (before normalisation) of the
+            human-moved and the other ticks; advantage_sd: its sd over the rollout.
+    """
+
+    update: int
+    human_ticks: int
+    mean_shift_toward_executed: float
+    executed_tail_sigmas: float
+    clip_fraction_human: float
+    clip_fraction_other: float
+    sigma_mean: float
+    advantage_human_mean: float
+    advantage_other_mean: float
+    advantage_sd: float

@@ -10,12 +10,15 @@ between local worker processes and Ray tasks).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from coadapt_study.simulate.arms import ArmJob, run_arm
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,7 +92,7 @@ def _single_thread() -> None:
     torch.set_num_threads(1)
 
 
-def run_job(job: ParticipantJob | BaselineJob | RetrainJob) -> JobResult:
+def run_job(job: Any) -> JobResult:
     """Run one job (in whatever process or Ray worker calls it) and report, never raising."""
     t0 = time.perf_counter()
     try:
@@ -98,6 +101,8 @@ def run_job(job: ParticipantJob | BaselineJob | RetrainJob) -> JobResult:
             detail = _participant(job)
         elif isinstance(job, BaselineJob):
             detail = _baseline(job)
+        elif isinstance(job, ArmJob):  # an ablation arm
+            detail = dataclasses.asdict(run_arm(job))
         else:
             detail = _retrain(job)
         return JobResult(job.name, True, time.perf_counter() - t0, detail=detail)

@@ -50,6 +50,9 @@ class SimulationOptions:
     analyze: bool = True
     fail_participants: tuple[str, ...] = ()  # test seam: these participants' jobs raise
     progress: bool = True
+    arms: tuple[str, ...] = ()  # ablation arms (simulate/arms.py) run after the study; () = none
+    seeds: int | None = None  # baseline seeds 0..K-1 (default: the protocol's)
+    baseline_episodes: int | None = None  # cap per baseline and per arm run (default: the protocol's)
 
 
 @dataclass
@@ -62,6 +65,7 @@ class SimulationResult:
     selected: dict[int, list[str]] = field(default_factory=dict)
     report: Path | None = None
     reproduction: Path | None = None
+    comparison: Path | None = None
 
     @property
     def failed(self) -> list[JobResult]:
@@ -128,6 +132,8 @@ class Simulation:
             phase2 += self._retrain_jobs(regular=True)
             result.results += self._execute(phase2)
             result.results += self._execute(self._retrain_jobs(regular=False, selected=selected))
+            arm_results = self._execute(self._arm_jobs())
+            result.results += arm_results
         finally:
             self._bar.close()
             if self._ray is not None:
@@ -142,7 +148,55 @@ class Simulation:
             analysis = analyze(self.data, self.runs if self.opts.baselines else None, self.out / "analysis")
             result.report = analysis.report
             result.reproduction = write_reproduction(analysis, self.out / "analysis", result)
+        if self.opts.arms:
+            result.comparison = self._write_arms(arm_results, result.reproduction)
         return result
+
+    def _arm_jobs(self) -> list:
+        from coadapt_study.simulate.arms import plan_arm_jobs
+
+        if not self.opts.arms:
+            return []
+        registry = Registry(self.data)
+        vib = {c.id: c.vibrotactile for c in self.study.conditions}
+        people = []
+        for d in self.draws:
+            pid = participant_id(d.index)
+            entry = registry.get(pid)
+            people.append((pid, d.index, vib[entry.condition] if entry is not None else True))
+        tasks = sorted({b.task for b in self.study.blocks if not b.selected_only})
+        return plan_arm_jobs(
+            self.protocol,
+            self.protocol_path,
+            tasks,
+            self.opts.arms,
+            self._seeds(),
+            people,
+            self.opts.seed,
+            {t: self._episodes(t) for t in tasks},
+        )
+
+    def _write_arms(self, results: list[JobResult], reproduction: Path | None) -> Path:
+        from coadapt_study.simulate.arms import ArmOutcome, arms_markdown, write_comparison
+
+        outcomes = [ArmOutcome.from_dict(r.detail) for r in results if r.ok]
+        folder = self.out / "analysis"
+        path = write_comparison(outcomes, folder)
+        caps = {(o.arm, o.task): self._episodes(o.task) for o in outcomes}
+        text = arms_markdown(outcomes, caps)
+        (folder / "arms.md").write_text(text)
+        if reproduction is not None:
+            reproduction.write_text(reproduction.read_text() + "\n" + text)
+        return path
+
+    def _seeds(self) -> list[int]:
+        k = self.opts.seeds
+        return list(self.protocol.learning.baseline.seeds) if k is None else list(range(k))
+
+    def _episodes(self, task: int) -> int:
+        cap = self.protocol.learning.baseline.episodes[task]
+        e = self.opts.baseline_episodes
+        return cap if e is None else min(cap, e)
 
     # -- planning ----------------------------------------------------------------------------------
     def _assign_conditions(self) -> None:
@@ -167,12 +221,11 @@ class Simulation:
     def _baseline_jobs(self) -> list[BaselineJob]:
         if not self.opts.baselines:
             return []
-        base = self.protocol.learning.baseline
         tasks = sorted({b.task for b in self.study.blocks})
         return [
-            BaselineJob(task, seed, base.episodes[task], self.protocol_path, self.runs / f"T{task}-s{seed}")
+            BaselineJob(task, seed, self._episodes(task), self.protocol_path, self.runs / f"T{task}-s{seed}")
             for task in tasks
-            for seed in base.seeds
+            for seed in self._seeds()
         ]
 
     def _test_ratios(self, task: int) -> dict[str, float]:

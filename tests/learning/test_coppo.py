@@ -108,3 +108,57 @@ def test_a_model_with_a_display_progress_hook_saves_and_loads(protocol, tmp_path
     loaded = type(trainer.model).load(tmp_path / "m.zip", device="cpu")
     assert loaded.update_progress is None
     assert trainer.model.update_progress is not None
+
+
+def test_storing_the_sampled_action_leaves_the_human_in_the_environment_only(protocol):
+    """The ``disturbance`` arm: the same human, but the buffer keeps PPO's own samples."""
+    human = ScriptedForce(lambda t: 40.0 if t > 0.5 else 0.0)
+    trainer = EpisodeTrainer(protocol, 1, seed=5, human=human)
+    trainer.model.store_executed = False
+    infos: list[dict] = []
+    trainer.train_episode(on_step=lambda info: infos.append(dict(info)))
+    actions = trainer.model.rollout_buffer.actions.reshape(len(infos), -1)
+    with_human = [i for i, info in enumerate(infos) if info["human_force"] > 0]
+    assert len(with_human) > 100 and trainer.model.replaced_last_rollout == 0
+    for i in range(len(infos)):
+        assert np.allclose(np.clip(actions[i], -1, 1), infos[i]["ai_action"])
+    assert any(not np.allclose(infos[i]["executed_action"], infos[i]["ai_action"]) for i in with_human)
+
+
+def _shift_toward_executed(protocol, demo_weight):
+    human = ScriptedForce(lambda t: 100.0)
+    trainer = EpisodeTrainer(protocol, 1, seed=3, human=human)
+    model = trainer.model
+    model.store_executed = False
+    model.demo_weight = demo_weight
+    model.record_diagnostics = True
+    trainer.train_episode()
+    (diag,) = model.update_log
+    return diag
+
+
+def test_the_dapg_term_pulls_the_policy_mean_toward_the_executed_actions(protocol):
+    plain = _shift_toward_executed(protocol, None)
+    dapg = _shift_toward_executed(protocol, (0.1, 0.95))
+    assert plain.human_ticks == dapg.human_ticks > 150
+    assert dapg.mean_shift_toward_executed > plain.mean_shift_toward_executed + 0.05, (plain, dapg)
+    # same rollout (same seed, the term acts only in the update): same advantages, same exploration sd
+    assert dapg.advantage_human_mean == plain.advantage_human_mean
+    assert dapg.sigma_mean == plain.sigma_mean
+
+
+def test_update_diagnostics_describe_the_human_ticks(protocol):
+    human = ScriptedForce(lambda t: 60.0 if t > 1.0 else 0.0)
+    trainer = EpisodeTrainer(protocol, 1, seed=1, human=human)
+    trainer.model.record_diagnostics = True
+    infos: list[dict] = []
+    trainer.train_episode(on_step=lambda info: infos.append(dict(info)))
+    trainer.train_episode()
+    log = trainer.model.update_log
+    assert [d.update for d in log] == [1, 2]
+    d = log[0]
+    assert d.human_ticks == sum(1 for i in infos if i["human_force"] > 0)
+    assert 0.0 <= d.clip_fraction_human <= 1.0 and 0.0 <= d.clip_fraction_other <= 1.0
+    assert np.isclose(d.sigma_mean, np.exp(protocol.learning.ppo.log_std_init), rtol=1e-3)
+    assert d.executed_tail_sigmas > 0.5  # the executed press lies in the tail of pi_old
+    assert np.isfinite(d.advantage_human_mean) and d.advantage_sd > 0
