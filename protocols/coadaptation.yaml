@@ -139,10 +139,11 @@ learning:                    # the PPO agent (section II.C)
     net_arch: [64, 64]
   evaluation:
     success_threshold: 0.12  # success: test-episode force MAE <= 12 % of the mean reference force
-    test_every_episodes: 10
+    test_every_episode_until: 100   # autonomous runs test after every episode up to here,
+    test_every_episodes: 5           # then after every 5th (and after the last)
   baseline:                  # PPO-only comparison
     episodes: {1: 600, 2: 700, 3: 400}
-    seeds: [0, 1, 2]
+    seeds: [0, 1, 2, 3, 4]     # at least 5 seeds per task (median and IQR of episodes_to_success)
 
 human:
   feedback:

@@ -6,6 +6,7 @@ import statistics
 import time
 from typing import Any
 
+from coadapt_study.learning.evaluation import count_test_episodes
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 
@@ -27,9 +28,9 @@ def bench_train(
     test_s = time.perf_counter() - t0
     per_ep = statistics.median(times)
     steps = trainer.n_steps
-    every = proto.learning.evaluation.test_every_episodes
+    ev = proto.learning.evaluation
     n_base = proto.learning.baseline.episodes.get(task, 600)
-    projected_600 = (600 * per_ep + (600 / every) * test_s) / 60.0
+    projected_600 = (600 * per_ep + count_test_episodes(600, ev) * test_s) / 60.0
     return {
         "task": task,
         "episodes": episodes,
@@ -39,6 +40,8 @@ def bench_train(
         "episodes_per_min": round(60.0 / per_ep, 1),
         "test_episode_s": round(test_s, 4),
         "projected_min_600": round(projected_600, 2),
-        "projected_min_protocol": round((n_base * per_ep + (n_base / every) * test_s) / 60.0, 2),
+        "projected_min_protocol": round(
+            (n_base * per_ep + count_test_episodes(n_base, ev) * test_s) / 60.0, 2
+        ),
         "protocol_episodes": n_base,
     }

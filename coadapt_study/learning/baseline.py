@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.errors import RecordingError
-from coadapt_study.learning.evaluation import TestResult
+from coadapt_study.learning.evaluation import TestResult, is_test_episode
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
@@ -88,14 +88,15 @@ def run_autonomous(
     test_every: int | None = None,
     on_episode: Callable[[int, dict[str, Any]], None] | None = None,
 ) -> RunSummary:
-    """Train ``trainer`` for ``episodes`` episodes with no human, testing every ``test_every`` episodes.
+    """Train ``trainer`` for ``episodes`` episodes with no human, testing on the protocol's schedule
+    (:func:`~coadapt_study.learning.evaluation.is_test_episode`) or every ``test_every`` episodes.
 
     Writes the run folder ``out`` as it goes (see the module docstring) and returns the summary.
     """
     if trainer.human is not None:
         raise ValueError("an autonomous run has no human attached")
     prepare_run_folder(out)
-    every = test_every or trainer.protocol.learning.evaluation.test_every_episodes
+    cfg = trainer.protocol.learning.evaluation
     curve = out / RUN_CURVE_FILE
     header = csv_line(RUN_CURVE_COLUMNS)
     tests: list[tuple[int, bool]] = []
@@ -113,7 +114,8 @@ def run_autonomous(
             "test_mae_ratio": "",
             "success": "",
         }
-        if ep % every == 0 or ep == episodes:
+        due = ep % test_every == 0 if test_every else is_test_episode(ep, cfg)
+        if due or ep == episodes:
             last_test = trainer.test()
             tests.append((ep, last_test.success))
             row.update(test_mae_n=last_test.mae_n, test_mae_ratio=last_test.ratio, success=last_test.success)

@@ -12,6 +12,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
+from coadapt_study.protocol.learning import EvaluationConfig
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,3 +44,15 @@ def run_test_episode(
     s = trace.summary()
     ok = (not s.diverged) and s.force_mae_ratio <= threshold
     return TestResult(s.force_mae_n, s.force_mae_ratio, ok, threshold, s, trace)
+
+
+def is_test_episode(episode: int, cfg: EvaluationConfig) -> bool:
+    """An autonomous run tests after this (1-based) episode: every episode up to
+    ``cfg.test_every_episode_until``, then every ``cfg.test_every_episodes``-th."""
+    return episode <= cfg.test_every_episode_until or episode % cfg.test_every_episodes == 0
+
+
+def count_test_episodes(episodes: int, cfg: EvaluationConfig) -> int:
+    """How many tests a run of ``episodes`` episodes has (the last episode is always tested)."""
+    n = sum(1 for e in range(1, episodes + 1) if is_test_episode(e, cfg))
+    return n + (0 if episodes < 1 or is_test_episode(episodes, cfg) else 1)

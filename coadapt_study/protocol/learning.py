@@ -100,14 +100,17 @@ class EvaluationConfig(StrictModel):
     force MAE is at most ``success_threshold`` times the mean reference force."""
 
     success_threshold: Annotated[float, Field(gt=0, lt=1)] = 0.12
-    test_every_episodes: Annotated[int, Field(ge=1)] = 10
+    #: Autonomous runs test after every episode up to ``test_every_episode_until``, then every
+    #: ``test_every_episodes`` (and after the last): fine resolution where the human arms are compared.
+    test_every_episodes: Annotated[int, Field(ge=1)] = 5
+    test_every_episode_until: Annotated[int, Field(ge=0)] = 100
 
 
 class BaselineConfig(StrictModel):
     """The PPO-only comparison runs."""
 
     episodes: dict[int, Annotated[int, Field(ge=1)]] = Field(default_factory=lambda: {1: 600, 2: 700, 3: 400})
-    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2], min_length=1)
+    seeds: list[int] = Field(default_factory=lambda: [0, 1, 2, 3, 4], min_length=1)
 
 
 class LearningConfig(StrictModel):

@@ -1,10 +1,11 @@
 """Ablation arms of ``coadapt simulate``: does the superposed action help, or the human in the loop?
 
 Every arm trains the protocol's PPO (same hyper-parameters, one update per episode) on one task and
-runs the same test schedule: an autonomous, deterministic test episode (not trained on, not shown to
-anyone) after every episode for the first 100 episodes, then after every 5th. ``episodes_to_success``
-is the episode after which the first test succeeded (None: none within the cap). The arms differ only
-in who adds force during the human phase (the task block's ``max_episodes``) and what PPO stores:
+runs the same test schedule (``learning.evaluation``): an autonomous, deterministic test episode (not
+trained on, not shown to anyone) after every episode for the first 100 episodes, then after every
+5th. ``episodes_to_success`` is the episode after which the first test succeeded (None: none within
+the cap). The arms differ only in who adds force during the human phase (the task block's
+``max_episodes``) and what PPO stores:
 
 ========================  =====================================  ==============================
 arm                       force added in the human phase         PPO stores on human ticks
@@ -45,9 +46,6 @@ ARMS: tuple[str, ...] = ("ppo_only", "coadaptive", "disturbance", "scripted_teac
 PARTICIPANT_ARMS = frozenset({"coadaptive", "disturbance", "dapg"})
 #: DAPG's (lambda0, lambda1), from Rajeswaran et al. (2018), section IV: fixed, never tuned here.
 DAPG_WEIGHTS = (0.1, 0.95)
-#: Tests after every episode up to this many episodes, then every :data:`TEST_EVERY_LATE`.
-TEST_EVERY_EPISODE_UNTIL = 100
-TEST_EVERY_LATE = 5
 #: The columns of ``comparison.csv``.
 COMPARISON_COLUMNS = ("arm", "task", "unit", "episodes_to_success", "success")
 
@@ -70,11 +68,6 @@ def parse_arms(text: str) -> tuple[str, ...]:
     if bad:
         raise ProtocolError(f"--arms: unknown arm(s) {', '.join(bad)}; valid: {', '.join(ARMS)}, all, none")
     return names
-
-
-def is_test_episode(episode: int) -> bool:
-    """A test after this (1-based) episode: every episode for the first 100, then every 5th."""
-    return episode <= TEST_EVERY_EPISODE_UNTIL or episode % TEST_EVERY_LATE == 0
 
 
 def teacher_press_n(episode: int, human_episodes: int, force_max_n: float) -> float:
@@ -187,6 +180,7 @@ def human_phase_episodes(protocol: Any, task: int) -> int:
 
 def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> ArmOutcome:
     """Train one arm (see the module docstring) and return its outcome."""
+    from coadapt_study.learning.evaluation import is_test_episode
     from coadapt_study.learning.training import EpisodeTrainer
     from coadapt_study.protocol.loader import load_protocol
 
@@ -217,7 +211,7 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
         trainer.train_episode()
         if on_episode is not None:
             on_episode(episode)
-        if is_test_episode(episode):
+        if is_test_episode(episode, protocol.learning.evaluation):
             result = trainer.test()
             tests.append((episode, float(result.ratio)))
             if result.success:

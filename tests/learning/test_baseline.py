@@ -28,7 +28,7 @@ def test_cli_baseline_writes_a_complete_run_folder(tmp_path):
     assert res.exit_code == 0, res.output
     curve = pd.read_csv(out / "learning_curve.csv")
     assert list(curve.columns) == RUN_CURVE_COLUMNS and list(curve["episode"]) == [1, 2, 3, 4]
-    assert curve["test_mae_n"].notna().sum() == 1  # test every 10 episodes, and after the last one
+    assert curve["test_mae_n"].notna().sum() == 4  # a test after every episode for the first 100
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == set(RUN_SUMMARY_KEYS)
     assert summary["episodes"] == 4 and summary["kind"] == "baseline"

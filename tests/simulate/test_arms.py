@@ -6,6 +6,7 @@ import pandas as pd
 import pytest
 
 from coadapt_study.errors import ProtocolError
+from coadapt_study.learning.evaluation import count_test_episodes, is_test_episode
 from coadapt_study.protocol import default_protocol_path, load_protocol
 from coadapt_study.simulate.arms import (
     ARMS,
@@ -13,7 +14,6 @@ from coadapt_study.simulate.arms import (
     ArmJob,
     ArmOutcome,
     arms_markdown,
-    is_test_episode,
     parse_arms,
     plan_arm_jobs,
     run_arm,
@@ -23,10 +23,12 @@ from coadapt_study.simulate.arms import (
 )
 
 
-def test_tests_follow_every_episode_for_100_then_every_5th():
-    due = [e for e in range(1, 121) if is_test_episode(e)]
+def test_tests_follow_every_episode_for_100_then_every_5th(protocol):
+    cfg = protocol.learning.evaluation
+    due = [e for e in range(1, 121) if is_test_episode(e, cfg)]
     assert due[:100] == list(range(1, 101))
     assert due[100:] == [105, 110, 115, 120]
+    assert count_test_episodes(600, cfg) == 100 + 100 and count_test_episodes(102, cfg) == 101
 
 
 def test_the_scripted_teacher_fades_linearly_to_nothing_over_the_human_phase():
