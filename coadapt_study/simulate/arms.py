@@ -381,8 +381,63 @@ def arms_markdown(outcomes: Sequence[ArmOutcome], caps: dict[tuple[str, int], in
                 cells.append(f"{sum(o.success for o in items)}/{len(items)} ({eps})")
             if any(c != "–" for c in cells):
                 lines.append(f"| {task} | {arm} | {cells[0]} | {cells[1]} |")
-    lines += ["", diagnostics_markdown(outcomes)]
+    lines += ["", diagnostics_markdown(outcomes), mechanism_markdown(outcomes)]
     return "\n".join(lines) + "\n"
+
+
+def _mean_diag(outcomes: Sequence[ArmOutcome], arm: str, key: str) -> float | None:
+    vals = [
+        float(d[key])
+        for o in outcomes
+        if o.arm == arm
+        for d in o.diagnostics[: o.human_episodes]
+        if d[key] is not None and not math.isnan(float(d[key]))
+    ]
+    return float(np.mean(vals)) if vals else None
+
+
+_MECHANISM = """### Why storing the executed action does not teach here
+
+Measurements first, then the explanation they support (bullets 3-5: consistent with them, not proven).
+
+- The executed actions lie {tail} exploration sds from pi_old's mean (the human's press shifts every
+  stored action the same way). When the mean moves by delta, the ratio of such a tail action moves by
+  about (a - mu) delta / sigma^2, so the clip (1 +/- epsilon) is reached after a step of only
+  ln(1 + epsilon) sigma^2 / |a - mu|: a fraction ln(1 + epsilon) / ((a - mu) / sigma)^2 of the way
+  (about 6 % at 1.7 sd, epsilon = 0.2).
+- Measured per update on the human-moved ticks: clip fraction {clip_c} (co-adaptive) vs {clip_d}
+  (disturbance: the same participant, sampled actions stored). The policy mean moved {shift_c} of the
+  way toward the executed actions (scripted teacher, executed stored: {shift_t}; DAPG: {shift_g}).
+- With advantages normalised per minibatch (zero mean), an offset shared by every stored action
+  carries no advantage signal: sum_i A_i (eps_i + h) = sum_i A_i eps_i. The superposition cannot pull
+  the mean toward the human's press by itself; it moves every sample into the tail, where the
+  positive-advantage ticks reach the clip first and the negative-advantage ones keep pushing back.
+- The observation's previous-action entry carries the superposed command, so what the policy learns
+  is conditioned on the human's press being there; in the autonomous test it is not
+  (docs/ablations.md: the policy's own test press falls while the human presses).
+- DAPG's term raises log pi(a_executed | s) directly (a likelihood, no ratio, no clip), so it does move
+  the mean toward the executed actions; the disturbance arm lets PPO learn from its own samples, the
+  human only bringing the tool into contact (the force gradient PPO alone lacks at first).
+"""
+
+
+def mechanism_markdown(outcomes: Sequence[ArmOutcome]) -> str:
+    """What the diagnostics say about storing the executed action (the co-adaptive arm), with numbers."""
+    if _mean_diag(outcomes, "coadaptive", "clip_fraction_human") is None:
+        return ""
+
+    def f(arm: str, key: str, pct: bool = False) -> str:
+        v = _mean_diag(outcomes, arm, key)
+        return "n/a" if v is None else (f"{100 * v:.0f} %" if pct else f"{v:.2f}")
+
+    return _MECHANISM.format(
+        tail=f("coadaptive", "executed_tail_sigmas"),
+        clip_c=f("coadaptive", "clip_fraction_human", True),
+        clip_d=f("disturbance", "clip_fraction_human", True),
+        shift_c=f("coadaptive", "mean_shift_toward_executed"),
+        shift_t=f("scripted_teacher", "mean_shift_toward_executed"),
+        shift_g=f("dapg", "mean_shift_toward_executed"),
+    )
 
 
 def diagnostics_markdown(outcomes: Sequence[ArmOutcome]) -> str:
