@@ -28,8 +28,8 @@ WARMUP_TICKS = 5
 #: The device of the benchmark (no person: as fast as the CPU allows, deterministic).
 BENCH_DEVICE = "synthetic"
 #: The fixed AI press of the benchmark and of ``coadapt demo``, N: the middle of the action range, where
-#: an untrained policy presses. At the mid-range stiffness it reaches only ~45 of the 80 N reference:
-#: the participant must add ~35 N.
+#: an untrained policy presses. At the mid-range stiffness it makes no contact in the paper's regime
+#: (docs/regime.md): the participant must add ~40 N to touch and ~100 N to reach the 68 N reference.
 FIXED_AI_PRESS_N = 150.0
 #: The fixed normalised z-stiffness action (0 = the middle of the protocol's range).
 FIXED_STIFFNESS_ACTION = 0.0

@@ -18,10 +18,13 @@ from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
 from coadapt_study.protocol import Protocol
 from coadapt_study.sim.plant import MujocoPlant
 
-#: The demo press command along z, N (-z presses down; ~75 N contact force against the stiffness pull).
-DEMO_PRESS_N = -180.0
-#: The command that lifts the tool off the surface, N.
-DEMO_LIFT_N = 60.0
+#: The demo press command along z, N (-z presses down): the untrained mean press (150 N) plus the human's
+#: full 100 N, ~62 N of contact force against the ~195 N stiffness pull of the paper's regime.
+DEMO_PRESS_N = -250.0
+#: The command that lifts the tool off the surface, N: a 100 N press, short of the ~195 N stiffness pull,
+#: so the tool hovers ~0.2 m up (no press at all lets the spring fling the arm toward its unreachable
+#: z reference; see docs/regime.md).
+DEMO_LIFT_N = -100.0
 #: Physics steps (1 kHz) run before a demo frame: 0.5 s, enough to settle into contact.
 DEMO_SETTLE_STEPS = 500
 
