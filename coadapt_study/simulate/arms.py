@@ -409,9 +409,9 @@ Measurements first, then the explanation they support (bullets 3-5: consistent w
   (disturbance: the same participant, sampled actions stored). The policy mean moved {shift_c} of the
   way toward the executed actions (scripted teacher, executed stored: {shift_t}; DAPG: {shift_g}).
 - With advantages normalised per minibatch (zero mean), an offset shared by every stored action
-  carries no advantage signal: sum_i A_i (eps_i + h) = sum_i A_i eps_i. The superposition cannot pull
-  the mean toward the human's press by itself; it moves every sample into the tail, where the
-  positive-advantage ticks reach the clip first and the negative-advantage ones keep pushing back.
+  carries no advantage signal: sum_i A_i (eps_i + h) = sum_i A_i eps_i; a varying press h acts only
+  through its covariance with A (measured: positive at first, negative once the contact is being
+  lost, docs/ablations.md). It does move every sample into the tail, where the clip binds.
 - The observation's previous-action entry carries the superposed command, so what the policy learns
   is conditioned on the human's press being there; in the autonomous test it is not
   (docs/ablations.md: the policy's own test press falls while the human presses).
