@@ -137,7 +137,7 @@ class ArmOutcome:
         return cls(**data)
 
 
-class _TeacherForce:
+class TeacherForce:
     """The scripted teacher as a human force source: a constant press per episode (N)."""
 
     def __init__(self) -> None:
@@ -151,7 +151,7 @@ class _TeacherForce:
         return self.press_n
 
 
-def _participant_channel(job: ArmJob, protocol: Any) -> Any:
+def participant_channel(job: ArmJob, protocol: Any) -> Any:
     """The cohort participant on its channel, after the training demonstration of its condition."""
     from coadapt_study.human.channel import HumanChannel
     from coadapt_study.human.cohort_device import cohort_spec, make_cohort_device
@@ -194,10 +194,10 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
     model.demo_weight = DAPG_WEIGHTS if job.arm == "dapg" else None
     model.record_diagnostics = job.arm != "ppo_only"
     human_eps = 0 if job.arm == "ppo_only" else min(human_phase_episodes(protocol, job.task), job.episodes)
-    teacher = _TeacherForce()
+    teacher = TeacherForce()
     source: Any = None
     if job.arm in PARTICIPANT_ARMS:
-        source = _participant_channel(job, protocol)
+        source = participant_channel(job, protocol)
     elif job.arm == "scripted_teacher":
         source = teacher
     condition = ("vibrotactile" if job.vibrotactile else "visual") if job.arm in PARTICIPANT_ARMS else "none"
