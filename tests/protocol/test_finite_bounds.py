@@ -53,6 +53,7 @@ def shipped(tmp_path_factory) -> tuple[dict, Path]:
         (("learning", "agent_rate_hz"), 30.0),  # 33.3 ms is not a whole number of 1 ms steps
         (("tasks", "task1", "ramp_s"), 5.0),  # longer than the episode
         (("robot", "torque_limits_nm"), [200, 87, 87, 87, 12, 12, 12]),  # above the Panda's rating
+        (("tasks", "task1", "reference_force_n"), True),  # a truth value is not 1 N
     ],
 )
 def test_nan_inf_and_absurd_values_are_refused_naming_the_field(shipped, path, value) -> None:
