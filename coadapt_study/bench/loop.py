@@ -68,7 +68,8 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     Returns:
         ``real_time_factor``: simulated s per wall s of an episode (median over episodes; 1 = real time);
         ``late_tick_fraction``: ticks whose device read came more than ``LATE_TOLERANCE`` of a tick after
-        its deadline, over all ticks; ``fps``: frames the display finished per wall second (median over
+        its deadline, over all ticks; ``stalled_tick_fraction``: ticks more than a whole tick late (the
+        schedule re-anchored); ``fps``: frames the display finished per wall second (median over
         episodes); ``frames``: frames finished in the timed episodes; ``frames_dropped``: snapshots the
         display skipped; ``input_to_force_ms``: median time
         from ``device.read()`` returning to the next tick's first control substep; ``render_ms``: the
@@ -108,7 +109,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
             for _ in range(WARMUP_TICKS):
                 env.step(action)
             display.wait_for_frame()
-            ticks0, late0 = channel.ticks, channel.overrun_ticks
+            ticks0, late0, stalled0 = channel.ticks, channel.overrun_ticks, channel.late_ticks
             dropped0 = display.frames_dropped
             for ep in range(episodes):
                 env.reset(seed=ep)
@@ -130,6 +131,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
                 frames += display.frames_drawn - frames0
             ticks = channel.ticks - ticks0
             late = channel.overrun_ticks - late0
+            stalled = channel.late_ticks - stalled0
             dropped = display.frames_dropped - dropped0
             render_ms = display.last_timing.render_ms
             env.close()
@@ -137,6 +139,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     return {
         "real_time_factor": round(statistics.median(rtf), 4),
         "late_tick_fraction": round(late / ticks, 4) if ticks else 0.0,
+        "stalled_tick_fraction": round(stalled / ticks, 4) if ticks else 0.0,
         "fps": round(statistics.median(episode_fps), 2),
         "frames": frames,
         "frames_dropped": dropped,

@@ -76,6 +76,8 @@ def _import_pygame() -> Any:
 #: Nice increment of the drawing thread (and the rasteriser threads it starts): the control loop's thread
 #: preempts it when both are runnable, so a busy CPU drops frames rather than delaying ticks.
 DRAW_THREAD_NICE = 10
+#: Rasteriser threads of Mesa's llvmpipe for a threaded display (the other cores run the control loop).
+DRAW_RASTER_THREADS = 1
 #: The interpreter's thread switch interval while a threaded display is open, s (Python's default is
 #: 5 ms: a control thread that wakes from its sleep would wait that long for the drawing thread's GIL).
 DRAW_SWITCH_INTERVAL_S = 0.0005
@@ -200,6 +202,11 @@ class StudyDisplay:
         self.renderer = None  # type: ignore[assignment]
         self._saved_switch_interval = sys.getswitchinterval()
         sys.setswitchinterval(min(self._saved_switch_interval, DRAW_SWITCH_INTERVAL_S))
+
+        # Mesa's software rasteriser (llvmpipe, the GL of a machine without a GPU) splits each frame over
+        # every core; one thread leaves the other cores to the control loop (read when the first GL
+        # context is made; no effect with a hardware GL driver)
+        os.environ.setdefault("LP_NUM_THREADS", str(DRAW_RASTER_THREADS))
 
         def main() -> None:
             try:
