@@ -24,6 +24,18 @@ def participant_lock_path(data: str | Path, participant: str) -> Path:
     return Path(data) / LOCKS_DIR / f"{participant}.lock"
 
 
+def _take(path: Path, participant: str) -> FileLock:
+    """Take the lock at ``path`` without waiting; ParticipantError when another session holds it."""
+    lock = FileLock(path, timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise ParticipantError(
+            f"participant {participant} is in a session right now (lock {path}); wait for it to end"
+        ) from None
+    return lock
+
+
 def acquire_participant_lock(data: str | Path, participant: str) -> FileLock:
     """Take the participant's lock without waiting; ParticipantError if another session holds it.
 
@@ -33,18 +45,9 @@ def acquire_participant_lock(data: str | Path, participant: str) -> FileLock:
     path = participant_lock_path(data, participant)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise RecordingError(f"{path.parent}: cannot create the data folder: {exc.strerror}") from None
-    lock = FileLock(path, timeout=0)
-    try:
-        lock.acquire()
-    except Timeout:
-        raise ParticipantError(
-            f"participant {participant} is in a session right now (lock {path}); wait for it to end"
-        ) from None
+        return _take(path, participant)
     except OSError as exc:
         raise RecordingError(f"{path}: cannot take the participant lock: {exc.strerror}") from None
-    return lock
 
 
 def ensure_not_locked(data: str | Path, participant: str) -> None:
@@ -53,13 +56,7 @@ def ensure_not_locked(data: str | Path, participant: str) -> None:
     path = participant_lock_path(data, participant)
     if not path.is_file():
         return
-    lock = FileLock(path, timeout=0)
     try:
-        lock.acquire()
-    except Timeout:
-        raise ParticipantError(
-            f"participant {participant} is in a session right now (lock {path}); wait for it to end"
-        ) from None
+        _take(path, participant).release()
     except OSError:
         return  # not ours to judge here: acquire_participant_lock reports it
-    lock.release()
