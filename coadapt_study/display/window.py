@@ -154,6 +154,10 @@ class StudyDisplay:
         self._window: Any = None
         self._frame_count = 0
         self.threaded = bool(threaded)
+        # the front frame is read (window, screenshots) under this lock; uncontended without a worker
+        self._lock = threading.Lock()
+        self._snap_seq = 0  # snapshots handed to the worker (threaded mode)
+        self._drawn = 0  # the snapshot sequence number of the front frame
         self._shot_request: Path | None = None
         #: Screenshots saved through :meth:`request_screenshot` (paths, in order).
         self.screenshots_saved: list[Path] = []
@@ -187,12 +191,9 @@ class StudyDisplay:
     # -- the worker (threaded mode) ---------------------------------------------------------------------
     def _start_worker(self, model: mujoco.MjModel, rw: int, rh: int, camera: str) -> None:
         """Start the drawing thread; it makes the renderer (and its GL context) on itself."""
-        self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
         self._stop = False
         self._pending: tuple[DisplayState, int] | None = None
-        self._snap_seq = 0
-        self._drawn = 0  # the snapshot sequence number of the front frame
         self._snap_qpos = np.zeros(model.nq)
         self._snap_mocap_pos = np.zeros((model.nmocap, 3))
         self._snap_mocap_quat = np.zeros((model.nmocap, 4))
@@ -334,11 +335,7 @@ class StudyDisplay:
         if self._window is None:
             self._presented = self._frame_count
             return
-        if self.threaded:
-            with self._lock:
-                self._window.blit(self._frame, (0, 0))
-                self._presented = self._frame_count
-        else:
+        with self._lock:
             self._window.blit(self._frame, (0, 0))
             self._presented = self._frame_count
         self._pg.display.flip()
@@ -365,15 +362,11 @@ class StudyDisplay:
         """
         if self.renderer is None:
             raise DisplayError("show() on a closed StudyDisplay")
-        if self.threaded:
-            self.wait_for_frame()  # the drawing thread is idle: it swaps no buffer under the page
-            with self._lock:
-                result = paint(self._frame)
-                self._frame_count += 1
-                self._drawn = self._snap_seq
-        else:
+        self.wait_for_frame()  # the drawing thread (if any) is idle: it swaps no buffer under the page
+        with self._lock:
             result = paint(self._frame)
             self._frame_count += 1
+            self._drawn = self._snap_seq
         self._save_requested()
         self._present_frame()
         return result
@@ -395,11 +388,9 @@ class StudyDisplay:
 
     def frame_array(self) -> np.ndarray:
         """A copy of the last frame as an (H, W, 3) uint8 array, top row first."""
-        if self.threaded:
-            self.wait_for_frame()
-            with self._lock:
-                return np.ascontiguousarray(self._pg.surfarray.array3d(self._frame).transpose(1, 0, 2))
-        return np.ascontiguousarray(self._pg.surfarray.array3d(self._frame).transpose(1, 0, 2))
+        self.wait_for_frame()
+        with self._lock:
+            return np.ascontiguousarray(self._pg.surfarray.array3d(self._frame).transpose(1, 0, 2))
 
     def request_screenshot(self, path: str | Path) -> None:
         """Save the *next* frame drawn as PNG at ``path``, on the drawing thread: the caller (the control
@@ -425,11 +416,8 @@ class StudyDisplay:
         if path.suffix.lower() != ".png":
             raise DisplayError(f"screenshot path must end in .png, got {path}")
         path.parent.mkdir(parents=True, exist_ok=True)
-        if self.threaded:
-            self.wait_for_frame()
-            with self._lock:
-                self._pg.image.save(self._frame, str(path))
-        else:
+        self.wait_for_frame()
+        with self._lock:
             self._pg.image.save(self._frame, str(path))
         return path
 
