@@ -4,9 +4,11 @@ The episode runs exactly as in ``coadapt run``: ``CoAdaptEnv(task, protocol, hum
 ...), loop=shared_loop)``, with the display drawn by the channel. Only the policy differs: a fixed,
 untrained AI action presses
 :data:`~coadapt_study.bench.loop.FIXED_AI_PRESS_N` (stiffness action 0 = mid-range), so the contact
-force depends visibly on what the human adds. A person's device (ps4, keyboard) is paced at wall clock
-and waits for the confirm button (the display shows ``PROMPT_START``); the synthetic participant runs
-as fast as the CPU allows, headless unless a display or a screenshot is asked for.
+force depends visibly on what the human adds. A person's device (one that declares itself ``paced``:
+ps4, keyboard) is paced at wall clock and waits for the confirm button, drawing the session's start
+screen (:func:`~coadapt_study.study.screens.wait_for_confirm`); the synthetic participant runs as fast as
+the CPU allows, headless unless a display or a screenshot is asked for. The panel shows the session's
+screens (:class:`~coadapt_study.study.screens.TaskScreens`) for a block of one episode.
 """
 
 from __future__ import annotations
@@ -16,15 +18,13 @@ from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
 from coadapt_study.cli.common import ProtocolOpt, run_or_exit
 from coadapt_study.errors import CoadaptError, DeviceError
 
-#: Devices a person holds: paced at wall clock, display on by default, confirm to start.
-PERSON_DEVICES = ("ps4", "keyboard")
 #: Seed of the demo episode's reset (start offset noise).
 DEMO_SEED = 0
 
@@ -52,10 +52,6 @@ class DemoResult:
     ended_early: bool
     screenshot: Path | None
     screenshot_in_contact: bool
-
-
-def _device_kind(spec: str) -> str:
-    return spec.partition(":")[0].strip().lower()
 
 
 def run_demo(
@@ -90,23 +86,23 @@ def run_demo(
     from coadapt_study.human.devices import make_device
     from coadapt_study.learning.trace import EpisodeTrace
     from coadapt_study.protocol.loader import load_protocol
+    from coadapt_study.study.screens import TaskScreens, wait_for_confirm
 
     if screenshot is not None and Path(screenshot).suffix.lower() != ".png":
         raise DisplayError(f"--screenshot must end in .png, got {screenshot}")
     protocol = load_protocol(protocol_path)
     agent_dt = 1.0 / protocol.learning.agent_rate_hz
     device = make_device(device_spec, protocol.human.device, tick_s=agent_dt)  # validates the spec first
-    person = _device_kind(device_spec) in PERSON_DEVICES
+    person = device.paced
     show = person if display is None else display
-    if _device_kind(device_spec) == "keyboard" and not show:
-        raise DeviceError("device 'keyboard' reads keys through the display window; drop --no-display")
+    if device.needs_window and not show:
+        raise DeviceError(f"device {device_spec!r} reads keys through the display window; drop --no-display")
 
     from coadapt_study.learning.env import CoAdaptEnv
     from coadapt_study.loop import ControlLoop
 
     loop = ControlLoop(protocol)
-    fmax = protocol.human.device.force_max_n
-    name = f"Task {task}: {protocol.tasks.get(task).kind.replace('_', ' ')}"
+    screens = TaskScreens.for_demo(protocol, task)
     with ExitStack() as stack:
         view = None
         if show or screenshot is not None:
@@ -125,7 +121,7 @@ def run_demo(
             device, protocol.human.feedback, vibrotactile, agent_dt, paced=person,
             display=view, plant=loop.plant if view is not None else None,
         )  # fmt: skip
-        channel.state_fn = _state_fn(name, fmax)
+        channel.state_fn = lambda percept: screens.running(percept, 1)
         env = CoAdaptEnv(task, protocol, human=channel, loop=loop)
         stack.callback(env.close)
         device.open()
@@ -133,7 +129,11 @@ def run_demo(
         channel.begin_task(task)
         if person:
             loop.reset(task)  # show the start pose while waiting
-            _wait_for_confirm(channel, view, name, fmax, agent_dt, say, task)
+            say(f"Task {task} demo: press X (cross) / the confirm key to start")
+            wait_for_confirm(
+                device, lambda force: screens.start(force, 0), tick_s=agent_dt, sleep=time.sleep,
+                display=view, plant=loop.plant, on_closed=_cancelled,
+            )  # fmt: skip
         action = fixed_ai_action(env)
         env.reset(seed=DEMO_SEED)
         trace = EpisodeTrace()
@@ -148,7 +148,7 @@ def run_demo(
             if view is not None:
                 view.pump()
                 if view.quit_requested:
-                    raise DemoCancelledError("demo cancelled: the window was closed")
+                    _cancelled()
                 if screenshot is not None and shot_path is None and k >= middle and info["contact"]:
                     shot_path, shot_contact = view.screenshot(screenshot), True
             if channel.consume_events().end_early:
@@ -170,43 +170,8 @@ def run_demo(
     )  # fmt: skip
 
 
-def _state_fn(name: str, fmax: float) -> Callable[[Any], Any]:
-    from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
-
-    def state(percept) -> DisplayState:
-        return DisplayState(
-            human_force_n=min(percept.human_force_n, fmax), force_max_n=fmax, dominance=percept.dominance,
-            episode=1, episode_limit=1, task=name, prompt=PROMPT_RUNNING, contact=percept.contact,
-        )  # fmt: skip
-
-    return state
-
-
-def _wait_for_confirm(
-    channel: Any, view: Any, name: str, fmax: float, agent_dt: float, say: Callable[[str], None], task: int
-) -> None:
-    """Poll the device until its confirm button; the display (if any) shows PROMPT_START meanwhile."""
-    from coadapt_study.display.state import PROMPT_START, DisplayState
-
-    say(f"Task {task} demo: press X (cross) / the confirm key to start")
-    while True:
-        if view is not None:
-            view.pump()
-            if view.quit_requested:
-                raise DemoCancelledError("demo cancelled: the window was closed")
-            channel.plant.update_marker()
-        cmd = channel.device.read()
-        if view is not None:
-            view.draw(
-                channel.plant.data,
-                DisplayState(
-                    human_force_n=min(cmd.force_n, fmax), force_max_n=fmax, episode=0, episode_limit=1,
-                    task=name, prompt=PROMPT_START,
-                ),
-            )  # fmt: skip
-        if cmd.confirm:
-            return
-        time.sleep(agent_dt)
+def _cancelled() -> None:
+    raise DemoCancelledError("demo cancelled: the window was closed")
 
 
 def format_summary(r: DemoResult) -> list[str]:

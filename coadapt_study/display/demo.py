@@ -10,11 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from coadapt_study.control.dynamics import RobotDynamics
-from coadapt_study.control.ik import solve_tip_pose
-from coadapt_study.control.impedance import OperationalSpaceImpedance
-from coadapt_study.control.references import TOOL_DOWN, TaskTrajectory
 from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
+from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol import Protocol
 from coadapt_study.sim.plant import MujocoPlant
 
@@ -27,44 +24,44 @@ DEMO_PRESS_N = -250.0
 DEMO_LIFT_N = -100.0
 #: Physics steps (1 kHz) run before a demo frame: 0.5 s, enough to settle into contact.
 DEMO_SETTLE_STEPS = 500
+#: The task whose start pose the scene shows.
+DEMO_TASK = 1
 
 
 @dataclass
 class DemoScene:
-    """A plant under the impedance controller with a constant Cartesian force command.
+    """The session's :class:`~coadapt_study.loop.ControlLoop` at the Task-1 start with a constant
+    Cartesian force command (no env, no policy: the protocol's default stiffness).
 
     Attributes:
-        plant: the MuJoCo plant.
-        controller: the operational-space impedance controller.
-        trajectory: the Task-1 reference.
-        wrench_cmd: the commanded wrench (N, N m), world axes; edit ``wrench_cmd[2]`` to press or lift.
+        loop: the control loop (plant, controller, Task-1 reference).
+        wrench_cmd: the commanded external wrench (N, N m), world axes, +z up; edit ``wrench_cmd[2]`` to
+            press or lift (applied at the next :meth:`step`).
     """
 
-    plant: MujocoPlant
-    controller: OperationalSpaceImpedance
-    trajectory: TaskTrajectory
+    loop: ControlLoop
     wrench_cmd: np.ndarray
 
+    @property
+    def plant(self) -> MujocoPlant:
+        """The MuJoCo plant the display draws."""
+        return self.loop.plant
+
     def step(self, n: int = 1) -> None:
-        """Run ``n`` physics steps under the controller, then update the contact marker."""
-        plant, ctl, traj = self.plant, self.controller, self.trajectory
-        for _ in range(n):
-            r = ctl.torque(plant.q, plant.qd, traj.sample(plant.data.time), self.wrench_cmd)
-            plant.step(r.tau)
-        plant.update_marker()
+        """Run ``n`` physics steps under the controller with ``wrench_cmd``; then update the marker."""
+        self.loop.set_command(self.wrench_cmd)
+        if n > 0:
+            self.loop.substeps(n)
+        self.loop.plant.update_marker()
 
 
 def build_demo_scene(in_contact: bool, settle_steps: int = DEMO_SETTLE_STEPS) -> DemoScene:
     """The default protocol's scene at the Task-1 start, pressed down (``in_contact``) or lifted."""
-    p = Protocol()
-    plant = MujocoPlant(p.robot, p.scene)
-    dyn = RobotDynamics(plant.description)
-    ctl = OperationalSpaceImpedance(dyn, p.controller, p.robot.torque_limits_nm)
-    traj = TaskTrajectory(p.tasks.task1, plant.touch_height_m)
-    plant.reset(solve_tip_pose(dyn, traj.start_position(), TOOL_DOWN, np.array(p.robot.posture_rad)))
+    loop = ControlLoop(Protocol())
+    loop.reset(DEMO_TASK)
     wrench = np.zeros(6)
     wrench[2] = DEMO_PRESS_N if in_contact else DEMO_LIFT_N
-    scene = DemoScene(plant=plant, controller=ctl, trajectory=traj, wrench_cmd=wrench)
+    scene = DemoScene(loop=loop, wrench_cmd=wrench)
     scene.step(settle_steps)
     return scene
 

@@ -10,7 +10,8 @@ every agent tick the env calls :meth:`HumanChannel.after_step` with that tick's 
    ``info["dominance_running"]`` back into ``info`` (the trainer records them);
 3. builds the :class:`DisplayPercept` (what the participant's display shows: contact marker, own input,
    running dominance, episode time; never the force error or the measured force), draws it if a display
-   is attached, and hands it to the device's ``observe`` if it has one (the synthetic participant);
+   is attached, and hands it to the device's ``observe`` (a no-op unless the device looks: the synthetic
+   participant);
 4. when paced, waits for the tick's deadline on a drift-corrected wall-clock schedule;
 5. reads the device, accumulates its button events and returns the press force (N), which the env
    applies at the *next* tick (the unit delay).
@@ -118,7 +119,6 @@ class HumanChannel:
         self.state_fn = state_fn
         self._clock = clock
         self._sleep = sleep
-        self._observe = getattr(device, "observe", None)
         self._dominance = RunningDominance.from_config(feedback, self.agent_dt_s)
         #: ``clock()`` right after the last ``device.read()`` returned, s (for input-to-force latency).
         self.last_read_time: float | None = None
@@ -147,9 +147,7 @@ class HumanChannel:
         self._t0 = self._clock()
         self._k = 0
         self._last_force = 0.0
-        new_episode = getattr(self.device, "new_episode", None)
-        if new_episode is not None:
-            new_episode()
+        self.device.new_episode()
 
     def after_step(self, info: MutableMapping[str, Any]) -> float:
         """Feedback, display and device read for this tick; returns the press (N) for the next tick.
@@ -173,8 +171,7 @@ class HumanChannel:
             self._draw(percept)
         if self.on_tick is not None:
             self.on_tick(info)
-        if self._observe is not None:
-            self._observe(percept)
+        self.device.observe(percept)
         if self.paced:
             self._wait_for_deadline()
         cmd = self.device.read()
@@ -195,10 +192,8 @@ class HumanChannel:
         return ev
 
     def begin_task(self, task: int) -> None:
-        """Tell the device that task ``task`` starts, if it keeps per-task state (synthetic participant)."""
-        hook = getattr(self.device, "begin_task", None)
-        if hook is not None:
-            hook(task)
+        """Tell the device that task ``task`` starts (the synthetic participant keeps per-task memory)."""
+        self.device.begin_task(task)
 
     # -- internals ------------------------------------------------------------------------------------
     def _wait_for_deadline(self) -> None:

@@ -173,6 +173,12 @@ class SyntheticParticipant(HumanDevice):
         DeviceError: ``tick_s`` or ``force_max_n`` not positive.
     """
 
+    # capabilities (HumanDevice): as fast as the CPU allows; consents and answers itself; its memory is
+    # saved with every checkpoint and restored on resume
+    paced = False
+    answers_questionnaires = True
+    snapshots = True
+
     def __init__(
         self,
         params: PersonaParams,

@@ -9,12 +9,12 @@ state of existing data (a task that already has data is refused unless ``resume`
 created and nothing is recorded before consent is given for the protocol's consent version.
 The same loop serves a person (wall-clock paced, display on), the synthetic participant (as fast as
 the CPU allows, answering the questionnaires itself) and the scripted device; only the device and the
-pacing differ.
+pacing differ, and the session asks the device what it can do (its capabilities, declared on
+:class:`~coadapt_study.human.devices.base.HumanDevice`) rather than reading its spec string.
 """
 
 from __future__ import annotations
 
-import pickle
 import subprocess
 import zlib
 from collections.abc import Callable
@@ -26,7 +26,8 @@ from typing import Any
 from coadapt_study import __version__
 from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, ProtocolError, RecordingError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
-from coadapt_study.human.devices import DEVICE_SPECS, HumanDevice, make_device
+from coadapt_study.human.devices import HumanDevice, make_device
+from coadapt_study.human.devices.base import restore_device
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
 from coadapt_study.protocol.schema import Protocol
@@ -47,9 +48,9 @@ from coadapt_study.study.participants import (
     validate_participant_id,
 )
 from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire, load_answers
+from coadapt_study.study.screens import TaskScreens, wait_for_confirm
 from coadapt_study.study.terminal import Terminal
 
-PERSON_DEVICES = ("ps4", "keyboard")
 TRAINING_EVENT = "training_done"
 #: The answers file's consent section (``consent: {given: yes}``) and the values it accepts.
 CONSENT_KEY = "consent"
@@ -68,7 +69,7 @@ class SessionOptions:
     data: Path = Path("participants")
     resume: bool = False
     answers: Path | None = None
-    display: bool | None = None  # None: on for a person's device, off for synthetic/scripted
+    display: bool | None = None  # None: on for a person's (paced) device, off for synthetic/scripted
     seed: int | None = None  # None: derived from the participant id (stable)
     screenshot: Path | None = None  # save one display frame (first episode) as PNG
     pacing: Pacing = REAL_TIME  # the clock a person's session keeps (accelerated in end-to-end tests)
@@ -86,14 +87,6 @@ class SessionResult:
     blocks: list[BlockOutcome] = field(default_factory=list)
     skipped: list[str] = field(default_factory=list)
     folder: Path | None = None
-
-
-def device_kind(spec: str) -> str:
-    """``ps4``, ``keyboard``, ``scripted`` or ``synthetic``; DeviceError for anything else."""
-    kind = spec.partition(":")[0].strip().lower()
-    if kind not in ("ps4", "keyboard", "scripted", "synthetic"):
-        raise DeviceError(f"unknown device {spec!r}; valid: {', '.join(DEVICE_SPECS)}")
-    return kind
 
 
 def participant_seed(participant: str, override: int | None) -> int:
@@ -131,11 +124,16 @@ class Session:
             raise ProtocolError(f"{self.protocol_path}: has no study section; `coadapt run` needs one")
         self.study: StudyConfig = self.protocol.study
         self.pid = validate_participant_id(opts.participant, self.study.participant_id)
-        self.kind = device_kind(opts.device)
-        self.person = self.kind in PERSON_DEVICES
+        self.agent_dt = 1.0 / self.protocol.learning.agent_rate_hz
+        #: The device of ``--device``, not yet opened (a resumed device that snapshots replaces it in run).
+        self.device = make_device(opts.device, self.protocol.human.device, tick_s=self.agent_dt)
+        #: A person holds the device: paced at wall clock, window on, ✕ to start, pages answered by hand.
+        self.person = self.device.paced
         self.show_display = self.person if opts.display is None else opts.display
-        if self.kind == "keyboard" and not self.show_display:
-            raise DeviceError("device 'keyboard' reads keys through the display window; drop --no-display")
+        if self.device.needs_window and not self.show_display:
+            raise DeviceError(
+                f"device {opts.device!r} reads keys through the display window; drop --no-display"
+            )
         self.data = Path(opts.data)
         self.folder = participant_folder(self.data, self.pid)
         self.seed = participant_seed(self.pid, opts.seed)
@@ -144,7 +142,6 @@ class Session:
         if opts.screenshot is not None and Path(opts.screenshot).suffix.lower() != ".png":
             raise RecordingError(f"--screenshot {opts.screenshot}: the file name must end in .png")
         self.registry = Registry(self.data)
-        self.agent_dt = 1.0 / self.protocol.learning.agent_rate_hz
         self._loop = None
         self._screenshot_saved = False
 
@@ -323,9 +320,12 @@ class Session:
         return entry.condition if entry else ""
 
     def _make_device(self) -> HumanDevice:
-        if self.kind == "synthetic" and self.opts.resume and self._snapshot_path() is not None:
-            return self._restore_device()
-        return make_device(self.opts.device, self.protocol.human.device, tick_s=self.agent_dt)
+        """The session's device; on ``--resume``, a device that snapshots comes back as last saved."""
+        if self.device.snapshots and self.opts.resume:
+            restored = self._restore_device()
+            if restored is not None:
+                return restored
+        return self.device
 
     def _snapshot_path(self) -> Path | None:
         """The state file of the most recent whole checkpoint (any task), for restoring a synthetic
@@ -340,17 +340,15 @@ class Session:
                 return state
         return None
 
-    def _restore_device(self) -> HumanDevice:
-        state = load_state(self._snapshot_path())
-        snap = (state or {}).get("device")
-        if snap is None:
-            return make_device(self.opts.device, self.protocol.human.device, tick_s=self.agent_dt)
-        return pickle.loads(snap)  # restored closed (HumanDevice.__getstate__); the session opens it
-
-    def _device_snapshot(self, device: HumanDevice) -> Callable[[], bytes] | None:
-        if self.kind != "synthetic":
+    def _restore_device(self) -> HumanDevice | None:
+        """The device saved with the most recent whole checkpoint, or None if there is none."""
+        path = self._snapshot_path()
+        if path is None:
             return None
-        return lambda: pickle.dumps(device, protocol=pickle.HIGHEST_PROTOCOL)
+        snap = (load_state(path) or {}).get("device")
+        if snap is None:
+            return None
+        return restore_device(snap)  # restored closed (HumanDevice.__getstate__); the session opens it
 
     def _manifest(self, condition: ConditionConfig) -> dict[str, Any]:
         return {
@@ -370,7 +368,7 @@ class Session:
         scripted: bool | None = None
         if self.answers is not None and CONSENT_KEY in self.answers:
             scripted = str(self.answers[CONSENT_KEY].get("given", "")).strip().lower() in CONSENT_YES
-        elif self.kind == "synthetic":
+        elif device.answers_questionnaires:
             scripted = True
         flow = self._page_flow(device, stack)
         if flow is not None and (flow.responder is None) == (scripted is None):
@@ -380,10 +378,8 @@ class Session:
         if self.answers is not None and CONSENT_KEY in self.answers:
             self.term.say(f"consent (version {self.study.consent.version}) from the answers file: {scripted}")
             return bool(scripted)
-        if self.kind == "synthetic":
-            self.term.say(
-                f"consent (version {self.study.consent.version}): the synthetic participant consents"
-            )
+        if device.answers_questionnaires:
+            self.term.say(f"consent (version {self.study.consent.version}): {device.name} consents")
             return True
         return request_consent(self.study.consent, self.term.ask, self.term.say)
 
@@ -426,8 +422,8 @@ class Session:
         script = None
         if self.answers is not None and q.id in self.answers:
             script = answer_from_mapping(q, self.answers[q.id], answered)
-        elif self.kind == "synthetic":
-            script = answer_from_mapping(q, device.answer(q), answered)  # type: ignore[attr-defined]
+        elif device.answers_questionnaires:
+            script = answer_from_mapping(q, device.answer(q), answered)
         flow = self._page_flow(device)
         if flow is not None and (flow.responder is None) == (script is None):
             from coadapt_study.display.pages import InfoPage
@@ -529,42 +525,25 @@ class Session:
         return display
 
     def _display_state_fn(
-        self, runner: BlockRunner, block: TaskBlock, display: Any
+        self, runner: BlockRunner, block: TaskBlock, display: Any, screens: TaskScreens
     ) -> Callable[[DisplayPercept], Any]:
-        from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
-
-        task = self.protocol.tasks.get(block.task)
-        name = f"Task {block.task}: {task.kind.replace('_', ' ')}"
-        fmax = self.protocol.human.device.force_max_n
         # --screenshot: the task screen half-way through the first episode, saved by the drawing thread
-        shot_step = round(0.5 * task.duration_s / self.agent_dt)
+        shot_step = round(0.5 * self.protocol.tasks.get(block.task).duration_s / self.agent_dt)
 
-        def state(percept: DisplayPercept) -> DisplayState:
+        def state(percept: DisplayPercept) -> Any:
             shot = self.opts.screenshot
             if shot is not None and percept.step == shot_step and not display.screenshots_saved:
                 display.request_screenshot(shot)
-            return DisplayState(
-                human_force_n=min(percept.human_force_n, fmax), force_max_n=fmax, dominance=percept.dominance,
-                episode=runner.current_episode, episode_limit=block.max_episodes, task=name,
-                prompt=PROMPT_RUNNING, contact=percept.contact,
-            )  # fmt: skip
+            return screens.running(percept, runner.current_episode)
 
         return state
 
-    def _learning_hook(self, display: Any, runner: BlockRunner, block: TaskBlock) -> Callable[[float], None]:
-        from coadapt_study.display.state import PROMPT_LEARNING, DisplayState
-
-        fmax = self.protocol.human.device.force_max_n
-
+    def _learning_hook(
+        self, display: Any, runner: BlockRunner, screens: TaskScreens
+    ) -> Callable[[float], None]:
         def progress(p: float) -> None:
             display.pump()
-            display.draw(
-                self.loop.plant.data,
-                DisplayState(
-                    force_max_n=fmax, episode=runner.current_episode, episode_limit=block.max_episodes,
-                    task=f"Task {block.task}", prompt=PROMPT_LEARNING, progress=p,
-                ),
-            )  # fmt: skip
+            display.draw(self.loop.plant.data, screens.learning(p, runner.current_episode))
 
         return progress
 
@@ -583,6 +562,7 @@ class Session:
 
             kind = self.protocol.tasks.get(block.task).kind.replace("_", " ")
             self._flow.info(block_page(block.task, kind, block.max_episodes, first=self._blocks_started == 1))
+        screens = TaskScreens.for_block(self.protocol, block.task, block.max_episodes)
         channel = HumanChannel(
             device, self.protocol.human.feedback, condition.vibrotactile, self.agent_dt, paced=self.person,
             display=display, plant=self.loop.plant if display is not None else None,
@@ -603,12 +583,13 @@ class Session:
 
         runner = BlockRunner(
             self.protocol, block, rec, channel, self.seed + block.task, self.term.say,
-            wait_to_start=self._wait_to_start(channel) if self.person else None,
-            device_snapshot=self._device_snapshot(device), loop=self.loop, after_episode=after_episode,
+            wait_to_start=self._wait_to_start(channel, screens) if self.person else None,
+            device_snapshot=device.snapshot if device.snapshots else None, loop=self.loop,
+            after_episode=after_episode,
         )  # fmt: skip
         if display is not None:
-            channel.state_fn = self._display_state_fn(runner, block, display)
-            runner.on_learning = self._learning_hook(display, runner, block)
+            channel.state_fn = self._display_state_fn(runner, block, display, screens)
+            runner.on_learning = self._learning_hook(display, runner, screens)
         channel.on_tick = self._tick_hook(runner, block, display)
         outcome = runner.run(state)
         if self._live is not None and outcome.test is not None:
@@ -640,34 +621,16 @@ class Session:
 
         return on_tick
 
-    def _wait_to_start(self, channel: HumanChannel) -> Callable[[int, int], None]:
-        from coadapt_study.display.state import PROMPT_START, DisplayState
-        from coadapt_study.study.pages import start_pressed
-
-        display = channel.display
-        fmax = self.protocol.human.device.force_max_n
-
+    def _wait_to_start(self, channel: HumanChannel, screens: TaskScreens) -> Callable[[int, int], None]:
         def wait(task: int, episode: int) -> None:
             self.term.say(f"Task {task}, episode {episode}: press X (cross) to start")
-            limit = self.study.block(task).max_episodes
-            force = 0.0
-            while True:
-                if display is not None:  # the task screen with the start prompt, then the inputs
-                    self.loop.plant.update_marker()
-                    display.draw(
-                        self.loop.plant.data,
-                        DisplayState(
-                            human_force_n=min(force, fmax), force_max_n=fmax, episode=episode,
-                            episode_limit=limit, task=f"Task {task}", prompt=PROMPT_START,
-                        ),
-                    )  # fmt: skip
-                    if self._screenshots() is not None:
-                        self._shots.take(display, f"task{task}_start")
-                cmd = channel.device.read()
-                force = cmd.force_n
-                if cmd.confirm or (display is not None and start_pressed(display)):
-                    return
-                self.opts.pacing.sleep(self.agent_dt)
+            shots = self._screenshots()
+            on_frame = None if shots is None else (lambda display: shots.take(display, f"task{task}_start"))
+            wait_for_confirm(
+                channel.device, lambda force: screens.start(force, episode), tick_s=self.agent_dt,
+                sleep=self.opts.pacing.sleep, display=channel.display, plant=self.loop.plant,
+                on_frame=on_frame,
+            )  # fmt: skip
 
         return wait
 

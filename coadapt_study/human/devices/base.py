@@ -13,19 +13,38 @@ Outside the task (consent, questionnaires, breaks) the participant moves through
 :meth:`HumanDevice.navigate` returns the menu moves made on the device since the last call
 (:class:`MenuEvent`). A device without a menu input (keyboard: its keys reach the page through the
 window; scripts) returns none by default.
+
+What a device can do beyond reading and rumbling is declared on the class, with a default here, so that
+the session and :class:`~coadapt_study.human.channel.HumanChannel` ask the device instead of guessing from
+its spec string:
+
+- :attr:`~HumanDevice.paced` (default True): a person holds it: wall-clock pacing, the window on by
+  default, ✕ to start each episode, the pages answered by hand;
+- :attr:`~HumanDevice.needs_window` (False): its input arrives through the participant window (keys);
+- :attr:`~HumanDevice.answers_questionnaires` (False): it gives consent and answers the questionnaires
+  itself (:meth:`~HumanDevice.answer`);
+- :attr:`~HumanDevice.snapshots` (False): its state is saved with each checkpoint and restored on resume
+  (:meth:`~HumanDevice.snapshot`, :func:`restore_device`);
+- :meth:`~HumanDevice.observe`, :meth:`~HumanDevice.new_episode`, :meth:`~HumanDevice.begin_task`
+  (no-ops): it sees each tick's display percept, is told an episode or a task block starts.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import pickle
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import StrEnum
 from types import ModuleType, TracebackType
-from typing import Any, Self
+from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 from coadapt_study.errors import DeviceError
+
+if TYPE_CHECKING:
+    from coadapt_study.human.channel import DisplayPercept
+    from coadapt_study.protocol.study import Questionnaire
 
 
 def pygame_with_events() -> ModuleType:
@@ -109,7 +128,24 @@ class MenuEvent:
 
 
 class HumanDevice(ABC):
-    """An input device of the human agent (PS4 pad, keyboard, script, synthetic participant)."""
+    """An input device of the human agent (PS4 pad, keyboard, script, synthetic participant).
+
+    The class attributes and the hook methods below are its capabilities (table in the module docstring);
+    a subclass overrides only what it can do.
+    """
+
+    #: A person holds the device: the session keeps wall-clock pacing, opens the window by default, waits
+    #: for ✕ before each episode and lets the person answer the pages. The default is True because a new
+    #: input device is a person's unless it says otherwise; scripts and the synthetic participant say so.
+    paced: ClassVar[bool] = True
+    #: Its input arrives through the participant window (the keyboard's keys), so it needs the window.
+    needs_window: ClassVar[bool] = False
+    #: It gives consent and answers the questionnaires itself (:meth:`answer`); else a person or an
+    #: answers file does.
+    answers_questionnaires: ClassVar[bool] = False
+    #: Its state is saved beside every checkpoint (:meth:`snapshot`) and restored on resume
+    #: (:func:`restore_device`): a device that learns across episodes (the synthetic participant).
+    snapshots: ClassVar[bool] = False
 
     def __init__(self) -> None:
         self._is_open = False
@@ -169,6 +205,31 @@ class HumanDevice(ABC):
             raise DeviceError(f"feedback intensity must be in [0, 1], got {intensity}")
         self._send_feedback(value)
 
+    # -- capabilities (defaults; see the module docstring) ----------------------------------------------
+    def observe(self, percept: DisplayPercept) -> None:
+        """See what the display shows at this agent tick (the channel calls it every tick)."""
+        return  # default: a device that does not look
+
+    def new_episode(self) -> None:
+        """An episode starts (the channel's reset calls it)."""
+        return  # default: a device without per-episode state
+
+    def begin_task(self, task: int) -> None:
+        """Task block ``task`` starts (1-based; called once per block)."""
+        return  # default: a device without per-task state
+
+    def answer(self, questionnaire: Questionnaire) -> dict[str, Any]:
+        """The device's own answers to ``questionnaire`` (item id -> value), when
+        :attr:`answers_questionnaires`; otherwise DeviceError."""
+        raise DeviceError(f"{self.name} does not answer questionnaires ({questionnaire.id}); a person does")
+
+    def snapshot(self) -> bytes:
+        """The device's state as bytes for :func:`restore_device`, when :attr:`snapshots`; otherwise
+        DeviceError. A pickled device comes back closed (see :meth:`__getstate__`)."""
+        if not self.snapshots:
+            raise DeviceError(f"{self.name} keeps no state to save with a checkpoint")
+        return pickle.dumps(self, protocol=pickle.HIGHEST_PROTOCOL)
+
     def __enter__(self) -> Self:
         return self.open()
 
@@ -192,3 +253,12 @@ class HumanDevice(ABC):
 
     @abstractmethod
     def _send_feedback(self, intensity: float) -> None: ...
+
+
+def restore_device(blob: bytes) -> HumanDevice:
+    """The device saved by :meth:`HumanDevice.snapshot` (closed; open it again). DeviceError if ``blob``
+    holds something else."""
+    device = pickle.loads(blob)
+    if not isinstance(device, HumanDevice):
+        raise DeviceError(f"a device snapshot holds a {type(device).__name__}, not a HumanDevice")
+    return device

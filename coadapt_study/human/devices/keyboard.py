@@ -56,6 +56,9 @@ class KeyboardDevice(HumanDevice):
         clock: monotonic time in s.
     """
 
+    #: Keys reach pygame through the participant window (the session refuses ``--no-display``).
+    needs_window = True
+
     def __init__(
         self,
         cfg: KeyboardConfig,

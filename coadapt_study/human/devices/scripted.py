@@ -110,6 +110,9 @@ class ScriptedDevice(HumanDevice):
         tick_s: agent tick period in s (time advances by this per read).
     """
 
+    #: A script, not a person: the session runs it as fast as the CPU allows.
+    paced = False
+
     def __init__(
         self, script: Callable[[float], float] | str | Path, force_max_n: float, tick_s: float
     ) -> None:
