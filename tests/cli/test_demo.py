@@ -1,0 +1,80 @@
+"""`coadapt demo` with a person's device: SDL's virtual DualShock 4 held by a thread, paced at wall clock.
+
+The demo asks the device whether a person holds it (``paced``): then it waits for ✕ on the session's start
+screen before the episode and runs the episode at wall-clock pace.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import threading
+from collections.abc import Iterator
+
+import pygame
+import pytest
+
+from coadapt_study.cli.demo import run_demo
+from coadapt_study.human.devices.base import pygame_with_events
+from coadapt_study.human.devices.virtual import VirtualPad
+from tests.display.pixels import red_mask
+
+RIGHT_Y, CROSS = 3, 0
+STICK = -0.7  # pushed forward: (0.7 - 0.08) / 0.92 of full scale = 67.4 N
+#: The scene occupies the left 70 % of the 1280 px frame; the panel's red contact dot is excluded.
+SCENE_WIDTH_PX = round(0.7 * 1280)
+
+
+@pytest.fixture
+def virtual_pad() -> Iterator[VirtualPad]:
+    pg = pygame_with_events()
+    pg.event.pump()
+    if pg.joystick.get_count():
+        pytest.skip("a joystick is attached: this test needs a machine without game pads")
+    pad = VirtualPad()
+    pad.attach()
+    pg.event.pump()
+    yield pad
+    pad.detach()
+    pygame_with_events().event.pump()  # the demo's window closed the video subsystem
+
+
+def _hold(pad: VirtualPad, stop: threading.Event, started: threading.Event) -> None:
+    """The stick held forward; ✕ tapped once, after the demo has been waiting for a while."""
+    pad.set_axis(RIGHT_Y, STICK)
+    started.wait(10.0)
+    stop.wait(0.3)
+    pad.set_button(CROSS, True)
+    stop.wait(0.1)
+    pad.set_button(CROSS, False)
+
+
+def test_a_pad_demo_waits_for_cross_then_runs_one_paced_episode(tmp_path, virtual_pad) -> None:
+    stop, started = threading.Event(), threading.Event()
+    said: list[str] = []
+
+    def say(line: str) -> None:
+        said.append(line)
+        started.set()  # the demo prompts for ✕ just before it starts waiting
+
+    holder = threading.Thread(target=_hold, args=(virtual_pad, stop, started), daemon=True)
+    holder.start()
+    shot = tmp_path / "pad_demo.png"
+    try:
+        result = run_demo("ps4", screenshot=shot, display=False, say=say)
+    finally:
+        stop.set()
+        holder.join()
+
+    assert any("press X (cross)" in line for line in said)
+    assert result.steps == 200 and not result.ended_early  # the whole 4 s episode of task 1
+    assert result.wall_s >= 0.9 * result.sim_s  # paced at wall clock, not as fast as the CPU allows
+    assert result.f_human_mean_n > 40.0  # the held stick's 67.4 N (after the unit delay)
+    assert result.rumble_mean > 0.0 and virtual_pad.rumble_log  # the pad rumbled
+    assert result.screenshot == shot and result.screenshot_in_contact
+    img = pygame.surfarray.array3d(pygame.image.load(str(shot))).transpose(1, 0, 2)
+    assert red_mask(img[:, :SCENE_WIDTH_PX]).sum() > 50
