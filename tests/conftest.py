@@ -8,6 +8,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
+from collections.abc import Iterator
+from typing import Any
+
 import pytest
 
 from coadapt_study.protocol import Protocol, load_protocol
@@ -33,3 +36,21 @@ def loop(protocol: Protocol):
     from coadapt_study.loop import ControlLoop
 
     return ControlLoop(protocol)
+
+
+@pytest.fixture
+def virtual_pad() -> Iterator[Any]:
+    """SDL's virtual DualShock 4, attached for one test (skipped on a machine with a real pad attached)."""
+    from coadapt_study.human.devices.base import pygame_with_events
+    from coadapt_study.human.devices.virtual import VirtualPad
+
+    pg = pygame_with_events()
+    pg.event.pump()
+    if pg.joystick.get_count():
+        pytest.skip("a joystick is attached: this test needs a machine without game pads")
+    pad = VirtualPad()
+    pad.attach()
+    pg.event.pump()
+    yield pad
+    pad.detach()
+    pygame_with_events().event.pump()  # the window of the session or demo closed the video subsystem

@@ -13,13 +13,10 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import threading
-from collections.abc import Iterator
 
 import pygame
-import pytest
 
 from coadapt_study.cli.demo import run_demo
-from coadapt_study.human.devices.base import pygame_with_events
 from coadapt_study.human.devices.virtual import VirtualPad
 from tests.display.pixels import red_mask
 
@@ -27,20 +24,6 @@ RIGHT_Y, CROSS = 3, 0
 STICK = -0.7  # pushed forward: (0.7 - 0.08) / 0.92 of full scale = 67.4 N
 #: The scene occupies the left 70 % of the 1280 px frame; the panel's red contact dot is excluded.
 SCENE_WIDTH_PX = round(0.7 * 1280)
-
-
-@pytest.fixture
-def virtual_pad() -> Iterator[VirtualPad]:
-    pg = pygame_with_events()
-    pg.event.pump()
-    if pg.joystick.get_count():
-        pytest.skip("a joystick is attached: this test needs a machine without game pads")
-    pad = VirtualPad()
-    pad.attach()
-    pg.event.pump()
-    yield pad
-    pad.detach()
-    pygame_with_events().event.pump()  # the demo's window closed the video subsystem
 
 
 def _hold(pad: VirtualPad, stop: threading.Event, started: threading.Event) -> None:

@@ -16,7 +16,6 @@ os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import threading
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,6 @@ import pytest
 import yaml
 from stable_baselines3 import PPO
 
-from coadapt_study.human.devices.base import pygame_with_events
 from coadapt_study.human.devices.virtual import VirtualPad
 from coadapt_study.protocol import load_protocol
 from coadapt_study.recording.readers import (
@@ -72,20 +70,6 @@ class PadHolder:
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._thread.join()
-
-
-@pytest.fixture
-def virtual_pad() -> Iterator[VirtualPad]:
-    pg = pygame_with_events()
-    pg.event.pump()
-    if pg.joystick.get_count():
-        pytest.skip("a joystick is attached: this test needs a machine without game pads")
-    pad = VirtualPad()
-    pad.attach()
-    pg.event.pump()
-    yield pad
-    pad.detach()
-    pygame_with_events().event.pump()  # the session's window closed the video subsystem
 
 
 def _protocol(folder: Path) -> Path:

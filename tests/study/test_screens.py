@@ -13,40 +13,11 @@ import pytest
 
 from coadapt_study.display.state import PROMPT_LEARNING, PROMPT_RUNNING, PROMPT_START, DisplayState
 from coadapt_study.human.channel import DisplayPercept
-from coadapt_study.human.devices.base import HumanCommand, HumanDevice
-from coadapt_study.protocol import load_protocol
+from coadapt_study.human.devices.base import HumanCommand
 from coadapt_study.study.screens import TaskScreens, task_title, wait_for_confirm
+from tests.human.test_channel import ListDevice  # replays commands; .i counts the reads
 
 TICK_S = 0.02
-
-
-@pytest.fixture(scope="module")
-def protocol():
-    return load_protocol()
-
-
-class ListDevice(HumanDevice):
-    """Replays commands (the last repeats); counts its reads."""
-
-    def __init__(self, commands: list[HumanCommand]) -> None:
-        super().__init__()
-        self.commands = commands
-        self.reads = 0
-
-    @property
-    def name(self) -> str:
-        return "list"
-
-    def _open(self) -> None: ...
-
-    def _close(self) -> None: ...
-
-    def _read(self) -> HumanCommand:
-        cmd = self.commands[min(self.reads, len(self.commands) - 1)]
-        self.reads += 1
-        return cmd
-
-    def _send_feedback(self, intensity: float) -> None: ...
 
 
 class FakeDisplay:
@@ -131,7 +102,7 @@ def test_without_a_window_it_polls_the_device_once_a_tick_until_confirm() -> Non
     wait_for_confirm(
         device, lambda f: pytest.fail("no screen without a window"), tick_s=TICK_S, sleep=slept.append
     )
-    assert device.reads == 3
+    assert device.i == 3
     assert slept == [TICK_S, TICK_S]
 
 
@@ -160,7 +131,7 @@ def test_enter_in_the_window_starts_without_the_devices_confirm() -> None:
         device, lambda f: DisplayState(human_force_n=f), tick_s=TICK_S, sleep=lambda s: None,
         display=display, plant=FakePlant(),
     )  # fmt: skip
-    assert device.reads == 3 and display.pumps == 3
+    assert device.i == 3 and display.pumps == 3
 
 
 def test_a_closed_window_is_reported_and_may_stop_the_wait() -> None:
@@ -177,7 +148,7 @@ def test_a_closed_window_is_reported_and_may_stop_the_wait() -> None:
             device, lambda f: DisplayState(human_force_n=f), tick_s=TICK_S, sleep=lambda s: None,
             display=display, plant=FakePlant(), on_closed=closed,
         )  # fmt: skip
-    assert device.reads == 2
+    assert device.i == 2
 
 
 def test_without_a_close_handler_a_closed_window_does_not_stop_the_devices_confirm() -> None:
@@ -187,4 +158,4 @@ def test_without_a_close_handler_a_closed_window_does_not_stop_the_devices_confi
         device, lambda f: DisplayState(human_force_n=f), tick_s=TICK_S, sleep=lambda s: None,
         display=display, plant=FakePlant(),
     )  # fmt: skip
-    assert device.reads == 3
+    assert device.i == 3
