@@ -72,6 +72,13 @@ def pygame_with_events() -> ModuleType:
     return pygame
 
 
+def full_scale_n(force_max_n: float) -> float:
+    """A device's full-scale press force in N, checked (> 0; NaN is refused too)."""
+    if not force_max_n > 0.0:
+        raise DeviceError(f"force_max_n must be > 0 N, got {force_max_n}")
+    return float(force_max_n)
+
+
 @dataclass(frozen=True, slots=True)
 class HumanCommand:
     """The human's input at one agent tick.

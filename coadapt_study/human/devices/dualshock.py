@@ -36,6 +36,7 @@ from coadapt_study.human.devices.base import (
     HumanDevice,
     MenuAction,
     MenuEvent,
+    full_scale_n,
     pygame_with_events,
 )
 from coadapt_study.protocol.human import DualShockConfig
@@ -247,8 +248,7 @@ class DualShockDevice(HumanDevice):
         self, cfg: DualShockConfig, force_max_n: float, *, clock: Callable[[], float] = time.monotonic
     ) -> None:
         super().__init__()
-        if not force_max_n > 0.0:
-            raise DeviceError(f"force_max_n must be > 0 N, got {force_max_n}")
+        force_max_n = full_scale_n(force_max_n)
         self.cfg = cfg
         self.force_max_n = float(force_max_n)
         self._clock = clock

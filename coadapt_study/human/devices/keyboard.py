@@ -17,7 +17,7 @@ from collections.abc import Callable
 from typing import Any, Protocol
 
 from coadapt_study.errors import DeviceError
-from coadapt_study.human.devices.base import HumanCommand, HumanDevice, pygame_with_events
+from coadapt_study.human.devices.base import HumanCommand, HumanDevice, full_scale_n, pygame_with_events
 from coadapt_study.protocol.human import KeyboardConfig
 
 #: Size (px) and title of the window opened when no display window exists yet.
@@ -68,8 +68,7 @@ class KeyboardDevice(HumanDevice):
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
         super().__init__()
-        if not force_max_n > 0.0:
-            raise DeviceError(f"force_max_n must be > 0 N, got {force_max_n}")
+        force_max_n = full_scale_n(force_max_n)
         self.cfg = cfg
         self.force_max_n = float(force_max_n)
         self._key_state = key_state

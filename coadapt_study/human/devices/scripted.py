@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from coadapt_study.errors import DeviceError
-from coadapt_study.human.devices.base import HumanCommand, HumanDevice
+from coadapt_study.human.devices.base import HumanCommand, HumanDevice, full_scale_n
 
 REQUIRED_COLUMNS = ("t_s", "force_n")
 EVENT_COLUMNS = ("confirm", "end_early", "pause")
@@ -117,8 +117,7 @@ class ScriptedDevice(HumanDevice):
         self, script: Callable[[float], float] | str | Path, force_max_n: float, tick_s: float
     ) -> None:
         super().__init__()
-        if not force_max_n > 0.0:
-            raise DeviceError(f"force_max_n must be > 0 N, got {force_max_n}")
+        force_max_n = full_scale_n(force_max_n)
         if not (math.isfinite(tick_s) and tick_s > 0.0):
             raise DeviceError(f"tick_s must be > 0 s, got {tick_s}")
         self.force_max_n = float(force_max_n)
