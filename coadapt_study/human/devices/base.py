@@ -137,7 +137,7 @@ class MenuEvent:
 class HumanDevice(ABC):
     """An input device of the human agent (PS4 pad, keyboard, script, synthetic participant).
 
-    The class attributes and the hook methods below are its capabilities (table in the module docstring);
+    The class attributes and the hook methods below are its capabilities (listed in the module docstring);
     a subclass overrides only what it can do.
     """
 
