@@ -15,7 +15,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import threading
 
 import pygame
+from typer.testing import CliRunner
 
+from coadapt_study.cli.app import app
 from coadapt_study.cli.demo import run_demo
 from coadapt_study.human.devices.virtual import VirtualPad
 from tests.display.pixels import red_mask
@@ -61,3 +63,10 @@ def test_a_pad_demo_waits_for_cross_then_runs_one_paced_episode(tmp_path, virtua
     assert result.screenshot == shot and result.screenshot_in_contact
     img = pygame.surfarray.array3d(pygame.image.load(str(shot))).transpose(1, 0, 2)
     assert red_mask(img[:, :SCENE_WIDTH_PX]).sum() > 50
+
+
+def test_a_keyboard_demo_without_the_window_exits_2_naming_the_device() -> None:
+    res = CliRunner().invoke(app, ["demo", "--device", "keyboard", "--no-display"])
+    assert res.exit_code == 2
+    assert res.stderr.count("\n") == 1
+    assert "device 'keyboard' reads keys through the display window" in res.stderr

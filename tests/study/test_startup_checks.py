@@ -199,3 +199,10 @@ def test_a_protocol_or_answers_file_that_is_not_utf8_is_a_one_line_error(tmp_pat
     answers.write_bytes(b"pre:\n  prior_joystick_use: \xff\n")
     with pytest.raises(ProtocolError, match=r"answers\.yaml: answers file is not UTF-8"):
         Session(_opts(short_protocol, tmp_path / "participants", answers=answers), QUIET)
+
+
+def test_a_device_that_reads_through_the_window_is_refused_without_it(tmp_path, short_protocol) -> None:
+    data = tmp_path / "participants"
+    with pytest.raises(DeviceError, match=r"device 'keyboard' reads keys through the display window"):
+        Session(_opts(short_protocol, data, device="keyboard", display=False), QUIET)
+    assert not data.exists()
