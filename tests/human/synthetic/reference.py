@@ -11,7 +11,7 @@ what it produced, so a stored log checks a participant exactly (``==`` on float6
 The stored reference ``data/synthetic_reference.npz`` was recorded from the single-class
 ``coadapt_study/human/synthetic.py`` of commit fbf0a63 (before it was split into parts); the cases
 (personas, protocols, conditions, seeds, tasks) are :data:`CASES`. Regenerate it (only when the model's
-behaviour is meant to change) with ``PYTHONPATH=$PWD python -m tests.human.synthetic_reference``.
+behaviour is meant to change) with ``PYTHONPATH=$PWD python -m tests.human.synthetic.reference``.
 """
 
 from __future__ import annotations
@@ -287,7 +287,7 @@ def wide_cases() -> list[Case]:
 
 
 def main(argv: list[str]) -> None:
-    """``python -m tests.human.synthetic_reference [WIDE.npz]``: record :data:`CASES` into the stored
+    """``python -m tests.human.synthetic.reference [WIDE.npz]``: record :data:`CASES` into the stored
     reference, or :func:`wide_cases` into ``WIDE.npz``."""
     cases, path = (wide_cases(), Path(argv[0])) if argv else (list(CASES), REFERENCE_PATH)
     recorded = [record_case(c) for c in cases]

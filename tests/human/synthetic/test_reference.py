@@ -3,7 +3,7 @@
 ``data/synthetic_reference.npz`` holds closed-loop runs (real env) of the single-class model of commit
 fbf0a63: every call made on the participant and everything it produced. Replaying the calls on today's
 participant must give the same press force on every read (float64 ``==``), the same buttons, the same
-experience records, source scores and questionnaire answers (see ``synthetic_reference.py``).
+experience records, source scores and questionnaire answers (see ``reference.py``).
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import json
 import numpy as np
 import pytest
 
-from tests.human.synthetic_reference import CASES, load_reference, replay
+from tests.human.synthetic.reference import CASES, load_reference, replay
 
 REFERENCE = load_reference()
 
