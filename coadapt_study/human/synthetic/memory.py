@@ -5,7 +5,8 @@ memory, ``learning.memory_weight``; 0 N after a successful let-go) and how stron
 starts from it, less ``handover.fade_fraction`` (it tries a little less each episode, to let the robot take
 over). Without any rumble its guess of the needed press random-walks (``explore_sd_n``: no error signal).
 It starts lower (hands over) only after an episode that ended, as it perceived it, with the target held
-(:func:`~coadapt_study.human.synthetic.judgement.ended_on_target`). From the display it estimates the
+(:func:`~coadapt_study.human.synthetic.judgement.ended_on_target`: a strong rumble at the end, or, never
+having felt one, the contact marker on throughout the end). From the display it estimates the
 robot's press ``H·C/(1-C)`` and lowers its start by the robot's gain between episodes (``easing_gain``)
 when that gain is noticeable (``robot_gain_jnd``). It remembers the press at which a lost contact came back
 as a floor for the next episode's start.

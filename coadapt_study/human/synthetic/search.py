@@ -12,7 +12,9 @@ chase one burst), and climbs again if the rumble drops noticeably. If the start 
 it remembers, it holds it.
 
 **Handing over** (from ``handover.from_episode``): after holding for ``hold_s`` it lets go slowly
-(RELEASE); if the rumble weakens it presses back (to where it felt strongest, including what it felt while
+(RELEASE at ``release_rate_n_per_s``), only while the rumble it holds is strong (at least
+``end_early.rumble_strong_min`` on average) and with enough of the episode left to feel whether the rumble
+stays; if the rumble weakens it presses back (to where it felt strongest, including what it felt while
 letting go); if it reaches 0 N and the rumble stays strong it stays let go (RELEASED: the robot holds the
 target alone).
 
