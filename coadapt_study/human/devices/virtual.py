@@ -1,9 +1,10 @@
 """A virtual PS4 pad inside SDL, for tests and headless demos (``coadapt devices --virtual``).
 
-It uses pygame's own bundled SDL2 through ctypes (``SDL_JoystickAttachVirtualEx``, SDL >= 2.24), so the pad
-appears to pygame exactly like a plugged-in DualShock 4: vendor 0x054c, product 0x09cc, name
-"Wireless Controller", 6 axes and 16 buttons in SDL's game-controller order (right stick vertical = axis 3,
-✕ = button 0, △ = 3, OPTIONS = 6). SDL gives a virtual game controller an automatic mapping in that order.
+It uses pygame's own bundled SDL2 through ctypes (``SDL_JoystickAttachVirtualEx``, SDL >= 2.24; pygame-ce
+or pygame, the library found by :func:`_sdl_library_candidates`), so the pad appears to pygame exactly like
+a plugged-in DualShock 4: vendor 0x054c, product 0x09cc, name "Wireless Controller", 6 axes and 16 buttons
+in SDL's game-controller order (right stick vertical = axis 3, ✕ = button 0, △ = 3, OPTIONS = 6). SDL gives
+a virtual game controller an automatic mapping in that order.
 
 Rumble commands that reach the pad (``SDL_JoystickRumble``, i.e. pygame's ``Joystick.rumble``) are recorded
 as ``(low, high)`` uint16 pairs in :attr:`VirtualPad.rumble_log`. SDL only forwards a rumble to the driver
@@ -21,6 +22,7 @@ Rumble, RumbleTriggers, SetLED, SendEffect). There is no ``nballs`` field before
 from __future__ import annotations
 
 import ctypes
+import fnmatch
 import glob
 import os
 from types import TracebackType
@@ -73,18 +75,42 @@ class SDLVirtualJoystickDesc(ctypes.Structure):
     )
 
 
-def _sdl_library_candidates(pygame_dir: str) -> list[str]:
-    """pygame's bundled SDL2: ``pygame.libs/libSDL2-2*`` (Linux wheels), ``.dylibs`` (macOS), ``SDL2.dll``."""
-    patterns = [
-        os.path.join(pygame_dir, os.pardir, "pygame.libs", "libSDL2-2*"),
-        os.path.join(pygame_dir, ".dylibs", "libSDL2-2*"),
-        os.path.join(pygame_dir, "SDL2.dll"),
-        os.path.join(pygame_dir, "libSDL2-2*"),
-    ]
-    found: list[str] = []
-    for pattern in patterns:
-        found.extend(sorted(glob.glob(pattern)))
-    return found
+#: File names of SDL2 builds: ``libSDL2-2.0.so.0`` (and auditwheel's ``libSDL2-2-<hash>.so``) on Linux,
+#: ``libSDL2-2.0.0.dylib`` on macOS, ``SDL2.dll`` on Windows.
+_SDL_NAME_PATTERNS = ("libSDL2-2*", "SDL2.dll")
+#: Folders where pygame wheels bundle SDL, relative to the ``pygame`` package folder: the Linux wheels'
+#: ``<site-packages>/pygame.libs`` (pygame) or ``pygame_ce.libs`` (pygame-ce), macOS's ``.dylibs``, and the
+#: package folder itself (Windows).
+_SDL_DIRS = (os.path.join(os.pardir, "pygame_ce.libs"), os.path.join(os.pardir, "pygame.libs"), ".dylibs", "")
+
+
+def _is_sdl_file(path: str) -> bool:
+    return any(fnmatch.fnmatch(os.path.basename(path), pattern) for pattern in _SDL_NAME_PATTERNS)
+
+
+def _loaded_sdl_libraries(maps_path: str = "/proc/self/maps") -> list[str]:
+    """SDL2 libraries already mapped into this process (Linux): after ``import pygame`` this is the very
+    copy pygame uses, wherever its wheel put it. Empty where ``/proc`` is not available."""
+    try:
+        with open(maps_path, encoding="utf-8", errors="replace") as fh:
+            paths = [line.split(None, 5)[-1].strip() for line in fh if "/" in line]
+    except OSError:
+        return []
+    return list(dict.fromkeys(p for p in paths if p.startswith("/") and _is_sdl_file(p)))
+
+
+def _sdl_library_candidates(pygame_dir: str, maps_path: str = "/proc/self/maps") -> list[str]:
+    """pygame's bundled SDL2, best first: the SDL already loaded into the process (Linux), then the wheel's
+    bundle folders next to the ``pygame`` package (``pygame_ce.libs``, ``pygame.libs``, ``.dylibs``, the
+    package folder itself). A path is listed once."""
+    found = _loaded_sdl_libraries(maps_path)
+    for folder in _SDL_DIRS:
+        for pattern in _SDL_NAME_PATTERNS:
+            found.extend(sorted(glob.glob(os.path.normpath(os.path.join(pygame_dir, folder, pattern)))))
+    unique: dict[str, str] = {}
+    for path in found:
+        unique.setdefault(os.path.realpath(path), path)
+    return list(unique.values())
 
 
 _sdl_cache: ctypes.CDLL | None = None
@@ -106,9 +132,11 @@ def load_pygame_sdl() -> ctypes.CDLL:
     version = tuple(pygame.get_sdl_version())
     if version < _SDL_MIN_VERSION:
         raise DeviceError(f"virtual pad needs SDL >= 2.24, pygame bundles SDL {'.'.join(map(str, version))}")
-    candidates = _sdl_library_candidates(os.path.dirname(pygame.__file__))
+    pygame_dir = os.path.dirname(pygame.__file__)
+    candidates = _sdl_library_candidates(pygame_dir)
     if not candidates:
-        raise DeviceError(f"pygame's SDL2 library not found next to {os.path.dirname(pygame.__file__)}")
+        folders = ", ".join(os.path.normpath(os.path.join(pygame_dir, d)) for d in _SDL_DIRS)
+        raise DeviceError(f"pygame's SDL2 library (libSDL2-2*, SDL2.dll) not found: not loaded, nor in {folders}")
     lib = ctypes.CDLL(candidates[0])
     lib.SDL_JoystickAttachVirtualEx.argtypes = [ctypes.POINTER(SDLVirtualJoystickDesc)]
     lib.SDL_JoystickAttachVirtualEx.restype = ctypes.c_int
