@@ -94,6 +94,45 @@ def _address(arr: np.ndarray, shape: tuple[int, ...], what: str) -> int:
     return int(arr.ctypes.data)
 
 
+class _Param:
+    """A scalar gain or limit stored only in the controller's packed ``cfg_vec`` (at ``C_PARAMS + index``),
+    the vector the compiled kernel reads: reading and setting the attribute go through it."""
+
+    def __init__(self, index: int) -> None:
+        self.index = kn.C_PARAMS + index
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj: OperationalSpaceImpedance | None, owner: type | None = None) -> float:
+        if obj is None:
+            return self  # type: ignore[return-value]  # the descriptor itself, on the class
+        return float(obj.cfg_vec[self.index])
+
+    def __set__(self, obj: OperationalSpaceImpedance, value: float) -> None:
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f"controller {self.name} must be finite, got {value}")
+        obj.cfg_vec[self.index] = value
+
+
+class _Joints:
+    """A per-joint vector stored only in the packed ``cfg_vec`` (at ``start``): a read-only view of it."""
+
+    def __init__(self, start: int) -> None:
+        self.start = start
+
+    def __get__(self, obj: OperationalSpaceImpedance | None, owner: type | None = None) -> np.ndarray:
+        if obj is None:
+            return self  # type: ignore[return-value]
+        view = obj.cfg_vec[self.start : self.start + obj.dyn.nv]
+        view.flags.writeable = False
+        return view
+
+
+_TAU_MAX = _Joints(kn.C_TAUMAX)
+
+
 class OperationalSpaceImpedance:
     """The paper's controller. Call :meth:`set_stiffness` when the agent changes K_p, then :meth:`torque`.
 
@@ -104,7 +143,26 @@ class OperationalSpaceImpedance:
       :meth:`set_trajectory` per episode, then :meth:`tick` ``(t)`` per physics step. It evaluates the
       task reference at ``t`` inside the compiled kernel and writes tau straight into the plant's
       applied-force buffer (this is what ``coadapt bench control`` times).
+
+    The gains and limits (``k1`` ... ``k5``, ``elbow_min``, ``xi0``, ``lam2_max``, ``e_pos_max``,
+    ``e_rot_max``, ``v2_max``, ``tau_max``) have one home, the packed ``cfg_vec`` the kernel reads, so
+    setting one changes the next tick of both the kernel and the numpy reference.
     """
+
+    k1 = _Param(kn.P_K1)  #: eq. 7 task-torque minimisation gain
+    k2 = _Param(kn.P_K2)  #: eq. 7 joint damping (N m s/rad)
+    k3 = _Param(kn.P_K3)  #: eq. 7 manipulability-gradient gain
+    k4 = _Param(kn.P_K4)  #: eq. 7 joint-limit avoidance gain (N m)
+    k5 = _Param(kn.P_K5)  #: eq. 7 elbow-height gain (N/m)
+    elbow_min = _Param(kn.P_ELBOW_MIN)  #: elbow height below which the k5 term acts (m)
+    xi0 = _Param(kn.P_XI0)  #: manipulability below which eq. 3 is damped
+    lam2_max = _Param(kn.P_LAM2MAX)  #: largest singular damping lambda^2 (1/kg)
+    e_pos_max = _Param(kn.P_EPOS)  #: bound on the position error's norm (m)
+    e_rot_max = _Param(kn.P_EROT)  #: bound on the orientation error's norm (rad)
+    v2_max = _Param(kn.P_V2MAX)  #: squared joint-speed norm above which the state diverged (rad^2/s^2)
+    W = _Joints(kn.C_W)  #: eq. 7 weights diag(1 / tau_max^2) (1/(N m)^2), derived from ``tau_max``
+    q_mid = _Joints(kn.C_QMID)  #: joint-range mid points (rad)
+    q_range2 = _Joints(kn.C_QRANGE2)  #: squared joint ranges (rad^2)
 
     def __init__(
         self,
@@ -115,40 +173,27 @@ class OperationalSpaceImpedance:
         self.dyn = dynamics
         self.cfg = config
         n = dynamics.nv
-        self.tau_max = np.asarray(torque_limits_nm, dtype=float).copy()
-        if self.tau_max.shape != (n,):
-            raise ValueError(f"torque_limits_nm must have {n} entries, got {self.tau_max.shape}")
-        self.W = 1.0 / self.tau_max**2
         ns = config.null_space
+        # the static configuration and the outputs live in two packed vectors the compiled kernel reads;
+        # every gain and limit below is stored there only (the class attributes ``_Param``/``_Joints``
+        # read and write it), so setting e.g. ``ctl.k3`` changes the kernel's torque and numpy's alike
+        self.cfg_vec = np.zeros(kn.N_CFG)
+        cv = self.cfg_vec
+        self.Kp = cv[kn.C_KP : kn.C_KP + 6]
+        self.Kd = cv[kn.C_KD : kn.C_KD + 6]
+        self.tau_max = torque_limits_nm  # also sets W
+        cv[kn.C_QMID : kn.C_QMID + n] = 0.5 * (dynamics.q_lower + dynamics.q_upper)
+        cv[kn.C_QRANGE2 : kn.C_QRANGE2 + n] = (dynamics.q_upper - dynamics.q_lower) ** 2
+        #: extra null-space torque (N m) added to tau_nl: a seam for experiments and tests
+        self.tau_nl_extra = cv[kn.C_TAUEXTRA : kn.C_TAUEXTRA + n]
         self.k1, self.k2, self.k3, self.k4, self.k5 = ns.k1, ns.k2, ns.k3, ns.k4, ns.k5
         self.elbow_min = ns.elbow_min_height_m
-        self.q_mid = 0.5 * (dynamics.q_lower + dynamics.q_upper)
-        self.q_range2 = (dynamics.q_upper - dynamics.q_lower) ** 2
         self.xi0 = config.manipulability_threshold
         self.lam2_max = config.max_damping**2
         self.e_pos_max = config.max_position_error_m
         self.e_rot_max = config.max_orientation_error_rad
         self.v2_max = config.divergence_joint_speed_rad_s**2
-        # static configuration and outputs live in two packed vectors the compiled kernel reads;
-        # the named attributes below are views into them
-        self.cfg_vec = np.zeros(kn.N_CFG)
-        cv = self.cfg_vec
-        self.Kp = cv[kn.C_KP : kn.C_KP + 6]
-        self.Kd = cv[kn.C_KD : kn.C_KD + 6]
-        cv[kn.C_W : kn.C_W + n] = self.W
-        cv[kn.C_TAUMAX : kn.C_TAUMAX + n] = self.tau_max
-        cv[kn.C_QMID : kn.C_QMID + n] = self.q_mid
-        cv[kn.C_QRANGE2 : kn.C_QRANGE2 + n] = self.q_range2
-        #: extra null-space torque (N m) added to tau_nl: a seam for experiments and tests
-        self.tau_nl_extra = cv[kn.C_TAUEXTRA : kn.C_TAUEXTRA + n]
         prm = cv[kn.C_PARAMS : kn.C_PARAMS + kn.N_PARAMS]
-        prm[[kn.P_K1, kn.P_K2, kn.P_K3, kn.P_K4, kn.P_K5]] = (ns.k1, ns.k2, ns.k3, ns.k4, ns.k5)
-        prm[kn.P_ELBOW_MIN] = ns.elbow_min_height_m
-        prm[kn.P_XI0] = self.xi0
-        prm[kn.P_LAM2MAX] = self.lam2_max
-        prm[kn.P_EPOS] = self.e_pos_max
-        prm[kn.P_EROT] = self.e_rot_max
-        prm[kn.P_V2MAX] = self.v2_max
         model = dynamics.model
         tip = model.frames[dynamics.tip_id]
         elbow = model.frames[dynamics.elbow_id]
@@ -194,6 +239,23 @@ class OperationalSpaceImpedance:
             "OperationalSpaceImpedance holds raw addresses of Pinocchio/MuJoCo buffers and cannot be "
             "pickled or copied; build a new controller (or ControlLoop) instead"
         )
+
+    @property
+    def tau_max(self) -> np.ndarray:
+        """Joint torque limits (N m): a read-only view of the packed configuration; set the attribute to
+        change them (W = 1 / tau_max^2 follows)."""
+        return _TAU_MAX.__get__(self)
+
+    @tau_max.setter
+    def tau_max(self, limits_nm: tuple[float, ...] | np.ndarray) -> None:
+        n = self.dyn.nv
+        lim = np.asarray(limits_nm, dtype=float)
+        if lim.shape != (n,):
+            raise ValueError(f"torque_limits_nm must have {n} entries, got {lim.shape}")
+        if not (np.isfinite(lim).all() and (lim > 0.0).all()):
+            raise ValueError(f"torque_limits_nm must be finite and positive, got {lim}")
+        self.cfg_vec[kn.C_TAUMAX : kn.C_TAUMAX + n] = lim
+        self.cfg_vec[kn.C_W : kn.C_W + n] = 1.0 / lim**2
 
     def set_stiffness(self, kx: float, ky: float, kz: float, k_rot: float | None = None) -> None:
         """Set the translational K_p diagonal (1/s^2) and, optionally, the rotational one."""

@@ -150,3 +150,41 @@ def test_cholesky_helpers_solve_and_give_the_determinant():
     assert np.allclose(x, np.linalg.solve(A, b), rtol=1e-12)
     assert np.prod(np.diag(L)) ** -2 == pytest.approx(np.linalg.det(A), rel=1e-10)
     assert not kn.cholesky_inplace(-A, L)
+
+
+def test_setting_a_gain_after_construction_reaches_the_kernel(loop, protocol):
+    """The gains live only in the packed vector the kernel reads: ``ctl.k3 = ...`` gives the torque of a
+    controller built with that k3, in the kernel and in the numpy reference alike."""
+    dyn = loop.dynamics
+    limits = protocol.robot.torque_limits_nm
+    built = OperationalSpaceImpedance(dyn, _with_null_space(protocol, k3=200.0), limits)
+    changed = OperationalSpaceImpedance(dyn, protocol.controller, limits)
+    ref = NumpyOperationalSpaceImpedance(dyn, protocol.controller, limits)
+    loop.reset(1)
+    sample = loop.trajectory.sample(0.5)
+    q, v = next(_random_states(dyn, 1, seed=4))
+    before = changed.torque(q, v, sample).tau.copy()
+    changed.k3 = 200.0
+    ref.k3 = 200.0
+    assert changed.cfg_vec[kn.C_PARAMS + kn.P_K3] == 200.0
+    after = changed.torque(q, v, sample).tau.copy()
+    assert np.abs(after - before).max() > 1e-3  # the kernel's torque changed
+    assert np.array_equal(after, built.torque(q, v, sample).tau)
+    assert np.allclose(ref.torque(q, v, sample).tau, after, rtol=1e-9, atol=1e-8)
+
+
+def test_torque_limits_and_their_weights_have_one_home(loop, protocol):
+    ctl = OperationalSpaceImpedance(loop.dynamics, protocol.controller, protocol.robot.torque_limits_nm)
+    assert np.array_equal(ctl.tau_max, ctl.cfg_vec[kn.C_TAUMAX : kn.C_TAUMAX + 7])
+    ctl.tau_max = np.full(7, 10.0)
+    assert np.array_equal(ctl.cfg_vec[kn.C_TAUMAX : kn.C_TAUMAX + 7], np.full(7, 10.0))
+    assert np.allclose(ctl.W, 0.01) and np.array_equal(ctl.W, ctl.cfg_vec[kn.C_W : kn.C_W + 7])
+    with pytest.raises(ValueError, match="read-only"):
+        ctl.W[0] = 1.0  # derived from tau_max: not settable on its own
+    with pytest.raises(ValueError, match="7 entries"):
+        ctl.tau_max = np.ones(6)
+    loop.reset(1)
+    tau = ctl.torque(
+        loop.plant.q, np.zeros(7), loop.trajectory.sample(0.0), np.array([0, 0, -500.0, 0, 0, 0])
+    )
+    assert np.abs(tau.tau).max() <= 10.0 + 1e-12  # the kernel saturates at the new limits
