@@ -80,31 +80,77 @@ IO_WS = 13  # scratch workspace (N_WS floats)
 N_IO = 14
 REF_GIVEN, REF_FROM_TRAJECTORY = 0, 1
 
-# Layout of the scratch workspace ``ws`` (float64): the tick's temporaries, so it never allocates.
-W_LM = 0  # 49
-W_MS = 49  # 49
-W_TIP_ROT = 98  # 9
-W_VT = 107  # 6
-W_VB = 113  # 6
-W_SJ = 119  # 6
-W_DS = 125  # 6
-W_RERR = 131  # 9
-W_ROT = 140  # 3
-W_ACC = 143  # 6
-W_JMINV = 149  # 42
-W_ROW = 191  # 7
-W_SOL = 198  # 7
-W_LINV = 205  # 36
-W_JJT = 241  # 36
-W_LJ = 277  # 36
-W_LL = 313  # 36
-W_U = 349  # 6
-W_TAU_TSK = 355  # 7
-W_COL = 362  # 6
-W_FSUM = 368  # 6
-W_Y = 374  # 6
-W_Z = 380  # 6
-N_WS = 386
+
+def layout(regions: tuple[tuple[str, int], ...]) -> tuple[dict[str, int], int]:
+    """Offsets of consecutive regions ``(name, size)`` packed from 0, and the total size.
+
+    Raises ValueError on a repeated name or a size below 1.
+    """
+    offsets: dict[str, int] = {}
+    total = 0
+    for name, size in regions:
+        if name in offsets:
+            raise ValueError(f"layout region {name!r} is listed twice")
+        if size < 1:
+            raise ValueError(f"layout region {name!r} has size {size}, must be >= 1")
+        offsets[name] = total
+        total += size
+    return offsets, total
+
+
+#: Layout of the scratch workspace ``ws`` (float64): the tick's temporaries, so it never allocates.
+#: ``(name, size)`` in order; the offsets below are generated from it at import, before any kernel is
+#: compiled, so numba freezes them as compile-time constants. The kernel slices ``ws[W_X : W_X + size]``
+#: with the size listed here (the tests check both).
+WORKSPACE: tuple[tuple[str, int], ...] = (
+    ("W_LM", 49),  # Cholesky factor of M (7x7)
+    ("W_MS", 49),  # M's lower triangle (7x7)
+    ("W_TIP_ROT", 9),  # tip rotation (3x3)
+    ("W_VT", 6),  # tip twist J v
+    ("W_VB", 6),  # spatial velocity of body j
+    ("W_SJ", 6),  # joint j's unit twist (Jacobian column)
+    ("W_DS", 6),  # its time derivative / a cross product
+    ("W_RERR", 9),  # R_ref R^T (3x3)
+    ("W_ROT", 3),  # orientation error log(R_ref R^T)
+    ("W_ACC", 6),  # commanded acceleration
+    ("W_JMINV", 42),  # J M^-1 (6x7)
+    ("W_ROW", 7),  # right-hand side of a solve with M
+    ("W_SOL", 7),  # its solution
+    ("W_LINV", 36),  # J M^-1 J^T (+ damping) (6x6)
+    ("W_JJT", 36),  # Jw Jw^T (6x6)
+    ("W_LJ", 36),  # its Cholesky factor
+    ("W_LL", 36),  # Cholesky factor of Lambda^-1
+    ("W_U", 6),  # a + A c - dJ v
+    ("W_TAU_TSK", 7),  # J^T F_cmd
+    ("W_COL", 6),  # (Jw Jw^T)^-1 S_j
+    ("W_FSUM", 6),  # suffix sum of force cross products (the manipulability gradient)
+    ("W_Y", 6),  # J M^-1 tau_nl
+    ("W_Z", 6),  # Lambda y
+)
+WORKSPACE_OFFSETS, N_WS = layout(WORKSPACE)
+W_LM = WORKSPACE_OFFSETS["W_LM"]
+W_MS = WORKSPACE_OFFSETS["W_MS"]
+W_TIP_ROT = WORKSPACE_OFFSETS["W_TIP_ROT"]
+W_VT = WORKSPACE_OFFSETS["W_VT"]
+W_VB = WORKSPACE_OFFSETS["W_VB"]
+W_SJ = WORKSPACE_OFFSETS["W_SJ"]
+W_DS = WORKSPACE_OFFSETS["W_DS"]
+W_RERR = WORKSPACE_OFFSETS["W_RERR"]
+W_ROT = WORKSPACE_OFFSETS["W_ROT"]
+W_ACC = WORKSPACE_OFFSETS["W_ACC"]
+W_JMINV = WORKSPACE_OFFSETS["W_JMINV"]
+W_ROW = WORKSPACE_OFFSETS["W_ROW"]
+W_SOL = WORKSPACE_OFFSETS["W_SOL"]
+W_LINV = WORKSPACE_OFFSETS["W_LINV"]
+W_JJT = WORKSPACE_OFFSETS["W_JJT"]
+W_LJ = WORKSPACE_OFFSETS["W_LJ"]
+W_LL = WORKSPACE_OFFSETS["W_LL"]
+W_U = WORKSPACE_OFFSETS["W_U"]
+W_TAU_TSK = WORKSPACE_OFFSETS["W_TAU_TSK"]
+W_COL = WORKSPACE_OFFSETS["W_COL"]
+W_FSUM = WORKSPACE_OFFSETS["W_FSUM"]
+W_Y = WORKSPACE_OFFSETS["W_Y"]
+W_Z = WORKSPACE_OFFSETS["W_Z"]
 
 #: ``osc_tick`` return codes (in place of the saturation count)
 DIVERGED_TORQUE, DIVERGED_STATE = -1, -2

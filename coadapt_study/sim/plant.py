@@ -5,13 +5,11 @@ The 7 arm joints are torque-controlled through ``qfrc_applied`` (the URDF brings
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.protocol.control import RobotConfig, SceneConfig
 from coadapt_study.sim import scene as sc
 
@@ -95,12 +93,6 @@ class MujocoPlant:
         self.data.qvel[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
         self.update_marker()
-
-    def check_finite(self) -> None:
-        """Raise SimulationDivergedError if the physics state is not finite."""
-        d = self.data
-        if not (math.isfinite(float(d.qpos.sum())) and math.isfinite(float(d.qvel.sum()))):
-            raise SimulationDivergedError(f"MuJoCo state is not finite at t = {d.time:.3f} s")
 
     def contact_force(self) -> tuple[float, np.ndarray | None]:
         """Normal force (N) of the tip-table contact and its point (m), or (0, None)."""

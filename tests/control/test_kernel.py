@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import copy
+import inspect
+import itertools
 import pickle
+import re
 
 import numpy as np
 import pinocchio as pin
@@ -188,3 +191,35 @@ def test_torque_limits_and_their_weights_have_one_home(loop, protocol):
         loop.plant.q, np.zeros(7), loop.trajectory.sample(0.0), np.array([0, 0, -500.0, 0, 0, 0])
     )
     assert np.abs(tau.tau).max() <= 10.0 + 1e-12  # the kernel saturates at the new limits
+
+
+def test_workspace_regions_are_consecutive_disjoint_and_fill_the_workspace():
+    names = [name for name, _ in kn.WORKSPACE]
+    spans = sorted(
+        (kn.WORKSPACE_OFFSETS[name], kn.WORKSPACE_OFFSETS[name] + size) for name, size in kn.WORKSPACE
+    )
+    assert spans[0][0] == 0
+    for (_, end), (start, _) in itertools.pairwise(spans):
+        assert start == end  # no overlap and no gap
+    assert spans[-1][1] == kn.N_WS == sum(size for _, size in kn.WORKSPACE)
+    for name in names:  # the module constants the kernel reads are the generated offsets
+        assert getattr(kn, name) == kn.WORKSPACE_OFFSETS[name]
+
+
+def test_the_kernel_slices_each_workspace_region_with_its_listed_size():
+    source = inspect.getsource(kn)
+    sliced = re.findall(r"ws\[(W_\w+) : (W_\w+) \+ (\d+)\]", source)
+    assert sliced, "no workspace slices found in the kernel source"
+    sizes = dict(kn.WORKSPACE)
+    for start, again, size in sliced:
+        assert start == again
+        assert int(size) == sizes[start], f"{start}: sliced with {size}, listed with {sizes[start]}"
+    assert {start for start, _, _ in sliced} == set(sizes)  # every listed region is used
+
+
+def test_layout_refuses_repeated_names_and_empty_regions():
+    assert kn.layout((("a", 2), ("b", 3))) == ({"a": 0, "b": 2}, 5)
+    with pytest.raises(ValueError, match="listed twice"):
+        kn.layout((("a", 2), ("a", 3)))
+    with pytest.raises(ValueError, match="size 0"):
+        kn.layout((("a", 0),))
