@@ -28,13 +28,48 @@ stay valid while the table is in use: the caller keeps the owning arrays alive a
 from __future__ import annotations
 
 import math
+import warnings
+from collections.abc import Callable
+from typing import Any
 
 import numba as nb
 import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-_JIT = {"cache": True, "nogil": True, "fastmath": False, "boundscheck": False}
+_JIT = {"nogil": True, "fastmath": False, "boundscheck": False}
+
+
+_CACHE_REFUSED: list[str] = []  # kernels numba refused to cache (no writable cache folder)
+
+
+def _njit(func: Callable[..., Any]) -> Callable[..., Any]:
+    """``numba.njit`` with an on-disk cache, so a fresh process loads the kernels (about 0.1 s) instead of
+    compiling them (about 5-13 s): see ``coadapt bench control``'s ``first_step_*_s``.
+
+    numba picks the cache folder: ``NUMBA_CACHE_DIR`` if set, else ``__pycache__`` beside this file, else
+    (a read-only install) the user's cache folder (``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``). When
+    none is writable numba refuses ``cache=True``; the kernels are then compiled in each process, with a
+    warning saying so, rather than failing the import.
+    """
+    try:
+        return nb.njit(cache=True, **_JIT)(func)
+    except RuntimeError as exc:  # numba: "cannot cache function ...: no locator available"
+        if not _CACHE_REFUSED:  # one warning for the module, not one per kernel
+            warnings.warn(
+                f"numba kernel cache disabled ({exc}); set NUMBA_CACHE_DIR to a writable folder to keep "
+                "the compiled kernels between runs",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        _CACHE_REFUSED.append(func.__name__)
+        return nb.njit(cache=False, **_JIT)(func)
+
+
+def kernel_cache_dir() -> str | None:
+    """The folder numba caches these kernels in, or None when caching is off (no writable folder)."""
+    return osc_tick.stats.cache_path
+
 
 # Layout of the static configuration vector ``cfg`` (float64), written by the controller.
 C_KP, C_KD, C_W, C_TAUMAX, C_QMID, C_QRANGE2, C_TAUEXTRA = 0, 6, 12, 19, 26, 33, 40
@@ -169,7 +204,7 @@ def _f64_ptr(typingctx, addr):  # pragma: no cover - compiled
     return ptr_t(addr), codegen
 
 
-@nb.njit(**_JIT)
+@_njit
 def smoothstep(u: float) -> tuple[float, float, float]:
     """Quintic smoothstep on [0, 1] and its first two derivatives with respect to u."""
     if u <= 0.0:
@@ -185,7 +220,7 @@ def smoothstep(u: float) -> tuple[float, float, float]:
     )
 
 
-@nb.njit(**_JIT)
+@_njit
 def reference_into(p: np.ndarray, t: float, ref: np.ndarray) -> None:
     """Write the task reference (layout ``R_*``) at time ``t`` (s) for parameters ``p`` (layout ``T_*``).
 
@@ -229,7 +264,7 @@ def reference_into(p: np.ndarray, t: float, ref: np.ndarray) -> None:
     ref[R_FORCE] = p[T_FREF] * (smoothstep(t / fr)[0] if fr > 0.0 else 1.0)
 
 
-@nb.njit(**_JIT)
+@_njit
 def cholesky_inplace(A: np.ndarray, L: np.ndarray) -> bool:
     """Cholesky factor ``A = L L^T`` of the SPD matrix A (its lower triangle is read) into L.
 
@@ -252,7 +287,7 @@ def cholesky_inplace(A: np.ndarray, L: np.ndarray) -> bool:
     return True
 
 
-@nb.njit(**_JIT)
+@_njit
 def cholesky_solve(L: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     """Solve ``(L L^T) x = b`` with a factor from :func:`cholesky_inplace` (x may not alias b)."""
     n = L.shape[0]
@@ -268,7 +303,7 @@ def cholesky_solve(L: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
         x[i] = s * L[i, i]
 
 
-@nb.njit(**_JIT)
+@_njit
 def log3(R: np.ndarray, out: np.ndarray) -> None:
     """Rotation vector (rad) of the rotation matrix R (the SO(3) logarithm)."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
@@ -296,7 +331,7 @@ def log3(R: np.ndarray, out: np.ndarray) -> None:
         out[0], out[1], out[2] = theta * ax, theta * ay, theta * az
 
 
-@nb.njit(**_JIT)
+@_njit
 def motion_cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """Spatial motion cross product ``a x b`` of twists [linear; angular] (Featherstone's ``crm(a) b``)."""
     av0, av1, av2, aw0, aw1, aw2 = a[0], a[1], a[2], a[3], a[4], a[5]
@@ -309,7 +344,7 @@ def motion_cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[5] = aw0 * bw1 - aw1 * bw0
 
 
-@nb.njit(**_JIT)
+@_njit
 def force_cross(a: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     """Spatial force cross product ``a x* f`` of a twist a and a wrench f, both [linear; angular]
     (Featherstone's ``crf(a) f = -crm(a)^T f``)."""
@@ -323,7 +358,7 @@ def force_cross(a: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     out[5] = aw0 * n1 - aw1 * n0 + av0 * f1 - av1 * f0
 
 
-@nb.njit(**_JIT)
+@_njit
 def osc_tick(io: np.ndarray, t: float, cfg: np.ndarray, out: np.ndarray) -> int:  # pragma: no cover
     """One tick of eqs. 1-7 on the arrays the table ``io`` points at (see the module docstring).
 
@@ -360,7 +395,7 @@ def osc_tick(io: np.ndarray, t: float, cfg: np.ndarray, out: np.ndarray) -> int:
     return code
 
 
-@nb.njit(**_JIT)
+@_njit
 def _osc(q, v, Jw, Mu, nle, g, p7, R7, pj, Rj, F_ext, ref, cfg, out, ws):  # pragma: no cover - compiled
     """The algebra of :func:`osc_tick` on plain arrays.
 
