@@ -7,12 +7,26 @@ table in Task 1), in interleaved batches so machine noise hits both alike; media
   controller's hot path -- Pinocchio's routines and the compiled kernel, reference included -- then
   ``mj_step``); ``ratio`` = tick_us / mj_step_us; ``controller_us``: the hot-path controller tick alone;
   ``numpy_tick_us``: the numpy reference controller plus ``mj_step``, for comparison.
+
+First-step latency (:func:`bench_first_step`): a fresh Python process builds a ``ControlLoop``, resets it
+and times its first ``substeps(1)``, which is where numba compiles or loads the kernels.
+``first_step_cold_s``: with an empty kernel cache (``NUMBA_CACHE_DIR`` = a new empty folder), i.e.
+compiling; ``first_step_warm_s``: a second process on the cache the first one wrote. Medians over
+``first_step_runs`` such pairs; ``first_step_warm_cache_hits`` is the number of kernels the warm process
+loaded from the cache (0 would mean it compiled again).
 """
 
 from __future__ import annotations
 
+import json
+import os
+import pickle
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -21,6 +35,56 @@ import numpy as np
 from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImpedance
 from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
+
+#: Run in a fresh process: the pickled protocol on stdin, one JSON object out.
+_FIRST_STEP_SCRIPT = """
+import json, pickle, sys, time
+from coadapt_study.control import kernels
+from coadapt_study.loop import ControlLoop
+loop = ControlLoop(pickle.loads(sys.stdin.buffer.read()))
+loop.reset(1)
+t0 = time.perf_counter()
+loop.substeps(1)
+first = time.perf_counter() - t0
+print(json.dumps({"first_step_s": first, "cache_dir": kernels.kernel_cache_dir(),
+                  "cache_hits": sum(kernels.osc_tick.stats.cache_hits.values())}))
+"""
+
+
+def _first_step_in_fresh_process(protocol: Protocol, cache_dir: str) -> dict[str, Any]:
+    """Time the first control step of a fresh process whose numba cache is ``cache_dir``."""
+    package_root = str(Path(__file__).resolve().parents[2])  # the folder holding ``coadapt_study``
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
+    res = subprocess.run(
+        [sys.executable, "-c", _FIRST_STEP_SCRIPT],
+        input=pickle.dumps(protocol),
+        capture_output=True,
+        env=env,
+        check=False,
+    )
+    if res.returncode != 0:
+        tail = res.stderr.decode(errors="replace").strip().splitlines()[-1:] or ["(no error output)"]
+        raise RuntimeError(f"first-step benchmark process failed: {tail[0]}")
+    return json.loads(res.stdout.decode().strip().splitlines()[-1])
+
+
+def bench_first_step(protocol: Protocol | None = None, runs: int = 3) -> dict[str, Any]:
+    """Median first-step latency (s) of a fresh process, cold vs warm kernel cache (module docstring)."""
+    proto = protocol or Protocol()
+    cold, warm, hits = [], [], []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory(prefix="coadapt-numba-") as cache_dir:
+            cold.append(_first_step_in_fresh_process(proto, cache_dir)["first_step_s"])
+            w = _first_step_in_fresh_process(proto, cache_dir)
+            warm.append(w["first_step_s"])
+            hits.append(w["cache_hits"])
+    return {
+        "first_step_cold_s": round(statistics.median(cold), 4),
+        "first_step_warm_s": round(statistics.median(warm), 4),
+        "first_step_warm_cache_hits": min(hits),
+        "first_step_runs": runs,
+    }
 
 
 def _settle_in_contact(loop: ControlLoop, press_n: float) -> None:
@@ -32,9 +96,14 @@ def _settle_in_contact(loop: ControlLoop, press_n: float) -> None:
 
 
 def bench_control(
-    protocol: Protocol | None = None, batches: int = 15, batch_ticks: int = 1000, press_n: float = 250.0
+    protocol: Protocol | None = None,
+    batches: int = 15,
+    batch_ticks: int = 1000,
+    press_n: float = 250.0,
+    first_step_runs: int = 3,
 ) -> dict[str, Any]:
-    """Median per-call times in microseconds and derived ratios (see the module docstring)."""
+    """Median per-call times in microseconds and derived ratios, and (``first_step_runs`` > 0) the
+    first-step latency of fresh processes, cold vs warm kernel cache (see the module docstring)."""
     proto = protocol or Protocol()
     loop = ControlLoop(proto)
     _settle_in_contact(loop, press_n)
@@ -99,6 +168,7 @@ def bench_control(
     mj = statistics.median(bare)
     tk = statistics.median(tick)
     nv = statistics.median(naive)
+    first = bench_first_step(proto, first_step_runs) if first_step_runs > 0 else {}
     return {
         "mj_step_us": round(mj, 3),
         "tick_us": round(tk, 3),
@@ -111,4 +181,5 @@ def bench_control(
         "batches": batches,
         "batch_ticks": batch_ticks,
         "timestep_s": loop.dt,
+        **first,
     }

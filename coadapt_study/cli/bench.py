@@ -28,12 +28,24 @@ def register(app: typer.Typer) -> None:
         json_out: JsonOpt = False,
         protocol: ProtocolOpt = None,
         batches: Annotated[int, typer.Option(min=3, help="Interleaved batches per measurement.")] = 15,
+        first_step_runs: Annotated[
+            int,
+            typer.Option(min=0, help="Fresh-process pairs timing the first step, cold/warm cache (0: skip)."),
+        ] = 3,
     ) -> None:
-        """Median cost of one control tick (controller + mj_step) against a bare mj_step."""
+        """Median cost of one control tick (controller + mj_step) against a bare mj_step, and the first
+        step's latency in a fresh process with a cold and a warm kernel cache."""
         from coadapt_study.bench.control import bench_control
         from coadapt_study.protocol.loader import load_protocol
 
-        _emit(run_or_exit(lambda: bench_control(load_protocol(protocol), batches=batches)), json_out)
+        _emit(
+            run_or_exit(
+                lambda: bench_control(
+                    load_protocol(protocol), batches=batches, first_step_runs=first_step_runs
+                )
+            ),
+            json_out,
+        )
 
     @bench.command("train")
     def train(
