@@ -37,7 +37,7 @@ from coadapt_study.recording.records import (
 
 #: Distributions whose versions every manifest records (besides Python).
 VERSIONED_DISTRIBUTIONS: tuple[str, ...] = (
-    "numpy", "mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame",
+    "numpy", "mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame-ce",
 )  # fmt: skip
 
 PROFILE = "data-package"

@@ -42,6 +42,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from coadapt_study.constraints import constraints_sha256
 from coadapt_study.errors import RecordingError
 from coadapt_study.recording.atomic import (
     TEMP_PREFIX,
@@ -258,6 +259,7 @@ class ParticipantRecorder:
             "session": self.session,
             "condition": self.condition,
             "started_at": manifest.get("started_at", utc_now_iso()),
+            "constraints_sha256": manifest.get("constraints_sha256", constraints_sha256()),
         }
         text = _to_json(body, where=str(self.folder / MANIFEST_FILE), indent=2)
         try:

@@ -121,5 +121,5 @@ def test_recorded_files_follow_the_umask(tmp_path):
 def test_software_versions_name_every_library_of_the_manifest():
     versions = software_versions()
     assert list(versions) == ["python", *VERSIONED_DISTRIBUTIONS]
-    assert {"mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame", "numpy"} <= set(versions)
+    assert {"mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame-ce", "numpy"} <= set(versions)
     assert all(isinstance(v, str) and v[0].isdigit() for v in versions.values())
