@@ -1,4 +1,4 @@
-"""The virtual pad finds the SDL2 pygame bundles, for pygame-ce (``pygame_ce.libs``) and pygame (``pygame.libs``)."""
+"""The virtual pad finds the SDL2 pygame bundles: in ``pygame_ce.libs`` (pygame-ce) or ``pygame.libs``."""
 
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ def test_no_sdl_anywhere_is_an_empty_list(tmp_path: Path) -> None:
 def test_missing_sdl_is_a_one_line_device_error(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(virtual, "_sdl_cache", None)
     monkeypatch.setattr(virtual, "_sdl_library_candidates", lambda _pygame_dir: [])
-    with pytest.raises(DeviceError, match=r"SDL2 library .* not found") as info:
+    with pytest.raises(DeviceError, match=r"SDL2 library .* is not loaded nor in") as info:
         virtual.load_pygame_sdl()
     message = str(info.value)
     assert "\n" not in message

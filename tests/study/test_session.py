@@ -59,9 +59,8 @@ def test_whole_synthetic_participant_runs_and_every_file_matches_the_contract(tm
         assert len(steps) == row.steps == 50  # 1 s at 50 Hz
         assert (steps["participant"] == "P01").all()
     versions = read_manifest(folder)["versions"]
-    assert {"python", "numpy", "mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame-ce"} <= set(
-        versions
-    )
+    libraries = {"python", "numpy", "mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame-ce"}
+    assert libraries <= set(versions)
     import frictionless
 
     report = frictionless.validate(str(folder / "datapackage.json"))

@@ -136,7 +136,7 @@ def load_pygame_sdl() -> ctypes.CDLL:
     candidates = _sdl_library_candidates(pygame_dir)
     if not candidates:
         folders = ", ".join(os.path.normpath(os.path.join(pygame_dir, d)) for d in _SDL_DIRS)
-        raise DeviceError(f"pygame's SDL2 library (libSDL2-2*, SDL2.dll) not found: not loaded, nor in {folders}")
+        raise DeviceError(f"pygame's SDL2 library (libSDL2-2*, SDL2.dll) is not loaded nor in {folders}")
     lib = ctypes.CDLL(candidates[0])
     lib.SDL_JoystickAttachVirtualEx.argtypes = [ctypes.POINTER(SDLVirtualJoystickDesc)]
     lib.SDL_JoystickAttachVirtualEx.restype = ctypes.c_int
