@@ -28,13 +28,48 @@ stay valid while the table is in use: the caller keeps the owning arrays alive a
 from __future__ import annotations
 
 import math
+import warnings
+from collections.abc import Callable
+from typing import Any
 
 import numba as nb
 import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-_JIT = {"cache": True, "nogil": True, "fastmath": False, "boundscheck": False}
+_JIT = {"nogil": True, "fastmath": False, "boundscheck": False}
+
+
+_CACHE_REFUSED: list[str] = []  # kernels numba refused to cache (no writable cache folder)
+
+
+def _njit(func: Callable[..., Any]) -> Callable[..., Any]:
+    """``numba.njit`` with an on-disk cache, so a fresh process loads the kernels (about 0.1 s) instead of
+    compiling them (about 5-13 s): see ``coadapt bench control``'s ``first_step_*_s``.
+
+    numba picks the cache folder: ``NUMBA_CACHE_DIR`` if set, else ``__pycache__`` beside this file, else
+    (a read-only install) the user's cache folder (``$XDG_CACHE_HOME/numba`` or ``~/.cache/numba``). When
+    none is writable numba refuses ``cache=True``; the kernels are then compiled in each process, with a
+    warning saying so, rather than failing the import.
+    """
+    try:
+        return nb.njit(cache=True, **_JIT)(func)
+    except RuntimeError as exc:  # numba: "cannot cache function ...: no locator available"
+        if not _CACHE_REFUSED:  # one warning for the module, not one per kernel
+            warnings.warn(
+                f"numba kernel cache disabled ({exc}); set NUMBA_CACHE_DIR to a writable folder to keep "
+                "the compiled kernels between runs",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        _CACHE_REFUSED.append(func.__name__)
+        return nb.njit(cache=False, **_JIT)(func)
+
+
+def kernel_cache_dir() -> str | None:
+    """The folder numba caches these kernels in, or None when caching is off (no writable folder)."""
+    return osc_tick.stats.cache_path
+
 
 # Layout of the static configuration vector ``cfg`` (float64), written by the controller.
 C_KP, C_KD, C_W, C_TAUMAX, C_QMID, C_QRANGE2, C_TAUEXTRA = 0, 6, 12, 19, 26, 33, 40
@@ -80,31 +115,77 @@ IO_WS = 13  # scratch workspace (N_WS floats)
 N_IO = 14
 REF_GIVEN, REF_FROM_TRAJECTORY = 0, 1
 
-# Layout of the scratch workspace ``ws`` (float64): the tick's temporaries, so it never allocates.
-W_LM = 0  # 49
-W_MS = 49  # 49
-W_TIP_ROT = 98  # 9
-W_VT = 107  # 6
-W_VB = 113  # 6
-W_SJ = 119  # 6
-W_DS = 125  # 6
-W_RERR = 131  # 9
-W_ROT = 140  # 3
-W_ACC = 143  # 6
-W_JMINV = 149  # 42
-W_ROW = 191  # 7
-W_SOL = 198  # 7
-W_LINV = 205  # 36
-W_JJT = 241  # 36
-W_LJ = 277  # 36
-W_LL = 313  # 36
-W_U = 349  # 6
-W_TAU_TSK = 355  # 7
-W_COL = 362  # 6
-W_FSUM = 368  # 6
-W_Y = 374  # 6
-W_Z = 380  # 6
-N_WS = 386
+
+def layout(regions: tuple[tuple[str, int], ...]) -> tuple[dict[str, int], int]:
+    """Offsets of consecutive regions ``(name, size)`` packed from 0, and the total size.
+
+    Raises ValueError on a repeated name or a size below 1.
+    """
+    offsets: dict[str, int] = {}
+    total = 0
+    for name, size in regions:
+        if name in offsets:
+            raise ValueError(f"layout region {name!r} is listed twice")
+        if size < 1:
+            raise ValueError(f"layout region {name!r} has size {size}, must be >= 1")
+        offsets[name] = total
+        total += size
+    return offsets, total
+
+
+#: Layout of the scratch workspace ``ws`` (float64): the tick's temporaries, so it never allocates.
+#: ``(name, size)`` in order; the offsets below are generated from it at import, before any kernel is
+#: compiled, so numba freezes them as compile-time constants. The kernel slices ``ws[W_X : W_X + size]``
+#: with the size listed here (the tests check both).
+WORKSPACE: tuple[tuple[str, int], ...] = (
+    ("W_LM", 49),  # Cholesky factor of M (7x7)
+    ("W_MS", 49),  # M's lower triangle (7x7)
+    ("W_TIP_ROT", 9),  # tip rotation (3x3)
+    ("W_VT", 6),  # tip twist J v
+    ("W_VB", 6),  # spatial velocity of body j
+    ("W_SJ", 6),  # joint j's unit twist (Jacobian column)
+    ("W_DS", 6),  # its time derivative / a cross product
+    ("W_RERR", 9),  # R_ref R^T (3x3)
+    ("W_ROT", 3),  # orientation error log(R_ref R^T)
+    ("W_ACC", 6),  # commanded acceleration
+    ("W_JMINV", 42),  # J M^-1 (6x7)
+    ("W_ROW", 7),  # right-hand side of a solve with M
+    ("W_SOL", 7),  # its solution
+    ("W_LINV", 36),  # J M^-1 J^T (+ damping) (6x6)
+    ("W_JJT", 36),  # Jw Jw^T (6x6)
+    ("W_LJ", 36),  # its Cholesky factor
+    ("W_LL", 36),  # Cholesky factor of Lambda^-1
+    ("W_U", 6),  # a + A c - dJ v
+    ("W_TAU_TSK", 7),  # J^T F_cmd
+    ("W_COL", 6),  # (Jw Jw^T)^-1 S_j
+    ("W_FSUM", 6),  # suffix sum of force cross products (the manipulability gradient)
+    ("W_Y", 6),  # J M^-1 tau_nl
+    ("W_Z", 6),  # Lambda y
+)
+WORKSPACE_OFFSETS, N_WS = layout(WORKSPACE)
+W_LM = WORKSPACE_OFFSETS["W_LM"]
+W_MS = WORKSPACE_OFFSETS["W_MS"]
+W_TIP_ROT = WORKSPACE_OFFSETS["W_TIP_ROT"]
+W_VT = WORKSPACE_OFFSETS["W_VT"]
+W_VB = WORKSPACE_OFFSETS["W_VB"]
+W_SJ = WORKSPACE_OFFSETS["W_SJ"]
+W_DS = WORKSPACE_OFFSETS["W_DS"]
+W_RERR = WORKSPACE_OFFSETS["W_RERR"]
+W_ROT = WORKSPACE_OFFSETS["W_ROT"]
+W_ACC = WORKSPACE_OFFSETS["W_ACC"]
+W_JMINV = WORKSPACE_OFFSETS["W_JMINV"]
+W_ROW = WORKSPACE_OFFSETS["W_ROW"]
+W_SOL = WORKSPACE_OFFSETS["W_SOL"]
+W_LINV = WORKSPACE_OFFSETS["W_LINV"]
+W_JJT = WORKSPACE_OFFSETS["W_JJT"]
+W_LJ = WORKSPACE_OFFSETS["W_LJ"]
+W_LL = WORKSPACE_OFFSETS["W_LL"]
+W_U = WORKSPACE_OFFSETS["W_U"]
+W_TAU_TSK = WORKSPACE_OFFSETS["W_TAU_TSK"]
+W_COL = WORKSPACE_OFFSETS["W_COL"]
+W_FSUM = WORKSPACE_OFFSETS["W_FSUM"]
+W_Y = WORKSPACE_OFFSETS["W_Y"]
+W_Z = WORKSPACE_OFFSETS["W_Z"]
 
 #: ``osc_tick`` return codes (in place of the saturation count)
 DIVERGED_TORQUE, DIVERGED_STATE = -1, -2
@@ -123,7 +204,7 @@ def _f64_ptr(typingctx, addr):  # pragma: no cover - compiled
     return ptr_t(addr), codegen
 
 
-@nb.njit(**_JIT)
+@_njit
 def smoothstep(u: float) -> tuple[float, float, float]:
     """Quintic smoothstep on [0, 1] and its first two derivatives with respect to u."""
     if u <= 0.0:
@@ -139,7 +220,7 @@ def smoothstep(u: float) -> tuple[float, float, float]:
     )
 
 
-@nb.njit(**_JIT)
+@_njit
 def reference_into(p: np.ndarray, t: float, ref: np.ndarray) -> None:
     """Write the task reference (layout ``R_*``) at time ``t`` (s) for parameters ``p`` (layout ``T_*``).
 
@@ -183,7 +264,7 @@ def reference_into(p: np.ndarray, t: float, ref: np.ndarray) -> None:
     ref[R_FORCE] = p[T_FREF] * (smoothstep(t / fr)[0] if fr > 0.0 else 1.0)
 
 
-@nb.njit(**_JIT)
+@_njit
 def cholesky_inplace(A: np.ndarray, L: np.ndarray) -> bool:
     """Cholesky factor ``A = L L^T`` of the SPD matrix A (its lower triangle is read) into L.
 
@@ -206,7 +287,7 @@ def cholesky_inplace(A: np.ndarray, L: np.ndarray) -> bool:
     return True
 
 
-@nb.njit(**_JIT)
+@_njit
 def cholesky_solve(L: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
     """Solve ``(L L^T) x = b`` with a factor from :func:`cholesky_inplace` (x may not alias b)."""
     n = L.shape[0]
@@ -222,7 +303,7 @@ def cholesky_solve(L: np.ndarray, b: np.ndarray, x: np.ndarray) -> None:
         x[i] = s * L[i, i]
 
 
-@nb.njit(**_JIT)
+@_njit
 def log3(R: np.ndarray, out: np.ndarray) -> None:
     """Rotation vector (rad) of the rotation matrix R (the SO(3) logarithm)."""
     tr = R[0, 0] + R[1, 1] + R[2, 2]
@@ -250,7 +331,7 @@ def log3(R: np.ndarray, out: np.ndarray) -> None:
         out[0], out[1], out[2] = theta * ax, theta * ay, theta * az
 
 
-@nb.njit(**_JIT)
+@_njit
 def motion_cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """Spatial motion cross product ``a x b`` of twists [linear; angular] (Featherstone's ``crm(a) b``)."""
     av0, av1, av2, aw0, aw1, aw2 = a[0], a[1], a[2], a[3], a[4], a[5]
@@ -263,7 +344,7 @@ def motion_cross(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     out[5] = aw0 * bw1 - aw1 * bw0
 
 
-@nb.njit(**_JIT)
+@_njit
 def force_cross(a: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     """Spatial force cross product ``a x* f`` of a twist a and a wrench f, both [linear; angular]
     (Featherstone's ``crf(a) f = -crm(a)^T f``)."""
@@ -277,7 +358,7 @@ def force_cross(a: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     out[5] = aw0 * n1 - aw1 * n0 + av0 * f1 - av1 * f0
 
 
-@nb.njit(**_JIT)
+@_njit
 def osc_tick(io: np.ndarray, t: float, cfg: np.ndarray, out: np.ndarray) -> int:  # pragma: no cover
     """One tick of eqs. 1-7 on the arrays the table ``io`` points at (see the module docstring).
 
@@ -314,7 +395,7 @@ def osc_tick(io: np.ndarray, t: float, cfg: np.ndarray, out: np.ndarray) -> int:
     return code
 
 
-@nb.njit(**_JIT)
+@_njit
 def _osc(q, v, Jw, Mu, nle, g, p7, R7, pj, Rj, F_ext, ref, cfg, out, ws):  # pragma: no cover - compiled
     """The algebra of :func:`osc_tick` on plain arrays.
 
