@@ -8,6 +8,13 @@ recomputed under the current (rollout) policy, so GAE and the clipped ratio
 ``pi_new(a~_t|s_t) / pi_old(a~_t|s_t)`` are those of the action that produced the reward. The value
 ``V(s_t)`` does not depend on the action and is unchanged.
 
+How. SB3's own rollout collection runs unchanged; the substitution is an SB3 callback,
+:class:`CoAdaptiveRollout`, that :class:`CoAdaptivePPO` wraps around the caller's callback. It records
+the human-moved ticks while the rollout runs and overwrites their actions and log-probabilities when
+it ends (GAE uses only rewards, values and episode starts, so the order does not matter). Only a
+terminated episode's short rollout is finished by :meth:`CoAdaptivePPO.collect_rollouts` (around
+SB3's, see there). The copy is tested against SB3 2.9, which pyproject pins (``>=2.9,<2.10``).
+
 Off-policy caveat. The executed actions were not drawn from ``pi_old``: where the human pushed, ``a~_t``
 can lie far in the tail of ``pi_old``, so the data is partly off-policy and the importance ratio is no
 longer an unbiased on-policy correction. PPO's clipping keeps each update in a trust region around
@@ -40,13 +47,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -108,18 +116,12 @@ class CoAdaptivePPO(PPO):
         finally:
             del buf.get
 
-    def _executed(self, infos: list[dict], clipped: np.ndarray) -> np.ndarray | None:
-        """Rows where the executed action differs from the clipped sampled one, else None."""
-        rows = None
-        for i, info in enumerate(infos):
-            ex = info.get("executed_action")
-            if ex is None or float(info.get("human_force", 0.0)) == 0.0:
-                continue
-            if not np.array_equal(ex, clipped[i]):
-                if rows is None:
-                    rows = np.full(len(infos), False)
-                rows[i] = True
-        return rows
+    def _init_callback(self, callback: MaybeCallback, progress_bar: bool = False) -> BaseCallback:
+        """SB3's callback set-up, wrapped in :class:`CoAdaptiveRollout` (the executed-action substitution)."""
+        inner = super()._init_callback(callback, progress_bar)
+        rollout = CoAdaptiveRollout(inner)
+        rollout.init_callback(self)
+        return rollout
 
     def collect_rollouts(
         self,
@@ -128,93 +130,25 @@ class CoAdaptivePPO(PPO):
         rollout_buffer: RolloutBuffer,
         n_rollout_steps: int,
     ) -> bool:
-        """SB3's rollout collection with the executed-action substitution (marked below)."""
-        assert self._last_obs is not None, "No previous observation was provided"
-        self.policy.set_training_mode(False)
-        n_steps = 0
+        """SB3's rollout collection, unchanged; only an episode that terminates early is finished here.
+
+        One rollout is one episode. When the simulation diverges (``terminated``) before the rollout's
+        last step, :class:`CoAdaptiveRollout` stores that step and returns False from ``on_step``, which
+        makes SB3 stop collecting and return False, and SB3's ``learn`` would then skip the update. This
+        method instead finishes the shortened rollout as SB3 finishes a full one (the last value, GAE,
+        ``on_rollout_end``) and returns True, so the terminated episode is trained on.
+        """
         rollout_buffer.buffer_size = n_rollout_steps  # a short (terminated) rollout shrank it last time
-        rollout_buffer.reset()
-        if self.use_sde:
-            self.policy.reset_noise(env.num_envs)
-        callback.on_rollout_start()
-        self.replaced_last_rollout = 0
-        self._human_rows: list[bool] = []  # per rollout step: a human force was added
-        self._executed_actions: list[np.ndarray] = []  # per rollout step: the executed action
-
-        while n_steps < n_rollout_steps:
-            if self.use_sde and self.sde_sample_freq > 0 and n_steps % self.sde_sample_freq == 0:
-                self.policy.reset_noise(env.num_envs)
-
-            with th.no_grad():
-                obs_tensor = obs_as_tensor(self._last_obs, self.device)  # type: ignore[arg-type]
-                actions, values, log_probs = self.policy(obs_tensor)
-            actions = actions.cpu().numpy()
-            sampled_actions = actions  # the raw policy sample, kept for the recorder (callback locals)
-            clipped_actions = actions
-            if isinstance(self.action_space, spaces.Box):
-                if self.policy.squash_output:
-                    clipped_actions = self.policy.unscale_action(clipped_actions)
-                else:
-                    clipped_actions = np.clip(actions, self.action_space.low, self.action_space.high)
-
-            new_obs, rewards, dones, infos = env.step(clipped_actions)
-            self.num_timesteps += env.num_envs
-
-            # --- co-adaptation: store the executed action and its log-probability -------------------
-            rows = self._executed(infos, np.asarray(clipped_actions))
-            self._human_rows.append(rows is not None and bool(rows[0]))
-            self._executed_actions.append(
-                np.asarray(infos[0].get("executed_action", clipped_actions[0]), dtype=np.float32)
-            )
-            if rows is not None and self.store_executed:
-                actions = np.array(actions, copy=True)
-                for i in np.flatnonzero(rows):
-                    actions[i] = np.asarray(infos[i]["executed_action"], dtype=actions.dtype)
-                with th.no_grad():
-                    _, exec_log_probs, _ = self.policy.evaluate_actions(
-                        obs_tensor, th.as_tensor(actions, device=self.device)
-                    )
-                mask = th.as_tensor(rows, device=self.device)
-                log_probs = th.where(mask, exec_log_probs, log_probs)
-                self.replaced_last_rollout += int(rows.sum())
-            # ----------------------------------------------------------------------------------------
-
-            callback.update_locals(locals())
-            if not callback.on_step():
-                return False
-            self._update_info_buffer(infos, dones)
-            n_steps += 1
-
-            for idx, done in enumerate(dones):
-                if (
-                    done
-                    and infos[idx].get("terminal_observation") is not None
-                    and infos[idx].get("TimeLimit.truncated", False)
-                ):
-                    terminal_obs = self.policy.obs_to_tensor(infos[idx]["terminal_observation"])[0]
-                    with th.no_grad():
-                        terminal_value = self.policy.predict_values(terminal_obs)[0]  # type: ignore[arg-type]
-                    rewards[idx] += self.gamma * terminal_value
-
-            rollout_buffer.add(
-                self._last_obs,  # type: ignore[arg-type]
-                actions,
-                rewards,
-                self._last_episode_starts,  # type: ignore[arg-type]
-                values,
-                log_probs,
-            )
-            self._last_obs = new_obs  # type: ignore[assignment]
-            self._last_episode_starts = dones
-            if dones.any() and n_steps < n_rollout_steps:
-                # one rollout is one episode: a terminated episode (the simulation diverged) ends it early
-                _shrink(rollout_buffer, n_steps)
-                break
-
+        complete = super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+        steps = callback.ended_at if isinstance(callback, CoAdaptiveRollout) else None
+        if complete or steps is None:
+            return complete
+        _shrink(rollout_buffer, steps)
         with th.no_grad():
-            values = self.policy.predict_values(obs_as_tensor(new_obs, self.device))  # type: ignore[arg-type]
-        rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
-        callback.update_locals(locals())
+            values = self.policy.predict_values(obs_as_tensor(self._last_obs, self.device))  # type: ignore[arg-type]
+        dones = self._last_episode_starts
+        rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)  # type: ignore[arg-type]
+        callback.update_locals({"values": values, "dones": dones, "n_steps": steps})
         callback.on_rollout_end()
         return True
 
@@ -332,6 +266,120 @@ class CoAdaptivePPO(PPO):
         if log is None:
             log = self.__dict__["_update_log"] = []
         return log
+
+
+class CoAdaptiveRollout(BaseCallback):
+    """The co-adaptive part of a rollout, as an SB3 callback around the caller's own callback.
+
+    - ``on_step`` (after each ``env.step``, before SB3 stores the step): records whether a human force
+      moved the action (``info["human_force"]`` non-zero and ``info["executed_action"]`` differs from the
+      clipped sample) and the executed action; then runs the caller's callback. SB3's locals, read by
+      the caller's callback, are untouched: ``actions`` is the raw policy sample.
+    - ``on_rollout_end`` (after SB3's ``compute_returns_and_advantage``): with
+      :attr:`CoAdaptivePPO.store_executed`, overwrites the buffer's actions and log-probabilities of the
+      human-moved ticks with the executed actions and ``log pi_old(a~|s)``, recomputed by
+      ``policy.evaluate_actions`` on those ticks' stored observations. GAE uses only rewards, values and
+      episode starts, and the policy does not change before ``train()``, so this is exactly what storing
+      them during the rollout gave; then runs the caller's ``on_rollout_end``. The ticks are evaluated
+      one at a time, on (1, dim) tensors as during the rollout: a batched ``evaluate_actions`` rounds
+      the network's matrix products differently and moves some log-probabilities by a float32 ulp,
+      which a long run would amplify; one at a time, the buffer is bit-identical to storing them
+      during the rollout (tested against the pre-refactor implementation) at the same cost.
+    - A terminated episode (the simulation diverged) before the rollout's last step ends the rollout:
+      the step is stored here as SB3 would store it (no time-limit bootstrap: a truncation happens only
+      at an episode's last step, which is the rollout's last), :attr:`ended_at` is set and ``on_step``
+      returns False; :meth:`CoAdaptivePPO.collect_rollouts` finishes the short rollout.
+    """
+
+    def __init__(self, callback: BaseCallback) -> None:
+        super().__init__()
+        self.callback = callback
+        #: Steps of the rollout when a terminated episode ended it early, else None.
+        self.ended_at: int | None = None
+        self._rows: list[np.ndarray] = []  # per step: (n_envs,) a human moved the action
+        self._executed: list[np.ndarray] = []  # per step: (n_envs, action dim) executed actions
+
+    def _init_callback(self) -> None:
+        """Nothing: the caller's callback was initialised by SB3 before it was wrapped."""
+
+    def _on_training_start(self) -> None:
+        self.callback.on_training_start(self.locals, self.globals)
+
+    def _on_training_end(self) -> None:
+        self.callback.on_training_end()
+
+    def update_child_locals(self, locals_: dict[str, Any]) -> None:
+        """Pass SB3's locals on to the caller's callback."""
+        self.callback.update_locals(locals_)
+
+    def _on_rollout_start(self) -> None:
+        model: CoAdaptivePPO = self.model  # type: ignore[assignment]
+        model.replaced_last_rollout = 0
+        model._human_rows = []  # per rollout step: a human force was added (env 0)
+        model._executed_actions = []  # per rollout step: the executed action (env 0)
+        self.ended_at = None
+        self._rows, self._executed = [], []
+        self.callback.on_rollout_start()
+
+    def _on_step(self) -> bool:
+        model: CoAdaptivePPO = self.model  # type: ignore[assignment]
+        loc = self.locals
+        infos: list[dict] = loc["infos"]
+        clipped = np.asarray(loc["clipped_actions"])
+        executed = np.array(
+            [info.get("executed_action", clipped[i]) for i, info in enumerate(infos)], dtype=np.float32
+        )
+        rows = np.array(
+            [
+                info.get("executed_action") is not None
+                and float(info.get("human_force", 0.0)) != 0.0
+                and not np.array_equal(info["executed_action"], clipped[i])
+                for i, info in enumerate(infos)
+            ]
+        )
+        self._rows.append(rows)
+        self._executed.append(executed)
+        model._human_rows.append(bool(rows[0]))
+        model._executed_actions.append(executed[0])
+        if model.store_executed:
+            model.replaced_last_rollout += int(rows.sum())
+        if not self.callback.on_step():
+            return False
+        dones = loc["dones"]
+        steps = loc["n_steps"] + 1
+        if dones.any() and steps < loc["n_rollout_steps"]:
+            # one rollout is one episode: a terminated episode ends it; store this step as SB3 would
+            model._update_info_buffer(infos, dones)
+            model.rollout_buffer.add(
+                model._last_obs,  # type: ignore[arg-type]
+                loc["actions"],
+                loc["rewards"],
+                model._last_episode_starts,  # type: ignore[arg-type]
+                loc["values"],
+                loc["log_probs"],
+            )
+            model._last_obs = loc["new_obs"]
+            model._last_episode_starts = dones
+            self.ended_at = steps
+            return False
+        return True
+
+    def _on_rollout_end(self) -> None:
+        model: CoAdaptivePPO = self.model  # type: ignore[assignment]
+        if model.store_executed and self._rows:
+            buf = model.rollout_buffer
+            n = buf.buffer_size
+            mask = np.stack(self._rows[:n])  # (steps, n_envs)
+            executed = np.stack(self._executed[:n])
+            for t, e in zip(*np.nonzero(mask), strict=True):
+                buf.actions[t, e] = executed[t, e]
+                with th.no_grad():  # one tick at a time, as SB3 evaluates the rollout (see the docstring)
+                    _, log_prob, _ = model.policy.evaluate_actions(
+                        obs_as_tensor(buf.observations[t, e][None], model.device),  # type: ignore[arg-type]
+                        th.as_tensor(executed[t, e][None], device=model.device),
+                    )
+                buf.log_probs[t, e] = log_prob.cpu().numpy()[0]
+        self.callback.on_rollout_end()
 
 
 @dataclass(frozen=True, slots=True)

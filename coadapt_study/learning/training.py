@@ -7,7 +7,6 @@ stop between episodes. The same PPO hyper-parameters (``protocol.learning.ppo``)
 
 from __future__ import annotations
 
-import math
 import random
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -38,7 +37,7 @@ class _TraceCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         info = self.locals["infos"][0]
-        sampled = self.locals.get("sampled_actions")
+        sampled = self.locals.get("actions")  # SB3's raw policy sample (before clipping)
         self.trace.add(info, sampled_action=None if sampled is None else sampled[0])
         if self.hook is not None:
             self.hook(info)
@@ -161,9 +160,3 @@ class EpisodeTrainer:
         if state.get("env") is not None:
             self.env.np_random.bit_generator.state = state["env"]
         self.episodes_trained = int(state["episodes_trained"])
-
-
-def updates_per_episode(protocol: Protocol, n_steps: int) -> int:
-    """Gradient steps of one PPO update (epochs x minibatches)."""
-    p = protocol.learning.ppo
-    return p.n_epochs * math.ceil(n_steps / p.batch_size)

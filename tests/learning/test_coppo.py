@@ -2,14 +2,25 @@
 
 from __future__ import annotations
 
-import numpy as np
-import torch as th
-from stable_baselines3 import PPO
-from stable_baselines3.common.vec_env import DummyVecEnv
+import dataclasses
 
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+
+from coadapt_study.errors import SimulationDivergedError
+from coadapt_study.learning import training
+from coadapt_study.learning.coppo import CoAdaptivePPO, _shrink
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.learning.training import EpisodeTrainer, make_model
+from coadapt_study.loop.control_loop import ControlLoop
 
 
 def _ppo_kwargs(model) -> dict:
@@ -162,3 +173,241 @@ def test_update_diagnostics_describe_the_human_ticks(protocol):
     assert np.isclose(d.sigma_mean, np.exp(protocol.learning.ppo.log_std_init), rtol=1e-3)
     assert d.executed_tail_sigmas > 0.5  # the executed press lies in the tail of pi_old
     assert np.isfinite(d.advantage_human_mean) and d.advantage_sd > 0
+
+
+# -- the callback against the pre-refactor implementation ---------------------------------------------------
+
+
+class _PreRefactorCoAdaptivePPO(CoAdaptivePPO):
+    """PRE-REFACTOR REFERENCE, tests only: ``CoAdaptivePPO.collect_rollouts`` as it was before the
+    co-adaptive substitution moved into :class:`coadapt_study.learning.coppo.CoAdaptiveRollout` (SB3
+    2.9's method copied, the substitution done per step). Frozen: do not edit, it is the reference the
+    callback must reproduce."""
+
+    def _init_callback(self, callback, progress_bar: bool = False) -> BaseCallback:
+        return PPO._init_callback(self, callback, progress_bar)  # no CoAdaptiveRollout around it
+
+    def _executed(self, infos: list[dict], clipped: np.ndarray) -> np.ndarray | None:
+        """Rows where the executed action differs from the clipped sampled one, else None."""
+        rows = None
+        for i, info in enumerate(infos):
+            ex = info.get("executed_action")
+            if ex is None or float(info.get("human_force", 0.0)) == 0.0:
+                continue
+            if not np.array_equal(ex, clipped[i]):
+                if rows is None:
+                    rows = np.full(len(infos), False)
+                rows[i] = True
+        return rows
+
+    def collect_rollouts(
+        self,
+        env: VecEnv,
+        callback: BaseCallback,
+        rollout_buffer: RolloutBuffer,
+        n_rollout_steps: int,
+    ) -> bool:
+        """SB3's rollout collection with the executed-action substitution (marked below)."""
+        assert self._last_obs is not None, "No previous observation was provided"
+        self.policy.set_training_mode(False)
+        n_steps = 0
+        rollout_buffer.buffer_size = n_rollout_steps  # a short (terminated) rollout shrank it last time
+        rollout_buffer.reset()
+        if self.use_sde:
+            self.policy.reset_noise(env.num_envs)
+        callback.on_rollout_start()
+        self.replaced_last_rollout = 0
+        self._human_rows: list[bool] = []  # per rollout step: a human force was added
+        self._executed_actions: list[np.ndarray] = []  # per rollout step: the executed action
+
+        while n_steps < n_rollout_steps:
+            if self.use_sde and self.sde_sample_freq > 0 and n_steps % self.sde_sample_freq == 0:
+                self.policy.reset_noise(env.num_envs)
+
+            with th.no_grad():
+                obs_tensor = obs_as_tensor(self._last_obs, self.device)  # type: ignore[arg-type]
+                actions, values, log_probs = self.policy(obs_tensor)
+            actions = actions.cpu().numpy()
+            sampled_actions = actions  # the raw policy sample, kept for the recorder (callback locals)
+            clipped_actions = actions
+            if isinstance(self.action_space, spaces.Box):
+                if self.policy.squash_output:
+                    clipped_actions = self.policy.unscale_action(clipped_actions)
+                else:
+                    clipped_actions = np.clip(actions, self.action_space.low, self.action_space.high)
+
+            new_obs, rewards, dones, infos = env.step(clipped_actions)
+            self.num_timesteps += env.num_envs
+
+            # --- co-adaptation: store the executed action and its log-probability -------------------
+            rows = self._executed(infos, np.asarray(clipped_actions))
+            self._human_rows.append(rows is not None and bool(rows[0]))
+            self._executed_actions.append(
+                np.asarray(infos[0].get("executed_action", clipped_actions[0]), dtype=np.float32)
+            )
+            if rows is not None and self.store_executed:
+                actions = np.array(actions, copy=True)
+                for i in np.flatnonzero(rows):
+                    actions[i] = np.asarray(infos[i]["executed_action"], dtype=actions.dtype)
+                with th.no_grad():
+                    _, exec_log_probs, _ = self.policy.evaluate_actions(
+                        obs_tensor, th.as_tensor(actions, device=self.device)
+                    )
+                mask = th.as_tensor(rows, device=self.device)
+                log_probs = th.where(mask, exec_log_probs, log_probs)
+                self.replaced_last_rollout += int(rows.sum())
+            # ----------------------------------------------------------------------------------------
+
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            n_steps += 1
+
+            for idx, done in enumerate(dones):
+                if (
+                    done
+                    and infos[idx].get("terminal_observation") is not None
+                    and infos[idx].get("TimeLimit.truncated", False)
+                ):
+                    terminal_obs = self.policy.obs_to_tensor(infos[idx]["terminal_observation"])[0]
+                    with th.no_grad():
+                        terminal_value = self.policy.predict_values(terminal_obs)[0]  # type: ignore[arg-type]
+                    rewards[idx] += self.gamma * terminal_value
+
+            rollout_buffer.add(
+                self._last_obs,  # type: ignore[arg-type]
+                actions,
+                rewards,
+                self._last_episode_starts,  # type: ignore[arg-type]
+                values,
+                log_probs,
+            )
+            self._last_obs = new_obs  # type: ignore[assignment]
+            self._last_episode_starts = dones
+            if dones.any() and n_steps < n_rollout_steps:
+                # one rollout is one episode: a terminated episode (the simulation diverged) ends it early
+                _shrink(rollout_buffer, n_steps)
+                break
+
+        with th.no_grad():
+            values = self.policy.predict_values(obs_as_tensor(new_obs, self.device))  # type: ignore[arg-type]
+        rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True  # fmt: skip
+
+
+_BUFFER = (
+    "observations",
+    "actions",
+    "rewards",
+    "episode_starts",
+    "values",
+    "log_probs",
+    "returns",
+    "advantages",
+)
+
+
+class _BufferAtRolloutEnd(BaseCallback):
+    """Copies of the rollout buffer's arrays when the rollout ends (before the update reads it)."""
+
+    def __init__(self, out: list[dict[str, np.ndarray]]) -> None:
+        super().__init__()
+        self.out = out
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buf = self.model.rollout_buffer
+        self.out.append({k: getattr(buf, k).copy() for k in _BUFFER} | {"size": buf.buffer_size})
+
+
+def _run(protocol, monkeypatch, cls, seed, human, episodes, configure=None):
+    """Train ``episodes`` episodes with ``cls`` as the model class; buffers at each rollout end, state."""
+    with monkeypatch.context() as m:
+        m.setattr(training, "CoAdaptivePPO", cls)
+        trainer = EpisodeTrainer(protocol, 1, seed=seed, human=human)
+    assert type(trainer.model) is cls
+    if configure is not None:
+        configure(trainer.model)
+    buffers: list[dict[str, np.ndarray]] = []
+    rows, replaced = [], []
+    for _ in range(episodes):
+        trainer.model.learn(1, callback=_BufferAtRolloutEnd(buffers), reset_num_timesteps=False)
+        rows.append(list(trainer.model._human_rows))
+        replaced.append(trainer.model.replaced_last_rollout)
+    params = {k: v.clone() for k, v in trainer.model.policy.state_dict().items()}
+    diags = list(trainer.model.update_log)
+    return buffers, params, rows, replaced, diags
+
+
+def _assert_same_runs(a, b):
+    """Exactly equal: the log-probabilities of a batch of ticks (the callback) and of one tick at a time
+    (the reference) come out bit-identical here, so no tolerance is needed."""
+    buf_a, par_a, rows_a, rep_a, diag_a = a
+    buf_b, par_b, rows_b, rep_b, diag_b = b
+    assert len(buf_a) == len(buf_b)
+    for x, y in zip(buf_a, buf_b, strict=True):
+        assert x["size"] == y["size"]
+        for k in _BUFFER:
+            assert x[k].shape == y[k].shape, k
+            assert np.array_equal(x[k], y[k]), k
+    assert rows_a == rows_b and rep_a == rep_b
+    assert par_a.keys() == par_b.keys()
+    for k in par_a:
+        assert th.equal(par_a[k], par_b[k]), k
+    assert len(diag_a) == len(diag_b)
+    for p, q in zip(diag_a, diag_b, strict=True):  # exactly equal (NaN where no tick of a kind)
+        assert np.array_equal(
+            np.array(dataclasses.astuple(p)), np.array(dataclasses.astuple(q)), equal_nan=True
+        )
+
+
+def _step_human():
+    return ScriptedForce(lambda t: 40.0 if t > 0.5 else 0.0)
+
+
+@pytest.mark.parametrize(
+    "configure",
+    [
+        None,
+        lambda m: setattr(m, "record_diagnostics", True),
+        lambda m: (setattr(m, "store_executed", False), setattr(m, "record_diagnostics", True)),
+        lambda m: (setattr(m, "demo_weight", (0.1, 0.95)), setattr(m, "record_diagnostics", True)),
+    ],
+    ids=["coadaptive", "diagnostics", "disturbance", "dapg"],
+)
+def test_the_callback_fills_the_same_buffers_as_the_pre_refactor_rollout(protocol, monkeypatch, configure):
+    ref = _run(protocol, monkeypatch, _PreRefactorCoAdaptivePPO, 5, _step_human(), 2, configure)
+    new = _run(protocol, monkeypatch, CoAdaptivePPO, 5, _step_human(), 2, configure)
+    assert sum(ref[2][0]) > 100  # the human really moved the action on most ticks
+    if configure is None:
+        assert ref[3][0] == sum(ref[2][0]) > 100
+    _assert_same_runs(new, ref)
+
+
+def test_a_terminated_episode_ends_the_rollout_and_is_trained_on_as_before(protocol, monkeypatch):
+    """The simulation diverges at agent tick 20 of the first episode: the rollout ends there, the
+    20-step rollout is updated on, and the next episode starts fresh (a full rollout)."""
+    original = ControlLoop.substeps
+
+    def run(cls):
+        calls = {"n": 0}
+
+        def diverging(self, n, stats=None):
+            calls["n"] += 1
+            if calls["n"] == 20:
+                raise SimulationDivergedError("forced by the test")
+            return original(self, n, stats)
+
+        with monkeypatch.context() as m:
+            m.setattr(ControlLoop, "substeps", diverging)
+            return _run(protocol, monkeypatch, cls, 4, _step_human(), 2)
+
+    ref, new = run(_PreRefactorCoAdaptivePPO), run(CoAdaptivePPO)
+    assert [b["size"] for b in ref[0]] == [20, 200]
+    assert ref[0][0]["episode_starts"][0, 0] == 1.0 and ref[0][1]["episode_starts"][0, 0] == 1.0
+    _assert_same_runs(new, ref)
