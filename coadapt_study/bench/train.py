@@ -1,4 +1,10 @@
-"""``coadapt bench train``: agent steps per second and the projected time of a 600-episode baseline."""
+"""``coadapt bench train``: agent steps per second and the projected time of a 600-episode baseline.
+
+Runs in one torch thread, as every simulation job does (``learning.training.single_thread``).
+``agent_steps_per_s`` counts a whole training episode (the rollout and its PPO update); the split is
+``rollout_s_median`` / ``update_s_median``. Wall-clock medians; ``episode_cpu_s_median`` is the process
+CPU time, steadier on a shared machine.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +13,7 @@ import time
 from typing import Any
 
 from coadapt_study.learning.evaluation import count_test_episodes
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.learning.training import EpisodeTrainer, single_thread
 from coadapt_study.protocol.schema import Protocol
 
 
@@ -15,14 +21,29 @@ def bench_train(
     protocol: Protocol | None = None, task: int = 1, episodes: int = 20, seed: int = 0
 ) -> dict[str, Any]:
     """Train ``episodes`` episodes (updates included) and time them; tests excluded from the rate."""
+    single_thread()
     proto = protocol or Protocol()
     trainer = EpisodeTrainer(proto, task, seed)
     trainer.train_episode()  # warm-up: kernel compile, torch init
-    times = []
-    for _ in range(episodes):
-        t0 = time.perf_counter()
-        trainer.train_episode()
-        times.append(time.perf_counter() - t0)
+    model = trainer.model
+    update = model.train
+    update_times: list[float] = []
+
+    def timed_update() -> None:
+        t = time.perf_counter()
+        update()
+        update_times.append(time.perf_counter() - t)
+
+    model.train = timed_update  # type: ignore[method-assign]
+    times, cpu = [], []
+    try:
+        for _ in range(episodes):
+            t0, c0 = time.perf_counter(), time.process_time()
+            trainer.train_episode()
+            times.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+    finally:
+        del model.train
     t0 = time.perf_counter()
     trainer.test()
     test_s = time.perf_counter() - t0
@@ -36,6 +57,11 @@ def bench_train(
         "episodes": episodes,
         "steps_per_episode": steps,
         "episode_s_median": round(per_ep, 4),
+        "episode_cpu_s_median": round(statistics.median(cpu), 4),
+        "rollout_s_median": round(
+            statistics.median(t - u for t, u in zip(times, update_times, strict=True)), 4
+        ),
+        "update_s_median": round(statistics.median(update_times), 4),
         "agent_steps_per_s": round(steps / per_ep, 1),
         "episodes_per_min": round(60.0 / per_ep, 1),
         "test_episode_s": round(test_s, 4),

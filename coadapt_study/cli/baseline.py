@@ -44,13 +44,20 @@ def register(app: typer.Typer) -> None:
         ] = None,
         protocol: ProtocolOpt = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON.")] = False,
+        tensorboard: Annotated[
+            Path | None,
+            typer.Option(help="Also log PPO's statistics here (SB3's TensorBoard logger; needs the extra)."),
+        ] = None,
     ) -> None:
         """Train PPO alone, one update per episode, with a test episode every N episodes."""
         from coadapt_study.learning.baseline import run_baseline
+        from coadapt_study.learning.tensorboard import check_available
         from coadapt_study.protocol.loader import load_protocol
 
         def go() -> list[dict]:
             proto = load_protocol(protocol)
+            if tensorboard is not None:
+                check_available(tensorboard)
             seed_list = parse_seeds(seed, seeds)
             n = episodes or proto.learning.baseline.episodes[task]
             summaries = []
@@ -71,7 +78,9 @@ def register(app: typer.Typer) -> None:
                         bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}", success=row["success"])
 
                 try:
-                    summary = run_baseline(proto, task, n, s, folder, on_episode=tick)
+                    summary = run_baseline(
+                        proto, task, n, s, folder, on_episode=tick, tensorboard=tensorboard
+                    )
                 finally:
                     for bar in bars:
                         bar.close()  # the bar ends its line before any error is printed

@@ -23,8 +23,13 @@ def register(app: typer.Typer) -> None:
         data: Annotated[Path, typer.Option(help="Data folder.")] = Path("participants"),
         protocol: ProtocolOpt = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
+        tensorboard: Annotated[
+            Path | None,
+            typer.Option(help="Also log PPO's statistics here (SB3's TensorBoard logger; needs the extra)."),
+        ] = None,
     ) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
+        from coadapt_study.learning.tensorboard import check_available
         from coadapt_study.study.retrain import retrain_folder, retrain_participant
 
         bars: list[tqdm] = []  # the bar appears with the first episode, after every check has passed
@@ -39,10 +44,13 @@ def register(app: typer.Typer) -> None:
                 bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
 
         def run() -> object:
+            if tensorboard is not None:
+                check_available(tensorboard)
             try:
                 return retrain_participant(
-                    participant, task, episodes, seed=seed, data=data, protocol_path=protocol, on_episode=tick
-                )
+                    participant, task, episodes, seed=seed, data=data, protocol_path=protocol,
+                    on_episode=tick, tensorboard=tensorboard,
+                )  # fmt: skip
             finally:
                 for bar in bars:
                     bar.close()  # the bar ends its line before any error is printed

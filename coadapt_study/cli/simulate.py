@@ -45,15 +45,26 @@ def register(app: typer.Typer) -> None:
             int | None,
             typer.Option(min=1, help="Cap on episodes per baseline and arm run (default: the protocol's)."),
         ] = None,
+        tensorboard: Annotated[
+            Path | None,
+            typer.Option(
+                help="Log the PPO statistics of the baseline, retrain and arm runs here (SB3's TensorBoard "
+                "logger; needs the extra)."
+            ),
+        ] = None,
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
+        from coadapt_study.learning.tensorboard import check_available
         from coadapt_study.simulate.arms import parse_arms
         from coadapt_study.simulate.runner import SimulationOptions, simulate
 
         chosen = run_or_exit(lambda: parse_arms(arms))
+        if tensorboard is not None:
+            run_or_exit(lambda: check_available(tensorboard))
         opts = SimulationOptions(
             cohort=cohort, protocol_path=protocol, seed=seed, out=out, workers=workers or os.cpu_count() or 1,
             ray=ray, baselines=baselines, arms=chosen, seeds=seeds, baseline_episodes=baseline_episodes,
+            tensorboard=tensorboard,
         )  # fmt: skip
         result = run_or_exit(lambda: simulate(opts))
         ok = [r for r in result.results if r.ok]

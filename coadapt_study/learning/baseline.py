@@ -21,6 +21,7 @@ from typing import Any
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.learning.evaluation import TestResult, is_test_episode
+from coadapt_study.learning.tensorboard import training_logger
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
@@ -153,7 +154,10 @@ def run_baseline(
     seed: int,
     out: Path,
     on_episode: Callable[[int, dict[str, Any]], None] | None = None,
+    tensorboard: Path | None = None,
 ) -> RunSummary:
-    """The PPO-only baseline of ``task`` for ``episodes`` episodes with ``seed``, written to ``out``."""
-    trainer = EpisodeTrainer(protocol, task, seed)
+    """The PPO-only baseline of ``task`` for ``episodes`` episodes with ``seed``, written to ``out``;
+    PPO's statistics also to ``tensorboard/T{task}-s{seed}/`` when given (:mod:`.tensorboard`)."""
+    log = None if tensorboard is None else training_logger(tensorboard, f"T{task}-s{seed}")
+    trainer = EpisodeTrainer(protocol, task, seed, log=log)
     return run_autonomous(trainer, episodes, out, kind="baseline", on_episode=on_episode)

@@ -45,7 +45,8 @@ Ablation switches (``coadapt simulate``'s arms, :mod:`coadapt_study.simulate.arm
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Any
 
@@ -57,6 +58,23 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
+
+
+@contextmanager
+def distribution_checks_off() -> Iterator[None]:
+    """Skip torch.distributions' argument and sample checks for the block (restored afterwards).
+
+    The checks only raise on an invalid argument (a non-positive sd, a NaN mean); they consume no
+    random numbers and change no value, and SB3's Gaussian policy builds a distribution per agent tick
+    and per minibatch, where they cost about a fifth of the policy's forward pass. A NaN action still
+    cannot reach the plant: the env clips the action and diverges (terminates) on non-finite physics.
+    """
+    previous = th.distributions.Distribution._validate_args
+    th.distributions.Distribution.set_default_validate_args(False)
+    try:
+        yield
+    finally:
+        th.distributions.Distribution.set_default_validate_args(previous)
 
 
 class CoAdaptivePPO(PPO):
@@ -80,6 +98,10 @@ class CoAdaptivePPO(PPO):
 
     def train(self) -> None:
         """PPO's update, then DAPG's term (if :attr:`demo_weight`) and the diagnostics (if recorded)."""
+        with distribution_checks_off():
+            self._train()
+
+    def _train(self) -> None:
         before = self._policy_snapshot() if self.record_diagnostics else None
         if self.demo_weight is None:
             self._ppo_update()
@@ -139,7 +161,8 @@ class CoAdaptivePPO(PPO):
         ``on_rollout_end``) and returns True, so the terminated episode is trained on.
         """
         rollout_buffer.buffer_size = n_rollout_steps  # a short (terminated) rollout shrank it last time
-        complete = super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+        with distribution_checks_off():
+            complete = super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
         steps = callback.ended_at if isinstance(callback, CoAdaptiveRollout) else None
         if complete or steps is None:
             return complete
@@ -325,18 +348,16 @@ class CoAdaptiveRollout(BaseCallback):
         model: CoAdaptivePPO = self.model  # type: ignore[assignment]
         loc = self.locals
         infos: list[dict] = loc["infos"]
-        clipped = np.asarray(loc["clipped_actions"])
-        executed = np.array(
-            [info.get("executed_action", clipped[i]) for i, info in enumerate(infos)], dtype=np.float32
-        )
-        rows = np.array(
-            [
-                info.get("executed_action") is not None
-                and float(info.get("human_force", 0.0)) != 0.0
-                and not np.array_equal(info["executed_action"], clipped[i])
-                for i, info in enumerate(infos)
-            ]
-        )
+        clipped = loc["clipped_actions"]
+        rows = np.zeros(len(infos), dtype=bool)
+        executed = np.array(clipped, dtype=np.float32)  # where no human moved it: the clipped sample
+        for i, info in enumerate(infos):
+            ex = info.get("executed_action")
+            if ex is None:
+                continue
+            executed[i] = ex
+            if float(info.get("human_force", 0.0)) != 0.0 and not np.array_equal(ex, clipped[i]):
+                rows[i] = True
         self._rows.append(rows)
         self._executed.append(executed)
         model._human_rows.append(bool(rows[0]))

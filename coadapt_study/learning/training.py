@@ -16,15 +16,29 @@ from typing import Any
 import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from coadapt_study.learning.coppo import CoAdaptivePPO
+from coadapt_study.learning.coppo import CoAdaptivePPO, distribution_checks_off
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.evaluation import TestResult, run_test_episode
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
+
+
+def single_thread() -> None:
+    """One torch thread for this process, as every simulation job runs (``simulate.jobs``).
+
+    The policy is a 64x64 MLP on one observation per tick and minibatches of 50: a second intra-op
+    thread mostly waits for work, and on a loaded 2-core machine it competes with the physics
+    (``coadapt bench train`` uses one thread, to time what the jobs do). The thread count changes the
+    floating-point results (same seed, 1 vs 2 threads: different actions from the first episode on;
+    ``tests/learning/fingerprint_training.py``), so it is part of a run's configuration: the simulation
+    jobs use 1; ``coadapt baseline``/``retrain`` keep torch's default (the machine's core count).
+    """
+    th.set_num_threads(1)
 
 
 class _TraceCallback(BaseCallback):
@@ -87,8 +101,10 @@ class EpisodeTrainer:
         human: HumanForceSource | None = None,
         model_path: Path | None = None,
         loop: ControlLoop | None = None,
+        log: Logger | None = None,
     ) -> None:
-        """``loop`` is shared with the training env only (the test env always has its own plant)."""
+        """``loop`` is shared with the training env only (the test env always has its own plant);
+        ``log``: SB3's logger for PPO's statistics (``--tensorboard``, :mod:`.tensorboard`)."""
         self.protocol = protocol
         self.task = task
         self.seed = seed
@@ -103,6 +119,8 @@ class EpisodeTrainer:
                 raise ValueError(
                     f"{model_path}: model n_steps {self.model.n_steps} != episode length {self.n_steps}"
                 )
+        if log is not None:
+            self.model.set_logger(log)
         self.test_env = CoAdaptEnv(task, protocol, None)
         self.episodes_trained = 0
         self.update_progress: Callable[[float], None] | None = None
@@ -133,9 +151,10 @@ class EpisodeTrainer:
 
     def test(self) -> TestResult:
         """The deterministic, autonomous test episode (success criterion)."""
-        return run_test_episode(
-            self.model, self.test_env, self.protocol.learning.evaluation.success_threshold
-        )
+        with distribution_checks_off():
+            return run_test_episode(
+                self.model, self.test_env, self.protocol.learning.evaluation.success_threshold
+            )
 
     # -- persistence -------------------------------------------------------------------------------
     def save(self, path: Path) -> None:

@@ -90,6 +90,7 @@ class ArmJob:
         protocol: the protocol file.
         cohort_seed / index: the participant is ``sample_cohort(..., cohort_seed)[index]``.
         vibrotactile: the participant's condition has rumble.
+        tensorboard: ``--tensorboard`` folder, or None.
     """
 
     arm: str
@@ -101,6 +102,7 @@ class ArmJob:
     cohort_seed: int = 0
     index: int = 0
     vibrotactile: bool = True
+    tensorboard: Path | None = None  # ``--tensorboard`` folder: PPO's statistics to ``<it>/arm-...``
 
     @property
     def name(self) -> str:
@@ -181,6 +183,7 @@ def human_phase_episodes(protocol: Any, task: int) -> int:
 def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> ArmOutcome:
     """Train one arm (see the module docstring) and return its outcome."""
     from coadapt_study.learning.evaluation import is_test_episode
+    from coadapt_study.learning.tensorboard import training_logger
     from coadapt_study.learning.training import EpisodeTrainer
     from coadapt_study.protocol.loader import load_protocol
 
@@ -188,7 +191,9 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
         raise ValueError(f"unknown arm {job.arm!r}; valid: {', '.join(ARMS)}")
     t0 = time.perf_counter()
     protocol = load_protocol(job.protocol)
-    trainer = EpisodeTrainer(protocol, job.task, job.seed)
+    run = f"arm-{job.arm}-T{job.task}-{job.unit}"
+    log = None if job.tensorboard is None else training_logger(job.tensorboard, run)
+    trainer = EpisodeTrainer(protocol, job.task, job.seed, log=log)
     model = trainer.model
     model.store_executed = job.arm in ("coadaptive", "scripted_teacher")
     model.demo_weight = DAPG_WEIGHTS if job.arm == "dapg" else None
@@ -235,6 +240,7 @@ def plan_arm_jobs(
     participants: Sequence[tuple[str, int, bool]],
     cohort_seed: int,
     episodes: dict[int, int],
+    tensorboard: Path | None = None,
 ) -> list[ArmJob]:
     """The jobs: baseline-like arms per seed, participant arms per participant (id, index, vibrotactile).
 
@@ -250,10 +256,24 @@ def plan_arm_jobs(
                 for pid, index, vib in participants:
                     seed = cohort_seed * 1000 + index
                     jobs.append(
-                        ArmJob(arm, task, pid, seed, episodes[task], protocol_path, cohort_seed, index, vib)
+                        ArmJob(
+                            arm,
+                            task,
+                            pid,
+                            seed,
+                            episodes[task],
+                            protocol_path,
+                            cohort_seed,
+                            index,
+                            vib,
+                            tensorboard,
+                        )
                     )
             else:
-                jobs += [ArmJob(arm, task, f"s{s}", s, episodes[task], protocol_path) for s in seeds]
+                jobs += [
+                    ArmJob(arm, task, f"s{s}", s, episodes[task], protocol_path, tensorboard=tensorboard)
+                    for s in seeds
+                ]
     return jobs
 
 

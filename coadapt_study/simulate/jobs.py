@@ -50,6 +50,7 @@ class BaselineJob:
     episodes: int
     protocol: Path
     out: Path
+    tensorboard: Path | None = None  # ``--tensorboard`` folder (learning/tensorboard.py)
 
     @property
     def name(self) -> str:
@@ -67,6 +68,7 @@ class RetrainJob:
     seed: int
     protocol: Path
     data: Path
+    tensorboard: Path | None = None  # ``--tensorboard`` folder (learning/tensorboard.py)
 
     @property
     def name(self) -> str:
@@ -151,7 +153,10 @@ def _baseline(job: BaselineJob) -> dict[str, Any]:
     if done.is_file():  # finished in an earlier run of the simulation: keep it
         return json.loads(done.read_text()) | {"reused": True}
     _set_aside_partial(job.out)
-    return run_baseline(load_protocol(job.protocol), job.task, job.episodes, job.seed, job.out).as_dict()
+    proto = load_protocol(job.protocol)
+    return run_baseline(
+        proto, job.task, job.episodes, job.seed, job.out, tensorboard=job.tensorboard
+    ).as_dict()
 
 
 def _retrain(job: RetrainJob) -> dict[str, Any]:
@@ -165,8 +170,9 @@ def _retrain(job: RetrainJob) -> dict[str, Any]:
         return json.loads((out / RUN_SUMMARY_FILE).read_text()) | {"reused": True}
     _set_aside_partial(out)
     return retrain_participant(
-        job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol_path=job.protocol
-    ).as_dict()
+        job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol_path=job.protocol,
+        tensorboard=job.tensorboard,
+    ).as_dict()  # fmt: skip
 
 
 def _set_aside_partial(folder: Path) -> None:

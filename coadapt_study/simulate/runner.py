@@ -54,6 +54,7 @@ class SimulationOptions:
     arms: tuple[str, ...] = ()  # ablation arms (simulate/arms.py) run after the study; () = none
     seeds: int | None = None  # baseline seeds 0..K-1 (default: the protocol's)
     baseline_episodes: int | None = None  # cap per baseline and per arm run (default: the protocol's)
+    tensorboard: Path | None = None  # PPO's statistics of the baseline, retrain and arm runs (SB3 logger)
 
 
 @dataclass
@@ -184,6 +185,7 @@ class Simulation:
             people,
             self.opts.seed,
             {t: self._episodes(t) for t in tasks},
+            tensorboard=self.opts.tensorboard,
         )
 
     def _write_arms(self, results: list[JobResult], reproduction: Path | None) -> Path:
@@ -246,7 +248,14 @@ class Simulation:
             return []
         tasks = sorted({b.task for b in self.study.blocks})
         return [
-            BaselineJob(task, seed, self._episodes(task), self.protocol_path, self.runs / f"T{task}-s{seed}")
+            BaselineJob(
+                task,
+                seed,
+                self._episodes(task),
+                self.protocol_path,
+                self.runs / f"T{task}-s{seed}",
+                self.opts.tensorboard,
+            )
             for task in tasks
             for seed in self._seeds()
         ]
@@ -303,7 +312,17 @@ class Simulation:
                 pids = sorted(ratios)
             for pid in pids:
                 seed = self.opts.seed * 1000 + int(pid[1:]) - 1
-                jobs.append(RetrainJob(pid, plan.task, plan.episodes, seed, self.protocol_path, self.data))
+                jobs.append(
+                    RetrainJob(
+                        pid,
+                        plan.task,
+                        plan.episodes,
+                        seed,
+                        self.protocol_path,
+                        self.data,
+                        self.opts.tensorboard,
+                    )
+                )
         return jobs
 
 

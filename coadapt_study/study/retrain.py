@@ -13,6 +13,7 @@ from typing import Any
 
 from coadapt_study.errors import ParticipantError
 from coadapt_study.learning.baseline import RunSummary, run_autonomous
+from coadapt_study.learning.tensorboard import training_logger
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.recording.readers import read_episodes
@@ -36,8 +37,10 @@ def retrain_participant(
     data: Path = Path("participants"),
     protocol_path: Path | None = None,
     on_episode: Callable[[int, dict[str, Any]], None] | None = None,
+    tensorboard: Path | None = None,
 ) -> RunSummary:
-    """Load the participant's last human-phase checkpoint of ``task`` and train it ``episodes`` more."""
+    """Load the participant's last human-phase checkpoint of ``task`` and train it ``episodes`` more;
+    PPO's statistics also to ``tensorboard/<ID>-T{task}-retrain-s{seed}/`` when given."""
     protocol = load_protocol(protocol_path)
     folder = participant_folder(data, participant)
     if not folder.is_dir():
@@ -52,7 +55,12 @@ def retrain_participant(
     model = folder / MODELS_DIR / model_filename(task, last)
     if not model.is_file():
         raise ParticipantError(f"participant {participant}: checkpoint {model} is missing")
-    trainer = EpisodeTrainer(protocol, task, seed, model_path=model)
+    log = (
+        None
+        if tensorboard is None
+        else training_logger(tensorboard, f"{participant}-T{task}-retrain-s{seed}")
+    )
+    trainer = EpisodeTrainer(protocol, task, seed, model_path=model, log=log)
     return run_autonomous(
         trainer,
         episodes,
