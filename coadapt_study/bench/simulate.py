@@ -7,7 +7,9 @@ the retraining plans are projected from the measured per-episode costs, and so a
 (``arms``: 10 participants for the participant arms, the protocol's seeds for the others, each at its
 episode cap with the protocol's test schedule: an upper bound, since an arm stops at its first
 successful test). The projection divides the total CPU time by the worker count (jobs are independent
-and each uses one thread).
+and each uses one thread). On a shared machine the wall-clock figures grow with the other load; the
+``*_cpu`` projections repeat the computation from the process CPU time of the same measurements (each
+job is one thread, so its CPU time is what it would take on an otherwise idle core).
 """
 
 from __future__ import annotations
@@ -34,17 +36,45 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
         sim = Simulation(SimulationOptions(cohort=cohort, protocol_path=path, out=Path(tmp), progress=False))
         sim.data.mkdir(parents=True)
         sim._assign_conditions()
-        minutes = []
+        minutes, cpu_minutes = [], []
         for d in sim.draws:
             job: ParticipantJob = sim._pjob(participant_id(d.index))
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             r = run_job(job)
             if not r.ok:
                 raise RuntimeError(f"benchmark participant failed: {r.error}")
             minutes.append((time.perf_counter() - t0) / 60.0)
+            cpu_minutes.append((time.process_time() - c0) / 60.0)
     timed = {t: bench_train(proto, t, episodes=5) for t in (1, 2, 3)}
-    per_episode = {t: r["episode_s_median"] for t, r in timed.items()}
-    test_s = {t: r["test_episode_s"] for t, r in timed.items()}  # measured, not estimated
+    wall = _project(proto, timed, statistics.median(minutes), "episode_s_median", "test_episode_s")
+    cpu = _project(proto, timed, statistics.median(cpu_minutes), "episode_cpu_s_median", "test_episode_cpu_s")
+    w = max(workers, 1)
+    return {
+        "cohort": cohort,
+        "participant_minutes": round(statistics.median(minutes), 3),
+        "participant_minutes_all": [round(m, 3) for m in minutes],
+        "participant_cpu_minutes": round(statistics.median(cpu_minutes), 3),
+        "baseline_cpu_minutes": round(wall["baseline"], 2),
+        "task3_and_retrain_cpu_minutes": round(wall["task3_retrain"], 2),
+        "arms": list(ARMS),
+        "arms_cpu_minutes_at_cap": round(wall["arms"], 2),
+        "baseline_seeds": len(proto.learning.baseline.seeds),
+        "workers": workers,
+        "projected_min_10": round(wall["total"] / w, 2),
+        "projected_min_10_without_arms": round((wall["total"] - wall["arms"]) / w, 2),
+        "projected_min_10_cpu": round(cpu["total"] / w, 2),
+        "projected_min_10_without_arms_cpu": round((cpu["total"] - cpu["arms"]) / w, 2),
+        "episode_s": {str(t): r["episode_s_median"] for t, r in timed.items()},
+        "episode_cpu_s": {str(t): r["episode_cpu_s_median"] for t, r in timed.items()},
+    }
+
+
+def _project(
+    proto: Any, timed: dict[int, dict[str, Any]], participant_min: float, episode_key: str, test_key: str
+) -> dict[str, float]:
+    """CPU minutes of the full reproduction from per-episode costs (``timed[task][episode_key]``, s)."""
+    per_episode = {t: r[episode_key] for t, r in timed.items()}
+    test_s = {t: r[test_key] for t, r in timed.items()}  # measured, not estimated
     base = proto.learning.baseline
     ev = proto.learning.evaluation
 
@@ -65,19 +95,10 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
     for arm in ARMS:
         units = 10 if arm in PARTICIPANT_ARMS else len(base.seeds)
         arms_min += sum(units * run_min(t, base.episodes[t]) for t in arm_tasks)
-    participant_min = statistics.median(minutes)
-    total_cpu = 10 * participant_min + baseline_min + task3_min + retrain_min + arms_min
+    total = 10 * participant_min + baseline_min + task3_min + retrain_min + arms_min
     return {
-        "cohort": cohort,
-        "participant_minutes": round(participant_min, 3),
-        "participant_minutes_all": [round(m, 3) for m in minutes],
-        "baseline_cpu_minutes": round(baseline_min, 2),
-        "task3_and_retrain_cpu_minutes": round(task3_min + retrain_min, 2),
-        "arms": list(ARMS),
-        "arms_cpu_minutes_at_cap": round(arms_min, 2),
-        "baseline_seeds": len(base.seeds),
-        "workers": workers,
-        "projected_min_10": round(total_cpu / max(workers, 1), 2),
-        "projected_min_10_without_arms": round((total_cpu - arms_min) / max(workers, 1), 2),
-        "episode_s": {str(t): round(v, 4) for t, v in per_episode.items()},
+        "baseline": baseline_min,
+        "task3_retrain": task3_min + retrain_min,
+        "arms": arms_min,
+        "total": total,
     }

@@ -44,9 +44,9 @@ def bench_train(
             cpu.append(time.process_time() - c0)
     finally:
         del model.train
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     trainer.test()
-    test_s = time.perf_counter() - t0
+    test_s, test_cpu_s = time.perf_counter() - t0, time.process_time() - c0
     per_ep = statistics.median(times)
     steps = trainer.n_steps
     ev = proto.learning.evaluation
@@ -65,6 +65,7 @@ def bench_train(
         "agent_steps_per_s": round(steps / per_ep, 1),
         "episodes_per_min": round(60.0 / per_ep, 1),
         "test_episode_s": round(test_s, 4),
+        "test_episode_cpu_s": round(test_cpu_s, 4),
         "projected_min_600": round(projected_600, 2),
         "projected_min_protocol": round(
             (n_base * per_ep + count_test_episodes(n_base, ev) * test_s) / 60.0, 2

@@ -49,3 +49,6 @@ def test_cli_bench_train_prints_the_projection():
     assert res.exit_code == 0, res.output
     obj = json.loads(res.stdout)
     assert obj["projected_min_600"] > 0 and obj["agent_steps_per_s"] > 0 and obj["episodes_per_min"] > 0
+    # the split: a training episode is its rollout plus its update; CPU time is measured too
+    assert obj["rollout_s_median"] > 0 and obj["update_s_median"] > 0
+    assert obj["episode_cpu_s_median"] > 0 and obj["test_episode_cpu_s"] > 0
