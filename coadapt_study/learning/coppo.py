@@ -66,8 +66,9 @@ def distribution_checks_off() -> Iterator[None]:
 
     The checks only raise on an invalid argument (a non-positive sd, a NaN mean); they consume no
     random numbers and change no value, and SB3's Gaussian policy builds a distribution per agent tick
-    and per minibatch, where they cost about a fifth of the policy's forward pass. A NaN action still
-    cannot reach the plant: the env clips the action and diverges (terminates) on non-finite physics.
+    and per minibatch, where they cost about a fifth of the policy's forward pass. What they caught (a
+    policy whose parameters became NaN) still stops training with a ValueError: see
+    :meth:`CoAdaptiveRollout._on_step`. Test episodes keep the checks.
     """
     previous = th.distributions.Distribution._validate_args
     th.distributions.Distribution.set_default_validate_args(False)
@@ -349,6 +350,8 @@ class CoAdaptiveRollout(BaseCallback):
         loc = self.locals
         infos: list[dict] = loc["infos"]
         clipped = loc["clipped_actions"]
+        if not np.isfinite(clipped).all():  # torch's distribution checks are off (distribution_checks_off)
+            raise ValueError(f"the policy sampled a non-finite action {clipped!r}: its parameters diverged")
         rows = np.zeros(len(infos), dtype=bool)
         executed = np.array(clipped, dtype=np.float32)  # where no human moved it: the clipped sample
         for i, info in enumerate(infos):

@@ -19,7 +19,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from coadapt_study.learning.coppo import CoAdaptivePPO, distribution_checks_off
+from coadapt_study.learning.coppo import CoAdaptivePPO
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.evaluation import TestResult, run_test_episode
 from coadapt_study.learning.human_seam import HumanForceSource
@@ -151,10 +151,9 @@ class EpisodeTrainer:
 
     def test(self) -> TestResult:
         """The deterministic, autonomous test episode (success criterion)."""
-        with distribution_checks_off():
-            return run_test_episode(
-                self.model, self.test_env, self.protocol.learning.evaluation.success_threshold
-            )
+        return run_test_episode(
+            self.model, self.test_env, self.protocol.learning.evaluation.success_threshold
+        )
 
     # -- persistence -------------------------------------------------------------------------------
     def save(self, path: Path) -> None:

@@ -411,3 +411,15 @@ def test_a_terminated_episode_ends_the_rollout_and_is_trained_on_as_before(proto
     assert [b["size"] for b in ref[0]] == [20, 200]
     assert ref[0][0]["episode_starts"][0, 0] == 1.0 and ref[0][1]["episode_starts"][0, 0] == 1.0
     _assert_same_runs(new, ref)
+
+
+def test_a_diverged_policy_still_stops_training_with_the_distribution_checks_off(protocol):
+    trainer = EpisodeTrainer(protocol, 1, seed=0)
+    checks = th.distributions.Distribution._validate_args
+    trainer.train_episode()
+    assert th.distributions.Distribution._validate_args == checks  # restored after the rollout and update
+    with th.no_grad():
+        trainer.model.policy.action_net.bias.fill_(float("nan"))
+    with pytest.raises(ValueError, match="non-finite action"):
+        trainer.train_episode()
+    assert th.distributions.Distribution._validate_args == checks
