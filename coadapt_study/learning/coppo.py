@@ -13,7 +13,7 @@ How. SB3's own rollout collection runs unchanged; the substitution is an SB3 cal
 the human-moved ticks while the rollout runs and overwrites their actions and log-probabilities when
 it ends (GAE uses only rewards, values and episode starts, so the order does not matter). Only a
 terminated episode's short rollout is finished by :meth:`CoAdaptivePPO.collect_rollouts` (around
-SB3's, see there). The copy is tested against SB3 2.9, which pyproject pins (``>=2.9,<2.10``).
+SB3's, see there). Tested against SB3 2.9, which pyproject pins (``>=2.9,<2.10``).
 
 Off-policy caveat. The executed actions were not drawn from ``pi_old``: where the human pushed, ``a~_t``
 can lie far in the tail of ``pi_old``, so the data is partly off-policy and the importance ratio is no
