@@ -306,9 +306,10 @@ class CoAdaptiveRollout(BaseCallback):
       episode starts, and the policy does not change before ``train()``, so this is exactly what storing
       them during the rollout gave; then runs the caller's ``on_rollout_end``. The ticks are evaluated
       one at a time, on (1, dim) tensors as during the rollout: a batched ``evaluate_actions`` rounds
-      the network's matrix products differently and moves some log-probabilities by a float32 ulp,
-      which a long run would amplify; one at a time, the buffer is bit-identical to storing them
-      during the rollout (tested against the pre-refactor implementation) at the same cost.
+      the network's matrix products differently and moves some log-probabilities by a few float32
+      ulps (18 of 175 human-moved ticks, at most 8 ulps, 3.6e-7), which a long run would amplify;
+      one at a time, the buffer is bit-identical to storing them during the rollout (tested against
+      the pre-refactor implementation) at the same cost.
     - A terminated episode (the simulation diverged) before the rollout's last step ends the rollout:
       the step is stored here as SB3 would store it (no time-limit bootstrap: a truncation happens only
       at an episode's last step, which is the rollout's last), :attr:`ended_at` is set and ``on_step``

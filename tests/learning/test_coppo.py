@@ -347,7 +347,7 @@ def _run(protocol, monkeypatch, cls, seed, human, episodes, configure=None):
 def _assert_same_runs(a, b):
     """Exactly equal, no tolerance: the callback evaluates the human-moved ticks one at a time on
     (1, dim) tensors, as the reference did during the rollout (a batched ``evaluate_actions`` moved
-    some log-probabilities by a float32 ulp; that is why the callback does not batch)."""
+    some log-probabilities by up to 8 float32 ulps; that is why the callback does not batch)."""
     buf_a, par_a, rows_a, rep_a, diag_a = a
     buf_b, par_b, rows_b, rep_b, diag_b = b
     assert len(buf_a) == len(buf_b)
