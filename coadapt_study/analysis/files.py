@@ -15,6 +15,8 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 
+from coadapt_study.recording.records import committed_text
+
 _BOOL_TRUE = {"true", "1", "yes", "y", "t"}
 _BOOL_FALSE = {"false", "0", "no", "n", "f", ""}
 
@@ -49,15 +51,14 @@ def load_trace(
 
 
 def committed_lines(path: Path, who: str, issues: list[DataIssue]) -> io.StringIO:
-    """The file's complete lines; a partial last line (a crash mid-write) is left out and reported."""
-    data = path.read_bytes()
-    cut = data.rfind(b"\n") + 1
-    if cut < len(data):
-        tail = data[cut:].decode("utf-8", errors="replace")
+    """The file's complete lines (:func:`~coadapt_study.recording.records.committed_text`, bad bytes
+    replaced); a partial last line (a crash mid-write) is left out and reported as an issue."""
+    text, tail = committed_text(path, errors="replace")
+    if tail:
         issues.append(
             DataIssue(who, None, f"{path.name}: partial last line ignored (crash mid-write?): {tail[:40]!r}")
         )
-    return io.StringIO(data[:cut].decode("utf-8", errors="replace"))
+    return io.StringIO(text)
 
 
 def dig(mapping: Any, *keys: str) -> Any:

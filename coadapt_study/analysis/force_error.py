@@ -122,11 +122,3 @@ def error_band(traces: list[TestTrace]) -> ErrorBand | None:
         t_s = np.nanmedian(times, axis=0)
     return ErrorBand(t_s, mean, sd, n, len(traces), median, q25, q75)
 
-
-def traces_of(
-    traces: list[TestTrace], task: int, source: str, success: bool | None = None
-) -> list[TestTrace]:
-    out = [t for t in traces if t.task == task and t.source == source]
-    if success is not None:
-        out = [t for t in out if t.success is success]
-    return out

@@ -13,7 +13,6 @@ The contract is :mod:`coadapt_study.recording.records`; this module never import
 from __future__ import annotations
 
 import json
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,31 +35,34 @@ from coadapt_study.errors import AnalysisError, RecordingError
 from coadapt_study.recording.readers import last_answers, read_events
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
+    EPISODE_DTYPES,
     EPISODES_FILE,
     EVENTS_FILE,
     MANIFEST_FILE,
+    MANIFEST_REQUIRED_KEYS,
     QUESTIONNAIRE_COLUMNS,
     QUESTIONNAIRES_FILE,
     REGISTRY_COLUMNS,
     REGISTRY_FILE,
     STEP_COLUMNS,
     STEPS_DIR,
+    Phase,
+    parse_steps_filename,
     steps_filename,
 )
 
 #: Used when a manifest lacks ``protocol.learning.evaluation.success_threshold`` (the paper's +-12 %).
 DEFAULT_SUCCESS_THRESHOLD = 0.12
 
-#: Phases of ``episodes.csv`` rows.
-HUMAN_PHASE = "human"
-TEST_PHASE = "test"
+#: Phases of ``episodes.csv`` rows the analysis reads (records.Phase).
+HUMAN_PHASE = Phase.HUMAN
+TEST_PHASE = Phase.TEST
 
 #: Label used in :class:`DataIssue.participant` for problems not tied to one participant.
 REGISTRY_LABEL = "registry"
 
-_STEP_NAME = re.compile(r"^task(\d+)_([a-z]+)_ep(\d+)\.parquet$")
-_INT_COLUMNS = ("session", "task", "episode", "steps")
-_BOOL_EPISODE_COLUMNS = ("success", "ended_early")
+_INT_COLUMNS = tuple(c for c, t in EPISODE_DTYPES.items() if t == "int64")
+_BOOL_EPISODE_COLUMNS = tuple(c for c, t in EPISODE_DTYPES.items() if t == "bool")
 
 
 @dataclass(frozen=True, slots=True)
@@ -313,7 +315,7 @@ def _load_participant(
 
 
 #: Text columns of episodes.csv (every other column is a number or a flag).
-_TEXT_EPISODE_COLUMNS = ("participant", "condition", "phase", "started_at", "ended_at")
+_TEXT_EPISODE_COLUMNS = tuple(c for c, t in EPISODE_DTYPES.items() if t == "str")
 #: Events of events.jsonl that a reader of the results must know about, with how to say them.
 _NOTABLE_EVENTS = {
     "session_interrupted": "session {session} interrupted ({error}: {message})",
@@ -370,11 +372,7 @@ def _load_manifest(folder: Path, pid: str, issues: list[DataIssue]) -> dict[str,
     if not isinstance(manifest, dict):
         issues.append(DataIssue(pid, None, f"{MANIFEST_FILE} is not a JSON object"))
         return {}
-    missing = [
-        k
-        for k in ("participant", "condition", "protocol", "seeds", "device", "started_at")
-        if k not in manifest
-    ]
+    missing = [k for k in MANIFEST_REQUIRED_KEYS if k not in manifest]
     if missing:
         issues.append(DataIssue(pid, None, f"{MANIFEST_FILE} lacks keys {', '.join(missing)}"))
     if manifest.get("participant") not in (None, pid):
@@ -402,7 +400,7 @@ def _load_episodes(folder: Path, pid: str, issues: list[DataIssue]) -> pd.DataFr
     except pd.errors.EmptyDataError:
         issues.append(DataIssue(pid, None, f"{EPISODES_FILE} is empty"))
         return _empty_episodes()
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, RecordingError) as exc:
         issues.append(DataIssue(pid, None, f"{EPISODES_FILE} unreadable: {one_line(exc)}"))
         return _empty_episodes()
     missing = [c for c in EPISODE_COLUMNS if c not in frame.columns]
@@ -530,9 +528,9 @@ def _index_steps(
     on_disk: dict[tuple[int, str, int], Path] = {}
     if steps_dir.is_dir():
         for entry in steps_dir.iterdir():
-            match = _STEP_NAME.match(entry.name)
-            if match:
-                on_disk[(int(match[1]), match[2], int(match[3]))] = entry
+            key = parse_steps_filename(entry.name)
+            if key is not None:
+                on_disk[key] = entry
     referenced = set()
     for task, phase, ep in episodes[["task", "phase", "episode"]].itertuples(index=False):
         key = (int(task), str(phase), int(ep))
@@ -618,7 +616,7 @@ def _load_questionnaires(
     except pd.errors.EmptyDataError:
         issues.append(DataIssue(pid, None, f"{QUESTIONNAIRES_FILE} is empty"))
         return empty
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, RecordingError) as exc:
         issues.append(DataIssue(pid, None, f"{QUESTIONNAIRES_FILE} unreadable: {one_line(exc)}"))
         return empty
     missing = [c for c in QUESTIONNAIRE_COLUMNS if c not in frame.columns]
@@ -814,8 +812,8 @@ def _note_set_aside_files(folder: Path, pid: str, issues: list[DataIssue]) -> No
             continue
         for entry in sorted(sub.iterdir()):
             if ".orphan-" in entry.name:
-                match = _STEP_NAME.match(entry.name.split(".orphan-")[0])
-                task = int(match[1]) if match else None
+                key = parse_steps_filename(entry.name.split(".orphan-")[0])
+                task = key[0] if key else None
                 issues.append(
                     DataIssue(
                         pid,

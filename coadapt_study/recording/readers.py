@@ -19,48 +19,21 @@ import pandas as pd
 from coadapt_study.errors import RecordingError
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
+    EPISODE_DTYPES,
     EPISODES_FILE,
     EVENT_KEYS,
     EVENTS_FILE,
     MANIFEST_FILE,
+    MANIFEST_STAMPED_KEYS,
     QUESTIONNAIRE_COLUMNS,
     QUESTIONNAIRES_FILE,
-    REWARD_TERMS,
     STEP_COLUMNS,
     STEPS_DIR,
+    committed_text,
     step_columns,
     steps_filename,
     vector_field_of,
 )
-
-#: Keys the manifest must hold (written by ``ParticipantRecorder.create``).
-MANIFEST_REQUIRED_KEYS: tuple[str, ...] = ("participant", "session", "condition", "started_at")
-
-#: pandas dtypes of ``episodes.csv`` columns.
-EPISODE_DTYPES: dict[str, str] = {
-    "participant": "str",
-    "session": "int64",
-    "condition": "str",
-    "task": "int64",
-    "phase": "str",
-    "episode": "int64",
-    "steps": "int64",
-    "return": "float64",
-    **dict.fromkeys(REWARD_TERMS, "float64"),
-    "dominance": "float64",
-    "force_mae_n": "float64",
-    "force_mae_ratio": "float64",
-    "success": "bool",
-    "stiffness_z_mean": "float64",
-    "f_ai_mean_n": "float64",
-    "f_human_mean_n": "float64",
-    "duration_s": "float64",
-    "ended_early": "bool",
-    "started_at": "str",
-    "ended_at": "str",
-}
-assert list(EPISODE_DTYPES) == EPISODE_COLUMNS, "EPISODE_DTYPES out of step with records.EPISODE_COLUMNS"
-
 
 class TruncatedRecordWarning(UserWarning):
     """A file ends in a partial line (a crash mid-write); the partial line was skipped."""
@@ -73,19 +46,6 @@ def column_difference(found: list[str], expected: list[str]) -> str:
     if not missing and not extra:
         return "same columns in a different order"
     return f"missing {missing}, unexpected {extra}"
-
-
-def committed_text(path: Path) -> tuple[str, str]:
-    """The file's committed lines (up to the last newline) and the partial tail after it ("" if none)."""
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
-    cut = data.rfind(b"\n") + 1
-    try:
-        return data[:cut].decode("utf-8"), data[cut:].decode("utf-8", errors="replace")
-    except UnicodeDecodeError as exc:
-        raise RecordingError(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}") from None
 
 
 def _committed_with_warning(path: Path) -> str:
@@ -172,7 +132,8 @@ def read_events(folder: str | Path) -> list[dict[str, Any]]:
 
 
 def read_manifest(folder: str | Path) -> dict[str, Any]:
-    """``manifest.json`` as a dict; RecordingError if missing, not JSON, or lacking a required key."""
+    """``manifest.json`` as a dict; RecordingError if missing, not JSON, or lacking a key the recorder
+    stamps in (records.MANIFEST_STAMPED_KEYS)."""
     path = Path(folder) / MANIFEST_FILE
     if not path.is_file():
         raise RecordingError(f"{path}: manifest not found")
@@ -182,7 +143,7 @@ def read_manifest(folder: str | Path) -> dict[str, Any]:
         raise RecordingError(f"{path}: unreadable manifest: {exc}") from None
     if not isinstance(manifest, dict):
         raise RecordingError(f"{path}: manifest is not a JSON object")
-    missing = [k for k in MANIFEST_REQUIRED_KEYS if k not in manifest]
+    missing = [k for k in MANIFEST_STAMPED_KEYS if k not in manifest]
     if missing:
         raise RecordingError(f"{path}: manifest lacks keys {missing}")
     return manifest

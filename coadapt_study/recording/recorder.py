@@ -54,16 +54,12 @@ from coadapt_study.recording.atomic import (
     temp_path_for,
 )
 from coadapt_study.recording.datapackage import package_json, participant_package
-from coadapt_study.recording.readers import (
-    EPISODE_DTYPES,
-    committed_text,
-    read_episodes,
-    read_manifest,
-    read_questionnaires,
-)
+from coadapt_study.recording.readers import read_episodes, read_manifest, read_questionnaires
 from coadapt_study.recording.records import (
+    CHECKPOINT_PHASE,
     DATAPACKAGE_FILE,
     EPISODE_COLUMNS,
+    EPISODE_DTYPES,
     EPISODES_FILE,
     EVENT_KEYS,
     EVENTS_FILE,
@@ -74,20 +70,19 @@ from coadapt_study.recording.records import (
     STEP_COLUMNS,
     STEPS_DIR,
     VECTOR_FIELDS,
+    EpisodeRecord,
+    Phase,
     StepRecord,
+    committed_text,
+    model_filename,
+    parse_model_filename,
+    parse_steps_filename,
+    state_filename,
     step_field_doc,
     steps_filename,
 )
 
-#: Folder under the data root that holds one folder per participant (and the registry).
-
-#: Phases of an episode (StepRecord.phase); checkpoints belong to the "human" phase.
-PHASES: tuple[str, ...] = ("human", "test", "autonomous")
-CHECKPOINT_PHASE = "human"
-
 _SAFE_NAME = re.compile(r"\A[A-Za-z0-9][A-Za-z0-9_-]*\Z")
-_STEPS_NAME = re.compile(r"^task(\d+)_([a-z]+)_ep(\d+)\.parquet$")
-_MODEL_NAME = re.compile(r"^task(\d+)_ep(\d+)\.(zip|state\.pkl)$")
 _APPEND_ONLY_FILES: tuple[str, ...] = (EVENTS_FILE, EPISODES_FILE, QUESTIONNAIRES_FILE)
 _ARROW_TYPES = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
 _step_values = attrgetter(*STEP_COLUMNS, *VECTOR_FIELDS)
@@ -119,16 +114,6 @@ def participant_folder(root: str | Path, participant: str) -> Path:
     if folder.resolve().parent != base:
         raise RecordingError(f"participant {participant}: {folder} resolves outside the data folder {base}")
     return folder
-
-
-def model_filename(task: int, episode: int) -> str:
-    """Checkpoint after a human episode, e.g. ``task1_ep003.zip``."""
-    return f"task{task}_ep{episode:03d}.zip"
-
-
-def state_filename(task: int, episode: int) -> str:
-    """Pickled RNG/learner state beside a checkpoint, e.g. ``task1_ep003.state.pkl``."""
-    return f"task{task}_ep{episode:03d}.state.pkl"
 
 
 def csv_line(values: list[Any]) -> str:
@@ -337,12 +322,12 @@ class ParticipantRecorder:
         orphans = []
         stamp = utc_stamp()
         for path in sorted((self.folder / STEPS_DIR).glob("*.parquet")):
-            m = _STEPS_NAME.match(path.name)
-            if m and (int(m[1]), m[2], int(m[3])) not in self._completed:
+            key = parse_steps_filename(path.name)
+            if key is not None and key not in self._completed:
                 orphans.append((path, self._set_aside(path, stamp)))
         for path in sorted((self.folder / MODELS_DIR).iterdir()):
-            m = _MODEL_NAME.match(path.name)
-            if m and (int(m[1]), CHECKPOINT_PHASE, int(m[2])) not in self._completed:
+            parsed = parse_model_filename(path.name)
+            if parsed is not None and (parsed[0], CHECKPOINT_PHASE, parsed[1]) not in self._completed:
                 orphans.append((path, self._set_aside(path, stamp)))
         return orphans
 
@@ -400,8 +385,8 @@ class ParticipantRecorder:
     def _check_new_episode(self, key: tuple[int, str, int]) -> None:
         self._require_open()
         task, phase, episode = key
-        if phase not in PHASES:
-            raise RecordingError(f"step phase {phase!r}: must be one of {PHASES}")
+        if phase not in set(Phase):
+            raise RecordingError(f"step phase {phase!r}: must be one of {tuple(p.value for p in Phase)}")
         if episode < 1:
             raise RecordingError(f"{_key_name(key)}: episodes are 1-based")
         if key in self._completed:
@@ -410,30 +395,17 @@ class ParticipantRecorder:
         if path.exists():
             raise RecordingError(f"{path}: already exists; recorded data are never overwritten")
 
-    def abort_episode(self, reason: str) -> None:
-        """Drop the open episode's buffered ticks (e.g. the simulation diverged) and log why."""
-        if self._episode_key is not None:
-            task, phase, episode = self._episode_key
-            self.event(
-                "episode_aborted",
-                task=task,
-                phase=phase,
-                episode=episode,
-                steps=len(self._buffer),
-                reason=reason,
-            )
-        self._buffer = []
-        self._episode_key = None
-
-    def end_episode(self, episode_row: Mapping[str, Any]) -> Path:
+    def end_episode(self, episode_row: EpisodeRecord | Mapping[str, Any]) -> Path:
         """Write the open episode's steps Parquet, then append its ``episodes.csv`` row (completing it).
 
-        ``episode_row`` must have exactly EPISODE_COLUMNS, stamps equal to the recorder's and the open
+        ``episode_row`` (an EpisodeRecord, or a mapping of its columns) must have exactly EPISODE_COLUMNS, stamps equal to the recorder's and the open
         episode's, and ``steps`` equal to the number of buffered ticks. Returns the Parquet path.
         """
         self._require_open()
         if not self._buffer or self._episode_key is None:
             raise RecordingError("end_episode: no open episode (add_step was never called)")
+        if isinstance(episode_row, EpisodeRecord):
+            episode_row = episode_row.row()
         line = self._episode_line(episode_row)
         task, phase, episode = self._episode_key
         path = atomic_write_bytes(

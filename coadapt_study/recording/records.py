@@ -1,7 +1,11 @@
 """The column contract of recorded data: what every file under ``participants/<ID>/`` holds.
 
-This module is the single source of truth for column names. The recorder writes exactly these
-columns, the analysis reads exactly these, and the tests check files against them.
+This module is the one home of the recording format: the file names (built *and* parsed here), the
+episode phases (:class:`Phase`), the columns and their types (:class:`StepRecord`,
+:class:`EpisodeRecord`, :data:`EPISODE_DTYPES`), the keys a manifest must hold
+(:data:`MANIFEST_REQUIRED_KEYS`) and the reader of committed lines (:func:`committed_text`). The
+recorder writes exactly these, the analysis reads exactly these, the env's ``info`` carries the tick
+fields under these names (:data:`TICK_FIELDS`), and the tests check files against them.
 
 Units and signs (see :mod:`coadapt_study`): world frame, +z up; ``f_ai_n``, ``f_human_n`` and
 ``f_press_n`` are press magnitudes in N along -z (>= 0 for the human); ``f_meas_n`` and ``f_ref_n``
@@ -13,8 +17,12 @@ scaled by the operational-space inertia Lambda, so the physical stiffness is ``L
 from __future__ import annotations
 
 import re
-from dataclasses import astuple, dataclass, fields
-from typing import NamedTuple
+from dataclasses import astuple, dataclass, field, fields
+from enum import StrEnum
+from pathlib import Path
+from typing import Any, NamedTuple
+
+from coadapt_study.errors import RecordingError
 
 #: Files of one participant folder (relative to ``participants/<ID>/``).
 MANIFEST_FILE = "manifest.json"
@@ -26,9 +34,59 @@ MODELS_DIR = "models"  # models/task{T}_ep{NNN}.zip (+ .state.pkl for RNG state)
 REGISTRY_FILE = "participants.csv"  # at the data root, not in a participant folder
 
 
+
+
+class Phase(StrEnum):
+    """The phase of an episode (``StepRecord.phase``, ``episodes.csv``'s ``phase``)."""
+
+    HUMAN = "human"  # co-adaptive training with the participant
+    TEST = "test"  # the scored autonomous test episode after a block
+    AUTONOMOUS = "autonomous"  # PPO alone: a baseline or a retrain
+
+
+#: The phase whose episodes leave a checkpoint (``models/task{T}_ep{NNN}.zip``).
+CHECKPOINT_PHASE = Phase.HUMAN
+
+_STEPS_NAME = re.compile(r"^task(\d+)_([a-z]+)_ep(\d+)\.parquet$")
+_MODEL_NAME = re.compile(r"^task(\d+)_ep(\d+)\.zip$")
+_STATE_NAME = re.compile(r"^task(\d+)_ep(\d+)\.state\.pkl$")
+#: Glob of the state files in ``models/`` (see :func:`state_filename`).
+STATE_GLOB = "task*_ep*.state.pkl"
+
+
 def steps_filename(task: int, phase: str, episode: int) -> str:
     """Name of the per-episode agent-tick file, e.g. ``task1_human_ep003.parquet``."""
     return f"task{task}_{phase}_ep{episode:03d}.parquet"
+
+
+def parse_steps_filename(name: str) -> tuple[int, str, int] | None:
+    """(task, phase, episode) of a :func:`steps_filename` name; None for any other name."""
+    m = _STEPS_NAME.match(name)
+    return (int(m[1]), m[2], int(m[3])) if m else None
+
+
+def model_filename(task: int, episode: int) -> str:
+    """Checkpoint after a human episode, e.g. ``task1_ep003.zip``."""
+    return f"task{task}_ep{episode:03d}.zip"
+
+
+def state_filename(task: int, episode: int) -> str:
+    """Pickled RNG/learner state beside a checkpoint, e.g. ``task1_ep003.state.pkl``."""
+    return f"task{task}_ep{episode:03d}.state.pkl"
+
+
+def parse_model_filename(name: str) -> tuple[int, int] | None:
+    """(task, episode) of a :func:`model_filename` or :func:`state_filename` name; None otherwise."""
+    m = _MODEL_NAME.match(name) or _STATE_NAME.match(name)
+    return (int(m[1]), int(m[2])) if m else None
+
+
+def model_of_state(state: Path) -> Path:
+    """The checkpoint zip beside a state file (``task1_ep003.state.pkl`` -> ``task1_ep003.zip``)."""
+    parsed = parse_model_filename(state.name)
+    if parsed is None or not _STATE_NAME.match(state.name):
+        raise RecordingError(f"{state}: not a checkpoint state file name")
+    return state.with_name(model_filename(*parsed))
 
 
 @dataclass(slots=True)
@@ -90,6 +148,16 @@ VECTOR_FIELDS: tuple[str, ...] = ("obs", "action_ai", "action_exec", "q", "qd")
 #: The scalar columns every steps file starts with, in this order.
 STEP_COLUMNS: list[str] = StepRecord.columns()
 
+#: Fields that stamp a tick with whose and which episode it is (set by the recorder's caller).
+STAMP_FIELDS: tuple[str, ...] = ("participant", "session", "task", "phase", "episode")
+
+#: The per-tick fields of a StepRecord: the env's ``info`` carries each under this name (the human
+#: channel adds ``rumble`` and ``dominance_running``), so an episode trace copies them without renaming.
+TICK_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(StepRecord) if f.name not in STAMP_FIELDS)
+
+#: Values of the channel's tick fields when no human channel ran (no rumble; the robot alone, C = 1).
+CHANNEL_DEFAULTS: dict[str, float] = {"rumble": 0.0, "dominance_running": 1.0}
+
 _VECTOR_COLUMN = re.compile(r"^(obs|action_ai|action_exec|q|qd)_(\d+)$")
 
 
@@ -115,29 +183,57 @@ def vector_field_of(column: str) -> tuple[str, int] | None:
 #: Reward-term columns shared by step and episode files.
 REWARD_TERMS: tuple[str, ...] = ("r_force", "r_position", "r_force_rate", "r_velocity", "r_band")
 
-#: One row per finished episode in ``episodes.csv``.
-EPISODE_COLUMNS: list[str] = [
-    "participant",
-    "session",
-    "condition",  # feedback condition id, e.g. "vibrotactile_visual" or "visual"
-    "task",
-    "phase",  # human | test | autonomous
-    "episode",
-    "steps",
-    "return",  # sum of the tick rewards
-    *REWARD_TERMS,  # sums over the episode
-    "dominance",  # eq. 14 over the episode's F_AI and F_human signals (RMS); 1.0 without a human
-    "force_mae_n",  # mean |f_ref - f_meas| over the episode, N
-    "force_mae_ratio",  # force_mae_n / mean reference force
-    "success",  # force_mae_ratio <= the protocol's threshold (meaningful for test episodes)
-    "stiffness_z_mean",  # mean K_p,z of the episode, 1/s^2
-    "f_ai_mean_n",  # mean AI z press, N
-    "f_human_mean_n",  # mean human z press, N
-    "duration_s",  # wall-clock duration, s
-    "ended_early",  # the participant ended the task after this episode
-    "started_at",  # ISO-8601 UTC
-    "ended_at",
-]
+@dataclass(frozen=True, slots=True)
+class EpisodeRecord:
+    """One row of ``episodes.csv``: a finished episode. Field order is the file's column order; the
+    field ``episode_return`` is the column ``return`` (a Python keyword), see :meth:`row`."""
+
+    participant: str
+    session: int
+    condition: str  # feedback condition id, e.g. "vibrotactile_visual" or "visual"
+    task: int
+    phase: str  # a Phase: human | test | autonomous
+    episode: int
+    steps: int
+    episode_return: float = field(metadata={"column": "return"})  # sum of the tick rewards
+    r_force: float  # the reward terms (REWARD_TERMS), summed over the episode
+    r_position: float
+    r_force_rate: float
+    r_velocity: float
+    r_band: float
+    dominance: float  # eq. 14 over the episode's F_AI and F_human signals (RMS); 1.0 without a human
+    force_mae_n: float  # mean |f_ref - f_meas| over the episode, N
+    force_mae_ratio: float  # force_mae_n / mean reference force
+    success: bool  # force_mae_ratio <= the protocol's threshold (meaningful for test episodes)
+    stiffness_z_mean: float  # mean K_p,z of the episode, 1/s^2
+    f_ai_mean_n: float  # mean AI z press, N
+    f_human_mean_n: float  # mean human z press, N
+    duration_s: float  # wall-clock duration, s
+    ended_early: bool  # the participant ended the task after this episode
+    started_at: str  # ISO-8601 UTC
+    ended_at: str
+
+    @staticmethod
+    def column_of(name: str) -> str:
+        """The ``episodes.csv`` column of field ``name``."""
+        return _EPISODE_FIELD_COLUMN.get(name, name)
+
+    def row(self) -> dict[str, Any]:
+        """The row as ``{column: value}`` in file order (what ``ParticipantRecorder.end_episode`` takes)."""
+        return {self.column_of(f.name): getattr(self, f.name) for f in fields(self)}
+
+
+_EPISODE_FIELD_COLUMN = {f.name: f.metadata["column"] for f in fields(EpisodeRecord) if "column" in f.metadata}
+_PANDAS_DTYPES = {"str": "str", "int": "int64", "float": "float64", "bool": "bool"}
+
+#: One row per finished episode in ``episodes.csv``: the columns of EpisodeRecord, in order.
+EPISODE_COLUMNS: list[str] = [EpisodeRecord.column_of(f.name) for f in fields(EpisodeRecord)]
+
+#: pandas dtypes of the ``episodes.csv`` columns (from EpisodeRecord's annotations).
+EPISODE_DTYPES: dict[str, str] = {
+    EpisodeRecord.column_of(f.name): _PANDAS_DTYPES[str(f.type)] for f in fields(EpisodeRecord)
+}
+assert [c for c in EPISODE_COLUMNS if c.startswith("r_")] == list(REWARD_TERMS), "EpisodeRecord terms"
 
 #: ``questionnaires.csv``, long format: one row per answered item.
 QUESTIONNAIRE_COLUMNS: list[str] = ["participant", "questionnaire", "item", "value"]
@@ -147,6 +243,32 @@ REGISTRY_COLUMNS: list[str] = ["participant", "condition", "status", "sessions",
 
 #: Keys every line of ``events.jsonl`` carries (plus event-specific ones).
 EVENT_KEYS: tuple[str, ...] = ("time", "participant", "session", "event")
+
+#: Manifest keys the recorder stamps in itself (``ParticipantRecorder.create``): every manifest it wrote
+#: holds them, so the strict reader (``readers.read_manifest``) refuses a manifest without one.
+MANIFEST_STAMPED_KEYS: tuple[str, ...] = ("participant", "session", "condition", "started_at")
+
+#: Keys a study session's manifest holds: the stamped ones plus what the session adds and the analysis
+#: needs (the protocol it ran, the seeds, the device). The analysis reports any that is missing.
+MANIFEST_REQUIRED_KEYS: tuple[str, ...] = (*MANIFEST_STAMPED_KEYS, "protocol", "seeds", "device")
+
+
+def committed_text(path: Path, *, errors: str = "strict") -> tuple[str, str]:
+    """The file's committed lines (up to the last newline) and the partial tail after it ("" if none).
+
+    An append-only file's partial last line is a record a crash cut short; it is not committed. Raises
+    RecordingError naming the file when it cannot be read, or (with ``errors="strict"``) is not UTF-8
+    text; ``errors="replace"`` decodes bad bytes as U+FFFD instead (the tolerant analysis reader).
+    """
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+    cut = data.rfind(b"\n") + 1
+    try:
+        return data[:cut].decode("utf-8", errors=errors), data[cut:].decode("utf-8", errors="replace")
+    except UnicodeDecodeError as exc:
+        raise RecordingError(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}") from None
 
 # --- autonomous training runs (PPO-only baseline, retraining) ------------------------------------------
 # A run folder (``runs/T1-s0/`` for a baseline, ``participants/P07/retrain/task2/`` for a retrain) holds:

@@ -22,9 +22,9 @@ from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import TaskBlock
 from coadapt_study.recording.recorder import ParticipantRecorder, utc_now_iso
-from coadapt_study.recording.records import REWARD_TERMS
+from coadapt_study.recording.records import EpisodeRecord, Phase
 
-HUMAN, TEST = "human", "test"
+HUMAN, TEST = Phase.HUMAN, Phase.TEST
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,30 +48,30 @@ def episode_row(
     duration_s: float,
     ended_early: bool,
     started_at: str,
-) -> dict[str, Any]:
-    """The ``episodes.csv`` row (EPISODE_COLUMNS) of one episode."""
-    return {
-        "participant": rec.participant,
-        "session": rec.session,
-        "condition": rec.condition,
-        "task": task,
-        "phase": phase,
-        "episode": episode,
-        "steps": s.steps,
-        "return": s.episode_return,
-        **{t: s.term_sums[t] for t in REWARD_TERMS},
-        "dominance": s.dominance,
-        "force_mae_n": s.force_mae_n,
-        "force_mae_ratio": s.force_mae_ratio,
-        "success": (not s.diverged) and s.force_mae_ratio <= threshold,
-        "stiffness_z_mean": s.stiffness_z_mean,
-        "f_ai_mean_n": s.f_ai_mean_n,
-        "f_human_mean_n": s.f_human_mean_n,
-        "duration_s": duration_s,
-        "ended_early": ended_early,
-        "started_at": started_at,
-        "ended_at": utc_now_iso(),
-    }
+) -> EpisodeRecord:
+    """The ``episodes.csv`` row of one episode."""
+    return EpisodeRecord(
+        participant=rec.participant,
+        session=rec.session,
+        condition=rec.condition,
+        task=task,
+        phase=phase,
+        episode=episode,
+        steps=s.steps,
+        episode_return=s.episode_return,
+        **s.term_sums,
+        dominance=s.dominance,
+        force_mae_n=s.force_mae_n,
+        force_mae_ratio=s.force_mae_ratio,
+        success=(not s.diverged) and s.force_mae_ratio <= threshold,
+        stiffness_z_mean=s.stiffness_z_mean,
+        f_ai_mean_n=s.f_ai_mean_n,
+        f_human_mean_n=s.f_human_mean_n,
+        duration_s=duration_s,
+        ended_early=ended_early,
+        started_at=started_at,
+        ended_at=utc_now_iso(),
+    )
 
 
 def record_episode(

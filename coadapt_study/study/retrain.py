@@ -16,8 +16,8 @@ from coadapt_study.learning.baseline import RunSummary, run_autonomous
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.recording.readers import read_episodes
-from coadapt_study.recording.recorder import model_filename, participant_folder
-from coadapt_study.recording.records import MODELS_DIR
+from coadapt_study.recording.recorder import participant_folder
+from coadapt_study.recording.records import MODELS_DIR, model_filename
 
 RETRAIN_DIR = "retrain"
 

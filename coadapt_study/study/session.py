@@ -34,7 +34,7 @@ from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyCo
 from coadapt_study.recording.datapackage import software_versions
 from coadapt_study.recording.readers import read_events, read_manifest
 from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder, torn_reason
-from coadapt_study.recording.records import MANIFEST_FILE
+from coadapt_study.recording.records import MANIFEST_FILE, MODELS_DIR, STATE_GLOB, model_of_state
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
 from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
 from coadapt_study.study.lock import acquire_participant_lock, ensure_not_locked
@@ -330,12 +330,12 @@ class Session:
     def _snapshot_path(self) -> Path | None:
         """The state file of the most recent whole checkpoint (any task), for restoring a synthetic
         participant; torn ones are passed over (the block logs the fallback)."""
-        models = self.folder / "models"
+        models = self.folder / MODELS_DIR
         if not models.is_dir():
             return None
-        states = sorted(models.glob("task*_ep*.state.pkl"), key=lambda p: p.stat().st_mtime, reverse=True)
+        states = sorted(models.glob(STATE_GLOB), key=lambda p: p.stat().st_mtime, reverse=True)
         for state in states:
-            model = state.with_name(state.name.removesuffix(".state.pkl") + ".zip")
+            model = model_of_state(state)
             if model.is_file() and torn_reason(model, state) is None:
                 return state
         return None
