@@ -6,7 +6,7 @@ every agent tick the env calls :meth:`HumanChannel.after_step` with that tick's 
 1. computes the rumble (eq. 13 of ``info["force_error_n"]`` in the vibrotactile condition, else 0) and
    sends it to the device;
 2. updates the running dominance (eq. 14 over ``feedback.dominance_window_s``) with
-   ``info["f_ai_n"]`` and ``info["human_force"]``, and writes ``info["rumble"]`` and
+   ``info["f_ai_n"]`` and ``info["f_human_n"]``, and writes ``info["rumble"]`` and
    ``info["dominance_running"]`` back into ``info`` (the trainer records them);
 3. builds the :class:`DisplayPercept` (what the participant's display shows: contact marker, own input,
    running dominance, episode time; never the force error or the measured force), draws it if a display
@@ -158,7 +158,7 @@ class HumanChannel:
         """
         rumble = vibrotactile_intensity(info["force_error_n"], self.feedback) if self.vibrotactile else 0.0
         self.device.send_feedback(rumble)
-        dominance = self._dominance.update(info["f_ai_n"], info["human_force"])
+        dominance = self._dominance.update(info["f_ai_n"], info["f_human_n"])
         info["rumble"] = rumble
         info["dominance_running"] = dominance
         percept = DisplayPercept(

@@ -112,8 +112,8 @@ class CoAdaptivePPO(PPO):
         """Rows where the executed action differs from the clipped sampled one, else None."""
         rows = None
         for i, info in enumerate(infos):
-            ex = info.get("executed_action")
-            if ex is None or float(info.get("human_force", 0.0)) == 0.0:
+            ex = info.get("action_exec")
+            if ex is None or float(info.get("f_human_n", 0.0)) == 0.0:
                 continue
             if not np.array_equal(ex, clipped[i]):
                 if rows is None:
@@ -164,12 +164,12 @@ class CoAdaptivePPO(PPO):
             rows = self._executed(infos, np.asarray(clipped_actions))
             self._human_rows.append(rows is not None and bool(rows[0]))
             self._executed_actions.append(
-                np.asarray(infos[0].get("executed_action", clipped_actions[0]), dtype=np.float32)
+                np.asarray(infos[0].get("action_exec", clipped_actions[0]), dtype=np.float32)
             )
             if rows is not None and self.store_executed:
                 actions = np.array(actions, copy=True)
                 for i in np.flatnonzero(rows):
-                    actions[i] = np.asarray(infos[i]["executed_action"], dtype=actions.dtype)
+                    actions[i] = np.asarray(infos[i]["action_exec"], dtype=actions.dtype)
                 with th.no_grad():
                     _, exec_log_probs, _ = self.policy.evaluate_actions(
                         obs_tensor, th.as_tensor(actions, device=self.device)

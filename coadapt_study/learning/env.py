@@ -11,17 +11,19 @@ constant ``command_filter_s`` (the actuation bandwidth, 0.1 s by default) before
 controller: without it, PPO's per-tick Gaussian exploration makes the commanded force jump by tens of
 newtons every 20 ms, the tool bounces off the surface, and the rumble a participant feels is noise.
 The filtered (applied) command is the observation's "previous action" entry, which keeps the state
-Markov. ``info["f_press_n"]``, ``stiffness``, ``f_ai_x_n``/``f_ai_y_n`` are the applied values;
-``f_ai_n`` and ``human_force`` the raw AI and (delayed) human presses that were superposed.
+Markov. ``info["f_press_n"]``, ``stiffness_{x,y,z}``, ``f_ai_x_n``/``f_ai_y_n`` are the applied values;
+``f_ai_n`` and ``f_human_n`` the raw AI and (delayed) human presses that were superposed.
 
 Episodes last the task's ``duration_s``: ``truncated`` becomes True at the last tick; ``terminated``
 only when the simulation diverges (the episode cannot continue; ``divergence_penalty`` is subtracted).
 Seeded resets are reproducible bit for bit.
 
-``info`` of every step carries ``ai_action``, ``human_force``, ``executed_action`` and the physical
-quantities the recorder and the human's feedback need (see :data:`INFO_KEYS`); for offline learning
-also ``obs`` (the observation the action was chosen on, a copy) and the joint state ``q`` (rad) and
-``qd`` (rad/s) at the end of the tick.
+``info`` of every step carries each per-tick field of the recorded steps file under its record name
+(:data:`~coadapt_study.recording.records.TICK_FIELDS`: ``action_ai``, ``f_human_n``, ``action_exec``,
+``stiffness_z``, ``tool_x_m`` ...; the human channel adds ``rumble`` and ``dominance_running``), so an
+episode trace copies them without renaming, plus ``z_ref_m``, ``saturated_ticks`` and ``diverged``
+(see :data:`INFO_KEYS`). ``obs`` is the observation the action was chosen on (a copy); ``q`` (rad) and
+``qd`` (rad/s) are the joint state at the end of the tick.
 """
 
 from __future__ import annotations
@@ -38,13 +40,14 @@ from coadapt_study.learning.observation import ObservationBuilder
 from coadapt_study.learning.reward import RewardFunction, RewardTerms
 from coadapt_study.loop import ControlLoop, LoopStats
 from coadapt_study.protocol.schema import Protocol
+from coadapt_study.recording.records import CHANNEL_DEFAULTS, REWARD_TERMS, TICK_FIELDS
 
-#: Keys of every step's ``info`` (besides gymnasium's own).
+#: Keys of every step's ``info`` (besides gymnasium's own): the record's tick fields (but the channel's
+#: rumble and dominance) and the env's own diagnostics.
 INFO_KEYS: tuple[str, ...] = (
-    "t_s", "step", "ai_action", "executed_action", "human_force", "f_ai_n", "f_press_n", "f_cmd_z_n",
-    "f_meas_n", "f_ref_n", "force_error_n", "contact", "stiffness", "f_ai_x_n", "f_ai_y_n",
-    "tool_pos", "z_ref_m", "reward", *RewardTerms._fields, "saturated_ticks", "diverged", "obs", "q", "qd",
+    *(name for name in TICK_FIELDS if name not in CHANNEL_DEFAULTS), "z_ref_m", "saturated_ticks", "diverged",
 )  # fmt: skip
+assert RewardTerms._fields == REWARD_TERMS, "reward terms differ from the record's columns"
 
 
 class CoAdaptEnv(gym.Env):
@@ -170,9 +173,9 @@ class CoAdaptEnv(gym.Env):
         info: dict[str, Any] = {
             "t_s": t,
             "step": self._step - 1,
-            "ai_action": a,
-            "executed_action": cmd.executed_action,
-            "human_force": cmd.human_n,
+            "action_ai": a,
+            "action_exec": cmd.executed_action,
+            "f_human_n": cmd.human_n,
             "f_ai_n": cmd.press_ai_n,
             "f_press_n": out.press_n,
             "f_cmd_z_n": f_cmd_z,
@@ -180,10 +183,14 @@ class CoAdaptEnv(gym.Env):
             "f_ref_n": float(ref.force_n),
             "force_error_n": float(ref.force_n) - f_meas,
             "contact": state.contact,
-            "stiffness": out.stiffness,
+            "stiffness_x": float(out.stiffness[0]),
+            "stiffness_y": float(out.stiffness[1]),
+            "stiffness_z": float(out.stiffness[2]),
             "f_ai_x_n": out.force_x_n,
             "f_ai_y_n": out.force_y_n,
-            "tool_pos": state.tip_pos,
+            "tool_x_m": float(state.tip_pos[0]),
+            "tool_y_m": float(state.tip_pos[1]),
+            "tool_z_m": float(state.tip_pos[2]),
             "z_ref_m": float(ref.pos[2]),
             "reward": reward,
             **terms._asdict(),

@@ -1,23 +1,36 @@
-"""Collect an episode's step infos into arrays, summarise them, and turn them into recorded rows."""
+"""Collect an episode's step infos into arrays, summarise them, and turn them into recorded rows.
+
+The env's ``info`` carries every tick field under its record name (records.TICK_FIELDS), so a trace
+copies the fields as they are: nothing here renames a quantity.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
 from coadapt_study.human.feedback import dominance_score
-from coadapt_study.recording.records import REWARD_TERMS, VECTOR_FIELDS, StepRecord
+from coadapt_study.recording.records import (
+    CHANNEL_DEFAULTS,
+    REWARD_TERMS,
+    TICK_FIELDS,
+    VECTOR_FIELDS,
+    StepRecord,
+)
 
-#: Per-tick arrays an :class:`EpisodeTrace` keeps (names of the recorded StepRecord columns).
-_FIELDS = (
-    "t_s", "f_ai_n", "f_human_n", "f_press_n", "f_cmd_z_n", "f_meas_n", "f_ref_n", "force_error_n",
-    "stiffness_x", "stiffness_y", "stiffness_z", "f_ai_x_n", "f_ai_y_n", "rumble", "dominance_running",
-    "reward", *REWARD_TERMS, "tool_x_m", "tool_y_m", "tool_z_m", "contact", "saturated_ticks",
-    *VECTOR_FIELDS,
-)  # fmt: skip
+#: Scalar tick fields a trace keeps, with the type each is recorded as (``step`` is the row index).
+_SCALARS: dict[str, type] = {
+    f.name: bool if f.name == "contact" else float
+    for f in fields(StepRecord)
+    if f.name in TICK_FIELDS and f.name not in VECTOR_FIELDS and f.name != "step"
+}
+#: Tick fields copied into each StepRecord.
+_RECORDED = (*_SCALARS, *VECTOR_FIELDS)
+#: Per-tick arrays an :class:`EpisodeTrace` keeps (the recorded StepRecord fields, plus diagnostics).
+_FIELDS = (*_SCALARS, "saturated_ticks", *VECTOR_FIELDS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,37 +65,15 @@ class EpisodeTrace:
         """Add one step's info (as returned by :meth:`CoAdaptEnv.step`).
 
         ``sampled_action``: the policy's raw (unclipped) sample of this tick, when training; without it
-        the recorded ``action_ai`` is the action the env received (``info["ai_action"]``, clipped).
+        the recorded ``action_ai`` is the action the env received (``info["action_ai"]``, clipped).
         """
         r = self.rows
-        k = info["stiffness"]
-        pos = info["tool_pos"]
-        r["t_s"].append(float(info["t_s"]))
-        r["f_ai_n"].append(float(info["f_ai_n"]))
-        r["f_human_n"].append(float(info["human_force"]))
-        r["f_press_n"].append(float(info["f_press_n"]))
-        r["f_cmd_z_n"].append(float(info["f_cmd_z_n"]))
-        r["f_meas_n"].append(float(info["f_meas_n"]))
-        r["f_ref_n"].append(float(info["f_ref_n"]))
-        r["force_error_n"].append(float(info["force_error_n"]))
-        r["stiffness_x"].append(float(k[0]))
-        r["stiffness_y"].append(float(k[1]))
-        r["stiffness_z"].append(float(k[2]))
-        r["f_ai_x_n"].append(float(info["f_ai_x_n"]))
-        r["f_ai_y_n"].append(float(info["f_ai_y_n"]))
-        r["rumble"].append(float(info.get("rumble", 0.0)))
-        r["dominance_running"].append(float(info.get("dominance_running", 1.0)))
-        r["reward"].append(float(info["reward"]))
-        for term in REWARD_TERMS:
-            r[term].append(float(info[term]))
-        r["tool_x_m"].append(float(pos[0]))
-        r["tool_y_m"].append(float(pos[1]))
-        r["tool_z_m"].append(float(pos[2]))
-        r["contact"].append(bool(info["contact"]))
+        for name, kind in _SCALARS.items():
+            r[name].append(kind(info[name] if name in info else CHANNEL_DEFAULTS[name]))
         r["saturated_ticks"].append(int(info["saturated_ticks"]))
         r["obs"].append(info["obs"])
-        r["action_ai"].append(np.array(info["ai_action"] if sampled_action is None else sampled_action))
-        r["action_exec"].append(np.array(info["executed_action"]))
+        r["action_ai"].append(np.array(info["action_ai"] if sampled_action is None else sampled_action))
+        r["action_exec"].append(np.array(info["action_exec"]))
         r["q"].append(info["q"])
         r["qd"].append(info["qd"])
         self.diverged = self.diverged or bool(info["diverged"])
@@ -129,36 +120,7 @@ class EpisodeTrace:
                     phase=phase,
                     episode=episode,
                     step=i,
-                    t_s=r["t_s"][i],
-                    f_ai_n=r["f_ai_n"][i],
-                    f_human_n=r["f_human_n"][i],
-                    f_press_n=r["f_press_n"][i],
-                    f_cmd_z_n=r["f_cmd_z_n"][i],
-                    f_meas_n=r["f_meas_n"][i],
-                    f_ref_n=r["f_ref_n"][i],
-                    force_error_n=r["force_error_n"][i],
-                    stiffness_z=r["stiffness_z"][i],
-                    stiffness_x=r["stiffness_x"][i],
-                    stiffness_y=r["stiffness_y"][i],
-                    f_ai_x_n=r["f_ai_x_n"][i],
-                    f_ai_y_n=r["f_ai_y_n"][i],
-                    rumble=r["rumble"][i],
-                    dominance_running=r["dominance_running"][i],
-                    reward=r["reward"][i],
-                    r_force=r["r_force"][i],
-                    r_position=r["r_position"][i],
-                    r_force_rate=r["r_force_rate"][i],
-                    r_velocity=r["r_velocity"][i],
-                    r_band=r["r_band"][i],
-                    tool_x_m=r["tool_x_m"][i],
-                    tool_y_m=r["tool_y_m"][i],
-                    tool_z_m=r["tool_z_m"][i],
-                    contact=r["contact"][i],
-                    obs=r["obs"][i],
-                    action_ai=r["action_ai"][i],
-                    action_exec=r["action_exec"][i],
-                    q=r["q"][i],
-                    qd=r["qd"][i],
+                    **{name: r[name][i] for name in _RECORDED},
                 )
             )
         return out

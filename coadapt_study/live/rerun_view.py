@@ -187,21 +187,21 @@ class RerunView:
         rec = self.rec
         rec.set_time(TIMELINE, sequence=self.tick)
         f_ref = float(info["f_ref_n"])
-        stiffness = info.get("stiffness")
+        stiffness = info.get("stiffness_z")
         values = {
             "force/measured": float(info["f_meas_n"]),
             "force/reference": f_ref,
             "force/band_low": f_ref * (1.0 - self.threshold),
             "force/band_high": f_ref * (1.0 + self.threshold),
             "press/ai": float(info["f_ai_n"]),
-            "press/human": float(info["human_force"]),
+            "press/human": float(info["f_human_n"]),
             "feedback/rumble": float(info.get("rumble", 0.0)),
             "feedback/dominance": float(info.get("dominance_running", 0.0)),
             "reward/total": float(info["reward"]),
             **{f"reward/{t}": float(info[t]) for t in REWARD_TERMS if t in info},
         }
         if stiffness is not None:
-            values["stiffness/z"] = float(stiffness[2]) if hasattr(stiffness, "__len__") else float(stiffness)
+            values["stiffness/z"] = float(stiffness)
         self._ticks.append(self.tick)
         for entity, value in values.items():
             self._values.setdefault(entity, []).append(value)

@@ -64,7 +64,7 @@ class ListDevice(HumanDevice):
 def _info(step: int, error: float = 10.0, f_ai: float = 80.0, human: float = 20.0) -> dict[str, Any]:
     return {
         "t_s": (step + 1) * DT, "step": step, "force_error_n": error, "f_meas_n": 80.0 - error,
-        "f_ref_n": 80.0, "f_ai_n": f_ai, "human_force": human, "contact": True,
+        "f_ref_n": 80.0, "f_ai_n": f_ai, "f_human_n": human, "contact": True,
     }  # fmt: skip
 
 
@@ -88,7 +88,7 @@ def test_force_read_at_tick_k_is_applied_by_the_env_at_tick_k_plus_1(env: CoAdap
     k = 6
     with ScriptedDevice(lambda t: 30.0 if t >= k * DT - 1e-9 else 0.0, 100.0, DT) as device:
         infos = _run(env, HumanChannel(device, FeedbackConfig(), True, DT), 12)
-    applied = [info["human_force"] for info in infos]
+    applied = [info["f_human_n"] for info in infos]
     assert applied[: k + 1] == [0.0] * (k + 1)  # the read of tick k has not arrived at tick k
     assert applied[k + 1 :] == pytest.approx([30.0] * (12 - k - 1))
 
@@ -104,7 +104,7 @@ def test_rumble_reaching_the_device_is_eq13_of_the_force_error_and_info_records_
     assert max(sent) > 0.5  # 45 N brings the force near the target: a strong rumble
     dom = RunningDominance.from_config(fb, DT)
     assert [i["dominance_running"] for i in infos] == pytest.approx(
-        [dom.update(i["f_ai_n"], i["human_force"]) for i in infos]
+        [dom.update(i["f_ai_n"], i["f_human_n"]) for i in infos]
     )
 
 

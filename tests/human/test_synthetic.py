@@ -62,7 +62,7 @@ def toy_episode(
     for k in range(ticks):
         f_meas = max(0.0, ai_n + human - PULL_N)
         info = {
-            "t_s": (k + 1) * DT, "step": k, "f_ai_n": ai_n, "human_force": human, "contact": True,
+            "t_s": (k + 1) * DT, "step": k, "f_ai_n": ai_n, "f_human_n": human, "contact": True,
             "force_error_n": REF_N - f_meas, "f_meas_n": f_meas, "f_ref_n": REF_N,
         }  # fmt: skip
         if perturb is not None:

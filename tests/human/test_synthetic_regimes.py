@@ -50,7 +50,7 @@ def _episode(env: CoAdaptEnv, seed: int) -> tuple[list[float], list[float]]:
     while not done:
         *_, term, trunc, info = env.step(np.zeros(env.actions.dim))
         forces.append(info["f_meas_n"])
-        presses.append(info["human_force"])
+        presses.append(info["f_human_n"])
         done = term or trunc
     return forces, presses
 

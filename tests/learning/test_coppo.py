@@ -49,19 +49,19 @@ def test_with_a_scripted_human_the_buffer_holds_the_superposed_actions(protocol)
     buf = trainer.model.rollout_buffer
     actions = buf.actions.reshape(len(infos), -1)
     obs = buf.observations.reshape(len(infos), -1)
-    with_human = [i for i, info in enumerate(infos) if info["human_force"] > 0]
-    without = [i for i, info in enumerate(infos) if info["human_force"] == 0]
+    with_human = [i for i, info in enumerate(infos) if info["f_human_n"] > 0]
+    without = [i for i, info in enumerate(infos) if info["f_human_n"] == 0]
     assert len(with_human) > 100 and len(without) > 10
     assert trainer.model.replaced_last_rollout == len(with_human)
     act = trainer.env.actions
     for i in with_human:
-        ex = infos[i]["executed_action"]
+        ex = infos[i]["action_exec"]
         assert np.allclose(actions[i], ex)
         # the stored press is the AI's press plus the human's 40 N (within the action bounds)
-        expected = act.normalised_press(infos[i]["f_ai_n"] + infos[i]["human_force"])
+        expected = act.normalised_press(infos[i]["f_ai_n"] + infos[i]["f_human_n"])
         assert np.isclose(actions[i][0], np.clip(expected, -1, 1))
     for i in without:
-        assert np.allclose(np.clip(actions[i], -1, 1), infos[i]["ai_action"])
+        assert np.allclose(np.clip(actions[i], -1, 1), infos[i]["action_ai"])
     # stored log-probabilities are those of the executed actions under the rollout policy... which the
     # update has since changed; recompute them with a copy of the pre-update policy instead:
     # the buffer's log_prob for a human tick must differ from that of the AI's own sample
@@ -69,7 +69,7 @@ def test_with_a_scripted_human_the_buffer_holds_the_superposed_actions(protocol)
     policy = trainer.model.policy
     with th.no_grad():
         _, lp_ai, _ = policy.evaluate_actions(
-            th.as_tensor(obs[with_human]), th.as_tensor(np.stack([infos[i]["ai_action"] for i in with_human]))
+            th.as_tensor(obs[with_human]), th.as_tensor(np.stack([infos[i]["action_ai"] for i in with_human]))
         )
     assert not np.allclose(lp[with_human], lp_ai.numpy())
 
@@ -118,11 +118,11 @@ def test_storing_the_sampled_action_leaves_the_human_in_the_environment_only(pro
     infos: list[dict] = []
     trainer.train_episode(on_step=lambda info: infos.append(dict(info)))
     actions = trainer.model.rollout_buffer.actions.reshape(len(infos), -1)
-    with_human = [i for i, info in enumerate(infos) if info["human_force"] > 0]
+    with_human = [i for i, info in enumerate(infos) if info["f_human_n"] > 0]
     assert len(with_human) > 100 and trainer.model.replaced_last_rollout == 0
     for i in range(len(infos)):
-        assert np.allclose(np.clip(actions[i], -1, 1), infos[i]["ai_action"])
-    assert any(not np.allclose(infos[i]["executed_action"], infos[i]["ai_action"]) for i in with_human)
+        assert np.allclose(np.clip(actions[i], -1, 1), infos[i]["action_ai"])
+    assert any(not np.allclose(infos[i]["action_exec"], infos[i]["action_ai"]) for i in with_human)
 
 
 def _shift_toward_executed(protocol, demo_weight):
@@ -157,7 +157,7 @@ def test_update_diagnostics_describe_the_human_ticks(protocol):
     log = trainer.model.update_log
     assert [d.update for d in log] == [1, 2]
     d = log[0]
-    assert d.human_ticks == sum(1 for i in infos if i["human_force"] > 0)
+    assert d.human_ticks == sum(1 for i in infos if i["f_human_n"] > 0)
     assert 0.0 <= d.clip_fraction_human <= 1.0 and 0.0 <= d.clip_fraction_other <= 1.0
     assert np.isclose(d.sigma_mean, np.exp(protocol.learning.ppo.log_std_init), rtol=1e-3)
     assert d.executed_tail_sigmas > 0.5  # the executed press lies in the tail of pi_old

@@ -79,8 +79,8 @@ def test_human_force_enters_z_only_with_a_unit_delay(protocol):
     forces = []
     for _ in range(20):
         *_, info = env.step(np.array([-0.5, 0.0]))
-        forces.append(info["human_force"])
-        assert info["f_press_n"] == pytest.approx(info["f_ai_n"] + info["human_force"])
+        forces.append(info["f_human_n"])
+        assert info["f_press_n"] == pytest.approx(info["f_ai_n"] + info["f_human_n"])
         assert info["f_ai_x_n"] == 0.0 and info["f_ai_y_n"] == 0.0
     # ticks start at 0, 0.02, ...; the value read after the tick ending at t=0.2 is applied from tick 10 on
     assert forces[:10] == [0.0] * 10 and forces[10:] == [20.0] * 10
@@ -93,8 +93,8 @@ def test_superposed_press_is_clipped_and_stored_alike(protocol):
     *_, info = env.step(np.array([0.9, 0.0]))  # AI 285 N + human 100 N > 300 N
     hi = protocol.learning.actions.press_force_n.high
     assert info["f_press_n"] == hi
-    assert info["executed_action"][0] == 1.0
-    assert info["human_force"] == pytest.approx(hi - info["f_ai_n"])
+    assert info["action_exec"][0] == 1.0
+    assert info["f_human_n"] == pytest.approx(hi - info["f_ai_n"])
     assert info["f_cmd_z_n"] < 0  # pressing down (+z up)
 
 
@@ -103,10 +103,10 @@ def test_without_a_human_the_executed_action_is_the_clipped_ai_action(protocol):
     env.reset(seed=0)
     a = np.array([1.7, -0.3, 0.2, -2.0, 0.5, 0.0])
     *_, info = env.step(a)
-    assert np.array_equal(info["executed_action"], np.clip(a, -1, 1))
-    assert info["human_force"] == 0.0
+    assert np.array_equal(info["action_exec"], np.clip(a, -1, 1))
+    assert info["f_human_n"] == 0.0
     lat = protocol.learning.actions.lateral_force_n
-    assert info["f_ai_x_n"] == lat.high and info["stiffness"][0] == protocol.learning.actions.stiffness_xy.low
+    assert info["f_ai_x_n"] == lat.high and info["stiffness_x"] == protocol.learning.actions.stiffness_xy.low
 
 
 def test_the_command_lag_is_first_order_with_the_protocol_time_constant(protocol):
