@@ -1,7 +1,7 @@
 """``coadapt bench analyze``: time :func:`~coadapt_study.analysis.api.analyze` on a synthetic cohort.
 
-The cohort is written as real files in the recording contract's format (see
-:mod:`coadapt_study.analysis.fake_cohort`) into a temporary folder that is removed afterwards.
+The cohort is written as real files by the recorder, built from the shipped protocol (see
+:mod:`coadapt_study.bench.fake_cohort`), into a temporary folder that is removed afterwards.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ REPEATS = 3
 def bench_analyze(participants: int = 10, tasks: int = 3, episodes: int = 50, seed: int = 0) -> dict:
     """Median wall time (s) of ``analyze`` over REPEATS runs on a cohort of the given size."""
     from coadapt_study.analysis.api import analyze
-    from coadapt_study.analysis.fake_cohort import generate_cohort
+    from coadapt_study.bench.fake_cohort import generate_cohort
 
     with tempfile.TemporaryDirectory(prefix="coadapt-bench-") as tmp:
         root = Path(tmp)

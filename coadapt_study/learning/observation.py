@@ -22,7 +22,6 @@ carries all six actions; we keep all six rather than drop some. Every entry is c
 
 from __future__ import annotations
 
-import mujoco
 import numpy as np
 
 from coadapt_study.protocol.learning import ObservationScale
@@ -61,6 +60,8 @@ class ObservationBuilder:
         """The observation (a new float32 array) for this tick's quantities (see the layout table)."""
         s, o = self.s, self.obs
         o[0:3] = (tip_pos - self.start) / s.position_m
+        import mujoco  # here (once per tick, a dict lookup): observation_dim needs no simulator
+
         mujoco.mju_mat2Quat(self._quat, np.ascontiguousarray(tip_rot, dtype=float).reshape(-1))
         if self._quat[1] < 0.0:
             self._quat *= -1.0

@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.analysis.fake_cohort import FakeCohort, fake_protocol, generate_cohort
 from coadapt_study.analysis.result import AnalysisResult
+from coadapt_study.bench.fake_cohort import FakeCohort, generate_cohort
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     EPISODES_FILE,
@@ -21,6 +21,59 @@ from coadapt_study.recording.records import (
     REGISTRY_COLUMNS,
     REGISTRY_FILE,
 )
+
+#: The post-questionnaire id of :func:`hand_protocol`.
+POST_ID = "post_task2"
+#: Hand-written post-questionnaire items (id, text, group, type) of the hand-built folders: the Likert
+#: tests' expected sentences are written for these texts. Generated cohorts use the shipped protocol.
+HAND_ITEMS = (
+    ("vib_intuitive", "Vibrotactile feedback was intuitive.", "feedback", "likert"),
+    ("vib_helpful", "Vibrotactile feedback helped me improve my performance.", "feedback", "likert"),
+    ("vib_engaging", "I felt more engaged when vibrotactile feedback was used.", "feedback", "likert"),
+    ("display_clear", "The dominance display was easy to read.", "feedback", "likert"),
+    ("comfortable", "I felt more comfortable with the task over time.", "adaptation", "likert"),
+    ("joystick", "I learned to use the joystick more effectively.", "adaptation", "likert"),
+    ("robot_reactions", "Over time I better understood the robot's reactions.", "adaptation", "likert"),
+    ("satisfied", "I was satisfied with the robot's responses.", "agency_trust", "likert"),
+    ("collab_intuitive", "The collaboration with the robot felt intuitive.", "agency_trust", "likert"),
+    ("contributed", "My input contributed to the task's success.", "agency_trust", "likert"),
+    ("in_control", "I felt in control most of the time.", "agency_trust", "likert"),
+    ("preferred_channel", "Which feedback channel did you rely on most?", "feedback", "choice"),
+    ("comments", "Any comments on the tasks or the feedback?", "open", "free_text"),
+)
+
+
+def hand_protocol(tasks: int, episodes: int) -> dict:
+    """A hand-written slice of a protocol mapping (what the analysis reads) for hand-built folders."""
+    return {
+        "version": "hand-built-1",
+        "learning": {"evaluation": {"success_threshold": 0.12}},
+        "study": {
+            "blocks": [
+                {"task": t, "max_episodes": episodes, "selected_only": False} for t in range(1, tasks + 1)
+            ],
+            "conditions": [
+                {"id": "vibrotactile_visual", "label": "Vibrotactile + visual", "vibrotactile": True, "cap": 1000},
+                {"id": "visual", "label": "Visual only", "vibrotactile": False, "cap": 1000},
+            ],
+            "pre_questionnaire": {
+                "id": "pre",
+                "items": [
+                    {
+                        "id": "prior_joystick_use",
+                        "text": "How often have you used a joystick?",
+                        "group": "prior_experience",
+                        "type": "likert",
+                    },
+                ],
+            },
+            "post_questionnaire": {
+                "id": POST_ID,
+                "items": [{"id": i, "text": text, "group": g, "type": kind} for i, text, g, kind in HAND_ITEMS],
+            },
+        },
+    }
+
 
 SMALL = {
     "participants": 4,
@@ -100,7 +153,7 @@ def make_root(tmp_path) -> Callable[..., Path]:
     def build(participants: dict[str, dict], tasks: int = 1, episodes: int = 10) -> Path:
         root = tmp_path / "participants"
         root.mkdir()
-        protocol = fake_protocol(tasks, episodes)
+        protocol = hand_protocol(tasks, episodes)
         registry = []
         for pid, spec in participants.items():
             folder = root / pid

@@ -11,7 +11,7 @@ import pandas as pd
 from matplotlib import image
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.analysis.fake_cohort import generate_cohort
+from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.recording.records import EPISODES_FILE, STEPS_DIR, steps_filename
 
 from .conftest import episode_row
@@ -123,7 +123,7 @@ def test_empty_data_root_still_reports(tmp_path):
 def test_analysis_never_imports_the_simulator():
     code = (
         "import sys\n"
-        "import coadapt_study.analysis.api, coadapt_study.analysis.fake_cohort\n"
+        "import coadapt_study.analysis.api, coadapt_study.bench.fake_cohort\n"
         "import coadapt_study.cli.analyze, coadapt_study.bench.analyze\n"
         "heavy = ('mujoco', 'pinocchio', 'torch', 'stable_baselines3', 'pygame')\n"
         "print([m for m in heavy if m in sys.modules])\n"

@@ -8,9 +8,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.analysis.fake_cohort import POST_ID
 from coadapt_study.analysis.likert import agreement_sentences, group_agreement, likert_table, shares
 from coadapt_study.analysis.loading import load_study
+
+from .conftest import POST_ID
 
 VALUES = [1, 2, 3, 3, 4, 4, 4, 5, 5, 5]  # 20 % disagree, 20 % neutral, 60 % agree
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.analysis.fake_cohort import POST_ID, fake_protocol
 from coadapt_study.recording.recorder import ParticipantRecorder
 from coadapt_study.recording.records import STEP_COLUMNS, StepRecord
+
+from .conftest import POST_ID, hand_protocol
 
 STEPS = 30
 
@@ -37,7 +38,7 @@ def _step(pid: str, task: int, phase: str, episode: int, i: int, f_human: float)
 
 def _record(root, pid: str, condition: str) -> None:
     rec = ParticipantRecorder(root / "participants", pid, 1, condition)
-    rec.create({"protocol": fake_protocol(1, 2), "seeds": {"numpy": 1}, "device": "synthetic"})
+    rec.create({"protocol": hand_protocol(1, 2), "seeds": {"numpy": 1}, "device": "synthetic"})
     for phase, episode, f_human in (("human", 1, 6.0), ("human", 2, 2.0), ("test", 1, 0.0)):
         for i in range(STEPS):
             rec.add_step(_step(pid, 1, phase, episode, i, f_human))
