@@ -121,4 +121,3 @@ def error_band(traces: list[TestTrace]) -> ErrorBand | None:
     with np.errstate(all="ignore"):
         t_s = np.nanmedian(times, axis=0)
     return ErrorBand(t_s, mean, sd, n, len(traces), median, q25, q75)
-

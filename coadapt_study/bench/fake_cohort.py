@@ -153,7 +153,9 @@ def generate_cohort(
         )
         _answer(rng, rec, protocol.study.pre_questionnaire, cond.vibrotactile)
         for task in range(1, tasks + 1):
-            rows = fake.participant_task(rng, rec, cond.vibrotactile, skill, task, limits[task], end_early, started)
+            rows = fake.participant_task(
+                rng, rec, cond.vibrotactile, skill, task, limits[task], end_early, started
+            )
             test = rows[-1]
             if not test.success:
                 human = [r for r in rows if r.phase == Phase.HUMAN]
@@ -391,7 +393,9 @@ class _Fake:
         stiffness = k_run + rng.normal(0, 1.0, n) + 5 * np.exp(-ep / tau)
         f_ai = ref + 0.2 * ref + rng.normal(0, 0.3, n)
         ratio = (
-            final_ratio + (start_ratio - final_ratio) * np.exp(-ep / (tau / 1.5)) + np.abs(rng.normal(0, 0.01, n))
+            final_ratio
+            + (start_ratio - final_ratio) * np.exp(-ep / (tau / 1.5))
+            + np.abs(rng.normal(0, 0.01, n))
         )
         tests = (ep % self.test_every == 0) | (ep == n)
         header = csv_line(RUN_CURVE_COLUMNS)

@@ -35,6 +35,7 @@ from coadapt_study.recording.records import (
     vector_field_of,
 )
 
+
 class TruncatedRecordWarning(UserWarning):
     """A file ends in a partial line (a crash mid-write); the partial line was skipped."""
 

@@ -398,8 +398,9 @@ class ParticipantRecorder:
     def end_episode(self, episode_row: EpisodeRecord | Mapping[str, Any]) -> Path:
         """Write the open episode's steps Parquet, then append its ``episodes.csv`` row (completing it).
 
-        ``episode_row`` (an EpisodeRecord, or a mapping of its columns) must have exactly EPISODE_COLUMNS, stamps equal to the recorder's and the open
-        episode's, and ``steps`` equal to the number of buffered ticks. Returns the Parquet path.
+        ``episode_row`` (an EpisodeRecord, or a mapping of its columns) must have exactly EPISODE_COLUMNS,
+        stamps equal to the recorder's and the open episode's, and ``steps`` equal to the number of
+        buffered ticks. Returns the Parquet path.
         """
         self._require_open()
         if not self._buffer or self._episode_key is None:

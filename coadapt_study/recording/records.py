@@ -34,8 +34,6 @@ MODELS_DIR = "models"  # models/task{T}_ep{NNN}.zip (+ .state.pkl for RNG state)
 REGISTRY_FILE = "participants.csv"  # at the data root, not in a participant folder
 
 
-
-
 class Phase(StrEnum):
     """The phase of an episode (``StepRecord.phase``, ``episodes.csv``'s ``phase``)."""
 
@@ -183,6 +181,7 @@ def vector_field_of(column: str) -> tuple[str, int] | None:
 #: Reward-term columns shared by step and episode files.
 REWARD_TERMS: tuple[str, ...] = ("r_force", "r_position", "r_force_rate", "r_velocity", "r_band")
 
+
 @dataclass(frozen=True, slots=True)
 class EpisodeRecord:
     """One row of ``episodes.csv``: a finished episode. Field order is the file's column order; the
@@ -223,7 +222,9 @@ class EpisodeRecord:
         return {self.column_of(f.name): getattr(self, f.name) for f in fields(self)}
 
 
-_EPISODE_FIELD_COLUMN = {f.name: f.metadata["column"] for f in fields(EpisodeRecord) if "column" in f.metadata}
+_EPISODE_FIELD_COLUMN = {
+    f.name: f.metadata["column"] for f in fields(EpisodeRecord) if "column" in f.metadata
+}
 _PANDAS_DTYPES = {"str": "str", "int": "int64", "float": "float64", "bool": "bool"}
 
 #: One row per finished episode in ``episodes.csv``: the columns of EpisodeRecord, in order.
@@ -269,6 +270,7 @@ def committed_text(path: Path, *, errors: str = "strict") -> tuple[str, str]:
         return data[:cut].decode("utf-8", errors=errors), data[cut:].decode("utf-8", errors="replace")
     except UnicodeDecodeError as exc:
         raise RecordingError(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}") from None
+
 
 # --- autonomous training runs (PPO-only baseline, retraining) ------------------------------------------
 # A run folder (``runs/T1-s0/`` for a baseline, ``participants/P07/retrain/task2/`` for a retrain) holds:

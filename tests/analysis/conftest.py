@@ -53,7 +53,12 @@ def hand_protocol(tasks: int, episodes: int) -> dict:
                 {"task": t, "max_episodes": episodes, "selected_only": False} for t in range(1, tasks + 1)
             ],
             "conditions": [
-                {"id": "vibrotactile_visual", "label": "Vibrotactile + visual", "vibrotactile": True, "cap": 1000},
+                {
+                    "id": "vibrotactile_visual",
+                    "label": "Vibrotactile + visual",
+                    "vibrotactile": True,
+                    "cap": 1000,
+                },
                 {"id": "visual", "label": "Visual only", "vibrotactile": False, "cap": 1000},
             ],
             "pre_questionnaire": {
@@ -69,7 +74,9 @@ def hand_protocol(tasks: int, episodes: int) -> dict:
             },
             "post_questionnaire": {
                 "id": POST_ID,
-                "items": [{"id": i, "text": text, "group": g, "type": kind} for i, text, g, kind in HAND_ITEMS],
+                "items": [
+                    {"id": i, "text": text, "group": g, "type": kind} for i, text, g, kind in HAND_ITEMS
+                ],
             },
         },
     }

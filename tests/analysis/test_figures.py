@@ -6,10 +6,10 @@ import numpy as np
 from PIL import Image
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.analysis.figures import DPI, condition_colours
 from coadapt_study.analysis.likert import level_table
 from coadapt_study.analysis.loading import load_study
+from coadapt_study.bench.fake_cohort import generate_cohort
 
 from .conftest import episode_row
 

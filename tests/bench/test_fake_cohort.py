@@ -80,7 +80,9 @@ def test_every_episode_row_has_its_steps_file_and_no_other(real_and_fake):
     real, fake = real_and_fake
     for folder in (real / "P01", fake / "participants" / "P01"):
         rows = read_episodes(folder)
-        expected = {steps_filename(int(t), str(p), int(e)) for t, p, e in rows[["task", "phase", "episode"]].values}
+        expected = {
+            steps_filename(int(t), str(p), int(e)) for t, p, e in rows[["task", "phase", "episode"]].values
+        }
         assert {p.name for p in (folder / STEPS_DIR).iterdir()} == expected
 
 
@@ -136,7 +138,9 @@ def test_manifest_keys_and_data_package_resources_are_the_same(real_and_fake):
         out = {}
         for resource in package["resources"]:
             kind = resource["name"].split("-", 1)[0]
-            out.setdefault(kind, {k: v for k, v in resource.items() if k not in ("name", "path", "bytes", "hash")})
+            out.setdefault(
+                kind, {k: v for k, v in resource.items() if k not in ("name", "path", "bytes", "hash")}
+            )
         return out
 
     real_kinds, fake_kinds = kinds(real / "P01" / DATAPACKAGE_FILE), kinds(folder / DATAPACKAGE_FILE)
