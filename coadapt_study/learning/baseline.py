@@ -33,6 +33,7 @@ from coadapt_study.recording.records import (
     RUN_MODEL_FILE,
     RUN_SUMMARY_FILE,
     RUN_TRACE_FILE,
+    Phase,
 )
 
 
@@ -125,7 +126,7 @@ def run_autonomous(
             on_episode(ep, row)
     assert last_test is not None
     trainer.save(out / RUN_MODEL_FILE)
-    records = last_test.trace.step_records(kind, 1, trainer.task, "test", episodes)
+    records = last_test.trace.step_records(kind, 1, trainer.task, Phase.TEST, episodes)
     atomic_write_bytes(out / RUN_TRACE_FILE, steps_parquet_bytes(records))
     ets = episodes_to_success(tests)
     summary = RunSummary(

@@ -31,6 +31,7 @@ from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
+from coadapt_study.recording.records import EPISODES_FILE, Phase
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
@@ -256,10 +257,10 @@ class Simulation:
         for d in self.draws:
             pid = participant_id(d.index)
             folder = participant_folder(self.data, pid)
-            if not (folder / "episodes.csv").exists():
+            if not (folder / EPISODES_FILE).exists():
                 continue
             eps = read_episodes(folder)
-            test = eps[(eps["task"] == task) & (eps["phase"] == "test")]
+            test = eps[(eps["task"] == task) & (eps["phase"] == Phase.TEST)]
             if len(test):
                 ratios[pid] = float(test["force_mae_ratio"].iloc[-1])
         return ratios

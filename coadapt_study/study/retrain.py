@@ -17,7 +17,7 @@ from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
-from coadapt_study.recording.records import MODELS_DIR, model_filename
+from coadapt_study.recording.records import MODELS_DIR, Phase, model_filename
 
 RETRAIN_DIR = "retrain"
 
@@ -43,7 +43,7 @@ def retrain_participant(
     if not folder.is_dir():
         raise ParticipantError(f"participant {participant}: no data folder {folder}")
     eps = read_episodes(folder)
-    human = eps[(eps["task"] == task) & (eps["phase"] == "human")]
+    human = eps[(eps["task"] == task) & (eps["phase"] == Phase.HUMAN)]
     if human.empty:
         raise ParticipantError(
             f"participant {participant}: no human-phase episodes of task {task} in {folder}"

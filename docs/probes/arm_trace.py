@@ -25,7 +25,7 @@ def trace(task: int, arm: str, episodes: int, seed: int = 1, index: int = 1) -> 
     for episode in range(1, episodes + 1):
         teacher.press_n = teacher_press_n(episode, episodes, protocol.human.device.force_max_n)
         ticks: list[tuple[float, bool]] = []
-        done = trainer.train_episode(on_step=lambda i, t=ticks: t.append((i["human_force"], i["contact"])))
+        done = trainer.train_episode(on_step=lambda i, t=ticks: t.append((i["f_human_n"], i["contact"])))
         h = np.array([t[0] for t in ticks])
         contact = float(np.mean([t[1] for t in ticks]))
         buf = trainer.model.rollout_buffer
