@@ -37,7 +37,7 @@ from coadapt_study.learning.observation import observation_dim
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import ChoiceItem, LikertItem, Questionnaire
-from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
+from coadapt_study.recording.atomic import atomic_write_bytes, atomic_write_text
 from coadapt_study.recording.datapackage import software_versions
 from coadapt_study.recording.recorder import ParticipantRecorder, csv_line, steps_parquet_bytes
 from coadapt_study.recording.records import (
@@ -398,8 +398,8 @@ class _Fake:
             + np.abs(rng.normal(0, 0.01, n))
         )
         tests = (ep % self.test_every == 0) | (ep == n)
-        header = csv_line(RUN_CURVE_COLUMNS)
         weights = (0.6, -0.01, -0.02, -0.03, 0.4)
+        lines = [csv_line(RUN_CURVE_COLUMNS)]
         for j in range(n):
             row = {
                 "episode": int(ep[j]),
@@ -411,7 +411,9 @@ class _Fake:
                 "test_mae_ratio": float(ratio[j]) if tests[j] else "",
                 "success": bool(ratio[j] <= self.threshold) if tests[j] else "",
             }
-            append_line(folder / RUN_CURVE_FILE, csv_line([row[c] for c in RUN_CURVE_COLUMNS]), header=header)
+            lines.append(csv_line([row[c] for c in RUN_CURVE_COLUMNS]))
+        # the rows of run_autonomous's per-episode appends, written at once (one fsync, not one per row)
+        atomic_write_text(folder / RUN_CURVE_FILE, "\n".join(lines) + "\n")
         test_eps, test_ok = ep[tests], (ratio <= self.threshold)[tests]
         ets = next((int(test_eps[j]) for j in range(test_ok.size) if test_ok[j:].all()), None)
         tick = self.episode_ticks(
