@@ -79,12 +79,11 @@ def parse_model_filename(name: str) -> tuple[int, int] | None:
     return (int(m[1]), int(m[2])) if m else None
 
 
-def model_of_state(state: Path) -> Path:
-    """The checkpoint zip beside a state file (``task1_ep003.state.pkl`` -> ``task1_ep003.zip``)."""
-    parsed = parse_model_filename(state.name)
-    if parsed is None or not _STATE_NAME.match(state.name):
-        raise RecordingError(f"{state}: not a checkpoint state file name")
-    return state.with_name(model_filename(*parsed))
+def model_of_state(state: Path) -> Path | None:
+    """The checkpoint zip beside a state file (``task1_ep003.state.pkl`` -> ``task1_ep003.zip``); None
+    when ``state`` is not named like a state file."""
+    m = _STATE_NAME.match(state.name)
+    return state.with_name(model_filename(int(m[1]), int(m[2]))) if m else None
 
 
 @dataclass(slots=True)

@@ -336,7 +336,7 @@ class Session:
         states = sorted(models.glob(STATE_GLOB), key=lambda p: p.stat().st_mtime, reverse=True)
         for state in states:
             model = model_of_state(state)
-            if model.is_file() and torn_reason(model, state) is None:
+            if model is not None and model.is_file() and torn_reason(model, state) is None:
                 return state
         return None
 

@@ -56,9 +56,9 @@ def test_other_names_are_not_steps_or_checkpoints(name):
     assert parse_model_filename(name) is None
 
 
-def test_model_of_state_refuses_a_name_that_is_not_a_state_file():
-    with pytest.raises(RecordingError, match=r"task1_ep001\.zip"):
-        model_of_state(Path("task1_ep001.zip"))
+@pytest.mark.parametrize("name", ["task1_ep001.zip", "task1_epX.state.pkl", "task1_ep001.state.pkl.orphan-1"])
+def test_a_name_that_is_not_a_state_file_has_no_model(name):
+    assert model_of_state(Path(name)) is None
 
 
 def test_phases_are_the_strings_of_the_files():
