@@ -1,12 +1,15 @@
 """``coadapt bench analyze``: time :func:`~coadapt_study.analysis.api.analyze` on a synthetic cohort.
 
 The cohort is written as real files by the recorder, built from the shipped protocol (see
-:mod:`coadapt_study.bench.fake_cohort`), into a temporary folder that is removed afterwards.
+:mod:`coadapt_study.bench.fake_cohort`), into a temporary folder that is removed afterwards: on a RAM
+disk when there is one, because the recorder fsyncs every appended line (milliseconds each on a disk,
+nothing on tmpfs) and only the analysis is timed.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import statistics
 import tempfile
 import time
@@ -16,6 +19,13 @@ from typing import Annotated
 import typer
 
 REPEATS = 3
+#: Scratch space for the generated cohort when it exists and is writable (Linux's tmpfs).
+RAM_DISK = Path("/dev/shm")
+
+
+def scratch_dir() -> str | None:
+    """The RAM disk, or None (the system's temporary folder)."""
+    return str(RAM_DISK) if RAM_DISK.is_dir() and os.access(RAM_DISK, os.W_OK) else None
 
 
 def bench_analyze(participants: int = 10, tasks: int = 3, episodes: int = 50, seed: int = 0) -> dict:
@@ -23,7 +33,7 @@ def bench_analyze(participants: int = 10, tasks: int = 3, episodes: int = 50, se
     from coadapt_study.analysis.api import analyze
     from coadapt_study.bench.fake_cohort import generate_cohort
 
-    with tempfile.TemporaryDirectory(prefix="coadapt-bench-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="coadapt-bench-", dir=scratch_dir()) as tmp:
         root = Path(tmp)
         t0 = time.perf_counter()
         cohort = generate_cohort(
