@@ -2,7 +2,7 @@
 
 In stock PPO the rollout buffer stores the action ``a_t`` the policy sampled, with its log-probability
 ``log pi_old(a_t|s_t)`` and the value ``V(s_t)``. Here the environment reports in ``info`` the
-``executed_action`` ``a~_t = a_t^AI + a_t^human`` (normalised, clipped to the action bounds like the
+``action_exec`` ``a~_t = a_t^AI + a_t^human`` (normalised, clipped to the action bounds like the
 applied force). :class:`CoAdaptivePPO` stores ``a~_t`` instead, with ``log pi_old(a~_t|s_t)``
 recomputed under the current (rollout) policy, so GAE and the clipped ratio
 ``pi_new(a~_t|s_t) / pi_old(a~_t|s_t)`` are those of the action that produced the reward. The value
@@ -296,7 +296,7 @@ class CoAdaptiveRollout(BaseCallback):
     """The co-adaptive part of a rollout, as an SB3 callback around the caller's own callback.
 
     - ``on_step`` (after each ``env.step``, before SB3 stores the step): records whether a human force
-      moved the action (``info["human_force"]`` non-zero and ``info["executed_action"]`` differs from the
+      moved the action (``info["f_human_n"]`` non-zero and ``info["action_exec"]`` differs from the
       clipped sample) and the executed action; then runs the caller's callback. SB3's locals, read by
       the caller's callback, are untouched: ``actions`` is the raw policy sample.
     - ``on_rollout_end`` (after SB3's ``compute_returns_and_advantage``): with
@@ -356,11 +356,11 @@ class CoAdaptiveRollout(BaseCallback):
         rows = np.zeros(len(infos), dtype=bool)
         executed = np.array(clipped, dtype=np.float32)  # where no human moved it: the clipped sample
         for i, info in enumerate(infos):
-            ex = info.get("executed_action")
+            ex = info.get("action_exec")
             if ex is None:
                 continue
             executed[i] = ex
-            if float(info.get("human_force", 0.0)) != 0.0 and not np.array_equal(ex, clipped[i]):
+            if float(info.get("f_human_n", 0.0)) != 0.0 and not np.array_equal(ex, clipped[i]):
                 rows[i] = True
         self._rows.append(rows)
         self._executed.append(executed)

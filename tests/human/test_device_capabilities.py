@@ -132,7 +132,7 @@ def test_the_channel_drives_a_device_that_overrides_no_hook() -> None:
     channel.reset()
     info = {
         "t_s": DT, "step": 0, "force_error_n": 10.0, "f_meas_n": 70.0, "f_ref_n": 80.0, "f_ai_n": 80.0,
-        "human_force": 0.0, "contact": True,
+        "f_human_n": 0.0, "contact": True,
     }  # fmt: skip
     assert channel.after_step(info) == 7.0
     assert device.reads == 1
