@@ -8,8 +8,9 @@ Planned tests (one row each in ``stats.csv``, :data:`STATS_COLUMNS`):
 * ``success_rate`` (per task): Fisher's exact test on the 2 x 2 table arm x test success; effect: the
   conditional maximum-likelihood odds ratio with its exact 95 % CI (``scipy.stats.contingency.
   odds_ratio``); ``statistic`` is the sample odds ratio ``fisher_exact`` returns.
-* ``episodes_to_success`` (per task): Mann-Whitney U on the human-phase episodes used by the
-  participants whose test succeeded (the others never reached success and are left out).
+* ``episodes_to_success`` (per task): Mann-Whitney U on the participants' human episodes to success
+  (outcomes' ``episodes_to_success``: from the probe tests in silico, else the episodes used) of
+  those whose test succeeded (the others never reached success and are left out).
 * ``likert`` (per item): Mann-Whitney U on the 1..5 answers, Holm-corrected across the items.
   For both Mann-Whitney families the p is exact for small samples: scipy's exact null distribution
   without ties, an exact permutation distribution (every split enumerated) with ties while there are
@@ -99,8 +100,9 @@ def participant_measures(
             continue
         if r.tested and r.success is not None and not pd.isna(r.success):
             rows.append((r.participant, arm, int(r.task), SUCCESS, float(bool(r.success))))
-            if r.success:
-                rows.append((r.participant, arm, int(r.task), EPISODES_TO_SUCCESS, float(r.episodes_used)))
+            if r.success and not pd.isna(r.episodes_to_success):
+                value = float(r.episodes_to_success)
+                rows.append((r.participant, arm, int(r.task), EPISODES_TO_SUCCESS, value))
     if len(dominance):
         ordered = dominance.sort_values("episode", kind="stable")
         for (pid, task), g in ordered.groupby(["participant", "task"], sort=True):

@@ -54,6 +54,7 @@ DEFAULT_SUCCESS_THRESHOLD = 0.12
 #: Phases of ``episodes.csv`` rows.
 HUMAN_PHASE = "human"
 TEST_PHASE = "test"
+PROBE_PHASE = "probe"  # in silico: an autonomous test after a human episode (study/block.py)
 
 #: Label used in :class:`DataIssue.participant` for problems not tied to one participant.
 REGISTRY_LABEL = "registry"

@@ -17,9 +17,10 @@ import pandas as pd
 
 from coadapt_study.analysis.force_error import BASELINE, RETRAIN, TestTrace
 from coadapt_study.analysis.likert import ALL_CONDITIONS
-from coadapt_study.analysis.loading import HUMAN_PHASE, TEST_PHASE, StudyData
+from coadapt_study.analysis.loading import HUMAN_PHASE, PROBE_PHASE, TEST_PHASE, StudyData
 from coadapt_study.analysis.runs import RunData
 from coadapt_study.analysis.stats import summarize
+from coadapt_study.learning.success import episodes_to_success as first_lasting_success
 
 OUTCOME_COLUMNS = [
     "participant",
@@ -36,10 +37,14 @@ OUTCOME_COLUMNS = [
     "final_dominance",
     "test_stiffness_z",
     "test_f_ai_n",
+    "probes",
+    "episodes_to_success",
 ]
 SUCCESS_COLUMNS = ["task", "condition", "participants", "tested", "successful", "success_rate_pct"]
 ACTION_COLUMNS = ["task", "source", "n", "stiffness_z_mean", "stiffness_z_sd", "f_ai_mean_n", "f_ai_sd_n"]
-ETS_COLUMNS = ["task", "method", "n", "not_reached", "mean", "sd", "speedup_vs_ppo"]
+ETS_COLUMNS = [
+    "task", "method", "n", "not_reached", "mean", "sd", "median", "q1", "q3", "speedup_vs_ppo",
+]  # fmt: skip
 ADAPTATION_COLUMNS = [
     "task",
     "condition",
@@ -64,16 +69,37 @@ RETRAIN_COLUMNS = [
 ]
 
 
+def participant_episodes_to_success(
+    probes: pd.DataFrame, last_human: int, final_success: bool | None
+) -> float:
+    """The human episode after which every later autonomous test succeeded (NaN: the final test failed).
+
+    The tests are the probe tests after human episodes (``probe`` rows, in silico) and the block's test
+    episode, which follows the last human episode ``last_human``: the same definition as a PPO-only
+    run's ``episodes_to_success`` (:func:`coadapt_study.learning.baseline.episodes_to_success`). With no
+    probes (a real session) it is ``last_human`` for a successful participant.
+    """
+    if final_success is None:
+        return np.nan
+    tests = [(int(e), bool(ok)) for e, ok in zip(probes["episode"], probes["success"], strict=True)]
+    tests = [t for t in tests if t[0] < last_human] + [(last_human, bool(final_success))]
+    first = first_lasting_success(sorted(tests))
+    return float(first) if first is not None else np.nan
+
+
 def outcomes_table(study: StudyData) -> pd.DataFrame:
+    """One row per participant and task (OUTCOME_COLUMNS; see the module docstring)."""
     rows = []
     for p in study.participants:
         ep = p.episodes
         for task, block in ep.groupby("task", sort=True):
             human = block.loc[block["phase"] == HUMAN_PHASE].sort_values("episode")
             test = block.loc[block["phase"] == TEST_PHASE].sort_values("episode")
+            probes = block.loc[block["phase"] == PROBE_PHASE].sort_values("episode")
             last_test = test.iloc[-1] if len(test) else None
             ratio = float(last_test["force_mae_ratio"]) if last_test is not None else np.nan
             within = human.loc[human["force_mae_ratio"] <= p.threshold, "episode"]
+            success = bool(ratio <= p.threshold) if np.isfinite(ratio) else None
             rows.append(
                 {
                     "participant": p.id,
@@ -84,7 +110,7 @@ def outcomes_table(study: StudyData) -> pd.DataFrame:
                     "tested": last_test is not None,
                     "test_mae_n": float(last_test["force_mae_n"]) if last_test is not None else np.nan,
                     "test_mae_ratio": ratio,
-                    "success": bool(ratio <= p.threshold) if np.isfinite(ratio) else None,
+                    "success": success,
                     "threshold": p.threshold,
                     "first_within_threshold": int(within.iloc[0]) if len(within) else np.nan,
                     "final_dominance": float(human["dominance"].iloc[-1]) if len(human) else np.nan,
@@ -92,6 +118,10 @@ def outcomes_table(study: StudyData) -> pd.DataFrame:
                     if last_test is not None
                     else np.nan,
                     "test_f_ai_n": float(last_test["f_ai_mean_n"]) if last_test is not None else np.nan,
+                    "probes": len(probes),
+                    "episodes_to_success": participant_episodes_to_success(probes, len(human), success)
+                    if len(human)
+                    else np.nan,
                 }
             )
     return pd.DataFrame(rows, columns=OUTCOME_COLUMNS)
@@ -187,13 +217,15 @@ def retrain_table(retrain: list[RunData]) -> pd.DataFrame:
 def episodes_to_success(
     outcomes: pd.DataFrame, retrain: pd.DataFrame, baseline: list[RunData], tasks: list[int]
 ) -> pd.DataFrame:
-    """Human-guided: episodes used by successful participants; retrain: prior + autonomous episodes to
-    success; PPO-only: ``episodes_to_success`` of the baseline summaries. Means are over those that
-    reached success (``not_reached`` counts the rest)."""
+    """Human-guided: each tested participant's ``episodes_to_success`` (:func:`participant_episodes_to_
+    success`: from the probe tests where a simulation ran them, else the episodes used by a successful
+    participant); retrain: prior + autonomous episodes to success; PPO-only: ``episodes_to_success`` of
+    the baseline summaries. Mean, sd, median and quartiles are over those that reached success
+    (``not_reached`` counts the rest)."""
     rows = []
     for task in tasks:
         sub = outcomes.loc[(outcomes["task"] == task) & outcomes["tested"]]
-        ok = sub.loc[sub["success"] == True, "episodes_used"].astype(float)  # noqa: E712
+        ok = sub["episodes_to_success"].astype(float).dropna()
         methods = [("human-guided", ok.tolist(), len(sub) - len(ok))]
         rt = retrain.loc[retrain["task"] == task, "total_episodes_to_success"].astype(float)
         if len(rt):
@@ -205,6 +237,7 @@ def episodes_to_success(
         ppo = summarize(bl).mean if bl else np.nan
         for name, values, missing in methods:
             s = summarize(values)
+            q1, median, q3 = np.percentile(values, [25, 50, 75]) if len(values) else (np.nan,) * 3
             speed = ppo / s.mean if np.isfinite(ppo) and s.n and s.mean > 0 and name != "PPO-only" else np.nan
             rows.append(
                 {
@@ -214,6 +247,9 @@ def episodes_to_success(
                     "not_reached": missing,
                     "mean": s.mean,
                     "sd": s.sd,
+                    "median": float(median),
+                    "q1": float(q1),
+                    "q3": float(q3),
                     "speedup_vs_ppo": speed,
                 }
             )

@@ -21,6 +21,7 @@ from typing import Any
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.learning.evaluation import TestResult, is_test_episode
+from coadapt_study.learning.success import episodes_to_success
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
@@ -56,20 +57,6 @@ class RunSummary:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready mapping."""
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
-
-
-def episodes_to_success(tests: list[tuple[int, bool]]) -> int | None:
-    """The episode of the first test after which every later test succeeded (None if the last failed).
-
-    ``tests`` are (episode, success) pairs in episode order.
-    """
-    first = None
-    for episode, ok in tests:
-        if ok and first is None:
-            first = episode
-        elif not ok:
-            first = None
-    return first
 
 
 def prepare_run_folder(out: Path) -> None:

@@ -82,7 +82,7 @@ from coadapt_study.recording.records import (
 #: Folder under the data root that holds one folder per participant (and the registry).
 
 #: Phases of an episode (StepRecord.phase); checkpoints belong to the "human" phase.
-PHASES: tuple[str, ...] = ("human", "test", "autonomous")
+PHASES: tuple[str, ...] = ("human", "test", "autonomous", "probe")
 CHECKPOINT_PHASE = "human"
 
 _SAFE_NAME = re.compile(r"\A[A-Za-z0-9][A-Za-z0-9_-]*\Z")

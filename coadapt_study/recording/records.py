@@ -38,7 +38,8 @@ class StepRecord:
     participant: str
     session: int
     task: int
-    phase: str  # "human" (co-adaptive training), "test" (autonomous scoring), "autonomous" (retrain/baseline)
+    phase: str  # "human" (co-adaptive training), "test" (autonomous scoring), "probe" (in silico: an
+    # autonomous test after a human episode, not trained on), "autonomous" (retrain/baseline)
     episode: int  # 1-based within (task, phase)
     step: int  # 0-based agent tick within the episode
     t_s: float  # simulated time since episode start, s

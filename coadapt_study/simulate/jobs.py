@@ -127,7 +127,7 @@ def _participant(job: ParticipantJob) -> dict[str, Any]:
     opts = SessionOptions(
         participant=job.participant, task=job.task, protocol_path=job.protocol,
         device=cohort_spec(job.cohort_seed, job.index), data=job.data, resume=resume, display=False,
-        seed=job.seed,
+        seed=job.seed, probe_tests=True,
     )  # fmt: skip
     result = run_session(opts, Terminal(echo=False))
     return {

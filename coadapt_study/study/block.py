@@ -24,7 +24,7 @@ from coadapt_study.protocol.study import TaskBlock
 from coadapt_study.recording.recorder import ParticipantRecorder, utc_now_iso
 from coadapt_study.recording.records import REWARD_TERMS
 
-HUMAN, TEST = "human", "test"
+HUMAN, TEST, PROBE = "human", "test", "probe"
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,7 +99,12 @@ class BlockRunner:
         device_snapshot: Callable[[], Any] | None = None,
         loop: ControlLoop | None = None,
         after_episode: Callable[[int], None] | None = None,
+        probe: bool = False,
     ) -> None:
+        """``probe``: after every human-phase episode but the block's last, run and record an autonomous
+        probe test (phase ``probe``; in silico, for episodes-to-success): deterministic, on the test env,
+        never trained on and never shown to the participant, so the training is the same with or without
+        it. The block's last episode needs none: its probe would be the block's test episode itself."""
         self.protocol = protocol
         self.block = block
         self.task = block.task
@@ -112,6 +117,7 @@ class BlockRunner:
         self.device_snapshot = device_snapshot
         self.loop = loop
         self.after_episode = after_episode
+        self.probe = probe
         #: the episode in progress (1-based), for the display
         self.current_episode = 0
         self.threshold = protocol.learning.evaluation.success_threshold
@@ -136,6 +142,8 @@ class BlockRunner:
         else:
             rec.event("block_started", task=task, max_episodes=self.block.max_episodes)
         episodes = len(done)
+        if done and not ended_early:
+            self._probe_if_missing(trainer, max(done))
         for ep in range(start, self.block.max_episodes + 1):
             if ended_early:
                 break
@@ -171,6 +179,8 @@ class BlockRunner:
             )
             if ended_early:
                 rec.event("ended_early", task=task, episode=ep)
+            else:
+                self._probe_if_missing(trainer, ep)
             if self.after_episode is not None:
                 self.after_episode(ep)
         test = None
@@ -178,6 +188,16 @@ class BlockRunner:
             test = self._test(trainer)
         rec.event("block_finished", task=task, episodes=episodes, ended_early=ended_early)
         return BlockOutcome(task, episodes, ended_early, test)
+
+    def _probe_if_missing(self, trainer: EpisodeTrainer, episode: int) -> None:
+        """The probe test after human episode ``episode`` (see ``probe`` in ``__init__``), unless it is the
+        block's last episode or was recorded already (a resumed session re-runs a probe lost in a crash:
+        the test is deterministic, so it gives what the lost one would have)."""
+        if not self.probe or episode >= self.block.max_episodes:
+            return
+        if episode in self.rec.completed_episodes(self.task, PROBE):
+            return
+        self._record_test(trainer, PROBE, episode)
 
     def _pacing_counts(self) -> tuple[int, int, int, int]:
         ch = self.channel
@@ -204,25 +224,23 @@ class BlockRunner:
         rows = eps[(eps["task"] == self.task) & (eps["phase"] == HUMAN)]
         return bool(rows["ended_early"].astype(bool).any())
 
-    def _test(self, trainer: EpisodeTrainer) -> TestResult:
+    def _record_test(self, trainer: EpisodeTrainer, phase: str, episode: int) -> TestResult:
+        """Run the autonomous test episode and record it as (phase, episode): its steps and its row."""
         rec, task = self.rec, self.task
         started_at, t0 = utc_now_iso(), time.perf_counter()
-        rec.event("episode_started", task=task, phase=TEST, episode=1)
+        rec.event("episode_started", task=task, phase=phase, episode=episode)
         result = trainer.test()
-        record_episode(rec, result.trace, task, TEST, 1)
-        rec.end_episode(
-            episode_row(
-                rec,
-                task,
-                TEST,
-                1,
-                result.summary,
-                threshold=self.threshold,
-                duration_s=time.perf_counter() - t0,
-                ended_early=False,
-                started_at=started_at,
-            )
-        )
+        record_episode(rec, result.trace, task, phase, episode)
+        row = episode_row(
+            rec, task, phase, episode, result.summary, threshold=self.threshold,
+            duration_s=time.perf_counter() - t0, ended_early=False, started_at=started_at,
+        )  # fmt: skip
+        rec.end_episode(row)
+        return result
+
+    def _test(self, trainer: EpisodeTrainer) -> TestResult:
+        rec, task = self.rec, self.task
+        result = self._record_test(trainer, TEST, 1)
         verdict = "SUCCESS" if result.success else "not yet successful"
         self.say(
             f"  task {task} test episode (robot alone): force MAE {result.mae_n:.2f} N = "

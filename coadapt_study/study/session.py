@@ -75,6 +75,7 @@ class SessionOptions:
     screenshot_dir: Path | None = None  # one PNG per distinct participant page and task screen
     rerun: bool = False  # stream the experimenter's live view to a spawned Rerun viewer
     rerun_save: Path | None = None  # record the live view to this .rrd file
+    probe_tests: bool = False  # in silico: an autonomous probe test after every human episode (block.py)
 
 
 @dataclass
@@ -605,6 +606,7 @@ class Session:
             self.protocol, block, rec, channel, self.seed + block.task, self.term.say,
             wait_to_start=self._wait_to_start(channel) if self.person else None,
             device_snapshot=self._device_snapshot(device), loop=self.loop, after_episode=after_episode,
+            probe=self.opts.probe_tests,
         )  # fmt: skip
         if display is not None:
             channel.state_fn = self._display_state_fn(runner, block, display)
