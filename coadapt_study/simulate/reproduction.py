@@ -74,6 +74,13 @@ def comparisons(result: AnalysisResult) -> list[Comparison]:
         ours = f"{_fmt(h)} vs {_fmt(p)}"
         if human is not None and not pd.isna(human.get("mean")):
             ours += f" (human-guided n = {int(human['n'])}, not reached {int(human.get('not_reached', 0))})"
+        medians = [
+            f"{name} median {_fmt(r.get('median'), 0)} [IQR {_fmt(r.get('q1'), 0)}–{_fmt(r.get('q3'), 0)}]"
+            for name, r in (("human-guided", human), ("PPO-only", ppo))
+            if r is not None and not pd.isna(r.get("median"))
+        ]
+        if medians:
+            ours += "; " + ", ".join(medians)
         if h is None or p is None or pd.isna(h) or pd.isna(p):
             verdict = "cannot compare: " + (
                 "no successful participant" if h is None or pd.isna(h) else "no baseline"
