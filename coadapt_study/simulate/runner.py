@@ -210,14 +210,15 @@ class Simulation:
 
     # -- planning ----------------------------------------------------------------------------------
     def _budget(self, jobs: list) -> int:
-        """Episodes ``jobs`` may record: a participant job's block limits plus one test episode per
-        block, a baseline's or a retrain's episodes (the progress bar's total)."""
+        """Episodes ``jobs`` may record: per participant block its limit of human episodes, a probe test
+        after each but the last and the test episode (2 x the limit); a baseline's or a retrain's episodes
+        (the progress bar's total)."""
         total = 0
         regular = [b for b in self.study.blocks if not b.selected_only]
         for job in jobs:
             if isinstance(job, ParticipantJob):
                 blocks = regular if job.task is None else [self.study.block(job.task)]
-                total += sum(b.max_episodes + 1 for b in blocks)
+                total += sum(2 * b.max_episodes for b in blocks)
             else:
                 total += job.episodes
         return total
