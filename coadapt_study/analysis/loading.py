@@ -57,6 +57,7 @@ DEFAULT_SUCCESS_THRESHOLD = 0.12
 #: Phases of ``episodes.csv`` rows the analysis reads (records.Phase).
 HUMAN_PHASE = Phase.HUMAN
 TEST_PHASE = Phase.TEST
+PROBE_PHASE = Phase.PROBE
 
 #: Label used in :class:`DataIssue.participant` for problems not tied to one participant.
 REGISTRY_LABEL = "registry"

@@ -40,6 +40,7 @@ class Phase(StrEnum):
     HUMAN = "human"  # co-adaptive training with the participant
     TEST = "test"  # the scored autonomous test episode after a block
     AUTONOMOUS = "autonomous"  # PPO alone: a baseline or a retrain
+    PROBE = "probe"  # in silico: an autonomous test after a human episode, not trained on (block.py)
 
 
 #: The phase whose episodes leave a checkpoint (``models/task{T}_ep{NNN}.zip``).
@@ -93,7 +94,8 @@ class StepRecord:
     participant: str
     session: int
     task: int
-    phase: str  # "human" (co-adaptive training), "test" (autonomous scoring), "autonomous" (retrain/baseline)
+    phase: str  # "human" (co-adaptive training), "test" (autonomous scoring), "probe" (in silico: an
+    # autonomous test after a human episode, not trained on), "autonomous" (retrain/baseline)
     episode: int  # 1-based within (task, phase)
     step: int  # 0-based agent tick within the episode
     t_s: float  # simulated time since episode start, s

@@ -76,6 +76,7 @@ class SessionOptions:
     screenshot_dir: Path | None = None  # one PNG per distinct participant page and task screen
     rerun: bool = False  # stream the experimenter's live view to a spawned Rerun viewer
     rerun_save: Path | None = None  # record the live view to this .rrd file
+    probe_tests: bool = False  # in silico: an autonomous probe test after every human episode (block.py)
 
 
 @dataclass
@@ -586,6 +587,7 @@ class Session:
             wait_to_start=self._wait_to_start(channel, screens) if self.person else None,
             device_snapshot=device.snapshot if device.snapshots else None, loop=self.loop,
             after_episode=after_episode,
+            probe=self.opts.probe_tests,
         )  # fmt: skip
         if display is not None:
             channel.state_fn = self._display_state_fn(runner, block, display, screens)
