@@ -21,8 +21,8 @@ from typing import Any
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.learning.evaluation import TestResult, is_test_episode
-from coadapt_study.learning.tensorboard import training_logger
 from coadapt_study.learning.success import episodes_to_success
+from coadapt_study.learning.tensorboard import training_logger
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
