@@ -76,7 +76,7 @@ def participant_episodes_to_success(
 
     The tests are the probe tests after human episodes (``probe`` rows, in silico) and the block's test
     episode, which follows the last human episode ``last_human``: the same definition as a PPO-only
-    run's ``episodes_to_success`` (:func:`coadapt_study.learning.baseline.episodes_to_success`). With no
+    run's ``episodes_to_success`` (:func:`coadapt_study.learning.success.episodes_to_success`). With no
     probes (a real session) it is ``last_human`` for a successful participant.
     """
     if final_success is None:

@@ -84,7 +84,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     proto = protocol or Protocol()
-    agent_dt = 1.0 / proto.learning.agent_rate_hz
+    tick_s = proto.learning.tick_s
     loop = TimedControlLoop(proto)
     latency_ms: list[float] = []
     compute_ms: list[float] = []
@@ -96,10 +96,10 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     with StudyDisplay(
         loop.plant.model, dc.width, dc.height, headless=True, render_scale=dc.render_scale, threaded=True
     ) as display:
-        device = make_device(BENCH_DEVICE, proto.human.device, tick_s=agent_dt)
+        device = make_device(BENCH_DEVICE, proto.human.device, tick_s=tick_s)
         with device.open():
             channel = HumanChannel(
-                device, proto.human.feedback, True, agent_dt, paced=True, display=display, plant=loop.plant,
+                device, proto.human.feedback, True, tick_s, paced=True, display=display, plant=loop.plant,
                 draw_every=dc.draw_every,
             )  # fmt: skip
             env = CoAdaptEnv(task, proto, human=channel, loop=loop)
@@ -144,12 +144,12 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
         "frames": frames,
         "frames_dropped": dropped,
         "ticks": ticks,
-        "late_tolerance_ms": round(1e3 * LATE_TOLERANCE * agent_dt, 3),
+        "late_tolerance_ms": round(1e3 * LATE_TOLERANCE * tick_s, 3),
         "input_to_force_ms": round(statistics.median(latency_ms), 4),
         "render_ms": round(render_ms, 3),
         "episode_s": round(statistics.median(episode_wall), 3),
         "episodes": episodes,
         "task": task,
-        "agent_dt_ms": round(1e3 * agent_dt, 3),
+        "tick_ms": round(1e3 * tick_s, 3),
         "paced": True,
     }

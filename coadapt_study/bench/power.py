@@ -36,7 +36,7 @@ def bench_power(protocol_path: Path | None = None, workers: int = 2, resamples: 
         resample_s = (time.perf_counter() - t0) / resamples
     projected = POOL_TARGET * conditions * per_participant_min / max(workers, 1)
     return {
-        "participant_minutes": round(per_participant_min, 3),
+        "participant_minutes": round(per_participant_min, 5),  # enough digits to recompute the projection
         "conditions": conditions,
         "workers": workers,
         "projected_min_pool40": round(projected, 2),

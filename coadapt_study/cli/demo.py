@@ -91,8 +91,8 @@ def run_demo(
     if screenshot is not None and Path(screenshot).suffix.lower() != ".png":
         raise DisplayError(f"--screenshot must end in .png, got {screenshot}")
     protocol = load_protocol(protocol_path)
-    agent_dt = 1.0 / protocol.learning.agent_rate_hz
-    device = make_device(device_spec, protocol.human.device, tick_s=agent_dt)  # validates the spec first
+    tick_s = protocol.learning.tick_s
+    device = make_device(device_spec, protocol.human.device, tick_s=tick_s)  # validates the spec first
     person = device.paced
     show = person if display is None else display
     if device.needs_window and not show:
@@ -118,7 +118,7 @@ def run_demo(
             )
             stack.callback(view.close)
         channel = HumanChannel(
-            device, protocol.human.feedback, vibrotactile, agent_dt, paced=person,
+            device, protocol.human.feedback, vibrotactile, tick_s, paced=person,
             display=view, plant=loop.plant if view is not None else None,
         )  # fmt: skip
         channel.state_fn = lambda percept: screens.running(percept, 1)
@@ -131,7 +131,7 @@ def run_demo(
             loop.reset(task)  # show the start pose while waiting
             say(f"Task {task} demo: press X (cross) / the confirm key to start")
             wait_for_confirm(
-                device, lambda force: screens.start(force, 0), tick_s=agent_dt, sleep=time.sleep,
+                device, lambda force: screens.start(force, 0), tick_s=tick_s, sleep=time.sleep,
                 display=view, plant=loop.plant, on_closed=_cancelled,
             )  # fmt: skip
         action = fixed_ai_action(env)
@@ -162,7 +162,7 @@ def run_demo(
         device.send_feedback(0.0)
     s = trace.summary()
     return DemoResult(
-        task=task, device=device_spec, steps=s.steps, sim_s=s.steps * agent_dt, wall_s=wall,
+        task=task, device=device_spec, steps=s.steps, sim_s=s.steps * tick_s, wall_s=wall,
         force_mae_n=s.force_mae_n, force_mae_ratio=s.force_mae_ratio, f_human_mean_n=s.f_human_mean_n,
         f_ai_n=s.f_ai_mean_n, dominance=s.dominance, rumble_mean=float(np.mean(trace.array("rumble"))),
         vibrotactile=vibrotactile, ended_early=ended_early, screenshot=shot_path,

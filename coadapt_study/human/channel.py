@@ -72,7 +72,7 @@ class HumanChannel:
         device: an open device (PS4 pad, keyboard, scripted, synthetic participant).
         feedback: eq. 13 parameters and the running-dominance window.
         vibrotactile: the condition has rumble; False sends 0 every tick (visual only).
-        agent_dt_s: agent tick period, s.
+        tick_s: agent tick period, s.
         paced: wait for each tick's wall-clock deadline (a person); False never sleeps.
         display: a :class:`~coadapt_study.display.StudyDisplay` to draw (needs ``plant``), or None.
         plant: the scene to draw (a :class:`~coadapt_study.sim.plant.MujocoPlant`, e.g.
@@ -84,7 +84,7 @@ class HumanChannel:
         sleep: ``sleep(seconds)`` (``time.sleep``; injectable for tests).
 
     Raises:
-        DeviceError: ``agent_dt_s`` or ``draw_every`` not positive, or a display without a plant.
+        DeviceError: ``tick_s`` or ``draw_every`` not positive, or a display without a plant.
     """
 
     def __init__(
@@ -92,7 +92,7 @@ class HumanChannel:
         device: HumanDevice,
         feedback: FeedbackConfig,
         vibrotactile: bool,
-        agent_dt_s: float,
+        tick_s: float,
         *,
         paced: bool = False,
         display: Any = None,
@@ -102,8 +102,8 @@ class HumanChannel:
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
-        if not agent_dt_s > 0.0:
-            raise DeviceError(f"agent_dt_s must be > 0 s, got {agent_dt_s}")
+        if not tick_s > 0.0:
+            raise DeviceError(f"tick_s must be > 0 s, got {tick_s}")
         if isinstance(draw_every, bool) or not isinstance(draw_every, int) or draw_every < 1:
             raise DeviceError(f"draw_every must be an int >= 1, got {draw_every!r}")
         if display is not None and plant is None:
@@ -111,7 +111,7 @@ class HumanChannel:
         self.device = device
         self.feedback = feedback
         self.vibrotactile = bool(vibrotactile)
-        self.agent_dt_s = float(agent_dt_s)
+        self.tick_s = float(tick_s)
         self.paced = bool(paced)
         self.display = display
         self.plant = plant
@@ -119,7 +119,7 @@ class HumanChannel:
         self.state_fn = state_fn
         self._clock = clock
         self._sleep = sleep
-        self._dominance = RunningDominance.from_config(feedback, self.agent_dt_s)
+        self._dominance = RunningDominance.from_config(feedback, self.tick_s)
         #: ``clock()`` right after the last ``device.read()`` returned, s (for input-to-force latency).
         self.last_read_time: float | None = None
         #: The percept of the last tick (None before the first).
@@ -197,20 +197,20 @@ class HumanChannel:
 
     # -- internals ------------------------------------------------------------------------------------
     def _wait_for_deadline(self) -> None:
-        """Sleep until ``t0 + k·agent_dt_s``; more than one tick late: re-anchor and count it."""
+        """Sleep until ``t0 + k·tick_s``; more than one tick late: re-anchor and count it."""
         if self._t0 is None:
             self._t0 = self._clock()
         self._k += 1
-        deadline = self._t0 + self._k * self.agent_dt_s
+        deadline = self._t0 + self._k * self.tick_s
         now = self._clock()
         if now < deadline:
             self._sleep(deadline - now)
             now = self._clock()  # a sleep that overshoots makes the tick late too
-        if now - deadline > LATE_TOLERANCE * self.agent_dt_s:
+        if now - deadline > LATE_TOLERANCE * self.tick_s:
             self.overrun_ticks += 1
-        if now - deadline > self.agent_dt_s:
+        if now - deadline > self.tick_s:
             self.late_ticks += 1
-            self._t0 = now - self._k * self.agent_dt_s
+            self._t0 = now - self._k * self.tick_s
 
     def _draw(self, percept: DisplayPercept) -> None:
         if self.state_fn is not None:

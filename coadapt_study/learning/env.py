@@ -72,14 +72,14 @@ class CoAdaptEnv(gym.Env):
         lc = self.protocol.learning
         self.loop = loop if loop is not None else ControlLoop(self.protocol)
         dt = self.loop.dt
-        self.agent_dt = 1.0 / lc.agent_rate_hz
-        self.substeps = round(self.agent_dt / dt)
-        if self.substeps < 1 or abs(self.substeps * dt - self.agent_dt) > 1e-9:
+        self.tick_s = lc.tick_s
+        self.substeps = round(self.tick_s / dt)
+        if self.substeps < 1 or abs(self.substeps * dt - self.tick_s) > 1e-9:
             raise ValueError(
                 f"learning.agent_rate_hz = {lc.agent_rate_hz} Hz is not an integer divisor of the physics "
                 f"rate {1.0 / dt:g} Hz"
             )
-        self.episode_steps = round(self.task_cfg.duration_s / self.agent_dt)
+        self.episode_steps = round(self.task_cfg.duration_s / self.tick_s)
         st = self.protocol.controller.stiffness
         self.actions = ActionMap(task, lc.actions, self.protocol.tasks, (st.x, st.y))
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.actions.dim,), dtype=np.float32)
@@ -101,7 +101,7 @@ class CoAdaptEnv(gym.Env):
         self._applied = np.zeros(self.actions.dim)
         self._obs_prev = np.zeros(self.obs_builder.dim, dtype=np.float32)
         tau_f = lc.command_filter_s
-        self._alpha = 1.0 if tau_f <= 0.0 else 1.0 - float(np.exp(-self.agent_dt / tau_f))
+        self._alpha = 1.0 if tau_f <= 0.0 else 1.0 - float(np.exp(-self.tick_s / tau_f))
 
     # -- gymnasium API -----------------------------------------------------------------------------
     def reset(
@@ -163,7 +163,7 @@ class CoAdaptEnv(gym.Env):
             diverged, f_meas = True, 0.0
         terms = self.reward_fn.terms(
             ref.force_n, f_meas, float(ref.pos[2]), float(state.tip_pos[2]),
-            (f_meas - self._f_prev) / self.agent_dt, float(state.tip_twist[2]),
+            (f_meas - self._f_prev) / self.tick_s, float(state.tip_twist[2]),
         )  # fmt: skip
         reward = terms.total
         if diverged:

@@ -154,3 +154,8 @@ class LearningConfig(StrictModel):
     #: First-order lag (time constant, s) of the commanded forces and stiffnesses: the actuation
     #: bandwidth. It acts on the superposed (AI + human) command; 0 disables it.
     command_filter_s: Annotated[float, Field(ge=0, le=2)] = 0.1
+
+    @property
+    def tick_s(self) -> float:
+        """The agent tick, s (1 / ``agent_rate_hz``): the one name of this period everywhere."""
+        return 1.0 / self.agent_rate_hz

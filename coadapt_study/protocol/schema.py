@@ -32,18 +32,18 @@ class Protocol(StrictModel):
     def _rates_fit(self) -> Protocol:
         """The agent tick is a whole number of physics steps, and every task lasts at least 10 ticks."""
         dt = self.scene.timestep_s
-        agent_dt = 1.0 / self.learning.agent_rate_hz
-        substeps = round(agent_dt / dt)
-        if substeps < 1 or abs(substeps * dt - agent_dt) > 1e-9:
+        tick_s = self.learning.tick_s
+        substeps = round(tick_s / dt)
+        if substeps < 1 or abs(substeps * dt - tick_s) > 1e-9:
             raise ValueError(
                 f"learning.agent_rate_hz = {self.learning.agent_rate_hz:g} Hz is not an integer divisor of "
                 f"the physics rate 1/scene.timestep_s = {1.0 / dt:g} Hz"
             )
         for task in (1, 2, 3):
             duration = self.tasks.get(task).duration_s
-            if round(duration / agent_dt) < 10:
+            if round(duration / tick_s) < 10:
                 raise ValueError(
                     f"tasks.task{task}.duration_s = {duration:g} s is shorter than 10 agent ticks "
-                    f"({10 * agent_dt:g} s at {self.learning.agent_rate_hz:g} Hz)"
+                    f"({10 * tick_s:g} s at {self.learning.agent_rate_hz:g} Hz)"
                 )
         return self

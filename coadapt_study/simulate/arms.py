@@ -159,7 +159,7 @@ def participant_channel(job: ArmJob, protocol: Any) -> Any:
     from coadapt_study.human.cohort_device import cohort_spec, make_cohort_device
     from coadapt_study.human.feedback import vibrotactile_intensity
 
-    tick_s = 1.0 / protocol.learning.agent_rate_hz
+    tick_s = protocol.learning.tick_s
     spec = cohort_spec(job.cohort_seed, job.index)
     device = make_cohort_device(spec.removeprefix("synthetic:"), protocol.human.device, tick_s).open()
     if job.vibrotactile and protocol.study is not None:  # the session's feedback demonstration

@@ -125,9 +125,9 @@ class Session:
             raise ProtocolError(f"{self.protocol_path}: has no study section; `coadapt run` needs one")
         self.study: StudyConfig = self.protocol.study
         self.pid = validate_participant_id(opts.participant, self.study.participant_id)
-        self.agent_dt = 1.0 / self.protocol.learning.agent_rate_hz
+        self.tick_s = self.protocol.learning.tick_s
         #: The device of ``--device``, not yet opened (a resumed device that snapshots replaces it in run).
-        self.device = make_device(opts.device, self.protocol.human.device, tick_s=self.agent_dt)
+        self.device = make_device(opts.device, self.protocol.human.device, tick_s=self.tick_s)
         #: A person holds the device: paced at wall clock, window on, ✕ to start, pages answered by hand.
         self.person = self.device.paced
         self.show_display = self.person if opts.display is None else opts.display
@@ -529,7 +529,7 @@ class Session:
         self, runner: BlockRunner, block: TaskBlock, display: Any, screens: TaskScreens
     ) -> Callable[[DisplayPercept], Any]:
         # --screenshot: the task screen half-way through the first episode, saved by the drawing thread
-        shot_step = round(0.5 * self.protocol.tasks.get(block.task).duration_s / self.agent_dt)
+        shot_step = round(0.5 * self.protocol.tasks.get(block.task).duration_s / self.tick_s)
 
         def state(percept: DisplayPercept) -> Any:
             shot = self.opts.screenshot
@@ -565,7 +565,7 @@ class Session:
             self._flow.info(block_page(block.task, kind, block.max_episodes, first=self._blocks_started == 1))
         screens = TaskScreens.for_block(self.protocol, block.task, block.max_episodes)
         channel = HumanChannel(
-            device, self.protocol.human.feedback, condition.vibrotactile, self.agent_dt, paced=self.person,
+            device, self.protocol.human.feedback, condition.vibrotactile, self.tick_s, paced=self.person,
             display=display, plant=self.loop.plant if display is not None else None,
             draw_every=self.protocol.human.display.draw_every,
             clock=self.opts.pacing.clock, sleep=self.opts.pacing.sleep,
@@ -629,7 +629,7 @@ class Session:
             shots = self._screenshots()
             on_frame = None if shots is None else (lambda display: shots.take(display, f"task{task}_start"))
             wait_for_confirm(
-                channel.device, lambda force: screens.start(force, episode), tick_s=self.agent_dt,
+                channel.device, lambda force: screens.start(force, episode), tick_s=self.tick_s,
                 sleep=self.opts.pacing.sleep, display=channel.display, plant=self.loop.plant,
                 on_frame=on_frame,
             )  # fmt: skip

@@ -274,7 +274,7 @@ def test_a_pickled_open_device_comes_back_closed_and_reopens(personas) -> None:
 def _episodes_to_band(env: CoAdaptEnv, device: SyntheticParticipant, vibrotactile: bool, limit: int) -> int:
     """First episode (1-based) whose force MAE is within the success band; ``limit + 1`` if none."""
     band = env.protocol.learning.evaluation.success_threshold  # 0.12
-    env.set_human(HumanChannel(device, env.protocol.human.feedback, vibrotactile, env.agent_dt))
+    env.set_human(HumanChannel(device, env.protocol.human.feedback, vibrotactile, env.tick_s))
     try:
         for episode in range(1, limit + 1):
             env.reset(seed=episode)

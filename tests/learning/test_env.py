@@ -117,6 +117,6 @@ def test_the_command_lag_is_first_order_with_the_protocol_time_constant(protocol
     *_, first = env.step(np.array([lo, 0.0]))
     assert first["f_press_n"] == 0.0  # the first tick applies the command as it is
     presses = [env.step(np.array([1.0, 0.0]))[-1]["f_press_n"] for _ in range(10)]
-    alpha = 1.0 - np.exp(-env.agent_dt / tau)
+    alpha = 1.0 - np.exp(-env.tick_s / tau)
     expected = [300.0 * (1.0 - (1.0 - alpha) ** (k + 1)) for k in range(10)]
     assert np.allclose(presses, expected)

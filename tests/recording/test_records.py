@@ -62,7 +62,7 @@ def test_a_name_that_is_not_a_state_file_has_no_model(name):
 
 
 def test_phases_are_the_strings_of_the_files():
-    assert [str(p) for p in Phase] == ["human", "test", "autonomous"]
+    assert [str(p) for p in Phase] == ["human", "test", "autonomous", "probe"]
     assert Phase.TEST == "test" and f"{Phase.HUMAN}" == "human"
 
 

@@ -11,11 +11,9 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-import yaml
 
-from coadapt_study.protocol import load_protocol
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_questionnaires
-from tests.study.conftest import write_short_protocol
+from tests.study.conftest import write_scripted_device, write_short_protocol
 
 
 def _cmd(protocol: Path, data: Path, device: tuple[str, ...], *extra: str) -> list[str]:
@@ -30,17 +28,8 @@ def _device(kind: str, folder: Path) -> tuple[str, ...]:
     with the questionnaires answered from a file."""
     if kind == "synthetic":
         return ("--device", "synthetic")
-    folder.mkdir(parents=True, exist_ok=True)
-    script = folder / "force.csv"
-    script.write_text("t_s,force_n\n0,35\n")
-    study = load_protocol().study
-    answers = {
-        q.id: {item.id: (3 if item.type == "likert" else "fine") for item in q.items if not item.optional}
-        for q in (study.pre_questionnaire, study.post_questionnaire)
-    }
-    answers["consent"] = {"given": "yes"}
-    (folder / "answers.yaml").write_text(yaml.safe_dump(answers))
-    return ("--device", f"scripted:{script}", "--answers", str(folder / "answers.yaml"))
+    device, answers = write_scripted_device(folder)
+    return ("--device", device, "--answers", str(answers))
 
 
 def _rows(path: Path) -> int:

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-import yaml
 
 from coadapt_study.learning.coppo import CoAdaptivePPO
 from coadapt_study.learning.env import CoAdaptEnv
@@ -16,30 +15,15 @@ from coadapt_study.recording.readers import read_episodes
 from coadapt_study.study.block import BlockRunner
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
-from tests.study.conftest import write_short_protocol
+from tests.study.conftest import write_scripted_device, write_short_protocol
 
 #: columns that differ between two runs of the same session (wall-clock time)
 CLOCK = ["duration_s", "started_at", "ended_at"]
 
 
-def _scripted(folder: Path) -> tuple[str, Path]:
-    """A constant 35 N press that never ends a task early, and a file answering every questionnaire."""
-    folder.mkdir(parents=True, exist_ok=True)
-    script = folder / "force.csv"
-    script.write_text("t_s,force_n\n0,35\n")
-    study = load_protocol().study
-    answers = {
-        q.id: {item.id: (3 if item.type == "likert" else "fine") for item in q.items if not item.optional}
-        for q in (study.pre_questionnaire, study.post_questionnaire)
-    }
-    answers["consent"] = {"given": "yes"}
-    (folder / "answers.yaml").write_text(yaml.safe_dump(answers))
-    return f"scripted:{script}", folder / "answers.yaml"
-
-
 def _session(root: Path, probe: bool, resume: bool = False) -> pd.DataFrame:
     protocol = write_short_protocol(root / "protocols", episodes=(3, 2, 2))
-    device, answers = _scripted(root / "device")
+    device, answers = write_scripted_device(root / "device")
     opts = SessionOptions(
         participant="P05", task=1, protocol_path=protocol, device=device, data=root / "data",
         answers=answers, display=False, seed=3, probe_tests=probe, resume=resume,
