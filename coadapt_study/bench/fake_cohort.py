@@ -351,12 +351,7 @@ class _Fake:
         mae = float(np.mean(np.abs(tick["force_error_n"])))
         ratio = mae / float(np.mean(tick["f_ref_n"]))
         return EpisodeRecord(
-            participant=rec.participant,
-            session=rec.session,
-            condition=rec.condition,
-            task=task,
-            phase=phase,
-            episode=episode,
+            **rec.episode_identity(task, phase, episode),
             steps=steps,
             episode_return=float(tick["reward"].sum()),
             **{term: float(tick[term].sum()) for term in REWARD_TERMS},

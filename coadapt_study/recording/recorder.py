@@ -218,6 +218,13 @@ class ParticipantRecorder:
         self._schema = _arrow_schema()
         self._fallbacks: set[tuple[int, int]] = set()
 
+    def episode_identity(self, task: int, phase: str, episode: int) -> dict[str, Any]:
+        """The fields that name an episode in ``episodes.csv`` (the first six of :class:`EpisodeRecord`)."""
+        return {
+            "participant": self.participant, "session": self.session, "condition": self.condition,
+            "task": task, "phase": phase, "episode": episode,
+        }  # fmt: skip
+
     # --- opening ---------------------------------------------------------------------------------------
     def create(self, manifest: Mapping[str, Any], *, resume: bool = False) -> ResumeReport:
         """Create the folder and write ``manifest.json`` once (participant, session, condition, started_at

@@ -51,12 +51,7 @@ def episode_row(
 ) -> EpisodeRecord:
     """The ``episodes.csv`` row of one episode."""
     return EpisodeRecord(
-        participant=rec.participant,
-        session=rec.session,
-        condition=rec.condition,
-        task=task,
-        phase=phase,
-        episode=episode,
+        **rec.episode_identity(task, phase, episode),
         steps=s.steps,
         episode_return=s.episode_return,
         **s.term_sums,
