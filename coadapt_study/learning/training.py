@@ -7,6 +7,7 @@ stop between episodes. The same PPO hyper-parameters (``protocol.learning.ppo``)
 
 from __future__ import annotations
 
+import os
 import random
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -37,7 +38,9 @@ def single_thread() -> None:
     floating-point results (same seed, 1 vs 2 threads: different actions from the first episode on;
     ``tests/learning/fingerprint_training.py``), so it is part of a run's configuration: the simulation
     jobs use 1; ``coadapt baseline``/``retrain`` keep torch's default (the machine's core count).
+    ``OMP_NUM_THREADS`` (unless set) is 1 too, for the OpenMP libraries a job loads after this call.
     """
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
     th.set_num_threads(1)
 
 

@@ -11,7 +11,6 @@ between local worker processes and Ray tasks).
 from __future__ import annotations
 
 import dataclasses
-import os
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -87,13 +86,6 @@ class JobResult:
     detail: dict[str, Any] = field(default_factory=dict)
 
 
-def _single_thread() -> None:
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    import torch
-
-    torch.set_num_threads(1)
-
-
 def run_job(job: Any) -> JobResult:
     """Run one job (in whatever process or Ray worker calls it) and report its failure as a result.
 
@@ -102,7 +94,9 @@ def run_job(job: Any) -> JobResult:
     """
     t0 = time.perf_counter()
     try:
-        _single_thread()
+        from coadapt_study.learning.training import single_thread
+
+        single_thread()
         if isinstance(job, ParticipantJob):
             detail = _participant(job)
         elif isinstance(job, BaselineJob):

@@ -213,15 +213,17 @@ class Simulation:
 
     # -- planning ----------------------------------------------------------------------------------
     def _budget(self, jobs: list) -> int:
-        """Episodes ``jobs`` may record: per participant block its limit of human episodes, a probe test
-        after each but the last and the test episode (2 x the limit); a baseline's or a retrain's episodes
-        (the progress bar's total)."""
+        """Episodes ``jobs`` may record: a participant block's rows (human episodes, probe tests, the test:
+        :func:`~coadapt_study.study.block.block_rows_at_most`), a baseline's or a retrain's episodes (the
+        progress bar's total)."""
+        from coadapt_study.study.block import block_rows_at_most  # imports torch: not at start-up
+
         total = 0
         regular = [b for b in self.study.blocks if not b.selected_only]
         for job in jobs:
             if isinstance(job, ParticipantJob):
                 blocks = regular if job.task is None else [self.study.block(job.task)]
-                total += sum(2 * b.max_episodes for b in blocks)
+                total += sum(block_rows_at_most(b.max_episodes, probe=True) for b in blocks)
             else:
                 total += job.episodes
         return total

@@ -69,6 +69,12 @@ def episode_row(
     )
 
 
+def block_rows_at_most(max_episodes: int, probe: bool) -> int:
+    """The ``episodes.csv`` rows a block may record: its human episodes, a probe test after each but the
+    last when ``probe`` (see :class:`BlockRunner`), and the test episode."""
+    return max_episodes + (max_episodes - 1 if probe else 0) + 1
+
+
 def record_episode(
     rec: ParticipantRecorder, trace: EpisodeTrace, task: int, phase: str, episode: int
 ) -> None:
