@@ -3,7 +3,8 @@
 Runs in one torch thread, as every simulation job does (``learning.training.single_thread``).
 ``agent_steps_per_s`` counts a whole training episode (the rollout and its PPO update); the split is
 ``rollout_s_median`` / ``update_s_median``. Wall-clock medians; ``episode_cpu_s_median`` is the process
-CPU time, steadier on a shared machine.
+CPU time, steadier on a shared machine. ``test_episode_s`` is the median of ``tests`` test episodes
+after a warm-up one.
 """
 
 from __future__ import annotations
@@ -18,9 +19,12 @@ from coadapt_study.protocol.schema import Protocol
 
 
 def bench_train(
-    protocol: Protocol | None = None, task: int = 1, episodes: int = 20, seed: int = 0
+    protocol: Protocol | None = None, task: int = 1, episodes: int = 20, seed: int = 0, tests: int = 5
 ) -> dict[str, Any]:
-    """Train ``episodes`` episodes (updates included) and time them; tests excluded from the rate."""
+    """Train ``episodes`` episodes (updates included) and time them; tests excluded from the rate.
+
+    ``tests``: test episodes timed after the training (after one warm-up test); their median is
+    ``test_episode_s``."""
     single_thread()
     proto = protocol or Protocol()
     trainer = EpisodeTrainer(proto, task, seed)
@@ -44,9 +48,14 @@ def bench_train(
             cpu.append(time.process_time() - c0)
     finally:
         del model.train
-    t0, c0 = time.perf_counter(), time.process_time()
-    trainer.test()
-    test_s, test_cpu_s = time.perf_counter() - t0, time.process_time() - c0
+    trainer.test()  # warm-up: the test env's first reset
+    test_times, test_cpu = [], []
+    for _ in range(tests):
+        t0, c0 = time.perf_counter(), time.process_time()
+        trainer.test()
+        test_times.append(time.perf_counter() - t0)
+        test_cpu.append(time.process_time() - c0)
+    test_s, test_cpu_s = statistics.median(test_times), statistics.median(test_cpu)
     per_ep = statistics.median(times)
     steps = trainer.n_steps
     ev = proto.learning.evaluation

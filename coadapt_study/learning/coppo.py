@@ -48,16 +48,19 @@ import math
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
+
+from coadapt_study.learning.policy import RolloutPolicy
 
 
 @contextmanager
@@ -78,8 +81,26 @@ def distribution_checks_off() -> Iterator[None]:
         th.distributions.Distribution.set_default_validate_args(previous)
 
 
+def multi_tensor_optimiser(optimizer: th.optim.Optimizer) -> None:
+    """Let the optimiser update all parameter tensors per operation (``foreach``) instead of one by one.
+
+    SB3's Adam (``foreach=None``) takes torch's per-tensor loop on the CPU: about 10 dispatches for
+    each of the policy's 13 tensors per minibatch step. The multi-tensor path runs the same
+    element-wise operations in the same order (on the CPU, torch's ``_foreach_*`` kernels loop over the
+    tensors with the ordinary kernels), so the parameters are bit-identical
+    (``tests/learning/fingerprint_training.py``, ``tests/learning/test_coppo.py``); it is set on every
+    update because loading a model restores the saved parameter groups.
+    """
+    for group in optimizer.param_groups:
+        if "foreach" in group:
+            group["foreach"] = True
+
+
 class CoAdaptivePPO(PPO):
     """PPO whose rollouts store the executed (human + AI) action; see the module docstring."""
+
+    #: ``"MlpPolicy"`` is SB3's Gaussian MLP with the lean rollout forward pass (learning/policy.py).
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {**PPO.policy_aliases, "MlpPolicy": RolloutPolicy}
 
     #: Ticks of the last rollout where a human contribution replaced the sampled action.
     replaced_last_rollout: int = 0
@@ -99,6 +120,7 @@ class CoAdaptivePPO(PPO):
 
     def train(self) -> None:
         """PPO's update, then DAPG's term (if :attr:`demo_weight`) and the diagnostics (if recorded)."""
+        multi_tensor_optimiser(self.policy.optimizer)
         with distribution_checks_off():
             self._train()
 

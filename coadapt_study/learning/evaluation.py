@@ -6,9 +6,14 @@ is at most ``success_threshold`` (12 %) of the mean reference force.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
+import numpy as np
+import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
@@ -36,14 +41,50 @@ def run_test_episode(
     obs, _ = env.reset(seed=seed)
     trace = EpisodeTrace()
     done = False
+    act = deterministic_actor(model)
     while not done:
-        action, _ = model.predict(obs, deterministic=True)
+        action = act(obs)
         obs, _, terminated, truncated, info = env.step(action)
         trace.add(info)
         done = terminated or truncated
     s = trace.summary()
     ok = (not s.diverged) and s.force_mae_ratio <= threshold
     return TestResult(s.force_mae_n, s.force_mae_ratio, ok, threshold, s, trace)
+
+
+def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]:
+    """``obs -> action`` equal to ``model.predict(obs, deterministic=True)[0]``, without its per-tick work.
+
+    For SB3's Gaussian MLP policy, the deterministic action is the mean: ``action_net`` of the actor's
+    latent, clipped to the action space. ``predict`` also rebuilds the policy's training mode (a walk
+    over every module) and a ``Normal`` distribution at every call, about half of a test tick; here the
+    mode is set once and only the mean is computed, with the same operations on the same tensors, so
+    the actions are bit-identical (``tests/learning/test_evaluation.py``). Other policies fall back
+    to ``predict``. A non-finite mean raises ``ValueError``, as the distribution's check did.
+    """
+    policy = model.policy
+    if not (
+        isinstance(policy, ActorCriticPolicy)
+        and isinstance(policy.action_dist, DiagGaussianDistribution)
+        and not policy.squash_output
+    ):
+        return lambda obs: model.predict(obs, deterministic=True)[0]
+    policy.set_training_mode(False)
+    space = policy.action_space
+    low, high, shape = space.low, space.high, space.shape
+    obs_shape = policy.observation_space.shape
+
+    def act(obs: np.ndarray) -> np.ndarray:
+        with th.no_grad():
+            x = th.as_tensor(np.asarray(obs).reshape((-1, *obs_shape)), device=policy.device)
+            features = BasePolicy.extract_features(policy, x, policy.pi_features_extractor)
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+        a = mean.cpu().numpy().reshape((-1, *shape))
+        if not np.isfinite(a).all():
+            raise ValueError(f"the policy's mean action is not finite: {a.ravel().tolist()}")
+        return np.clip(a, low, high)[0]
+
+    return act
 
 
 def is_test_episode(episode: int, cfg: EvaluationConfig) -> bool:

@@ -16,9 +16,11 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from coadapt_study.learning.coppo import CoAdaptivePPO
 from coadapt_study.learning.env import CoAdaptEnv
@@ -42,6 +44,43 @@ def single_thread() -> None:
     """
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     th.set_num_threads(1)
+
+
+class EpisodeVecEnv(DummyVecEnv):
+    """SB3's ``DummyVecEnv`` for one :class:`CoAdaptEnv`, without the deep copy of the infos per step.
+
+    ``DummyVecEnv.step_wait`` returns ``deepcopy(self.buf_infos)`` so that an env which reuses its
+    info objects cannot change what a caller already holds. ``CoAdaptEnv.step`` builds a new info dict
+    of new objects at every tick (floats, and arrays it never writes again: the clipped and executed
+    actions, copies of the joint state, the previous observation's copy), so a copy of each dict is
+    enough and the results are bit-identical (``tests/learning/test_coppo.py``, against stock PPO on
+    ``DummyVecEnv``); the deep copy of the 35-key dict was about a tenth of a training tick
+    (``coadapt bench train``). The observation is copied without the deep copy of its one-key dict.
+    """
+
+    def __init__(self, env_fns: list[Callable[[], Any]]) -> None:
+        super().__init__(env_fns)
+        if not isinstance(self.observation_space, spaces.Box):
+            raise TypeError(f"EpisodeVecEnv needs a Box observation space, got {self.observation_space}")
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """One step of every env (here one), as ``DummyVecEnv.step_wait`` with a shallow copy of the infos."""
+        for i, env in enumerate(self.envs):
+            obs, self.buf_rews[i], terminated, truncated, info = env.step(self.actions[i])
+            self.buf_dones[i] = terminated or truncated
+            info["TimeLimit.truncated"] = truncated and not terminated
+            if self.buf_dones[i]:
+                info["terminal_observation"] = obs
+                obs, self.reset_infos[i] = env.reset()
+            self.buf_infos[i] = info
+            self._save_obs(i, obs)
+        infos = [dict(info) for info in self.buf_infos]
+        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), infos
+
+    def _obs_from_buf(self) -> np.ndarray:
+        """A copy of the observation buffer: ``DummyVecEnv``'s deep copy of its one-key dict, without the
+        dict (the observation space is one ``Box``)."""
+        return self.buf_obs[None].copy()
 
 
 class _TraceCallback(BaseCallback):
@@ -112,7 +151,7 @@ class EpisodeTrainer:
         self.task = task
         self.seed = seed
         self.env = CoAdaptEnv(task, protocol, human, loop=loop)
-        self.vec_env = DummyVecEnv([lambda: self.env])
+        self.vec_env = EpisodeVecEnv([lambda: self.env])
         self.n_steps = self.env.episode_steps
         if model_path is None:
             self.model = make_model(self.vec_env, protocol, self.n_steps, seed)

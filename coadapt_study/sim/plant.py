@@ -63,7 +63,9 @@ class MujocoPlant:
         # weight of everything below the sensor (tool + tip), N
         self._tool_mass = float(m.body_subtreemass[tool_body])
         self._tool_com_local = np.array([0.0, 0.0, robot.tool.length_m / 2.0])
-        self._gravity = np.array(m.opt.gravity)
+        # m g of the tool subtree, N (world axes)
+        self._tool_weight = self._tool_mass * np.array(m.opt.gravity)
+        self._tool_weight_list = self._tool_weight.tolist()
         self.surface_height_m = scene.surface.height_m
         self.tip_radius_m = robot.tool.tip_radius_m
         self._qfrc = self.data.qfrc_applied[: self.nq]
@@ -118,9 +120,14 @@ class MujocoPlant:
         t_local = d.sensordata[self._t_adr : self._t_adr + 3]
         # the sensor reports the force the flange exerts on the tool subtree (site frame);
         # statics: f_flange + f_env + m g = 0  ->  f_env = -f_flange - m g
-        f_env = -(R @ f_local) - self._tool_mass * self._gravity
-        r_com = R @ self._tool_com_local
-        t_env = -(R @ t_local) - np.cross(r_com, self._tool_mass * self._gravity)
+        mg = self._tool_weight
+        f_env = -(R @ f_local) - mg
+        r0, r1, r2 = (R @ self._tool_com_local).tolist()
+        g0, g1, g2 = self._tool_weight_list
+        # r_com x m g, written out: np.cross's own products and differences, without its ~20 us of
+        # axis handling per call (a tenth of a test tick); bit-identical (tests/sim/test_plant.py)
+        lever = np.array((r1 * g2 - r2 * g1, r2 * g0 - r0 * g2, r0 * g1 - r1 * g0))
+        t_env = -(R @ t_local) - lever
         return np.concatenate([f_env, t_env])
 
     def update_marker(self) -> tuple[float, np.ndarray | None]:

@@ -424,3 +424,34 @@ def test_a_diverged_policy_still_stops_training_with_the_distribution_checks_off
     with pytest.raises(ValueError, match="non-finite action"):
         trainer.train_episode()
     assert th.distributions.Distribution._validate_args == checks
+
+
+@pytest.mark.parametrize("task", [1, 3])
+def test_the_trainers_vec_env_and_policy_train_exactly_as_stock_ppo_on_dummyvecenv(protocol, task):
+    """EpisodeVecEnv (no deep copy of the infos) + RolloutPolicy (lean forward) + the multi-tensor
+    optimiser step, over two episodes, against stock PPO on SB3's DummyVecEnv."""
+    names = ("observations", "actions", "log_probs", "values", "rewards", "advantages")
+
+    def train(model) -> list[dict]:  # one model at a time: both draw from torch's global random stream
+        buffers = []
+        for _ in range(2):
+            model.learn(total_timesteps=1, reset_num_timesteps=False)
+            buffers.append({n: getattr(model.rollout_buffer, n).copy() for n in names})
+        return buffers
+
+    env_a = CoAdaptEnv(task, protocol)
+    co = make_model(training.EpisodeVecEnv([lambda: env_a]), protocol, env_a.episode_steps, seed=4)
+    kwargs = _ppo_kwargs(co)
+    got = train(co)
+    env_b = CoAdaptEnv(task, protocol)
+    stock = PPO("MlpPolicy", DummyVecEnv([lambda: env_b]), seed=4, **kwargs)
+    assert type(stock.policy).forward is not type(co.policy).forward
+    want = train(stock)
+    for g, w in zip(got, want, strict=True):
+        for n in names:
+            assert np.array_equal(g[n], w[n]), n
+    pa, pb = co.policy.state_dict(), stock.policy.state_dict()
+    for k in pa:
+        assert th.equal(pa[k], pb[k]), k
+    assert all(g["foreach"] for g in co.policy.optimizer.param_groups)
+    assert not any(g["foreach"] for g in stock.policy.optimizer.param_groups)

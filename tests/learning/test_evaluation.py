@@ -64,3 +64,41 @@ def _policy_with_human_ratio(protocol, human_n: float) -> float:
         trace.add(info)
         done = term or trunc
     return trace.summary().force_mae_ratio
+
+
+def test_the_test_episodes_actor_is_predict_bit_for_bit(protocol):
+    """deterministic_actor (the test episodes' fast path) == model.predict(deterministic=True)."""
+    import torch as th
+
+    from coadapt_study.learning.evaluation import deterministic_actor
+
+    for task in (1, 3):
+        trainer = EpisodeTrainer(protocol, task, seed=4)
+        model = trainer.model
+        with th.no_grad():  # move the weights off their initial values, as training does
+            for p in model.policy.parameters():
+                p.add_(0.3 * th.randn_like(p))
+        act = deterministic_actor(model)
+        rng = np.random.default_rng(task)
+        space = model.observation_space
+        for _ in range(200):
+            obs = rng.normal(0.0, 3.0, size=space.shape).astype(np.float32)
+            expected, _ = model.predict(obs, deterministic=True)
+            got = act(obs)
+            assert got.dtype == expected.dtype and got.shape == expected.shape
+            assert np.array_equal(got, expected), (got, expected)
+
+
+def test_the_test_episodes_actor_refuses_a_non_finite_policy(protocol):
+    import pytest
+    import torch as th
+
+    from coadapt_study.learning.evaluation import deterministic_actor
+
+    model = EpisodeTrainer(protocol, 1, seed=0).model
+    with th.no_grad():
+        next(model.policy.action_net.parameters()).fill_(float("nan"))
+    with pytest.raises(ValueError, match="not finite"):
+        deterministic_actor(model)(np.zeros(model.observation_space.shape, dtype=np.float32))
+    with pytest.raises(ValueError):  # what predict did: the distribution's check
+        model.predict(np.zeros(model.observation_space.shape, dtype=np.float32), deterministic=True)

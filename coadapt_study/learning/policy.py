@@ -1,0 +1,46 @@
+"""The PPO policy: SB3's Gaussian MLP actor-critic, with a rollout forward pass that skips its objects.
+
+:class:`RolloutPolicy` is ``MlpPolicy`` (SB3's :class:`~stable_baselines3.common.policies.ActorCriticPolicy`)
+with one method replaced: :meth:`RolloutPolicy.forward`, which SB3's ``collect_rollouts`` calls once
+per agent tick. SB3's version builds a ``DiagGaussianDistribution`` and a ``torch.distributions.Normal``
+per tick and calls through them; here the same tensor operations are written out, in the same order,
+on the same tensors: the mean ``action_net(latent_pi)``, the sd ``ones_like(mean) * exp(log_std)``, the
+sample ``mean + eps * sd`` with ``eps = empty(shape).normal_()`` (the one draw of torch's random stream
+that ``Normal.rsample`` makes), and the log-density of ``Normal.log_prob`` summed over the action
+dimensions. The actions, values and log-probabilities are bit-identical and the random stream is the
+same (``tests/learning/test_policy.py``, the frozen reference in ``tests/learning/test_coppo.py``,
+``tests/learning/fingerprint_training.py``); the forward pass takes about half the time. Every other
+method (``evaluate_actions`` in the update, ``predict``, saving, loading) is SB3's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch as th
+from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+
+_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
+
+
+class RolloutPolicy(ActorCriticPolicy):
+    """SB3's ``MlpPolicy`` with a lean, bit-identical :meth:`forward` (module docstring)."""
+
+    def forward(self, obs: th.Tensor, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Actions, values and log-probabilities for a batch of observations, as SB3's ``forward``."""
+        if not (self.share_features_extractor and isinstance(self.action_dist, DiagGaussianDistribution)):
+            return super().forward(obs, deterministic)
+        features = BasePolicy.extract_features(self, obs, self.features_extractor)
+        latent_pi, latent_vf = self.mlp_extractor(features)
+        values = self.value_net(latent_vf)
+        mean = self.action_net(latent_pi)
+        std = th.ones_like(mean) * self.log_std.exp()
+        if deterministic:
+            actions = mean
+        else:
+            eps = th.empty(mean.shape, dtype=mean.dtype, device=mean.device).normal_()
+            actions = mean + eps * std
+        log_density = -((actions - mean) ** 2) / (2 * std**2) - std.log() - _LOG_SQRT_2PI
+        log_prob = log_density.sum(dim=1) if log_density.dim() > 1 else log_density.sum()
+        return actions.reshape((-1, *self.action_space.shape)), values, log_prob
