@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import statistics
 import time
+from collections.abc import Callable
 from typing import Any
 
 from coadapt_study.learning.evaluation import count_test_episodes
@@ -48,6 +49,7 @@ def bench_train(
             cpu.append(time.process_time() - c0)
     finally:
         del model.train
+    breakdown = _where_time_goes(trainer, max(3, episodes // 4))
     trainer.test()  # warm-up: the test env's first reset
     test_times, test_cpu = [], []
     for _ in range(tests):
@@ -80,4 +82,48 @@ def bench_train(
             (n_base * per_ep + count_test_episodes(n_base, ev) * test_s) / 60.0, 2
         ),
         "protocol_episodes": n_base,
+        "breakdown": breakdown,
     }
+
+
+def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]:
+    """A profile of ``episodes`` more training episodes: CPU ms per agent tick of the physics (the 1 kHz
+    control ticks and MuJoCo steps between two agent ticks), the rest of the env's step, the policy's
+    forward pass and the rest of SB3's rollout loop; and CPU ms of the PPO update per episode. Timed by
+    wrapping those calls on this trainer's objects only, so the figures add up to the rollout."""
+    totals = dict.fromkeys(("physics", "env", "policy", "update"), 0.0)
+
+    def timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            c = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                totals[key] += time.process_time() - c
+
+        return wrapper
+
+    env, model = trainer.env, trainer.model
+    patched = [(env.loop, "substeps", "physics"), (env, "step", "env"), (model.policy, "forward", "policy")]
+    patched.append((model, "train", "update"))
+    for obj, name, key in patched:
+        setattr(obj, name, timed(key, getattr(obj, name)))
+    c0, ticks = time.process_time(), 0
+    try:
+        for _ in range(episodes):
+            ticks += len(trainer.train_episode().trace)
+    finally:
+        for obj, name, _ in patched:
+            delattr(obj, name)
+    total = time.process_time() - c0
+    rollout = total - totals["update"]
+    per_tick = {
+        "physics_ms_per_tick": totals["physics"],
+        "env_other_ms_per_tick": totals["env"] - totals["physics"],
+        "policy_forward_ms_per_tick": totals["policy"],
+        "sb3_other_ms_per_tick": rollout - totals["env"] - totals["policy"],
+    }
+    out = {k: round(1000.0 * v / ticks, 4) for k, v in per_tick.items()}
+    out["update_ms_per_episode"] = round(1000.0 * totals["update"] / episodes, 2)
+    out["episodes"] = episodes
+    return out

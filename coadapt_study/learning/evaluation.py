@@ -16,6 +16,7 @@ from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from coadapt_study.learning.env import CoAdaptEnv
+from coadapt_study.learning.policy import actor_mean
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.protocol.learning import EvaluationConfig
 
@@ -78,7 +79,7 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
         with th.no_grad():
             x = th.as_tensor(np.asarray(obs).reshape((-1, *obs_shape)), device=policy.device)
             features = BasePolicy.extract_features(policy, x, policy.pi_features_extractor)
-            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            mean = actor_mean(policy, features)
         a = mean.cpu().numpy().reshape((-1, *shape))
         if not np.isfinite(a).all():
             raise ValueError(f"the policy's mean action is not finite: {a.ravel().tolist()}")
