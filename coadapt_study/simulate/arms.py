@@ -125,6 +125,9 @@ class ArmOutcome:
     tests: list[tuple[int, float]] = field(default_factory=list)  # (episode, test MAE ratio)
     diagnostics: list[dict[str, Any]] = field(default_factory=list)
     seconds: float = 0.0
+    #: ``run``: this arm was trained; ``baseline``: read from the PPO-only baseline run of the same
+    #: task and seed (``ppo_only`` only, :mod:`coadapt_study.simulate.from_baseline`).
+    source: str = "run"
 
     @property
     def success(self) -> bool:
@@ -297,7 +300,7 @@ def write_comparison(outcomes: Iterable[ArmOutcome], out: Path) -> Path:
           "episodes_to_success": o.episodes_to_success, "success": o.success,
           "success_in_human_phase": o.success_in_human_phase, "human_episodes": o.human_episodes,
           "episodes_run": o.episodes_run, "best_test_ratio": min((r for _, r in o.tests), default=None),
-          "seconds": round(o.seconds, 1)} for o in rows]
+          "seconds": round(o.seconds, 1), "source": o.source} for o in rows]
     )  # fmt: skip
     detail.to_csv(out / "arms_detail.csv", index=False)
     diag = [{"arm": o.arm, "task": o.task, "unit": o.unit, **d} for o in rows for d in o.diagnostics]
@@ -379,6 +382,7 @@ def arms_markdown(outcomes: Sequence[ArmOutcome], caps: dict[tuple[str, int], in
             f"| {s.task} | {s.arm} | {s.units} | {s.successes} | {fmt(s.median)} | {iqr} | {ratio} | "
             f"{p[0]} vs {p[1]} |"
         )
+    lines += source_note(outcomes)
     lines += [
         "",
         "By condition (participant arms): successes / units, and each unit's episodes_to_success.",
@@ -403,6 +407,22 @@ def arms_markdown(outcomes: Sequence[ArmOutcome], caps: dict[tuple[str, int], in
                 lines.append(f"| {task} | {arm} | {cells[0]} | {cells[1]} |")
     lines += ["", diagnostics_markdown(outcomes), mechanism_markdown(outcomes)]
     return "\n".join(lines) + "\n"
+
+
+def source_note(outcomes: Sequence[ArmOutcome]) -> list[str]:
+    """Lines naming the units read from the baseline runs instead of trained (none: no lines)."""
+    read: dict[tuple[str, int], list[str]] = {}
+    for o in outcomes:
+        if o.source == "baseline":
+            read.setdefault((o.arm, o.task), []).append(o.unit)
+    if not read:
+        return []
+    units = "; ".join(f"{arm} T{task}: {', '.join(u)}" for (arm, task), u in read.items())
+    return [
+        "",
+        f"Read from the PPO-only baseline runs of the same task and seed, not trained again ({units}): the",
+        "arm is the baseline run up to its first successful test (same trainer, seed and test schedule).",
+    ]
 
 
 def _mean_diag(outcomes: Sequence[ArmOutcome], arm: str, key: str) -> float | None:

@@ -1,0 +1,84 @@
+"""The ``ppo_only`` arm read from a finished PPO-only baseline run instead of trained again.
+
+The arm run of seed ``s`` on task ``t`` (:func:`coadapt_study.simulate.arms.run_arm`) is the first part
+of the baseline run of the same seed and task (:func:`coadapt_study.learning.baseline.run_baseline`):
+the same ``EpisodeTrainer(protocol, task, seed)``, no human attached (so ``CoAdaptivePPO`` stores the
+sampled actions whatever its ablation switches say), the same test schedule
+(:func:`~coadapt_study.learning.evaluation.is_test_episode`), and tests on the trainer's own test
+environment that consume no training randomness. The arm stops at its first successful test; the
+baseline goes on to its cap. So the arm's tests are the baseline's scheduled tests up to and including
+the first success, bit for bit (tested: ``tests/simulate/test_from_baseline.py``). Two differences are
+handled here:
+
+- the baseline also tests after its last episode when that one is off the schedule; the arm does not,
+  so such a test is ignored;
+- the baseline's ``episodes_to_success`` is the first test after which every later test succeeded; the
+  arm's is the first successful test, so it is recomputed from the curve.
+
+The baseline's ``learning_curve.csv`` holds each test's MAE ratio as Python's shortest round-trip
+decimal (the csv module's ``str(float)``), read back here with ``float()``: the same double.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+from coadapt_study.learning.evaluation import is_test_episode
+from coadapt_study.protocol.learning import EvaluationConfig
+from coadapt_study.recording.records import RUN_CURVE_FILE, RUN_SUMMARY_FILE
+from coadapt_study.simulate.arms import ArmOutcome
+
+#: :attr:`ArmOutcome.source` of an outcome read from a baseline run.
+FROM_BASELINE = "baseline"
+
+
+def ppo_only_from_baseline(
+    folder: Path, task: int, seed: int, episodes: int, evaluation: EvaluationConfig
+) -> ArmOutcome | None:
+    """The ``ppo_only`` arm of ``task`` and ``seed`` with a cap of ``episodes``, from the baseline run
+    folder ``folder``; None when that run cannot stand in for it (then the arm must be trained).
+
+    It can when its ``summary.json`` exists (the run finished: it is written last) and names a baseline
+    of this task and seed of at least ``episodes`` episodes, and its ``learning_curve.csv`` has every
+    episode up to the cap and a test on every scheduled episode up to the arm's first success (or the
+    cap). The outcome's ``unit`` is ``s<seed>``, its ``seconds`` 0 (nothing was run).
+    """
+    summary_path, curve_path = folder / RUN_SUMMARY_FILE, folder / RUN_CURVE_FILE
+    if not summary_path.is_file() or not curve_path.is_file():
+        return None
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+        with curve_path.open(newline="", encoding="utf-8") as fh:
+            rows = {int(r["episode"]): r for r in csv.DictReader(fh)}
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not isinstance(summary, dict) or (summary.get("kind"), summary.get("task"), summary.get("seed")) != (
+        "baseline",
+        task,
+        seed,
+    ):
+        return None
+    if not isinstance(summary.get("episodes"), int) or summary["episodes"] < episodes:
+        return None
+    tests: list[tuple[int, float]] = []
+    first: int | None = None
+    for episode in range(1, episodes + 1):
+        row = rows.get(episode)
+        if row is None:
+            return None
+        if not is_test_episode(episode, evaluation):
+            continue
+        ratio, success = row.get("test_mae_ratio", ""), row.get("success", "")
+        if ratio in ("", None) or success not in ("True", "False"):
+            return None
+        tests.append((episode, float(ratio)))
+        if success == "True":
+            first = episode
+            break
+    return ArmOutcome(
+        arm="ppo_only", task=task, unit=f"s{seed}", condition="none", episodes_to_success=first,
+        episodes_run=episodes if first is None else first, human_episodes=0,
+        success_in_human_phase=False, tests=tests, source=FROM_BASELINE,
+    )  # fmt: skip
