@@ -69,6 +69,9 @@ def register(app: typer.Typer) -> None:
         result = run_or_exit(lambda: simulate(opts))
         ok = [r for r in result.results if r.ok]
         typer.echo(f"{len(ok)}/{len(result.results)} jobs finished; data in {result.out}")
+        if result.arms_from_baselines:
+            n = len(result.arms_from_baselines)
+            typer.echo(f"{n} ppo_only arm runs read from the finished baselines (not trained again)")
         for r in result.failed:
             typer.echo(f"FAILED {r.name}: {r.error}", err=True)
         if result.report is not None:

@@ -8,7 +8,10 @@ Phases (each phase's jobs run in parallel):
    worst of the Task-2 test episode), and the retraining plans of the regular tasks (the worst failed
    Task-2 model, 150 episodes);
 3. the retraining plans of the selected tasks (Task 3's human-initialised fine-tuning);
-4. ``coadapt analyze`` on the result and the reproduction report (paper beside ours).
+4. the ablation arms (``--arms``); the ``ppo_only`` arm of a (task, seed) whose baseline finished (in
+   this run or an earlier one) is read from that baseline run instead of trained again
+   (:mod:`coadapt_study.simulate.from_baseline`: it is the baseline run up to its first successful test);
+5. ``coadapt analyze`` on the result and the reproduction report (paper beside ours).
 
 Conditions are assigned by the protocol's counterbalancing in participant order before any session
 starts, so the assignment does not depend on which worker finishes first. A failed job is reported and
@@ -69,6 +72,8 @@ class SimulationResult:
     report: Path | None = None
     reproduction: Path | None = None
     comparison: Path | None = None
+    #: The arm runs read from the baselines instead of trained (their job names, e.g. ``arm ppo_only T1 s0``).
+    arms_from_baselines: list[str] = field(default_factory=list)
 
     @property
     def failed(self) -> list[JobResult]:
@@ -132,7 +137,9 @@ class Simulation:
             phase2 = [self._pjob(pid, task) for task, pids in selected.items() for pid in pids]
             phase2 += self._retrain_jobs(regular=True)
             phase3 = self._retrain_jobs(regular=False, selected=selected, planned=True)
-            arms = self._arm_jobs()
+            planned = self._arm_jobs()
+            arms, derived = self._arms_from_baselines(planned, result.results)
+            result.arms_from_baselines = list(derived)
             self._progress.set_total(self._budget(phase1 + phase2 + phase3 + arms))
             result.results += self._execute(phase2)
             phase3 = self._retrain_jobs(regular=False, selected=selected)
@@ -161,7 +168,7 @@ class Simulation:
             result.report = analysis.report
             result.reproduction = write_reproduction(analysis, self.out / "analysis", result)
         if self.opts.arms:
-            result.comparison = self._write_arms(arm_results, result.reproduction)
+            result.comparison = self._write_arms(planned, arm_results, derived, result.reproduction)
         return result
 
     def _arm_jobs(self) -> list:
@@ -189,10 +196,42 @@ class Simulation:
             tensorboard=self.opts.tensorboard,
         )
 
-    def _write_arms(self, results: list[JobResult], reproduction: Path | None) -> Path:
+    def _arms_from_baselines(self, jobs: list, results: list[JobResult]) -> tuple[list, dict]:
+        """Split the planned arm jobs: the ``ppo_only`` runs whose baseline (same task, seed and cap)
+        finished are read from its run folder (job name -> :class:`ArmOutcome`); the rest still run.
+
+        A baseline that failed in this run, or whose folder does not hold a finished run
+        (:func:`~coadapt_study.simulate.from_baseline.ppo_only_from_baseline` gives None), leaves its arm
+        job planned.
+        """
+        from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
+
+        if not self.opts.baselines:
+            return list(jobs), {}
+        failed = {r.name for r in results if not r.ok}
+        evaluation = self.protocol.learning.evaluation
+        run, derived = [], {}
+        for job in jobs:
+            outcome = None
+            if job.arm == "ppo_only" and f"baseline T{job.task} s{job.seed}" not in failed:
+                folder = self.runs / f"T{job.task}-s{job.seed}"
+                outcome = ppo_only_from_baseline(folder, job.task, job.seed, job.episodes, evaluation)
+            if outcome is None:
+                run.append(job)
+            else:
+                derived[job.name] = outcome
+        return run, derived
+
+    def _write_arms(
+        self, planned: list, results: list[JobResult], derived: dict, reproduction: Path | None
+    ) -> Path:
+        """``comparison.csv``, ``arms_detail.csv``, ``arm_diagnostics.csv`` and ``arms.md`` (appended to
+        ``reproduction.md``): one row per planned arm run that has an outcome (trained or read from its
+        baseline), in plan order (task, arm, unit), whichever worker finished first."""
         from coadapt_study.simulate.arms import ArmOutcome, arms_markdown, write_comparison
 
-        outcomes = [ArmOutcome.from_dict(r.detail) for r in results if r.ok]
+        ran = {r.name: ArmOutcome.from_dict(r.detail) for r in results if r.ok}
+        outcomes = [o for job in planned if (o := derived.get(job.name) or ran.get(job.name)) is not None]
         folder = self.out / "analysis"
         path = write_comparison(outcomes, folder)
         caps = {(o.arm, o.task): self._episodes(o.task) for o in outcomes}

@@ -1,16 +1,22 @@
-"""`coadapt simulate`: a whole (tiny) cohort end to end, failures isolated, Ray = local."""
+"""`coadapt simulate`: a whole (tiny) cohort end to end, failures isolated, Ray = local, the ppo_only arm
+read from the baselines."""
 
 from __future__ import annotations
 
 import json
+import shutil
+from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
+from coadapt_study.protocol.loader import repo_protocols_dir
 from coadapt_study.recording.records import EPISODE_COLUMNS
-from coadapt_study.simulate.runner import SimulationOptions, episodes_frame, simulate
+from coadapt_study.simulate.jobs import JobResult
+from coadapt_study.simulate.runner import Simulation, SimulationOptions, episodes_frame, simulate
 
 #: wall-clock columns differ between any two runs; everything else must be identical
 WALL_CLOCK = ["duration_s", "started_at", "ended_at"]
@@ -74,3 +80,72 @@ def test_ray_runs_give_the_same_recorded_episodes_as_local_workers(tmp_path, tin
     b = episodes_frame(tmp_path / "ray" / "participants").drop(columns=WALL_CLOCK)
     assert len(a) > 0
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def _easy_tiny_protocol(folder: Path) -> Path:
+    """The tiny cohort's settings (tests/simulate/conftest.py) on the easy regime, where PPO alone
+    succeeds within a few episodes, with 2-s episodes, two seeds, a cap of 5 and tests after episodes
+    1, 2 and 4 (the baseline's extra test after its last episode, 5, is off the schedule)."""
+    src = repo_protocols_dir() / "coadaptation-easy.yaml"
+    d = yaml.safe_load(src.read_text())
+    for t in (1, 2, 3):
+        d["tasks"][f"task{t}"]["duration_s"] = 2.0
+    for block, n in zip(d["study"]["blocks"], (3, 3, 2), strict=True):
+        block["max_episodes"] = n
+    d["learning"]["baseline"] = {"episodes": {1: 5, 2: 5, 3: 2}, "seeds": [0, 1]}
+    d["learning"]["evaluation"] |= {"test_every_episode_until": 2, "test_every_episodes": 2}
+    d["study"]["retrain"] = [{"task": 2, "episodes": 2, "select": "worst_failed"}]
+    folder.mkdir(parents=True, exist_ok=True)
+    shutil.copy(src.parent / d["study"]["consent"]["file"], folder / d["study"]["consent"]["file"])
+    out = folder / "easy-tiny.yaml"
+    out.write_text(yaml.safe_dump(d, sort_keys=False))
+    return out
+
+
+def _without_source_note(text: str) -> str:
+    """arms.md without its note on the units read from the baselines (a blank line and two lines)."""
+    lines = text.splitlines()
+    at = next(i for i, ln in enumerate(lines) if "not trained again" in ln)
+    assert lines[at - 1] == "" and "same trainer" in lines[at + 1]
+    return "\n".join(lines[: at - 1] + lines[at + 2 :])
+
+
+def test_the_ppo_only_arm_is_read_from_the_baselines_and_equals_a_trained_arm(tmp_path):
+    proto = _easy_tiny_protocol(tmp_path / "protocols")
+    common = dict(cohort=1, protocol_path=proto, workers=2, arms=("ppo_only",), analyze=False, progress=False)
+    read = simulate(SimulationOptions(out=tmp_path / "read", **common))
+    trained = simulate(SimulationOptions(out=tmp_path / "trained", baselines=False, **common))
+    assert not read.failed and not trained.failed
+    units = [f"arm ppo_only T{t} s{s}" for t in (1, 2) for s in (0, 1)]
+    assert read.arms_from_baselines == units and trained.arms_from_baselines == []
+    executed = {j["name"] for j in json.loads((tmp_path / "read" / "jobs.json").read_text())}
+    assert not any(n.startswith("arm ") for n in executed)  # no arm job ran
+    assert "baseline T1 s0" in executed
+    assert set(units) <= {j["name"] for j in json.loads((tmp_path / "trained" / "jobs.json").read_text())}
+
+    a, b = (pd.read_csv(tmp_path / run / "analysis" / "comparison.csv") for run in ("read", "trained"))
+    assert len(a) == 4 and a["success"].any()  # some seed succeeded: the truncation is exercised
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+    md = [(tmp_path / run / "analysis" / "arms.md").read_text() for run in ("read", "trained")]
+    assert "not trained again (ppo_only T1: s0, s1; ppo_only T2: s0, s1)" in md[0]
+    assert "not trained again" not in md[1]
+    assert _without_source_note(md[0]) == md[1].removesuffix("\n")
+    detail = pd.read_csv(tmp_path / "read" / "analysis" / "arms_detail.csv")
+    assert set(detail["source"]) == {"baseline"}
+    assert set(pd.read_csv(tmp_path / "trained" / "analysis" / "arms_detail.csv")["source"]) == {"run"}
+
+    # a rerun resumes: the finished baselines are kept and still stand in for the arm
+    again = simulate(SimulationOptions(out=tmp_path / "read", **common))
+    assert not again.failed and again.arms_from_baselines == units
+    rerun = json.loads((tmp_path / "read" / "jobs.json").read_text())
+    assert all(j["detail"].get("reused") for j in rerun if j["name"].startswith("baseline"))
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "read" / "analysis" / "comparison.csv"), a)
+
+    # a baseline that failed, or whose run did not finish, leaves its arm job planned
+    sim = Simulation(SimulationOptions(out=tmp_path / "read", **common))
+    planned = sim._arm_jobs()
+    (tmp_path / "read" / "runs" / "T2-s0" / "summary.json").unlink()
+    failed = [JobResult("baseline T1 s1", False, 0.0, error="crashed")]
+    run, derived = sim._arms_from_baselines(planned, failed)
+    assert [j.name for j in run] == ["arm ppo_only T1 s1", "arm ppo_only T2 s0"]
+    assert list(derived) == ["arm ppo_only T1 s0", "arm ppo_only T2 s1"]
