@@ -6,10 +6,14 @@ times each participant. The baselines are projected from a short timed training 
 the retraining plans are projected from the measured per-episode costs, and so are the ablation arms
 (``arms``: 10 participants for the participant arms, the protocol's seeds for the others, each at its
 episode cap with the protocol's test schedule: an upper bound, since an arm stops at its first
-successful test). The projection divides the total CPU time by the worker count (jobs are independent
-and each uses one thread). On a shared machine the wall-clock figures grow with the other load; the
-``*_cpu`` projections repeat the computation from the process CPU time of the same measurements (each
-job is one thread, so its CPU time is what it would take on an otherwise idle core).
+successful test). The arms in ``arms_from_baselines`` (``ppo_only``) cost nothing: ``coadapt simulate``
+reads them from the finished baseline runs of the same tasks and seeds
+(:mod:`coadapt_study.simulate.from_baseline`), so ``arms_cpu_minutes_at_cap`` counts only the arms that
+are trained; ``arms`` still lists every arm the reproduction includes. The projection divides the
+total CPU time by the worker count (jobs are independent and each uses one thread). On a shared
+machine the wall-clock figures grow with the other load; the ``*_cpu`` projections repeat the
+computation from the process CPU time of the same measurements (each job is one thread, so its CPU
+time is what it would take on an otherwise idle core).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from coadapt_study.bench.train import bench_train
 from coadapt_study.learning.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.simulate.arms import ARMS, PARTICIPANT_ARMS
+from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES
 from coadapt_study.simulate.jobs import ParticipantJob, run_job
 from coadapt_study.simulate.runner import Simulation, SimulationOptions, participant_id
 
@@ -57,6 +62,7 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
         "baseline_cpu_minutes": round(wall["baseline"], 2),
         "task3_and_retrain_cpu_minutes": round(wall["task3_retrain"], 2),
         "arms": list(ARMS),
+        "arms_from_baselines": [a for a in ARMS if a in ARMS_FROM_BASELINES],
         "arms_cpu_minutes_at_cap": round(wall["arms"], 2),
         "baseline_seeds": len(proto.learning.baseline.seeds),
         "workers": workers,
@@ -89,10 +95,13 @@ def _project(
     for plan in study.retrain if study else []:
         n = 2 if plan.select == "all" else 1
         retrain_min += n * run_min(plan.task, plan.episodes)
-    # the ablation arms at their cap (an arm stops at its first successful test: an upper bound)
+    # the ablation arms at their cap (an arm stops at its first successful test: an upper bound); the
+    # ones read from the baselines (ppo_only: the baseline run up to its first success) cost nothing
     arm_tasks = sorted({b.task for b in study.blocks if not b.selected_only}) if study else []
     arms_min = 0.0
     for arm in ARMS:
+        if arm in ARMS_FROM_BASELINES:
+            continue
         units = 10 if arm in PARTICIPANT_ARMS else len(base.seeds)
         arms_min += sum(units * run_min(t, base.episodes[t]) for t in arm_tasks)
     total = 10 * participant_min + baseline_min + task3_min + retrain_min + arms_min

@@ -32,6 +32,9 @@ from coadapt_study.simulate.arms import ArmOutcome
 
 #: :attr:`ArmOutcome.source` of an outcome read from a baseline run.
 FROM_BASELINE = "baseline"
+#: The arms ``coadapt simulate`` reads from the baselines when they ran (``coadapt bench simulate``
+#: projects no cost for them).
+ARMS_FROM_BASELINES: frozenset[str] = frozenset({"ppo_only"})
 
 
 def ppo_only_from_baseline(

@@ -204,7 +204,7 @@ class Simulation:
         (:func:`~coadapt_study.simulate.from_baseline.ppo_only_from_baseline` gives None), leaves its arm
         job planned.
         """
-        from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
+        from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES, ppo_only_from_baseline
 
         if not self.opts.baselines:
             return list(jobs), {}
@@ -213,7 +213,7 @@ class Simulation:
         run, derived = [], {}
         for job in jobs:
             outcome = None
-            if job.arm == "ppo_only" and f"baseline T{job.task} s{job.seed}" not in failed:
+            if job.arm in ARMS_FROM_BASELINES and f"baseline T{job.task} s{job.seed}" not in failed:
                 folder = self.runs / f"T{job.task}-s{job.seed}"
                 outcome = ppo_only_from_baseline(folder, job.task, job.seed, job.episodes, evaluation)
             if outcome is None:
