@@ -1,17 +1,18 @@
 """``coadapt simulate``: sample a synthetic cohort and run the whole study, baselines and retraining.
 
-Phases (each phase's jobs run in parallel):
+Phases (each phase's jobs run in parallel, queued longest first):
 
 1. every participant's session of the protocol's regular blocks (Tasks 1-2, questionnaires answered
-   by the persona) and every PPO-only baseline (tasks of the protocol, seeds from the protocol);
+   by the persona), every PPO-only baseline (tasks of the protocol, seeds from the protocol) and the
+   ablation arms (``--arms``: they depend on nothing the study produces);
 2. the ``selected_only`` blocks (Task 3) for the participants the protocol's selection picks (best and
    worst of the Task-2 test episode), and the retraining plans of the regular tasks (the worst failed
-   Task-2 model, 150 episodes);
-3. the retraining plans of the selected tasks (Task 3's human-initialised fine-tuning);
-4. the ablation arms (``--arms``); the ``ppo_only`` arm of a (task, seed) whose baseline finished (in
+   Task-2 model, 150 episodes). The ``ppo_only`` arm of a (task, seed) whose baseline finished (in
    this run or an earlier one) is read from that baseline run instead of trained again
-   (:mod:`coadapt_study.simulate.from_baseline`: it is the baseline run up to its first successful test);
-5. ``coadapt analyze`` on the result and the reproduction report (paper beside ours).
+   (:mod:`coadapt_study.simulate.from_baseline`: it is the baseline run up to its first successful
+   test); a ``ppo_only`` run whose baseline failed is trained here;
+3. the retraining plans of the selected tasks (Task 3's human-initialised fine-tuning);
+4. ``coadapt analyze`` on the result and the reproduction report (paper beside ours).
 
 Conditions are assigned by the protocol's counterbalancing in participant order before any session
 starts, so the assignment does not depend on which worker finishes first. A failed job is reported and
@@ -25,6 +26,7 @@ import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -115,9 +117,29 @@ class Simulation:
             if progress is not None:
                 progress.note(("ok " if r.ok else "FAILED ") + r.name)
 
+        # longest first (the classic LPT rule): the last jobs to start are short, so the workers finish
+        # together instead of one working alone through a long job started last
+        jobs = sorted(jobs, key=self._cost, reverse=True)
         if self._ray is not None:
             return self._ray.run(jobs, done)
         return run_local(jobs, self.opts.workers, done)
+
+    def _cost(self, job: Any) -> float:
+        """A job's work in agent ticks at most (episodes x ticks per episode; tests not counted): the
+        order of the queue only, never a reported figure."""
+        tasks = self.protocol.tasks
+        rate = self.protocol.learning.agent_rate_hz
+
+        def ticks(task: int) -> float:
+            return tasks.get(task).duration_s * rate
+
+        if isinstance(job, ParticipantJob):
+            from coadapt_study.study.block import block_rows_at_most  # imports torch: not at start-up
+
+            blocks = [b for b in self.study.blocks if not b.selected_only]
+            blocks = blocks if job.task is None else [self.study.block(job.task)]
+            return sum(block_rows_at_most(b.max_episodes, probe=True) * ticks(b.task) for b in blocks)
+        return job.episodes * ticks(job.task)
 
     def run(self) -> SimulationResult:
         """All phases (see the module docstring)."""
@@ -128,25 +150,32 @@ class Simulation:
         result = SimulationResult(self.out, self.draws)
         if self.opts.ray:
             self._ray = RayExecutor(self.opts.ray, self.opts.workers)
-        phase1 = self._participant_jobs() + self._baseline_jobs()
+        # the arms need nothing from the study, so they share phase 1's pool (one queue, longest job
+        # first, instead of a phase of their own after the study's short phases); the ppo_only runs
+        # that the baselines will stand in for wait for them
+        planned = self._arm_jobs()
+        waiting = [j for j in planned if self._baseline_stands_in(j)]
+        arms = [j for j in planned if not self._baseline_stands_in(j)]
+        phase1 = self._participant_jobs() + self._baseline_jobs() + arms
         self._progress = EpisodeProgress(self.out, self._budget(phase1), enabled=self.opts.progress)
+        arm_names = {j.name for j in planned}
         try:
-            result.results += self._execute(phase1)
+            results1 = self._execute(phase1)
+            result.results += results1
             selected = self._select()
             result.selected = selected
-            phase2 = [self._pjob(pid, task) for task, pids in selected.items() for pid in pids]
-            phase2 += self._retrain_jobs(regular=True)
-            phase3 = self._retrain_jobs(regular=False, selected=selected, planned=True)
-            planned = self._arm_jobs()
-            arms, derived = self._arms_from_baselines(planned, result.results)
+            left, derived = self._arms_from_baselines(waiting, result.results)
             result.arms_from_baselines = list(derived)
-            self._progress.set_total(self._budget(phase1 + phase2 + phase3 + arms))
-            result.results += self._execute(phase2)
+            phase2 = [self._pjob(pid, task) for task, pids in selected.items() for pid in pids]
+            phase2 += self._retrain_jobs(regular=True) + left  # left: ppo_only runs without a baseline
+            phase3 = self._retrain_jobs(regular=False, selected=selected, planned=True)
+            self._progress.set_total(self._budget(phase1 + phase2 + phase3))
+            results2 = self._execute(phase2)
+            result.results += results2
             phase3 = self._retrain_jobs(regular=False, selected=selected)
-            self._progress.set_total(self._budget(phase1 + phase2 + phase3 + arms))
+            self._progress.set_total(self._budget(phase1 + phase2 + phase3))
             result.results += self._execute(phase3)
-            arm_results = self._execute(arms)
-            result.results += arm_results
+            arm_results = [r for r in results1 + results2 if r.name in arm_names]
         except KeyboardInterrupt:
             done = sum(r.ok for r in result.results)
             raise SimulationInterruptedError(
@@ -195,6 +224,13 @@ class Simulation:
             {t: self._episodes(t) for t in tasks},
             tensorboard=self.opts.tensorboard,
         )
+
+    def _baseline_stands_in(self, job: Any) -> bool:
+        """Whether arm ``job`` waits for the baseline of its (task, seed) to be read from it (baselines on
+        and the arm is one a baseline stands in for); it runs anyway if that baseline then fails."""
+        from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES
+
+        return self.opts.baselines and job.arm in ARMS_FROM_BASELINES
 
     def _arms_from_baselines(self, jobs: list, results: list[JobResult]) -> tuple[list, dict]:
         """Split the planned arm jobs: the ``ppo_only`` runs whose baseline (same task, seed and cap)

@@ -149,3 +149,40 @@ def test_the_ppo_only_arm_is_read_from_the_baselines_and_equals_a_trained_arm(tm
     run, derived = sim._arms_from_baselines(planned, failed)
     assert [j.name for j in run] == ["arm ppo_only T1 s1", "arm ppo_only T2 s0"]
     assert list(derived) == ["arm ppo_only T1 s0", "arm ppo_only T2 s1"]
+
+
+def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_path, monkeypatch):
+    """One queue for the study's sessions, the baselines and the arms (ppo_only waits for its baseline),
+    each queue in decreasing work (episodes x ticks), and the same comparison as before."""
+    from coadapt_study.simulate import runner
+
+    proto = _easy_tiny_protocol(tmp_path / "protocols")
+    queues: list[list] = []
+    real_local = runner.run_local
+
+    def spy(jobs, workers, on_done=None):
+        queues.append(list(jobs))
+        return real_local(jobs, workers, on_done)
+
+    monkeypatch.setattr(runner, "run_local", spy)
+    opts = SimulationOptions(
+        cohort=2, protocol_path=proto, workers=1, arms=("ppo_only", "disturbance"), analyze=False,
+        progress=False, out=tmp_path / "sim",
+    )  # fmt: skip
+    result = simulate(opts)
+    assert not result.failed
+    first = [j.name for j in queues[0]]
+    assert {"P01", "P02", "baseline T1 s0", "baseline T2 s1"} <= set(first)
+    assert {f"arm disturbance T{t} P0{i}" for t in (1, 2) for i in (1, 2)} <= set(first)
+    assert not any(n.startswith("arm ppo_only") for q in queues for n in (j.name for j in q))
+    sim = runner.Simulation(opts)
+    for q in queues:
+        costs = [sim._cost(j) for j in q]
+        assert costs == sorted(costs, reverse=True), [(j.name, c) for j, c in zip(q, costs, strict=True)]
+    # the work estimate tells the tasks apart: a 5-episode baseline of 2-s episodes at the agent rate
+    rate = yaml.safe_load(proto.read_text())["learning"]["agent_rate_hz"]
+    base = next(j for j in queues[0] if j.name == "baseline T1 s0")
+    assert sim._cost(base) == 5 * 2.0 * rate
+    rows = (tmp_path / "sim" / "analysis" / "comparison.csv").read_text().splitlines()
+    assert sum(r.startswith("ppo_only,") for r in rows) == 4
+    assert sum(r.startswith("disturbance,") for r in rows) == 4
