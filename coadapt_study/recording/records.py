@@ -292,6 +292,22 @@ RUN_CURVE_COLUMNS: list[str] = [
     "success",
 ]
 
+# --- ablation arm runs (``coadapt simulate --arms``) -------------------------------------------------
+# An arm run folder (``arms/T1-coadaptive-P03/``) holds ARM_CURVE_FILE, appended as each episode ends,
+# and ARM_OUTCOME_FILE, written last (an ArmOutcome): a folder without it is an unfinished run.
+ARM_RUNS_DIR = "arms"
+ARM_CURVE_FILE = RUN_CURVE_FILE  # the same name, so that the progress bar counts its rows
+ARM_OUTCOME_FILE = "outcome.json"
+#: An arm's ``learning_curve.csv``: a run's columns plus the human's mean press of the episode (N; 0
+#: outside the human phase and in the ppo_only arm).
+ARM_CURVE_COLUMNS: list[str] = [*RUN_CURVE_COLUMNS, "f_human_mean_n"]
+
+
+def arm_run_dirname(task: int, arm: str, unit: str) -> str:
+    """The folder name of one arm run, e.g. ``T1-coadaptive-P03``."""
+    return f"T{task}-{arm}-{unit}"
+
+
 #: Keys of ``summary.json`` of a run.
 RUN_SUMMARY_KEYS: tuple[str, ...] = (
     "kind",  # "baseline" | "retrain"

@@ -91,6 +91,9 @@ class ArmJob:
         cohort_seed / index: the participant is ``sample_cohort(..., cohort_seed)[index]``.
         vibrotactile: the participant's condition has rumble.
         tensorboard: ``--tensorboard`` folder, or None.
+        out: the run folder (``<simulation>/arms/T1-coadaptive-P03``): :func:`run_arm` appends a curve
+            row as each episode ends and writes the outcome last (``recording.records``, ARM_*); None:
+            nothing is written (the outcome is only returned).
     """
 
     arm: str
@@ -103,6 +106,7 @@ class ArmJob:
     index: int = 0
     vibrotactile: bool = True
     tensorboard: Path | None = None  # ``--tensorboard`` folder: PPO's statistics to ``<it>/arm-...``
+    out: Path | None = None
 
     @property
     def name(self) -> str:
@@ -209,6 +213,7 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
     elif job.arm == "scripted_teacher":
         source = teacher
     condition = ("vibrotactile" if job.vibrotactile else "visual") if job.arm in PARTICIPANT_ARMS else "none"
+    curve = None if job.out is None else _ArmCurve(job.out)
     tests: list[tuple[int, float]] = []
     first: int | None = None
     episode = 0
@@ -216,22 +221,80 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
         in_phase = episode <= human_eps
         trainer.set_human(source if in_phase else None)
         teacher.press_n = teacher_press_n(episode, human_eps, protocol.human.device.force_max_n)
-        trainer.train_episode()
-        if on_episode is not None:
-            on_episode(episode)
+        trained = trainer.train_episode()
+        result = None
         if is_test_episode(episode, protocol.learning.evaluation):
             result = trainer.test()
             tests.append((episode, float(result.ratio)))
-            if result.success:
-                first = episode
-                break
+        if curve is not None:
+            curve.append(episode, trained.summary, result)
+        if on_episode is not None:
+            on_episode(episode)
+        if result is not None and result.success:
+            first = episode
+            break
     diagnostics = [dataclasses.asdict(d) for d in model.update_log]
-    return ArmOutcome(
+    outcome = ArmOutcome(
         arm=job.arm, task=job.task, unit=job.unit, condition=condition, episodes_to_success=first,
         episodes_run=episode, human_episodes=human_eps,
         success_in_human_phase=first is not None and first <= human_eps, tests=tests,
         diagnostics=diagnostics, seconds=time.perf_counter() - t0,
     )  # fmt: skip
+    if curve is not None:
+        curve.finish(outcome)
+    return outcome
+
+
+class _ArmCurve:
+    """An arm run's folder: a curve row appended (and fsynced) per episode, the outcome written last."""
+
+    def __init__(self, out: Path) -> None:
+        from coadapt_study.learning.baseline import prepare_run_folder
+        from coadapt_study.recording.recorder import csv_line
+        from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE
+
+        prepare_run_folder(out)  # refuses a folder that is not empty: a run is never overwritten
+        self.out = out
+        self.path = out / ARM_CURVE_FILE
+        self.columns = ARM_CURVE_COLUMNS
+        self.header = csv_line(ARM_CURVE_COLUMNS)
+        self._line = csv_line
+
+    def append(self, episode: int, s: Any, test: Any) -> None:
+        """One episode's row (``s``: its EpisodeSummary; ``test``: its TestResult, or None)."""
+        from coadapt_study.recording.atomic import append_line
+        from coadapt_study.recording.records import REWARD_TERMS
+
+        row: dict[str, Any] = {
+            "episode": episode, "return": s.episode_return, **{t: s.term_means[t] for t in REWARD_TERMS},
+            "stiffness_z_mean": s.stiffness_z_mean, "f_ai_mean_n": s.f_ai_mean_n,
+            "test_mae_n": "" if test is None else test.mae_n,
+            "test_mae_ratio": "" if test is None else test.ratio,
+            "success": "" if test is None else test.success, "f_human_mean_n": s.f_human_mean_n,
+        }  # fmt: skip
+        append_line(self.path, self._line([row[c] for c in self.columns]), header=self.header)
+
+    def finish(self, outcome: ArmOutcome) -> None:
+        """Write the outcome (atomically; its presence marks the run finished)."""
+        import json
+
+        from coadapt_study.recording.atomic import atomic_write_text
+        from coadapt_study.recording.records import ARM_OUTCOME_FILE
+
+        text = json.dumps(dataclasses.asdict(outcome), indent=2) + "\n"
+        atomic_write_text(self.out / ARM_OUTCOME_FILE, text)
+
+
+def load_arm_outcome(out: Path) -> ArmOutcome | None:
+    """The outcome of the finished arm run in folder ``out``, or None (no outcome file: unfinished)."""
+    import json
+
+    from coadapt_study.recording.records import ARM_OUTCOME_FILE
+
+    path = out / ARM_OUTCOME_FILE
+    if not path.is_file():
+        return None
+    return ArmOutcome.from_dict(json.loads(path.read_text(encoding="utf-8")))
 
 
 def plan_arm_jobs(
@@ -244,39 +307,35 @@ def plan_arm_jobs(
     cohort_seed: int,
     episodes: dict[int, int],
     tensorboard: Path | None = None,
+    folder: Path | None = None,
 ) -> list[ArmJob]:
     """The jobs: baseline-like arms per seed, participant arms per participant (id, index, vibrotactile).
 
-    ``episodes``: the cap per task. The scripted teacher runs per seed (it has no persona).
+    ``episodes``: the cap per task. The scripted teacher runs per seed (it has no persona). ``folder``:
+    where the runs' folders go (``<folder>/T1-coadaptive-P03``, :attr:`ArmJob.out`), or None.
     """
+    from coadapt_study.recording.records import arm_run_dirname
+
     unknown = [a for a in arms if a not in ARMS]
     if unknown:
         raise ValueError(f"unknown arm(s) {', '.join(unknown)}; valid: {', '.join(ARMS)}")
+
+    def out(task: int, arm: str, unit: str) -> Path | None:
+        return None if folder is None else folder / arm_run_dirname(task, arm, unit)
+
     jobs: list[ArmJob] = []
     for task in tasks:
         for arm in arms:
             if arm in PARTICIPANT_ARMS:
                 for pid, index, vib in participants:
                     seed = cohort_seed * 1000 + index
-                    jobs.append(
-                        ArmJob(
-                            arm,
-                            task,
-                            pid,
-                            seed,
-                            episodes[task],
-                            protocol_path,
-                            cohort_seed,
-                            index,
-                            vib,
-                            tensorboard,
-                        )
-                    )
+                    job = ArmJob(arm, task, pid, seed, episodes[task], protocol_path, cohort_seed, index, vib)
+                    jobs.append(dataclasses.replace(job, tensorboard=tensorboard, out=out(task, arm, pid)))
             else:
-                jobs += [
-                    ArmJob(arm, task, f"s{s}", s, episodes[task], protocol_path, tensorboard=tensorboard)
-                    for s in seeds
-                ]
+                for s in seeds:
+                    unit = f"s{s}"
+                    job = ArmJob(arm, task, unit, s, episodes[task], protocol_path)
+                    jobs.append(dataclasses.replace(job, tensorboard=tensorboard, out=out(task, arm, unit)))
     return jobs
 
 

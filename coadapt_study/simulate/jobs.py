@@ -102,7 +102,7 @@ def run_job(job: Any) -> JobResult:
         elif isinstance(job, BaselineJob):
             detail = _baseline(job)
         elif isinstance(job, ArmJob):  # an ablation arm
-            detail = dataclasses.asdict(run_arm(job))
+            detail = _arm(job)
         else:
             detail = _retrain(job)
         return JobResult(job.name, True, time.perf_counter() - t0, detail=detail)
@@ -151,6 +151,17 @@ def _baseline(job: BaselineJob) -> dict[str, Any]:
     return run_baseline(
         proto, job.task, job.episodes, job.seed, job.out, tensorboard=job.tensorboard
     ).as_dict()
+
+
+def _arm(job: ArmJob) -> dict[str, Any]:
+    from coadapt_study.simulate.arms import load_arm_outcome
+
+    if job.out is not None:
+        done = load_arm_outcome(job.out)
+        if done is not None:  # finished in an earlier run of the simulation: keep it
+            return dataclasses.asdict(done)
+        _set_aside_partial(job.out)
+    return dataclasses.asdict(run_arm(job))
 
 
 def _retrain(job: RetrainJob) -> dict[str, Any]:

@@ -36,7 +36,7 @@ from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
-from coadapt_study.recording.records import EPISODES_FILE, Phase
+from coadapt_study.recording.records import ARM_RUNS_DIR, EPISODES_FILE, Phase
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
@@ -223,6 +223,7 @@ class Simulation:
             self.opts.seed,
             {t: self._episodes(t) for t in tasks},
             tensorboard=self.opts.tensorboard,
+            folder=self.out / ARM_RUNS_DIR,
         )
 
     def _baseline_stands_in(self, job: Any) -> bool:

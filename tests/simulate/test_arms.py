@@ -106,3 +106,31 @@ def test_summary_reports_median_and_iqr_with_failures_censored_at_the_cap():
     assert (s.units, s.successes, s.median, s.q1, s.q3) == (4, 3, 25.0, 17.5, None)  # values 10, 20, 30, 61
     text = arms_markdown(rows, {("ppo_only", 1): 60})
     assert "| 1 | ppo_only | 4 | 3 | 25 | 17.5–>60 |" in text
+
+
+def test_an_arm_run_folder_gets_a_row_per_episode_as_it_goes_and_its_outcome_last(tmp_path):
+    import dataclasses
+
+    from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
+    from coadapt_study.simulate.arms import load_arm_outcome
+
+    path = default_protocol_path()
+    out = tmp_path / "T1-dapg-P01"
+    seen: list[tuple[int, int, bool]] = []
+
+    def during(episode: int) -> None:  # what is on disk while the run goes on
+        rows = pd.read_csv(out / ARM_CURVE_FILE)
+        seen.append((episode, len(rows), (out / ARM_OUTCOME_FILE).exists()))
+
+    job = ArmJob("dapg", 1, "P01", 0, 3, path, out=out)
+    outcome = run_arm(job, on_episode=during)
+    assert seen == [(1, 1, False), (2, 2, False), (3, 3, False)]
+    curve = pd.read_csv(out / ARM_CURVE_FILE)
+    assert list(curve.columns) == ARM_CURVE_COLUMNS and list(curve["episode"]) == [1, 2, 3]
+    assert list(curve["test_mae_ratio"]) == [r for _, r in outcome.tests]  # the same doubles
+    assert (curve["f_human_mean_n"] > 0).all()  # the participant pressed in the human phase
+    assert load_arm_outcome(out) == outcome
+    assert dataclasses.asdict(load_arm_outcome(out))["diagnostics"] == outcome.diagnostics
+    with pytest.raises(Exception, match="not empty"):  # a run is never written over
+        run_arm(job)
+    assert load_arm_outcome(tmp_path / "nothing-here") is None

@@ -186,3 +186,32 @@ def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_p
     rows = (tmp_path / "sim" / "analysis" / "comparison.csv").read_text().splitlines()
     assert sum(r.startswith("ppo_only,") for r in rows) == 4
     assert sum(r.startswith("disturbance,") for r in rows) == 4
+
+
+def test_a_resumed_simulation_keeps_finished_arm_runs_and_sets_an_unfinished_one_aside(tmp_path):
+    """Finished arm runs are read back, not trained again; a run cut short (no outcome yet) is renamed,
+    never deleted, and run again; the comparison does not change."""
+    from coadapt_study.recording.records import ARM_OUTCOME_FILE, ARM_RUNS_DIR
+
+    proto = _easy_tiny_protocol(tmp_path / "protocols")
+    out = tmp_path / "sim"
+    opts = SimulationOptions(
+        cohort=1, protocol_path=proto, workers=1, arms=("disturbance",), baselines=False, analyze=False,
+        progress=False, out=out,
+    )  # fmt: skip
+    assert not simulate(opts).failed
+    arms = out / ARM_RUNS_DIR
+    runs = sorted(p.name for p in arms.iterdir())
+    assert runs == ["T1-disturbance-P01", "T2-disturbance-P01"]
+    before = (out / "analysis" / "comparison.csv").read_text()
+    kept = arms / "T1-disturbance-P01"
+    kept_outcome = (kept / ARM_OUTCOME_FILE).read_text()
+    cut = arms / "T2-disturbance-P01"
+    (cut / ARM_OUTCOME_FILE).unlink()  # as if the run had been interrupted before its end
+    second = simulate(opts)
+    assert not second.failed
+    assert (kept / ARM_OUTCOME_FILE).read_text() == kept_outcome  # read back, not trained again
+    aside = [p.name for p in arms.iterdir() if p.name.startswith("T2-disturbance-P01.incomplete-")]
+    assert len(aside) == 1 and (arms / aside[0] / "learning_curve.csv").is_file()
+    assert (cut / ARM_OUTCOME_FILE).is_file()  # run again
+    assert (out / "analysis" / "comparison.csv").read_text() == before
