@@ -55,7 +55,7 @@ import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
@@ -112,6 +112,17 @@ class CoAdaptivePPO(PPO):
     demo_weight: tuple[float, float] | None = None
     #: Record :class:`UpdateDiagnostics` for every update into :attr:`update_log`.
     record_diagnostics: bool = False
+
+    @classmethod
+    def load(cls, *args: Any, **kwargs: Any) -> CoAdaptivePPO:
+        """SB3's ``load``; a zip saved with SB3's own ``ActorCriticPolicy`` (before :mod:`.policy` existed)
+        gets the lean rollout forward pass too (:class:`RolloutPolicy` only replaces ``forward``, with the
+        same results), and keeps it when saved again."""
+        model = super().load(*args, **kwargs)
+        if type(model.policy) is ActorCriticPolicy:
+            model.policy.__class__ = RolloutPolicy
+            model.policy_class = RolloutPolicy
+        return model
 
     def _excluded_save_params(self) -> list[str]:
         """SB3's save hook: the progress hook is a live callback (it may hold a window), never saved."""

@@ -61,7 +61,8 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
     over every module) and a ``Normal`` distribution at every call, about half of a test tick; here the
     mode is set once and only the mean is computed, with the same operations on the same tensors, so
     the actions are bit-identical (``tests/learning/test_evaluation.py``). Other policies fall back
-    to ``predict``. A non-finite mean raises ``ValueError``, as the distribution's check did.
+    to ``predict``. What the distribution's checks refused still raises ``ValueError``: an sd that is
+    not positive (checked once: it is fixed during a test episode) and a NaN mean.
     """
     policy = model.policy
     if not (
@@ -71,6 +72,10 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
     ):
         return lambda obs: model.predict(obs, deterministic=True)[0]
     policy.set_training_mode(False)
+    with th.no_grad():  # predict's Normal(mean, sd) refuses an sd that is not > 0 (NaN included)
+        sd = policy.log_std.exp()
+    if not bool((sd > 0).all()):
+        raise ValueError(f"the policy's action sd is not positive: {sd.tolist()}")
     space = policy.action_space
     low, high, shape = space.low, space.high, space.shape
     obs_shape = policy.observation_space.shape
@@ -81,8 +86,8 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
             features = BasePolicy.extract_features(policy, x, policy.pi_features_extractor)
             mean = actor_mean(policy, features)
         a = mean.cpu().numpy().reshape((-1, *shape))
-        if not np.isfinite(a).all():
-            raise ValueError(f"the policy's mean action is not finite: {a.ravel().tolist()}")
+        if np.isnan(a).any():  # predict's check (Real: NaN only; an infinite mean is clipped below)
+            raise ValueError(f"the policy's mean action is NaN: {a.ravel().tolist()}")
         return np.clip(a, low, high)[0]
 
     return act

@@ -57,7 +57,7 @@ class SimulationOptions:
     analyze: bool = True
     fail_participants: tuple[str, ...] = ()  # test seam: these participants' jobs raise
     progress: bool = True
-    arms: tuple[str, ...] = ()  # ablation arms (simulate/arms.py) run after the study; () = none
+    arms: tuple[str, ...] = ()  # ablation arms (simulate/arms.py), queued with phase 1; () = none
     seeds: int | None = None  # baseline seeds 0..K-1 (default: the protocol's)
     baseline_episodes: int | None = None  # cap per baseline and per arm run (default: the protocol's)
     tensorboard: Path | None = None  # PPO's statistics of the baseline, retrain and arm runs (SB3 logger)

@@ -81,12 +81,21 @@ def test_the_test_episodes_actor_is_predict_bit_for_bit(protocol):
         act = deterministic_actor(model)
         rng = np.random.default_rng(task)
         space = model.observation_space
+        real_predict = model.predict
         for _ in range(200):
             obs = rng.normal(0.0, 3.0, size=space.shape).astype(np.float32)
-            expected, _ = model.predict(obs, deterministic=True)
-            got = act(obs)
+            expected, _ = real_predict(obs, deterministic=True)
+            model.predict = _refuse  # the fast path must not fall back on predict
+            try:
+                got = act(obs)
+            finally:
+                del model.predict
             assert got.dtype == expected.dtype and got.shape == expected.shape
             assert np.array_equal(got, expected), (got, expected)
+
+
+def _refuse(*args, **kwargs):
+    raise AssertionError("deterministic_actor fell back on model.predict")
 
 
 def test_the_test_episodes_actor_refuses_a_non_finite_policy(protocol):
@@ -98,7 +107,21 @@ def test_the_test_episodes_actor_refuses_a_non_finite_policy(protocol):
     model = EpisodeTrainer(protocol, 1, seed=0).model
     with th.no_grad():
         next(model.policy.action_net.parameters()).fill_(float("nan"))
-    with pytest.raises(ValueError, match="not finite"):
-        deterministic_actor(model)(np.zeros(model.observation_space.shape, dtype=np.float32))
+    zero = np.zeros(model.observation_space.shape, dtype=np.float32)
+    with pytest.raises(ValueError, match="NaN"):
+        deterministic_actor(model)(zero)
     with pytest.raises(ValueError):  # what predict did: the distribution's check
-        model.predict(np.zeros(model.observation_space.shape, dtype=np.float32), deterministic=True)
+        model.predict(zero, deterministic=True)
+    # an infinite mean is clipped to the bounds by both; an sd that is not positive is refused by both
+    model = EpisodeTrainer(protocol, 1, seed=0).model
+    with th.no_grad():
+        model.policy.action_net.bias.fill_(float("inf"))
+    assert np.array_equal(deterministic_actor(model)(zero), model.predict(zero, deterministic=True)[0])
+    for bad in (float("nan"), float("-inf")):  # sd = exp(log_std): NaN, 0
+        model = EpisodeTrainer(protocol, 1, seed=0).model
+        with th.no_grad():
+            model.policy.log_std.fill_(bad)
+        with pytest.raises(ValueError):
+            model.predict(zero, deterministic=True)
+        with pytest.raises(ValueError, match="sd is not positive"):
+            deterministic_actor(model)

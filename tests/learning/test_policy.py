@@ -28,11 +28,46 @@ def test_forward_equals_sb3s_forward_and_draws_the_same_random_numbers(protocol,
         want = ActorCriticPolicy.forward(policy, obs, deterministic)
     state_after_sb3 = th.get_rng_state()
     th.manual_seed(11)
-    with th.no_grad():
-        got = policy(obs, deterministic)
+
+    def refuse(*args, **kwargs):  # the lean path must not fall back on SB3's forward
+        raise AssertionError("RolloutPolicy.forward fell back on ActorCriticPolicy.forward")
+
+    real_forward = ActorCriticPolicy.forward
+    ActorCriticPolicy.forward = refuse
+    try:
+        with th.no_grad():
+            got = policy(obs, deterministic)
+    finally:
+        ActorCriticPolicy.forward = real_forward
     assert th.equal(th.get_rng_state(), state_after_sb3)
     for g, w, name in zip(got, want, ("actions", "values", "log_prob"), strict=True):
         assert g.shape == w.shape and g.dtype == w.dtype, name
         assert th.equal(g, w), name
     if not deterministic:  # the draw happened (the comparison is not between two means)
         assert not th.equal(got[0], policy.action_net(policy.mlp_extractor.forward_actor(obs)))
+
+
+def test_a_zip_saved_with_sb3s_own_policy_loads_with_the_lean_forward(protocol, tmp_path):
+    from stable_baselines3 import PPO
+
+    from coadapt_study.learning.coppo import CoAdaptivePPO
+
+    env = CoAdaptEnv(1, protocol)
+    stock = PPO("MlpPolicy", DummyVecEnv([lambda: env]), n_steps=env.episode_steps, batch_size=50, seed=2)
+    assert type(stock.policy) is ActorCriticPolicy
+    stock.save(tmp_path / "old.zip")
+    loaded = CoAdaptivePPO.load(tmp_path / "old.zip", device="cpu")
+    assert type(loaded.policy) is RolloutPolicy and loaded.policy_class is RolloutPolicy
+    want_state, got_state = stock.policy.state_dict(), loaded.policy.state_dict()
+    assert want_state.keys() == got_state.keys()
+    assert all(th.equal(want_state[k], got_state[k]) for k in want_state)
+    obs = th.randn(3, *loaded.observation_space.shape)
+    th.manual_seed(0)
+    with th.no_grad():
+        want = ActorCriticPolicy.forward(stock.policy, obs)
+    th.manual_seed(0)
+    with th.no_grad():
+        got = loaded.policy(obs)
+    assert all(th.equal(g, w) for g, w in zip(got, want, strict=True))
+    loaded.save(tmp_path / "again.zip")
+    assert type(CoAdaptivePPO.load(tmp_path / "again.zip", device="cpu").policy) is RolloutPolicy

@@ -153,10 +153,14 @@ def test_the_ppo_only_arm_is_read_from_the_baselines_and_equals_a_trained_arm(tm
 
 def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_path, monkeypatch):
     """One queue for the study's sessions, the baselines and the arms (ppo_only waits for its baseline),
-    each queue in decreasing work (episodes x ticks), and the same comparison as before."""
+    each queue in decreasing work (episodes x ticks: Task 2's episodes are made longer here), and a
+    row per arm run in comparison.csv."""
     from coadapt_study.simulate import runner
 
     proto = _easy_tiny_protocol(tmp_path / "protocols")
+    d = yaml.safe_load(proto.read_text())
+    d["tasks"]["task2"]["duration_s"] = 3.0
+    proto.write_text(yaml.safe_dump(d, sort_keys=False))
     queues: list[list] = []
     real_local = runner.run_local
 
@@ -179,10 +183,13 @@ def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_p
     for q in queues:
         costs = [sim._cost(j) for j in q]
         assert costs == sorted(costs, reverse=True), [(j.name, c) for j, c in zip(q, costs, strict=True)]
-    # the work estimate tells the tasks apart: a 5-episode baseline of 2-s episodes at the agent rate
-    rate = yaml.safe_load(proto.read_text())["learning"]["agent_rate_hz"]
-    base = next(j for j in queues[0] if j.name == "baseline T1 s0")
-    assert sim._cost(base) == 5 * 2.0 * rate
+    # the work estimate tells the tasks apart: 5-episode baselines of 2-s and 3-s episodes
+    rate = d["learning"]["agent_rate_hz"]
+    named = {j.name: j for j in queues[0]}
+    assert sim._cost(named["baseline T1 s0"]) == 5 * 2.0 * rate
+    assert sim._cost(named["baseline T2 s0"]) == 5 * 3.0 * rate
+    order = [j.name for j in queues[0]]
+    assert order.index("baseline T2 s1") < order.index("baseline T1 s0")  # plan order is T1 first
     rows = (tmp_path / "sim" / "analysis" / "comparison.csv").read_text().splitlines()
     assert sum(r.startswith("ppo_only,") for r in rows) == 4
     assert sum(r.startswith("disturbance,") for r in rows) == 4
