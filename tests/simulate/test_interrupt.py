@@ -18,12 +18,19 @@ def _cmd(protocol, out) -> list[str]:
             "--out", str(out), "--workers", "2", "--no-baselines"]  # fmt: skip
 
 
+def _as_at_a_terminal() -> None:
+    """SIGINT's default action in the child, as for a command typed at a terminal: a shell without job
+    control starts background commands with SIGINT ignored, and children inherit that (so does a test
+    suite run with ``&``), which would make the Ctrl-C below a no-op."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_stops_the_simulation_and_a_rerun_resumes(tmp_path, tiny_protocol) -> None:
     out = tmp_path / "sim"
     env = {**os.environ, "MUJOCO_GL": "egl", "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy"}
     proc = subprocess.Popen(
         _cmd(tiny_protocol, out), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        start_new_session=True,
+        start_new_session=True, preexec_fn=_as_at_a_terminal,
     )  # fmt: skip
     deadline = time.monotonic() + 240
     while recorded_episodes(out) < 1 and time.monotonic() < deadline and proc.poll() is None:
