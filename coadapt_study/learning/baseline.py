@@ -23,6 +23,7 @@ from coadapt_study.errors import RecordingError
 from coadapt_study.learning.evaluation import TestResult, is_test_episode
 from coadapt_study.learning.success import episodes_to_success
 from coadapt_study.learning.tensorboard import training_logger
+from coadapt_study.learning.trace import EpisodeSummary
 from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
@@ -68,6 +69,21 @@ def prepare_run_folder(out: Path) -> None:
     output_folder(out)
 
 
+def curve_row(episode: int, s: EpisodeSummary, test: TestResult | None) -> dict[str, Any]:
+    """One ``learning_curve.csv`` row (RUN_CURVE_COLUMNS) of training ``episode`` (summary ``s``) and the
+    test run after it, if any (its columns are empty otherwise)."""
+    return {
+        "episode": episode,
+        "return": s.episode_return,
+        **{t: s.term_means[t] for t in REWARD_TERMS},
+        "stiffness_z_mean": s.stiffness_z_mean,
+        "f_ai_mean_n": s.f_ai_mean_n,
+        "test_mae_n": "" if test is None else test.mae_n,
+        "test_mae_ratio": "" if test is None else test.ratio,
+        "success": "" if test is None else test.success,
+    }
+
+
 def run_autonomous(
     trainer: EpisodeTrainer,
     episodes: int,
@@ -93,22 +109,12 @@ def run_autonomous(
     last_test: TestResult | None = None
     for ep in range(1, episodes + 1):
         result = trainer.train_episode()
-        s = result.summary
-        row: dict[str, Any] = {
-            "episode": ep,
-            "return": s.episode_return,
-            **{t: s.term_means[t] for t in REWARD_TERMS},
-            "stiffness_z_mean": s.stiffness_z_mean,
-            "f_ai_mean_n": s.f_ai_mean_n,
-            "test_mae_n": "",
-            "test_mae_ratio": "",
-            "success": "",
-        }
         due = ep % test_every == 0 if test_every else is_test_episode(ep, cfg)
-        if due or ep == episodes:
-            last_test = trainer.test()
-            tests.append((ep, last_test.success))
-            row.update(test_mae_n=last_test.mae_n, test_mae_ratio=last_test.ratio, success=last_test.success)
+        test = trainer.test() if due or ep == episodes else None
+        if test is not None:
+            last_test = test
+            tests.append((ep, test.success))
+        row = curve_row(ep, result.summary, test)
         append_line(curve, csv_line([row[c] for c in RUN_CURVE_COLUMNS]), header=header)
         if on_episode is not None:
             on_episode(ep, row)

@@ -53,10 +53,8 @@ class RolloutPolicy(ActorCriticPolicy):
         if not (self.share_features_extractor and isinstance(self.action_dist, DiagGaussianDistribution)):
             return super().forward(obs, deterministic)
         features = BasePolicy.extract_features(self, obs, self.features_extractor)
-        mlp = self.mlp_extractor
-        latent_pi, latent_vf = _run(mlp.policy_net, features), _run(mlp.value_net, features)
-        values = _linear(self.value_net, latent_vf)
-        mean = _linear(self.action_net, latent_pi)
+        values = _linear(self.value_net, _run(self.mlp_extractor.value_net, features))
+        mean = actor_mean(self, features)
         std = th.ones_like(mean) * self.log_std.exp()
         if deterministic:
             actions = mean

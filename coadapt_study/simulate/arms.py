@@ -251,28 +251,23 @@ class _ArmCurve:
     def __init__(self, out: Path) -> None:
         from coadapt_study.learning.baseline import prepare_run_folder
         from coadapt_study.recording.recorder import csv_line
-        from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE
+        from coadapt_study.recording.records import ARM_CURVE_COLUMNS
 
         prepare_run_folder(out)  # refuses a folder that is not empty: a run is never overwritten
         self.out = out
-        self.path = out / ARM_CURVE_FILE
-        self.columns = ARM_CURVE_COLUMNS
         self.header = csv_line(ARM_CURVE_COLUMNS)
-        self._line = csv_line
 
     def append(self, episode: int, s: Any, test: Any) -> None:
-        """One episode's row (``s``: its EpisodeSummary; ``test``: its TestResult, or None)."""
+        """One episode's row (``s``: its EpisodeSummary; ``test``: its TestResult, or None): a baseline
+        run's row (:func:`~coadapt_study.learning.baseline.curve_row`) plus the human's mean press."""
+        from coadapt_study.learning.baseline import curve_row
         from coadapt_study.recording.atomic import append_line
-        from coadapt_study.recording.records import REWARD_TERMS
+        from coadapt_study.recording.recorder import csv_line
+        from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE
 
-        row: dict[str, Any] = {
-            "episode": episode, "return": s.episode_return, **{t: s.term_means[t] for t in REWARD_TERMS},
-            "stiffness_z_mean": s.stiffness_z_mean, "f_ai_mean_n": s.f_ai_mean_n,
-            "test_mae_n": "" if test is None else test.mae_n,
-            "test_mae_ratio": "" if test is None else test.ratio,
-            "success": "" if test is None else test.success, "f_human_mean_n": s.f_human_mean_n,
-        }  # fmt: skip
-        append_line(self.path, self._line([row[c] for c in self.columns]), header=self.header)
+        row = curve_row(episode, s, test) | {"f_human_mean_n": s.f_human_mean_n}
+        line = csv_line([row[c] for c in ARM_CURVE_COLUMNS])
+        append_line(self.out / ARM_CURVE_FILE, line, header=self.header)
 
     def finish(self, outcome: ArmOutcome) -> None:
         """Write the outcome (atomically; its presence marks the run finished)."""

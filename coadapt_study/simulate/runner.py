@@ -136,10 +136,15 @@ class Simulation:
         if isinstance(job, ParticipantJob):
             from coadapt_study.study.block import block_rows_at_most  # imports torch: not at start-up
 
-            blocks = [b for b in self.study.blocks if not b.selected_only]
-            blocks = blocks if job.task is None else [self.study.block(job.task)]
+            blocks = self._blocks_of(job)
             return sum(block_rows_at_most(b.max_episodes, probe=True) * ticks(b.task) for b in blocks)
         return job.episodes * ticks(job.task)
+
+    def _blocks_of(self, job: ParticipantJob) -> list:
+        """The blocks a participant job runs: the regular ones, or its one ``task``'s."""
+        if job.task is not None:
+            return [self.study.block(job.task)]
+        return [b for b in self.study.blocks if not b.selected_only]
 
     def run(self) -> SimulationResult:
         """All phases (see the module docstring)."""
@@ -243,16 +248,15 @@ class Simulation:
         """
         from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES, ppo_only_from_baseline
 
-        if not self.opts.baselines:
-            return list(jobs), {}
         failed = {r.name for r in results if not r.ok}
+        baselines = {(b.task, b.seed): b for b in self._baseline_jobs()}
         evaluation = self.protocol.learning.evaluation
         run, derived = [], {}
         for job in jobs:
             outcome = None
-            if job.arm in ARMS_FROM_BASELINES and f"baseline T{job.task} s{job.seed}" not in failed:
-                folder = self.runs / f"T{job.task}-s{job.seed}"
-                outcome = ppo_only_from_baseline(folder, job.task, job.seed, job.episodes, evaluation)
+            base = baselines.get((job.task, job.seed))
+            if job.arm in ARMS_FROM_BASELINES and base is not None and base.name not in failed:
+                outcome = ppo_only_from_baseline(base.out, job.task, job.seed, job.episodes, evaluation)
             if outcome is None:
                 run.append(job)
             else:
@@ -295,11 +299,9 @@ class Simulation:
         from coadapt_study.study.block import block_rows_at_most  # imports torch: not at start-up
 
         total = 0
-        regular = [b for b in self.study.blocks if not b.selected_only]
         for job in jobs:
             if isinstance(job, ParticipantJob):
-                blocks = regular if job.task is None else [self.study.block(job.task)]
-                total += sum(block_rows_at_most(b.max_episodes, probe=True) for b in blocks)
+                total += sum(block_rows_at_most(b.max_episodes, probe=True) for b in self._blocks_of(job))
             else:
                 total += job.episodes
         return total

@@ -32,13 +32,9 @@ def test_forward_equals_sb3s_forward_and_draws_the_same_random_numbers(protocol,
     def refuse(*args, **kwargs):  # the lean path must not fall back on SB3's forward
         raise AssertionError("RolloutPolicy.forward fell back on ActorCriticPolicy.forward")
 
-    real_forward = ActorCriticPolicy.forward
-    ActorCriticPolicy.forward = refuse
-    try:
-        with th.no_grad():
-            got = policy(obs, deterministic)
-    finally:
-        ActorCriticPolicy.forward = real_forward
+    with pytest.MonkeyPatch.context() as mp, th.no_grad():
+        mp.setattr(ActorCriticPolicy, "forward", refuse)
+        got = policy(obs, deterministic)
     assert th.equal(th.get_rng_state(), state_after_sb3)
     for g, w, name in zip(got, want, ("actions", "values", "log_prob"), strict=True):
         assert g.shape == w.shape and g.dtype == w.dtype, name
