@@ -103,22 +103,24 @@ def _episode(**values) -> EpisodeRecord:
     return EpisodeRecord(**base)
 
 
-def test_the_recorder_writes_an_episode_record_as_its_row(tmp_path):
-    rec = ParticipantRecorder(tmp_path, "P01", 1, "visual")
+def _recorder_with_one_step(folder) -> ParticipantRecorder:
+    """P01's recorder with one agent tick of its first human episode recorded."""
+    rec = ParticipantRecorder(folder, "P01", 1, "visual")
     rec.create({})
     step = dict.fromkeys(STEP_COLUMNS, 0.0)
     step.update(participant="P01", session=1, task=1, phase=Phase.HUMAN, episode=1, step=0, contact=True)
     rec.add_step(StepRecord(**step))
+    return rec
+
+
+def test_the_recorder_writes_an_episode_record_as_its_row(tmp_path):
+    rec = _recorder_with_one_step(tmp_path)
     rec.end_episode(_episode(episode_return=2.5, r_band=0.5))
     row = read_episodes(tmp_path / "P01").iloc[0]
     assert (row["return"], row["r_band"], row["phase"], bool(row["ended_early"])) == (2.5, 0.5, "human", True)
 
 
 def test_an_episode_record_of_the_wrong_episode_is_refused(tmp_path):
-    rec = ParticipantRecorder(tmp_path, "P01", 1, "visual")
-    rec.create({})
-    step = dict.fromkeys(STEP_COLUMNS, 0.0)
-    step.update(participant="P01", session=1, task=1, phase=Phase.HUMAN, episode=1, step=0, contact=True)
-    rec.add_step(StepRecord(**step))
+    rec = _recorder_with_one_step(tmp_path)
     with pytest.raises(RecordingError, match="episode=2, expected 1"):
         rec.end_episode(_episode(episode=2))
