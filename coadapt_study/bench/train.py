@@ -14,6 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from coadapt_study.learning import rollout as lean_rollout
 from coadapt_study.learning.evaluation import count_test_episodes
 from coadapt_study.learning.training import EpisodeTrainer, single_thread
 from coadapt_study.protocol.schema import Protocol
@@ -89,8 +90,10 @@ def bench_train(
 def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]:
     """A profile of ``episodes`` more training episodes: CPU ms per agent tick of the physics (the 1 kHz
     control ticks and MuJoCo steps between two agent ticks), the rest of the env's step, the policy's
-    forward pass and the rest of SB3's rollout loop; and CPU ms of the PPO update per episode. Timed by
-    wrapping those calls on this trainer's objects only, so the figures add up to the rollout."""
+    forward pass (its MLP heads in the lean loop of :mod:`.learning.rollout`; the sample and the
+    log-probabilities count as loop) and the rest of the rollout loop; and CPU ms of the PPO update per
+    episode. Timed by wrapping those calls on this trainer's objects only, so the figures add up to the
+    rollout."""
     totals = dict.fromkeys(("physics", "env", "policy", "update"), 0.0)
 
     def timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -104,10 +107,13 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
         return wrapper
 
     env, model = trainer.env, trainer.model
-    patched = [(env.loop, "substeps", "physics"), (env, "step", "env"), (model.policy, "forward", "policy")]
-    patched.append((model, "train", "update"))
+    patched = [(env.loop, "substeps", "physics"), (env, "step", "env"), (model, "train", "update")]
     for obj, name, key in patched:
         setattr(obj, name, timed(key, getattr(obj, name)))
+    # the policy's forward pass: SB3's loop calls policy.forward; the lean loop runs the MLP heads
+    heads_run = lean_rollout._Heads.__dict__["run"]
+    lean_rollout._Heads.run = staticmethod(timed("policy", heads_run.__func__))  # type: ignore[method-assign]
+    model.policy.forward = timed("policy", model.policy.forward)  # type: ignore[method-assign]
     c0, ticks = time.process_time(), 0
     try:
         for _ in range(episodes):
@@ -115,6 +121,8 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     finally:
         for obj, name, _ in patched:
             delattr(obj, name)
+        del model.policy.forward
+        lean_rollout._Heads.run = heads_run  # type: ignore[method-assign]
     total = time.process_time() - c0
     rollout = total - totals["update"]
     per_tick = {

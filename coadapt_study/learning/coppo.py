@@ -8,7 +8,8 @@ recomputed under the current (rollout) policy, so GAE and the clipped ratio
 ``pi_new(a~_t|s_t) / pi_old(a~_t|s_t)`` are those of the action that produced the reward. The value
 ``V(s_t)`` does not depend on the action and is unchanged.
 
-How. SB3's own rollout collection runs unchanged; the substitution is an SB3 callback,
+How. SB3's rollout loop runs (or :func:`.rollout.collect_rollout`, the same loop with less Python per
+tick and bit-identical buffers); the substitution is an SB3 callback,
 :class:`CoAdaptiveRollout`, that :class:`CoAdaptivePPO` wraps around the caller's callback. It records
 the human-moved ticks while the rollout runs and overwrites their actions and log-probabilities when
 it ends (GAE uses only rewards, values and episode starts, so the order does not matter). Only a
@@ -60,6 +61,7 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
+from coadapt_study.learning import rollout
 from coadapt_study.learning.policy import RolloutPolicy
 
 
@@ -186,7 +188,8 @@ class CoAdaptivePPO(PPO):
         rollout_buffer: RolloutBuffer,
         n_rollout_steps: int,
     ) -> bool:
-        """SB3's rollout collection, unchanged; only an episode that terminates early is finished here.
+        """SB3's rollout collection (its loop, or the same loop with less Python per tick,
+        :func:`.rollout.collect_rollout`, bit-identical); an episode that terminates early is finished here.
 
         One rollout is one episode. When the simulation diverges (``terminated``) before the rollout's
         last step, :class:`CoAdaptiveRollout` stores that step and returns False from ``on_step``, which
@@ -196,7 +199,10 @@ class CoAdaptivePPO(PPO):
         """
         rollout_buffer.buffer_size = n_rollout_steps  # a short (terminated) rollout shrank it last time
         with distribution_checks_off():
-            complete = super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+            if rollout.applies(self, env):  # the same loop with less Python per tick (learning/rollout.py)
+                complete = rollout.collect_rollout(self, env, callback, rollout_buffer, n_rollout_steps)
+            else:
+                complete = super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
         steps = callback.ended_at if isinstance(callback, CoAdaptiveRollout) else None
         if complete or steps is None:
             return complete

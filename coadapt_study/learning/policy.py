@@ -45,6 +45,11 @@ def actor_mean(policy: ActorCriticPolicy, features: th.Tensor) -> th.Tensor:
     return _linear(policy.action_net, _run(policy.mlp_extractor.policy_net, features))
 
 
+def critic_value(policy: ActorCriticPolicy, features: th.Tensor) -> th.Tensor:
+    """The value ``value_net(mlp_extractor.forward_critic(features))``, layer by layer as above."""
+    return _linear(policy.value_net, _run(policy.mlp_extractor.value_net, features))
+
+
 class RolloutPolicy(ActorCriticPolicy):
     """SB3's ``MlpPolicy`` with a lean, bit-identical :meth:`forward` (module docstring)."""
 
@@ -53,7 +58,7 @@ class RolloutPolicy(ActorCriticPolicy):
         if not (self.share_features_extractor and isinstance(self.action_dist, DiagGaussianDistribution)):
             return super().forward(obs, deterministic)
         features = BasePolicy.extract_features(self, obs, self.features_extractor)
-        values = _linear(self.value_net, _run(self.mlp_extractor.value_net, features))
+        values = critic_value(self, features)
         mean = actor_mean(self, features)
         std = th.ones_like(mean) * self.log_std.exp()
         if deterministic:

@@ -21,22 +21,43 @@ from coadapt_study.recording.records import EPISODES_FILE, RUN_CURVE_FILE
 _SET_ASIDE = (".incomplete-", ".orphan-", ".truncated-")
 
 
-def _rows(path: Path) -> int:
-    """Complete data rows of a CSV with a header (a partial last line is not counted)."""
-    try:
-        data = path.read_bytes()
-    except OSError:
-        return 0
-    return max(0, data.count(b"\n") - 1)
+class RowCounter:
+    """Complete data rows of growing CSV files with a header, reading only what was appended since the
+    last count (a partial last line is not counted; a file that shrank, i.e. was replaced, is recounted).
+
+    The progress bar counts every episode file of a study once a second while the jobs write them;
+    reading each file whole every time grew with the run (hundreds of files of up to 700 rows), on the
+    cores the jobs need."""
+
+    def __init__(self) -> None:
+        self._seen: dict[Path, tuple[int, int]] = {}  # path -> (bytes read, newlines in them)
+
+    def rows(self, path: Path) -> int:
+        """Data rows of ``path`` now (0 if it cannot be read)."""
+        offset, lines = self._seen.get(path, (0, 0))
+        try:
+            with path.open("rb") as f:
+                size = f.seek(0, 2)
+                if size < offset:  # replaced by a shorter file: count again from the start
+                    offset, lines = 0, 0
+                f.seek(offset)
+                tail = f.read(size - offset)
+        except OSError:
+            return 0
+        lines += tail.count(b"\n")
+        self._seen[path] = (offset + len(tail), lines)
+        return max(0, lines - 1)
 
 
-def recorded_episodes(out: Path) -> int:
-    """Episodes recorded so far under ``out`` (participants' episodes and autonomous runs' curves)."""
+def recorded_episodes(out: Path, counter: RowCounter | None = None) -> int:
+    """Episodes recorded so far under ``out`` (participants' episodes and autonomous runs' curves);
+    ``counter`` keeps what was read before (:class:`RowCounter`)."""
+    counter = counter or RowCounter()
     total = 0
     for name in (EPISODES_FILE, RUN_CURVE_FILE):
         for path in out.rglob(name):
             if not any(marker in part for part in path.parts for marker in _SET_ASIDE):
-                total += _rows(path)
+                total += counter.rows(path)
     return total
 
 
@@ -46,7 +67,8 @@ class EpisodeProgress:
     def __init__(self, out: Path, total: int, *, enabled: bool = True, interval_s: float = 1.0) -> None:
         self.out = Path(out)
         self.interval_s = float(interval_s)
-        self._start = recorded_episodes(self.out)  # episodes of an earlier, resumed run
+        self._counter = RowCounter()
+        self._start = recorded_episodes(self.out, self._counter)  # episodes of an earlier, resumed run
         self.bar = tqdm(total=total, initial=0, desc="simulate", unit="episode", disable=not enabled)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._poll, name="coadapt-progress", daemon=True)
@@ -63,7 +85,7 @@ class EpisodeProgress:
 
     def refresh(self) -> None:
         """Count the recorded episodes now."""
-        done = max(0, recorded_episodes(self.out) - self._start)
+        done = max(0, recorded_episodes(self.out, self._counter) - self._start)
         self.bar.n = done
         self.bar.refresh()
 

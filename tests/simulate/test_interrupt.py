@@ -67,3 +67,20 @@ def test_recorded_episodes_counts_rows_and_skips_set_aside_data(tmp_path) -> Non
     aside.mkdir(parents=True)
     (aside / "learning_curve.csv").write_text("h\n1\n2\n")
     assert recorded_episodes(tmp_path) == 2 + 2
+
+
+def test_the_row_counter_reads_only_appended_bytes_and_recounts_a_replaced_file(tmp_path) -> None:
+    from coadapt_study.simulate.progress import RowCounter
+
+    path = tmp_path / "learning_curve.csv"
+    path.write_bytes(b"h\n1\n2")  # a partial last line
+    counter = RowCounter()
+    assert counter.rows(path) == 1
+    with path.open("ab") as f:
+        f.write(b"\n3\n4\n")
+    assert counter.rows(path) == 4
+    assert counter._seen[path][0] == path.stat().st_size  # what was read is not read again
+    path.write_bytes(b"h\n1\n")  # replaced by a shorter file
+    assert counter.rows(path) == 1
+    assert counter.rows(tmp_path / "missing.csv") == 0
+    assert recorded_episodes(tmp_path, counter) == 1
