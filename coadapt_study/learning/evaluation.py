@@ -15,8 +15,10 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
+from coadapt_study.learning import rollout as lean_rollout
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.policy import actor_mean
+from coadapt_study.learning.rollout import np_clip
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.protocol.learning import EvaluationConfig
 
@@ -85,12 +87,29 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
             x = th.as_tensor(np.asarray(obs).reshape((-1, *obs_shape)), device=policy.device)
             features = BasePolicy.extract_features(policy, x, policy.pi_features_extractor)
             mean = actor_mean(policy, features)
-        a = mean.cpu().numpy().reshape((-1, *shape))
+        return checked(mean.cpu().numpy().reshape((-1, *shape)))
+
+    def checked(a: np.ndarray) -> np.ndarray:
         if np.isnan(a).any():  # predict's check (Real: NaN only; an infinite mean is clipped below)
             raise ValueError(f"the policy's mean action is NaN: {a.ravel().tolist()}")
-        return np.clip(a, low, high)[0]
+        return np_clip(a, low, high)[0]
 
-    return act
+    if not lean_rollout.applies_to_policy(policy):
+        return act
+    # the lean loop's heads (learning/rollout.py): the same ops on the same tensors, looked up once;
+    # a float32 1-D observation passes SB3's preprocessing and FlattenExtractor unchanged
+    ops, run = lean_rollout._Heads(policy).actor, lean_rollout._Heads.run
+    dtype = policy.observation_space.dtype
+
+    def act_lean(obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs)
+        if x.dtype != dtype:
+            return act(obs)
+        with th.no_grad():
+            mean = run(ops, th.from_numpy(x.reshape((-1, *obs_shape))))
+        return checked(mean.numpy().reshape((-1, *shape)))
+
+    return act_lean
 
 
 def is_test_episode(episode: int, cfg: EvaluationConfig) -> bool:

@@ -54,22 +54,32 @@ np_clip = np.clip if not hasattr(np, "_core") else np._core.umath.clip
 
 def applies(model: OnPolicyAlgorithm, env: VecEnv) -> bool:
     """Whether :func:`collect_rollout` reproduces SB3's loop for ``model`` on ``env`` (module docstring)."""
-    policy = model.policy
-    obs_space = model.observation_space
     return (
         env.num_envs == 1
         and type(model.rollout_buffer) is RolloutBuffer
-        and isinstance(policy, RolloutPolicy)
-        and policy.share_features_extractor
+        and isinstance(model.policy, RolloutPolicy)
+        and not model.use_sde
+        and applies_to_policy(model.policy)
+    )
+
+
+def applies_to_policy(policy: object) -> bool:
+    """Whether ``policy`` is SB3's Gaussian MLP actor-critic that :class:`_Heads` runs as ops: a 1-D
+    float32 ``Box`` observation through one shared ``FlattenExtractor``, ``Linear``/``Tanh`` layers, a
+    diagonal Gaussian on a 1-D ``Box`` action space, no squashing."""
+    if not isinstance(policy, ActorCriticPolicy):
+        return False
+    obs_space, action_space = policy.observation_space, policy.action_space
+    return (
+        policy.share_features_extractor
         and type(policy.features_extractor) is FlattenExtractor
         and isinstance(policy.action_dist, DiagGaussianDistribution)
-        and not model.use_sde
         and not policy.squash_output
         and isinstance(obs_space, spaces.Box)
         and len(obs_space.shape) == 1
         and obs_space.dtype == np.float32
-        and isinstance(model.action_space, spaces.Box)
-        and len(model.action_space.shape) == 1
+        and isinstance(action_space, spaces.Box)
+        and len(action_space.shape) == 1
         and _plain_mlp(policy.mlp_extractor.policy_net)
         and _plain_mlp(policy.mlp_extractor.value_net)
         and type(policy.action_net) is th.nn.Linear

@@ -125,3 +125,21 @@ def test_the_test_episodes_actor_refuses_a_non_finite_policy(protocol):
             model.predict(zero, deterministic=True)
         with pytest.raises(ValueError, match="sd is not positive"):
             deterministic_actor(model)
+
+
+def test_the_test_episodes_actor_runs_the_heads_as_ops_and_accepts_other_dtypes(protocol, monkeypatch):
+    """A float32 observation takes the ops of learning/rollout.py (no SB3 feature extraction); a
+    float64 one the general path; both equal predict."""
+    from stable_baselines3.common.policies import BasePolicy
+
+    from coadapt_study.learning.evaluation import deterministic_actor
+
+    model = EpisodeTrainer(protocol, 3, seed=1).model
+    obs32 = np.random.default_rng(0).normal(0.0, 2.0, size=model.observation_space.shape).astype(np.float32)
+    want = model.predict(obs32, deterministic=True)[0]
+    act = deterministic_actor(model)
+    with monkeypatch.context() as m:
+        m.setattr(BasePolicy, "extract_features", _refuse)
+        assert np.array_equal(act(obs32), want)
+    obs64 = obs32.astype(np.float64)
+    assert np.array_equal(act(obs64), model.predict(obs64, deterministic=True)[0])
