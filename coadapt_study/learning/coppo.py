@@ -60,6 +60,7 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
+from coadapt_study.learning import update
 from coadapt_study.learning.policy import RolloutPolicy
 
 
@@ -147,10 +148,15 @@ class CoAdaptivePPO(PPO):
     def _ppo_update(self) -> None:
         """PPO's update; reports progress through :attr:`update_progress` when it is set.
 
-        Progress is counted by wrapping the rollout buffer's minibatch generator for this call only;
-        the update itself is SB3's, unchanged.
+        The update is :func:`.update.ppo_update` (SB3's ``PPO.train`` with less overhead, bit-identical)
+        where it :func:`~.update.applies`, which reports progress after every minibatch step; otherwise
+        SB3's own, with progress counted by wrapping the rollout buffer's minibatch generator for this
+        call only.
         """
         hook = self.update_progress
+        if update.applies(self):
+            update.ppo_update(self, hook)
+            return
         if hook is None:
             super().train()
             return

@@ -1,0 +1,202 @@
+"""PPO's update (SB3's ``PPO.train``), run as SB3 runs it with less Python and dispatch per minibatch.
+
+SB3's update (``PPO.train``, SB3 2.9) does, per minibatch step (40 to 60 per episode here): the
+minibatch's six ``th.tensor`` copies of the buffer's fancy-indexed arrays (``RolloutBuffer._get_samples``),
+``ActorCriticPolicy.evaluate_actions`` (``Module.__call__`` around every layer, a
+``DiagGaussianDistribution`` and a ``torch.distributions.Normal`` built and called through), the clipped
+surrogate, value and entropy losses, four ``.item()`` and one ``.cpu().numpy()`` for the logged means,
+``zero_grad``, ``backward``, ``clip_grad_norm_`` and the optimiser's step. :func:`ppo_update` runs the
+same tensor operations, in the same order, on the same values, so the graph autograd records and
+walks is the same (the gradients, the parameters and the optimiser's state after the update are
+bit-identical), with these changes (``tests/learning/test_update.py``, against ``PPO.train`` on the
+same model and buffer; ``tests/learning/test_coppo.py``, against stock PPO;
+``tests/learning/fingerprint_training.py``):
+
+- **The buffer's arrays become tensors once per update** (``th.as_tensor`` of the flattened arrays,
+  as ``RolloutBuffer.get`` flattens them) and each minibatch indexes them with the same indices
+  (``tensor[th.from_numpy(indices)]``: new tensors with the values ``th.tensor(array[indices])`` copies).
+  The permutation is still ``np.random.permutation(buffer_size * n_envs)``, drawn at the start of
+  every epoch as ``RolloutBuffer.get`` draws it, so numpy's random stream moves as in SB3 (torch's
+  is not touched, as in SB3); the buffer's arrays are flattened and ``generator_ready`` set as
+  ``get`` leaves them.
+- **The policy's evaluation is written out**: the MLPs as ``torch.nn.functional.linear`` and
+  ``torch.tanh`` on the parameter tensors (the ops ``Linear.forward`` and ``Tanh.forward`` call,
+  without ``Module.__call__``, as :mod:`.policy` does for the rollout), then the operations
+  ``DiagGaussianDistribution.proba_distribution`` (``ones_like(mean) * exp(log_std)``),
+  ``Normal.__init__`` (``broadcast_tensors``), ``Normal.log_prob`` (``scale ** 2``, ``scale.log()``,
+  then the density), ``value_net`` and ``Normal.entropy`` perform, in ``evaluate_actions``' order, each
+  summed over the action dimensions as ``sum_independent_dims`` sums them. The observation needs no
+  operation (``preprocess_obs`` of a float32 ``Box`` and ``FlattenExtractor`` of a (batch, dim) tensor
+  return it).
+- **The approximate KL divergence is computed in the last epoch only**: only the last epoch's values
+  are logged and, with ``target_kl`` None, they stop nothing; its operations run under ``no_grad``
+  and record nothing for autograd. The logged losses and clip fractions are SB3's ``.item()`` per
+  minibatch (on the CPU an ``.item()`` costs less than keeping a detached tensor to stack at the end).
+- ``optimizer.zero_grad()``, ``loss.backward()``, ``th.nn.utils.clip_grad_norm_`` (on the list of the
+  policy's parameters, which SB3's generator yields) and ``policy.optimizer.step()`` are SB3's; the
+  step is looked up on the optimiser at every minibatch (DAPG's term wraps it on the instance,
+  :meth:`.coppo.CoAdaptivePPO._with_demo_term`).
+
+Progress is reported through ``progress`` after every minibatch step, as
+:meth:`.coppo.CoAdaptivePPO._ppo_update` counts SB3's minibatches. It applies to what every run here
+uses (:func:`applies`): SB3's ``RolloutBuffer`` on the CPU, a 1-D float32 ``Box`` observation with
+``FlattenExtractor`` shared by actor and critic, SB3's ``MlpExtractor``, the diagonal Gaussian without
+state-dependent exploration on a 1-D ``Box`` action, no value clipping (``clip_range_vf`` None) and no
+early stop (``target_kl`` None); anything else takes SB3's ``PPO.train``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.distributions import DiagGaussianDistribution
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor
+from stable_baselines3.common.utils import explained_variance
+
+from coadapt_study.learning.policy import _linear, _run
+
+_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
+_ENTROPY_CONST = 0.5 + 0.5 * math.log(2 * math.pi)  # the constant of Normal.entropy (as it adds it)
+
+#: The arrays ``RolloutBuffer.get`` flattens, in its order.
+_FLATTENED = ("observations", "actions", "values", "log_probs", "advantages", "returns")
+
+
+def applies(model: PPO) -> bool:
+    """Whether :func:`ppo_update` reproduces SB3's ``PPO.train`` for ``model`` (module docstring)."""
+    policy = model.policy
+    obs_space, act_space = model.observation_space, model.action_space
+    return (
+        type(model.rollout_buffer) is RolloutBuffer
+        and model.device.type == "cpu"
+        and isinstance(policy, ActorCriticPolicy)
+        and policy.share_features_extractor
+        and type(policy.features_extractor) is FlattenExtractor
+        and type(policy.mlp_extractor) is MlpExtractor
+        and isinstance(policy.action_dist, DiagGaussianDistribution)
+        and not model.use_sde
+        and not policy.squash_output
+        and isinstance(obs_space, spaces.Box)
+        and len(obs_space.shape) == 1
+        and obs_space.dtype == np.float32
+        and isinstance(act_space, spaces.Box)
+        and len(act_space.shape) == 1
+        and model.clip_range_vf is None
+        and model.target_kl is None
+    )
+
+
+def _buffer_tensors(buf: RolloutBuffer) -> tuple[th.Tensor, ...]:
+    """The buffer's arrays flattened as ``RolloutBuffer.get`` flattens them, as tensors sharing their memory:
+    observations (N, obs dim), actions (N, action dim) float32, old values, old log-probabilities,
+    advantages and returns (N,)."""
+    if not buf.generator_ready:
+        for name in _FLATTENED:
+            buf.__dict__[name] = buf.swap_and_flatten(buf.__dict__[name])
+        buf.generator_ready = True
+    obs = th.as_tensor(buf.observations, device=buf.device)
+    actions = th.as_tensor(buf.actions.astype(np.float32, copy=False), device=buf.device)
+    flat = [th.as_tensor(getattr(buf, name), device=buf.device).reshape(-1) for name in _FLATTENED[2:]]
+    return obs, actions, *flat
+
+
+def ppo_update(model: PPO, progress: Callable[[float], None] | None = None) -> None:
+    """SB3's ``PPO.train`` for a model where :func:`applies` (module docstring); ``progress`` is called
+    with the fraction of minibatch steps done (0..1) after each step."""
+    policy: ActorCriticPolicy = model.policy  # type: ignore[assignment]
+    policy.set_training_mode(True)
+    model._update_learning_rate(policy.optimizer)
+    clip_range = model.clip_range(model._current_progress_remaining)  # type: ignore[operator]
+    buf = model.rollout_buffer
+    assert buf.full, ""
+    n = buf.buffer_size * buf.n_envs
+    batch_size = model.batch_size
+    total = model.n_epochs * math.ceil(n / batch_size)
+    mlp = policy.mlp_extractor
+    params = list(policy.parameters())
+    normalize = model.normalize_advantage
+    ent_coef, vf_coef, max_grad_norm = model.ent_coef, model.vf_coef, model.max_grad_norm
+    data: tuple[th.Tensor, ...] | None = None
+    entropy_losses: list[float] = []
+    pg_losses: list[float] = []
+    value_losses: list[float] = []
+    clip_fractions: list[float] = []
+    approx_kl_divs: list[np.ndarray] = []
+    loss = None
+    done = 0
+    for epoch in range(model.n_epochs):
+        indices = np.random.permutation(n)  # RolloutBuffer.get's draw, at the start of every epoch
+        if data is None:
+            data = _buffer_tensors(buf)
+        all_obs, all_actions, _, all_old_log_prob, all_advantages, all_returns = data  # old values: unused
+        last_epoch = epoch == model.n_epochs - 1
+        if last_epoch:
+            approx_kl_divs = []
+        for start in range(0, n, batch_size):
+            idx = th.from_numpy(indices[start : start + batch_size])
+            obs, actions = all_obs.index_select(0, idx), all_actions.index_select(0, idx)
+            old_log_prob = all_old_log_prob.index_select(0, idx)
+            advantages, returns = all_advantages.index_select(0, idx), all_returns.index_select(0, idx)
+
+            # ActorCriticPolicy.evaluate_actions, written out (module docstring)
+            latent_pi = _run(mlp.policy_net, obs)
+            latent_vf = _run(mlp.value_net, obs)
+            mean_actions = _linear(policy.action_net, latent_pi)
+            action_std = th.ones_like(mean_actions) * policy.log_std.exp()
+            loc, scale = th.broadcast_tensors(mean_actions, action_std)
+            var = scale**2
+            log_scale = scale.log()
+            log_prob = (-((actions - loc) ** 2) / (2 * var) - log_scale - _LOG_SQRT_2PI).sum(dim=1)
+            values = _linear(policy.value_net, latent_vf)
+            entropy = (_ENTROPY_CONST + th.log(scale)).sum(dim=1)
+
+            # PPO.train's loss, as SB3 writes it
+            values = values.flatten()
+            if normalize and len(advantages) > 1:
+                advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+            ratio = th.exp(log_prob - old_log_prob)
+            policy_loss_1 = advantages * ratio
+            policy_loss_2 = advantages * th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+            policy_loss = -th.min(policy_loss_1, policy_loss_2).mean()
+            pg_losses.append(policy_loss.item())
+            clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
+            value_loss = th.nn.functional.mse_loss(returns, values)
+            value_losses.append(value_loss.item())
+            entropy_loss = -th.mean(entropy)
+            entropy_losses.append(entropy_loss.item())
+            loss = policy_loss + ent_coef * entropy_loss + vf_coef * value_loss
+            if last_epoch:  # only the last epoch's approximate KL divergences are logged
+                with th.no_grad():
+                    log_ratio = log_prob - old_log_prob
+                    approx_kl_divs.append(th.mean((th.exp(log_ratio) - 1) - log_ratio).cpu().numpy())
+
+            policy.optimizer.zero_grad()
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(params, max_grad_norm)
+            policy.optimizer.step()
+            done += 1
+            if progress is not None:
+                progress(min(done / total, 1.0))
+        model._n_updates += 1
+
+    explained_var = explained_variance(buf.values.flatten(), buf.returns.flatten())
+
+    # PPO.train's logs, in its order
+    model.logger.record("train/entropy_loss", np.mean(entropy_losses))
+    model.logger.record("train/policy_gradient_loss", np.mean(pg_losses))
+    model.logger.record("train/value_loss", np.mean(value_losses))
+    model.logger.record("train/approx_kl", np.mean(approx_kl_divs))
+    model.logger.record("train/clip_fraction", np.mean(clip_fractions))
+    assert loss is not None, "PPO's update made no minibatch step"
+    model.logger.record("train/loss", loss.item())
+    model.logger.record("train/explained_variance", explained_var)
+    model.logger.record("train/std", th.exp(policy.log_std).mean().item())
+    model.logger.record("train/n_updates", model._n_updates, exclude="tensorboard")
+    model.logger.record("train/clip_range", clip_range)
