@@ -14,14 +14,16 @@ same model and buffer; ``tests/learning/test_coppo.py``, against stock PPO;
 
 - **The buffer's arrays become tensors once per update** (``th.as_tensor`` of the flattened arrays,
   as ``RolloutBuffer.get`` flattens them) and each minibatch indexes them with the same indices
-  (``tensor[th.from_numpy(indices)]``: new tensors with the values ``th.tensor(array[indices])`` copies).
+  (``index_select``: new contiguous tensors holding the values ``th.tensor(array[indices])`` copies,
+  freshly allocated as those copies are, so even an alignment-dependent kernel sees the same input).
   The permutation is still ``np.random.permutation(buffer_size * n_envs)``, drawn at the start of
   every epoch as ``RolloutBuffer.get`` draws it, so numpy's random stream moves as in SB3 (torch's
   is not touched, as in SB3); the buffer's arrays are flattened and ``generator_ready`` set as
   ``get`` leaves them.
 - **The policy's evaluation is written out**: the MLPs as ``torch.nn.functional.linear`` and
   ``torch.tanh`` on the parameter tensors (the ops ``Linear.forward`` and ``Tanh.forward`` call,
-  without ``Module.__call__``, as :mod:`.policy` does for the rollout), then the operations
+  without ``Module.__call__``, as :mod:`.policy` does for the rollout: module hooks are not called),
+  then the operations
   ``DiagGaussianDistribution.proba_distribution`` (``ones_like(mean) * exp(log_std)``),
   ``Normal.__init__`` (``broadcast_tensors``), ``Normal.log_prob`` (``scale ** 2``, ``scale.log()``,
   then the density), ``value_net`` and ``Normal.entropy`` perform, in ``evaluate_actions``' order, each
@@ -30,8 +32,9 @@ same model and buffer; ``tests/learning/test_coppo.py``, against stock PPO;
   return it).
 - **The approximate KL divergence is computed in the last epoch only**: only the last epoch's values
   are logged and, with ``target_kl`` None, they stop nothing; its operations run under ``no_grad``
-  and record nothing for autograd. The logged losses and clip fractions are SB3's ``.item()`` per
-  minibatch (on the CPU an ``.item()`` costs less than keeping a detached tensor to stack at the end).
+  and record nothing for autograd (3 % of the update). The logged losses and clip fractions are SB3's
+  ``.item()`` per minibatch: keeping detached tensors and converting them at the end measured no
+  faster on the CPU (0.25 us per ``.item()``).
 - ``optimizer.zero_grad()``, ``loss.backward()``, ``th.nn.utils.clip_grad_norm_`` (on the list of the
   policy's parameters, which SB3's generator yields) and ``policy.optimizer.step()`` are SB3's; the
   step is looked up on the optimiser at every minibatch (DAPG's term wraps it on the instance,
@@ -43,6 +46,11 @@ uses (:func:`applies`): SB3's ``RolloutBuffer`` on the CPU, a 1-D float32 ``Box`
 ``FlattenExtractor`` shared by actor and critic, SB3's ``MlpExtractor``, the diagonal Gaussian without
 state-dependent exploration on a 1-D ``Box`` action, no value clipping (``clip_range_vf`` None) and no
 early stop (``target_kl`` None); anything else takes SB3's ``PPO.train``.
+
+What it saves: 11 to 14 % of an update (one torch thread, CPU time, medians of alternating blocks on
+the shared machine: Task 2 112 ms against SB3's 126 ms, Task 1 77 against 87). The rest is the floor
+of the same operations: ``backward``, the optimiser's step and ``clip_grad_norm_`` are about two
+thirds of a minibatch step, and the network's ``addmm`` and ``tanh`` kernels most of the forward pass.
 """
 
 from __future__ import annotations
