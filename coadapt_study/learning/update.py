@@ -43,9 +43,10 @@ same model and buffer; ``tests/learning/test_coppo.py``, against stock PPO;
 Progress is reported through ``progress`` after every minibatch step, as
 :meth:`.coppo.CoAdaptivePPO._ppo_update` counts SB3's minibatches. It applies to what every run here
 uses (:func:`applies`): SB3's ``RolloutBuffer`` on the CPU, a 1-D float32 ``Box`` observation with
-``FlattenExtractor`` shared by actor and critic, SB3's ``MlpExtractor``, the diagonal Gaussian without
-state-dependent exploration on a 1-D ``Box`` action, no value clipping (``clip_range_vf`` None) and no
-early stop (``target_kl`` None); anything else takes SB3's ``PPO.train``.
+``FlattenExtractor`` shared by actor and critic, SB3's ``MlpExtractor`` and ``evaluate_actions`` (as
+:class:`.policy.RolloutPolicy` keeps them), the diagonal Gaussian without state-dependent exploration
+on a 1-D ``Box`` action, no value clipping (``clip_range_vf`` None) and no early stop (``target_kl``
+None); anything else takes SB3's ``PPO.train``.
 
 What it saves: 11 to 14 % of an update (one torch thread, CPU time, medians of alternating blocks on
 the shared machine: Task 2 112 ms against SB3's 126 ms, Task 1 77 against 87). The rest is the floor
@@ -85,6 +86,8 @@ def applies(model: PPO) -> bool:
         type(model.rollout_buffer) is RolloutBuffer
         and model.device.type == "cpu"
         and isinstance(policy, ActorCriticPolicy)
+        and type(policy).evaluate_actions is ActorCriticPolicy.evaluate_actions
+        and type(policy)._get_action_dist_from_latent is ActorCriticPolicy._get_action_dist_from_latent
         and policy.share_features_extractor
         and type(policy.features_extractor) is FlattenExtractor
         and type(policy.mlp_extractor) is MlpExtractor
