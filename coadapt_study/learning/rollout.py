@@ -3,7 +3,7 @@
 SB3's loop (``OnPolicyAlgorithm.collect_rollouts``, SB3 2.9) does, per agent tick: the policy's forward
 pass (actions, values, log-probabilities), ``np.clip`` of the sample, ``env.step``, the callbacks with
 ``locals()``, the time-limit bootstrap and ``RolloutBuffer.add`` (copies of every array, ``clone()`` of
-the tensors). :func:`collect_rollout` runs the same steps on the same values, with three changes that
+the tensors). :func:`collect_rollout` runs the same steps on the same values, with these changes, which
 leave every stored number bit-identical (``tests/learning/test_rollout.py``, against SB3's loop;
 ``tests/learning/test_coppo.py``, against stock PPO; ``tests/learning/fingerprint_training.py``):
 
@@ -17,7 +17,13 @@ leave every stored number bit-identical (``tests/learning/test_rollout.py``, aga
   stores the step itself) gets its log-probability at that step.
 - **The exploration sd** ``ones_like(mean) * exp(log_std)`` is computed once per rollout: the
   parameters do not change before the update.
-- **The buffer's arrays are written in place**, without ``RolloutBuffer.add``'s copies.
+- **The mean and value heads run as ops on their parameter tensors** (:class:`_Heads`: the same
+  ``linear`` and ``tanh`` calls, the layers looked up once per rollout), on the observation array
+  viewed as a tensor (``from_numpy``; SB3 copies it with ``as_tensor``: the same values), without the
+  policy's feature extractor (SB3's ``FlattenExtractor`` and float conversion leave a 1-D float32
+  observation as it is).
+- **The buffer's arrays are written in place**, without ``RolloutBuffer.add``'s copies, and the sample
+  is clipped by ``np.clip``'s ufunc itself (:data:`np_clip`).
 
 The callbacks are called at the same points with SB3's names for what they read (``infos``,
 ``actions``, ``clipped_actions``, ``rewards``, ``dones``, ``new_obs``, ``values``, ``n_steps``,
