@@ -61,15 +61,14 @@ from collections.abc import Callable
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
-from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor
+from stable_baselines3.common.torch_layers import MlpExtractor
 from stable_baselines3.common.utils import explained_variance
 
 from coadapt_study.learning.policy import _linear, _run
+from coadapt_study.learning.rollout import applies_to_policy
 
 _LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
 _ENTROPY_CONST = 0.5 + 0.5 * math.log(2 * math.pi)  # the constant of Normal.entropy (as it adds it)
@@ -79,26 +78,18 @@ _FLATTENED = ("observations", "actions", "values", "log_probs", "advantages", "r
 
 
 def applies(model: PPO) -> bool:
-    """Whether :func:`ppo_update` reproduces SB3's ``PPO.train`` for ``model`` (module docstring)."""
+    """Whether :func:`ppo_update` reproduces SB3's ``PPO.train`` for ``model`` (module docstring): the
+    policy the lean rollout runs (:func:`.rollout.applies_to_policy`) with SB3's own evaluation and
+    ``MlpExtractor``, SB3's CPU rollout buffer, no SDE, no value clipping, no KL target."""
     policy = model.policy
-    obs_space, act_space = model.observation_space, model.action_space
     return (
         type(model.rollout_buffer) is RolloutBuffer
         and model.device.type == "cpu"
-        and isinstance(policy, ActorCriticPolicy)
+        and applies_to_policy(policy)
         and type(policy).evaluate_actions is ActorCriticPolicy.evaluate_actions
         and type(policy)._get_action_dist_from_latent is ActorCriticPolicy._get_action_dist_from_latent
-        and policy.share_features_extractor
-        and type(policy.features_extractor) is FlattenExtractor
         and type(policy.mlp_extractor) is MlpExtractor
-        and isinstance(policy.action_dist, DiagGaussianDistribution)
         and not model.use_sde
-        and not policy.squash_output
-        and isinstance(obs_space, spaces.Box)
-        and len(obs_space.shape) == 1
-        and obs_space.dtype == np.float32
-        and isinstance(act_space, spaces.Box)
-        and len(act_space.shape) == 1
         and model.clip_range_vf is None
         and model.target_kl is None
     )

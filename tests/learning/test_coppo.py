@@ -14,13 +14,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.learning import training
 from coadapt_study.learning.coppo import CoAdaptivePPO, _shrink
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.learning.training import EpisodeTrainer, make_model
-from coadapt_study.loop.control_loop import ControlLoop
 
 
 def _ppo_kwargs(model) -> dict:
@@ -390,22 +388,14 @@ def test_the_callback_fills_the_same_buffers_as_the_pre_refactor_rollout(protoco
     _assert_same_runs(new, ref)
 
 
-def test_a_terminated_episode_ends_the_rollout_and_is_trained_on_as_before(protocol, monkeypatch):
+def test_a_terminated_episode_ends_the_rollout_and_is_trained_on_as_before(
+    protocol, monkeypatch, diverging_at
+):
     """The simulation diverges at agent tick 20 of the first episode: the rollout ends there, the
     20-step rollout is updated on, and the next episode starts fresh (a full rollout)."""
-    original = ControlLoop.substeps
 
     def run(cls):
-        calls = {"n": 0}
-
-        def diverging(self, n, stats=None):
-            calls["n"] += 1
-            if calls["n"] == 20:
-                raise SimulationDivergedError("forced by the test")
-            return original(self, n, stats)
-
-        with monkeypatch.context() as m:
-            m.setattr(ControlLoop, "substeps", diverging)
+        with diverging_at(20):
             return _run(protocol, monkeypatch, cls, 4, _step_human(), 2)
 
     ref, new = run(_PreRefactorCoAdaptivePPO), run(CoAdaptivePPO)

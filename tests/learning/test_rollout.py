@@ -8,12 +8,10 @@ import torch as th
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.learning import rollout
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.learning.training import EpisodeTrainer, make_model
-from coadapt_study.loop.control_loop import ControlLoop
 
 _BUFFER = ("observations", "actions", "rewards", "episode_starts", "values", "log_probs", "returns",
            "advantages")  # fmt: skip
@@ -70,22 +68,12 @@ def test_the_lean_loop_fills_the_same_buffers_and_callbacks_as_sb3s_loop(protoco
     _assert_equal(lean, sb3)
 
 
-def test_a_terminated_episode_is_stored_the_same_by_both_loops(protocol, monkeypatch):
+def test_a_terminated_episode_is_stored_the_same_by_both_loops(protocol, monkeypatch, diverging_at):
     """The simulation diverges at agent tick 20: the callback stores that step with the log-probability
     the lean loop computes on the spot; the others get theirs at the rollout's end."""
-    original = ControlLoop.substeps
 
     def run(lean: bool) -> dict:
-        calls = {"n": 0}
-
-        def diverging(self, n, stats=None):
-            calls["n"] += 1
-            if calls["n"] == 20:
-                raise SimulationDivergedError("forced by the test")
-            return original(self, n, stats)
-
-        with monkeypatch.context() as m:
-            m.setattr(ControlLoop, "substeps", diverging)
+        with diverging_at(20):
             return _train(protocol, 1, lean, monkeypatch)
 
     lean, sb3 = run(True), run(False)

@@ -19,12 +19,10 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.learning import update
 from coadapt_study.learning.coppo import _BUFFER_ARRAYS
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.learning.training import EpisodeTrainer
-from coadapt_study.loop.control_loop import ControlLoop
 
 
 def _step_human() -> ScriptedForce:
@@ -159,22 +157,14 @@ def test_the_update_with_dapg_and_diagnostics_equals_sb3s_train(protocol):
 
 
 @pytest.mark.parametrize("diverge_at", [20, 51, 137])
-def test_the_update_on_a_terminated_episodes_short_buffer_equals_sb3s_train(protocol, diverge_at):
+def test_the_update_on_a_terminated_episodes_short_buffer_equals_sb3s_train(
+    protocol, diverge_at, diverging_at
+):
     """The simulation diverges at agent tick ``diverge_at`` of the first episode: a short buffer (one
     minibatch; a last minibatch of one step, which SB3 does not normalise; a short last minibatch)."""
-    original = ControlLoop.substeps
 
     def run(fast: bool) -> list[dict]:
-        calls = {"n": 0}
-
-        def diverging(self, n, stats=None):
-            calls["n"] += 1
-            if calls["n"] == diverge_at:
-                raise SimulationDivergedError("forced by the test")
-            return original(self, n, stats)
-
-        with pytest.MonkeyPatch.context() as mp:
-            mp.setattr(ControlLoop, "substeps", diverging)
+        with diverging_at(diverge_at):
             return _train(protocol, 1, _step_human, fast=fast)
 
     fast, sb3 = run(True), run(False)
