@@ -41,3 +41,38 @@ def test_the_arms_read_from_the_baselines_cost_nothing_and_the_trained_ones_run_
                 units * (base.episodes[t] * 1.0 + count_test_episodes(base.episodes[t], ev) * 0.5) / 60.0
             )
     assert abs(one["arms"] - expected) < 1e-9
+
+
+def _write_outcome(folder, **kw) -> None:
+    import dataclasses
+    import json
+
+    from coadapt_study.simulate.arms import ArmOutcome
+
+    base = dict(arm="coadaptive", task=1, unit="P01", condition="visual", episodes_to_success=None,
+                episodes_run=10, human_episodes=10, success_in_human_phase=False)  # fmt: skip
+    outcome = ArmOutcome(**(base | kw))
+    folder.mkdir(parents=True)
+    (folder / "outcome.json").write_text(json.dumps(dataclasses.asdict(outcome)))
+
+
+def test_the_arms_can_be_costed_at_the_episodes_a_finished_run_took(tmp_path):
+    import pytest
+
+    from coadapt_study.bench.simulate import _arms_measured, finished_arm_runs
+    from coadapt_study.errors import AnalysisError
+
+    arms = tmp_path / "arms"
+    _write_outcome(arms / "T1-coadaptive-P01", episodes_run=30, tests=[(e, 1.0) for e in range(1, 31)])
+    _write_outcome(arms / "T2-dapg-P02", arm="dapg", task=2, episodes_run=40, tests=[(1, 1.0), (2, 0.1)])
+    _write_outcome(arms / "T1-ppo_only-s0", arm="ppo_only", unit="s0", episodes_run=99, source="baseline")
+    (arms / "T2-dapg-P03.incomplete-20261218T000000Z").mkdir()  # set aside by a resume: not counted
+    (arms / "T2-dapg-P04").mkdir()  # unfinished (no outcome): not counted
+    runs = finished_arm_runs(tmp_path)
+    assert [(o.arm, o.task, o.episodes_run) for o in runs] == [("coadaptive", 1, 30), ("dapg", 2, 40)]
+    timed = {1: {"e": 1.0, "t": 0.5}, 2: {"e": 2.0, "t": 1.0}, 3: {"e": 9.0, "t": 9.0}}
+    assert (
+        abs(_arms_measured(runs, timed, "e", "t") - (30 * 1.0 + 30 * 0.5 + 40 * 2.0 + 2 * 1.0) / 60.0) < 1e-12
+    )
+    with pytest.raises(AnalysisError, match="no finished arm run"):
+        finished_arm_runs(tmp_path / "elsewhere")

@@ -14,6 +14,13 @@ total CPU time by the worker count (jobs are independent and each uses one threa
 machine the wall-clock figures grow with the other load; the ``*_cpu`` projections repeat the
 computation from the process CPU time of the same measurements (each job is one thread, so its CPU
 time is what it would take on an otherwise idle core).
+
+``arms_from`` (``--arms-from DIR``, a finished ``coadapt simulate`` output of the same protocol) costs
+the arms at the episodes and tests their runs there actually took (``DIR/arms/*/outcome.json``: each
+run's ``episodes_run`` and its tests, at this machine's measured per-episode costs; a run's episodes
+are costed as full episodes, although a policy that stops pressing ends some early) instead of at
+their caps: ``projected_min_10`` then projects that reproduction, and
+``projected_min_10_arms_at_cap`` keeps the upper bound.
 """
 
 from __future__ import annotations
@@ -25,18 +32,24 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.bench.train import bench_train
+from coadapt_study.errors import AnalysisError
 from coadapt_study.learning.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
-from coadapt_study.simulate.arms import ARMS, PARTICIPANT_ARMS
+from coadapt_study.recording.records import ARM_OUTCOME_FILE, ARM_RUNS_DIR
+from coadapt_study.simulate.arms import ARMS, PARTICIPANT_ARMS, ArmOutcome, load_arm_outcome
 from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES
 from coadapt_study.simulate.jobs import ParticipantJob, run_job
 from coadapt_study.simulate.runner import Simulation, SimulationOptions, participant_id
 
 
-def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: int = 2) -> dict[str, Any]:
-    """Time ``cohort`` participants and project a 10-participant cohort with its baselines."""
+def bench_simulate(
+    cohort: int = 2, protocol_path: Path | None = None, workers: int = 2, arms_from: Path | None = None
+) -> dict[str, Any]:
+    """Time ``cohort`` participants and project a 10-participant cohort with its baselines (and the
+    arms at their caps, or at the episodes of the finished run in ``arms_from``)."""
     path = Path(protocol_path or default_protocol_path()).resolve()
     proto = load_protocol(path)
+    arm_runs = None if arms_from is None else finished_arm_runs(Path(arms_from))
     with tempfile.TemporaryDirectory() as tmp:
         sim = Simulation(SimulationOptions(cohort=cohort, protocol_path=path, out=Path(tmp), progress=False))
         sim.data.mkdir(parents=True)
@@ -54,7 +67,22 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
     wall = _project(proto, timed, statistics.median(minutes), "episode_s_median", "test_episode_s")
     cpu = _project(proto, timed, statistics.median(cpu_minutes), "episode_cpu_s_median", "test_episode_cpu_s")
     w = max(workers, 1)
-    return {
+    at_cap = round(wall["total"] / w, 2)
+    extra: dict[str, Any] = {"arms_from": None, "projected_min_10_arms_at_cap": at_cap}
+    if arm_runs is not None:
+        arms = _arms_measured(arm_runs, timed, "episode_s_median", "test_episode_s")
+        arms_cpu = _arms_measured(arm_runs, timed, "episode_cpu_s_median", "test_episode_cpu_s")
+        for costs, measured in ((wall, arms), (cpu, arms_cpu)):
+            costs["total"] += measured - costs["arms"]
+            costs["arms"] = measured
+        extra = {
+            "arms_from": str(arms_from),
+            "arm_runs_from": len(arm_runs),
+            "arm_episodes_from": sum(o.episodes_run for o in arm_runs),
+            "arms_cpu_minutes_measured_episodes": round(arms, 2),
+            "projected_min_10_arms_at_cap": at_cap,
+        }
+    return extra | {
         "cohort": cohort,
         "participant_minutes": round(statistics.median(minutes), 3),
         "participant_minutes_all": [round(m, 3) for m in minutes],
@@ -63,7 +91,7 @@ def bench_simulate(cohort: int = 2, protocol_path: Path | None = None, workers: 
         "task3_and_retrain_cpu_minutes": round(wall["task3_retrain"], 2),
         "arms": list(ARMS),
         "arms_from_baselines": [a for a in ARMS if a in ARMS_FROM_BASELINES],
-        "arms_cpu_minutes_at_cap": round(wall["arms"], 2),
+        "arms_cpu_minutes_at_cap": round(wall["arms_at_cap"], 2),
         "baseline_seeds": len(proto.learning.baseline.seeds),
         "workers": workers,
         "projected_min_10": round(wall["total"] / w, 2),
@@ -109,5 +137,41 @@ def _project(
         "baseline": baseline_min,
         "task3_retrain": task3_min + retrain_min,
         "arms": arms_min,
+        "arms_at_cap": arms_min,
         "total": total,
     }
+
+
+def finished_arm_runs(out: Path) -> list[ArmOutcome]:
+    """The trained arm runs of the finished ``coadapt simulate`` output ``out`` (``out/arms/*/``, set-aside
+    ``.incomplete-*`` folders and runs read from the baselines excluded).
+
+    Raises:
+        AnalysisError: ``out`` has no finished arm run (one line naming the folder).
+    """
+    folder = out / ARM_RUNS_DIR
+    runs = []
+    if folder.is_dir():
+        for run in sorted(folder.iterdir()):
+            if not run.is_dir() or ".incomplete-" in run.name:
+                continue
+            outcome = load_arm_outcome(run)
+            if outcome is not None and outcome.source == "run" and outcome.arm not in ARMS_FROM_BASELINES:
+                runs.append(outcome)
+    if not runs:
+        raise AnalysisError(
+            f"{folder}: no finished arm run (no */{ARM_OUTCOME_FILE}); run coadapt simulate first"
+        )
+    return runs
+
+
+def _arms_measured(
+    runs: list[ArmOutcome], timed: dict[int, dict[str, Any]], episode_key: str, test_key: str
+) -> float:
+    """CPU minutes of ``runs`` at the measured per-episode and per-test costs (``timed[task][key]``, s)."""
+    return (
+        sum(
+            o.episodes_run * timed[o.task][episode_key] + len(o.tests) * timed[o.task][test_key] for o in runs
+        )
+        / 60.0
+    )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -78,11 +79,19 @@ def register(app: typer.Typer) -> None:
         workers: Annotated[int, typer.Option(min=1, help="Workers the projection assumes.")] = 2,
         json_out: JsonOpt = False,
         protocol: ProtocolOpt = None,
+        arms_from: Annotated[
+            Path | None,
+            typer.Option(
+                "--arms-from",
+                help="A finished `coadapt simulate` output: cost the arms at the episodes its runs took "
+                "(default: at their caps, an upper bound).",
+            ),
+        ] = None,
     ) -> None:
         """Median minutes per synthetic participant and the projected 10-participant cohort with baselines."""
         from coadapt_study.bench.simulate import bench_simulate
 
-        _emit(run_or_exit(lambda: bench_simulate(cohort, protocol, workers)), json_out)
+        _emit(run_or_exit(lambda: bench_simulate(cohort, protocol, workers, arms_from)), json_out)
 
     @bench.command("power")
     def power_bench(
