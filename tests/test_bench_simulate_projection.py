@@ -70,9 +70,21 @@ def test_the_arms_can_be_costed_at_the_episodes_a_finished_run_took(tmp_path):
     (arms / "T2-dapg-P04").mkdir()  # unfinished (no outcome): not counted
     runs = finished_arm_runs(tmp_path)
     assert [(o.arm, o.task, o.episodes_run) for o in runs] == [("coadaptive", 1, 30), ("dapg", 2, 40)]
+    proto = load_protocol(None)
+    base, ev = proto.learning.baseline, proto.learning.evaluation
     timed = {1: {"e": 1.0, "t": 0.5}, 2: {"e": 2.0, "t": 1.0}, 3: {"e": 9.0, "t": 9.0}}
-    assert (
-        abs(_arms_measured(runs, timed, "e", "t") - (30 * 1.0 + 30 * 0.5 + 40 * 2.0 + 2 * 1.0) / 60.0) < 1e-12
-    )
+    minutes, at_cap = _arms_measured(proto, runs, timed, "e", "t")
+    # one finished run per group stands for the reproduction's 10 participants; the other groups at their cap
+    measured = 10 * (30 * 1.0 + 30 * 0.5) + 10 * (40 * 2.0 + 2 * 1.0)
+    capped = 0.0
+    for arm in ("coadaptive", "disturbance", "scripted_teacher", "dapg"):
+        units = 10 if arm in PARTICIPANT_ARMS else len(base.seeds)
+        for t in (1, 2):
+            if (arm, t) not in {("coadaptive", 1), ("dapg", 2)}:
+                e, te = timed[t]["e"], timed[t]["t"]
+                capped += units * (base.episodes[t] * e + count_test_episodes(base.episodes[t], ev) * te)
+    assert abs(minutes - (measured + capped) / 60.0) < 1e-9
+    assert at_cap == ["coadaptive T2", "disturbance T1", "disturbance T2", "scripted_teacher T1",
+                      "scripted_teacher T2", "dapg T1"]  # fmt: skip
     with pytest.raises(AnalysisError, match="no finished arm run"):
         finished_arm_runs(tmp_path / "elsewhere")

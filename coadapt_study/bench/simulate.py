@@ -19,8 +19,10 @@ time is what it would take on an otherwise idle core).
 the arms at the episodes and tests their runs there actually took (``DIR/arms/*/outcome.json``: each
 run's ``episodes_run`` and its tests, at this machine's measured per-episode costs; a run's episodes
 are costed as full episodes, although a policy that stops pressing ends some early) instead of at
-their caps: ``projected_min_10`` then projects that reproduction, and
-``projected_min_10_arms_at_cap`` keeps the upper bound.
+their caps: per (arm, task), the mean of its finished runs times the reproduction's units (10
+participants, the protocol's seeds), so another cohort size is scaled; an (arm, task) without a
+finished run stays at its cap and is listed in ``arm_groups_at_cap``. ``projected_min_10`` then
+projects that reproduction, and ``projected_min_10_arms_at_cap`` keeps the upper bound.
 """
 
 from __future__ import annotations
@@ -70,8 +72,8 @@ def bench_simulate(
     at_cap = round(wall["total"] / w, 2)
     extra: dict[str, Any] = {"arms_from": None, "projected_min_10_arms_at_cap": at_cap}
     if arm_runs is not None:
-        arms = _arms_measured(arm_runs, timed, "episode_s_median", "test_episode_s")
-        arms_cpu = _arms_measured(arm_runs, timed, "episode_cpu_s_median", "test_episode_cpu_s")
+        arms, at_cap_groups = _arms_measured(proto, arm_runs, timed, "episode_s_median", "test_episode_s")
+        arms_cpu, _ = _arms_measured(proto, arm_runs, timed, "episode_cpu_s_median", "test_episode_cpu_s")
         for costs, measured in ((wall, arms), (cpu, arms_cpu)):
             costs["total"] += measured - costs["arms"]
             costs["arms"] = measured
@@ -80,6 +82,7 @@ def bench_simulate(
             "arm_runs_from": len(arm_runs),
             "arm_episodes_from": sum(o.episodes_run for o in arm_runs),
             "arms_cpu_minutes_measured_episodes": round(arms, 2),
+            "arm_groups_at_cap": at_cap_groups,
             "projected_min_10_arms_at_cap": at_cap,
         }
     return extra | {
@@ -125,13 +128,7 @@ def _project(
         retrain_min += n * run_min(plan.task, plan.episodes)
     # the ablation arms at their cap (an arm stops at its first successful test: an upper bound); the
     # ones read from the baselines (ppo_only: the baseline run up to its first success) cost nothing
-    arm_tasks = sorted({b.task for b in study.blocks if not b.selected_only}) if study else []
-    arms_min = 0.0
-    for arm in ARMS:
-        if arm in ARMS_FROM_BASELINES:
-            continue
-        units = 10 if arm in PARTICIPANT_ARMS else len(base.seeds)
-        arms_min += sum(units * run_min(t, base.episodes[t]) for t in arm_tasks)
+    arms_min = sum(units * run_min(t, base.episodes[t]) for _, t, units in arm_groups(proto))
     total = 10 * participant_min + baseline_min + task3_min + retrain_min + arms_min
     return {
         "baseline": baseline_min,
@@ -140,6 +137,20 @@ def _project(
         "arms_at_cap": arms_min,
         "total": total,
     }
+
+
+def arm_groups(proto: Any) -> list[tuple[str, int, int]]:
+    """The trained arm runs of the full reproduction: (arm, task, units) for every arm not read from the
+    baselines and every regular task (10 participants for the participant arms, else the seeds)."""
+    study = proto.study
+    tasks = sorted({b.task for b in study.blocks if not b.selected_only}) if study else []
+    seeds = len(proto.learning.baseline.seeds)
+    return [
+        (arm, t, 10 if arm in PARTICIPANT_ARMS else seeds)
+        for arm in ARMS
+        if arm not in ARMS_FROM_BASELINES
+        for t in tasks
+    ]
 
 
 def finished_arm_runs(out: Path) -> list[ArmOutcome]:
@@ -166,12 +177,24 @@ def finished_arm_runs(out: Path) -> list[ArmOutcome]:
 
 
 def _arms_measured(
-    runs: list[ArmOutcome], timed: dict[int, dict[str, Any]], episode_key: str, test_key: str
-) -> float:
-    """CPU minutes of ``runs`` at the measured per-episode and per-test costs (``timed[task][key]``, s)."""
-    return (
-        sum(
-            o.episodes_run * timed[o.task][episode_key] + len(o.tests) * timed[o.task][test_key] for o in runs
-        )
-        / 60.0
-    )
+    proto: Any, runs: list[ArmOutcome], timed: dict[int, dict[str, Any]], episode_key: str, test_key: str
+) -> tuple[float, list[str]]:
+    """CPU minutes of the full reproduction's arm runs from finished ones: per (arm, task), the mean cost
+    of its finished runs (their episodes and tests at the measured costs ``timed[task][key]``, s) times
+    the reproduction's units (a finished run of another cohort size is scaled to 10 participants); a
+    group without a finished run at its cap. Also returns those groups ("arm T<task>")."""
+    ev, episodes = proto.learning.evaluation, proto.learning.baseline.episodes
+    costs: dict[tuple[str, int], list[float]] = {}
+    for o in runs:
+        cost = o.episodes_run * timed[o.task][episode_key] + len(o.tests) * timed[o.task][test_key]
+        costs.setdefault((o.arm, o.task), []).append(cost)
+    total, at_cap = 0.0, []
+    for arm, task, units in arm_groups(proto):
+        done = costs.get((arm, task))
+        if done:
+            total += units * statistics.fmean(done)
+        else:
+            cap = episodes[task] * timed[task][episode_key]
+            total += units * (cap + count_test_episodes(episodes[task], ev) * timed[task][test_key])
+            at_cap.append(f"{arm} T{task}")
+    return total / 60.0, at_cap

@@ -91,8 +91,10 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     """A profile of ``episodes`` more training episodes: CPU ms per agent tick of the physics (the 1 kHz
     control ticks and MuJoCo steps between two agent ticks), the rest of the env's step, the policy's
     forward pass (its MLP heads in the lean loop of :mod:`.learning.rollout`; the sample and the
-    log-probabilities count as loop) and the rest of the rollout loop; and CPU ms of the PPO update per
-    episode. Timed by wrapping those calls on this trainer's objects only, so the figures add up to the
+    log-probabilities count as loop) and the rest of the rollout loop (``loop_other``; before the lean
+    loop, ``sb3_other``: SB3's loop without the forward pass); and CPU ms of the PPO update per episode.
+    Timed by wrapping those calls on this trainer's objects and, for the heads, on the lean loop's
+    ``_Heads`` class for the duration of the profile (restored after), so the figures add up to the
     rollout."""
     totals = dict.fromkeys(("physics", "env", "policy", "update"), 0.0)
 
@@ -129,7 +131,7 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
         "physics_ms_per_tick": totals["physics"],
         "env_other_ms_per_tick": totals["env"] - totals["physics"],
         "policy_forward_ms_per_tick": totals["policy"],
-        "sb3_other_ms_per_tick": rollout - totals["env"] - totals["policy"],
+        "loop_other_ms_per_tick": rollout - totals["env"] - totals["policy"],
     }
     out = {k: round(1000.0 * v / ticks, 4) for k, v in per_tick.items()}
     out["update_ms_per_episode"] = round(1000.0 * totals["update"] / episodes, 2)

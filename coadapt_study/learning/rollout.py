@@ -25,13 +25,15 @@ leave every stored number bit-identical (``tests/learning/test_rollout.py``, aga
 - **The buffer's arrays are written in place**, without ``RolloutBuffer.add``'s copies, and the sample
   is clipped by ``np.clip``'s ufunc itself (:data:`np_clip`).
 
-The callbacks are called at the same points with SB3's names for what they read (``infos``,
-``actions``, ``clipped_actions``, ``rewards``, ``dones``, ``new_obs``, ``values``, ``n_steps``,
-``n_rollout_steps``, ``obs_tensor``); ``log_probs`` is None on a step that does not end the episode
-(it does not exist yet). It applies to what every run here uses (:func:`applies`): one environment, a
-1-D float32 ``Box`` observation with SB3's ``FlattenExtractor``, a ``Box`` action space, SB3's diagonal
-Gaussian without state-dependent exploration, :class:`.policy.RolloutPolicy`; anything else takes
-SB3's own loop.
+The callbacks are called at the same points with SB3's names for what they read (``self``, ``env``,
+``callback``, ``rollout_buffer``, ``infos``, ``actions``, ``clipped_actions``, ``rewards``, ``dones``,
+``new_obs``, ``values``, ``n_steps``, ``n_rollout_steps``, ``obs_tensor``); ``log_probs`` is None on
+a step that does not end the episode (it does not exist yet); SB3's other local variables are not
+passed. It applies to what every run here uses (:func:`applies`): one environment on the CPU, a 1-D
+float32 ``Box`` observation with SB3's ``FlattenExtractor``, SB3's ``MlpExtractor`` of ``Linear`` and
+``Tanh`` layers, a ``Box`` action space, SB3's diagonal Gaussian without state-dependent exploration,
+:class:`.policy.RolloutPolicy` with its own ``forward`` and SB3's ``predict_values``; anything else
+takes SB3's own loop.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.torch_layers import FlattenExtractor
+from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -60,12 +62,19 @@ np_clip = np.clip if not hasattr(np, "_core") else np._core.umath.clip
 
 def applies(model: OnPolicyAlgorithm, env: VecEnv) -> bool:
     """Whether :func:`collect_rollout` reproduces SB3's loop for ``model`` on ``env`` (module docstring)."""
+    policy = model.policy
+    last_obs = model._last_obs
     return (
         env.num_envs == 1
+        and model.device.type == "cpu"
         and type(model.rollout_buffer) is RolloutBuffer
-        and isinstance(model.policy, RolloutPolicy)
+        and isinstance(policy, RolloutPolicy)
+        and type(policy).forward is RolloutPolicy.forward
+        and type(policy).predict_values is ActorCriticPolicy.predict_values
         and not model.use_sde
-        and applies_to_policy(model.policy)
+        and isinstance(last_obs, np.ndarray)
+        and last_obs.dtype == np.float32
+        and applies_to_policy(policy)
     )
 
 
@@ -79,6 +88,7 @@ def applies_to_policy(policy: object) -> bool:
     return (
         policy.share_features_extractor
         and type(policy.features_extractor) is FlattenExtractor
+        and type(policy.mlp_extractor) is MlpExtractor
         and isinstance(policy.action_dist, DiagGaussianDistribution)
         and not policy.squash_output
         and isinstance(obs_space, spaces.Box)
@@ -190,6 +200,7 @@ def collect_rollout(
                 log_probs = _log_prob(sample, mean, std)
         callback.update_locals(
             {
+                "self": model, "env": env, "callback": callback, "rollout_buffer": rollout_buffer,
                 "obs_tensor": obs_tensor, "actions": actions, "values": values, "log_probs": log_probs,
                 "clipped_actions": clipped_actions, "new_obs": new_obs, "rewards": rewards,
                 "dones": dones, "infos": infos, "n_steps": n_steps, "n_rollout_steps": n_rollout_steps,
@@ -226,6 +237,9 @@ def collect_rollout(
     with th.no_grad():
         values = policy.predict_values(obs_as_tensor(new_obs, model.device))  # type: ignore[arg-type]
     rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)  # type: ignore[arg-type]
-    callback.update_locals({"values": values, "dones": dones, "new_obs": new_obs, "n_steps": n_steps})
+    callback.update_locals(
+        {"self": model, "env": env, "callback": callback, "rollout_buffer": rollout_buffer,
+         "values": values, "dones": dones, "new_obs": new_obs, "n_steps": n_steps}
+    )  # fmt: skip
     callback.on_rollout_end()
     return True

@@ -64,7 +64,6 @@ import torch as th
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.torch_layers import MlpExtractor
 from stable_baselines3.common.utils import explained_variance
 
 from coadapt_study.learning.policy import _linear, _run
@@ -79,8 +78,9 @@ _FLATTENED = ("observations", "actions", "values", "log_probs", "advantages", "r
 
 def applies(model: PPO) -> bool:
     """Whether :func:`ppo_update` reproduces SB3's ``PPO.train`` for ``model`` (module docstring): the
-    policy the lean rollout runs (:func:`.rollout.applies_to_policy`) with SB3's own evaluation and
-    ``MlpExtractor``, SB3's CPU rollout buffer, no SDE, no value clipping, no KL target."""
+    policy the lean rollout runs (:func:`.rollout.applies_to_policy`: SB3's ``MlpExtractor`` of
+    ``Linear``/``Tanh`` layers ...) with SB3's own evaluation, SB3's CPU rollout buffer, no SDE, no value
+    clipping, no KL target."""
     policy = model.policy
     return (
         type(model.rollout_buffer) is RolloutBuffer
@@ -88,7 +88,6 @@ def applies(model: PPO) -> bool:
         and applies_to_policy(policy)
         and type(policy).evaluate_actions is ActorCriticPolicy.evaluate_actions
         and type(policy)._get_action_dist_from_latent is ActorCriticPolicy._get_action_dist_from_latent
-        and type(policy.mlp_extractor) is MlpExtractor
         and not model.use_sde
         and model.clip_range_vf is None
         and model.target_kl is None

@@ -10,6 +10,7 @@ bar ends at the episodes actually run, not at 100 %).
 
 from __future__ import annotations
 
+import os
 import threading
 from pathlib import Path
 
@@ -23,29 +24,33 @@ _SET_ASIDE = (".incomplete-", ".orphan-", ".truncated-")
 
 class RowCounter:
     """Complete data rows of growing CSV files with a header, reading only what was appended since the
-    last count (a partial last line is not counted; a file that shrank, i.e. was replaced, is recounted).
+    last count (a partial last line is not counted; another file at the same path, i.e. a different
+    inode, or a file that shrank is counted afresh).
 
     The progress bar counts every episode file of a study once a second while the jobs write them;
     reading each file whole every time grew with the run (hundreds of files of up to 700 rows), on the
     cores the jobs need."""
 
     def __init__(self) -> None:
-        self._seen: dict[Path, tuple[int, int]] = {}  # path -> (bytes read, newlines in them)
+        # path -> (file identity (device, inode), bytes read, newlines in them)
+        self._seen: dict[Path, tuple[tuple[int, int], int, int]] = {}
 
     def rows(self, path: Path) -> int:
         """Data rows of ``path`` now (0 if it cannot be read)."""
-        offset, lines = self._seen.get(path, (0, 0))
         try:
             with path.open("rb") as f:
+                st = os.fstat(f.fileno())
+                ident = (st.st_dev, st.st_ino)
+                seen_ident, offset, lines = self._seen.get(path, (ident, 0, 0))
                 size = f.seek(0, 2)
-                if size < offset:  # replaced by a shorter file: count again from the start
+                if seen_ident != ident or size < offset:  # another file at this path: count it afresh
                     offset, lines = 0, 0
                 f.seek(offset)
                 tail = f.read(size - offset)
         except OSError:
             return 0
         lines += tail.count(b"\n")
-        self._seen[path] = (offset + len(tail), lines)
+        self._seen[path] = (ident, offset + len(tail), lines)
         return max(0, lines - 1)
 
 

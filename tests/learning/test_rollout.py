@@ -89,8 +89,8 @@ def test_the_trainer_never_falls_back_on_sb3s_loop(protocol, monkeypatch):
     monkeypatch.setattr(OnPolicyAlgorithm, "collect_rollouts", refuse)
     for task in (1, 2, 3):
         trainer = EpisodeTrainer(protocol, task, seed=0)
-        assert rollout.applies(trainer.model, trainer.vec_env)
         assert trainer.train_episode().summary is not None
+        assert rollout.applies(trainer.model, trainer.vec_env)  # (it needs the last observation: after learn)
 
 
 def test_two_envs_take_sb3s_loop(protocol):

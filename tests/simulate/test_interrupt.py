@@ -79,8 +79,12 @@ def test_the_row_counter_reads_only_appended_bytes_and_recounts_a_replaced_file(
     with path.open("ab") as f:
         f.write(b"\n3\n4\n")
     assert counter.rows(path) == 4
-    assert counter._seen[path][0] == path.stat().st_size  # what was read is not read again
-    path.write_bytes(b"h\n1\n")  # replaced by a shorter file
+    assert counter._seen[path][1] == path.stat().st_size  # what was read is not read again
+    path.write_bytes(b"h\n1\n")  # rewritten shorter in place
     assert counter.rows(path) == 1
+    bigger = tmp_path / "new.csv"  # another file, larger, moved over it (a restarted run's curve)
+    bigger.write_bytes(b"h\n" + b"x\n" * 40)
+    os.replace(bigger, path)
+    assert counter.rows(path) == 40
     assert counter.rows(tmp_path / "missing.csv") == 0
-    assert recorded_episodes(tmp_path, counter) == 1
+    assert recorded_episodes(tmp_path, counter) == 40
