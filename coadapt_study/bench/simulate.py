@@ -70,6 +70,7 @@ def bench_simulate(
     cpu = _project(proto, timed, statistics.median(cpu_minutes), "episode_cpu_s_median", "test_episode_cpu_s")
     w = max(workers, 1)
     at_cap = round(wall["total"] / w, 2)
+    arms_at_cap = wall["arms"]
     extra: dict[str, Any] = {"arms_from": None, "projected_min_10_arms_at_cap": at_cap}
     if arm_runs is not None:
         arms, at_cap_groups = _arms_measured(proto, arm_runs, timed, "episode_s_median", "test_episode_s")
@@ -94,7 +95,7 @@ def bench_simulate(
         "task3_and_retrain_cpu_minutes": round(wall["task3_retrain"], 2),
         "arms": list(ARMS),
         "arms_from_baselines": [a for a in ARMS if a in ARMS_FROM_BASELINES],
-        "arms_cpu_minutes_at_cap": round(wall["arms_at_cap"], 2),
+        "arms_cpu_minutes_at_cap": round(arms_at_cap, 2),
         "baseline_seeds": len(proto.learning.baseline.seeds),
         "workers": workers,
         "projected_min_10": round(wall["total"] / w, 2),
@@ -111,12 +112,10 @@ def _project(
 ) -> dict[str, float]:
     """CPU minutes of the full reproduction from per-episode costs (``timed[task][episode_key]``, s)."""
     per_episode = {t: r[episode_key] for t, r in timed.items()}
-    test_s = {t: r[test_key] for t, r in timed.items()}  # measured, not estimated
     base = proto.learning.baseline
-    ev = proto.learning.evaluation
 
-    def run_min(task: int, episodes: int) -> float:  # one autonomous run on the protocol's test schedule
-        return (episodes * per_episode[task] + count_test_episodes(episodes, ev) * test_s[task]) / 60.0
+    def run_min(task: int, episodes: int) -> float:
+        return _run_minutes(proto, timed, task, episodes, episode_key, test_key)
 
     baseline_min = sum(len(base.seeds) * run_min(t, base.episodes[t]) for t in (1, 2, 3))
     study = proto.study
@@ -134,9 +133,17 @@ def _project(
         "baseline": baseline_min,
         "task3_retrain": task3_min + retrain_min,
         "arms": arms_min,
-        "arms_at_cap": arms_min,
         "total": total,
     }
+
+
+def _run_minutes(
+    proto: Any, timed: dict[int, dict[str, Any]], task: int, episodes: int, episode_key: str, test_key: str
+) -> float:
+    """CPU minutes of one autonomous run of ``episodes`` episodes on the protocol's test schedule, at the
+    measured costs ``timed[task][episode_key]`` and ``timed[task][test_key]`` (s)."""
+    tests = count_test_episodes(episodes, proto.learning.evaluation)
+    return (episodes * timed[task][episode_key] + tests * timed[task][test_key]) / 60.0
 
 
 def arm_groups(proto: Any) -> list[tuple[str, int, int]]:
@@ -164,9 +171,8 @@ def finished_arm_runs(out: Path) -> list[ArmOutcome]:
     runs = []
     if folder.is_dir():
         for run in sorted(folder.iterdir()):
-            if not run.is_dir() or ".incomplete-" in run.name:
-                continue
-            outcome = load_arm_outcome(run)
+            # a run set aside unfinished (``.incomplete-*``) has no outcome, as an unfinished one
+            outcome = load_arm_outcome(run) if run.is_dir() else None
             if outcome is not None and outcome.source == "run" and outcome.arm not in ARMS_FROM_BASELINES:
                 runs.append(outcome)
     if not runs:
@@ -183,18 +189,17 @@ def _arms_measured(
     of its finished runs (their episodes and tests at the measured costs ``timed[task][key]``, s) times
     the reproduction's units (a finished run of another cohort size is scaled to 10 participants); a
     group without a finished run at its cap. Also returns those groups ("arm T<task>")."""
-    ev, episodes = proto.learning.evaluation, proto.learning.baseline.episodes
     costs: dict[tuple[str, int], list[float]] = {}
     for o in runs:
         cost = o.episodes_run * timed[o.task][episode_key] + len(o.tests) * timed[o.task][test_key]
-        costs.setdefault((o.arm, o.task), []).append(cost)
+        costs.setdefault((o.arm, o.task), []).append(cost / 60.0)
     total, at_cap = 0.0, []
     for arm, task, units in arm_groups(proto):
         done = costs.get((arm, task))
         if done:
             total += units * statistics.fmean(done)
         else:
-            cap = episodes[task] * timed[task][episode_key]
-            total += units * (cap + count_test_episodes(episodes[task], ev) * timed[task][test_key])
+            cap = proto.learning.baseline.episodes[task]
+            total += units * _run_minutes(proto, timed, task, cap, episode_key, test_key)
             at_cap.append(f"{arm} T{task}")
-    return total / 60.0, at_cap
+    return total, at_cap

@@ -16,6 +16,7 @@ from typing import Any
 
 from coadapt_study.learning import rollout as lean_rollout
 from coadapt_study.learning.evaluation import count_test_episodes
+from coadapt_study.learning.policy import MlpHeads
 from coadapt_study.learning.training import EpisodeTrainer, single_thread
 from coadapt_study.protocol.schema import Protocol
 
@@ -93,9 +94,10 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     forward pass (its MLP heads in the lean loop of :mod:`.learning.rollout`; the sample and the
     log-probabilities count as loop) and the rest of the rollout loop (``loop_other``; before the lean
     loop, ``sb3_other``: SB3's loop without the forward pass); and CPU ms of the PPO update per episode.
-    Timed by wrapping those calls on this trainer's objects and, for the heads, on the lean loop's
-    ``_Heads`` class for the duration of the profile (restored after), so the figures add up to the
-    rollout."""
+    Timed by wrapping those calls on this trainer's objects and, for the heads, by handing the rollout
+    module a subclass of ``learning.policy.MlpHeads`` with a timed ``run`` for the duration of the
+    profile (restored after; the update's own heads are not timed as policy), so the figures add up to
+    the rollout."""
     totals = dict.fromkeys(("physics", "env", "policy", "update"), 0.0)
 
     def timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -112,9 +114,13 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     patched = [(env.loop, "substeps", "physics"), (env, "step", "env"), (model, "train", "update")]
     for obj, name, key in patched:
         setattr(obj, name, timed(key, getattr(obj, name)))
-    # the policy's forward pass: SB3's loop calls policy.forward; the lean loop runs the MLP heads
-    heads_run = lean_rollout._Heads.__dict__["run"]
-    lean_rollout._Heads.run = staticmethod(timed("policy", heads_run.__func__))  # type: ignore[method-assign]
+    # the policy's forward pass: SB3's loop calls policy.forward; the lean loop runs the MLP heads, here
+    # through a subclass whose ``run`` is timed, given to the rollout module only (not to the update)
+
+    class TimedHeads(MlpHeads):
+        run = staticmethod(timed("policy", MlpHeads.run))
+
+    lean_rollout.MlpHeads = TimedHeads  # type: ignore[misc]
     model.policy.forward = timed("policy", model.policy.forward)  # type: ignore[method-assign]
     c0, ticks = time.process_time(), 0
     try:
@@ -124,7 +130,7 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
         for obj, name, _ in patched:
             delattr(obj, name)
         del model.policy.forward
-        lean_rollout._Heads.run = heads_run  # type: ignore[method-assign]
+        lean_rollout.MlpHeads = MlpHeads  # type: ignore[misc]
     total = time.process_time() - c0
     rollout = total - totals["update"]
     per_tick = {

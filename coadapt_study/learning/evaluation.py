@@ -17,7 +17,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from coadapt_study.learning import rollout as lean_rollout
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.learning.policy import actor_mean
+from coadapt_study.learning.policy import MlpHeads, actor_mean
 from coadapt_study.learning.rollout import np_clip
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.protocol.learning import EvaluationConfig
@@ -96,9 +96,9 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
 
     if not lean_rollout.applies_to_policy(policy):
         return act
-    # the lean loop's heads (learning/rollout.py): the same ops on the same tensors, looked up once;
-    # a float32 1-D observation passes SB3's preprocessing and FlattenExtractor unchanged
-    ops, run = lean_rollout._Heads(policy).actor, lean_rollout._Heads.run
+    # the heads as ops (learning/policy.py, as the lean rollout runs them): the same ops on the same
+    # tensors, looked up once; a float32 1-D observation passes SB3's preprocessing and FlattenExtractor
+    ops, run = MlpHeads(policy).actor, MlpHeads.run
     dtype = policy.observation_space.dtype
 
     def act_lean(obs: np.ndarray) -> np.ndarray:

@@ -23,7 +23,12 @@ import torch as th
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
-_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
+LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
+
+
+def gaussian_log_density(actions: th.Tensor, mean: th.Tensor, std: th.Tensor) -> th.Tensor:
+    """``Normal(mean, std).log_prob(actions)`` per action dimension, as its operations compute it."""
+    return -((actions - mean) ** 2) / (2 * std**2) - std.log() - LOG_SQRT_2PI
 
 
 def _linear(layer: th.nn.Module, x: th.Tensor) -> th.Tensor:
@@ -50,6 +55,44 @@ def critic_value(policy: ActorCriticPolicy, features: th.Tensor) -> th.Tensor:
     return _linear(policy.value_net, _run(policy.mlp_extractor.value_net, features))
 
 
+def plain_mlp(net: th.nn.Module) -> bool:
+    """A ``Sequential`` of ``Linear`` and ``Tanh`` layers only (SB3's ``MlpExtractor`` with its default
+    activation), which :class:`MlpHeads` runs as ops."""
+    return type(net) is th.nn.Sequential and all(type(m) in (th.nn.Linear, th.nn.Tanh) for m in net)
+
+
+class MlpHeads:
+    """The policy's mean and value heads as a list of ops on its parameter tensors (for networks where
+    :func:`plain_mlp` holds), built once per rollout or update.
+
+    The same ``torch.nn.functional.linear`` and ``torch.tanh`` calls as :func:`actor_mean` and
+    :func:`critic_value` (hence as SB3's modules), on the same tensors, without looking the layers and
+    their parameters up through ``Module.__getattr__`` at every call (about a fifth of the rollout's
+    forward pass). The parameters are the optimiser's tensors, updated in place (autograd sees the same
+    leaves as through the modules); the lists stay valid while the policy's layers are not replaced."""
+
+    def __init__(self, policy: ActorCriticPolicy) -> None:
+        ext = policy.mlp_extractor
+        self.actor = self._ops(ext.policy_net, policy.action_net)
+        self.critic = self._ops(ext.value_net, policy.value_net)
+
+    @staticmethod
+    def _ops(net: th.nn.Module, head: th.nn.Linear) -> list[tuple[th.Tensor, th.Tensor] | None]:
+        ops: list[tuple[th.Tensor, th.Tensor] | None] = [
+            None if type(m) is th.nn.Tanh else (m.weight, m.bias) for m in net
+        ]
+        ops.append((head.weight, head.bias))
+        return ops
+
+    @staticmethod
+    def run(ops: list[tuple[th.Tensor, th.Tensor] | None], x: th.Tensor) -> th.Tensor:
+        """The ops in order: ``linear`` for a weight and bias, ``tanh`` for None."""
+        linear, tanh = th.nn.functional.linear, th.tanh
+        for op in ops:
+            x = tanh(x) if op is None else linear(x, op[0], op[1])
+        return x
+
+
 class RolloutPolicy(ActorCriticPolicy):
     """SB3's ``MlpPolicy`` with a lean, bit-identical :meth:`forward` (module docstring)."""
 
@@ -66,6 +109,6 @@ class RolloutPolicy(ActorCriticPolicy):
         else:
             eps = th.empty(mean.shape, dtype=mean.dtype, device=mean.device).normal_()
             actions = mean + eps * std
-        log_density = -((actions - mean) ** 2) / (2 * std**2) - std.log() - _LOG_SQRT_2PI
+        log_density = gaussian_log_density(actions, mean, std)
         log_prob = log_density.sum(dim=1) if log_density.dim() > 1 else log_density.sum()
         return actions.reshape((-1, *self.action_space.shape)), values, log_prob

@@ -17,7 +17,7 @@ leave every stored number bit-identical (``tests/learning/test_rollout.py``, aga
   stores the step itself) gets its log-probability at that step.
 - **The exploration sd** ``ones_like(mean) * exp(log_std)`` is computed once per rollout: the
   parameters do not change before the update.
-- **The mean and value heads run as ops on their parameter tensors** (:class:`_Heads`: the same
+- **The mean and value heads run as ops on their parameter tensors** (:class:`.policy.MlpHeads`: the same
   ``linear`` and ``tanh`` calls, the layers looked up once per rollout), on the observation array
   viewed as a tensor (``from_numpy``; SB3 copies it with ``as_tensor``: the same values), without the
   policy's feature extractor (SB3's ``FlattenExtractor`` and float conversion leave a 1-D float32
@@ -38,8 +38,6 @@ takes SB3's own loop.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import torch as th
 from gymnasium import spaces
@@ -52,9 +50,7 @@ from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
-from coadapt_study.learning.policy import RolloutPolicy
-
-_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
+from coadapt_study.learning.policy import MlpHeads, RolloutPolicy, gaussian_log_density, plain_mlp
 
 #: ``np.clip``'s ufunc, without ``np.clip``'s two Python layers (same function, same results).
 np_clip = np.clip if not hasattr(np, "_core") else np._core.umath.clip
@@ -79,7 +75,7 @@ def applies(model: OnPolicyAlgorithm, env: VecEnv) -> bool:
 
 
 def applies_to_policy(policy: object) -> bool:
-    """Whether ``policy`` is SB3's Gaussian MLP actor-critic that :class:`_Heads` runs as ops: a 1-D
+    """Whether ``policy`` is SB3's Gaussian MLP actor-critic that :class:`.policy.MlpHeads` runs as ops: a 1-D
     float32 ``Box`` observation through one shared ``FlattenExtractor``, ``Linear``/``Tanh`` layers, a
     diagonal Gaussian on a 1-D ``Box`` action space, no squashing."""
     if not isinstance(policy, ActorCriticPolicy):
@@ -96,54 +92,16 @@ def applies_to_policy(policy: object) -> bool:
         and obs_space.dtype == np.float32
         and isinstance(action_space, spaces.Box)
         and len(action_space.shape) == 1
-        and _plain_mlp(policy.mlp_extractor.policy_net)
-        and _plain_mlp(policy.mlp_extractor.value_net)
+        and plain_mlp(policy.mlp_extractor.policy_net)
+        and plain_mlp(policy.mlp_extractor.value_net)
         and type(policy.action_net) is th.nn.Linear
         and type(policy.value_net) is th.nn.Linear
     )
 
 
-def _plain_mlp(net: th.nn.Module) -> bool:
-    """A ``Sequential`` of ``Linear`` and ``Tanh`` layers only (SB3's ``MlpExtractor`` with its default
-    activation), which :class:`_Heads` runs as ops."""
-    return type(net) is th.nn.Sequential and all(type(m) in (th.nn.Linear, th.nn.Tanh) for m in net)
-
-
-class _Heads:
-    """The policy's mean and value heads as a list of ops on its parameter tensors, for one rollout.
-
-    The same ``torch.nn.functional.linear`` and ``torch.tanh`` calls as :func:`.policy.actor_mean` and
-    :func:`.policy.critic_value` (hence as SB3's modules), on the same tensors, without looking the
-    layers and their parameters up through ``Module.__getattr__`` at every tick (about a fifth of the
-    forward pass). The parameters are the optimiser's tensors, updated in place, and do not change
-    during a rollout."""
-
-    def __init__(self, policy: ActorCriticPolicy) -> None:
-        ext = policy.mlp_extractor
-        self.actor = self._ops(ext.policy_net, policy.action_net)
-        self.critic = self._ops(ext.value_net, policy.value_net)
-
-    @staticmethod
-    def _ops(net: th.nn.Module, head: th.nn.Linear) -> list[tuple[th.Tensor, th.Tensor] | None]:
-        ops: list[tuple[th.Tensor, th.Tensor] | None] = [
-            None if type(m) is th.nn.Tanh else (m.weight, m.bias) for m in net
-        ]
-        ops.append((head.weight, head.bias))
-        return ops
-
-    @staticmethod
-    def run(ops: list[tuple[th.Tensor, th.Tensor] | None], x: th.Tensor) -> th.Tensor:
-        """The ops in order: ``linear`` for a weight and bias, ``tanh`` for None."""
-        linear, tanh = th.nn.functional.linear, th.tanh
-        for op in ops:
-            x = tanh(x) if op is None else linear(x, op[0], op[1])
-        return x
-
-
 def _log_prob(actions: th.Tensor, mean: th.Tensor, std: th.Tensor) -> th.Tensor:
     """``Normal(mean, std).log_prob(actions).sum(dim=1)``, as :meth:`.policy.RolloutPolicy.forward` has it."""
-    log_density = -((actions - mean) ** 2) / (2 * std**2) - std.log() - _LOG_SQRT_2PI
-    return log_density.sum(dim=1)
+    return gaussian_log_density(actions, mean, std).sum(dim=1)
 
 
 def collect_rollout(
@@ -166,7 +124,7 @@ def collect_rollout(
     low, high = model.action_space.low, model.action_space.high
     dim = int(model.action_space.shape[0])
     buf = rollout_buffer
-    heads = _Heads(policy)
+    heads = MlpHeads(policy)
     run, actor, critic = heads.run, heads.actor, heads.critic
     clip = np_clip
     with th.no_grad():

@@ -22,7 +22,9 @@ same model and buffer; ``tests/learning/test_coppo.py``, against stock PPO;
   ``get`` leaves them.
 - **The policy's evaluation is written out**: the MLPs as ``torch.nn.functional.linear`` and
   ``torch.tanh`` on the parameter tensors (the ops ``Linear.forward`` and ``Tanh.forward`` call,
-  without ``Module.__call__``, as :mod:`.policy` does for the rollout: module hooks are not called),
+  without ``Module.__call__``: :class:`.policy.MlpHeads`, as for the rollout; module hooks are not
+  called; each parameter is used once, so the order the actor's and critic's ops are made in does not
+  change how gradients add up),
   then the operations
   ``DiagGaussianDistribution.proba_distribution`` (``ones_like(mean) * exp(log_std)``),
   ``Normal.__init__`` (``broadcast_tensors``), ``Normal.log_prob`` (``scale ** 2``, ``scale.log()``,
@@ -66,10 +68,9 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.utils import explained_variance
 
-from coadapt_study.learning.policy import _linear, _run
+from coadapt_study.learning.policy import LOG_SQRT_2PI, MlpHeads
 from coadapt_study.learning.rollout import applies_to_policy
 
-_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
 _ENTROPY_CONST = 0.5 + 0.5 * math.log(2 * math.pi)  # the constant of Normal.entropy (as it adds it)
 
 #: The arrays ``RolloutBuffer.get`` flattens, in its order.
@@ -120,7 +121,8 @@ def ppo_update(model: PPO, progress: Callable[[float], None] | None = None) -> N
     n = buf.buffer_size * buf.n_envs
     batch_size = model.batch_size
     total = model.n_epochs * math.ceil(n / batch_size)
-    mlp = policy.mlp_extractor
+    heads = MlpHeads(policy)  # the MLPs as ops on their tensors, looked up once per update
+    run, actor, critic = MlpHeads.run, heads.actor, heads.critic
     params = list(policy.parameters())
     normalize = model.normalize_advantage
     ent_coef, vf_coef, max_grad_norm = model.ent_coef, model.vf_coef, model.max_grad_norm
@@ -147,15 +149,16 @@ def ppo_update(model: PPO, progress: Callable[[float], None] | None = None) -> N
             advantages, returns = all_advantages.index_select(0, idx), all_returns.index_select(0, idx)
 
             # ActorCriticPolicy.evaluate_actions, written out (module docstring)
-            latent_pi = _run(mlp.policy_net, obs)
-            latent_vf = _run(mlp.value_net, obs)
-            mean_actions = _linear(policy.action_net, latent_pi)
+            mean_actions = run(actor, obs)
             action_std = th.ones_like(mean_actions) * policy.log_std.exp()
             loc, scale = th.broadcast_tensors(mean_actions, action_std)
             var = scale**2
             log_scale = scale.log()
-            log_prob = (-((actions - loc) ** 2) / (2 * var) - log_scale - _LOG_SQRT_2PI).sum(dim=1)
-            values = _linear(policy.value_net, latent_vf)
+            # Normal.log_prob with its var and log-scale made first, in its order (the order the graph's
+            # nodes are made in sets the order their gradients add up; policy.gaussian_log_density makes
+            # them in another, which is fine without autograd only)
+            log_prob = (-((actions - loc) ** 2) / (2 * var) - log_scale - LOG_SQRT_2PI).sum(dim=1)
+            values = run(critic, obs)
             entropy = (_ENTROPY_CONST + th.log(scale)).sum(dim=1)
 
             # PPO.train's loss, as SB3 writes it
