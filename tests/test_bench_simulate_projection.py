@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from coadapt_study.bench.simulate import _project
-from coadapt_study.learning.evaluation import count_test_episodes
+from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.simulate.arms import ARMS, PARTICIPANT_ARMS
 from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES

@@ -35,7 +35,7 @@ from typing import Any
 
 from coadapt_study.bench.train import bench_train
 from coadapt_study.errors import AnalysisError
-from coadapt_study.learning.evaluation import count_test_episodes
+from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.recording.records import ARM_OUTCOME_FILE, ARM_RUNS_DIR
 from coadapt_study.simulate.arms import ARMS, PARTICIPANT_ARMS, ArmOutcome, load_arm_outcome

@@ -14,10 +14,10 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from coadapt_study.learning import rollout as lean_rollout
-from coadapt_study.learning.evaluation import count_test_episodes
-from coadapt_study.learning.policy import MlpHeads
-from coadapt_study.learning.training import EpisodeTrainer, single_thread
+from coadapt_study.ppo import rollout as lean_rollout
+from coadapt_study.ppo.evaluation import count_test_episodes
+from coadapt_study.ppo.policy import MlpHeads
+from coadapt_study.ppo.training import EpisodeTrainer, single_thread
 from coadapt_study.protocol.schema import Protocol
 
 
@@ -91,7 +91,7 @@ def bench_train(
 def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]:
     """A profile of ``episodes`` more training episodes: CPU ms per agent tick of the physics (the 1 kHz
     control ticks and MuJoCo steps between two agent ticks), the rest of the env's step, the policy's
-    forward pass (its MLP heads in the lean loop of :mod:`.learning.rollout`; the sample and the
+    forward pass (its MLP heads in the lean loop of :mod:`coadapt_study.ppo.rollout`; the sample and the
     log-probabilities count as loop) and the rest of the rollout loop (``loop_other``; before the lean
     loop, ``sb3_other``: SB3's loop without the forward pass); and CPU ms of the PPO update per episode.
     Timed by wrapping those calls on this trainer's objects and, for the heads, by handing the rollout

@@ -50,8 +50,8 @@ def register(app: typer.Typer) -> None:
         ] = None,
     ) -> None:
         """Train PPO alone, one update per episode, with a test episode every N episodes."""
-        from coadapt_study.learning.baseline import run_baseline
-        from coadapt_study.learning.tensorboard import check_available
+        from coadapt_study.ppo.baseline import run_baseline
+        from coadapt_study.ppo.tensorboard import check_available
         from coadapt_study.protocol.loader import load_protocol
 
         def go() -> list[dict]:

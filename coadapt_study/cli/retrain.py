@@ -29,7 +29,7 @@ def register(app: typer.Typer) -> None:
         ] = None,
     ) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
-        from coadapt_study.learning.tensorboard import check_available
+        from coadapt_study.ppo.tensorboard import check_available
         from coadapt_study.study.retrain import retrain_folder, retrain_participant
 
         bars: list[tqdm] = []  # the bar appears with the first episode, after every check has passed

@@ -54,7 +54,7 @@ def register(app: typer.Typer) -> None:
         ] = None,
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
-        from coadapt_study.learning.tensorboard import check_available
+        from coadapt_study.ppo.tensorboard import check_available
         from coadapt_study.simulate.arms import parse_arms
         from coadapt_study.simulate.runner import SimulationOptions, simulate
 

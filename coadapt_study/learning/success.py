@@ -1,7 +1,7 @@
 """When a run counts as having learned the task: the definition of ``episodes_to_success``.
 
 Pure (no simulator, no torch), so the analysis shares it without importing the learning stack: PPO-only
-and retraining runs (:mod:`coadapt_study.learning.baseline`) and the participants' probe tests
+and retraining runs (:mod:`coadapt_study.ppo.baseline`) and the participants' probe tests
 (:mod:`coadapt_study.analysis.outcomes`) are scored by the same rule.
 """
 

@@ -189,9 +189,9 @@ def human_phase_episodes(protocol: Any, task: int) -> int:
 
 def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> ArmOutcome:
     """Train one arm (see the module docstring) and return its outcome."""
-    from coadapt_study.learning.evaluation import is_test_episode
-    from coadapt_study.learning.tensorboard import training_logger
-    from coadapt_study.learning.training import EpisodeTrainer
+    from coadapt_study.ppo.evaluation import is_test_episode
+    from coadapt_study.ppo.tensorboard import training_logger
+    from coadapt_study.ppo.training import EpisodeTrainer
     from coadapt_study.protocol.loader import load_protocol
 
     if job.arm not in ARMS:
@@ -249,7 +249,7 @@ class _ArmCurve:
     """An arm run's folder: a curve row appended (and fsynced) per episode, the outcome written last."""
 
     def __init__(self, out: Path) -> None:
-        from coadapt_study.learning.baseline import prepare_run_folder
+        from coadapt_study.ppo.baseline import prepare_run_folder
         from coadapt_study.recording.recorder import csv_line
         from coadapt_study.recording.records import ARM_CURVE_COLUMNS
 
@@ -259,8 +259,8 @@ class _ArmCurve:
 
     def append(self, episode: int, s: Any, test: Any) -> None:
         """One episode's row (``s``: its EpisodeSummary; ``test``: its TestResult, or None): a baseline
-        run's row (:func:`~coadapt_study.learning.baseline.curve_row`) plus the human's mean press."""
-        from coadapt_study.learning.baseline import curve_row
+        run's row (:func:`~coadapt_study.ppo.baseline.curve_row`) plus the human's mean press."""
+        from coadapt_study.ppo.baseline import curve_row
         from coadapt_study.recording.atomic import append_line
         from coadapt_study.recording.recorder import csv_line
         from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE

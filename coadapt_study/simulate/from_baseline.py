@@ -1,10 +1,10 @@
 """The ``ppo_only`` arm read from a finished PPO-only baseline run instead of trained again.
 
 The arm run of seed ``s`` on task ``t`` (:func:`coadapt_study.simulate.arms.run_arm`) is the first part
-of the baseline run of the same seed and task (:func:`coadapt_study.learning.baseline.run_baseline`):
+of the baseline run of the same seed and task (:func:`coadapt_study.ppo.baseline.run_baseline`):
 the same ``EpisodeTrainer(protocol, task, seed)``, no human attached (so ``CoAdaptivePPO`` stores the
 sampled actions whatever its ablation switches say), the same test schedule
-(:func:`~coadapt_study.learning.evaluation.is_test_episode`), and tests on the trainer's own test
+(:func:`~coadapt_study.ppo.evaluation.is_test_episode`), and tests on the trainer's own test
 environment that consume no training randomness. The arm stops at its first successful test; the
 baseline goes on to its cap. So the arm's tests are the baseline's scheduled tests up to and including
 the first success, bit for bit (tested: ``tests/simulate/test_from_baseline.py``). Two differences are
@@ -25,7 +25,7 @@ import csv
 import json
 from pathlib import Path
 
-from coadapt_study.learning.evaluation import is_test_episode
+from coadapt_study.ppo.evaluation import is_test_episode
 from coadapt_study.protocol.learning import EvaluationConfig
 from coadapt_study.recording.records import RUN_CURVE_FILE, RUN_SUMMARY_FILE
 from coadapt_study.simulate.arms import ArmOutcome

@@ -49,7 +49,7 @@ class BaselineJob:
     episodes: int
     protocol: Path
     out: Path
-    tensorboard: Path | None = None  # ``--tensorboard`` folder (learning/tensorboard.py)
+    tensorboard: Path | None = None  # ``--tensorboard`` folder (ppo/tensorboard.py)
 
     @property
     def name(self) -> str:
@@ -67,7 +67,7 @@ class RetrainJob:
     seed: int
     protocol: Path
     data: Path
-    tensorboard: Path | None = None  # ``--tensorboard`` folder (learning/tensorboard.py)
+    tensorboard: Path | None = None  # ``--tensorboard`` folder (ppo/tensorboard.py)
 
     @property
     def name(self) -> str:
@@ -94,7 +94,7 @@ def run_job(job: Any) -> JobResult:
     """
     t0 = time.perf_counter()
     try:
-        from coadapt_study.learning.training import single_thread
+        from coadapt_study.ppo.training import single_thread
 
         single_thread()
         if isinstance(job, ParticipantJob):
@@ -139,7 +139,7 @@ def _participant(job: ParticipantJob) -> dict[str, Any]:
 def _baseline(job: BaselineJob) -> dict[str, Any]:
     import json
 
-    from coadapt_study.learning.baseline import run_baseline
+    from coadapt_study.ppo.baseline import run_baseline
     from coadapt_study.protocol.loader import load_protocol
     from coadapt_study.recording.records import RUN_SUMMARY_FILE
 

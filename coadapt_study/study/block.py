@@ -15,10 +15,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from coadapt_study.human.channel import HumanChannel
-from coadapt_study.learning.evaluation import TestResult
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
-from coadapt_study.learning.training import EpisodeTrainer
 from coadapt_study.loop import ControlLoop
+from coadapt_study.ppo.evaluation import TestResult
+from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import TaskBlock
 from coadapt_study.recording.recorder import ParticipantRecorder, utc_now_iso

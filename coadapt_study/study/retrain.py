@@ -12,9 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.errors import ParticipantError
-from coadapt_study.learning.baseline import RunSummary, run_autonomous
-from coadapt_study.learning.tensorboard import training_logger
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.ppo.baseline import RunSummary, run_autonomous
+from coadapt_study.ppo.tensorboard import training_logger
+from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder

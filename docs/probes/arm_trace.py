@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol import default_protocol_path, load_protocol
 from coadapt_study.simulate.arms import ArmJob, TeacherForce, participant_channel, teacher_press_n
 

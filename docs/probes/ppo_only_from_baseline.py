@@ -14,8 +14,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from coadapt_study.learning.baseline import run_baseline
-from coadapt_study.learning.training import single_thread
+from coadapt_study.ppo.baseline import run_baseline
+from coadapt_study.ppo.training import single_thread
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.simulate.arms import ArmJob, run_arm
 from coadapt_study.simulate.from_baseline import ppo_only_from_baseline

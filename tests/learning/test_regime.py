@@ -9,7 +9,7 @@ import pytest
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.learning.trace import EpisodeTrace
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.ppo.training import EpisodeTrainer
 
 #: The paper's converged Task-1 actions (section III, Fig. 5): (k_z, press N). Both succeeded.
 PAPER_TASK1 = {"ppo_only": (62.04, 182.98), "human_guided": (103.10, 262.67)}

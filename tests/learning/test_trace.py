@@ -10,9 +10,9 @@ import pandas as pd
 import torch as th
 from stable_baselines3.common.buffers import RolloutBuffer
 
-from coadapt_study.learning.coppo import CoAdaptivePPO
 from coadapt_study.learning.human_seam import ScriptedForce
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.ppo.coppo import CoAdaptivePPO
+from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.recorder import steps_parquet_bytes
 from coadapt_study.recording.records import STEP_COLUMNS, vector_columns

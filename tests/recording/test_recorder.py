@@ -269,7 +269,7 @@ def test_a_torn_last_checkpoint_falls_back_to_the_one_before_and_logs_it(
 
 def test_a_real_checkpoint_cut_anywhere_is_recognised_as_torn(tmp_path: Path) -> None:
     """An SB3 zip holds uncompressed inner zips: a cut can leave a file that opens as the inner zip."""
-    from coadapt_study.learning.training import EpisodeTrainer
+    from coadapt_study.ppo.training import EpisodeTrainer
     from coadapt_study.protocol import Protocol
     from coadapt_study.recording.recorder import torn_reason
 

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from coadapt_study.errors import ProtocolError
-from coadapt_study.learning.evaluation import count_test_episodes, is_test_episode
+from coadapt_study.ppo.evaluation import count_test_episodes, is_test_episode
 from coadapt_study.protocol import default_protocol_path, load_protocol
 from coadapt_study.simulate.arms import (
     ARMS,

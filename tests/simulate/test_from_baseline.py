@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from coadapt_study.learning.baseline import run_baseline
+from coadapt_study.ppo.baseline import run_baseline
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, repo_protocols_dir
 from coadapt_study.simulate.arms import ArmJob, run_arm
 from coadapt_study.simulate.from_baseline import ppo_only_from_baseline

@@ -7,9 +7,9 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from coadapt_study.learning.coppo import CoAdaptivePPO
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.learning.evaluation import run_test_episode
+from coadapt_study.ppo.coppo import CoAdaptivePPO
+from coadapt_study.ppo.evaluation import run_test_episode
 from coadapt_study.protocol import load_protocol
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.study.block import BlockRunner

@@ -11,8 +11,8 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from coadapt_study.learning import rollout, update
-from coadapt_study.learning.coppo import CoAdaptivePPO
+from coadapt_study.ppo import rollout, update
+from coadapt_study.ppo.coppo import CoAdaptivePPO
 
 _BUFFER = ("observations", "actions", "rewards", "episode_starts", "values", "log_probs", "returns",
            "advantages")  # fmt: skip

@@ -1,6 +1,6 @@
 """Same seed, same results: a fingerprint of short training runs, to compare two versions of the code.
 
-``python -m tests.learning.fingerprint_training OUT.npz [--threads N]`` trains, with fixed seeds,
+``python -m tests.ppo.fingerprint_training OUT.npz [--threads N]`` trains, with fixed seeds,
 
 - a co-adaptive run (Task 1, a scripted 40 N press from 0.5 s, 3 episodes, then a test episode),
 - the same run storing the sampled action (the ``disturbance`` arm),
@@ -8,7 +8,7 @@
 
 and writes every episode's recorded per-tick actions, forces and rewards, the final policy parameters
 and the test results to ``OUT.npz``. Run it from two checkouts (e.g. before and after a speed change)
-and compare with ``python -m tests.learning.fingerprint_training --compare A.npz B.npz``, which exits 1
+and compare with ``python -m tests.ppo.fingerprint_training --compare A.npz B.npz``, which exits 1
 unless every array is exactly equal. Used to show that the training speed-ups change no result.
 """
 
@@ -26,7 +26,7 @@ def _runs(threads: int | None) -> dict[str, np.ndarray]:
     if threads is not None:
         th.set_num_threads(threads)
     from coadapt_study.learning.human_seam import ScriptedForce
-    from coadapt_study.learning.training import EpisodeTrainer
+    from coadapt_study.ppo.training import EpisodeTrainer
     from coadapt_study.protocol.schema import Protocol
 
     proto = Protocol()

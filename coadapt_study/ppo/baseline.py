@@ -20,11 +20,11 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.errors import RecordingError
-from coadapt_study.learning.evaluation import TestResult, is_test_episode
 from coadapt_study.learning.success import episodes_to_success
-from coadapt_study.learning.tensorboard import training_logger
 from coadapt_study.learning.trace import EpisodeSummary
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.ppo.evaluation import TestResult, is_test_episode
+from coadapt_study.ppo.tensorboard import training_logger
+from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
 from coadapt_study.recording.folders import output_folder
@@ -95,7 +95,7 @@ def run_autonomous(
     on_episode: Callable[[int, dict[str, Any]], None] | None = None,
 ) -> RunSummary:
     """Train ``trainer`` for ``episodes`` episodes with no human, testing on the protocol's schedule
-    (:func:`~coadapt_study.learning.evaluation.is_test_episode`) or every ``test_every`` episodes.
+    (:func:`~coadapt_study.ppo.evaluation.is_test_episode`) or every ``test_every`` episodes.
 
     Writes the run folder ``out`` as it goes (see the module docstring) and returns the summary.
     """

@@ -15,11 +15,11 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.distributions import DiagGaussianDistribution
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
-from coadapt_study.learning import rollout as lean_rollout
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.learning.policy import MlpHeads, actor_mean
-from coadapt_study.learning.rollout import np_clip
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
+from coadapt_study.ppo import rollout as lean_rollout
+from coadapt_study.ppo.policy import MlpHeads, actor_mean
+from coadapt_study.ppo.rollout import np_clip
 from coadapt_study.protocol.learning import EvaluationConfig
 
 
@@ -62,7 +62,7 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
     latent, clipped to the action space. ``predict`` also rebuilds the policy's training mode (a walk
     over every module) and a ``Normal`` distribution at every call, about half of a test tick; here the
     mode is set once and only the mean is computed, with the same operations on the same tensors, so
-    the actions are bit-identical (``tests/learning/test_evaluation.py``). Other policies fall back
+    the actions are bit-identical (``tests/ppo/test_evaluation.py``). Other policies fall back
     to ``predict``. What the distribution's checks refused still raises ``ValueError``: an sd that is
     not positive (checked once: it is fixed during a test episode) and a NaN mean.
     """
@@ -96,7 +96,7 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
 
     if not lean_rollout.applies_to_policy(policy):
         return act
-    # the heads as ops (learning/policy.py, as the lean rollout runs them): the same ops on the same
+    # the heads as ops (ppo/policy.py, as the lean rollout runs them): the same ops on the same
     # tensors, looked up once; a float32 1-D observation passes SB3's preprocessing and FlattenExtractor
     ops, run = MlpHeads(policy).actor, MlpHeads.run
     dtype = policy.observation_space.dtype

@@ -9,8 +9,8 @@ from stable_baselines3 import PPO
 from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
-from coadapt_study.learning.baseline import episodes_to_success
 from coadapt_study.learning.env import CoAdaptEnv
+from coadapt_study.ppo.baseline import episodes_to_success
 from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_KEYS, step_columns
 
 

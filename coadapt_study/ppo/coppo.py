@@ -61,8 +61,8 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
-from coadapt_study.learning import rollout, update
-from coadapt_study.learning.policy import RolloutPolicy
+from coadapt_study.ppo import rollout, update
+from coadapt_study.ppo.policy import RolloutPolicy
 
 
 @contextmanager
@@ -90,7 +90,7 @@ def multi_tensor_optimiser(optimizer: th.optim.Optimizer) -> None:
     each of the policy's 13 tensors per minibatch step. The multi-tensor path runs the same
     element-wise operations in the same order (on the CPU, torch's ``_foreach_*`` kernels loop over the
     tensors with the ordinary kernels), so the parameters are bit-identical
-    (``tests/learning/fingerprint_training.py``, ``tests/learning/test_coppo.py``); it is set on every
+    (``tests/ppo/fingerprint_training.py``, ``tests/ppo/test_coppo.py``); it is set on every
     update because loading a model restores the saved parameter groups.
     """
     for group in optimizer.param_groups:
@@ -101,7 +101,7 @@ def multi_tensor_optimiser(optimizer: th.optim.Optimizer) -> None:
 class CoAdaptivePPO(PPO):
     """PPO whose rollouts store the executed (human + AI) action; see the module docstring."""
 
-    #: ``"MlpPolicy"`` is SB3's Gaussian MLP with the lean rollout forward pass (learning/policy.py).
+    #: ``"MlpPolicy"`` is SB3's Gaussian MLP with the lean rollout forward pass (ppo/policy.py).
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {**PPO.policy_aliases, "MlpPolicy": RolloutPolicy}
 
     #: Ticks of the last rollout where a human contribution replaced the sampled action.
@@ -204,7 +204,7 @@ class CoAdaptivePPO(PPO):
         """
         rollout_buffer.buffer_size = n_rollout_steps  # a short (terminated) rollout shrank it last time
         with distribution_checks_off():
-            if rollout.applies(self, env):  # the same loop with less Python per tick (learning/rollout.py)
+            if rollout.applies(self, env):  # the same loop with less Python per tick (ppo/rollout.py)
                 complete = rollout.collect_rollout(self, env, callback, rollout_buffer, n_rollout_steps)
             else:
                 complete = super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)

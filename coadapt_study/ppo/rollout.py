@@ -4,8 +4,8 @@ SB3's loop (``OnPolicyAlgorithm.collect_rollouts``, SB3 2.9) does, per agent tic
 pass (actions, values, log-probabilities), ``np.clip`` of the sample, ``env.step``, the callbacks with
 ``locals()``, the time-limit bootstrap and ``RolloutBuffer.add`` (copies of every array, ``clone()`` of
 the tensors). :func:`collect_rollout` runs the same steps on the same values, with these changes, which
-leave every stored number bit-identical (``tests/learning/test_rollout.py``, against SB3's loop;
-``tests/learning/test_coppo.py``, against stock PPO; ``tests/learning/fingerprint_training.py``):
+leave every stored number bit-identical (``tests/ppo/test_rollout.py``, against SB3's loop;
+``tests/ppo/test_coppo.py``, against stock PPO; ``tests/ppo/fingerprint_training.py``):
 
 - **The log-probabilities of the sampled actions are computed once, for the whole rollout, at its end**
   (before the callbacks' ``on_rollout_end``), from the stored means and samples. They are the same
@@ -50,7 +50,7 @@ from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
-from coadapt_study.learning.policy import MlpHeads, RolloutPolicy, gaussian_log_density, plain_mlp
+from coadapt_study.ppo.policy import MlpHeads, RolloutPolicy, gaussian_log_density, plain_mlp
 
 #: ``np.clip``'s ufunc, without ``np.clip``'s two Python layers (same function, same results).
 np_clip = np.clip if not hasattr(np, "_core") else np._core.umath.clip

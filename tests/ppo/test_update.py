@@ -1,4 +1,4 @@
-"""The lean PPO update (learning/update.py) is SB3's ``PPO.train``, bit for bit.
+"""The lean PPO update (ppo/update.py) is SB3's ``PPO.train``, bit for bit.
 
 Two trainers with the same seed run the same episodes, one updating with :func:`.update.ppo_update`
 (SB3's ``PPO.train`` patched to raise, so the fast path cannot silently fall back on it), the other
@@ -19,10 +19,10 @@ import pytest
 import torch as th
 from stable_baselines3 import PPO
 
-from coadapt_study.learning import update
-from coadapt_study.learning.coppo import _BUFFER_ARRAYS
 from coadapt_study.learning.human_seam import ScriptedForce
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.ppo import update
+from coadapt_study.ppo.coppo import _BUFFER_ARRAYS
+from coadapt_study.ppo.training import EpisodeTrainer
 
 
 def _step_human() -> ScriptedForce:

@@ -8,8 +8,8 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.learning.policy import RolloutPolicy
-from coadapt_study.learning.training import make_model
+from coadapt_study.ppo.policy import RolloutPolicy
+from coadapt_study.ppo.training import make_model
 
 
 @pytest.mark.parametrize("task", [1, 3])
@@ -46,7 +46,7 @@ def test_forward_equals_sb3s_forward_and_draws_the_same_random_numbers(protocol,
 def test_a_zip_saved_with_sb3s_own_policy_loads_with_the_lean_forward(protocol, tmp_path):
     from stable_baselines3 import PPO
 
-    from coadapt_study.learning.coppo import CoAdaptivePPO
+    from coadapt_study.ppo.coppo import CoAdaptivePPO
 
     env = CoAdaptEnv(1, protocol)
     stock = PPO("MlpPolicy", DummyVecEnv([lambda: env]), n_steps=env.episode_steps, batch_size=50, seed=2)

@@ -1,4 +1,4 @@
-"""Fixtures of the learning tests."""
+"""Fixtures of the PPO tests."""
 
 from __future__ import annotations
 

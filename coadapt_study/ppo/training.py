@@ -22,12 +22,12 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
-from coadapt_study.learning.coppo import CoAdaptivePPO
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.learning.evaluation import TestResult, run_test_episode
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.loop import ControlLoop
+from coadapt_study.ppo.coppo import CoAdaptivePPO
+from coadapt_study.ppo.evaluation import TestResult, run_test_episode
 from coadapt_study.protocol.schema import Protocol
 
 
@@ -38,7 +38,7 @@ def single_thread() -> None:
     thread mostly waits for work, and on a loaded 2-core machine it competes with the physics
     (``coadapt bench train`` uses one thread, to time what the jobs do). The thread count changes the
     floating-point results (same seed, 1 vs 2 threads: different actions from the first episode on;
-    ``tests/learning/fingerprint_training.py``), so it is part of a run's configuration: the simulation
+    ``tests/ppo/fingerprint_training.py``), so it is part of a run's configuration: the simulation
     jobs use 1; ``coadapt baseline``/``retrain`` keep torch's default (the machine's core count).
     ``OMP_NUM_THREADS`` (unless set) is 1 too, for the OpenMP libraries a job loads after this call.
     """
@@ -53,7 +53,7 @@ class EpisodeVecEnv(DummyVecEnv):
     info objects cannot change what a caller already holds. ``CoAdaptEnv.step`` builds a new info dict
     of new objects at every tick (floats, and arrays it never writes again: the clipped and executed
     actions, copies of the joint state, the previous observation's copy), so a copy of each dict is
-    enough and the results are bit-identical (``tests/learning/test_coppo.py``, against stock PPO on
+    enough and the results are bit-identical (``tests/ppo/test_coppo.py``, against stock PPO on
     ``DummyVecEnv``); the deep copy of the 35-key dict was about a tenth of a training tick
     (``coadapt bench train``). The observation is copied without the deep copy of its one-key dict.
     """

@@ -8,10 +8,10 @@ import torch as th
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from coadapt_study.learning import rollout
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import ScriptedForce
-from coadapt_study.learning.training import EpisodeTrainer, make_model
+from coadapt_study.ppo import rollout
+from coadapt_study.ppo.training import EpisodeTrainer, make_model
 
 _BUFFER = ("observations", "actions", "rewards", "episode_starts", "values", "log_probs", "returns",
            "advantages")  # fmt: skip

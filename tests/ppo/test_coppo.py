@@ -14,11 +14,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from coadapt_study.learning import training
-from coadapt_study.learning.coppo import CoAdaptivePPO, _shrink
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import ScriptedForce
-from coadapt_study.learning.training import EpisodeTrainer, make_model
+from coadapt_study.ppo import training
+from coadapt_study.ppo.coppo import CoAdaptivePPO, _shrink
+from coadapt_study.ppo.training import EpisodeTrainer, make_model
 
 
 def _ppo_kwargs(model) -> dict:
@@ -178,7 +178,7 @@ def test_update_diagnostics_describe_the_human_ticks(protocol):
 
 class _PreRefactorCoAdaptivePPO(CoAdaptivePPO):
     """PRE-REFACTOR REFERENCE, tests only: ``CoAdaptivePPO.collect_rollouts`` as it was before the
-    co-adaptive substitution moved into :class:`coadapt_study.learning.coppo.CoAdaptiveRollout` (SB3
+    co-adaptive substitution moved into :class:`coadapt_study.ppo.coppo.CoAdaptiveRollout` (SB3
     2.9's method copied, the substitution done per step). Frozen: do not edit, it is the reference the
     callback must reproduce."""
 

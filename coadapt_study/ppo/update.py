@@ -8,9 +8,9 @@ surrogate, value and entropy losses, four ``.item()`` and one ``.cpu().numpy()``
 ``zero_grad``, ``backward``, ``clip_grad_norm_`` and the optimiser's step. :func:`ppo_update` runs the
 same tensor operations, in the same order, on the same values, so the graph autograd records and
 walks is the same (the gradients, the parameters and the optimiser's state after the update are
-bit-identical), with these changes (``tests/learning/test_update.py``, against ``PPO.train`` on the
-same model and buffer; ``tests/learning/test_coppo.py``, against stock PPO;
-``tests/learning/fingerprint_training.py``):
+bit-identical), with these changes (``tests/ppo/test_update.py``, against ``PPO.train`` on the
+same model and buffer; ``tests/ppo/test_coppo.py``, against stock PPO;
+``tests/ppo/fingerprint_training.py``):
 
 - **The buffer's arrays become tensors once per update** (``th.as_tensor`` of the flattened arrays,
   as ``RolloutBuffer.get`` flattens them) and each minibatch indexes them with the same indices
@@ -68,8 +68,8 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.utils import explained_variance
 
-from coadapt_study.learning.policy import LOG_SQRT_2PI, MlpHeads
-from coadapt_study.learning.rollout import applies_to_policy
+from coadapt_study.ppo.policy import LOG_SQRT_2PI, MlpHeads
+from coadapt_study.ppo.rollout import applies_to_policy
 
 _ENTROPY_CONST = 0.5 + 0.5 * math.log(2 * math.pi)  # the constant of Normal.entropy (as it adds it)
 

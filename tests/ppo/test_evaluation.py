@@ -7,7 +7,7 @@ import numpy as np
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.learning.trace import EpisodeTrace
-from coadapt_study.learning.training import EpisodeTrainer
+from coadapt_study.ppo.training import EpisodeTrainer
 
 
 def _episode_ratio(env: CoAdaptEnv, action: np.ndarray) -> float:
@@ -70,7 +70,7 @@ def test_the_test_episodes_actor_is_predict_bit_for_bit(protocol):
     """deterministic_actor (the test episodes' fast path) == model.predict(deterministic=True)."""
     import torch as th
 
-    from coadapt_study.learning.evaluation import deterministic_actor
+    from coadapt_study.ppo.evaluation import deterministic_actor
 
     for task in (1, 3):
         trainer = EpisodeTrainer(protocol, task, seed=4)
@@ -102,7 +102,7 @@ def test_the_test_episodes_actor_refuses_a_non_finite_policy(protocol):
     import pytest
     import torch as th
 
-    from coadapt_study.learning.evaluation import deterministic_actor
+    from coadapt_study.ppo.evaluation import deterministic_actor
 
     model = EpisodeTrainer(protocol, 1, seed=0).model
     with th.no_grad():
@@ -128,11 +128,11 @@ def test_the_test_episodes_actor_refuses_a_non_finite_policy(protocol):
 
 
 def test_the_test_episodes_actor_runs_the_heads_as_ops_and_accepts_other_dtypes(protocol, monkeypatch):
-    """A float32 observation takes the ops of learning/rollout.py (no SB3 feature extraction); a
+    """A float32 observation takes the ops of ppo/rollout.py (no SB3 feature extraction); a
     float64 one the general path; both equal predict."""
     from stable_baselines3.common.policies import BasePolicy
 
-    from coadapt_study.learning.evaluation import deterministic_actor
+    from coadapt_study.ppo.evaluation import deterministic_actor
 
     model = EpisodeTrainer(protocol, 3, seed=1).model
     obs32 = np.random.default_rng(0).normal(0.0, 2.0, size=model.observation_space.shape).astype(np.float32)

@@ -1,0 +1,34 @@
+"""The package's import direction: each package imports only the packages below it."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "coadapt_study"
+
+
+def imported_packages(package: str) -> dict[str, set[str]]:
+    """For each module of ``coadapt_study.<package>``: the ``coadapt_study`` subpackages it imports."""
+    found: dict[str, set[str]] = {}
+    for path in sorted((PACKAGE / package).rglob("*.py")):
+        names: set[str] = set()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+                modules = [node.module]
+            elif isinstance(node, ast.Import):
+                modules = [alias.name for alias in node.names]
+            else:
+                continue
+            for module in modules:
+                parts = module.split(".")
+                if parts[0] == "coadapt_study" and len(parts) > 1:
+                    names.add(parts[1])
+        found[str(path.relative_to(PACKAGE))] = names
+    return found
+
+
+def test_the_rl_problem_never_imports_the_ppo_machinery():
+    offenders = {m: n for m, n in imported_packages("learning").items() if "ppo" in n}
+    assert offenders == {}
+    assert any("learning" in n for n in imported_packages("ppo").values())  # the other way round: yes
