@@ -49,3 +49,7 @@ class InputClosedError(CoadaptError):
 
 class SimulationInterruptedError(CoadaptError):
     """``coadapt simulate`` was stopped (Ctrl-C); what finished is kept and a rerun resumes."""
+
+
+class LearningError(CoadaptError):
+    """PPO cannot run as configured: an untested stable-baselines3, or a policy or setting it lacks."""

@@ -125,6 +125,7 @@ learning:                    # the PPO agent (section II.C)
     force_n: 100.0
     torque_nm: 10.0
     clip: 10.0
+    previous_action: applied   # z^-1 entry: the superposed command after the lag (applied) or the AI's own (ai)
   ppo:                       # stable-baselines3 PPO; n_steps = episode length (one update per episode)
     learning_rate: 0.0003
     batch_size: 50
@@ -137,6 +138,13 @@ learning:                    # the PPO agent (section II.C)
     max_grad_norm: 0.5
     log_std_init: -1.0       # initial exploration sd exp(-1) = 0.37 of the half-range
     net_arch: [64, 64]
+    normalize_reward: false  # true: rewards scaled by the running sd of the return (SB3 VecNormalize)
+  coadaptive:                # what PPO learns from a human-moved tick (ppo/algorithm.py)
+    importance: behaviour    # log-prob stored with the executed action: the sampled action's (behaviour)
+                             # or pi_old at the executed action (recomputed: every ratio starts at 1)
+  ablations:                 # reference arms of `coadapt compare` / `simulate --arms`
+    dapg_lambda0: 0.01       # DAPG demo weight lambda0 * lambda1^k (hand_dapg's dapg/examples/dapg.txt)
+    dapg_lambda1: 0.95
   evaluation:
     success_threshold: 0.12  # success: test-episode force MAE <= 12 % of the mean reference force
     test_every_episode_until: 100   # autonomous runs test after every episode up to here,

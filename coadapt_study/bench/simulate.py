@@ -4,7 +4,7 @@ Runs a small cohort (participants only, all regular tasks) in this process, one 
 times each participant. The baselines are projected from a short timed training run per task
 (``bench_train``) times the protocol's episodes and seeds; Task 3 (two selected participants) and
 the retraining plans are projected from the measured per-episode costs, and so are the ablation arms
-(``arms``: 10 participants for the participant arms, the protocol's seeds for the others, each at its
+(``arms``: every arm on the 10 participants' paired units, each at its
 episode cap with the protocol's test schedule: an upper bound, since an arm stops at its first
 successful test). The arms in ``arms_from_baselines`` (``ppo_only``) cost nothing: ``coadapt simulate``
 reads them from the finished baseline runs of the same tasks and seeds
@@ -38,10 +38,11 @@ from coadapt_study.errors import AnalysisError
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.recording.records import ARM_OUTCOME_FILE, ARM_RUNS_DIR
-from coadapt_study.simulate.arms import ARMS, PARTICIPANT_ARMS, ArmOutcome, load_arm_outcome
-from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES
+from coadapt_study.simulate.arm_run import ArmOutcome, load_arm_outcome
+from coadapt_study.simulate.arm_specs import ARMS
 from coadapt_study.simulate.jobs import ParticipantJob, run_job
-from coadapt_study.simulate.runner import Simulation, SimulationOptions, participant_id
+from coadapt_study.simulate.runner import Simulation, SimulationOptions
+from coadapt_study.simulate.units import participant_id
 
 
 def bench_simulate(
@@ -94,7 +95,7 @@ def bench_simulate(
         "baseline_cpu_minutes": round(wall["baseline"], 2),
         "task3_and_retrain_cpu_minutes": round(wall["task3_retrain"], 2),
         "arms": list(ARMS),
-        "arms_from_baselines": [a for a in ARMS if a in ARMS_FROM_BASELINES],
+        "arms_from_baselines": [a for a, spec in ARMS.items() if spec.from_baseline],
         "arms_cpu_minutes_at_cap": round(arms_at_cap, 2),
         "baseline_seeds": len(proto.learning.baseline.seeds),
         "workers": workers,
@@ -148,16 +149,10 @@ def _run_minutes(
 
 def arm_groups(proto: Any) -> list[tuple[str, int, int]]:
     """The trained arm runs of the full reproduction: (arm, task, units) for every arm not read from the
-    baselines and every regular task (10 participants for the participant arms, else the seeds)."""
+    baselines and every regular task, on the 10 participants' paired units."""
     study = proto.study
     tasks = sorted({b.task for b in study.blocks if not b.selected_only}) if study else []
-    seeds = len(proto.learning.baseline.seeds)
-    return [
-        (arm, t, 10 if arm in PARTICIPANT_ARMS else seeds)
-        for arm in ARMS
-        if arm not in ARMS_FROM_BASELINES
-        for t in tasks
-    ]
+    return [(arm, t, 10) for arm, spec in ARMS.items() if not spec.from_baseline for t in tasks]
 
 
 def finished_arm_runs(out: Path) -> list[ArmOutcome]:
@@ -173,7 +168,7 @@ def finished_arm_runs(out: Path) -> list[ArmOutcome]:
         for run in sorted(folder.iterdir()):
             # a run set aside unfinished (``.incomplete-*``) has no outcome, as an unfinished one
             outcome = load_arm_outcome(run) if run.is_dir() else None
-            if outcome is not None and outcome.source == "run" and outcome.arm not in ARMS_FROM_BASELINES:
+            if outcome is not None and outcome.source == "run" and not ARMS[outcome.arm].from_baseline:
                 runs.append(outcome)
     if not runs:
         raise AnalysisError(

@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from coadapt_study.ppo import rollout as lean_rollout
+from coadapt_study.ppo import algorithm
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.ppo.policy import MlpHeads
 from coadapt_study.ppo.training import EpisodeTrainer, single_thread
@@ -91,22 +91,27 @@ def bench_train(
 def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]:
     """A profile of ``episodes`` more training episodes: CPU ms per agent tick of the physics (the 1 kHz
     control ticks and MuJoCo steps between two agent ticks), the rest of the env's step, the policy's
-    forward pass (its MLP heads in the lean loop of :mod:`coadapt_study.ppo.rollout`; the sample and the
-    log-probabilities count as loop) and the rest of the rollout loop (``loop_other``; before the lean
-    loop, ``sb3_other``: SB3's loop without the forward pass); and CPU ms of the PPO update per episode.
-    Timed by wrapping those calls on this trainer's objects and, for the heads, by handing the rollout
-    module a subclass of ``learning.policy.MlpHeads`` with a timed ``run`` for the duration of the
-    profile (restored after; the update's own heads are not timed as policy), so the figures add up to
-    the rollout."""
+    MLP heads in the rollout (:class:`coadapt_study.ppo.policy.MlpHeads`; the sample and the
+    log-probabilities count as loop) and the rest of the rollout loop (``loop_other``); and CPU ms of the
+    PPO update per episode. Timed by wrapping those calls on this trainer's objects and, for the heads,
+    by handing :mod:`coadapt_study.ppo.algorithm` a subclass of ``MlpHeads`` with a timed ``run`` for the
+    duration of the profile (restored after; the update's own heads count as update), so the figures add
+    up to the rollout."""
     totals = dict.fromkeys(("physics", "env", "policy", "update"), 0.0)
+    in_update = [False]
 
     def timed(key: str, fn: Callable[..., Any]) -> Callable[..., Any]:
         def wrapper(*args: Any, **kwargs: Any) -> Any:
+            if key == "policy" and in_update[0]:
+                return fn(*args, **kwargs)
             c = time.process_time()
+            in_update[0] = in_update[0] or key == "update"
             try:
                 return fn(*args, **kwargs)
             finally:
                 totals[key] += time.process_time() - c
+                if key == "update":
+                    in_update[0] = False
 
         return wrapper
 
@@ -114,14 +119,11 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     patched = [(env.loop, "substeps", "physics"), (env, "step", "env"), (model, "train", "update")]
     for obj, name, key in patched:
         setattr(obj, name, timed(key, getattr(obj, name)))
-    # the policy's forward pass: SB3's loop calls policy.forward; the lean loop runs the MLP heads, here
-    # through a subclass whose ``run`` is timed, given to the rollout module only (not to the update)
 
     class TimedHeads(MlpHeads):
         run = staticmethod(timed("policy", MlpHeads.run))
 
-    lean_rollout.MlpHeads = TimedHeads  # type: ignore[misc]
-    model.policy.forward = timed("policy", model.policy.forward)  # type: ignore[method-assign]
+    algorithm.MlpHeads = TimedHeads  # type: ignore[misc]
     c0, ticks = time.process_time(), 0
     try:
         for _ in range(episodes):
@@ -129,8 +131,7 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     finally:
         for obj, name, _ in patched:
             delattr(obj, name)
-        del model.policy.forward
-        lean_rollout.MlpHeads = MlpHeads  # type: ignore[misc]
+        algorithm.MlpHeads = MlpHeads  # type: ignore[misc]
     total = time.process_time() - c0
     rollout = total - totals["update"]
     per_tick = {

@@ -16,7 +16,19 @@ from pydantic import ValidationError
 from typer._click import exceptions as click_exc
 
 from coadapt_study import __version__
-from coadapt_study.cli import analyze, baseline, bench, demo, devices, power, protocol, retrain, run, simulate
+from coadapt_study.cli import (
+    analyze,
+    baseline,
+    bench,
+    compare,
+    demo,
+    devices,
+    power,
+    protocol,
+    retrain,
+    run,
+    simulate,
+)
 from coadapt_study.cli.common import EXIT_ERROR
 
 
@@ -57,6 +69,7 @@ def build_app() -> typer.Typer:
     run.register(app)
     retrain.register(app)
     simulate.register(app)
+    compare.register(app)
     protocol.register(app)
     baseline.register(app)
     bench.register(app)

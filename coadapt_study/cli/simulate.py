@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from coadapt_study.cli.common import ProtocolOpt, run_or_exit
+from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
 
 def register(app: typer.Typer) -> None:
@@ -33,10 +34,7 @@ def register(app: typer.Typer) -> None:
         ] = True,
         arms: Annotated[
             str,
-            typer.Option(
-                help="Ablation arms, comma-separated (ppo_only, coadaptive, disturbance, scripted_teacher, "
-                "dapg), 'all' or 'none'."
-            ),
+            typer.Option(help=f"Ablation arms, comma-separated, 'all' or 'none'. {arm_names_help()}."),
         ] = "all",
         seeds: Annotated[
             int | None, typer.Option(min=1, help="Baseline seeds 0..K-1 (default: the protocol's).")
@@ -55,7 +53,6 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
         from coadapt_study.ppo.tensorboard import check_available
-        from coadapt_study.simulate.arms import parse_arms
         from coadapt_study.simulate.runner import SimulationOptions, simulate
 
         chosen = run_or_exit(lambda: parse_arms(arms))

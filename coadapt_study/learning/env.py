@@ -11,8 +11,10 @@ constant ``command_filter_s`` (the actuation bandwidth, 0.1 s by default) before
 controller: without it, PPO's per-tick Gaussian exploration makes the commanded force jump by tens of
 newtons every 20 ms, the tool bounces off the surface, and the rumble a participant feels is noise.
 The filtered (applied) command is the observation's "previous action" entry, which keeps the state
-Markov. ``info["f_press_n"]``, ``stiffness_{x,y,z}``, ``f_ai_x_n``/``f_ai_y_n`` are the applied values;
-``f_ai_n`` and ``f_human_n`` the raw AI and (delayed) human presses that were superposed.
+Markov (``learning.observation.previous_action: ai`` puts the AI's own action after the same lag there
+instead, so the policy is not conditioned on the human's share). ``info["f_press_n"]``,
+``stiffness_{x,y,z}``, ``f_ai_x_n``/``f_ai_y_n`` are the applied values; ``f_ai_n`` and ``f_human_n``
+the raw AI and (delayed) human presses that were superposed.
 
 Episodes last the task's ``duration_s``: ``truncated`` becomes True at the last tick; ``terminated``
 only when the simulation diverges (the episode cannot continue; ``divergence_penalty`` is subtracted).
@@ -99,6 +101,8 @@ class CoAdaptEnv(gym.Env):
         self._f_prev = 0.0
         self._F_ext = np.zeros(6)
         self._applied = np.zeros(self.actions.dim)
+        self._applied_ai = np.zeros(self.actions.dim)
+        self._ai_only = lc.observation.previous_action == "ai"
         self._obs_prev = np.zeros(self.obs_builder.dim, dtype=np.float32)
         tau_f = lc.command_filter_s
         self._alpha = 1.0 if tau_f <= 0.0 else 1.0 - float(np.exp(-self.tick_s / tau_f))
@@ -140,6 +144,12 @@ class CoAdaptEnv(gym.Env):
             applied[:] = cmd.executed_action
         else:
             applied += self._alpha * (cmd.executed_action - applied)
+        if self._ai_only:  # the observation's z^-1: the AI's own action after the same lag
+            ai = self._applied_ai
+            if self._step == 0 or self._alpha >= 1.0:
+                ai[:] = a
+            else:
+                ai += self._alpha * (a - ai)
         out = self.actions.command(applied)
         F = self._F_ext
         F[0], F[1], F[2] = out.force_x_n, out.force_y_n, -out.press_n
@@ -200,7 +210,7 @@ class CoAdaptEnv(gym.Env):
             "q": state.q,
             "qd": state.qd,
         }
-        self._prev_action[:] = applied
+        self._prev_action[:] = self._applied_ai if self._ai_only else applied
         if self.human is not None and not diverged:
             self._human_next = max(0.0, float(self.human.after_step(info)))
         obs = self.obs_builder.build(

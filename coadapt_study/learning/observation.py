@@ -12,7 +12,7 @@
 | 26-28 | reference position minus the start point | m | ``position_m`` |
 | 29    | reference contact force F_ref | N | ``force_n`` |
 | 30    | episode phase t / T (progress along the reference) | - | 1 |
-| 31-32 | previous applied action z^-1: the superposed command after the actuation lag (normalised) | - | 1 |
+| 31-32 | previous action z^-1: the superposed command after the lag (or the AI's own) | - | 1 |
 
 That is 33 entries, the paper's count, for Tasks 1-2. In Task 3 the previous action has six entries
 (31-36), so the observation has 37: the paper states 33 for all tasks, which cannot hold when z^-1

@@ -12,14 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.distributions import DiagGaussianDistribution
-from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
+from coadapt_study.errors import LearningError
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
-from coadapt_study.ppo import rollout as lean_rollout
-from coadapt_study.ppo.policy import MlpHeads, actor_mean
-from coadapt_study.ppo.rollout import np_clip
+from coadapt_study.ppo.policy import MlpHeads, unsupported_policy
 from coadapt_study.protocol.learning import EvaluationConfig
 
 
@@ -58,21 +55,22 @@ def run_test_episode(
 def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]:
     """``obs -> action`` equal to ``model.predict(obs, deterministic=True)[0]``, without its per-tick work.
 
-    For SB3's Gaussian MLP policy, the deterministic action is the mean: ``action_net`` of the actor's
+    For SB3's Gaussian MLP policy the deterministic action is the mean, ``action_net`` of the actor's
     latent, clipped to the action space. ``predict`` also rebuilds the policy's training mode (a walk
     over every module) and a ``Normal`` distribution at every call, about half of a test tick; here the
-    mode is set once and only the mean is computed, with the same operations on the same tensors, so
-    the actions are bit-identical (``tests/ppo/test_evaluation.py``). Other policies fall back
-    to ``predict``. What the distribution's checks refused still raises ``ValueError``: an sd that is
-    not positive (checked once: it is fixed during a test episode) and a NaN mean.
+    mode is set once and only the mean is computed, by the heads as ops (:class:`.policy.MlpHeads`: the
+    same operations on the same tensors), so the actions are bit-identical
+    (``tests/ppo/test_evaluation.py``). The observation is cast to float32 as SB3's preprocessing casts
+    it. What ``predict`` refuses still raises ``ValueError``: an sd that is not positive (checked once: it
+    is fixed during a test episode) and a NaN mean; an infinite mean is clipped, as ``predict`` clips it.
+
+    Raises:
+        LearningError: a policy the heads do not implement (:func:`.policy.unsupported_policy`).
     """
     policy = model.policy
-    if not (
-        isinstance(policy, ActorCriticPolicy)
-        and isinstance(policy.action_dist, DiagGaussianDistribution)
-        and not policy.squash_output
-    ):
-        return lambda obs: model.predict(obs, deterministic=True)[0]
+    problems = unsupported_policy(policy)
+    if problems:
+        raise LearningError(f"the test actor does not implement: {'; '.join(problems)}")
     policy.set_training_mode(False)
     with th.no_grad():  # predict's Normal(mean, sd) refuses an sd that is not > 0 (NaN included)
         sd = policy.log_std.exp()
@@ -81,35 +79,17 @@ def deterministic_actor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarr
     space = policy.action_space
     low, high, shape = space.low, space.high, space.shape
     obs_shape = policy.observation_space.shape
+    ops, run = MlpHeads(policy).actor, MlpHeads.run
 
     def act(obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float32).reshape((-1, *obs_shape))
         with th.no_grad():
-            x = th.as_tensor(np.asarray(obs).reshape((-1, *obs_shape)), device=policy.device)
-            features = BasePolicy.extract_features(policy, x, policy.pi_features_extractor)
-            mean = actor_mean(policy, features)
-        return checked(mean.cpu().numpy().reshape((-1, *shape)))
+            mean = run(ops, th.from_numpy(x)).numpy().reshape((-1, *shape))
+        if np.isnan(mean).any():  # predict's check (Real: NaN only; an infinite mean is clipped below)
+            raise ValueError(f"the policy's mean action is NaN: {mean.ravel().tolist()}")
+        return np.clip(mean, low, high)[0]
 
-    def checked(a: np.ndarray) -> np.ndarray:
-        if np.isnan(a).any():  # predict's check (Real: NaN only; an infinite mean is clipped below)
-            raise ValueError(f"the policy's mean action is NaN: {a.ravel().tolist()}")
-        return np_clip(a, low, high)[0]
-
-    if not lean_rollout.applies_to_policy(policy):
-        return act
-    # the heads as ops (ppo/policy.py, as the lean rollout runs them): the same ops on the same
-    # tensors, looked up once; a float32 1-D observation passes SB3's preprocessing and FlattenExtractor
-    ops, run = MlpHeads(policy).actor, MlpHeads.run
-    dtype = policy.observation_space.dtype
-
-    def act_lean(obs: np.ndarray) -> np.ndarray:
-        x = np.asarray(obs)
-        if x.dtype != dtype:
-            return act(obs)
-        with th.no_grad():
-            mean = run(ops, th.from_numpy(x.reshape((-1, *obs_shape))))
-        return checked(mean.numpy().reshape((-1, *shape)))
-
-    return act_lean
+    return act
 
 
 def is_test_episode(episode: int, cfg: EvaluationConfig) -> bool:

@@ -1,27 +1,23 @@
-"""The PPO policy: SB3's Gaussian MLP actor-critic, with a rollout forward pass that skips its objects.
+"""The policy as the owned PPO runs it: SB3's Gaussian MLP actor-critic, its heads as ops on their tensors.
 
-:class:`RolloutPolicy` is ``MlpPolicy`` (SB3's :class:`~stable_baselines3.common.policies.ActorCriticPolicy`)
-with one method replaced: :meth:`RolloutPolicy.forward`, which SB3's ``collect_rollouts`` calls once
-per agent tick. SB3's version builds a ``DiagGaussianDistribution`` and a ``torch.distributions.Normal``
-per tick and calls through them; here the same tensor operations are written out, in the same order,
-on the same tensors: the mean ``action_net(latent_pi)``, the sd ``ones_like(mean) * exp(log_std)``, the
-sample ``mean + eps * sd`` with ``eps = empty(shape).normal_()`` (the one draw of torch's random stream
-that ``Normal.rsample`` makes), and the log-density of ``Normal.log_prob`` summed over the action
-dimensions. The MLP's ``Linear`` and ``Tanh`` layers run as the ops their ``forward`` calls
-(``torch.nn.functional.linear``, ``torch.tanh``), without ``Module.__call__`` (so module hooks are not
-called in the rollout). The actions, values and log-probabilities are bit-identical and the random
-stream is the same (``tests/learning/test_policy.py``, ``tests/learning/test_coppo.py`` against stock
-PPO, ``tests/learning/fingerprint_training.py``); one call takes 65 us here against SB3's 138 us.
-Every other method (``evaluate_actions`` in the update, ``predict``, saving, loading) is SB3's.
+The model's policy is SB3's own ``ActorCriticPolicy`` (``"MlpPolicy"``), so a saved model loads with
+plain ``PPO.load``. The rollout, the update and the test actor do not call it per tick through
+``Module.__call__`` and ``torch.distributions``: :class:`MlpHeads` runs the same ``linear`` and
+``tanh`` ops on the same parameter tensors (bit-identical to the modules), and
+:func:`gaussian_log_density` is ``Normal.log_prob``'s arithmetic. :func:`unsupported_policy` says what
+of a policy they do not implement.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.distributions import DiagGaussianDistribution
-from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor
 
 LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # the constant of Normal.log_prob
 
@@ -31,45 +27,50 @@ def gaussian_log_density(actions: th.Tensor, mean: th.Tensor, std: th.Tensor) ->
     return -((actions - mean) ** 2) / (2 * std**2) - std.log() - LOG_SQRT_2PI
 
 
-def _linear(layer: th.nn.Module, x: th.Tensor) -> th.Tensor:
-    """``layer(x)`` for an ``nn.Linear`` as the op its ``forward`` calls, without ``Module.__call__``."""
-    return th.nn.functional.linear(x, layer.weight, layer.bias) if type(layer) is th.nn.Linear else layer(x)
-
-
-def _run(net: th.nn.Module, x: th.Tensor) -> th.Tensor:
-    """``net(x)`` for SB3's ``Sequential`` of ``Linear`` and ``Tanh`` layers, layer by layer as above."""
-    if type(net) is not th.nn.Sequential:
-        return net(x)
-    for layer in net:
-        x = th.tanh(x) if type(layer) is th.nn.Tanh else _linear(layer, x)
-    return x
-
-
-def actor_mean(policy: ActorCriticPolicy, features: th.Tensor) -> th.Tensor:
-    """The Gaussian's mean ``action_net(mlp_extractor.forward_actor(features))``, layer by layer as above."""
-    return _linear(policy.action_net, _run(policy.mlp_extractor.policy_net, features))
-
-
-def critic_value(policy: ActorCriticPolicy, features: th.Tensor) -> th.Tensor:
-    """The value ``value_net(mlp_extractor.forward_critic(features))``, layer by layer as above."""
-    return _linear(policy.value_net, _run(policy.mlp_extractor.value_net, features))
-
-
 def plain_mlp(net: th.nn.Module) -> bool:
     """A ``Sequential`` of ``Linear`` and ``Tanh`` layers only (SB3's ``MlpExtractor`` with its default
     activation), which :class:`MlpHeads` runs as ops."""
     return type(net) is th.nn.Sequential and all(type(m) in (th.nn.Linear, th.nn.Tanh) for m in net)
 
 
-class MlpHeads:
-    """The policy's mean and value heads as a list of ops on its parameter tensors (for networks where
-    :func:`plain_mlp` holds), built once per rollout or update.
+def unsupported_policy(policy: object) -> list[str]:
+    """What of ``policy`` :class:`MlpHeads` and the owned PPO do not implement (empty: all supported).
 
-    The same ``torch.nn.functional.linear`` and ``torch.tanh`` calls as :func:`actor_mean` and
-    :func:`critic_value` (hence as SB3's modules), on the same tensors, without looking the layers and
-    their parameters up through ``Module.__getattr__`` at every call (about a fifth of the rollout's
-    forward pass). The parameters are the optimiser's tensors, updated in place (autograd sees the same
-    leaves as through the modules); the lists stay valid while the policy's layers are not replaced."""
+    Supported: SB3's ``ActorCriticPolicy`` with one shared ``FlattenExtractor`` of a 1-D float32 ``Box``
+    observation, an ``MlpExtractor`` of ``Linear``/``Tanh`` layers, ``Linear`` heads and a diagonal
+    Gaussian (no squashing) on a 1-D ``Box`` action."""
+    if not isinstance(policy, ActorCriticPolicy):
+        return [f"policy {type(policy).__name__} (SB3's ActorCriticPolicy is implemented)"]
+    obs, act = policy.observation_space, policy.action_space
+    checks = {
+        "a features extractor per head": policy.share_features_extractor,
+        f"features extractor {type(policy.features_extractor).__name__}": type(policy.features_extractor)
+        is FlattenExtractor,
+        f"MLP extractor {type(policy.mlp_extractor).__name__}": type(policy.mlp_extractor) is MlpExtractor,
+        "an action distribution other than the diagonal Gaussian": isinstance(
+            policy.action_dist, DiagGaussianDistribution
+        ),
+        "squashed actions": not policy.squash_output,
+        f"observation space {obs}": isinstance(obs, spaces.Box)
+        and len(obs.shape) == 1
+        and obs.dtype == np.float32,
+        f"action space {act}": isinstance(act, spaces.Box) and len(act.shape) == 1,
+        "layers other than Linear and Tanh": type(policy.mlp_extractor) is not MlpExtractor
+        or (plain_mlp(policy.mlp_extractor.policy_net) and plain_mlp(policy.mlp_extractor.value_net)),
+        "heads other than Linear": type(policy.action_net) is th.nn.Linear
+        and type(policy.value_net) is th.nn.Linear,
+    }
+    return [what for what, ok in checks.items() if not ok]
+
+
+class MlpHeads:
+    """The policy's mean and value heads as a list of ops on its parameter tensors, built once per rollout
+    or update (for a policy :func:`unsupported_policy` accepts).
+
+    The same ``torch.nn.functional.linear`` and ``torch.tanh`` calls as SB3's modules, on the same
+    tensors, without looking the layers and their parameters up through ``Module.__getattr__`` at every
+    call. The parameters are the optimiser's tensors, updated in place (autograd sees the same leaves as
+    through the modules); the lists stay valid while the policy's layers are not replaced."""
 
     def __init__(self, policy: ActorCriticPolicy) -> None:
         ext = policy.mlp_extractor
@@ -91,24 +92,3 @@ class MlpHeads:
         for op in ops:
             x = tanh(x) if op is None else linear(x, op[0], op[1])
         return x
-
-
-class RolloutPolicy(ActorCriticPolicy):
-    """SB3's ``MlpPolicy`` with a lean, bit-identical :meth:`forward` (module docstring)."""
-
-    def forward(self, obs: th.Tensor, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """Actions, values and log-probabilities for a batch of observations, as SB3's ``forward``."""
-        if not (self.share_features_extractor and isinstance(self.action_dist, DiagGaussianDistribution)):
-            return super().forward(obs, deterministic)
-        features = BasePolicy.extract_features(self, obs, self.features_extractor)
-        values = critic_value(self, features)
-        mean = actor_mean(self, features)
-        std = th.ones_like(mean) * self.log_std.exp()
-        if deterministic:
-            actions = mean
-        else:
-            eps = th.empty(mean.shape, dtype=mean.dtype, device=mean.device).normal_()
-            actions = mean + eps * std
-        log_density = gaussian_log_density(actions, mean, std)
-        log_prob = log_density.sum(dim=1) if log_density.dim() > 1 else log_density.sum()
-        return actions.reshape((-1, *self.action_space.shape)), values, log_prob

@@ -7,6 +7,7 @@ stop between episodes. The same PPO hyper-parameters (``protocol.learning.ppo``)
 
 from __future__ import annotations
 
+import copy
 import os
 import random
 from collections.abc import Callable
@@ -16,17 +17,15 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
-from stable_baselines3.common.vec_env import DummyVecEnv
-from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
+from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.loop import ControlLoop
-from coadapt_study.ppo.coppo import CoAdaptivePPO
+from coadapt_study.ppo.algorithm import CoAdaptivePPO, EpisodeVecEnv, LearningRule
 from coadapt_study.ppo.evaluation import TestResult, run_test_episode
 from coadapt_study.protocol.schema import Protocol
 
@@ -44,43 +43,6 @@ def single_thread() -> None:
     """
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     th.set_num_threads(1)
-
-
-class EpisodeVecEnv(DummyVecEnv):
-    """SB3's ``DummyVecEnv`` for one :class:`CoAdaptEnv`, without the deep copy of the infos per step.
-
-    ``DummyVecEnv.step_wait`` returns ``deepcopy(self.buf_infos)`` so that an env which reuses its
-    info objects cannot change what a caller already holds. ``CoAdaptEnv.step`` builds a new info dict
-    of new objects at every tick (floats, and arrays it never writes again: the clipped and executed
-    actions, copies of the joint state, the previous observation's copy), so a copy of each dict is
-    enough and the results are bit-identical (``tests/ppo/test_coppo.py``, against stock PPO on
-    ``DummyVecEnv``); the deep copy of the 35-key dict was about a tenth of a training tick
-    (``coadapt bench train``). The observation is copied without the deep copy of its one-key dict.
-    """
-
-    def __init__(self, env_fns: list[Callable[[], Any]]) -> None:
-        super().__init__(env_fns)
-        if not isinstance(self.observation_space, spaces.Box):
-            raise TypeError(f"EpisodeVecEnv needs a Box observation space, got {self.observation_space}")
-
-    def step_wait(self) -> VecEnvStepReturn:
-        """One step of every env (here one), as ``DummyVecEnv.step_wait`` with a shallow copy of the infos."""
-        for i, env in enumerate(self.envs):
-            obs, self.buf_rews[i], terminated, truncated, info = env.step(self.actions[i])
-            self.buf_dones[i] = terminated or truncated
-            info["TimeLimit.truncated"] = truncated and not terminated
-            if self.buf_dones[i]:
-                info["terminal_observation"] = obs
-                obs, self.reset_infos[i] = env.reset()
-            self.buf_infos[i] = info
-            self._save_obs(i, obs)
-        infos = [dict(info) for info in self.buf_infos]
-        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), infos
-
-    def _obs_from_buf(self) -> np.ndarray:
-        """A copy of the observation buffer: ``DummyVecEnv``'s deep copy of its one-key dict, without the
-        dict (the observation space is one ``Box``)."""
-        return self.buf_obs[None].copy()
 
 
 class _TraceCallback(BaseCallback):
@@ -109,12 +71,24 @@ class TrainedEpisode:
     trace: EpisodeTrace
 
 
-def make_model(env: DummyVecEnv, protocol: Protocol, n_steps: int, seed: int) -> CoAdaptivePPO:
-    """A fresh co-adaptive PPO with the protocol's hyper-parameters and one update per episode."""
+def protocol_rule(protocol: Protocol) -> LearningRule:
+    """The paper's method as the protocol sets it: executed actions stored with its importance rule."""
+    c = protocol.learning
+    return LearningRule(
+        store_executed=True,
+        importance=c.coadaptive.importance,
+        dapg_lambda0=c.ablations.dapg_lambda0,
+        dapg_lambda1=c.ablations.dapg_lambda1,
+    )
+
+
+def make_model(env: VecEnv, protocol: Protocol, n_steps: int, seed: int) -> CoAdaptivePPO:
+    """A fresh co-adaptive PPO with the protocol's hyper-parameters and rule, one update per episode."""
     p = protocol.learning.ppo
     return CoAdaptivePPO(
         "MlpPolicy",
         env,
+        rule=protocol_rule(protocol),
         learning_rate=p.learning_rate,
         n_steps=n_steps,
         batch_size=p.batch_size,
@@ -151,12 +125,19 @@ class EpisodeTrainer:
         self.task = task
         self.seed = seed
         self.env = CoAdaptEnv(task, protocol, human, loop=loop)
-        self.vec_env = EpisodeVecEnv([lambda: self.env])
+        ppo = protocol.learning.ppo
+        self.vec_env: VecEnv = EpisodeVecEnv([lambda: self.env])
+        #: The reward normaliser (``learning.ppo.normalize_reward``) between the env and PPO, or None.
+        self.normalizer: VecNormalize | None = None
+        if ppo.normalize_reward:
+            self.normalizer = VecNormalize(self.vec_env, norm_obs=False, norm_reward=True, gamma=ppo.gamma)
+            self.vec_env = self.normalizer
         self.n_steps = self.env.episode_steps
         if model_path is None:
             self.model = make_model(self.vec_env, protocol, self.n_steps, seed)
         else:
             self.model = CoAdaptivePPO.load(model_path, env=self.vec_env, device="cpu")
+            self.model.rule = protocol_rule(protocol)
             if self.model.n_steps != self.n_steps:
                 raise ValueError(
                     f"{model_path}: model n_steps {self.model.n_steps} != episode length {self.n_steps}"
@@ -210,7 +191,13 @@ class EpisodeTrainer:
             "random": random.getstate(),
             "env": self.env.np_random.bit_generator.state if self.env._np_random is not None else None,
             "episodes_trained": self.episodes_trained,
+            "reward_normalizer": None if self.normalizer is None else self.normalizer_state(),
         }
+
+    def normalizer_state(self) -> dict[str, Any]:
+        """The reward normaliser's running statistics (``VecNormalize.ret_rms``) and discounted returns."""
+        assert self.normalizer is not None
+        return {"ret_rms": copy.deepcopy(self.normalizer.ret_rms), "returns": self.normalizer.returns.copy()}
 
     def set_rng_state(self, state: dict[str, Any]) -> None:
         """Restore :meth:`rng_state`."""
@@ -220,3 +207,7 @@ class EpisodeTrainer:
         if state.get("env") is not None:
             self.env.np_random.bit_generator.state = state["env"]
         self.episodes_trained = int(state["episodes_trained"])
+        saved = state.get("reward_normalizer")
+        if self.normalizer is not None and saved is not None:
+            self.normalizer.ret_rms = copy.deepcopy(saved["ret_rms"])
+            self.normalizer.returns = saved["returns"].copy()

@@ -92,6 +92,10 @@ class ObservationScale(StrictModel):
     force_n: Scale = 100.0
     torque_nm: Scale = 10.0
     clip: Annotated[float, Field(gt=0, le=1e3)] = 10.0  # every entry is clipped to [-clip, clip]
+    #: The observation's previous-action entry z^-1 (learning/observation.py): ``applied``, the superposed
+    #: (AI + human) command after the actuation lag (the paper's Fig. 1); ``ai``, the AI's own action after
+    #: the same lag (the applied command without the human's share). Equal when no human pushes.
+    previous_action: Literal["applied", "ai"] = "applied"
 
 
 class PPOConfig(StrictModel):
@@ -115,6 +119,33 @@ class PPOConfig(StrictModel):
     net_arch: list[Annotated[int, Field(ge=1, le=4096)]] = Field(
         default_factory=lambda: [64, 64], min_length=1, max_length=8
     )
+    #: Normalise the rewards PPO learns from by the running sd of the discounted return (SB3's
+    #: ``VecNormalize(norm_obs=False, norm_reward=True)``: the reward scaling of Engstrom et al., 2020),
+    #: which sets the critic's target scale; the recorded rewards stay unscaled.
+    normalize_reward: bool = False
+
+
+class CoadaptiveConfig(StrictModel):
+    """How PPO learns from the superposed action (ppo/algorithm.py).
+
+    ``importance``: the log-probability stored with an executed action on a human-moved tick:
+    ``behaviour``, that of the action the policy sampled (the density of the behaviour that produced the
+    executed action); ``recomputed``, pi_old evaluated at the executed action (every ratio starts at 1).
+    """
+
+    importance: Literal["behaviour", "recomputed"] = "behaviour"
+
+
+class AblationConfig(StrictModel):
+    """Settings of the reference arms of ``coadapt compare`` (simulate/arm_specs.py).
+
+    DAPG's weight of the demonstrations, ``lambda0 * lambda1**k`` after k updates, in units of the
+    normalised advantage: the authors' released configuration (hand_dapg, ``dapg/examples/dapg.txt``:
+    ``lam_0`` 1e-2, ``lam_1`` 0.95, the defaults of mjrl's DAPG being 1.0 and 0.95).
+    """
+
+    dapg_lambda0: Annotated[float, Field(ge=0, le=1e3)] = 0.01
+    dapg_lambda1: Annotated[float, Field(ge=0, le=1)] = 0.95
 
 
 class EvaluationConfig(StrictModel):
@@ -148,6 +179,8 @@ class LearningConfig(StrictModel):
     reward: RewardConfig = RewardConfig()
     observation: ObservationScale = ObservationScale()
     ppo: PPOConfig = PPOConfig()
+    coadaptive: CoadaptiveConfig = CoadaptiveConfig()
+    ablations: AblationConfig = AblationConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
     baseline: BaselineConfig = BaselineConfig()
     reset_noise_m: Annotated[float, Field(ge=0, le=0.02)] = 0.0  # uniform x-y jitter of the start, m

@@ -1,6 +1,6 @@
 """The ``ppo_only`` arm read from a finished PPO-only baseline run instead of trained again.
 
-The arm run of seed ``s`` on task ``t`` (:func:`coadapt_study.simulate.arms.run_arm`) is the first part
+The arm run of seed ``s`` on task ``t`` (:func:`coadapt_study.simulate.arm_run.run_arm`) is the first part
 of the baseline run of the same seed and task (:func:`coadapt_study.ppo.baseline.run_baseline`):
 the same ``EpisodeTrainer(protocol, task, seed)``, no human attached (so ``CoAdaptivePPO`` stores the
 sampled actions whatever its ablation switches say), the same test schedule
@@ -28,25 +28,22 @@ from pathlib import Path
 from coadapt_study.ppo.evaluation import is_test_episode
 from coadapt_study.protocol.learning import EvaluationConfig
 from coadapt_study.recording.records import RUN_CURVE_FILE, RUN_SUMMARY_FILE
-from coadapt_study.simulate.arms import ArmOutcome
+from coadapt_study.simulate.arm_run import ArmOutcome
 
 #: :attr:`ArmOutcome.source` of an outcome read from a baseline run.
 FROM_BASELINE = "baseline"
-#: The arms ``coadapt simulate`` reads from the baselines when they ran (``coadapt bench simulate``
-#: projects no cost for them).
-ARMS_FROM_BASELINES: frozenset[str] = frozenset({"ppo_only"})
 
 
 def ppo_only_from_baseline(
-    folder: Path, task: int, seed: int, episodes: int, evaluation: EvaluationConfig
+    folder: Path, task: int, seed: int, episodes: int, evaluation: EvaluationConfig, unit: str
 ) -> ArmOutcome | None:
-    """The ``ppo_only`` arm of ``task`` and ``seed`` with a cap of ``episodes``, from the baseline run
-    folder ``folder``; None when that run cannot stand in for it (then the arm must be trained).
+    """Unit ``unit``'s ``ppo_only`` arm of ``task`` and ``seed`` with a cap of ``episodes``, from the
+    baseline run folder ``folder``; None when that run cannot stand in for it (then the arm is trained).
 
     It can when its ``summary.json`` exists (the run finished: it is written last) and names a baseline
     of this task and seed of at least ``episodes`` episodes, and its ``learning_curve.csv`` has every
     episode up to the cap and a test on every scheduled episode up to the arm's first success (or the
-    cap). The outcome's ``unit`` is ``s<seed>``, its ``seconds`` 0 (nothing was run).
+    cap). The outcome's ``seconds`` is 0 (nothing was run).
     """
     summary_path, curve_path = folder / RUN_SUMMARY_FILE, folder / RUN_CURVE_FILE
     if not summary_path.is_file() or not curve_path.is_file():
@@ -81,7 +78,7 @@ def ppo_only_from_baseline(
             first = episode
             break
     return ArmOutcome(
-        arm="ppo_only", task=task, unit=f"s{seed}", condition="none", episodes_to_success=first,
+        arm="ppo_only", task=task, unit=unit, seed=seed, condition="none", episodes_to_success=first,
         episodes_run=episodes if first is None else first, human_episodes=0,
         success_in_human_phase=False, tests=tests, source=FROM_BASELINE,
     )  # fmt: skip

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from coadapt_study.simulate.arms import ArmJob, run_arm
+from coadapt_study.simulate.arm_run import ArmJob, load_arm_outcome, run_arm
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,8 +154,6 @@ def _baseline(job: BaselineJob) -> dict[str, Any]:
 
 
 def _arm(job: ArmJob) -> dict[str, Any]:
-    from coadapt_study.simulate.arms import load_arm_outcome
-
     if job.out is not None:
         done = load_arm_outcome(job.out)
         if done is not None:  # finished in an earlier run of the simulation: keep it

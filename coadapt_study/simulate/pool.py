@@ -26,7 +26,8 @@ from coadapt_study.errors import ProtocolError
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import JobResult
-from coadapt_study.simulate.runner import Simulation, SimulationOptions, participant_id
+from coadapt_study.simulate.runner import Simulation, SimulationOptions
+from coadapt_study.simulate.units import participant_id
 from coadapt_study.study.participants import Registry
 
 POOL_FILE = "pool.json"

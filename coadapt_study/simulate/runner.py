@@ -37,9 +37,15 @@ from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
 from coadapt_study.recording.records import ARM_RUNS_DIR, EPISODES_FILE, Phase
+from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
+from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
+from coadapt_study.simulate.arm_specs import ARMS
+from coadapt_study.simulate.compare import write_comparison
 from coadapt_study.simulate.executors import RayExecutor, run_local
+from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
+from coadapt_study.simulate.units import participant_id, participant_index, unit_seed
 from coadapt_study.study.participants import Registry, assign_condition
 
 
@@ -57,7 +63,7 @@ class SimulationOptions:
     analyze: bool = True
     fail_participants: tuple[str, ...] = ()  # test seam: these participants' jobs raise
     progress: bool = True
-    arms: tuple[str, ...] = ()  # ablation arms (simulate/arms.py), queued with phase 1; () = none
+    arms: tuple[str, ...] = ()  # ablation arms (simulate/arm_specs.py), queued with phase 1; () = none
     seeds: int | None = None  # baseline seeds 0..K-1 (default: the protocol's)
     baseline_episodes: int | None = None  # cap per baseline and per arm run (default: the protocol's)
     tensorboard: Path | None = None  # PPO's statistics of the baseline, retrain and arm runs (SB3 logger)
@@ -81,11 +87,6 @@ class SimulationResult:
     def failed(self) -> list[JobResult]:
         """The jobs that failed."""
         return [r for r in self.results if not r.ok]
-
-
-def participant_id(index: int) -> str:
-    """P01, P02, ... P999 (the protocol's default id pattern)."""
-    return f"P{index + 1:02d}"
 
 
 class Simulation:
@@ -205,49 +206,39 @@ class Simulation:
             result.comparison = self._write_arms(planned, arm_results, derived, result.reproduction)
         return result
 
-    def _arm_jobs(self) -> list:
-        from coadapt_study.simulate.arms import plan_arm_jobs
-
+    def _arm_jobs(self) -> list[ArmJob]:
+        """Every requested arm on every regular task for every participant's unit (paired, :mod:`.units`)."""
         if not self.opts.arms:
             return []
         registry = Registry(self.data)
         vib = {c.id: c.vibrotactile for c in self.study.conditions}
-        people = []
+        units = []
         for d in self.draws:
             pid = participant_id(d.index)
             entry = registry.get(pid)
-            people.append((pid, d.index, vib[entry.condition] if entry is not None else True))
+            condition = entry.condition if entry is not None else self.study.conditions[0].id
+            units.append(Unit(pid, d.index, unit_seed(self.opts.seed, d.index), condition, vib[condition]))
         tasks = sorted({b.task for b in self.study.blocks if not b.selected_only})
         return plan_arm_jobs(
-            self.protocol,
-            self.protocol_path,
-            tasks,
-            self.opts.arms,
-            self._seeds(),
-            people,
-            self.opts.seed,
-            {t: self._episodes(t) for t in tasks},
-            tensorboard=self.opts.tensorboard,
+            self.protocol_path, tasks, self.opts.arms, units, self.opts.seed,
+            {t: self._episodes(t) for t in tasks}, tensorboard=self.opts.tensorboard,
             folder=self.out / ARM_RUNS_DIR,
-        )
+        )  # fmt: skip
 
-    def _baseline_stands_in(self, job: Any) -> bool:
+    def _baseline_stands_in(self, job: ArmJob) -> bool:
         """Whether arm ``job`` waits for the baseline of its (task, seed) to be read from it (baselines on
-        and the arm is one a baseline stands in for); it runs anyway if that baseline then fails."""
-        from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES
+        and the arm is PPO alone); it runs anyway if that baseline then fails or does not exist."""
+        return self.opts.baselines and ARMS[job.arm].from_baseline
 
-        return self.opts.baselines and job.arm in ARMS_FROM_BASELINES
-
-    def _arms_from_baselines(self, jobs: list, results: list[JobResult]) -> tuple[list, dict]:
-        """Split the planned arm jobs: the ``ppo_only`` runs whose baseline (same task, seed and cap)
+    def _arms_from_baselines(self, jobs: list[ArmJob], results: list[JobResult]) -> tuple[list, dict]:
+        """Split the planned arm jobs: the PPO-alone runs whose baseline (same task, seed and cap)
         finished are read from its run folder (job name -> :class:`ArmOutcome`); the rest still run.
 
-        A baseline that failed in this run, or whose folder does not hold a finished run
+        A baseline that failed in this run, that was not planned (a unit's seed outside the protocol's
+        baseline seeds), or whose folder does not hold a finished run
         (:func:`~coadapt_study.simulate.from_baseline.ppo_only_from_baseline` gives None), leaves its arm
         job planned.
         """
-        from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES, ppo_only_from_baseline
-
         failed = {r.name for r in results if not r.ok}
         baselines = {(b.task, b.seed): b for b in self._baseline_jobs()}
         evaluation = self.protocol.learning.evaluation
@@ -255,8 +246,10 @@ class Simulation:
         for job in jobs:
             outcome = None
             base = baselines.get((job.task, job.seed))
-            if job.arm in ARMS_FROM_BASELINES and base is not None and base.name not in failed:
-                outcome = ppo_only_from_baseline(base.out, job.task, job.seed, job.episodes, evaluation)
+            if ARMS[job.arm].from_baseline and base is not None and base.name not in failed:
+                outcome = ppo_only_from_baseline(
+                    base.out, job.task, job.seed, job.episodes, evaluation, job.unit
+                )
             if outcome is None:
                 run.append(job)
             else:
@@ -264,23 +257,20 @@ class Simulation:
         return run, derived
 
     def _write_arms(
-        self, planned: list, results: list[JobResult], derived: dict, reproduction: Path | None
+        self, planned: list[ArmJob], results: list[JobResult], derived: dict, reproduction: Path | None
     ) -> Path:
-        """``comparison.csv``, ``arms_detail.csv``, ``arm_diagnostics.csv`` and ``arms.md`` (appended to
-        ``reproduction.md``): one row per planned arm run that has an outcome (trained or read from its
-        baseline), in plan order (task, arm, unit), whichever worker finished first."""
-        from coadapt_study.simulate.arms import ArmOutcome, arms_markdown, write_comparison
-
+        """The comparison's files (:func:`~coadapt_study.simulate.compare.write_comparison`) into
+        ``analysis/``, one row per planned arm run that has an outcome (trained or read from its baseline),
+        in plan order whichever worker finished first; its words are appended to ``reproduction.md``."""
         ran = {r.name: ArmOutcome.from_dict(r.detail) for r in results if r.ok}
         outcomes = [o for job in planned if (o := derived.get(job.name) or ran.get(job.name)) is not None]
         folder = self.out / "analysis"
-        path = write_comparison(outcomes, folder)
         caps = {(o.arm, o.task): self._episodes(o.task) for o in outcomes}
-        text = arms_markdown(outcomes, caps)
-        (folder / "arms.md").write_text(text)
-        if reproduction is not None:
-            reproduction.write_text(reproduction.read_text() + "\n" + text)
-        return path
+        files = write_comparison(outcomes, caps, folder)
+        words = folder / "comparison.md"
+        if reproduction is not None and words.is_file():
+            reproduction.write_text(reproduction.read_text() + "\n" + words.read_text())
+        return files[0]
 
     def _seeds(self) -> list[int]:
         k = self.opts.seeds
@@ -316,7 +306,7 @@ class Simulation:
     def _pjob(self, pid: str, task: int | None = None) -> ParticipantJob:
         d = self.draws[int(pid[1:]) - 1]
         return ParticipantJob(
-            participant=pid, persona=d.persona, seed=self.opts.seed * 1000 + d.index,
+            participant=pid, persona=d.persona, seed=unit_seed(self.opts.seed, d.index),
             cohort_seed=self.opts.seed,
             index=d.index, protocol=self.protocol_path, data=self.data, task=task,
             fail=pid in self.opts.fail_participants,
@@ -393,7 +383,7 @@ class Simulation:
             else:
                 pids = sorted(ratios)
             for pid in pids:
-                seed = self.opts.seed * 1000 + int(pid[1:]) - 1
+                seed = unit_seed(self.opts.seed, participant_index(pid))
                 jobs.append(
                     RetrainJob(
                         pid,

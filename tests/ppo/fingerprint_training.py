@@ -26,6 +26,7 @@ def _runs(threads: int | None) -> dict[str, np.ndarray]:
     if threads is not None:
         th.set_num_threads(threads)
     from coadapt_study.learning.human_seam import ScriptedForce
+    from coadapt_study.ppo.algorithm import LearningRule
     from coadapt_study.ppo.training import EpisodeTrainer
     from coadapt_study.protocol.schema import Protocol
 
@@ -39,7 +40,7 @@ def _runs(threads: int | None) -> dict[str, np.ndarray]:
     for name, task, seed, human, store_executed, episodes in plans:
         press = ScriptedForce(lambda t: 40.0 if t > 0.5 else 0.0) if human else None
         trainer = EpisodeTrainer(proto, task, seed, human=press)
-        trainer.model.store_executed = store_executed
+        trainer.model.rule = LearningRule(store_executed=store_executed, importance="recomputed")
         for ep in range(episodes):
             rows = trainer.train_episode().trace.rows
             for key, values in rows.items():

@@ -1,0 +1,62 @@
+"""The files of an arm comparison: ``comparison.csv`` and its companions, from the arm runs' outcomes.
+
+- ``comparison.csv``: one row per arm run (:data:`COMPARISON_COLUMNS`); units are paired across arms;
+- ``arms_detail.csv``: the same runs with their human phase, best test and cost;
+- ``arm_diagnostics.csv``: one row per PPO update of every arm run with a pusher
+  (:class:`~coadapt_study.ppo.diagnostics.UpdateDiagnostics`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from coadapt_study.simulate.arm_run import ArmOutcome
+from coadapt_study.simulate.arm_specs import ARMS
+
+#: The columns of ``comparison.csv``.
+COMPARISON_COLUMNS = (
+    "arm", "task", "unit", "seed", "condition", "episodes_to_success", "success", "episodes_run",
+)  # fmt: skip
+#: The file names of a comparison's tables.
+COMPARISON_FILE, DETAIL_FILE, DIAGNOSTICS_FILE = "comparison.csv", "arms_detail.csv", "arm_diagnostics.csv"
+
+
+def ordered(outcomes: Iterable[ArmOutcome]) -> list[ArmOutcome]:
+    """Outcomes by task, then the table's arm order, then unit."""
+    rank = {name: i for i, name in enumerate(ARMS)}
+    return sorted(outcomes, key=lambda o: (o.task, rank.get(o.arm, len(rank)), o.unit))
+
+
+def comparison_frame(outcomes: Sequence[ArmOutcome]) -> pd.DataFrame:
+    """The rows of ``comparison.csv`` (``episodes_to_success`` empty where a run never succeeded)."""
+    frame = pd.DataFrame(
+        [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
+          "episodes_to_success": o.episodes_to_success, "success": o.success, "episodes_run": o.episodes_run}
+         for o in ordered(outcomes)],
+        columns=list(COMPARISON_COLUMNS),
+    )  # fmt: skip
+    frame["episodes_to_success"] = frame["episodes_to_success"].astype("Int64")
+    return frame
+
+
+def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
+    """``comparison.csv``, ``arms_detail.csv`` and ``arm_diagnostics.csv`` into ``out``; the first's path."""
+    rows = ordered(outcomes)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / COMPARISON_FILE
+    comparison_frame(rows).to_csv(path, index=False)
+    detail = pd.DataFrame(
+        [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
+          "episodes_to_success": o.episodes_to_success, "success": o.success,
+          "success_in_human_phase": o.success_in_human_phase, "human_episodes": o.human_episodes,
+          "episodes_run": o.episodes_run, "best_test_ratio": min((r for _, r in o.tests), default=None),
+          "seconds": round(o.seconds, 1), "source": o.source} for o in rows]
+    )  # fmt: skip
+    detail["episodes_to_success"] = detail["episodes_to_success"].astype("Int64")
+    detail.to_csv(out / DETAIL_FILE, index=False)
+    diag = [{"arm": o.arm, "task": o.task, "unit": o.unit, **d} for o in rows for d in o.diagnostics]
+    pd.DataFrame(diag).to_csv(out / DIAGNOSTICS_FILE, index=False)
+    return path

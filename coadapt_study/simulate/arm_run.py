@@ -1,0 +1,253 @@
+"""One arm run: an arm of :data:`~coadapt_study.simulate.arm_specs.ARM_SPECS` on one task for one unit.
+
+A unit is a paired sampling unit of a comparison: the same synthetic participant (for the arms a
+participant pushes in) and the same PPO seed in every arm. An arm run trains the protocol's PPO one
+episode at a time, with the arm's pusher during the human phase (the task block's ``max_episodes``),
+tests on the protocol's schedule (``learning.evaluation``) and stops at the first successful test or
+at the cap. ``episodes_to_success`` is that episode (None: no success within the cap). Each run is a
+picklable :class:`ArmJob`, run like every other simulation job by
+:func:`coadapt_study.simulate.jobs.run_job` (local worker processes or Ray tasks). With a folder, a run
+appends a curve row per episode as it ends and writes its outcome last (its presence marks the run
+finished); a run folder is never overwritten.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from coadapt_study.human.channel import HumanChannel
+from coadapt_study.human.cohort_device import cohort_spec, make_cohort_device
+from coadapt_study.human.feedback import vibrotactile_intensity
+from coadapt_study.learning.trace import EpisodeSummary
+from coadapt_study.ppo.algorithm import LearningRule
+from coadapt_study.ppo.baseline import curve_row, prepare_run_folder
+from coadapt_study.ppo.evaluation import TestResult, is_test_episode
+from coadapt_study.ppo.tensorboard import training_logger
+from coadapt_study.ppo.training import EpisodeTrainer, protocol_rule
+from coadapt_study.protocol.loader import load_protocol
+from coadapt_study.protocol.schema import Protocol
+from coadapt_study.recording.atomic import append_line, atomic_write_text
+from coadapt_study.recording.recorder import csv_line
+from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
+from coadapt_study.simulate.arm_specs import ARMS, ArmSpec
+
+
+@dataclass(frozen=True, slots=True)
+class ArmJob:
+    """One arm on one task for one unit.
+
+    Attributes:
+        arm: a name of :data:`~coadapt_study.simulate.arm_specs.ARMS`.
+        task: 1, 2 or 3.
+        unit: the unit's id (its participant's, ``P03``), the same in every arm.
+        seed: PPO's seed (the unit's).
+        episodes: the cap on training episodes (human phase included).
+        protocol: the protocol file.
+        cohort_seed / index: the unit's participant is ``sample_cohort(..., cohort_seed)[index]``.
+        vibrotactile: the participant's condition has rumble.
+        condition: the participant's condition id (``none`` for an arm without a participant).
+        tensorboard: ``--tensorboard`` folder, or None.
+        out: the run folder (``<out>/arms/T1-coadaptive-P03``), or None: nothing is written.
+    """
+
+    arm: str
+    task: int
+    unit: str
+    seed: int
+    episodes: int
+    protocol: Path
+    cohort_seed: int = 0
+    index: int = 0
+    vibrotactile: bool = True
+    condition: str = "none"
+    tensorboard: Path | None = None
+    out: Path | None = None
+
+    @property
+    def name(self) -> str:
+        """Label for progress and reports."""
+        return f"arm {self.arm} T{self.task} {self.unit}"
+
+    @property
+    def spec(self) -> ArmSpec:
+        """The arm's record."""
+        return ARMS[self.arm]
+
+
+@dataclass(frozen=True, slots=True)
+class ArmOutcome:
+    """What one arm run gave (episodes are 1-based; None: no success within the cap)."""
+
+    arm: str
+    task: int
+    unit: str
+    seed: int
+    condition: str
+    episodes_to_success: int | None
+    episodes_run: int
+    human_episodes: int
+    success_in_human_phase: bool
+    tests: list[tuple[int, float]] = field(default_factory=list)  # (episode, test MAE ratio)
+    diagnostics: list[dict[str, Any]] = field(default_factory=list)
+    seconds: float = 0.0
+    #: ``run``: this arm was trained; ``baseline``: read from the PPO-only baseline run of the same
+    #: task and seed (:mod:`coadapt_study.simulate.from_baseline`).
+    source: str = "run"
+
+    @property
+    def success(self) -> bool:
+        """Some test succeeded within the cap."""
+        return self.episodes_to_success is not None
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ArmOutcome:
+        """Back from :func:`dataclasses.asdict` (a job result's ``detail``, an ``outcome.json``)."""
+        data = dict(data)
+        data["tests"] = [tuple(t) for t in data.get("tests", [])]
+        return cls(**data)
+
+
+class TeacherForce:
+    """The scripted teacher as a human force source: a constant press per episode (N)."""
+
+    def __init__(self) -> None:
+        self.press_n = 0.0
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def after_step(self, info: Any) -> float:
+        """The episode's press."""
+        return self.press_n
+
+
+def teacher_press_n(episode: int, human_episodes: int, force_max_n: float) -> float:
+    """The scripted teacher's press in (1-based) ``episode``: full, fading linearly, 0 after the phase."""
+    if episode > human_episodes or human_episodes <= 0:
+        return 0.0
+    return force_max_n * (1.0 - (episode - 1) / human_episodes)
+
+
+def participant_channel(job: ArmJob, protocol: Protocol) -> HumanChannel:
+    """The unit's cohort participant on its channel, after the training demonstration of its condition."""
+    tick_s = protocol.learning.tick_s
+    spec = cohort_spec(job.cohort_seed, job.index)
+    device = make_cohort_device(spec.removeprefix("synthetic:"), protocol.human.device, tick_s).open()
+    if job.vibrotactile and protocol.study is not None:  # the session's feedback demonstration
+        for err in protocol.study.training.rumble_sweep_errors_n:
+            device.send_feedback(vibrotactile_intensity(err, protocol.human.feedback))
+        device.send_feedback(0.0)
+    device.begin_task(job.task)
+    return HumanChannel(device, protocol.human.feedback, job.vibrotactile, tick_s)
+
+
+def human_phase_episodes(protocol: Protocol, task: int) -> int:
+    """The human phase of ``task``: its block's ``max_episodes`` (0 without a study section)."""
+    if protocol.study is None:
+        return 0
+    for block in protocol.study.blocks:
+        if block.task == task:
+            return block.max_episodes
+    return 0
+
+
+def arm_rule(spec: ArmSpec, protocol: Protocol, in_human_phase: bool) -> LearningRule:
+    """PPO's :class:`~coadapt_study.ppo.algorithm.LearningRule` for an episode of arm ``spec``."""
+    base = protocol_rule(protocol)
+    bc_phase = spec.demonstrations == "bc" and in_human_phase
+    demonstrations = "dapg" if spec.demonstrations == "dapg" else ("bc" if bc_phase else "none")
+    return dataclasses.replace(
+        base,
+        store_executed=spec.store_executed,
+        importance=base.importance if spec.importance == "protocol" else spec.importance,
+        demonstrations=demonstrations,
+        policy_gradient=not bc_phase,
+    )
+
+
+def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> ArmOutcome:
+    """Train one arm run (module docstring) and return its outcome."""
+    spec = job.spec
+    t0 = time.perf_counter()
+    protocol = load_protocol(job.protocol)
+    log = (
+        None
+        if job.tensorboard is None
+        else training_logger(job.tensorboard, f"arm-{job.arm}-T{job.task}-{job.unit}")
+    )
+    trainer = EpisodeTrainer(protocol, job.task, job.seed, log=log)
+    model = trainer.model
+    model.record_diagnostics = spec.pusher != "none"
+    human_eps = 0 if spec.pusher == "none" else min(human_phase_episodes(protocol, job.task), job.episodes)
+    teacher = TeacherForce()
+    source: Any = None
+    if spec.pusher == "participant":
+        source = participant_channel(job, protocol)
+    elif spec.pusher == "teacher":
+        source = teacher
+    curve = None if job.out is None else ArmCurve(job.out)
+    tests: list[tuple[int, float]] = []
+    first: int | None = None
+    episode = 0
+    for episode in range(1, job.episodes + 1):
+        in_phase = episode <= human_eps
+        trainer.set_human(source if in_phase else None)
+        model.rule = arm_rule(spec, protocol, in_phase)
+        teacher.press_n = teacher_press_n(episode, human_eps, protocol.human.device.force_max_n)
+        trained = trainer.train_episode()
+        result = None
+        if is_test_episode(episode, protocol.learning.evaluation):
+            result = trainer.test()
+            tests.append((episode, float(result.ratio)))
+        if curve is not None:
+            curve.append(episode, trained.summary, result)
+        if on_episode is not None:
+            on_episode(episode)
+        if result is not None and result.success:
+            first = episode
+            break
+    outcome = ArmOutcome(
+        arm=job.arm, task=job.task, unit=job.unit, seed=job.seed, condition=job.condition,
+        episodes_to_success=first, episodes_run=episode, human_episodes=human_eps,
+        success_in_human_phase=first is not None and first <= human_eps, tests=tests,
+        diagnostics=[dataclasses.asdict(d) for d in model.update_log], seconds=time.perf_counter() - t0,
+    )  # fmt: skip
+    if curve is not None:
+        curve.finish(outcome)
+    return outcome
+
+
+class ArmCurve:
+    """An arm run's folder: a curve row appended (and fsynced) per episode, the outcome written last."""
+
+    def __init__(self, out: Path) -> None:
+        prepare_run_folder(out)  # refuses a folder that is not empty: a run is never overwritten
+        self.out = out
+        self.header = csv_line(ARM_CURVE_COLUMNS)
+
+    def append(self, episode: int, summary: EpisodeSummary, test: TestResult | None) -> None:
+        """One episode's row: a baseline run's row (:func:`~coadapt_study.ppo.baseline.curve_row`) plus
+        the human's mean press."""
+        row = curve_row(episode, summary, test) | {"f_human_mean_n": summary.f_human_mean_n}
+        append_line(
+            self.out / ARM_CURVE_FILE, csv_line([row[c] for c in ARM_CURVE_COLUMNS]), header=self.header
+        )
+
+    def finish(self, outcome: ArmOutcome) -> None:
+        """Write the outcome (atomically; its presence marks the run finished)."""
+        text = json.dumps(dataclasses.asdict(outcome), indent=2) + "\n"
+        atomic_write_text(self.out / ARM_OUTCOME_FILE, text)
+
+
+def load_arm_outcome(out: Path) -> ArmOutcome | None:
+    """The outcome of the finished arm run in folder ``out``, or None (no outcome file: unfinished)."""
+    path = out / ARM_OUTCOME_FILE
+    if not path.is_file():
+        return None
+    return ArmOutcome.from_dict(json.loads(path.read_text(encoding="utf-8")))

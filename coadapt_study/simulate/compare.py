@@ -1,0 +1,188 @@
+"""``coadapt compare``: the ablation comparison alone, arm by arm on paired units, without the study.
+
+For each task and arm, unit ``i`` (participant ``P{i+1:02d}`` of the cohort, PPO seed of
+:func:`~coadapt_study.simulate.units.unit_seed`) is trained by :func:`~coadapt_study.simulate.arm_run.run_arm`
+up to its first successful test or the cap, as local worker processes or Ray tasks. The participants'
+conditions are assigned by the protocol's counterbalancing in participant order, as ``coadapt simulate``
+assigns them (a registry in ``<out>/participants``). Arm runs are written as they go
+(``<out>/arms/T1-coadaptive-P03``) and a rerun of the same command resumes: finished runs are kept, an
+unfinished one is set aside and run again. ``<out>/comparison.json`` records what was asked; an
+``--out`` that holds a comparison of other settings is refused. Then :func:`write_comparison` writes
+the tables, statistics, figures and words.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from coadapt_study.errors import ProtocolError, SimulationInterruptedError
+from coadapt_study.protocol.loader import default_protocol_path, load_protocol
+from coadapt_study.protocol.schema import Protocol
+from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.folders import output_folder
+from coadapt_study.recording.records import ARM_RUNS_DIR
+from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
+from coadapt_study.simulate.arm_report import write_tables
+from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome, human_phase_episodes
+from coadapt_study.simulate.arm_specs import ARMS
+from coadapt_study.simulate.executors import RayExecutor, run_local
+from coadapt_study.simulate.jobs import JobResult
+from coadapt_study.simulate.progress import EpisodeProgress
+from coadapt_study.simulate.units import participant_id, unit_seed
+from coadapt_study.study.participants import Registry, assign_condition
+
+#: What ``<out>/comparison.json`` records of a comparison (a rerun must ask the same).
+SETTINGS_FILE = "comparison.json"
+
+
+@dataclass(frozen=True)
+class ComparisonOptions:
+    """What ``coadapt compare`` was asked to do."""
+
+    tasks: tuple[int, ...]
+    arms: tuple[str, ...]
+    units: int
+    cap: int
+    out: Path
+    protocol_path: Path | None = None
+    cohort_seed: int = 0
+    workers: int = 2
+    ray: str | None = None
+    tensorboard: Path | None = None
+    progress: bool = True
+
+
+@dataclass
+class ComparisonResult:
+    """The arm runs' outcomes (plan order) and the failed jobs."""
+
+    out: Path
+    outcomes: list[ArmOutcome] = field(default_factory=list)
+    failed: list[JobResult] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+
+
+def check_options(opts: ComparisonOptions, protocol: Protocol, where: Path) -> None:
+    """One-line errors for what cannot be compared: no arm, an unknown arm, a task without a block, a cap
+    below a task's human phase, no unit, more units than the conditions' caps hold."""
+    if not opts.arms:
+        raise ProtocolError("--arms: name at least one arm")
+    unknown = [a for a in opts.arms if a not in ARMS]
+    if unknown:
+        raise ProtocolError(f"--arms: unknown arm(s) {', '.join(unknown)}; valid: {', '.join(ARMS)}")
+    if opts.units < 1:
+        raise ProtocolError(f"--units must be >= 1, got {opts.units}")
+    if protocol.study is None:
+        raise ProtocolError(f"{where}: has no study section; `coadapt compare` needs its task blocks")
+    blocks = {b.task for b in protocol.study.blocks}
+    for task in opts.tasks:
+        if task not in blocks:
+            raise ProtocolError(f"--task {task}: the protocol has no block of task {task} ({where})")
+        phase = human_phase_episodes(protocol, task)
+        if opts.cap < phase:
+            raise ProtocolError(
+                f"--cap {opts.cap} is below task {task}'s human phase of {phase} episodes "
+                f"(study.blocks max_episodes, {where})"
+            )
+    room = sum(c.cap for c in protocol.study.conditions)
+    if opts.units > room:
+        raise ProtocolError(
+            f"--units {opts.units} exceeds what the conditions hold ({room}, study.conditions[].cap)"
+        )
+
+
+def settings(opts: ComparisonOptions, protocol_path: Path) -> dict:
+    """The comparison's defining settings (``comparison.json``): what a rerun must repeat to resume."""
+    return {
+        "tasks": list(opts.tasks), "arms": list(opts.arms), "units": opts.units, "cap": opts.cap,
+        "cohort_seed": opts.cohort_seed, "protocol": str(protocol_path),
+        "protocol_sha256": hashlib.sha256(protocol_path.read_bytes()).hexdigest(),
+    }  # fmt: skip
+
+
+def _claim(out: Path, wanted: dict) -> None:
+    """Write ``comparison.json``, or check that the one there asks for the same comparison."""
+    path = out / SETTINGS_FILE
+    if path.is_file():
+        have = json.loads(path.read_text(encoding="utf-8"))
+        diff = sorted(k for k in wanted if have.get(k) != wanted[k])
+        if diff:
+            shown = ", ".join(f"{k} {have.get(k)!r} (now {wanted[k]!r})" for k in diff)
+            raise ProtocolError(f"{out} holds a comparison with other settings: {shown}; use another --out")
+        return
+    atomic_write_text(path, json.dumps(wanted, indent=2) + "\n")
+
+
+def comparison_units(out: Path, protocol: Protocol, n: int, cohort_seed: int) -> list[Unit]:
+    """Units 0..n-1 with their conditions, assigned as ``coadapt simulate`` assigns them."""
+    assert protocol.study is not None
+    registry = Registry(out / "participants")
+    vib = {c.id: c.vibrotactile for c in protocol.study.conditions}
+    units = []
+    for index in range(n):
+        pid = participant_id(index)
+        condition = assign_condition(registry, protocol.study.conditions, pid, protocol.study.assignment.seed)
+        units.append(Unit(pid, index, unit_seed(cohort_seed, index), condition.id, vib[condition.id]))
+    return units
+
+
+def plan(opts: ComparisonOptions, protocol: Protocol, protocol_path: Path, out: Path) -> list[ArmJob]:
+    """The arm runs of the comparison (after :func:`check_options`)."""
+    units = comparison_units(out, protocol, opts.units, opts.cohort_seed)
+    return plan_arm_jobs(
+        protocol_path, opts.tasks, opts.arms, units, opts.cohort_seed, dict.fromkeys(opts.tasks, opts.cap),
+        tensorboard=opts.tensorboard, folder=out / ARM_RUNS_DIR,
+    )  # fmt: skip
+
+
+def execute(jobs: list[ArmJob], workers: int, ray: str | None, progress: EpisodeProgress | None) -> list:
+    """Run the jobs, longest first (a cap times ticks per episode), locally or on Ray."""
+    jobs = sorted(jobs, key=lambda j: j.episodes * (3 if j.task == 3 else 1), reverse=True)
+
+    def done(r: JobResult) -> None:
+        if progress is not None:
+            progress.note(("ok " if r.ok else "FAILED ") + r.name)
+
+    if ray:
+        executor = RayExecutor(ray, workers)
+        try:
+            return executor.run(jobs, done)
+        finally:
+            executor.shutdown()
+    return run_local(jobs, workers, done)
+
+
+def run_comparison(opts: ComparisonOptions) -> ComparisonResult:
+    """Run (or resume) the comparison and write its files (module docstring)."""
+    protocol_path = Path(opts.protocol_path or default_protocol_path()).resolve()
+    protocol = load_protocol(protocol_path)
+    check_options(opts, protocol, protocol_path)
+    out = Path(opts.out).resolve()
+    output_folder(out)
+    _claim(out, settings(opts, protocol_path))
+    jobs = plan(opts, protocol, protocol_path, out)
+    progress = EpisodeProgress(out, sum(j.episodes for j in jobs), enabled=opts.progress)
+    try:
+        results = execute(jobs, opts.workers, opts.ray, progress)
+    except KeyboardInterrupt:
+        raise SimulationInterruptedError(
+            f"interrupted; run the same command again to resume (finished arm runs are kept in {out})"
+        ) from None
+    finally:
+        progress.close()
+    ran = {r.name: ArmOutcome.from_dict(r.detail) for r in results if r.ok}
+    result = ComparisonResult(
+        out, [ran[j.name] for j in jobs if j.name in ran], [r for r in results if not r.ok]
+    )
+    result.files = write_comparison(
+        result.outcomes, {(a, t): opts.cap for a in opts.arms for t in opts.tasks}, out
+    )
+    return result
+
+
+def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int], out: Path) -> list[Path]:
+    """``comparison.csv`` and its companions (:mod:`.arm_report`) into ``out``; the files written."""
+    return [write_tables(outcomes, out)]
