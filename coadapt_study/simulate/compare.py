@@ -94,12 +94,19 @@ def check_options(opts: ComparisonOptions, protocol: Protocol, where: Path) -> N
         )
 
 
-def settings(opts: ComparisonOptions, protocol_path: Path) -> dict:
-    """The comparison's defining settings (``comparison.json``): what a rerun must repeat to resume."""
+def protocol_digest(protocol: Protocol) -> str:
+    """SHA-256 of the validated protocol's values (canonical JSON): equal for two files, or a file and
+    overrides, that define the same study, whatever their comments and layout."""
+    return hashlib.sha256(protocol.model_dump_json().encode("utf-8")).hexdigest()
+
+
+def settings(opts: ComparisonOptions, protocol: Protocol, protocol_path: Path) -> dict:
+    """The comparison's defining settings (``comparison.json``): what a rerun must repeat to resume (all
+    but the protocol's path, which is recorded for the reader)."""
     return {
         "tasks": list(opts.tasks), "arms": list(opts.arms), "units": opts.units, "cap": opts.cap,
         "cohort_seed": opts.cohort_seed, "protocol": str(protocol_path),
-        "protocol_sha256": hashlib.sha256(protocol_path.read_bytes()).hexdigest(),
+        "protocol_sha256": protocol_digest(protocol),
     }  # fmt: skip
 
 
@@ -108,7 +115,7 @@ def _claim(out: Path, wanted: dict) -> None:
     path = out / SETTINGS_FILE
     if path.is_file():
         have = json.loads(path.read_text(encoding="utf-8"))
-        diff = sorted(k for k in wanted if have.get(k) != wanted[k])
+        diff = sorted(k for k in wanted if k != "protocol" and have.get(k) != wanted[k])
         if diff:
             shown = ", ".join(f"{k} {have.get(k)!r} (now {wanted[k]!r})" for k in diff)
             raise ProtocolError(f"{out} holds a comparison with other settings: {shown}; use another --out")
@@ -162,7 +169,7 @@ def run_comparison(opts: ComparisonOptions) -> ComparisonResult:
     check_options(opts, protocol, protocol_path)
     out = Path(opts.out).resolve()
     output_folder(out)
-    _claim(out, settings(opts, protocol_path))
+    _claim(out, settings(opts, protocol, protocol_path))
     jobs = plan(opts, protocol, protocol_path, out)
     progress = EpisodeProgress(out, sum(j.episodes for j in jobs), enabled=opts.progress)
     try:
