@@ -11,7 +11,7 @@ import torch as th
 from stable_baselines3.common.buffers import RolloutBuffer
 
 from coadapt_study.learning.human_seam import ScriptedForce
-from coadapt_study.ppo.coppo import CoAdaptivePPO
+from coadapt_study.ppo.algorithm import CoAdaptivePPO
 from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.recorder import steps_parquet_bytes
@@ -44,8 +44,10 @@ def test_rollout_rebuilt_from_a_recorded_episode_has_the_saved_models_log_probab
     obs = frame[_columns(frame, "obs")].to_numpy(dtype=np.float32)
     sampled = frame[_columns(frame, "action_ai")].to_numpy(dtype=np.float32)
     executed = frame[_columns(frame, "action_exec")].to_numpy(dtype=np.float32)
-    # co-adaptive PPO's rule (coppo.py): where a human force was added and changed the action, the
-    # executed action is what the rollout stores
+    # co-adaptive PPO's rule (ppo/algorithm.py, the protocol's ``behaviour`` weight): where a human force
+    # was added and changed the action, the rollout stores the executed action with the log-probability
+    # of the (raw) sampled one
+    assert Protocol().learning.coadaptive.importance == "behaviour"
     changed = (frame["f_human_n"].to_numpy() != 0.0) & np.any(executed != np.clip(sampled, -1, 1), axis=1)
     assert 0 < changed.sum() < len(frame)
     actions = np.where(changed[:, None], executed, sampled)
@@ -55,7 +57,7 @@ def test_rollout_rebuilt_from_a_recorded_episode_has_the_saved_models_log_probab
     starts = (frame["step"].to_numpy() == 0).astype(np.float32)
     with th.no_grad():
         values, log_probs, _ = model.policy.evaluate_actions(
-            th.as_tensor(obs.copy()), th.as_tensor(actions.copy())
+            th.as_tensor(obs.copy()), th.as_tensor(sampled.copy())
         )
     for i in range(len(frame)):
         rebuilt.add(obs[i : i + 1], actions[i : i + 1], frame["reward"].to_numpy()[i : i + 1],

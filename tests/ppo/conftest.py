@@ -32,3 +32,11 @@ def diverging_at() -> Callable[[int], AbstractContextManager[None]]:
             yield
 
     return at
+
+
+def changed(model, dotted: str, value):
+    """A copy of the pydantic ``model`` with the field at the dotted path set to ``value`` (not validated)."""
+    head, _, rest = dotted.partition(".")
+    if not rest:
+        return model.model_copy(update={head: value})
+    return model.model_copy(update={head: changed(getattr(model, head), rest, value)})

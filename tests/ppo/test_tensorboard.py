@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from coadapt_study.cli.app import app
 from coadapt_study.ppo import tensorboard
 from coadapt_study.protocol.loader import default_protocol_path
-from coadapt_study.simulate.arms import ArmJob, run_arm
+from coadapt_study.simulate.arm_run import ArmJob, run_arm
 from coadapt_study.simulate.runner import Simulation, SimulationOptions
 
 absent = pytest.mark.skipif(

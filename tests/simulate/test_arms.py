@@ -1,26 +1,28 @@
-"""The ablation arms: schedule, teacher, planning, one short run of every arm, and the comparison files."""
+"""The ablation arms: the table, each arm's rule, paired planning, one short run of every arm, the files."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import pandas as pd
 import pytest
 
 from coadapt_study.errors import ProtocolError
 from coadapt_study.ppo.evaluation import count_test_episodes, is_test_episode
-from coadapt_study.protocol import default_protocol_path, load_protocol
-from coadapt_study.simulate.arms import (
-    ARMS,
-    COMPARISON_COLUMNS,
+from coadapt_study.protocol import default_protocol_path
+from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
+from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
+from coadapt_study.simulate.arm_report import COMPARISON_COLUMNS, write_tables
+from coadapt_study.simulate.arm_run import (
     ArmJob,
     ArmOutcome,
-    arms_markdown,
-    parse_arms,
-    plan_arm_jobs,
+    arm_rule,
+    load_arm_outcome,
     run_arm,
-    summarise,
     teacher_press_n,
-    write_comparison,
 )
+from coadapt_study.simulate.arm_specs import ARM_SPECS, ARMS, arm_names_help, parse_arms
+from tests.ppo.conftest import changed
 
 
 def test_tests_follow_every_episode_for_100_then_every_5th(protocol):
@@ -37,84 +39,79 @@ def test_the_scripted_teacher_fades_linearly_to_nothing_over_the_human_phase():
     assert presses[10:] == [0.0, 0.0]
 
 
-def test_arms_option_parses_names_all_and_none_and_rejects_unknown_ones():
-    assert parse_arms("all") == ARMS and parse_arms("none") == ()
-    assert parse_arms("dapg, ppo_only,dapg") == ("dapg", "ppo_only")
+def test_arms_option_parses_names_all_and_none_in_table_order_and_rejects_unknown_ones():
+    assert parse_arms("all") == tuple(ARMS) and parse_arms("none") == ()
+    assert parse_arms("dapg, ppo_only,dapg") == ("ppo_only", "dapg")
     with pytest.raises(ProtocolError, match=r"bogus.*valid: ppo_only"):
         parse_arms("ppo_only,bogus")
+    assert all(f"{a.name}: {a.summary}" in arm_names_help() for a in ARM_SPECS)
 
 
-def test_plan_runs_participant_arms_per_participant_and_the_others_per_seed():
-    path = default_protocol_path()
-    people = [("P01", 0, True), ("P02", 1, False)]
-    jobs = plan_arm_jobs(load_protocol(path), path, [1, 2], ARMS, [0, 1, 2], people, 7, {1: 60, 2: 70})
-    units: dict[tuple[str, int], list[str]] = {}
+def test_each_arm_learns_by_its_own_rule(protocol):
+    recomputed = changed(protocol, "learning.coadaptive.importance", "recomputed")
+    rule = {name: arm_rule(spec, protocol, True) for name, spec in ARMS.items()}
+    assert rule["coadaptive"].store_executed and rule["coadaptive"].importance == "behaviour"
+    assert arm_rule(ARMS["coadaptive"], recomputed, True).importance == "recomputed"  # the protocol's
+    assert arm_rule(ARMS["coadaptive_recomputed"], protocol, True).importance == "recomputed"
+    assert not rule["disturbance"].store_executed and rule["disturbance"].demonstrations == "none"
+    assert (
+        rule["dapg"].demonstrations == "dapg"
+        and arm_rule(ARMS["dapg"], protocol, False).demonstrations == "dapg"
+    )
+    assert (rule["dapg"].dapg_lambda0, rule["dapg"].dapg_lambda1) == (0.01, 0.95)  # the protocol's
+    bc_in, bc_after = rule["bc_interventions"], arm_rule(ARMS["bc_interventions"], protocol, False)
+    assert bc_in.demonstrations == "bc" and not bc_in.policy_gradient
+    assert bc_after.demonstrations == "none" and bc_after.policy_gradient
+
+
+def test_every_arm_runs_every_unit_with_the_units_seed():
+    units = [Unit("P01", 0, 7000, "visual", False), Unit("P02", 1, 7001, "vibrotactile_visual", True)]
+    jobs = plan_arm_jobs(default_protocol_path(), [1, 2], tuple(ARMS), units, 7, {1: 60, 2: 70})
+    by_arm: dict[tuple[str, int], list[tuple[str, int]]] = {}
     for job in jobs:
-        units.setdefault((job.arm, job.task), []).append(job.unit)
-    for task in (1, 2):
-        assert units[("ppo_only", task)] == units[("scripted_teacher", task)] == ["s0", "s1", "s2"]
-        assert units[("coadaptive", task)] == units[("disturbance", task)] == units[("dapg", task)]
-        assert units[("dapg", task)] == ["P01", "P02"]
+        by_arm.setdefault((job.arm, job.task), []).append((job.unit, job.seed))
+    assert set(by_arm) == {(a, t) for a in ARMS for t in (1, 2)}
+    assert all(v == [("P01", 7000), ("P02", 7001)] for v in by_arm.values())  # paired, unit by unit
     coadaptive = [j for j in jobs if j.arm == "coadaptive" and j.task == 1]
-    got = [(j.unit, j.seed, j.vibrotactile) for j in coadaptive]
-    assert got == [("P01", 7000, True), ("P02", 7001, False)]
+    assert [(j.condition, j.vibrotactile) for j in coadaptive] == [
+        ("visual", False),
+        ("vibrotactile_visual", True),
+    ]
+    assert {j.condition for j in jobs if j.arm in ("ppo_only", "scripted_teacher")} == {"none"}
     assert {j.episodes for j in jobs if j.task == 2} == {70}
 
 
 @pytest.fixture(scope="module")
 def outcomes() -> list[ArmOutcome]:
-    """Every arm for 2 episodes of Task 1 (a participant of cohort 0, vibrotactile)."""
+    """Every arm for 2 episodes of Task 1 (unit P01 of cohort 0, vibrotactile)."""
     path = default_protocol_path()
-    human = ("coadaptive", "disturbance", "dapg")
-    return [run_arm(ArmJob(arm, 1, "P01" if arm in human else "s0", 0, 2, path)) for arm in ARMS]
+    return [run_arm(ArmJob(arm, 1, "P01", 0, 2, path, condition="vibrotactile_visual")) for arm in ARMS]
 
 
 def test_every_arm_trains_and_tests_after_every_episode(outcomes):
     for o in outcomes:
         assert o.episodes_run == 2 or o.episodes_to_success is not None
         assert [e for e, _ in o.tests] == list(range(1, o.episodes_run + 1))
+        assert o.seed == 0 and o.unit == "P01"
     by_arm = {o.arm: o for o in outcomes}
     assert by_arm["ppo_only"].diagnostics == [] and by_arm["ppo_only"].human_episodes == 0
-    for arm in ("coadaptive", "disturbance", "scripted_teacher", "dapg"):
-        o = by_arm[arm]
-        assert o.human_episodes == 10 or o.human_episodes == 2  # the block's max, capped at the run
-        assert len(o.diagnostics) == o.episodes_run and o.diagnostics[0]["human_ticks"] > 0
-    assert by_arm["coadaptive"].condition == "vibrotactile" and by_arm["ppo_only"].condition == "none"
+    for arm, spec in ARMS.items():
+        if spec.pusher != "none":
+            o = by_arm[arm]
+            assert o.human_episodes == 2  # the block's 10, capped at the run
+            assert len(o.diagnostics) == o.episodes_run and o.diagnostics[0]["human_ticks"] > 0
 
 
-def test_comparison_csv_has_the_issue_columns_and_one_row_per_run(outcomes, tmp_path):
-    path = write_comparison(outcomes, tmp_path)
-    table = pd.read_csv(path)
+def test_comparison_files_have_the_issue_columns_and_one_row_per_run(outcomes, tmp_path):
+    table = pd.read_csv(write_tables(outcomes, tmp_path))
     assert tuple(table.columns) == COMPARISON_COLUMNS
-    assert sorted(table["arm"]) == sorted(ARMS) and set(table["task"]) == {1}
+    assert list(table["arm"]) == list(ARMS) and set(table["task"]) == {1} and set(table["seed"]) == {0}
     diag = pd.read_csv(tmp_path / "arm_diagnostics.csv")
-    assert {"clip_fraction_human", "mean_shift_toward_executed", "sigma_mean"} <= set(diag.columns)
-    assert set(diag["arm"]) == set(ARMS) - {"ppo_only"}
-
-
-def test_summary_reports_median_and_iqr_with_failures_censored_at_the_cap():
-    def o(arm, unit, eps):
-        return ArmOutcome(arm, 1, unit, "none", eps, eps or 60, 0, False)
-
-    rows = [
-        o("ppo_only", "s0", 10),
-        o("ppo_only", "s1", 20),
-        o("ppo_only", "s2", 30),
-        o("ppo_only", "s3", None),
-    ]
-    (s,) = summarise(rows, {("ppo_only", 1): 60})
-    assert (s.units, s.successes, s.median, s.q1, s.q3) == (4, 3, 25.0, 17.5, None)  # values 10, 20, 30, 61
-    text = arms_markdown(rows, {("ppo_only", 1): 60})
-    assert "| 1 | ppo_only | 4 | 3 | 25 | 17.5–>60 |" in text
+    assert {"clip_fraction_human", "mean_shift_toward_executed", "ratio_start_human"} <= set(diag.columns)
+    assert set(diag["arm"]) == {a for a, s in ARMS.items() if s.pusher != "none"}
 
 
 def test_an_arm_run_folder_gets_a_row_per_episode_as_it_goes_and_its_outcome_last(tmp_path):
-    import dataclasses
-
-    from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
-    from coadapt_study.simulate.arms import load_arm_outcome
-
-    path = default_protocol_path()
     out = tmp_path / "T1-dapg-P01"
     seen: list[tuple[int, int, bool]] = []
 
@@ -122,7 +119,7 @@ def test_an_arm_run_folder_gets_a_row_per_episode_as_it_goes_and_its_outcome_las
         rows = pd.read_csv(out / ARM_CURVE_FILE)
         seen.append((episode, len(rows), (out / ARM_OUTCOME_FILE).exists()))
 
-    job = ArmJob("dapg", 1, "P01", 0, 3, path, out=out)
+    job = ArmJob("dapg", 1, "P01", 0, 3, default_protocol_path(), out=out)
     outcome = run_arm(job, on_episode=during)
     assert seen == [(1, 1, False), (2, 2, False), (3, 3, False)]
     curve = pd.read_csv(out / ARM_CURVE_FILE)

@@ -17,7 +17,7 @@ import yaml
 
 from coadapt_study.ppo.baseline import run_baseline
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, repo_protocols_dir
-from coadapt_study.simulate.arms import ArmJob, run_arm
+from coadapt_study.simulate.arm_run import ArmJob, run_arm
 from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
 
 
@@ -60,7 +60,7 @@ def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_first_successful_test(
             seen.append((episode, row["test_mae_ratio"], row["success"]))
 
     run_baseline(proto, task, cap, seed, tmp_path / "run", on_episode=record)
-    arm = run_arm(ArmJob("ppo_only", task, f"s{seed}", seed, cap, path))
+    arm = run_arm(ArmJob("ppo_only", task, f"P0{seed + 1}", seed, cap, path))
 
     scheduled = [(e, r, ok) for e, r, ok in seen if e <= until or e % every == 0]
     first = next((e for e, _, ok in scheduled if ok), None)
@@ -74,7 +74,7 @@ def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_first_successful_test(
         assert first is None and [e for e, *_ in seen] == [1, 2, 4, 5]
         assert [e for e, _ in arm.tests] == [1, 2, 4]
 
-    derived = ppo_only_from_baseline(tmp_path / "run", task, seed, cap, proto.learning.evaluation)
+    derived = ppo_only_from_baseline(tmp_path / "run", task, seed, cap, proto.learning.evaluation, arm.unit)
     assert derived == dataclasses.replace(arm, seconds=0.0, source="baseline")
 
 
@@ -99,7 +99,7 @@ def test_a_success_only_at_the_baselines_off_schedule_last_test_is_not_the_arms(
         update={"test_every_episode_until": 0, "test_every_episodes": 5}
     )
     tests = {5: (0.5, False), 10: (0.2, False), 12: (0.05, True)}
-    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 12), 1, 0, 12, cfg)
+    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 12), 1, 0, 12, cfg, "P01")
     assert out is not None
     assert out.tests == [(5, 0.5), (10, 0.2)] and out.episodes_to_success is None and out.episodes_run == 12
 
@@ -107,7 +107,7 @@ def test_a_success_only_at_the_baselines_off_schedule_last_test_is_not_the_arms(
 def test_the_first_success_counts_even_if_a_later_test_fails(tmp_path):
     cfg = load_protocol(default_protocol_path()).learning.evaluation
     tests = {1: (0.3, False), 2: (0.1, True), 3: (0.2, False), 4: (0.1, True)}
-    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 4), 1, 0, 4, cfg)
+    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 4), 1, 0, 4, cfg, "P01")
     assert out is not None and out.episodes_to_success == 2 and out.tests == [(1, 0.3), (2, 0.1)]
     assert out.success and out.condition == "none" and out.human_episodes == 0
 
@@ -133,4 +133,4 @@ def test_a_baseline_that_cannot_stand_in_for_the_arm_gives_none(tmp_path, case):
     if case == "missing-row":
         text = (folder / "learning_curve.csv").read_text().splitlines()
         (folder / "learning_curve.csv").write_text("\n".join(text[:-1]) + "\n")
-    assert ppo_only_from_baseline(folder, 1, 0, 3, cfg) is None
+    assert ppo_only_from_baseline(folder, 1, 0, 3, cfg, "P01") is None

@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.ppo.coppo import CoAdaptivePPO
+from coadapt_study.ppo.algorithm import CoAdaptivePPO
 from coadapt_study.ppo.evaluation import run_test_episode
 from coadapt_study.protocol import load_protocol
 from coadapt_study.recording.readers import read_episodes

@@ -5,8 +5,7 @@ from __future__ import annotations
 from coadapt_study.bench.simulate import _project
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import load_protocol
-from coadapt_study.simulate.arms import ARMS, PARTICIPANT_ARMS
-from coadapt_study.simulate.from_baseline import ARMS_FROM_BASELINES
+from coadapt_study.simulate.arm_specs import ARMS
 
 
 def _timed(episode_s: float, test_s: float) -> dict[int, dict[str, float]]:
@@ -30,12 +29,11 @@ def test_the_arms_read_from_the_baselines_cost_nothing_and_the_trained_ones_run_
     proto = load_protocol(None)
     one = _project(proto, _timed(1.0, 0.5), 2.0, "episode_s_median", "test_episode_s")
     base, ev = proto.learning.baseline, proto.learning.evaluation
-    assert {"ppo_only"} == ARMS_FROM_BASELINES
-    trained = [a for a in ARMS if a not in ARMS_FROM_BASELINES]
-    assert trained == ["coadaptive", "disturbance", "scripted_teacher", "dapg"]
+    trained = [a for a, spec in ARMS.items() if not spec.from_baseline]
+    assert trained == [a for a in ARMS if a != "ppo_only"]
     expected = 0.0
-    for arm in trained:
-        units = 10 if arm in PARTICIPANT_ARMS else len(base.seeds)
+    for _ in trained:
+        units = 10  # every arm on the 10 participants' paired units
         for t in (1, 2):  # the regular tasks (Task 3 is selected_only)
             expected += (
                 units * (base.episodes[t] * 1.0 + count_test_episodes(base.episodes[t], ev) * 0.5) / 60.0
@@ -47,9 +45,9 @@ def _write_outcome(folder, **kw) -> None:
     import dataclasses
     import json
 
-    from coadapt_study.simulate.arms import ArmOutcome
+    from coadapt_study.simulate.arm_run import ArmOutcome
 
-    base = dict(arm="coadaptive", task=1, unit="P01", condition="visual", episodes_to_success=None,
+    base = dict(arm="coadaptive", task=1, unit="P01", seed=0, condition="visual", episodes_to_success=None,
                 episodes_run=10, human_episodes=10, success_in_human_phase=False)  # fmt: skip
     outcome = ArmOutcome(**(base | kw))
     folder.mkdir(parents=True)
@@ -65,7 +63,7 @@ def test_the_arms_can_be_costed_at_the_episodes_a_finished_run_took(tmp_path):
     arms = tmp_path / "arms"
     _write_outcome(arms / "T1-coadaptive-P01", episodes_run=30, tests=[(e, 1.0) for e in range(1, 31)])
     _write_outcome(arms / "T2-dapg-P02", arm="dapg", task=2, episodes_run=40, tests=[(1, 1.0), (2, 0.1)])
-    _write_outcome(arms / "T1-ppo_only-s0", arm="ppo_only", unit="s0", episodes_run=99, source="baseline")
+    _write_outcome(arms / "T1-ppo_only-P01", arm="ppo_only", episodes_run=99, source="baseline")
     (arms / "T2-dapg-P03.incomplete-20261218T000000Z").mkdir()  # set aside by a resume: not counted
     (arms / "T2-dapg-P04").mkdir()  # unfinished (no outcome): not counted
     runs = finished_arm_runs(tmp_path)
@@ -77,14 +75,15 @@ def test_the_arms_can_be_costed_at_the_episodes_a_finished_run_took(tmp_path):
     # one finished run per group stands for the reproduction's 10 participants; the other groups at their cap
     measured = 10 * (30 * 1.0 + 30 * 0.5) + 10 * (40 * 2.0 + 2 * 1.0)
     capped = 0.0
-    for arm in ("coadaptive", "disturbance", "scripted_teacher", "dapg"):
-        units = 10 if arm in PARTICIPANT_ARMS else len(base.seeds)
+    trained = [a for a in ARMS if a != "ppo_only"]
+    for arm in trained:
+        units = 10
         for t in (1, 2):
             if (arm, t) not in {("coadaptive", 1), ("dapg", 2)}:
                 e, te = timed[t]["e"], timed[t]["t"]
                 capped += units * (base.episodes[t] * e + count_test_episodes(base.episodes[t], ev) * te)
     assert abs(minutes - (measured + capped) / 60.0) < 1e-9
-    assert at_cap == ["coadaptive T2", "disturbance T1", "disturbance T2", "scripted_teacher T1",
-                      "scripted_teacher T2", "dapg T1"]  # fmt: skip
+    groups = [f"{a} T{t}" for a in trained for t in (1, 2)]
+    assert at_cap == [g for g in groups if g not in ("coadaptive T1", "dapg T2")]
     with pytest.raises(AnalysisError, match="no finished arm run"):
         finished_arm_runs(tmp_path / "elsewhere")
