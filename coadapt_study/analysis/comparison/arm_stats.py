@@ -1,0 +1,263 @@
+"""``comparison_stats.csv``: per arm and task, how many episodes it took to succeed, against a reference arm.
+
+One row per (task, arm, test), :data:`COMPARISON_STATS_COLUMNS`; every arm gets every test of its task,
+and a test that cannot run (too few units, the reference arm absent, no common unit) is a row whose
+``note`` says why, with empty numbers. Tests (``test`` column):
+
+* ``km_median``: the Kaplan–Meier median of episodes to success, units that never succeeded censored
+  at their cap, with its 95 % CI (lifelines; :mod:`.survival`). A median that is not reached is empty
+  in ``estimate`` and ``not reached`` in ``reported``; so is a CI bound that is not reached.
+* ``iqm_failures_at_cap``: the interquartile mean of episodes to success where a unit that never
+  succeeded counts as the cap, with a stratified-bootstrap 95 % CI (:mod:`.aggregates`).
+* ``logrank`` (arms other than the reference): lifelines' log-rank test against the reference arm;
+  ``statistic`` is the chi-square (1 dof), ``p_holm`` Holm-adjusted across the arms of the task.
+* ``probability_of_improvement``: P(arm needs fewer episodes than the reference) + 0.5 P(tie), both at
+  their common cap, with a bootstrap 95 % CI (:mod:`.aggregates`); 0.5 is no difference.
+* ``sign_test``: the paired test, unit by unit, of which arm succeeded first (exact binomial sign test,
+  :mod:`.paired`), with ``wins`` / ``losses`` / ``ties`` counts from the arm's side, ``statistic`` the
+  share of wins among untied units, ``p_holm`` Holm-adjusted across the arms of the task.
+
+Holm's correction comes from pingouin (``multicomp``), the log-rank test and the KM fit from lifelines,
+the sign test from scipy; nothing here re-implements a test.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import pandas as pd
+from pingouin import multicomp
+
+from coadapt_study.analysis.comparison import aggregates, survival
+from coadapt_study.analysis.comparison.paired import sign_test
+from coadapt_study.analysis.comparison.runs import ArmRuns, Caps, arm_runs, arms_in_order, paired, tasks_of
+
+COMPARISON_STATS_COLUMNS: tuple[str, ...] = (
+    "task", "arm", "reference", "test", "method", "units", "successes", "estimate", "ci_low", "ci_high",
+    "reported", "statistic", "p", "p_holm", "wins", "losses", "ties", "note",
+)  # fmt: skip
+REFERENCE = "ppo_only"
+BOOTSTRAP_RESAMPLES = 10_000
+BOOTSTRAP_SEED = 20250301
+MIN_UNITS = 2  # per arm, for a CI or a test (and paired units for the sign test)
+ALPHA = 0.05
+
+KM_MEDIAN = "km_median"
+IQM = "iqm_failures_at_cap"
+LOGRANK = "logrank"
+POI = "probability_of_improvement"
+SIGN_TEST = "sign_test"
+#: The tests of each arm, in row order; the reference arm has the first two only.
+ARM_TESTS = (KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST)
+HOLM_TESTS = (LOGRANK, SIGN_TEST)
+
+_METHODS = {
+    KM_MEDIAN: "Kaplan–Meier median, failures censored at the cap; 95 % CI from lifelines' Greenwood band",
+    IQM: "interquartile mean, failures counted at the cap; stratified percentile bootstrap 95 % CI",
+    LOGRANK: "log-rank test vs the reference (lifelines; chi-square, 1 dof, two-sided)",
+    POI: "P(fewer episodes than the reference) + 0.5 P(tie), at the common cap; percentile bootstrap 95 % CI",
+    SIGN_TEST: "paired sign test of which arm succeeded first (exact binomial, two-sided), at the common cap",
+}  # fmt: skip
+
+
+@dataclass(slots=True)
+class StatsRow:
+    """One row of ``comparison_stats.csv`` (numbers NaN where empty)."""
+
+    task: int
+    arm: str
+    reference: str
+    test: str
+    units: int
+    successes: int
+    method: str = ""
+    estimate: float = math.nan
+    ci_low: float = math.nan
+    ci_high: float = math.nan
+    reported: str = ""
+    statistic: float = math.nan
+    p: float = math.nan
+    p_holm: float = math.nan
+    wins: float = math.nan
+    losses: float = math.nan
+    ties: float = math.nan
+    note: str = field(default="")
+
+    def __post_init__(self) -> None:
+        self.method = self.method or _METHODS[self.test]
+
+
+def comparison_stats(
+    frame: pd.DataFrame,
+    caps: Caps,
+    reference: str = REFERENCE,
+    *,
+    n_boot: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+    pair_on: str = "unit",
+    source: str = "comparison.csv",
+) -> pd.DataFrame:
+    """Every test of every arm and task in ``frame`` (a ``comparison.csv`` table), as one table.
+
+    ``caps``: the episode cap of each (arm, task) (or one for all); a unit that never succeeded is
+    censored at it. Units are paired on ``pair_on`` for the sign test. Bootstrap CIs use ``n_boot``
+    resamples from a generator seeded by ``seed``, the task and the arm (so one arm's CI does not
+    depend on which other arms are in the table).
+
+    Raises:
+        AnalysisError: bad input (:func:`~coadapt_study.analysis.comparison.runs.arm_runs`).
+    """
+    runs = arm_runs(frame, caps, source=source, pair_on=pair_on)
+    rows: list[StatsRow] = []
+    for task in tasks_of(runs):
+        ref = runs.get((reference, task))
+        task_rows: list[StatsRow] = []
+        for arm in arms_in_order(runs, task, reference):
+            r = runs[(arm, task)]
+            rng = _rng(seed, task, arm)
+            task_rows.append(_km_row(r, reference))
+            task_rows.append(_iqm_row(r, reference, n_boot, rng))
+            if arm == reference:
+                continue
+            task_rows.append(_logrank_row(r, ref, reference))
+            task_rows.append(_poi_row(r, ref, reference, n_boot, rng))
+            task_rows.append(_sign_row(r, ref, reference))
+        for test in HOLM_TESTS:
+            _holm([row for row in task_rows if row.test == test])
+        rows += task_rows
+    table = pd.DataFrame([asdict(r) for r in rows], columns=list(COMPARISON_STATS_COLUMNS))
+    return table.astype({c: "Int64" for c in ("task", "units", "successes", "wins", "losses", "ties")})
+
+
+def _rng(seed: int, task: int, arm: str) -> np.random.Generator:
+    return np.random.default_rng([seed, task, zlib.crc32(arm.encode())])
+
+
+def episodes_text(value: float) -> str:
+    """An episode count or bound for ``reported``: ``12``, ``12.5`` or ``not reached``."""
+    if not math.isfinite(value):
+        return "not reached"
+    return f"{value:.0f}" if float(value).is_integer() else f"{value:.1f}"
+
+
+def median_text(km: survival.KmMedian) -> str:
+    """A KM median for text: ``12``, or ``not reached (> 60)`` with the last observed episode."""
+    return episodes_text(km.median) if km.reached else f"not reached (> {episodes_text(km.followed_to)})"
+
+
+def _km_row(r: ArmRuns, reference: str) -> StatsRow:
+    km = survival.km_median(r.durations, r.events)
+    row = StatsRow(r.task, r.arm, reference, KM_MEDIAN, r.n, r.successes)
+    row.estimate = km.median if km.reached else math.nan
+    row.ci_low = km.ci_low if math.isfinite(km.ci_low) else math.nan
+    row.ci_high = km.ci_high if math.isfinite(km.ci_high) else math.nan
+    row.reported = f"{median_text(km)} [{episodes_text(km.ci_low)}, {episodes_text(km.ci_high)}]"
+    if not km.reached:
+        row.note = (
+            f"median not reached: {r.n - r.successes} of {r.n} units had not succeeded when last observed "
+            f"(cap {r.cap})"
+        )
+    return row
+
+
+def _iqm_row(r: ArmRuns, reference: str, n_boot: int, rng: np.random.Generator) -> StatsRow:
+    scores = r.at_cap(r.cap)
+    row = StatsRow(r.task, r.arm, reference, IQM, r.n, r.successes, estimate=float(aggregates.iqm(scores)))
+    if r.n < MIN_UNITS:
+        row.reported = f"{row.estimate:.1f}"
+        row.note = f"CI not computed: fewer than {MIN_UNITS} units"
+        return row
+    row.ci_low, row.ci_high = aggregates.bootstrap_ci(scores, r.conditions, aggregates.iqm, n_boot, rng)
+    row.reported = f"{row.estimate:.1f} [{row.ci_low:.1f}, {row.ci_high:.1f}]"
+    if r.successes < r.n:
+        row.note = f"{r.n - r.successes} of {r.n} units never succeeded and count as the cap {r.cap}"
+    return row
+
+
+def _missing(r: ArmRuns, ref: ArmRuns | None, reference: str, test: str) -> StatsRow | None:
+    """The not-run row of ``test`` when the reference is absent or an arm has too few units."""
+    row = StatsRow(r.task, r.arm, reference, test, r.n, r.successes)
+    if ref is None:
+        row.note = f"not run: the reference arm {reference!r} has no runs in task {r.task}"
+    elif min(r.n, ref.n) < MIN_UNITS:
+        row.note = f"not run: fewer than {MIN_UNITS} units (arm {r.n}, reference {ref.n})"
+    else:
+        return None
+    return row
+
+
+def _logrank_row(r: ArmRuns, ref: ArmRuns | None, reference: str) -> StatsRow:
+    missing = _missing(r, ref, reference, LOGRANK)
+    if missing is not None:
+        return missing
+    assert ref is not None
+    row = StatsRow(r.task, r.arm, reference, LOGRANK, r.n, r.successes)
+    if r.successes + ref.successes == 0:
+        row.note = "not run: no unit succeeded in either arm"
+        return row
+    res = survival.logrank(r.durations, r.events, ref.durations, ref.events)
+    row.statistic, row.p = res.statistic, res.p
+    row.reported = f"chi² = {res.statistic:.2f}, p = {format_p(res.p)}"
+    return row
+
+
+def _poi_row(
+    r: ArmRuns, ref: ArmRuns | None, reference: str, n_boot: int, rng: np.random.Generator
+) -> StatsRow:
+    missing = _missing(r, ref, reference, POI)
+    if missing is not None:
+        return missing
+    assert ref is not None
+    cap = min(r.cap, ref.cap)
+    x, y = r.at_cap(cap), ref.at_cap(cap)
+    row = StatsRow(r.task, r.arm, reference, POI, r.n, r.successes)
+    row.estimate = float(aggregates.probability_of_improvement(x, y))
+    row.ci_low, row.ci_high = aggregates.poi_ci(x, r.conditions, y, ref.conditions, n_boot, rng)
+    row.reported = f"{row.estimate:.2f} [{row.ci_low:.2f}, {row.ci_high:.2f}]"
+    row.note = f"both arms at the common cap {cap}"
+    return row
+
+
+def _sign_row(r: ArmRuns, ref: ArmRuns | None, reference: str) -> StatsRow:
+    missing = _missing(r, ref, reference, SIGN_TEST)
+    if missing is not None:
+        return missing
+    assert ref is not None
+    row = StatsRow(r.task, r.arm, reference, SIGN_TEST, r.n, r.successes)
+    pairs = paired(r, ref)[0].size
+    if pairs < MIN_UNITS:
+        row.note = f"not run: {pairs} unit(s) in common with the reference (needs ≥ {MIN_UNITS})"
+        return row
+    res = sign_test(r, ref)
+    row.wins, row.losses, row.ties = res.wins, res.losses, res.ties
+    row.statistic, row.p = res.statistic, res.p
+    counts = f"first in {res.wins}, later in {res.losses}, tied in {res.ties} of {res.pairs} paired units"
+    if res.wins + res.losses == 0:
+        row.note = f"not run: every paired unit is tied at the common cap {res.common_cap}"
+        row.reported = counts
+        return row
+    row.reported = f"{counts}; p = {format_p(res.p)}"
+    row.note = f"common cap {res.common_cap}"
+    return row
+
+
+def _holm(rows: Sequence[StatsRow]) -> None:
+    """Holm-adjusted p (pingouin) across the rows that ran, in place."""
+    ran = [r for r in rows if math.isfinite(r.p)]
+    if not ran:
+        return
+    _, adjusted = multicomp(np.array([r.p for r in ran]), alpha=ALPHA, method="holm")
+    for r, p_adj in zip(ran, adjusted, strict=True):
+        r.p_holm = float(p_adj)
+        r.reported += f" (Holm {format_p(r.p_holm)}, {len(ran)} arm{'s' if len(ran) > 1 else ''})"
+
+
+def format_p(p: float) -> str:
+    """A p value for text: 3 significant digits, ``< 0.0001`` below that."""
+    if not math.isfinite(p):
+        return "–"
+    return "< 0.0001" if p < 1e-4 else f"{p:.3g}"
