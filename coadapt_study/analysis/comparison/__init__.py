@@ -3,7 +3,7 @@
 The API, each taking a ``comparison.csv`` (or ``sweep.csv``) table and the episode cap of each arm:
 
 * :func:`comparison_stats` -> the ``comparison_stats.csv`` table (:mod:`.arm_stats`);
-* :func:`km_figure` -> ``km_taskT.png`` / ``.pdf`` (:mod:`.km_figure`);
+* :func:`km_figure` -> ``km_taskT.png`` / ``.pdf`` (:mod:`.km_curves`);
 * :func:`comparison_markdown` -> the text of ``comparison.md`` (:mod:`.report`);
 * :func:`ratio_to_reference` -> per sweep cell, each arm's KM median over the reference's (:mod:`.ratio`),
   drawn by :func:`ratio_heatmap`, :func:`ratio_lineplot` and :func:`sweep_figures` (:mod:`.ratio_figures`).
@@ -20,7 +20,7 @@ from typing import Any
 _HOMES = {
     "comparison_stats": "arm_stats",
     "COMPARISON_STATS_COLUMNS": "arm_stats",
-    "km_figure": "km_figure",
+    "km_figure": "km_curves",
     "comparison_markdown": "report",
     "ratio_to_reference": "ratio",
     "RATIO_COLUMNS": "ratio",

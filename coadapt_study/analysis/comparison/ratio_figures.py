@@ -25,7 +25,7 @@ import pandas as pd
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.patches import Rectangle
 
-from coadapt_study.analysis.comparison.km_figure import arm_colours
+from coadapt_study.analysis.comparison.km_curves import arm_colours
 from coadapt_study.analysis.comparison.ratio import RATIO_COLUMNS, ratio_text
 from coadapt_study.analysis.figures import _figure, _save
 from coadapt_study.errors import AnalysisError

@@ -132,8 +132,18 @@ def _direction(poi: float, reference: str) -> str:
     return f"tended neither way against `{reference}`"
 
 
+def _why(row) -> str:
+    note = _text(row.note) if row is not None else ""
+    return note.removeprefix("not run: ") or "not run"
+
+
 def _verdict(index: dict, task: int, arm: str, reference: str) -> str:
     km, ref_km = _get(index, task, arm, KM_MEDIAN), _get(index, task, reference, KM_MEDIAN)
+    if int(km.successes) == 0 and int(ref_km.successes) == 0:
+        return (
+            f"**`{arm}`**: neither it nor `{reference}` succeeded in any unit ({int(km.units)} and "
+            f"{int(ref_km.units)} units): the data say nothing about which is faster."
+        )
     poi, lr, sign = (_get(index, task, arm, t) for t in (POI, LOGRANK, SIGN_TEST))
     poi_value = _num(poi.estimate) if poi is not None else math.nan
     text = f"**`{arm}`** {_direction(poi_value, reference)}"
@@ -144,8 +154,7 @@ def _verdict(index: dict, task: int, arm: str, reference: str) -> str:
     lr_p, lr_holm = (_num(lr.p), _num(lr.p_holm)) if lr is not None else (math.nan, math.nan)
     sign_p = _num(sign.p_holm) if sign is not None else math.nan
     if not math.isfinite(lr_p):
-        why = _text(lr.note) if lr is not None else "not run"
-        text += f" The log-rank test did not run ({why})."
+        text += f" The log-rank test did not run ({_why(lr)})."
     elif lr_holm < ALPHA:
         text += f" The data can tell: log-rank p = {format_p(lr_p)} (Holm {format_p(lr_holm)})."
     else:
@@ -164,5 +173,5 @@ def _verdict(index: dict, task: int, arm: str, reference: str) -> str:
         else:
             text += f" Paired: {paired}, which on its own could not tell."
     elif sign is not None:
-        text += f" The paired sign test did not run ({_text(sign.note)})."
+        text += f" The paired sign test did not run ({_why(sign)})."
     return text

@@ -8,9 +8,14 @@ import sys
 import coadapt_study.analysis.comparison as comparison
 
 
-def test_every_name_of_the_api_resolves():
+def test_every_name_of_the_api_resolves_to_what_it_names():
     for name in comparison.__all__:
-        assert getattr(comparison, name) is not None, name
+        value = getattr(comparison, name)
+        assert callable(value) if name.islower() else isinstance(value, tuple), name
+    # a submodule imported on the way must not shadow the function of the same package
+    import coadapt_study.analysis.comparison.km_curves  # noqa: F401
+
+    assert callable(comparison.km_figure)
 
 
 def test_checking_a_table_loads_neither_lifelines_nor_the_simulator():

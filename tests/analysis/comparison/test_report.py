@@ -50,3 +50,12 @@ def test_without_the_reference_arm_the_report_says_nothing_can_be_compared(frame
 def test_another_reference_arm_can_be_chosen(frame_of):
     text = _markdown(frame_of({"ppo_only": SLOW, "coadaptive": FAST}), reference="coadaptive")
     assert "- **`ppo_only`** tended to need more episodes than `coadaptive`" in text
+
+
+def test_arms_where_nothing_succeeded_are_said_to_tell_nothing(frame_of):
+    text = _markdown(frame_of({"ppo_only": [None, None], "dapg": [None, None], "coadaptive": [2, 4]}))
+    assert "- **`dapg`**: neither it nor `ppo_only` succeeded in any unit (2 and 2 units)" in text
+    coadaptive = next(line for line in text.splitlines() if line.startswith("- **`coadaptive`**"))
+    assert (
+        "not run: not run" not in coadaptive and "KM median 2 [2, 4] against not reached (> 40)" in coadaptive
+    )

@@ -11,6 +11,7 @@ colours in the order they appear.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +24,10 @@ from coadapt_study.analysis.comparison.runs import ArmRuns, Caps, arm_runs, arms
 from coadapt_study.analysis.figures import BASELINE_COLOUR, CONDITION_PALETTE, _figure, _save
 from coadapt_study.errors import AnalysisError
 
+#: Line styles after the reference's solid line: arms whose curves coincide (e.g. none succeeded) stay
+#: visible through each other's gaps.
+ARM_DASHES = ("-", (0, (5, 2)), (0, (1, 1.5)), (0, (6, 2, 1, 2)), (0, (3, 1, 1, 1, 1, 1)))
+LEGEND_COLUMN_CHARS = 46  # legend labels longer than this get one column
 LOG_FROM = 100.0  # a logarithmic episode axis needs curves that run past this many episodes ...
 LOG_SPAN = 20.0  # ... and a first success before 1/LOG_SPAN of the last plotted episode
 BAND_ALPHA = 0.10
@@ -68,9 +73,11 @@ def km_figure(
     right = max(float(r.durations.max()) for r in all_runs)
     first = min((float(r.durations[r.events].min()) for r in all_runs if r.successes), default=right)
     logarithmic = log_x if log_x is not None else right > LOG_FROM and right / max(first, 1.0) > LOG_SPAN
-    fig, (ax,) = _figure(7.2, 4.2 + 0.22 * ((len(arms) + 1) // 2))
-    for r in all_runs:
-        _draw_arm(ax, r, colours[r.arm], logarithmic)
+    labels = {r.arm: _label(r) for r in all_runs}
+    ncols = 1 if max(len(v) for v in labels.values()) > LEGEND_COLUMN_CHARS else 2
+    fig, (ax,) = _figure(7.2, 4.2 + 0.22 * -(-len(arms) // ncols))
+    for i, r in enumerate(all_runs):
+        _draw_arm(ax, r, colours[r.arm], ARM_DASHES[i % len(ARM_DASHES)], labels[r.arm], logarithmic)
     ax.axhline(0.5, color="0.4", lw=0.8, ls=":", zorder=1)
     ax.text(1.0, 0.5, " median ", transform=ax.get_yaxis_transform(), ha="right", va="bottom", fontsize=7,
             color="0.35")  # fmt: skip
@@ -91,14 +98,20 @@ def km_figure(
         fontsize=9.5,
     )
     ax.grid(alpha=0.3)
-    fig.legend(loc="outside lower center", ncols=2, fontsize=7.5, frameon=False,
+    fig.legend(loc="outside lower center", ncols=ncols, fontsize=7.5, frameon=False,
                title="arm: units succeeded, KM median episode [95 % CI]", title_fontsize=7.5)  # fmt: skip
     return _save(fig, Path(f"{out_stem}.png"))
 
 
-def _draw_arm(ax, r: ArmRuns, colour: str, logarithmic: bool) -> None:
-    kmf = survival.fit(r.durations, r.events, label=r.arm)
+def _label(r: ArmRuns) -> str:
+    """``arm (cap C): successes/units, median [CI]``; the CI left out when neither bound is reached."""
     km = survival.km_median(r.durations, r.events)
+    ci = "" if not math.isfinite(km.ci_low) else f" [{episodes_text(km.ci_low)}, {episodes_text(km.ci_high)}]"
+    return f"{r.arm} (cap {r.cap}): {r.successes}/{r.n}, {median_text(km)}{ci}"
+
+
+def _draw_arm(ax, r: ArmRuns, colour: str, dashes, label: str, logarithmic: bool) -> None:
+    kmf = survival.fit(r.durations, r.events, label=r.arm)
     t = kmf.survival_function_.index.to_numpy(dtype=float)
     s = kmf.survival_function_.iloc[:, 0].to_numpy(dtype=float)
     band = kmf.confidence_interval_.to_numpy(dtype=float)
@@ -107,12 +120,8 @@ def _draw_arm(ax, r: ArmRuns, colour: str, logarithmic: bool) -> None:
     end = float(r.durations.max())
     t_step, s_step = np.r_[t, end], np.r_[s, s[-1]]
     lo, hi = np.r_[band[:, 0], band[-1, 0]], np.r_[band[:, 1], band[-1, 1]]
-    label = (
-        f"{r.arm} (cap {r.cap}): {r.successes}/{r.n}, {median_text(km)} "
-        f"[{episodes_text(km.ci_low)}, {episodes_text(km.ci_high)}]"
-    )
     ax.fill_between(t_step, lo, hi, step="post", color=colour, alpha=BAND_ALPHA, lw=0)
-    ax.step(t_step, s_step, where="post", color=colour, lw=1.8, label=label)
+    ax.step(t_step, s_step, where="post", color=colour, lw=1.8, ls=dashes, label=label)
     times, counts = np.unique(r.durations[~r.events], return_counts=True)
     if times.size:
         level = s[np.clip(np.searchsorted(t, times, side="right") - 1, 0, s.size - 1)]

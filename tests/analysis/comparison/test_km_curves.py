@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from PIL import Image
 
-from coadapt_study.analysis.comparison import km_figure as km
+from coadapt_study.analysis.comparison import km_curves as km
 from coadapt_study.errors import AnalysisError
 
 
