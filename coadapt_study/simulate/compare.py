@@ -18,6 +18,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from coadapt_study.analysis.comparison import comparison_markdown, comparison_stats, km_figure
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.protocol.schema import Protocol
@@ -25,7 +26,7 @@ from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.records import ARM_RUNS_DIR
 from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
-from coadapt_study.simulate.arm_report import write_tables
+from coadapt_study.simulate.arm_report import comparison_frame, write_tables
 from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome, human_phase_episodes
 from coadapt_study.simulate.arm_specs import ARMS
 from coadapt_study.simulate.executors import RayExecutor, run_local
@@ -36,6 +37,8 @@ from coadapt_study.study.participants import Registry, assign_condition
 
 #: What ``<out>/comparison.json`` records of a comparison (a rerun must ask the same).
 SETTINGS_FILE = "comparison.json"
+#: The statistics and the words of a comparison.
+STATS_FILE, WORDS_FILE = "comparison_stats.csv", "comparison.md"
 
 
 @dataclass(frozen=True)
@@ -191,5 +194,23 @@ def run_comparison(opts: ComparisonOptions) -> ComparisonResult:
 
 
 def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int], out: Path) -> list[Path]:
-    """``comparison.csv`` and its companions (:mod:`.arm_report`) into ``out``; the files written."""
-    return [write_tables(outcomes, out)]
+    """Into ``out``: ``comparison.csv`` and its companions (:mod:`.arm_report`), ``comparison_stats.csv``
+    (Kaplan-Meier medians, log-rank and sign tests, IQM and probability of improvement against
+    ``ppo_only``: :mod:`coadapt_study.analysis.comparison`), ``km_taskT.png`` / ``.pdf`` per task and
+    ``comparison.md``; the files written."""
+    table = write_tables(outcomes, out)
+    files = [table]
+    if not outcomes:
+        return files
+    frame = comparison_frame(outcomes)
+    stats = comparison_stats(frame, caps, source=str(table))
+    stats.to_csv(out / STATS_FILE, index=False)
+    files.append(out / STATS_FILE)
+    for task in sorted({o.task for o in outcomes}):
+        stem = out / f"km_task{task}"
+        km_figure(frame, caps, task, stem)
+        files += [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
+    words = out / WORDS_FILE
+    atomic_write_text(words, comparison_markdown(frame, stats, caps))
+    files.append(words)
+    return files
