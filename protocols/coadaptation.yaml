@@ -151,7 +151,7 @@ learning:                    # the PPO agent (section II.C)
     test_every_episodes: 5           # then after every 5th (and after the last)
   baseline:                  # PPO-only comparison
     episodes: {1: 600, 2: 700, 3: 400}
-    seeds: [0, 1, 2, 3, 4]     # at least 5 seeds per task (median and IQR of episodes_to_success)
+    seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]   # one per paired unit of the arms (P01..P10 train from seeds 0..9)
 
 human:
   feedback:
