@@ -13,13 +13,13 @@ from pathlib import Path
 import pandas as pd
 
 from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.columns import FieldDoc
 from coadapt_study.recording.datapackage import package_json, table_package
 from coadapt_study.recording.records import (
     DATAPACKAGE_FILE,
     EPISODE_FIELD_DOCS,
     QUESTIONNAIRE_FIELD_DOCS,
     STEP_FIELD_DOCS,
-    FieldDoc,
 )
 
 #: (unit, description) of the derived columns of the analysis tables.

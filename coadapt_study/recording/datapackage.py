@@ -22,6 +22,7 @@ from typing import Any
 import pyarrow.parquet as pq
 
 from coadapt_study.errors import RecordingError
+from coadapt_study.recording.columns import FieldDoc
 from coadapt_study.recording.records import (
     EPISODE_FIELD_DOCS,
     EPISODES_FILE,
@@ -31,7 +32,6 @@ from coadapt_study.recording.records import (
     QUESTIONNAIRE_FIELD_DOCS,
     QUESTIONNAIRES_FILE,
     STEPS_DIR,
-    FieldDoc,
     step_field_doc,
 )
 

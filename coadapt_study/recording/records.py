@@ -1,11 +1,14 @@
 """The column contract of recorded data: what every file under ``participants/<ID>/`` holds.
 
 This module is the one home of the recording format: the file names (built *and* parsed here), the
-episode phases (:class:`Phase`), the columns and their types (:class:`StepRecord`,
-:class:`EpisodeRecord`, :data:`EPISODE_DTYPES`), the keys a manifest must hold
-(:data:`MANIFEST_REQUIRED_KEYS`) and the reader of committed lines (:func:`committed_text`). The
-recorder writes exactly these, the analysis reads exactly these, the env's ``info`` carries the tick
-fields under these names (:data:`TICK_FIELDS`), and the tests check files against them.
+episode phases (:class:`Phase`), the columns, their types, units and meanings (:class:`StepRecord`,
+:class:`EpisodeRecord` and the :class:`~coadapt_study.recording.columns.Column` tables of the other
+files), the keys a manifest must hold (:data:`MANIFEST_REQUIRED_KEYS`) and the reader of committed lines
+(:func:`committed_text`). The recorder writes exactly these, the analysis reads exactly these, the env's
+``info`` carries the tick fields under these names (:data:`TICK_FIELDS`), and the tests check files
+against them. Each column's unit and description are written once, as field metadata; the data
+dictionaries at the end of this module (:data:`STEP_FIELD_DOCS`, :data:`EPISODE_FIELD_DOCS`, ...) are
+derived from them, and so are the Parquet field metadata, the data packages and the docs' data reference.
 
 Units and signs (see :mod:`coadapt_study`): world frame, +z up; ``f_ai_n``, ``f_human_n`` and
 ``f_press_n`` are press magnitudes in N along -z (>= 0 for the human); ``f_meas_n`` and ``f_ref_n``
@@ -17,12 +20,13 @@ scaled by the operational-space inertia Lambda, so the physical stiffness is ``L
 from __future__ import annotations
 
 import re
-from dataclasses import astuple, dataclass, field, fields
+from dataclasses import astuple, dataclass, fields
 from enum import StrEnum
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 from coadapt_study.errors import RecordingError
+from coadapt_study.recording.columns import Column, FieldDoc, column, record_columns, table
 
 #: Files of one participant folder (relative to ``participants/<ID>/``).
 MANIFEST_FILE = "manifest.json"
@@ -35,13 +39,22 @@ REGISTRY_FILE = "participants.csv"  # at the data root, not in a participant fol
 
 
 class Phase(StrEnum):
-    """The phase of an episode (``StepRecord.phase``, ``episodes.csv``'s ``phase``)."""
+    """The phase of an episode (``StepRecord.phase``, ``episodes.csv``'s ``phase``), meanings in
+    :data:`PHASE_MEANINGS`."""
 
-    HUMAN = "human"  # co-adaptive training with the participant
-    TEST = "test"  # the scored autonomous test episode after a block
-    AUTONOMOUS = "autonomous"  # PPO alone: a baseline or a retrain
-    PROBE = "probe"  # in silico: an autonomous test after a human episode, not trained on (block.py)
+    HUMAN = "human"
+    TEST = "test"
+    AUTONOMOUS = "autonomous"
+    PROBE = "probe"
 
+
+#: What each phase's episodes are.
+PHASE_MEANINGS: dict[Phase, str] = {
+    Phase.HUMAN: "co-adaptive training with the participant",
+    Phase.TEST: "the scored autonomous test episode after a block",
+    Phase.AUTONOMOUS: "PPO alone: a baseline or a retrain",
+    Phase.PROBE: "in silico only: an autonomous test after a human episode, not trained on",
+}
 
 #: The phase whose episodes leave a checkpoint (``models/task{T}_ep{NNN}.zip``).
 CHECKPOINT_PHASE = Phase.HUMAN
@@ -87,49 +100,98 @@ def model_of_state(state: Path) -> Path | None:
     return state.with_name(model_filename(int(m[1]), int(m[2]))) if m else None
 
 
+# --- each column's unit and meaning, once, as dataclass field metadata (recording/columns.py) ----------
+
+
+def _phases_text() -> str:
+    return "; ".join(f"{phase.value} ({meaning})" for phase, meaning in PHASE_MEANINGS.items())
+
+
+#: (unit, description) of the columns that stamp whose episode a row belongs to.
+_STAMPS: dict[str, tuple[str, str]] = {
+    "participant": ("", "participant id (e.g. P07)"),
+    "session": ("", "session number, 1-based"),
+    "condition": ("", "feedback condition id (protocol study.conditions)"),
+    "task": ("", "task number (1: constant force, 2: varying force, 3: planar path)"),
+    "phase": ("", f"episode phase: {_phases_text()}"),
+    "episode": ("", "episode number, 1-based within (task, phase)"),
+}
+#: The reward terms of eqs. 8-12 (REWARD_TERMS), each a column of the steps and episode files.
+_REWARD_TERM_TEXT: dict[str, str] = {
+    "r_force": "force-tracking reward term (eq. 8, weighted)",
+    "r_position": "position reward term (eq. 9)",
+    "r_force_rate": "force-rate penalty term (eq. 10)",
+    "r_velocity": "velocity penalty term (eq. 11)",
+    "r_band": "force-band reward term (eq. 12)",
+}
+
+
+def _stamp(name: str) -> Any:
+    return column(*_STAMPS[name])
+
+
+def _term(name: str, suffix: str = "") -> Any:
+    return column("1", _REWARD_TERM_TEXT[name] + suffix)
+
+
 @dataclass(slots=True)
 class StepRecord:
-    """One agent tick (default 50 Hz). Every row is stamped with participant, task, phase and episode."""
+    """One agent tick (default 50 Hz). Every row is stamped with participant, task, phase and episode.
 
-    participant: str
-    session: int
-    task: int
-    phase: str  # "human" (co-adaptive training), "test" (autonomous scoring), "probe" (in silico: an
-    # autonomous test after a human episode, not trained on), "autonomous" (retrain/baseline)
-    episode: int  # 1-based within (task, phase)
-    step: int  # 0-based agent tick within the episode
-    t_s: float  # simulated time since episode start, s
-    f_ai_n: float  # AI z press force, N (>= 0 presses down)
-    f_human_n: float  # human z press force entering the controller this tick (unit delay applied), N
-    f_press_n: float  # z press entering the controller: f_ai_n + f_human_n, clipped, after the command lag, N
-    f_cmd_z_n: float  # z component of the full commanded Cartesian force F_tsk + F_AI + F_human, N (+z up)
-    f_meas_n: float  # measured contact normal force, N
-    f_ref_n: float  # reference contact force, N
-    force_error_n: float  # f_ref_n - f_meas_n, N
-    stiffness_z: float  # K_p,z applied (the agent's choice after the command lag), 1/s^2
-    stiffness_x: float  # K_p,x, 1/s^2 (agent-chosen in Task 3, fixed otherwise)
-    stiffness_y: float  # K_p,y, 1/s^2
-    f_ai_x_n: float  # AI x force, N (Task 3; 0 otherwise)
-    f_ai_y_n: float  # AI y force, N (Task 3; 0 otherwise)
-    rumble: float  # vibrotactile intensity sent to the pad, 0..1 (0 when the condition has none)
-    dominance_running: float  # windowed dominance score C (eq. 14), 0..1
-    reward: float  # total reward of this tick
-    r_force: float  # eq. 8 term (weighted)
-    r_position: float  # eq. 9 term
-    r_force_rate: float  # eq. 10 term
-    r_velocity: float  # eq. 11 term
-    r_band: float  # eq. 12 term
-    tool_x_m: float  # tool tip position, m
-    tool_y_m: float
-    tool_z_m: float
-    contact: bool  # tool tip touches the surface
-    # --- learning columns (vectors, each written as <name>_0 .. <name>_{k-1}; see VECTOR_FIELDS) ---
-    obs: tuple = ()  # the agent's observation the action was chosen on (start of the tick), as PPO saw it
-    action_ai: tuple = ()  # the policy's action, normalised: raw sample in training (clipped to +-1 before
-    # use), the deterministic action in test episodes
-    action_exec: tuple = ()  # the executed (AI + human, clipped) action, normalised to [-1, 1]
-    q: tuple = ()  # joint positions q_0..q_6 at the end of the tick, rad
-    qd: tuple = ()  # joint velocities qd_0..qd_6 at the end of the tick, rad/s
+    Each field's unit and description are its metadata (:func:`column`); :data:`STEP_FIELD_DOCS`, the
+    Parquet field metadata, the data package and the documentation's data reference are built from them.
+    """
+
+    participant: str = _stamp("participant")
+    session: int = _stamp("session")
+    task: int = _stamp("task")
+    phase: str = _stamp("phase")
+    episode: int = _stamp("episode")
+    step: int = column("", "agent tick within the episode, 0-based")
+    t_s: float = column("s", "simulated time since the episode start, at the end of the tick")
+    f_ai_n: float = column("N", "AI press force along -z (>= 0 presses down)")
+    f_human_n: float = column("N", "human press force entering the controller this tick (unit delay applied)")
+    f_press_n: float = column(
+        "N", "total z press entering the controller: f_ai_n + f_human_n, clipped, after the command lag"
+    )
+    f_cmd_z_n: float = column(
+        "N", "z component of the full commanded Cartesian force F_tsk + F_AI + F_human (+z up)"
+    )
+    f_meas_n: float = column("N", "measured contact normal force on the tool")
+    f_ref_n: float = column("N", "reference contact force")
+    force_error_n: float = column("N", "force error f_ref_n - f_meas_n")
+    stiffness_z: float = column("1/s^2", "applied controller stiffness K_p,z (the agent's, after the lag)")
+    stiffness_x: float = column("1/s^2", "controller stiffness K_p,x (agent-chosen in Task 3, else fixed)")
+    stiffness_y: float = column("1/s^2", "controller stiffness K_p,y")
+    f_ai_x_n: float = column("N", "AI force along x (Task 3; 0 otherwise)")
+    f_ai_y_n: float = column("N", "AI force along y (Task 3; 0 otherwise)")
+    rumble: float = column("1", "vibrotactile intensity sent to the pad, 0..1 (0 in a condition without)")
+    dominance_running: float = column("1", "windowed dominance score C (eq. 14), 0 human .. 1 robot")
+    reward: float = column("1", "total reward of this tick")
+    r_force: float = _term("r_force")
+    r_position: float = _term("r_position")
+    r_force_rate: float = _term("r_force_rate")
+    r_velocity: float = _term("r_velocity")
+    r_band: float = _term("r_band")
+    tool_x_m: float = column("m", "tool tip x position, world frame")
+    tool_y_m: float = column("m", "tool tip y position, world frame")
+    tool_z_m: float = column("m", "tool tip z position, world frame (+z up)")
+    contact: bool = column("", "the tool tip touches the surface")
+    # The learning vectors, each written as numbered columns <name>_0 .. <name>_{k-1} (VECTOR_FIELDS);
+    # {i} in a description is the element index, {j} the 1-based joint number.
+    obs: tuple = column(
+        "1", "element {i} of the agent's (normalised, clipped) observation the action was chosen on "
+        "(start of the tick)", default=()
+    )  # fmt: skip
+    action_ai: tuple = column(
+        "1", "element {i} of the policy's action, normalised: raw sample in training (clipped to +-1 "
+        "before use), the deterministic action in test episodes", default=()
+    )  # fmt: skip
+    action_exec: tuple = column(
+        "1", "element {i} of the executed (AI + human, clipped) action, normalised to [-1, 1]", default=()
+    )
+    q: tuple = column("rad", "position of joint {j} (panda_joint{j}) at the end of the tick", default=())
+    qd: tuple = column("rad/s", "velocity of joint {j} (panda_joint{j}) at the end of the tick", default=())
 
     @classmethod
     def columns(cls) -> list[str]:
@@ -179,39 +241,44 @@ def vector_field_of(column: str) -> tuple[str, int] | None:
     return (m[1], int(m[2])) if m else None
 
 
-#: Reward-term columns shared by step and episode files.
-REWARD_TERMS: tuple[str, ...] = ("r_force", "r_position", "r_force_rate", "r_velocity", "r_band")
+#: Reward-term columns shared by step and episode files (eqs. 8-12, in that order).
+REWARD_TERMS: tuple[str, ...] = tuple(_REWARD_TERM_TEXT)
 
 
 @dataclass(frozen=True, slots=True)
 class EpisodeRecord:
     """One row of ``episodes.csv``: a finished episode. Field order is the file's column order; the
-    field ``episode_return`` is the column ``return`` (a Python keyword), see :meth:`row`."""
+    field ``episode_return`` is the column ``return`` (a Python keyword), see :meth:`row`. Units and
+    descriptions are field metadata, as in :class:`StepRecord`."""
 
-    participant: str
-    session: int
-    condition: str  # feedback condition id, e.g. "vibrotactile_visual" or "visual"
-    task: int
-    phase: str  # a Phase: human | test | autonomous
-    episode: int
-    steps: int
-    episode_return: float = field(metadata={"column": "return"})  # sum of the tick rewards
-    r_force: float  # the reward terms (REWARD_TERMS), summed over the episode
-    r_position: float
-    r_force_rate: float
-    r_velocity: float
-    r_band: float
-    dominance: float  # eq. 14 over the episode's F_AI and F_human signals (RMS); 1.0 without a human
-    force_mae_n: float  # mean |f_ref - f_meas| over the episode, N
-    force_mae_ratio: float  # force_mae_n / mean reference force
-    success: bool  # force_mae_ratio <= the protocol's threshold (meaningful for test episodes)
-    stiffness_z_mean: float  # mean K_p,z of the episode, 1/s^2
-    f_ai_mean_n: float  # mean AI z press, N
-    f_human_mean_n: float  # mean human z press, N
-    duration_s: float  # wall-clock duration, s
-    ended_early: bool  # the participant ended the task after this episode
-    started_at: str  # ISO-8601 UTC
-    ended_at: str
+    participant: str = _stamp("participant")
+    session: int = _stamp("session")
+    condition: str = _stamp("condition")
+    task: int = _stamp("task")
+    phase: str = _stamp("phase")
+    episode: int = _stamp("episode")
+    steps: int = column("", "agent ticks in the episode")
+    episode_return: float = column("1", "sum of the tick rewards", column="return")
+    r_force: float = _term("r_force", ", summed over the episode")
+    r_position: float = _term("r_position", ", summed over the episode")
+    r_force_rate: float = _term("r_force_rate", ", summed over the episode")
+    r_velocity: float = _term("r_velocity", ", summed over the episode")
+    r_band: float = _term("r_band", ", summed over the episode")
+    dominance: float = column(
+        "1", "dominance score C (eq. 14) over the episode's F_AI and F_human signals (RMS); 1.0 without human"
+    )
+    force_mae_n: float = column("N", "mean |f_ref - f_meas| over the episode")
+    force_mae_ratio: float = column("1", "force_mae_n / mean reference force")
+    success: bool = column(
+        "", "force_mae_ratio <= the protocol's success threshold (meaningful for test episodes)"
+    )
+    stiffness_z_mean: float = column("1/s^2", "mean K_p,z over the episode")
+    f_ai_mean_n: float = column("N", "mean AI z press over the episode")
+    f_human_mean_n: float = column("N", "mean human z press over the episode")
+    duration_s: float = column("s", "wall-clock duration of the episode")
+    ended_early: bool = column("", "the participant ended the task after this episode")
+    started_at: str = column("", "episode start, ISO-8601 UTC")
+    ended_at: str = column("", "episode end, ISO-8601 UTC")
 
     @staticmethod
     def column_of(name: str) -> str:
@@ -237,11 +304,38 @@ EPISODE_DTYPES: dict[str, str] = {
 }
 assert [c for c in EPISODE_COLUMNS if c.startswith("r_")] == list(REWARD_TERMS), "EpisodeRecord terms"
 
+#: Registry statuses (``participants.csv``'s ``status``) and what each means.
+REGISTRY_STATUSES: dict[str, str] = {
+    "assigned": "registered and given a condition, no session started",
+    "in_progress": "a session is running, or a partial session can be resumed",
+    "interrupted": "a session stopped before it finished",
+    "completed": "every block of the protocol was run",
+    "withdrawn": "withdrew; does not count against the condition's cap",
+}
+
+
+def _stamp_column(name: str, kind: str) -> tuple[str, str, str, str]:
+    return (name, kind, *_STAMPS[name])
+
+
 #: ``questionnaires.csv``, long format: one row per answered item.
-QUESTIONNAIRE_COLUMNS: list[str] = ["participant", "questionnaire", "item", "value"]
+QUESTIONNAIRE_FIELDS: tuple[Column, ...] = table(
+    _stamp_column("participant", "string"),
+    ("questionnaire", "string", "", "questionnaire id (protocol study questionnaires)"),
+    ("item", "string", "", "item id within the questionnaire"),
+    ("value", "string", "", "the answer as text (Likert 1..5, choice, free text); empty = skipped"),
+)
+QUESTIONNAIRE_COLUMNS: list[str] = [c.name for c in QUESTIONNAIRE_FIELDS]
 
 #: ``participants.csv`` at the data root: the registry.
-REGISTRY_COLUMNS: list[str] = ["participant", "condition", "status", "sessions", "updated_at"]
+REGISTRY_FIELDS: tuple[Column, ...] = table(
+    _stamp_column("participant", "string"),
+    _stamp_column("condition", "string"),
+    ("status", "string", "", "; ".join(f"{k} ({v})" for k, v in REGISTRY_STATUSES.items())),
+    ("sessions", "integer", "", "sessions started"),
+    ("updated_at", "string", "", "last change, ISO-8601 UTC"),
+)
+REGISTRY_COLUMNS: list[str] = [c.name for c in REGISTRY_FIELDS]
 
 #: Keys every line of ``events.jsonl`` carries (plus event-specific ones).
 EVENT_KEYS: tuple[str, ...] = ("time", "participant", "session", "event")
@@ -281,16 +375,18 @@ RUN_TRACE_FILE = "test_trace.parquet"  # the final test episode's agent ticks, S
 RUN_MODEL_FILE = "model.zip"  # SB3 PPO model, loadable with PPO.load
 
 #: ``learning_curve.csv``: test columns are empty except on the episodes after which a test ran.
-RUN_CURVE_COLUMNS: list[str] = [
-    "episode",  # 1-based training episode (for a retrain: counted from the start of the autonomous phase)
-    "return",
-    *REWARD_TERMS,  # means over the episode's ticks
-    "stiffness_z_mean",
-    "f_ai_mean_n",
-    "test_mae_n",  # force MAE of the deterministic test episode run after this episode, N
-    "test_mae_ratio",
-    "success",
-]
+RUN_CURVE_FIELDS: tuple[Column, ...] = table(
+    ("episode", "integer", "",
+     "training episode, 1-based (for a retrain: counted from the start of the autonomous phase)"),
+    ("return", "number", "1", "sum of the episode's tick rewards"),
+    *((t, "number", "1", f"{_REWARD_TERM_TEXT[t]}, mean over the episode's ticks") for t in REWARD_TERMS),
+    ("stiffness_z_mean", "number", "1/s^2", "mean K_p,z over the episode"),
+    ("f_ai_mean_n", "number", "N", "mean AI z press over the episode"),
+    ("test_mae_n", "number", "N", "force MAE of the deterministic test episode run after this episode"),
+    ("test_mae_ratio", "number", "1", "test_mae_n / mean reference force"),
+    ("success", "boolean", "", "that test met the success threshold (empty: no test after this episode)"),
+)  # fmt: skip
+RUN_CURVE_COLUMNS: list[str] = [c.name for c in RUN_CURVE_FIELDS]
 
 # --- ablation arm runs (``coadapt simulate --arms``) -------------------------------------------------
 # An arm run folder (``arms/T1-coadaptive-P03/``) holds ARM_CURVE_FILE, appended as each episode ends,
@@ -298,9 +394,13 @@ RUN_CURVE_COLUMNS: list[str] = [
 ARM_RUNS_DIR = "arms"
 ARM_CURVE_FILE = RUN_CURVE_FILE  # the same name, so that the progress bar counts its rows
 ARM_OUTCOME_FILE = "outcome.json"
-#: An arm's ``learning_curve.csv``: a run's columns plus the human's mean press of the episode (N; 0
-#: outside the human phase and in the ppo_only arm).
-ARM_CURVE_COLUMNS: list[str] = [*RUN_CURVE_COLUMNS, "f_human_mean_n"]
+#: An arm's ``learning_curve.csv``: a run's columns plus the human's mean press of the episode.
+ARM_CURVE_FIELDS: tuple[Column, ...] = (
+    *RUN_CURVE_FIELDS,
+    Column("f_human_mean_n", "number", "N",
+           "mean human z press over the episode (0 outside the human phase and in the ppo_only arm)"),
+)  # fmt: skip
+ARM_CURVE_COLUMNS: list[str] = [c.name for c in ARM_CURVE_FIELDS]
 
 
 def arm_run_dirname(task: int, arm: str, unit: str) -> str:
@@ -308,125 +408,46 @@ def arm_run_dirname(task: int, arm: str, unit: str) -> str:
     return f"T{task}-{arm}-{unit}"
 
 
-#: Keys of ``summary.json`` of a run.
-RUN_SUMMARY_KEYS: tuple[str, ...] = (
-    "kind",  # "baseline" | "retrain"
-    "task",
-    "seed",
-    "episodes",  # training episodes run
-    "episodes_to_success",  # first test after which every later test succeeded; null if never
-    "prior_episodes",  # human-phase episodes before this run (0 for a baseline)
-    "total_episodes_to_success",  # prior_episodes + episodes_to_success (null if never)
-    "final_test_mae_n",
-    "final_test_mae_ratio",
-    "final_success",
-    "stiffness_z_final",  # mean K_p,z of the final test episode (deterministic policy), 1/s^2
-    "f_ai_final_n",  # mean AI z press of the final test episode, N
-)
+#: Keys of ``summary.json`` of a run (JSON values; ``null`` where a number is undefined).
+RUN_SUMMARY_FIELDS: tuple[Column, ...] = table(
+    ("kind", "string", "", "baseline | retrain"),
+    ("task", "integer", "", _STAMPS["task"][1]),
+    ("seed", "integer", "", "the run's seed"),
+    ("episodes", "integer", "", "training episodes run"),
+    ("episodes_to_success", "integer", "",
+     "training episodes until the first test after which every later test succeeded; null if never"),
+    ("prior_episodes", "integer", "", "human-phase episodes before this run (0 for a baseline)"),
+    ("total_episodes_to_success", "integer", "", "prior_episodes + episodes_to_success (null if never)"),
+    ("final_test_mae_n", "number", "N", "force MAE of the final test episode"),
+    ("final_test_mae_ratio", "number", "1", "final_test_mae_n / mean reference force"),
+    ("final_success", "boolean", "", "the final test met the success threshold"),
+    ("stiffness_z_final", "number", "1/s^2", "mean K_p,z of the final test episode (deterministic policy)"),
+    ("f_ai_final_n", "number", "N", "mean AI z press of the final test episode"),
+)  # fmt: skip
+RUN_SUMMARY_KEYS: tuple[str, ...] = tuple(c.name for c in RUN_SUMMARY_FIELDS)
 
 
-# --- the data dictionary: type, unit and description of every recorded column ---------------------------
+# --- the data dictionary, derived from the field metadata above ----------------------------------------
 
-
-class FieldDoc(NamedTuple):
-    """A column's Table-Schema type (string, integer, number, boolean), unit ('' if none) and meaning."""
-
-    type: str
-    unit: str
-    description: str
-
-
-_ID = {
-    "participant": FieldDoc("string", "", "participant id (e.g. P07)"),
-    "session": FieldDoc("integer", "", "session number, 1-based"),
-    "condition": FieldDoc("string", "", "feedback condition id (protocol study.conditions)"),
-    "task": FieldDoc("integer", "", "task number (1: constant force, 2: varying force, 3: planar path)"),
-    "phase": FieldDoc("string", "", "human (co-adaptive training) | test (autonomous scoring) | autonomous"),
-    "episode": FieldDoc("integer", "", "episode number, 1-based within (task, phase)"),
-}
-_REWARD_DOCS = {
-    "r_force": "force-tracking reward term (eq. 8, weighted)",
-    "r_position": "position reward term (eq. 9)",
-    "r_force_rate": "force-rate penalty term (eq. 10)",
-    "r_velocity": "velocity penalty term (eq. 11)",
-    "r_band": "force-band reward term (eq. 12)",
-}
 
 #: Every scalar steps column (the vector columns are described by VECTOR_DOCS).
 STEP_FIELD_DOCS: dict[str, FieldDoc] = {
-    **{k: v for k, v in _ID.items() if k != "condition"},
-    "step": FieldDoc("integer", "", "agent tick within the episode, 0-based"),
-    "t_s": FieldDoc("number", "s", "simulated time since the episode start, at the end of the tick"),
-    "f_ai_n": FieldDoc("number", "N", "AI press force along -z (>= 0 presses down)"),
-    "f_human_n": FieldDoc("number", "N", "human press force entering the controller this tick (unit delay)"),
-    "f_press_n": FieldDoc("number", "N", "total z press after the command lag: f_ai_n + f_human_n, clipped"),
-    "f_cmd_z_n": FieldDoc("number", "N", "z component of the commanded Cartesian force (+z up)"),
-    "f_meas_n": FieldDoc("number", "N", "measured contact normal force on the tool"),
-    "f_ref_n": FieldDoc("number", "N", "reference contact force"),
-    "force_error_n": FieldDoc("number", "N", "force error f_ref_n - f_meas_n"),
-    "stiffness_z": FieldDoc("number", "1/s^2", "applied controller stiffness K_p,z (after the command lag)"),
-    "stiffness_x": FieldDoc("number", "1/s^2", "controller stiffness K_p,x (agent-chosen in Task 3)"),
-    "stiffness_y": FieldDoc("number", "1/s^2", "controller stiffness K_p,y"),
-    "f_ai_x_n": FieldDoc("number", "N", "AI force along x (Task 3; 0 otherwise)"),
-    "f_ai_y_n": FieldDoc("number", "N", "AI force along y (Task 3; 0 otherwise)"),
-    "rumble": FieldDoc("number", "1", "vibrotactile intensity sent to the pad, 0..1"),
-    "dominance_running": FieldDoc("number", "1", "windowed dominance score C (eq. 14), 0 human .. 1 robot"),
-    "reward": FieldDoc("number", "1", "total reward of this tick"),
-    **{k: FieldDoc("number", "1", v) for k, v in _REWARD_DOCS.items()},
-    "tool_x_m": FieldDoc("number", "m", "tool tip x position, world frame"),
-    "tool_y_m": FieldDoc("number", "m", "tool tip y position, world frame"),
-    "tool_z_m": FieldDoc("number", "m", "tool tip z position, world frame (+z up)"),
-    "contact": FieldDoc("boolean", "", "the tool tip touches the surface"),
+    c.name: c.doc for c in record_columns(StepRecord) if c.name not in VECTOR_FIELDS
 }
 
 #: The learning vectors: (unit, description) of each element ``<name>_<i>``.
 VECTOR_DOCS: dict[str, tuple[str, str]] = {
-    "obs": ("1", "element {i} of the agent's (normalised, clipped) observation the action was chosen on"),
-    "action_ai": (
-        "1",
-        "element {i} of the policy's action, normalised: raw sample in training (clipped to "
-        "+-1 before use), deterministic action in test episodes",
-    ),
-    "action_exec": ("1", "element {i} of the executed AI + human action, normalised to [-1, 1]"),
-    "q": ("rad", "position of joint {j} (panda_joint{j}) at the end of the tick"),
-    "qd": ("rad/s", "velocity of joint {j} (panda_joint{j}) at the end of the tick"),
+    c.name: (c.unit, c.description) for c in record_columns(StepRecord) if c.name in VECTOR_FIELDS
 }
 
 #: Every episodes.csv column.
-EPISODE_FIELD_DOCS: dict[str, FieldDoc] = {
-    **_ID,
-    "steps": FieldDoc("integer", "", "agent ticks in the episode"),
-    "return": FieldDoc("number", "1", "sum of the tick rewards"),
-    **{k: FieldDoc("number", "1", f"{v}, summed over the episode") for k, v in _REWARD_DOCS.items()},
-    "dominance": FieldDoc("number", "1", "dominance score C (eq. 14) over the episode; 1.0 without a human"),
-    "force_mae_n": FieldDoc("number", "N", "mean |f_ref - f_meas| over the episode"),
-    "force_mae_ratio": FieldDoc("number", "1", "force_mae_n / mean reference force"),
-    "success": FieldDoc("boolean", "", "force_mae_ratio <= the protocol's success threshold"),
-    "stiffness_z_mean": FieldDoc("number", "1/s^2", "mean K_p,z over the episode"),
-    "f_ai_mean_n": FieldDoc("number", "N", "mean AI z press over the episode"),
-    "f_human_mean_n": FieldDoc("number", "N", "mean human z press over the episode"),
-    "duration_s": FieldDoc("number", "s", "wall-clock duration of the episode"),
-    "ended_early": FieldDoc("boolean", "", "the participant ended the task after this episode"),
-    "started_at": FieldDoc("string", "", "episode start, ISO-8601 UTC"),
-    "ended_at": FieldDoc("string", "", "episode end, ISO-8601 UTC"),
-}
+EPISODE_FIELD_DOCS: dict[str, FieldDoc] = {c.name: c.doc for c in record_columns(EpisodeRecord)}
 
 #: Every questionnaires.csv column.
-QUESTIONNAIRE_FIELD_DOCS: dict[str, FieldDoc] = {
-    "participant": _ID["participant"],
-    "questionnaire": FieldDoc("string", "", "questionnaire id (protocol study questionnaires)"),
-    "item": FieldDoc("string", "", "item id within the questionnaire"),
-    "value": FieldDoc("string", "", "the answer as text (Likert 1..5, choice, free text); empty = skipped"),
-}
+QUESTIONNAIRE_FIELD_DOCS: dict[str, FieldDoc] = {c.name: c.doc for c in QUESTIONNAIRE_FIELDS}
 
 #: Every participants.csv (registry) column.
-REGISTRY_FIELD_DOCS: dict[str, FieldDoc] = {
-    "participant": _ID["participant"],
-    "condition": _ID["condition"],
-    "status": FieldDoc("string", "", "registered | in_progress | interrupted | completed"),
-    "sessions": FieldDoc("integer", "", "sessions started"),
-    "updated_at": FieldDoc("string", "", "last change, ISO-8601 UTC"),
-}
+REGISTRY_FIELD_DOCS: dict[str, FieldDoc] = {c.name: c.doc for c in REGISTRY_FIELDS}
 
 
 def step_field_doc(column: str) -> FieldDoc:

@@ -22,10 +22,11 @@ from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.readers import read_csv_checked, read_manifest
 from coadapt_study.recording.recorder import csv_line, utc_now_iso
-from coadapt_study.recording.records import MANIFEST_FILE, REGISTRY_COLUMNS, REGISTRY_FILE
+from coadapt_study.recording.records import MANIFEST_FILE, REGISTRY_COLUMNS, REGISTRY_FILE, REGISTRY_STATUSES
 
-#: Registry statuses. Participants in FREED_STATUSES do not count against a condition's cap.
-STATUSES: tuple[str, ...] = ("assigned", "in_progress", "interrupted", "completed", "withdrawn")
+#: Registry statuses (their meanings: records.REGISTRY_STATUSES). Participants in FREED_STATUSES do not
+#: count against a condition's cap.
+STATUSES: tuple[str, ...] = tuple(REGISTRY_STATUSES)
 FREED_STATUSES: frozenset[str] = frozenset({"withdrawn"})
 
 
