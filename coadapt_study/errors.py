@@ -49,3 +49,7 @@ class InputClosedError(CoadaptError):
 
 class SimulationInterruptedError(CoadaptError):
     """``coadapt simulate`` was stopped (Ctrl-C); what finished is kept and a rerun resumes."""
+
+
+class ExportError(CoadaptError):
+    """Recorded data cannot be exported as asked (nothing is written)."""

@@ -32,3 +32,9 @@ def test_the_rl_problem_never_imports_the_ppo_machinery():
     offenders = {m: n for m, n in imported_packages("learning").items() if "ppo" in n}
     assert offenders == {}
     assert any("learning" in n for n in imported_packages("ppo").values())  # the other way round: yes
+
+
+def test_the_export_reads_recorded_files_and_builds_only_the_env():
+    allowed = {"errors", "export", "learning", "recording"}
+    offenders = {m: n - allowed for m, n in imported_packages("export").items() if n - allowed}
+    assert offenders == {}

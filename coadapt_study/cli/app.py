@@ -16,7 +16,19 @@ from pydantic import ValidationError
 from typer._click import exceptions as click_exc
 
 from coadapt_study import __version__
-from coadapt_study.cli import analyze, baseline, bench, demo, devices, power, protocol, retrain, run, simulate
+from coadapt_study.cli import (
+    analyze,
+    baseline,
+    bench,
+    demo,
+    devices,
+    export,
+    power,
+    protocol,
+    retrain,
+    run,
+    simulate,
+)
 from coadapt_study.cli.common import EXIT_ERROR
 
 
@@ -62,6 +74,7 @@ def build_app() -> typer.Typer:
     bench.register(app)
     devices.register(app)
     analyze.register(app)
+    export.register(app)
     power.register(app)
     demo.register(app)
     return app

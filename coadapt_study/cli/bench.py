@@ -104,6 +104,17 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_power(protocol, workers)), json_out)
 
+    @bench.command("export")
+    def export_bench(
+        participants: Annotated[int, typer.Option(min=1, help="Synthetic participants.")] = 10,
+        tasks: Annotated[int, typer.Option(min=1, max=3, help="Tasks per participant.")] = 3,
+        json_out: JsonOpt = False,
+    ) -> None:
+        """Minari export speed (episodes/s) and dataset size on disk, a synthetic cohort's human episodes."""
+        from coadapt_study.bench.export import bench_export  # minari loads only when this runs
+
+        _emit(run_or_exit(lambda: bench_export(participants, tasks)), json_out)
+
     from coadapt_study.bench.analyze import register_bench as register_analyze
 
     register_analyze(bench)

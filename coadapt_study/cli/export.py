@@ -1,0 +1,71 @@
+"""``coadapt export``: recorded sessions in other tools' formats (Minari datasets for offline RL)."""
+
+from __future__ import annotations
+
+import importlib.util
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from coadapt_study.cli.common import run_or_exit
+from coadapt_study.errors import ExportError
+
+#: The extra that installs what ``--format minari`` needs.
+MINARI_EXTRA = "coadapt-study[export]"
+
+
+class ExportFormat(StrEnum):
+    """Formats ``coadapt export`` writes."""
+
+    MINARI = "minari"
+
+
+def _require(package: str, extra: str) -> None:
+    if importlib.util.find_spec(package) is None:
+        raise ExportError(
+            f"--format {package}: the {package!r} package is not installed (pip install '{extra}')"
+        )
+
+
+def export_command(
+    out: Annotated[
+        Path, typer.Option("--out", help="New or empty folder: the Minari datasets root written.")
+    ],
+    fmt: Annotated[ExportFormat, typer.Option("--format", help="Dataset format.")] = ExportFormat.MINARI,
+    data: Annotated[
+        Path, typer.Option("--data", help="Participants data root (one folder per participant).")
+    ] = Path("participants"),
+    participants: Annotated[
+        str | None, typer.Option("--participants", help="Participant ids, e.g. P01,P02 (default: all).")
+    ] = None,
+    phases: Annotated[
+        str, typer.Option("--phases", help="Episode phases, e.g. human,test (human: the training episodes).")
+    ] = "human",
+) -> None:
+    """Write recorded episodes as one Minari dataset per task (coadapt/Task<T>/<phases>-v0): executed
+    actions, the AI's action and the human's force in infos, participant and condition in the episode
+    metadata, and an env_spec from which dataset.recover_environment() builds the env."""
+
+    def run():
+        _require(fmt.value, MINARI_EXTRA)
+        # minari (and the env it recovers) load only when the command runs
+        from coadapt_study.export.episodes import parse_participants, parse_phases
+        from coadapt_study.export.minari_dataset import export_minari
+
+        return export_minari(data, out, parse_participants(participants), parse_phases(phases))
+
+    result = run_or_exit(run)
+    for d in result.datasets:
+        typer.echo(f"{d.dataset_id}: {d.episodes} episodes, {d.steps} steps")
+    typer.echo(
+        f"{result.episodes} episodes in {len(result.datasets)} dataset(s), "
+        f"{result.bytes_on_disk / 1e6:.2f} MB, {result.seconds:.1f} s: {result.out} "
+        f"(load with MINARI_DATASETS_PATH={result.out})"
+    )
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``export`` command to ``app``."""
+    app.command("export")(export_command)

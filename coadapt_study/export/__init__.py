@@ -1,0 +1,1 @@
+"""Recorded sessions in other tools' formats (``coadapt export``): Minari datasets for offline RL."""
