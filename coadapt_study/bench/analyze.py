@@ -61,7 +61,7 @@ def bench_analyze(participants: int = 10, tasks: int = 3, episodes: int = 50, se
 def register_bench(bench_app: typer.Typer) -> None:
     """Add ``analyze`` to the ``bench`` sub-app."""
 
-    @bench_app.command("analyze")
+    @bench_app.command("analyze", epilog="Example: coadapt bench analyze --participants 10 --json")
     def analyze_bench(
         participants: Annotated[int, typer.Option(min=1, help="Synthetic participants.")] = 10,
         tasks: Annotated[int, typer.Option(min=1, help="Tasks per participant.")] = 3,

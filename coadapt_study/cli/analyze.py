@@ -46,4 +46,6 @@ def analyze_command(
 
 def register(app: typer.Typer) -> None:
     """Add the ``analyze`` command to ``app``."""
-    app.command("analyze")(analyze_command)
+    app.command(
+        "analyze", epilog="Example: coadapt analyze --data participants --baseline runs --out analysis"
+    )(analyze_command)

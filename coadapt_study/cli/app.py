@@ -39,10 +39,13 @@ def _print_version(value: bool) -> None:
         raise typer.Exit(0)
 
 
-#: The root's ``--version`` option (eager: handled before any command is parsed).
+#: The root's ``--version`` option (eager: handled before any command is parsed). A flag takes no value:
+#: the empty metavar keeps Typer's help from showing it a ``<bool>`` type.
 VersionOpt = Annotated[
     bool,
-    typer.Option("--version", help="Print the version and exit.", is_eager=True, callback=_print_version),
+    typer.Option(
+        "--version", help="Print the version and exit.", is_eager=True, callback=_print_version, metavar=""
+    ),
 ]
 
 
@@ -56,14 +59,7 @@ def build_app() -> typer.Typer:
     )
 
     @app.callback()
-    def _root(
-        version: Annotated[
-            bool,
-            typer.Option(
-                "--version", help="Print the version and exit.", is_eager=True, callback=_print_version
-            ),
-        ] = False,
-    ) -> None:
+    def _root(version: VersionOpt = False) -> None:
         """Run, simulate and analyse a human-robot co-adaptation study for contact-rich tasks."""
 
     run.register(app)
@@ -98,11 +94,13 @@ def one_line_usage_error(exc: click_exc.UsageError) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Console-script entry point; returns the exit code (``python -m coadapt_study`` exits with it).
 
-    Click's own usage errors are printed as one line (:func:`one_line_usage_error`) with exit code 2,
-    instead of Typer's boxed help; ``--help`` and the commands themselves behave as usual.
+    The program is named ``coadapt`` however it was started (``python -m coadapt_study`` too), in the
+    usage line and the errors. Click's own usage errors are printed as one line
+    (:func:`one_line_usage_error`) with exit code 2, instead of Typer's boxed help; ``--help`` and the
+    commands themselves behave as usual.
     """
     try:
-        code = app(args=argv, standalone_mode=False)
+        code = app(args=argv, prog_name="coadapt", standalone_mode=False)
     except click_exc.NoArgsIsHelpError as exc:
         typer.echo(exc.ctx.get_help() if exc.ctx is not None else str(exc))
         return 0

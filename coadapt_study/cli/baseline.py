@@ -28,7 +28,7 @@ def parse_seeds(seed: int | None, seeds: str | None) -> list[int]:
 def register(app: typer.Typer) -> None:
     """Add ``baseline`` to ``app``."""
 
-    @app.command("baseline")
+    @app.command("baseline", epilog="Example: coadapt baseline --task 1 --episodes 600 --seeds 0,1,2")
     def baseline(
         task: Annotated[int, typer.Option(min=1, max=3, help="Task 1, 2 or 3.")] = 1,
         episodes: Annotated[

@@ -22,9 +22,13 @@ def _emit(result: dict, json_out: bool) -> None:
 
 def register(app: typer.Typer) -> None:
     """Add the ``bench`` command group to ``app``."""
-    bench = typer.Typer(no_args_is_help=True, help="Benchmarks (JSON on stdout).")
+    bench = typer.Typer(
+        no_args_is_help=True,
+        help="Benchmarks (JSON on stdout).",
+        epilog="Example: coadapt bench control --json",
+    )
 
-    @bench.command("control")
+    @bench.command("control", epilog="Example: coadapt bench control --json --first-step-runs 0")
     def control(
         json_out: JsonOpt = False,
         protocol: ProtocolOpt = None,
@@ -48,7 +52,7 @@ def register(app: typer.Typer) -> None:
             json_out,
         )
 
-    @bench.command("train")
+    @bench.command("train", epilog="Example: coadapt bench train --task 2 --episodes 20 --json")
     def train(
         task: Annotated[int, typer.Option(min=1, max=3)] = 1,
         episodes: Annotated[int, typer.Option(min=2, help="Timed episodes.")] = 20,
@@ -61,7 +65,7 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_train(load_protocol(protocol), task, episodes)), json_out)
 
-    @bench.command("loop")
+    @bench.command("loop", epilog="Example: coadapt bench loop --episodes 3 --json")
     def loop(
         episodes: Annotated[int, typer.Option(min=1, help="Timed episodes (Task 1).")] = 1,
         json_out: JsonOpt = False,
@@ -73,7 +77,7 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_loop(load_protocol(protocol), episodes=episodes)), json_out)
 
-    @bench.command("simulate")
+    @bench.command("simulate", epilog="Example: coadapt bench simulate --cohort 2 --json")
     def simulate_bench(
         cohort: Annotated[int, typer.Option(min=1, help="Participants to time.")] = 2,
         workers: Annotated[int, typer.Option(min=1, help="Workers the projection assumes.")] = 2,
@@ -93,7 +97,7 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_simulate(cohort, protocol, workers, arms_from)), json_out)
 
-    @bench.command("power")
+    @bench.command("power", epilog="Example: coadapt bench power --workers 2 --json")
     def power_bench(
         workers: Annotated[int, typer.Option(min=1, help="Workers the projection assumes.")] = 2,
         json_out: JsonOpt = False,
@@ -104,7 +108,7 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_power(protocol, workers)), json_out)
 
-    @bench.command("export")
+    @bench.command("export", epilog="Example: coadapt bench export --participants 10 --json")
     def export_bench(
         participants: Annotated[int, typer.Option(min=1, help="Synthetic participants.")] = 10,
         tasks: Annotated[int, typer.Option(min=1, max=3, help="Tasks per participant.")] = 3,

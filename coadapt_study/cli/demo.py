@@ -193,7 +193,7 @@ def format_summary(r: DemoResult) -> list[str]:
 def register(app: typer.Typer) -> None:
     """Add ``demo`` to ``app``."""
 
-    @app.command("demo")
+    @app.command("demo", epilog="Example: coadapt demo --device keyboard")
     def demo(
         device: Annotated[str, typer.Option(help="ps4 | keyboard | synthetic[:persona]")] = "synthetic",
         protocol: ProtocolOpt = None,

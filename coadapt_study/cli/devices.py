@@ -87,7 +87,7 @@ def live_test(
 def register(app: typer.Typer) -> None:
     """Add the ``devices`` command to ``app``."""
 
-    @app.command("devices")
+    @app.command("devices", epilog="Example: coadapt devices --test")
     def devices(
         require: bool = typer.Option(False, "--require", help="Exit non-zero if no PS4 pad is found."),
         test: bool = typer.Option(False, "--test", help="Show live stick value and force, pulse the rumble."),

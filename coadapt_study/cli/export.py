@@ -68,4 +68,7 @@ def export_command(
 
 def register(app: typer.Typer) -> None:
     """Add the ``export`` command to ``app``."""
-    app.command("export")(export_command)
+    app.command(
+        "export",
+        epilog="Example: coadapt export --format minari --data participants --phases human --out datasets",
+    )(export_command)

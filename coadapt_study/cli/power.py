@@ -25,7 +25,7 @@ def parse_sizes(text: str) -> list[int]:
 def register(app: typer.Typer) -> None:
     """Add ``power`` to ``app``."""
 
-    @app.command("power")
+    @app.command("power", epilog="Example: coadapt power --pool 40 --n 5,10,20 --resamples 1000 --out power")
     def power_cmd(
         pool: Annotated[int, typer.Option(min=1, help="Synthetic participants per condition in the pool.")],
         n: Annotated[str, typer.Option("--n", help="Cohort sizes per condition, e.g. 5,10,20.")],

@@ -14,9 +14,13 @@ from coadapt_study.protocol.loader import load_protocol
 
 def register(app: typer.Typer) -> None:
     """Add the ``protocol`` command group to ``app``."""
-    group = typer.Typer(no_args_is_help=True, help="Protocol files: validate them.")
+    group = typer.Typer(
+        no_args_is_help=True,
+        help="Protocol files: validate them.",
+        epilog="Example: coadapt protocol check protocols/coadaptation.yaml",
+    )
 
-    @group.command("check")
+    @group.command("check", epilog="Example: coadapt protocol check protocols/coadaptation.yaml")
     def check(file: Annotated[Path, typer.Argument(help="Protocol YAML file.")]) -> None:
         """Print "ok", or one line per error with the field's location and the bad value."""
         try:

@@ -14,7 +14,7 @@ from coadapt_study.cli.common import ProtocolOpt, print_json, run_or_exit
 def register(app: typer.Typer) -> None:
     """Add ``retrain`` to ``app``."""
 
-    @app.command("retrain")
+    @app.command("retrain", epilog="Example: coadapt retrain --participant P07 --task 2 --episodes 150")
     def retrain(
         participant: Annotated[str, typer.Option(help="Participant id, e.g. P07.")],
         task: Annotated[int, typer.Option(min=1, max=3)],

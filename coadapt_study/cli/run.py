@@ -17,7 +17,7 @@ EXIT_NO_CONSENT = 3
 def register(app: typer.Typer) -> None:
     """Add ``run`` to ``app``."""
 
-    @app.command("run")
+    @app.command("run", epilog="Example: coadapt run --participant P01 --device synthetic")
     def run(
         participant: Annotated[
             str, typer.Option(help="Pseudonymous id, e.g. P03 (pattern in the protocol).")

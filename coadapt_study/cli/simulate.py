@@ -14,7 +14,7 @@ from coadapt_study.cli.common import ProtocolOpt, run_or_exit
 def register(app: typer.Typer) -> None:
     """Add ``simulate`` to ``app``."""
 
-    @app.command("simulate")
+    @app.command("simulate", epilog="Example: coadapt simulate --cohort 10 --seed 0 --workers 2")
     def simulate_cmd(
         cohort: Annotated[int, typer.Option(min=1, help="Number of synthetic participants.")] = 10,
         protocol: ProtocolOpt = None,
