@@ -34,7 +34,7 @@ API_NAV_TITLE = "API reference"
 
 def api_nav() -> list[Any]:
     """The API reference's nav section: the index, then a page per subpackage."""
-    return ["api/index.md", *({p.rsplit(".", 1)[-1]: page_path(p)} for p in subpackages())]
+    return [{"Overview": "api/index.md"}, *({p.rsplit(".", 1)[-1]: page_path(p)} for p in subpackages())]
 
 
 def on_config(config: Any) -> Any:

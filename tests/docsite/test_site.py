@@ -44,7 +44,7 @@ def test_the_site_builds_strictly_with_the_generated_pages(tmp_path):
 
 def test_the_api_nav_lists_a_page_per_package():
     nav = api_nav()
-    assert nav[0] == "api/index.md" and {"recording": "api/recording.md"} in nav
+    assert nav[0] == {"Overview": "api/index.md"} and {"recording": "api/recording.md"} in nav
 
 
 def test_the_analysis_page_names_every_table_and_figure_the_analysis_writes(tmp_path):
