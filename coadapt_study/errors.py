@@ -53,3 +53,7 @@ class SimulationInterruptedError(CoadaptError):
 
 class LearningError(CoadaptError):
     """PPO cannot run as configured: an untested stable-baselines3, or a policy or setting it lacks."""
+
+
+class ExportError(CoadaptError):
+    """Recorded data cannot be exported as asked (nothing is written)."""
