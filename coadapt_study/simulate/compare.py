@@ -211,6 +211,6 @@ def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int
         km_figure(frame, caps, task, stem)
         files += [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
     words = out / WORDS_FILE
-    atomic_write_text(words, comparison_markdown(frame, stats, caps))
+    atomic_write_text(words, comparison_markdown(frame, stats, caps), replace=True)  # derived: rewritten
     files.append(words)
     return files
