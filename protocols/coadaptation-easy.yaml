@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=coadaptation.schema.json
 # The co-adaptation study protocol (paper: "Towards Synergistic Human-Robot Co-Adaptation via Reciprocal
 # Feedback for Shared Contact Tasks", section II). Every number that defines the study lives here; the
 # schema (coadapt_study/protocol/) validates it on load: `coadapt protocol check protocols/coadaptation.yaml`.
@@ -127,6 +128,7 @@ learning:                    # the PPO agent (section II.C)
   evaluation:
     success_threshold: 0.12  # success: test-episode force MAE <= 12 % of the mean reference force
     test_every_episodes: 10
+    test_every_episode_until: 100
   baseline:                  # PPO-only comparison
     episodes: {1: 600, 2: 700, 3: 400}
     seeds: [0, 1, 2]
@@ -161,6 +163,7 @@ human:
         confirm: 0           # cross: confirm / start the episode
         end_early: 3         # triangle: end the episode early
         pause: 6             # options: pause / resume
+        back: 1              # circle: go back on a questionnaire page
       unplug_ramp_s: 0.5     # when the pad is unplugged the force ramps linearly to 0 N over this time, s
     keyboard:
       ramp_rate_n_per_s: 100.0   # force change while up/down is held, N/s
@@ -333,8 +336,10 @@ study:
   blocks:
     - task: 1
       max_episodes: 10
+      selected_only: false
     - task: 2
       max_episodes: 15
+      selected_only: false
       questionnaire_after: post_task2
     - task: 3
       max_episodes: 20

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=coadaptation.schema.json
 # The co-adaptation study protocol (paper: "Towards Synergistic Human-Robot Co-Adaptation via Reciprocal
 # Feedback for Shared Contact Tasks", section II). Every number that defines the study lives here; the
 # schema (coadapt_study/protocol/) validates it on load: `coadapt protocol check protocols/coadaptation.yaml`.
@@ -348,8 +349,10 @@ study:
   blocks:
     - task: 1
       max_episodes: 10
+      selected_only: false
     - task: 2
       max_episodes: 15
+      selected_only: false
       questionnaire_after: post_task2
     - task: 3
       max_episodes: 20

@@ -14,12 +14,15 @@ from typing import Any
 import pytest
 
 from coadapt_study.protocol import Protocol, load_protocol
+from coadapt_study.protocol.loader import shipped_protocol
 
 
 @pytest.fixture(scope="session")
 def protocol() -> Protocol:
-    """The repository's protocol file, loaded and validated."""
-    return load_protocol()
+    """The shipped protocol (``protocols/coadaptation.yaml``), loaded and validated: every test that needs
+    a study's settings takes them from it (or from ``shipped_protocol()`` outside a fixture), since a
+    protocol has no defaults for what defines a study."""
+    return shipped_protocol()
 
 
 @pytest.fixture(scope="session")

@@ -115,7 +115,7 @@ def _write_tables(result: AnalysisResult) -> None:
     issues = pd.DataFrame(
         [{"participant": i.participant, "task": i.task, "reason": i.reason} for i in result.issues],
         columns=["participant", "task", "reason"],
-    )
+    ).astype({"task": "Int64"})  # tasks are whole numbers; an issue of no task leaves the cell empty
     traces = pd.DataFrame(
         [
             {

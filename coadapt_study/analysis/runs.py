@@ -20,6 +20,7 @@ from coadapt_study.recording.records import (
     RUN_SUMMARY_FILE,
     RUN_SUMMARY_KEYS,
     RUN_TRACE_FILE,
+    SET_ASIDE_MARKERS,
 )
 
 _TASK_DIR = re.compile(r"^task(\d+)$")
@@ -61,7 +62,12 @@ def load_retrain(folder: Path, pid: str, issues: list[DataIssue]) -> list[RunDat
             if (task_dir / RUN_SUMMARY_FILE).exists() or (task_dir / RUN_CURVE_FILE).exists()
             else [d for d in sorted(task_dir.iterdir()) if d.is_dir()]
         )
-        if not candidates:
+        aside = [d for d in candidates if _set_aside(d)]
+        for d in aside:
+            candidates.remove(d)
+            reason = f"retrain/{task_dir.name}/{d.name}: an interrupted run set aside"
+            issues.append(DataIssue(pid, task, reason))
+        if not candidates and not aside:
             issues.append(DataIssue(pid, task, f"retrain/{task_dir.name}/ holds no run files"))
         for run_dir in candidates:
             name = f"{pid}/{run_dir.relative_to(folder).as_posix()}"
@@ -69,6 +75,12 @@ def load_retrain(folder: Path, pid: str, issues: list[DataIssue]) -> list[RunDat
             run.participant = pid
             runs.append(run)
     return runs
+
+
+def _set_aside(folder: Path) -> bool:
+    """A run folder set aside by a resume (``T1-s0.incomplete-<stamp>``): named in the data issues, never
+    analysed as a run."""
+    return any(marker in folder.name for marker in SET_ASIDE_MARKERS)
 
 
 def load_baseline(root: Path, issues: list[DataIssue]) -> list[RunData]:
@@ -79,6 +91,9 @@ def load_baseline(root: Path, issues: list[DataIssue]) -> list[RunData]:
         and not d.name.startswith(".")
         and any((d / f).exists() for f in (RUN_SUMMARY_FILE, RUN_CURVE_FILE))
     )
+    for d in [d for d in run_dirs if _set_aside(d)]:
+        run_dirs.remove(d)
+        issues.append(DataIssue(f"baseline:{d.name}", None, f"{d.name}: an interrupted run set aside"))
     if (root / RUN_SUMMARY_FILE).exists():  # --baseline pointed at a single run folder
         run_dirs = [root]
     if not run_dirs:

@@ -34,6 +34,7 @@ import numpy as np
 
 from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImpedance
 from coadapt_study.loop import ControlLoop
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.protocol.schema import Protocol
 
 #: Run in a fresh process: the pickled protocol on stdin, one JSON object out.
@@ -71,7 +72,7 @@ def _first_step_in_fresh_process(protocol: Protocol, cache_dir: str) -> dict[str
 
 def bench_first_step(protocol: Protocol | None = None, runs: int = 3) -> dict[str, Any]:
     """Median first-step latency (s) of a fresh process, cold vs warm kernel cache (module docstring)."""
-    proto = protocol or Protocol()
+    proto = protocol or shipped_protocol()
     cold, warm, hits = [], [], []
     for _ in range(runs):
         with tempfile.TemporaryDirectory(prefix="coadapt-numba-") as cache_dir:
@@ -104,7 +105,7 @@ def bench_control(
 ) -> dict[str, Any]:
     """Median per-call times in microseconds and derived ratios, and (``first_step_runs`` > 0) the
     first-step latency of fresh processes, cold vs warm kernel cache (see the module docstring)."""
-    proto = protocol or Protocol()
+    proto = protocol or shipped_protocol()
     loop = ControlLoop(proto)
     _settle_in_contact(loop, press_n)
     plant = loop.plant

@@ -22,6 +22,7 @@ import numpy as np
 
 from coadapt_study.control.impedance import TickResult
 from coadapt_study.loop import ControlLoop, LoopStats
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.protocol.schema import Protocol
 
 #: Agent ticks run (and drawn) before timing starts: GL context, first text renders, caches.
@@ -83,7 +84,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    proto = protocol or Protocol()
+    proto = protocol or shipped_protocol()
     tick_s = proto.learning.tick_s
     loop = TimedControlLoop(proto)
     latency_ms: list[float] = []

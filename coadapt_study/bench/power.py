@@ -21,11 +21,12 @@ GOAL_MIN = 30.0
 def bench_power(protocol_path: Path | None = None, workers: int = 2, resamples: int = 20) -> dict[str, Any]:
     """Time one participant per condition and project a 40-per-condition pool."""
     from coadapt_study.analysis.power import simulate_power
+    from coadapt_study.protocol.source import ProtocolSource
     from coadapt_study.simulate.pool import simulate_pool
     from coadapt_study.simulate.power import pool_measures
 
     with tempfile.TemporaryDirectory(prefix="coadapt-bench-power-") as tmp:
-        result = simulate_pool(1, Path(tmp), protocol_path=protocol_path, workers=1)
+        result = simulate_pool(1, Path(tmp), protocol=ProtocolSource.of(protocol_path), workers=1)
         if result.failed:
             raise RuntimeError(f"benchmark participant failed: {result.failed[0].error}")
         per_participant_min = result.seconds / 60.0 / result.participants

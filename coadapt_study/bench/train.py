@@ -18,6 +18,7 @@ from coadapt_study.ppo import rollout as lean_rollout
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.ppo.policy import MlpHeads
 from coadapt_study.ppo.training import EpisodeTrainer, single_thread
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.protocol.schema import Protocol
 
 
@@ -29,7 +30,7 @@ def bench_train(
     ``tests``: test episodes timed after the training (after one warm-up test); their median is
     ``test_episode_s``."""
     single_thread()
-    proto = protocol or Protocol()
+    proto = protocol or shipped_protocol()
     trainer = EpisodeTrainer(proto, task, seed)
     trainer.train_episode()  # warm-up: kernel compile, torch init
     model = trainer.model

@@ -8,20 +8,35 @@ from typing import Annotated
 import typer
 from tqdm import tqdm
 
-from coadapt_study.cli.common import ProtocolOpt, print_json, run_or_exit
+from coadapt_study.cli.common import (
+    MAX_EPISODES,
+    ProtocolOpt,
+    SetOpt,
+    print_json,
+    protocol_source,
+    run_or_exit,
+)
 from coadapt_study.errors import ProtocolError
+from coadapt_study.seeds import SEED_MAX
 
 
 def parse_seeds(seed: int | None, seeds: str | None) -> list[int]:
-    """``--seed 0`` or ``--seeds 0,1,2`` (one of them) as a list."""
+    """``--seed 0`` or ``--seeds 0,1,2`` (one of them) as a list, each within 0..SEED_MAX."""
     if seeds is None:
         return [0 if seed is None else seed]
+    if seed is not None:
+        raise ProtocolError("--seed and --seeds: give one of them")
     try:
         out = [int(s) for s in seeds.split(",") if s.strip()]
     except ValueError:
-        raise ProtocolError(f"--seeds: expected comma-separated integers, got {seeds!r}") from None
+        raise ProtocolError(f"--seeds: expected comma-separated integers, got {seeds[:60]!r}") from None
     if not out:
         raise ProtocolError(f"--seeds: no seed in {seeds!r}")
+    bad = [s for s in out if not 0 <= s <= SEED_MAX]
+    if bad:
+        raise ProtocolError(f"--seeds: {bad[0]} is not within 0..{SEED_MAX} (stable-baselines3's seed range)")
+    if len(set(out)) != len(out):
+        raise ProtocolError(f"--seeds: a seed is given twice in {seeds!r}")
     return out
 
 
@@ -32,9 +47,9 @@ def register(app: typer.Typer) -> None:
     def baseline(
         task: Annotated[int, typer.Option(min=1, max=3, help="Task 1, 2 or 3.")] = 1,
         episodes: Annotated[
-            int | None, typer.Option(min=1, help="Episodes (default: the protocol's).")
+            int | None, typer.Option(min=1, max=MAX_EPISODES, help="Episodes (default: the protocol's).")
         ] = None,
-        seed: Annotated[int | None, typer.Option(help="Random seed (one run).")] = None,
+        seed: Annotated[int | None, typer.Option(min=0, max=SEED_MAX, help="Random seed (one run).")] = None,
         seeds: Annotated[str | None, typer.Option(help="Several runs, e.g. 0,1,2.")] = None,
         out: Annotated[
             Path | None,
@@ -48,14 +63,16 @@ def register(app: typer.Typer) -> None:
             Path | None,
             typer.Option(help="Also log PPO's statistics here (SB3's TensorBoard logger; needs the extra)."),
         ] = None,
+        sets: SetOpt = None,
     ) -> None:
         """Train PPO alone, one update per episode, with a test episode every N episodes."""
         from coadapt_study.ppo.baseline import run_baseline
         from coadapt_study.ppo.tensorboard import check_available
-        from coadapt_study.protocol.loader import load_protocol
+
+        source = protocol_source(protocol, sets)
 
         def go() -> list[dict]:
-            proto = load_protocol(protocol)
+            proto = source.load()
             if tensorboard is not None:
                 check_available(tensorboard)
             seed_list = parse_seeds(seed, seeds)

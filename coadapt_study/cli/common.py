@@ -1,4 +1,5 @@
-"""Shared CLI helpers: error-to-exit-code mapping and JSON output."""
+"""Shared CLI helpers: the options several commands take (``--protocol``, ``--set``, seeds), the mapping
+of errors to exit codes, and JSON output."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from typing import Annotated, Any, TypeVar
 import typer
 
 from coadapt_study.errors import CoadaptError, SimulationInterruptedError
+from coadapt_study.protocol.source import ProtocolSource
 
 T = TypeVar("T")
 
@@ -18,6 +20,30 @@ T = TypeVar("T")
 ProtocolOpt = Annotated[
     Path | None, typer.Option("--protocol", help="Protocol YAML (default: protocols/coadaptation.yaml).")
 ]
+
+#: ``--set KEY=VALUE`` (repeatable): one protocol field changed for this run, validated like the file.
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        metavar="KEY=VALUE",
+        help="Change one protocol field for this run, by its dotted path (e.g. "
+        "tasks.task1.reference_force_n=60); the value is YAML; repeatable. Recorded in the manifest.",
+    ),
+]
+
+#: Upper bounds of counts the commands take: far beyond a study's (the protocol bounds baseline runs
+#: at 1e6 episodes), small enough that no count overflows what it sizes.
+MAX_EPISODES = 1_000_000
+MAX_WORKERS = 256
+MAX_RESAMPLES = 1_000_000
+
+
+def protocol_source(protocol: Path | None, sets: list[str] | None) -> ProtocolSource:
+    """The run's protocol: ``--protocol`` (default: the shipped one) with its ``--set`` overrides parsed
+    (a malformed item is a one-line error)."""
+    return run_or_exit(lambda: ProtocolSource.of(protocol, sets or ()))
+
 
 #: Exit code for a refused request (bad input, missing file, invalid protocol).
 EXIT_ERROR = 2

@@ -4,7 +4,7 @@
 works on a machine without a pad; in ``--test`` mode its stick then sweeps and its buttons are pressed by
 themselves. ``--test`` shows the pad check page (:mod:`coadapt_study.display.padtest`): the stick as a force,
 a rumble sweep along eq. 13, the button checklist. The pad selection and
-shaping are the paper's defaults (``HumanConfig().device``).
+shaping are the shipped protocol's (``protocols/coadaptation.yaml``, ``human.device``).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import typer
 
 from coadapt_study.errors import CoadaptError, DeviceError
 from coadapt_study.protocol.human import DeviceConfig, HumanConfig
+from coadapt_study.protocol.loader import shipped_protocol
 
 
 @contextmanager
@@ -101,7 +102,7 @@ def register(app: typer.Typer) -> None:
         screenshot: Annotated[Path | None, typer.Option(help="Save the --test page as PNG.")] = None,
     ) -> None:
         """List the game pads SDL sees and whether each matches the PS4 selection; optionally test one."""
-        cfg = HumanConfig()
+        cfg = shipped_protocol().human
         try:
             with _maybe_virtual(virtual) as pad:
                 list_command(cfg.device, require or test)

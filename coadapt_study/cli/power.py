@@ -8,7 +8,15 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import ProtocolOpt, run_or_exit
+from coadapt_study.cli.common import (
+    MAX_RESAMPLES,
+    MAX_WORKERS,
+    ProtocolOpt,
+    SetOpt,
+    protocol_source,
+    run_or_exit,
+)
+from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 
 
 def parse_sizes(text: str) -> list[int]:
@@ -16,9 +24,11 @@ def parse_sizes(text: str) -> list[int]:
     try:
         sizes = [int(part) for part in text.split(",") if part.strip()]
     except ValueError:
-        raise typer.BadParameter(f"{text!r}: expected comma-separated integers, e.g. 5,10,20") from None
+        raise typer.BadParameter(f"{text[:60]!r}: expected comma-separated integers, e.g. 5,10,20") from None
     if not sizes:
         raise typer.BadParameter(f"{text!r}: give at least one cohort size")
+    if any(not 2 <= n <= MAX_COHORT for n in sizes):
+        raise typer.BadParameter(f"{text[:60]!r}: cohort sizes must be within 2..{MAX_COHORT}")
     return sizes
 
 
@@ -27,34 +37,42 @@ def register(app: typer.Typer) -> None:
 
     @app.command("power")
     def power_cmd(
-        pool: Annotated[int, typer.Option(min=1, help="Synthetic participants per condition in the pool.")],
+        pool: Annotated[
+            int, typer.Option(min=1, max=MAX_COHORT, help="Synthetic participants per condition in the pool.")
+        ],
         n: Annotated[str, typer.Option("--n", help="Cohort sizes per condition, e.g. 5,10,20.")],
-        resamples: Annotated[int, typer.Option(min=1, help="Cohorts drawn per size.")] = 1000,
+        resamples: Annotated[
+            int, typer.Option(min=1, max=MAX_RESAMPLES, help="Cohorts drawn per size.")
+        ] = 1000,
         out: Annotated[Path, typer.Option(help="Output folder (the pool is kept in it and reused).")] = Path(
             "power"
         ),
         protocol: ProtocolOpt = None,
-        seed: Annotated[int, typer.Option(min=0, help="Pool and resampling seed.")] = 0,
+        seed: Annotated[
+            int, typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Pool and resampling seed.")
+        ] = 0,
         workers: Annotated[
-            int | None, typer.Option(min=1, help="Worker processes (default: CPU count).")
+            int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
         ] = None,
         ray: Annotated[
             str | None,
             typer.Option(help="Run the pool's sessions as Ray tasks: a cluster address, or 'local'."),
         ] = None,
+        sets: SetOpt = None,
     ) -> None:
         """Simulate a pool of synthetic participants once, resample cohorts of n per condition, and report
         how often each planned test of `coadapt analyze` finds the difference (power.csv, power.md)."""
         from coadapt_study.simulate.power import run_power
 
         sizes = parse_sizes(n)
+        source = protocol_source(protocol, sets)
         result = run_or_exit(
             lambda: run_power(
                 pool,
                 sizes,
                 resamples,
                 out,
-                protocol_path=protocol,
+                protocol=source,
                 seed=seed,
                 workers=workers or os.cpu_count() or 1,
                 ray=ray,

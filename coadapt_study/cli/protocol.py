@@ -1,4 +1,4 @@
-"""``coadapt protocol check FILE``: validate a protocol file."""
+"""``coadapt protocol check FILE`` and ``coadapt protocol schema``: validate a protocol, print its schema."""
 
 from __future__ import annotations
 
@@ -6,25 +6,56 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+import yaml
 
-from coadapt_study.cli.common import EXIT_ERROR
+from coadapt_study.cli.common import EXIT_ERROR, SetOpt, protocol_source
 from coadapt_study.errors import ProtocolError
-from coadapt_study.protocol.loader import load_protocol
+
+
+class _ShowDumper(yaml.SafeDumper):
+    """Block mappings with lists on one line each (``torque_limits_nm: [87.0, ...]``), as a protocol is
+    written by hand."""
+
+
+_ShowDumper.add_representer(
+    list, lambda dumper, data: dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=True)
+)
 
 
 def register(app: typer.Typer) -> None:
     """Add the ``protocol`` command group to ``app``."""
-    group = typer.Typer(no_args_is_help=True, help="Protocol files: validate them.")
+    group = typer.Typer(no_args_is_help=True, help="Protocol files: validate them, print their JSON Schema.")
 
     @group.command("check")
-    def check(file: Annotated[Path, typer.Argument(help="Protocol YAML file.")]) -> None:
-        """Print "ok", or one line per error with the field's location and the bad value."""
+    def check(
+        file: Annotated[Path, typer.Argument(help="Protocol YAML file.")],
+        show: Annotated[
+            bool, typer.Option("--show", help="Print the effective values (defaults and --set included).")
+        ] = False,
+        sets: SetOpt = None,
+    ) -> None:
+        """Print "ok" (or the effective protocol with --show), or one line per error with the field's
+        location and the bad value. Accepts exactly what `coadapt run` accepts."""
+        from coadapt_study.study.startup import check_protocol
+
+        source = protocol_source(file, sets)
         try:
-            load_protocol(file)
+            checked = check_protocol(source)
         except ProtocolError as exc:
             for line in str(exc).splitlines():
                 typer.echo(line, err=True)
             raise typer.Exit(EXIT_ERROR) from None
-        typer.echo("ok")
+        if show:
+            values = checked.protocol.model_dump(mode="json")
+            typer.echo(yaml.dump(values, Dumper=_ShowDumper, sort_keys=False, allow_unicode=True), nl=False)
+        else:
+            typer.echo("ok")
+
+    @group.command("schema")
+    def schema() -> None:
+        """Print the protocol's JSON Schema (draft 2020-12), generated from the validating models."""
+        from coadapt_study.protocol.json_schema import protocol_json_schema_text
+
+        typer.echo(protocol_json_schema_text(), nl=False)
 
     app.add_typer(group, name="protocol")

@@ -8,7 +8,15 @@ from typing import Annotated
 import typer
 from tqdm import tqdm
 
-from coadapt_study.cli.common import ProtocolOpt, print_json, run_or_exit
+from coadapt_study.cli.common import (
+    MAX_EPISODES,
+    ProtocolOpt,
+    SetOpt,
+    print_json,
+    protocol_source,
+    run_or_exit,
+)
+from coadapt_study.seeds import SEED_MAX
 
 
 def register(app: typer.Typer) -> None:
@@ -18,8 +26,12 @@ def register(app: typer.Typer) -> None:
     def retrain(
         participant: Annotated[str, typer.Option(help="Participant id, e.g. P07.")],
         task: Annotated[int, typer.Option(min=1, max=3)],
-        episodes: Annotated[int, typer.Option(min=1, help="Autonomous episodes (the paper: 150).")] = 150,
-        seed: Annotated[int, typer.Option(help="Random seed of the autonomous run.")] = 0,
+        episodes: Annotated[
+            int, typer.Option(min=1, max=MAX_EPISODES, help="Autonomous episodes (the paper: 150).")
+        ] = 150,
+        seed: Annotated[
+            int, typer.Option(min=0, max=SEED_MAX, help="Random seed of the autonomous run.")
+        ] = 0,
         data: Annotated[Path, typer.Option(help="Data folder.")] = Path("participants"),
         protocol: ProtocolOpt = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
@@ -27,10 +39,13 @@ def register(app: typer.Typer) -> None:
             Path | None,
             typer.Option(help="Also log PPO's statistics here (SB3's TensorBoard logger; needs the extra)."),
         ] = None,
+        sets: SetOpt = None,
     ) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
         from coadapt_study.ppo.tensorboard import check_available
         from coadapt_study.study.retrain import retrain_folder, retrain_participant
+
+        source = protocol_source(protocol, sets)
 
         bars: list[tqdm] = []  # the bar appears with the first episode, after every check has passed
 
@@ -48,7 +63,7 @@ def register(app: typer.Typer) -> None:
                 check_available(tensorboard)
             try:
                 return retrain_participant(
-                    participant, task, episodes, seed=seed, data=data, protocol_path=protocol,
+                    participant, task, episodes, seed=seed, data=data, protocol=source,
                     on_episode=tick, tensorboard=tensorboard,
                 )  # fmt: skip
             finally:

@@ -7,8 +7,9 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import EXIT_ERROR, EXIT_INTERRUPTED, ProtocolOpt
+from coadapt_study.cli.common import EXIT_ERROR, EXIT_INTERRUPTED, ProtocolOpt, SetOpt
 from coadapt_study.errors import CoadaptError, ConsentError
+from coadapt_study.seeds import SESSION_SEED_MAX
 
 #: Exit code when the participant does not consent (nothing recorded).
 EXIT_NO_CONSENT = 3
@@ -39,7 +40,12 @@ def register(app: typer.Typer) -> None:
             typer.Option("--display/--no-display", help="Participant window (default: on for ps4/keyboard)."),
         ] = None,
         seed: Annotated[
-            int | None, typer.Option(min=0, help="Base seed (default: derived from the id).")
+            int | None,
+            typer.Option(
+                min=0,
+                max=SESSION_SEED_MAX,
+                help="Base seed (default: derived from the id); block seeds add the task.",
+            ),
         ] = None,
         screenshot: Annotated[
             Path | None, typer.Option(help="Save one display frame (after the first episode) as PNG.")
@@ -54,6 +60,7 @@ def register(app: typer.Typer) -> None:
         rerun_save: Annotated[
             Path | None, typer.Option(help="Record the live experimenter view to this .rrd file.")
         ] = None,
+        sets: SetOpt = None,
     ) -> None:
         """Consent, questionnaires, co-adaptive task blocks with test episodes; recorded crash-safely.
 
@@ -63,9 +70,9 @@ def register(app: typer.Typer) -> None:
         from coadapt_study.study.session import SessionOptions, run_session
 
         opts = SessionOptions(
-            participant=participant, task=task, protocol_path=protocol, device=device, data=data,
-            resume=resume, answers=answers, display=display, seed=seed, screenshot=screenshot,
-            screenshot_dir=screenshot_dir, rerun=rerun, rerun_save=rerun_save,
+            participant=participant, task=task, protocol_path=protocol, overrides=tuple(sets or ()),
+            device=device, data=data, resume=resume, answers=answers, display=display, seed=seed,
+            screenshot=screenshot, screenshot_dir=screenshot_dir, rerun=rerun, rerun_save=rerun_save,
         )  # fmt: skip
         try:
             result = run_session(opts)

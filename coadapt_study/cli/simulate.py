@@ -8,7 +8,8 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import ProtocolOpt, run_or_exit
+from coadapt_study.cli.common import MAX_EPISODES, MAX_WORKERS, ProtocolOpt, SetOpt, run_or_exit
+from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 
 
 def register(app: typer.Typer) -> None:
@@ -16,14 +17,19 @@ def register(app: typer.Typer) -> None:
 
     @app.command("simulate")
     def simulate_cmd(
-        cohort: Annotated[int, typer.Option(min=1, help="Number of synthetic participants.")] = 10,
+        cohort: Annotated[
+            int, typer.Option(min=1, max=MAX_COHORT, help="Number of synthetic participants.")
+        ] = 10,
         protocol: ProtocolOpt = None,
-        seed: Annotated[int, typer.Option(min=0, help="Cohort seed (personas, sessions, baselines).")] = 0,
+        seed: Annotated[
+            int,
+            typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Cohort seed (personas, sessions, baselines)."),
+        ] = 0,
         out: Annotated[Path, typer.Option(help="Output folder: participants/, runs/, analysis/.")] = Path(
             "simulation"
         ),
         workers: Annotated[
-            int | None, typer.Option(min=1, help="Worker processes (default: CPU count).")
+            int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
         ] = None,
         ray: Annotated[
             str | None, typer.Option(help="Run the jobs as Ray tasks: a cluster address, or 'local'.")
@@ -39,11 +45,15 @@ def register(app: typer.Typer) -> None:
             ),
         ] = "all",
         seeds: Annotated[
-            int | None, typer.Option(min=1, help="Baseline seeds 0..K-1 (default: the protocol's).")
+            int | None, typer.Option(min=1, max=1000, help="Baseline seeds 0..K-1 (default: the protocol's).")
         ] = None,
         baseline_episodes: Annotated[
             int | None,
-            typer.Option(min=1, help="Cap on episodes per baseline and arm run (default: the protocol's)."),
+            typer.Option(
+                min=1,
+                max=MAX_EPISODES,
+                help="Cap on episodes per baseline and arm run (default: the protocol's).",
+            ),
         ] = None,
         tensorboard: Annotated[
             Path | None,
@@ -52,6 +62,7 @@ def register(app: typer.Typer) -> None:
                 "logger; needs the extra)."
             ),
         ] = None,
+        sets: SetOpt = None,
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
         from coadapt_study.ppo.tensorboard import check_available
@@ -62,9 +73,9 @@ def register(app: typer.Typer) -> None:
         if tensorboard is not None:
             run_or_exit(lambda: check_available(tensorboard))
         opts = SimulationOptions(
-            cohort=cohort, protocol_path=protocol, seed=seed, out=out, workers=workers or os.cpu_count() or 1,
-            ray=ray, baselines=baselines, arms=chosen, seeds=seeds, baseline_episodes=baseline_episodes,
-            tensorboard=tensorboard,
+            cohort=cohort, protocol_path=protocol, overrides=tuple(sets or ()), seed=seed, out=out,
+            workers=workers or os.cpu_count() or 1, ray=ray, baselines=baselines, arms=chosen, seeds=seeds,
+            baseline_episodes=baseline_episodes, tensorboard=tensorboard,
         )  # fmt: skip
         result = run_or_exit(lambda: simulate(opts))
         ok = [r for r in result.results if r.ok]

@@ -71,8 +71,8 @@ class TaskTrajectory:
         p[kn.T_KIND] = _KIND_CODE[task.kind]
         p[kn.T_X0], p[kn.T_Y0], p[kn.T_Z] = self.x0, self.y0, self.z_ref
         p[kn.T_OMEGA], p[kn.T_AMP], p[kn.T_RAMP] = (
-            2.0 * math.pi / task.period_s,
-            task.amplitude_m,
+            2.0 * math.pi / task.motion_period_s,
+            task.motion_amplitude_m,
             task.ramp_s,
         )
         p[kn.T_FREF], p[kn.T_FRAMP] = task.reference_force_n, task.force_ramp_s

@@ -12,7 +12,7 @@ import numpy as np
 
 from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
 from coadapt_study.loop import ControlLoop
-from coadapt_study.protocol import Protocol
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.sim.plant import MujocoPlant
 
 #: The demo press command along z, N (-z presses down): the untrained mean press (150 N) plus the human's
@@ -57,7 +57,7 @@ class DemoScene:
 
 def build_demo_scene(in_contact: bool, settle_steps: int = DEMO_SETTLE_STEPS) -> DemoScene:
     """The default protocol's scene at the Task-1 start, pressed down (``in_contact``) or lifted."""
-    loop = ControlLoop(Protocol())
+    loop = ControlLoop(shipped_protocol())
     loop.reset(DEMO_TASK)
     wrench = np.zeros(6)
     wrench[2] = DEMO_PRESS_N if in_contact else DEMO_LIFT_N

@@ -16,8 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from coadapt_study.errors import CoadaptError
 from coadapt_study.protocol.human import FeedbackConfig
-
-_DEFAULT_FEEDBACK = FeedbackConfig()
+from coadapt_study.protocol.loader import shipped_protocol
 
 #: Dominance when neither agent applies any force: no human contribution counts as full robot control.
 DOMINANCE_WHEN_BOTH_ZERO = 1.0
@@ -42,12 +41,12 @@ def vibrotactile_intensity(force_error_n: float, cfg: FeedbackConfig | None = No
 
     Args:
         force_error_n: force error ``e`` in N (reference minus measured).
-        cfg: eq. 13 parameters; the paper's values when omitted.
+        cfg: eq. 13 parameters; the shipped protocol's (the paper's) when omitted.
 
     Raises:
         FeedbackInputError: ``force_error_n`` is NaN or infinite.
     """
-    cfg = cfg or _DEFAULT_FEEDBACK
+    cfg = cfg or shipped_protocol().human.feedback
     e = _check_finite_scalar("force_error_n", force_error_n) - cfg.mu
     e2 = e * e
     wide = math.exp(-e2 / (2.0 * cfg.sigma_w * cfg.sigma_w))
@@ -59,7 +58,7 @@ def vibrotactile_intensity_array(
     force_error_n: ArrayLike, cfg: FeedbackConfig | None = None
 ) -> NDArray[np.float64]:
     """Vectorised :func:`vibrotactile_intensity`: same shape as ``force_error_n`` (N), values in [0, 1]."""
-    cfg = cfg or _DEFAULT_FEEDBACK
+    cfg = cfg or shipped_protocol().human.feedback
     e = np.asarray(force_error_n, dtype=np.float64)
     if not np.all(np.isfinite(e)):
         raise FeedbackInputError(

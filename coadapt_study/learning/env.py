@@ -39,6 +39,7 @@ from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.observation import ObservationBuilder
 from coadapt_study.learning.reward import RewardFunction, RewardTerms
 from coadapt_study.loop import ControlLoop, LoopStats
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.records import CHANNEL_DEFAULTS, REWARD_TERMS, TICK_FIELDS
 
@@ -66,7 +67,7 @@ class CoAdaptEnv(gym.Env):
         """``loop``: share an existing control loop (one plant for a whole session, e.g. for one
         display window); by default the env builds its own."""
         super().__init__()
-        self.protocol = protocol if protocol is not None else Protocol()
+        self.protocol = protocol if protocol is not None else shipped_protocol()
         self.task = task
         self.task_cfg = self.protocol.tasks.get(task)
         lc = self.protocol.learning

@@ -1,7 +1,10 @@
 """The human side of the protocol: feedback (paper eqs. 13, 14) and input devices.
 
-``HumanConfig()`` is the paper's setting (section II.D). It is mounted in the top-level protocol as the
-``human:`` section (see ``protocols/coadaptation.yaml`` for the YAML text with units).
+The paper's setting (section II.D) is the ``human:`` section of ``protocols/coadaptation.yaml`` (the YAML
+text with units). What a participant feels, sees and does is required there; the only defaults are the
+fields that change neither: which pad is opened (``vendor_id``, ``name_pattern``, ``index``), how long
+each rumble command lasts (``rumble_duration_ms``: it is refreshed every agent tick, so the felt
+intensity is the same) and the display's rendering cost (``render_scale``, ``draw_every``).
 
 Force sign convention: the human's force is a *press* magnitude in N, ``0 .. force_max_n``, acting along
 -z. The force error ``e`` fed to eq. 13 is in N.
@@ -22,11 +25,10 @@ pad it opened; the indices are used as raw joystick indices only when SDL has no
 from __future__ import annotations
 
 import re
-from typing import Annotated
 
 from pydantic import Field, field_validator, model_validator
 
-from coadapt_study.protocol.base import StrictModel
+from coadapt_study.protocol.base import Bool, Float, Int, StrictModel
 
 #: Sony's USB vendor id (DualShock 4: product 0x05c4 / 0x09cc, wireless adaptor 0x0ba0).
 SONY_VENDOR_ID = 0x054C
@@ -39,15 +41,13 @@ class FeedbackConfig(StrictModel):
     its peak ``a + b`` so the rumble intensity is in [0, 1] and 1 at ``e = mu``.
     """
 
-    a: float = Field(0.75, ge=0.0, le=10.0, description="weight of the wide Gaussian (dimensionless)")
-    b: float = Field(1.0, ge=0.0, le=10.0, description="weight of the narrow Gaussian (dimensionless)")
-    sigma_w: float = Field(12.0, gt=0.0, le=500.0, description="width of the wide Gaussian, N of force error")
-    sigma_n: float = Field(
-        6.0, gt=0.0, le=500.0, description="width of the narrow Gaussian, N of force error"
-    )
-    mu: float = Field(0.0, ge=-500.0, le=500.0, description="force error of peak feedback, N")
-    dominance_window_s: float = Field(
-        1.0, gt=0.0, le=60.0, description="window of the display's running dominance, s"
+    a: Float = Field(ge=0.0, le=10.0, description="weight of the wide Gaussian (dimensionless)")
+    b: Float = Field(ge=0.0, le=10.0, description="weight of the narrow Gaussian (dimensionless)")
+    sigma_w: Float = Field(gt=0.0, le=500.0, description="width of the wide Gaussian, N of force error")
+    sigma_n: Float = Field(gt=0.0, le=500.0, description="width of the narrow Gaussian, N of force error")
+    mu: Float = Field(ge=-500.0, le=500.0, description="force error of peak feedback, N")
+    dominance_window_s: Float = Field(
+        gt=0.0, le=60.0, description="window of the display's running dominance, s"
     )
 
     @model_validator(mode="after")
@@ -60,10 +60,10 @@ class FeedbackConfig(StrictModel):
 class DualShockButtons(StrictModel):
     """Buttons that produce events, as SDL game-controller button indices (see the module docstring)."""
 
-    confirm: int = Field(0, ge=0, le=31, description="✕ (cross, SDL 'a'): confirm / start the episode")
-    end_early: int = Field(3, ge=0, le=31, description="△ (triangle, SDL 'y'): end the episode early")
-    pause: int = Field(6, ge=0, le=31, description="OPTIONS (SDL 'start'): pause / resume")
-    back: int = Field(1, ge=0, le=31, description="○ (circle, SDL 'b'): go back on a questionnaire page")
+    confirm: Int = Field(ge=0, le=31, description="✕ (cross, SDL 'a'): confirm / start the episode")
+    end_early: Int = Field(ge=0, le=31, description="△ (triangle, SDL 'y'): end the episode early")
+    pause: Int = Field(ge=0, le=31, description="OPTIONS (SDL 'start'): pause / resume")
+    back: Int = Field(ge=0, le=31, description="○ (circle, SDL 'b'): go back on a questionnaire page")
 
     @model_validator(mode="after")
     def _distinct(self) -> DualShockButtons:
@@ -76,39 +76,36 @@ class DualShockButtons(StrictModel):
 class DualShockConfig(StrictModel):
     """A PS4 DualShock read through pygame/SDL: which pad, the press axis and its shaping, rumble, buttons."""
 
-    vendor_id: int = Field(SONY_VENDOR_ID, ge=0, le=0xFFFF, description="USB vendor id that selects the pad")
+    vendor_id: Int = Field(SONY_VENDOR_ID, ge=0, le=0xFFFF, description="USB vendor id that selects the pad")
     name_pattern: str = Field(
         "PS4|DualShock|Wireless Controller|Sony",
+        max_length=200,
         description="regular expression on the SDL name; a pad matches by vendor id or by this name",
     )
-    index: int | None = Field(
+    index: Int | None = Field(
         None, ge=0, le=63, description="SDL device index to use; overrides the matching"
     )
-    resolve_from_mapping: bool = Field(
-        True, description="translate axis/buttons through SDL's game-controller mapping of the pad"
+    resolve_from_mapping: Bool = Field(
+        description="translate axis/buttons through SDL's game-controller mapping of the pad"
     )
-    axis: int = Field(
-        3, ge=0, le=15, description="press axis: SDL game-controller axis 3 = right stick vertical"
+    axis: Int = Field(
+        ge=0, le=15, description="press axis: SDL game-controller axis 3 = right stick vertical"
     )
-    dead_zone: float = Field(0.08, ge=0.0, le=0.5, description="stick deflection read as zero (fraction)")
-    invert: bool = Field(
-        True, description="true: pushing the stick forward (SDL negative) presses harder; pulling gives 0"
+    dead_zone: Float = Field(ge=0.0, le=0.5, description="stick deflection read as zero (fraction)")
+    invert: Bool = Field(
+        description="true: pushing the stick forward (SDL negative) presses harder; pulling gives 0"
     )
-    response_exponent: float = Field(
-        1.0, gt=0.0, le=5.0, description="force = force_max·u**exponent; 1 linear, >1 finer near zero"
+    response_exponent: Float = Field(
+        gt=0.0, le=5.0, description="force = force_max·u**exponent; 1 linear, >1 finer near zero"
     )
-    rumble_low_weight: float = Field(
-        1.0, ge=0.0, le=1.0, description="low-frequency motor = weight·intensity"
-    )
-    rumble_high_weight: float = Field(
-        1.0, ge=0.0, le=1.0, description="high-frequency motor = weight·intensity"
-    )
-    rumble_duration_ms: int = Field(
+    rumble_low_weight: Float = Field(ge=0.0, le=1.0, description="low-frequency motor = weight·intensity")
+    rumble_high_weight: Float = Field(ge=0.0, le=1.0, description="high-frequency motor = weight·intensity")
+    rumble_duration_ms: Int = Field(
         100, gt=0, le=65535, description="each rumble command lasts this long; refreshed every agent tick, ms"
     )
-    buttons: DualShockButtons = DualShockButtons()
-    unplug_ramp_s: float = Field(
-        0.5, ge=0.0, le=10.0, description="force ramps to zero over this time when unplugged, s"
+    buttons: DualShockButtons = Field(description="which pad buttons confirm, end early, pause, go back")
+    unplug_ramp_s: Float = Field(
+        ge=0.0, le=10.0, description="force ramps to zero over this time when unplugged, s"
     )
 
     @field_validator("name_pattern")
@@ -124,11 +121,11 @@ class DualShockConfig(StrictModel):
 class KeyboardKeys(StrictModel):
     """pygame key names (``pygame.key.key_code``) of the keyboard fallback."""
 
-    up: str = Field("up", description="hold to press harder")
-    down: str = Field("down", description="hold to press less")
-    confirm: str = Field("return", description="confirm / start the episode")
-    end_early: str = Field("e", description="end the episode early")
-    pause: str = Field("p", description="pause / resume")
+    up: str = Field(description="hold to press harder")
+    down: str = Field(description="hold to press less")
+    confirm: str = Field(description="confirm / start the episode")
+    end_early: str = Field(description="end the episode early")
+    pause: str = Field(description="pause / resume")
 
     @model_validator(mode="after")
     def _distinct(self) -> KeyboardKeys:
@@ -141,20 +138,20 @@ class KeyboardKeys(StrictModel):
 class KeyboardConfig(StrictModel):
     """Keyboard fallback: holding a key ramps the press force at a fixed rate."""
 
-    ramp_rate_n_per_s: float = Field(
-        100.0, gt=0.0, le=10_000.0, description="force change while up/down is held, N/s"
+    ramp_rate_n_per_s: Float = Field(
+        gt=0.0, le=10_000.0, description="force change while up/down is held, N/s"
     )
-    keys: KeyboardKeys = KeyboardKeys()
+    keys: KeyboardKeys = Field(description="pygame key names of the keyboard fallback")
 
 
 class DeviceConfig(StrictModel):
     """Input devices of the human agent."""
 
-    force_max_n: float = Field(
-        100.0, gt=0.0, le=300.0, description="full-scale press force (stick fully forward), N"
+    force_max_n: Float = Field(
+        gt=0.0, le=300.0, description="full-scale press force (stick fully forward), N"
     )
-    dualshock: DualShockConfig = DualShockConfig()
-    keyboard: KeyboardConfig = KeyboardConfig()
+    dualshock: DualShockConfig = Field(description="the PS4 pad: which one, its press axis, rumble, buttons")
+    keyboard: KeyboardConfig = Field(description="the keyboard fallback")
 
 
 class DisplayConfig(StrictModel):
@@ -162,15 +159,17 @@ class DisplayConfig(StrictModel):
     this fraction of its panel and scaled up: 0.5 renders ~4x fewer pixels), and how often to draw
     (every ``draw_every`` agent ticks)."""
 
-    width: Annotated[int, Field(ge=320, le=3840)] = 1280
-    height: Annotated[int, Field(ge=240, le=2160)] = 720
-    render_scale: Annotated[float, Field(ge=0.1, le=1.0)] = 0.5
-    draw_every: Annotated[int, Field(ge=1, le=50)] = 1
+    width: Int = Field(ge=320, le=3840, description="window width, px")
+    height: Int = Field(ge=240, le=2160, description="window height, px")
+    render_scale: Float = Field(
+        0.5, ge=0.1, le=1.0, description="the scene is rendered at this fraction of its panel and scaled up"
+    )
+    draw_every: Int = Field(1, ge=1, le=50, description="draw every n-th agent tick (50 Hz / n frames per s)")
 
 
 class HumanConfig(StrictModel):
-    """The ``human:`` protocol section; ``HumanConfig()`` is the paper's setting."""
+    """The ``human:`` protocol section: feedback, input devices, the participant's window."""
 
-    feedback: FeedbackConfig = FeedbackConfig()
-    device: DeviceConfig = DeviceConfig()
-    display: DisplayConfig = DisplayConfig()
+    feedback: FeedbackConfig = Field(description="eq. 13 (rumble) and the display's eq. 14 (dominance)")
+    device: DeviceConfig = Field(description="the human's input devices")
+    display: DisplayConfig = Field(description="the participant's window")

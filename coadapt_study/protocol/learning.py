@@ -1,27 +1,34 @@
 """Protocol section for learning: agent rate, action ranges, reward (eqs. 8-12), PPO, evaluation.
 
-Units: forces in N, stiffnesses in 1/s^2 (the K_p of eq. 2), times in s, rates in Hz.
+Units: forces in N, stiffnesses in 1/s^2 (the K_p of eq. 2), times in s, rates in Hz. Every field here
+changes what PPO does, so none has a default: a protocol spells each one out.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated
 
 from pydantic import Field, model_validator
 
-from coadapt_study.protocol.base import StrictModel
+from coadapt_study.protocol.base import Float, Int, StrictModel
 
 #: A reward weight: non-negative, at most 1e3 per unit of its loss.
-Weight = Annotated[float, Field(ge=0, le=1e3)]
+Weight = Annotated[Float, Field(ge=0, le=1e3)]
 #: A Huber delta or a scale divisor: positive, at most 1e4 in its unit.
-Scale = Annotated[float, Field(gt=0, le=1e4)]
+Scale = Annotated[Float, Field(gt=0, le=1e4)]
+#: A task number, 1 to 3.
+TaskNumber = Annotated[Int, Field(ge=1, le=3)]
 
 
 class Range(StrictModel):
     """A closed interval [low, high] (|bounds| <= 1e5) that a normalised action in [-1, 1] maps onto."""
 
-    low: Annotated[float, Field(ge=-1e5, le=1e5)]
-    high: Annotated[float, Field(ge=-1e5, le=1e5)]
+    low: Annotated[Float, Field(ge=-1e5, le=1e5)] = Field(
+        description="the value of action -1, in the range's unit"
+    )
+    high: Annotated[Float, Field(ge=-1e5, le=1e5)] = Field(
+        description="the value of action +1, in the range's unit"
+    )
 
     @model_validator(mode="after")
     def _ordered(self) -> Range:
@@ -37,10 +44,10 @@ class ActionConfig(StrictModel):
     x stiffness, y stiffness, z stiffness]``. ``press_force_n`` is the downward press (N, along -z).
     """
 
-    press_force_n: Range = Range(low=0.0, high=300.0)
-    stiffness_z: Range = Range(low=50.0, high=150.0)
-    lateral_force_n: Range = Range(low=-50.0, high=50.0)
-    stiffness_xy: Range = Range(low=500.0, high=3000.0)
+    press_force_n: Range = Field(description="the AI's z press, N along -z, within [0, 1000]")
+    stiffness_z: Range = Field(description="K_p along z, 1/s^2, within (0, 1e5]")
+    lateral_force_n: Range = Field(description="Task 3: the x and y forces, N, within [-500, 500]")
+    stiffness_xy: Range = Field(description="Task 3: K_p along x and y, 1/s^2, within (0, 1e5]")
 
     @model_validator(mode="after")
     def _physical(self) -> ActionConfig:
@@ -67,31 +74,39 @@ class RewardConfig(StrictModel):
     its width (N).
     """
 
-    w_force: Weight = 0.01
-    w_position: Weight = 1.0
-    w_force_rate: Weight = 2e-5
-    w_velocity: Weight = 10.0
-    w_band: Weight = 1.0
-    delta_force_n: Scale = 5.0
-    delta_position_m: Annotated[float, Field(gt=0, le=1.0)] = 0.01
-    delta_force_rate_n_s: Scale = 50.0
-    delta_velocity_m_s: Annotated[float, Field(gt=0, le=10.0)] = 0.05
-    band_mu_offset_n: Annotated[float, Field(ge=-500, le=500)] = 0.0
-    band_sigma_n: Annotated[float, Field(gt=0, le=500)] = 6.0
-    divergence_penalty: Annotated[float, Field(ge=0, le=1e6)] = (
-        100.0  # subtracted once when the simulation diverges (terminated)
+    w_force: Weight = Field(description="eq. 8 weight, per N^2 of Huber loss of F_ref - F_z")
+    w_position: Weight = Field(description="eq. 9 weight, per m^2 of Huber loss of z_ref - z")
+    w_force_rate: Weight = Field(description="eq. 10 weight, per (N/s)^2 of Huber loss of dF_z/dt")
+    w_velocity: Weight = Field(description="eq. 11 weight, per (m/s)^2 of Huber loss of z velocity")
+    w_band: Weight = Field(description="eq. 12: peak of the force-band Gaussian (reward per tick)")
+    delta_force_n: Scale = Field(description="Huber delta of the force term, N")
+    delta_position_m: Annotated[Float, Field(gt=0, le=1.0)] = Field(
+        description="Huber delta of the position term, m"
+    )
+    delta_force_rate_n_s: Scale = Field(description="Huber delta of the force-rate term, N/s")
+    delta_velocity_m_s: Annotated[Float, Field(gt=0, le=10.0)] = Field(
+        description="Huber delta of the velocity term, m/s"
+    )
+    band_mu_offset_n: Annotated[Float, Field(ge=-500, le=500)] = Field(
+        description="the band's midpoint mu = F_ref + offset, N"
+    )
+    band_sigma_n: Annotated[Float, Field(gt=0, le=500)] = Field(description="the band's width sigma, N")
+    divergence_penalty: Annotated[Float, Field(ge=0, le=1e6)] = Field(
+        description="subtracted once when the simulation diverges (the episode is terminated)"
     )
 
 
 class ObservationScale(StrictModel):
     """Divisors that bring each observation block to order one (see the env's layout table)."""
 
-    position_m: Scale = 0.1
-    linear_velocity_m_s: Scale = 0.5
-    angular_velocity_rad_s: Scale = 2.0
-    force_n: Scale = 100.0
-    torque_nm: Scale = 10.0
-    clip: Annotated[float, Field(gt=0, le=1e3)] = 10.0  # every entry is clipped to [-clip, clip]
+    position_m: Scale = Field(description="divisor of the position entries, m")
+    linear_velocity_m_s: Scale = Field(description="divisor of the linear-velocity entries, m/s")
+    angular_velocity_rad_s: Scale = Field(description="divisor of the angular-velocity entries, rad/s")
+    force_n: Scale = Field(description="divisor of the force entries, N")
+    torque_nm: Scale = Field(description="divisor of the torque entries, N m")
+    clip: Annotated[Float, Field(gt=0, le=1e3)] = Field(
+        description="every scaled entry is clipped to [-clip, clip] (dimensionless)"
+    )
 
 
 class PPOConfig(StrictModel):
@@ -101,19 +116,21 @@ class PPOConfig(StrictModel):
     PPO update per episode (as in the paper's one-update-per-episode protocol).
     """
 
-    learning_rate: Annotated[float, Field(gt=0, le=1.0)] = 3e-4
-    batch_size: Annotated[int, Field(ge=8, le=100_000)] = 50
-    n_epochs: Annotated[int, Field(ge=1, le=1000)] = 10
-    gamma: Annotated[float, Field(gt=0, le=1)] = 0.99
-    gae_lambda: Annotated[float, Field(gt=0, le=1)] = 0.95
-    clip_range: Annotated[float, Field(gt=0, le=1.0)] = 0.2
-    ent_coef: Annotated[float, Field(ge=0, le=1.0)] = 0.0
-    vf_coef: Annotated[float, Field(gt=0, le=10.0)] = 0.5
-    max_grad_norm: Annotated[float, Field(gt=0, le=1e3)] = 0.5
-    #: initial exploration sd exp(-1) = 0.37 of the half-range (~55 N); exp(-10)..exp(2) = 4.5e-5..7.4
-    log_std_init: Annotated[float, Field(ge=-10, le=2)] = -1.0
-    net_arch: list[Annotated[int, Field(ge=1, le=4096)]] = Field(
-        default_factory=lambda: [64, 64], min_length=1, max_length=8
+    learning_rate: Annotated[Float, Field(gt=0, le=1.0)] = Field(description="Adam's step size")
+    batch_size: Annotated[Int, Field(ge=8, le=100_000)] = Field(description="minibatch size, agent ticks")
+    n_epochs: Annotated[Int, Field(ge=1, le=1000)] = Field(description="passes over each episode's rollout")
+    gamma: Annotated[Float, Field(gt=0, le=1)] = Field(description="discount factor per agent tick")
+    gae_lambda: Annotated[Float, Field(gt=0, le=1)] = Field(description="GAE lambda")
+    clip_range: Annotated[Float, Field(gt=0, le=1.0)] = Field(description="PPO's ratio clip epsilon")
+    ent_coef: Annotated[Float, Field(ge=0, le=1.0)] = Field(description="entropy bonus coefficient")
+    vf_coef: Annotated[Float, Field(gt=0, le=10.0)] = Field(description="value-loss coefficient")
+    max_grad_norm: Annotated[Float, Field(gt=0, le=1e3)] = Field(description="gradient-norm clip")
+    log_std_init: Annotated[Float, Field(ge=-10, le=2)] = Field(
+        description="initial log of the exploration sd, in units of the action's half-range "
+        "(-1: sd 0.37 of the half-range)"
+    )
+    net_arch: list[Annotated[Int, Field(ge=1, le=4096)]] = Field(
+        min_length=1, max_length=8, description="hidden layer widths of the policy and value networks"
     )
 
 
@@ -121,39 +138,51 @@ class EvaluationConfig(StrictModel):
     """The success criterion (section III): a deterministic autonomous test episode succeeds when the
     force MAE is at most ``success_threshold`` times the mean reference force."""
 
-    success_threshold: Annotated[float, Field(gt=0, lt=1)] = 0.12
+    success_threshold: Annotated[Float, Field(gt=0, lt=1)] = Field(
+        description="success: test-episode force MAE <= this fraction of the mean reference force"
+    )
     #: Autonomous runs test after every episode up to ``test_every_episode_until``, then every
     #: ``test_every_episodes`` (and after the last): fine resolution where the human arms are compared.
-    test_every_episodes: Annotated[int, Field(ge=1, le=100_000)] = 5
-    test_every_episode_until: Annotated[int, Field(ge=0, le=1_000_000)] = 100
+    test_every_episodes: Annotated[Int, Field(ge=1, le=100_000)] = Field(
+        description="autonomous runs test every this many episodes after test_every_episode_until"
+    )
+    test_every_episode_until: Annotated[Int, Field(ge=0, le=1_000_000)] = Field(
+        description="autonomous runs test after every episode up to this one"
+    )
 
 
 class BaselineConfig(StrictModel):
     """The PPO-only comparison runs."""
 
-    episodes: dict[Literal[1, 2, 3], Annotated[int, Field(ge=1, le=1_000_000)]] = Field(
-        default_factory=lambda: {1: 600, 2: 700, 3: 400}
+    episodes: dict[TaskNumber, Annotated[Int, Field(ge=1, le=1_000_000)]] = Field(
+        description="episodes of a PPO-only run, per task number (keys 1, 2, 3)",
+        json_schema_extra={"propertyNames": {"pattern": "^[123]$"}},
     )
-    seeds: list[Annotated[int, Field(ge=0, le=2**31 - 1)]] = Field(
-        default_factory=lambda: [0, 1, 2, 3, 4], min_length=1
+    seeds: list[Annotated[Int, Field(ge=0, le=2**31 - 1)]] = Field(
+        min_length=1, description="seeds of the PPO-only runs (at least 5 for a median and IQR)"
     )
 
 
 class LearningConfig(StrictModel):
     """Everything the agent's learning depends on."""
 
-    #: at least 1 Hz (an episode of a few seconds needs ticks); at most 500 Hz (2 control ticks at 1 kHz)
-    agent_rate_hz: Annotated[float, Field(ge=1, le=500)] = 50.0
-    actions: ActionConfig = ActionConfig()
-    reward: RewardConfig = RewardConfig()
-    observation: ObservationScale = ObservationScale()
-    ppo: PPOConfig = PPOConfig()
-    evaluation: EvaluationConfig = EvaluationConfig()
-    baseline: BaselineConfig = BaselineConfig()
-    reset_noise_m: Annotated[float, Field(ge=0, le=0.02)] = 0.0  # uniform x-y jitter of the start, m
-    #: First-order lag (time constant, s) of the commanded forces and stiffnesses: the actuation
-    #: bandwidth. It acts on the superposed (AI + human) command; 0 disables it.
-    command_filter_s: Annotated[float, Field(ge=0, le=2)] = 0.1
+    agent_rate_hz: Annotated[Float, Field(ge=1, le=500)] = Field(
+        description="agent tick rate, Hz (1 to 500: at least 2 control ticks at 1 kHz); "
+        "1/timestep_s must be a whole multiple of it"
+    )
+    actions: ActionConfig = Field(description="physical ranges of the normalised actions")
+    reward: RewardConfig = Field(description="reward terms (eqs. 8-12)")
+    observation: ObservationScale = Field(description="divisors of the observation blocks")
+    ppo: PPOConfig = Field(description="stable-baselines3 PPO hyper-parameters")
+    evaluation: EvaluationConfig = Field(description="the success criterion and the test schedule")
+    baseline: BaselineConfig = Field(description="the PPO-only comparison runs")
+    reset_noise_m: Annotated[Float, Field(ge=0, le=0.02)] = Field(
+        description="uniform x-y jitter of the start point at every reset, m"
+    )
+    command_filter_s: Annotated[Float, Field(ge=0, le=2)] = Field(
+        description="time constant of the first-order lag of the superposed (AI + human) force and "
+        "stiffness command (the actuation bandwidth), s; 0 disables it"
+    )
 
     @property
     def tick_s(self) -> float:

@@ -5,14 +5,23 @@ Errors name the file, the field's location (``controller.stiffness.x``) and the 
 
 from __future__ import annotations
 
+import functools
 import hashlib
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import ValidationError
 
 from coadapt_study.errors import ProtocolError
+from coadapt_study.protocol.files import MAX_PROTOCOL_BYTES, load_yaml_file
+from coadapt_study.protocol.overrides import (
+    Override,
+    apply_overrides,
+    field_paths,
+    override_of,
+    unknown_key_message,
+)
 from coadapt_study.protocol.schema import Protocol
 
 #: The protocol shipped with the repository (``protocols/coadaptation.yaml``).
@@ -33,49 +42,76 @@ def default_protocol_path() -> Path:
     return repo_protocols_dir() / DEFAULT_PROTOCOL_NAME
 
 
-def format_validation_errors(source: str, exc: ValidationError) -> list[str]:
-    """One line per error: ``file: field.location: message (got value)``."""
+def format_validation_errors(
+    source: str,
+    exc: ValidationError,
+    overrides: Sequence[Override] = (),
+    candidates: Sequence[str] = (),
+) -> list[str]:
+    """One line per error: ``file: field.location: message (got value)``; a check across a whole
+    section (a model validator) names the section and not the section's contents. An error that an
+    override caused names the override instead of the file (an unknown key with the nearest of
+    ``candidates`` suggested)."""
     lines = []
     for err in exc.errors():
         loc = ".".join(str(p) for p in err["loc"]) or "<root>"
+        culprit = override_of(tuple(err["loc"]), overrides)
+        where = source if culprit is None else f"--set {culprit}"
+        if err["type"] == "extra_forbidden" and culprit is not None:
+            lines.append(unknown_key_message(culprit, candidates))
+            continue
+        if err["type"] == "missing":  # the input is the enclosing mapping: nothing to show
+            lines.append(f"{where}: {loc}: required field missing (no default: the protocol must give it)")
+            continue
+        message = " ".join(str(err["msg"]).removeprefix("Value error, ").split())
         value = err.get("input")
+        if err["type"] == "value_error" and isinstance(value, dict | list | tuple):
+            lines.append(f"{where}: {loc}: {message}")
+            continue
         shown = repr(value)
         if len(shown) > 60:
             shown = shown[:57] + "..."
-        lines.append(f"{source}: {loc}: {err['msg']} (got {shown})")
+        lines.append(f"{where}: {loc}: {message} (got {shown})")
     return lines
 
 
-def protocol_from_mapping(data: Any, source: str = "<protocol>", base_dir: Path | None = None) -> Protocol:
-    """Validate an already parsed mapping. ``base_dir`` resolves relative file references."""
+def protocol_from_mapping(
+    data: Any,
+    source: str = "<protocol>",
+    base_dir: Path | None = None,
+    overrides: Sequence[Override] = (),
+) -> Protocol:
+    """Validate an already parsed mapping, with ``overrides`` written in first. ``base_dir`` resolves
+    relative file references (and bounds them: they must stay inside it)."""
     if not isinstance(data, dict):
         raise ProtocolError(f"{source}: the top level must be a mapping, got {type(data).__name__}")
+    merged = apply_overrides(data, overrides)
     try:
-        proto = Protocol.model_validate(data, context={"base_dir": base_dir})
+        proto = Protocol.model_validate(merged, context={"base_dir": base_dir})
     except ValidationError as exc:
-        raise ProtocolError("\n".join(format_validation_errors(source, exc))) from None
+        candidates = field_paths(Protocol, data) if overrides else ()
+        lines = format_validation_errors(source, exc, overrides, candidates)
+        raise ProtocolError("\n".join(dict.fromkeys(lines))) from None
     return proto
 
 
-def load_protocol(path: str | Path | None = None) -> Protocol:
-    """Read and validate a protocol file (the default protocol when ``path`` is None)."""
+def load_protocol(path: str | Path | None = None, overrides: Sequence[Override] = ()) -> Protocol:
+    """Read and validate a protocol file (the default protocol when ``path`` is None), with
+    ``overrides`` (``--set``, :mod:`.overrides`) applied.
+
+    The file is read within :data:`~coadapt_study.protocol.files.MAX_PROTOCOL_BYTES` and parsed by the
+    strict YAML loader (duplicate keys, deep nesting and alias bombs refused; see :mod:`.files`).
+    """
     p = Path(path) if path is not None else default_protocol_path()
-    if not p.is_file():
-        raise ProtocolError(f"{p}: protocol file not found")
-    try:
-        text = p.read_text(encoding="utf-8")
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ProtocolError(f"{p}:{where} invalid YAML: {getattr(exc, 'problem', exc)}") from None
-    except UnicodeDecodeError as exc:
-        raise ProtocolError(
-            f"{p}: not UTF-8 text (byte {exc.start}: {exc.object[exc.start : exc.start + 1]!r})"
-        ) from None
-    except OSError as exc:
-        raise ProtocolError(f"{p}: cannot read: {exc.strerror}") from None
-    return protocol_from_mapping(data, source=str(p), base_dir=p.parent)
+    data = load_yaml_file(p, limit=MAX_PROTOCOL_BYTES, what="protocol file")
+    return protocol_from_mapping(data, source=str(p), base_dir=p.parent, overrides=overrides)
+
+
+@functools.cache
+def shipped_protocol() -> Protocol:
+    """The shipped protocol (``protocols/coadaptation.yaml``), loaded once per process: what library
+    functions use when no protocol is passed (a study always passes its own)."""
+    return load_protocol(default_protocol_path())
 
 
 def protocol_hash(path: str | Path) -> str:

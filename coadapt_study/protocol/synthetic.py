@@ -13,19 +13,19 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated, Literal
 
-import yaml
 from pydantic import Field, ValidationError, model_validator
 
 from coadapt_study.errors import ProtocolError
-from coadapt_study.protocol.base import StrictModel
+from coadapt_study.protocol.base import Float, Int, StrictModel
+from coadapt_study.protocol.files import MAX_PERSONAS_BYTES, load_yaml_file
 from coadapt_study.protocol.loader import format_validation_errors, repo_protocols_dir
 
 #: The persona file shipped beside the default protocol.
 DEFAULT_PERSONAS_NAME = "personas.yaml"
 
-Fraction = Annotated[float, Field(ge=0.0, le=1.0)]
-NonNeg = Annotated[float, Field(ge=0.0)]
-Positive = Annotated[float, Field(gt=0.0)]
+Fraction = Annotated[Float, Field(ge=0.0, le=1.0)]
+NonNeg = Annotated[Float, Field(ge=0.0)]
+Positive = Annotated[Float, Field(gt=0.0)]
 
 #: What a questionnaire item's answer is based on (see :mod:`coadapt_study.human.synthetic`):
 #: - ``joystick_experience``, ``game_experience``, ``robot_experience``: the persona's traits;
@@ -46,8 +46,8 @@ AnswerSource = Literal[
 class DelayRange(StrictModel):
     """Reaction delay: each participant's delay is drawn uniformly from ``[low_s, high_s]``, s."""
 
-    low_s: Annotated[float, Field(gt=0.0, le=1.0)]
-    high_s: Annotated[float, Field(gt=0.0, le=1.0)]
+    low_s: Annotated[Float, Field(gt=0.0, le=1.0)]
+    high_s: Annotated[Float, Field(gt=0.0, le=1.0)]
 
     @model_validator(mode="after")
     def _ordered(self) -> DelayRange:
@@ -82,20 +82,20 @@ class SearchConfig(StrictModel):
 
     sweep_rate_n_per_s: Positive = Field(description="speed of the search sweep while nothing is felt, N/s")
     climb_step_n: Positive = Field(description="first hill-climb step, N")
-    step_shrink: Annotated[float, Field(gt=0.0, lt=1.0)] = Field(
+    step_shrink: Annotated[Float, Field(gt=0.0, lt=1.0)] = Field(
         description="the step is multiplied by this at every reversal"
     )
     min_step_n: Positive = Field(description="smallest hill-climb step, N")
     settle_s: NonNeg = Field(description="wait after a step (besides the reaction delay) before judging, s")
-    converge_reversals: Annotated[int, Field(ge=1)] = Field(
+    converge_reversals: Annotated[Int, Field(ge=1)] = Field(
         description="reversals (the rumble weakened noticeably) after which it holds its best input"
     )
-    plateau_steps: Annotated[int, Field(ge=1)] = Field(
+    plateau_steps: Annotated[Int, Field(ge=1)] = Field(
         description="consecutive steps without a noticeable change after which it holds its best input, "
         "once the rumble feels at least plateau_feel x how it felt at its best input in earlier episodes"
     )
     plateau_feel: Fraction = Field(description="see plateau_steps")
-    resume_drop: Annotated[float, Field(ge=1.0)] = Field(
+    resume_drop: Annotated[Float, Field(ge=1.0)] = Field(
         description="while holding, a drop of this many just-noticeable differences restarts the climb"
     )
 
@@ -117,7 +117,7 @@ class LearningConfig(StrictModel):
     rumble_expectation: Fraction = Field(description="initial belief that searching will reveal a rumble")
     expectation_decay: Fraction = Field(description="belief factor after an episode without any rumble felt")
     search_min_expectation: Fraction = Field(description="it sweeps only while its belief is at least this")
-    judge_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = Field(
+    judge_fraction: Annotated[Float, Field(gt=0.0, le=1.0)] = Field(
         description="late fraction of an episode used to judge the rumble and the robot's share"
     )
     gauge_settle_s: NonNeg = Field(
@@ -147,7 +147,7 @@ class HandoverConfig(StrictModel):
     """Handing the task over: starting a little lower each episode, and letting go (judged by the rumble)
     to see whether the robot holds the target alone."""
 
-    from_episode: Annotated[int, Field(ge=1)] = Field(
+    from_episode: Annotated[Int, Field(ge=1)] = Field(
         description="first episode of a task in which it hands over (starts lower, tries letting go)"
     )
     fade_fraction: Fraction = Field(
@@ -165,7 +165,7 @@ class EndEarlyConfig(StrictModel):
     episode dominance has plateaued high. Never before ``min_episodes`` episodes of the task.
     """
 
-    min_episodes: Annotated[int, Field(ge=1)] = Field(
+    min_episodes: Annotated[Int, Field(ge=1)] = Field(
         description="never ends a task before this many episodes"
     )
     late_s: Positive = Field(description="the last part of an episode it judges, s")
@@ -176,7 +176,7 @@ class EndEarlyConfig(StrictModel):
     small_input_fraction: Fraction = Field(
         description="small: late own input <= this x the largest input that made the rumble strongest"
     )
-    rumble_episodes: Annotated[int, Field(ge=1)] = Field(
+    rumble_episodes: Annotated[Int, Field(ge=1)] = Field(
         description="consecutive episodes with strong rumble at small input before it ends early"
     )
     plateau_dominance: Fraction = Field(
@@ -185,7 +185,7 @@ class EndEarlyConfig(StrictModel):
     plateau_rise: Fraction = Field(
         description="... and no longer rising: at most this above the highest of the earlier episodes"
     )
-    plateau_episodes: Annotated[int, Field(ge=1)] = Field(
+    plateau_episodes: Annotated[Int, Field(ge=1)] = Field(
         description="consecutive such (high, no longer rising) episodes before it ends early"
     )
 
@@ -196,7 +196,7 @@ class AnswerTendency(StrictModel):
     joystick_experience: Fraction
     game_experience: Fraction
     robot_experience: Fraction
-    likert_bias: Annotated[float, Field(ge=-2.0, le=2.0)] = Field(description="offset, scale points")
+    likert_bias: Annotated[Float, Field(ge=-2.0, le=2.0)] = Field(description="offset, scale points")
     likert_noise_sd: NonNeg = Field(description="response noise, scale points")
     skip_optional_prob: Fraction = Field(description="probability of skipping an optional item")
     choices: dict[str, str] = Field(default_factory=dict, description="item id -> option text")
@@ -236,7 +236,7 @@ JitterSection = Literal[
 class JitterConfig(StrictModel):
     """Per-participant variation: each float of the listed sections times ``exp(relative_sd · z)``."""
 
-    relative_sd: Annotated[float, Field(ge=0.0, le=1.0)]
+    relative_sd: Annotated[Float, Field(ge=0.0, le=1.0)]
     sections: list[JitterSection]
 
 
@@ -297,16 +297,7 @@ def load_personas(path: str | Path | None = None) -> PersonaSet:
             error: ``file: field.location: message (got value)``).
     """
     p = Path(path) if path is not None else default_personas_path()
-    if not p.is_file():
-        raise ProtocolError(f"{p}: persona file not found")
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ProtocolError(f"{p}:{where} invalid YAML: {getattr(exc, 'problem', exc)}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ProtocolError(f"{p}: cannot read: {exc}") from None
+    data = load_yaml_file(p, limit=MAX_PERSONAS_BYTES, what="persona file")
     if not isinstance(data, dict):
         raise ProtocolError(f"{p}: the top level must be a mapping, got {type(data).__name__}")
     try:

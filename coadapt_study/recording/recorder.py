@@ -117,6 +117,39 @@ def participant_folder(root: str | Path, participant: str) -> Path:
     return folder
 
 
+def interrupted_create(folder: Path) -> bool:
+    """Whether ``folder`` holds only what a :meth:`ParticipantRecorder.create` killed before its manifest
+    was written leaves: the empty ``steps/`` and ``models/`` folders and temporary files, no data."""
+    if not folder.is_dir() or (folder / MANIFEST_FILE).exists():
+        return False
+    for entry in folder.iterdir():
+        if entry.name in (STEPS_DIR, MODELS_DIR) and entry.is_dir() and not entry.is_symlink():
+            if any(not child.name.startswith(TEMP_PREFIX) for child in entry.iterdir()):
+                return False
+        elif not entry.name.startswith(TEMP_PREFIX) or not entry.is_file():
+            return False
+    return True
+
+
+def clear_interrupted_create(folder: Path) -> None:
+    """Remove what an interrupted create left in ``folder`` (see :func:`interrupted_create`: no data), so
+    the participant can start; a folder holding anything else is left as it is."""
+    if not interrupted_create(folder):
+        return
+    try:
+        for sub in (folder / STEPS_DIR, folder / MODELS_DIR, folder):
+            if sub.is_dir():
+                for temp in sub.glob(f"{TEMP_PREFIX}*"):
+                    temp.unlink()
+        for sub in (folder / STEPS_DIR, folder / MODELS_DIR):
+            if sub.is_dir():
+                sub.rmdir()
+        folder.rmdir()
+    except OSError as exc:
+        raise RecordingError(f"{folder}: cannot clear an interrupted start: {exc.strerror}") from None
+    fsync_dir(folder.parent)
+
+
 def csv_line(values: list[Any]) -> str:
     """One CSV record (no line terminator) with the csv module's minimal quoting."""
     buf = io.StringIO()
@@ -238,6 +271,7 @@ class ParticipantRecorder:
                 f"{self.folder / MANIFEST_FILE}: participant {self.participant} already has data; "
                 "resume it or choose another id"
             )
+        clear_interrupted_create(self.folder)
         if self.folder.exists() and any(self.folder.iterdir()):
             raise RecordingError(f"{self.folder}: not empty but has no {MANIFEST_FILE}; refusing to mix data")
         for key in ("participant", "session", "condition"):

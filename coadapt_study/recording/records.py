@@ -277,6 +277,10 @@ def committed_text(path: Path, *, errors: str = "strict") -> tuple[str, str]:
 # A run folder (``runs/T1-s0/`` for a baseline, ``participants/P07/retrain/task2/`` for a retrain) holds:
 RUN_CURVE_FILE = "learning_curve.csv"  # one row per training episode, RUN_CURVE_COLUMNS
 RUN_SUMMARY_FILE = "summary.json"  # RunSummary fields
+#: Markers in the names of files and folders set aside (kept, never analysed): ``.incomplete-<stamp>``
+#: a run folder a crash left unfinished, ``.orphan-<stamp>`` a file of an uncompleted episode,
+#: ``.truncated-<stamp>`` the partial last line of an append-only file.
+SET_ASIDE_MARKERS: tuple[str, ...] = (".incomplete-", ".orphan-", ".truncated-")
 RUN_TRACE_FILE = "test_trace.parquet"  # the final test episode's agent ticks, STEP_COLUMNS
 RUN_MODEL_FILE = "model.zip"  # SB3 PPO model, loadable with PPO.load
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.arms import ArmJob, run_arm
 
 
@@ -29,7 +30,7 @@ class ParticipantJob:
     seed: int  # the session's base seed (PPO)
     cohort_seed: int  # the participant is sample_cohort(..., cohort_seed)[index]
     index: int
-    protocol: Path
+    protocol: ProtocolSource
     data: Path
     task: int | None = None
     fail: bool = False  # test seam: raise inside the job (to check that the others finish)
@@ -47,7 +48,7 @@ class BaselineJob:
     task: int
     seed: int
     episodes: int
-    protocol: Path
+    protocol: ProtocolSource
     out: Path
     tensorboard: Path | None = None  # ``--tensorboard`` folder (ppo/tensorboard.py)
 
@@ -65,7 +66,7 @@ class RetrainJob:
     task: int
     episodes: int
     seed: int
-    protocol: Path
+    protocol: ProtocolSource
     data: Path
     tensorboard: Path | None = None  # ``--tensorboard`` folder (ppo/tensorboard.py)
 
@@ -121,7 +122,8 @@ def _participant(job: ParticipantJob) -> dict[str, Any]:
         raise RuntimeError(f"injected failure of {job.participant}")
     resume = (job.data / job.participant / MANIFEST_FILE).exists()
     opts = SessionOptions(
-        participant=job.participant, task=job.task, protocol_path=job.protocol,
+        participant=job.participant, task=job.task, protocol_path=job.protocol.path,
+        overrides=tuple(job.protocol.override_texts),
         device=cohort_spec(job.cohort_seed, job.index), data=job.data, resume=resume, display=False,
         seed=job.seed, probe_tests=True,
     )  # fmt: skip
@@ -140,14 +142,13 @@ def _baseline(job: BaselineJob) -> dict[str, Any]:
     import json
 
     from coadapt_study.ppo.baseline import run_baseline
-    from coadapt_study.protocol.loader import load_protocol
     from coadapt_study.recording.records import RUN_SUMMARY_FILE
 
     done = job.out / RUN_SUMMARY_FILE
     if done.is_file():  # finished in an earlier run of the simulation: keep it
         return json.loads(done.read_text()) | {"reused": True}
     _set_aside_partial(job.out)
-    proto = load_protocol(job.protocol)
+    proto = job.protocol.load()
     return run_baseline(
         proto, job.task, job.episodes, job.seed, job.out, tensorboard=job.tensorboard
     ).as_dict()
@@ -175,7 +176,7 @@ def _retrain(job: RetrainJob) -> dict[str, Any]:
         return json.loads((out / RUN_SUMMARY_FILE).read_text()) | {"reused": True}
     _set_aside_partial(out)
     return retrain_participant(
-        job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol_path=job.protocol,
+        job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol=job.protocol,
         tensorboard=job.tensorboard,
     ).as_dict()  # fmt: skip
 

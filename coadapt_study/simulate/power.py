@@ -9,6 +9,7 @@ from pathlib import Path
 import pandas as pd
 
 from coadapt_study.errors import CoadaptError
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.pool import PoolResult, simulate_pool
 
 
@@ -52,7 +53,7 @@ def run_power(
     resamples: int,
     out: Path,
     *,
-    protocol_path: Path | None = None,
+    protocol: ProtocolSource | None = None,
     seed: int = 0,
     workers: int = 1,
     ray: str | None = None,
@@ -67,7 +68,7 @@ def run_power(
         raise PowerError(f"--resamples must be >= 1, got {resamples}")
     out = Path(out)
     result = simulate_pool(
-        pool, out, protocol_path=protocol_path, seed=seed, workers=workers, ray=ray, progress=progress
+        pool, out, protocol=protocol, seed=seed, workers=workers, ray=ray, progress=progress
     )
     if result.failed:
         names = ", ".join(f"{r.name} ({r.error})" for r in result.failed[:3])

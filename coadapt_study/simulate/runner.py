@@ -32,15 +32,18 @@ import pandas as pd
 
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.human.personas import PersonaDraw, sample_cohort
-from coadapt_study.protocol.loader import default_protocol_path, load_protocol
+from coadapt_study.protocol.loader import default_protocol_path
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
 from coadapt_study.recording.records import ARM_RUNS_DIR, EPISODES_FILE, Phase
+from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX, SIMULATION_SEED_STRIDE
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
 from coadapt_study.study.participants import Registry, assign_condition
+from coadapt_study.study.startup import check_protocol
 
 
 @dataclass
@@ -49,6 +52,7 @@ class SimulationOptions:
 
     cohort: int
     protocol_path: Path | None = None
+    overrides: tuple[str, ...] = ()  # ``--set KEY=VALUE`` items: every job loads the protocol with them
     seed: int = 0
     out: Path = Path("simulation")
     workers: int = 2
@@ -94,12 +98,22 @@ class Simulation:
     def __init__(self, opts: SimulationOptions) -> None:
         self.opts = opts
         self.protocol_path = Path(opts.protocol_path or default_protocol_path()).resolve()
-        self.protocol = load_protocol(self.protocol_path)
-        if self.protocol.study is None:
-            raise ProtocolError(f"{self.protocol_path}: has no study section; `coadapt simulate` needs one")
+        #: the protocol every job loads (the file and the overrides; picklable for workers and Ray)
+        self.source = ProtocolSource.of(self.protocol_path, opts.overrides)
+        self.protocol = check_protocol(self.source).protocol
         self.study = self.protocol.study
-        if opts.cohort < 1:
-            raise ProtocolError(f"--cohort must be >= 1, got {opts.cohort}")
+        if not 1 <= opts.cohort <= MAX_COHORT:
+            raise ProtocolError(f"--cohort must be within 1..{MAX_COHORT} (ids P01..P999), got {opts.cohort}")
+        if not 0 <= opts.seed <= SIMULATION_SEED_MAX:
+            raise ProtocolError(
+                f"--seed must be within 0..{SIMULATION_SEED_MAX} (participant i's sessions are seeded "
+                f"seed * {SIMULATION_SEED_STRIDE} + i), got {opts.seed}"
+            )
+        if self.source.overrides and opts.arms:
+            raise ProtocolError(
+                "--set: the ablation arms read their protocol from the file alone (simulate/arms.py), so "
+                "they would run without the overrides; add --arms none, or write the change into a copy"
+            )
         self.out = Path(opts.out).resolve()
         self.data = self.out / "participants"
         self.runs = self.out / "runs"
@@ -316,9 +330,9 @@ class Simulation:
     def _pjob(self, pid: str, task: int | None = None) -> ParticipantJob:
         d = self.draws[int(pid[1:]) - 1]
         return ParticipantJob(
-            participant=pid, persona=d.persona, seed=self.opts.seed * 1000 + d.index,
+            participant=pid, persona=d.persona, seed=self.opts.seed * SIMULATION_SEED_STRIDE + d.index,
             cohort_seed=self.opts.seed,
-            index=d.index, protocol=self.protocol_path, data=self.data, task=task,
+            index=d.index, protocol=self.source, data=self.data, task=task,
             fail=pid in self.opts.fail_participants,
         )  # fmt: skip
 
@@ -334,7 +348,7 @@ class Simulation:
                 task,
                 seed,
                 self._episodes(task),
-                self.protocol_path,
+                self.source,
                 self.runs / f"T{task}-s{seed}",
                 self.opts.tensorboard,
             )
@@ -393,14 +407,14 @@ class Simulation:
             else:
                 pids = sorted(ratios)
             for pid in pids:
-                seed = self.opts.seed * 1000 + int(pid[1:]) - 1
+                seed = self.opts.seed * SIMULATION_SEED_STRIDE + int(pid[1:]) - 1
                 jobs.append(
                     RetrainJob(
                         pid,
                         plan.task,
                         plan.episodes,
                         seed,
-                        self.protocol_path,
+                        self.source,
                         self.data,
                         self.opts.tensorboard,
                     )

@@ -7,6 +7,7 @@ registered participant keeps their condition) and respects each condition's cap.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import random
@@ -19,7 +20,7 @@ from pathlib import Path
 
 from coadapt_study.errors import ParticipantError, RecordingError
 from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
-from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.atomic import TEMP_PREFIX, atomic_write_text
 from coadapt_study.recording.readers import read_csv_checked, read_manifest
 from coadapt_study.recording.recorder import csv_line, utc_now_iso
 from coadapt_study.recording.records import MANIFEST_FILE, REGISTRY_COLUMNS, REGISTRY_FILE
@@ -66,6 +67,7 @@ class Registry:
             except OSError as exc:
                 raise RecordingError(f"{self.path}: cannot lock the registry: {exc.strerror}") from None
             fcntl.flock(self._lock_fd, fcntl.LOCK_EX)
+            self._remove_stale_temps()
         self._depth += 1
         try:
             yield
@@ -75,6 +77,13 @@ class Registry:
                 fcntl.flock(self._lock_fd, fcntl.LOCK_UN)
                 os.close(self._lock_fd)
                 self._lock_fd = None
+
+    def _remove_stale_temps(self) -> None:
+        """Remove temporary files of the registry left by a killed writer. Every writer holds this lock
+        while its temporary file exists, so under the lock any such file is stale."""
+        for temp in self.path.parent.glob(f"{TEMP_PREFIX}*-{self.path.name}"):
+            with contextlib.suppress(FileNotFoundError):
+                temp.unlink()
 
     def entries(self) -> list[RegistryEntry]:
         """All rows in file order (empty when the registry does not exist yet)."""

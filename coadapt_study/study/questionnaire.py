@@ -11,9 +11,8 @@ from collections.abc import Callable, Collection, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from coadapt_study.errors import ProtocolError
+from coadapt_study.protocol.files import MAX_ANSWERS_BYTES, load_yaml_file
 from coadapt_study.protocol.study import (
     ChoiceItem,
     FreeTextItem,
@@ -161,21 +160,15 @@ def load_answers(
     per questionnaire, by :func:`answer_from_mapping`.
     """
     p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ProtocolError(f"{p}: answers file is not UTF-8 text (byte {exc.start})") from None
-    except OSError as exc:
-        raise ProtocolError(f"{p}: cannot read answers file: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise ProtocolError(f"{p}: invalid YAML/JSON: {getattr(exc, 'problem', exc)}") from None
+    data = load_yaml_file(p, limit=MAX_ANSWERS_BYTES, what="answers file")
     if not isinstance(data, dict):
         raise ProtocolError(f"{p}: top level must map questionnaire ids to answers")
     for qid, items in data.items():
         if not isinstance(items, dict):
             raise ProtocolError(f"{p}: {qid} must map item ids to values, got {type(items).__name__}")
     if questionnaire_ids is not None:
-        unknown = sorted(set(data) - set(questionnaire_ids))
+        known = set(questionnaire_ids)
+        unknown = sorted(str(k) for k in data if k not in known)
         if unknown:
             raise ProtocolError(f"{p}: unknown questionnaires {unknown}")
     return {str(k): dict(v) for k, v in data.items()}

@@ -15,10 +15,11 @@ from coadapt_study.errors import ParticipantError
 from coadapt_study.ppo.baseline import RunSummary, run_autonomous
 from coadapt_study.ppo.tensorboard import training_logger
 from coadapt_study.ppo.training import EpisodeTrainer
-from coadapt_study.protocol.loader import load_protocol
+from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.readers import read_episodes
-from coadapt_study.recording.recorder import participant_folder
-from coadapt_study.recording.records import MODELS_DIR, Phase, model_filename
+from coadapt_study.recording.recorder import participant_folder, torn_reason
+from coadapt_study.recording.records import MODELS_DIR, Phase, model_filename, state_filename
 
 RETRAIN_DIR = "retrain"
 
@@ -35,13 +36,18 @@ def retrain_participant(
     *,
     seed: int = 0,
     data: Path = Path("participants"),
-    protocol_path: Path | None = None,
+    protocol: ProtocolSource | None = None,
     on_episode: Callable[[int, dict[str, Any]], None] | None = None,
     tensorboard: Path | None = None,
 ) -> RunSummary:
-    """Load the participant's last human-phase checkpoint of ``task`` and train it ``episodes`` more;
-    PPO's statistics also to ``tensorboard/<ID>-T{task}-retrain-s{seed}/`` when given."""
-    protocol = load_protocol(protocol_path)
+    """Load the participant's last loadable human-phase checkpoint of ``task`` and train it ``episodes``
+    more; PPO's statistics also to ``tensorboard/<ID>-T{task}-retrain-s{seed}/`` when given.
+
+    A torn checkpoint (see :func:`~coadapt_study.recording.recorder.torn_reason`) or one PPO cannot load
+    is passed over for the one before it; the run's ``prior_episodes`` are the human episodes the loaded
+    model was trained on. ParticipantError naming the models folder when no checkpoint loads.
+    """
+    proto = (protocol or ProtocolSource.of(None)).load()
     folder = participant_folder(data, participant)
     if not folder.is_dir():
         raise ParticipantError(f"participant {participant}: no data folder {folder}")
@@ -51,21 +57,41 @@ def retrain_participant(
         raise ParticipantError(
             f"participant {participant}: no human-phase episodes of task {task} in {folder}"
         )
-    last = int(human["episode"].max())
-    model = folder / MODELS_DIR / model_filename(task, last)
-    if not model.is_file():
-        raise ParticipantError(f"participant {participant}: checkpoint {model} is missing")
     log = (
         None
         if tensorboard is None
         else training_logger(tensorboard, f"{participant}-T{task}-retrain-s{seed}")
     )
-    trainer = EpisodeTrainer(protocol, task, seed, model_path=model, log=log)
+    trainer, episode = _last_loadable(proto, task, seed, folder, sorted(set(human["episode"])), log)
     return run_autonomous(
         trainer,
         episodes,
         retrain_folder(data, participant, task, seed),
         kind="retrain",
-        prior_episodes=len(human),
+        prior_episodes=episode,
         on_episode=on_episode,
     )
+
+
+def _last_loadable(
+    protocol: Protocol, task: int, seed: int, folder: Path, episodes: list[int], log: Any
+) -> tuple[EpisodeTrainer, int]:
+    """A trainer on the latest checkpoint of ``task`` that is whole and loads, and its episode."""
+    models = folder / MODELS_DIR
+    reasons: list[str] = []
+    for episode in reversed(episodes):
+        model = models / model_filename(task, int(episode))
+        if not model.is_file():
+            reasons.append(f"{model.name} missing")
+            continue
+        state = models / state_filename(task, int(episode))
+        torn = torn_reason(model, state if state.is_file() else None)
+        if torn is not None:
+            reasons.append(torn)
+            continue
+        try:
+            return EpisodeTrainer(protocol, task, seed, model_path=model, log=log), int(episode)
+        except Exception as exc:  # SB3 raises assertion, key and value errors on a checkpoint it cannot read
+            reasons.append(f"{model.name}: cannot be loaded ({type(exc).__name__})")
+    shown = "; ".join(reasons[:2]) + (" ..." if len(reasons) > 2 else "")
+    raise ParticipantError(f"{models}: no loadable checkpoint of task {task} ({shown})")

@@ -4,9 +4,11 @@ Order: consent ▶ pre-questionnaire ▶ training (task explanation, rumble demo
 (co-adaptive training within the episode limit, ended early on the participant's "end early", then a
 scored autonomous test episode) ▶ the post-questionnaire after the block that names it ▶ done.
 
-Start-up checks come first and write nothing: the protocol, the participant id, the device spec, the
-state of existing data (a task that already has data is refused unless ``resume``). No folder is
-created and nothing is recorded before consent is given for the protocol's consent version.
+Start-up checks come first and write nothing: the protocol with its ``--set`` overrides
+(:func:`~coadapt_study.study.startup.check_protocol`, the same check as ``coadapt protocol check``), the
+seed, the participant id, the device spec, the state of existing data (a task that already has data is
+refused unless ``resume``). No folder is created and nothing is recorded before consent is given for the
+protocol's consent version.
 The same loop serves a person (wall-clock paced, display on), the synthetic participant (as fast as
 the CPU allows, answering the questionnaires itself) and the scripted device; only the device and the
 pacing differ, and the session asks the device what it can do (its capabilities, declared on
@@ -29,13 +31,26 @@ from coadapt_study.human.channel import DisplayPercept, HumanChannel
 from coadapt_study.human.devices import HumanDevice, make_device
 from coadapt_study.human.devices.base import restore_device
 from coadapt_study.human.feedback import vibrotactile_intensity
-from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
+from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
 from coadapt_study.recording.datapackage import software_versions
 from coadapt_study.recording.readers import read_events, read_manifest
-from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder, torn_reason
-from coadapt_study.recording.records import MANIFEST_FILE, MODELS_DIR, STATE_GLOB, model_of_state
+from coadapt_study.recording.recorder import (
+    ParticipantRecorder,
+    interrupted_create,
+    participant_folder,
+    torn_reason,
+)
+from coadapt_study.recording.records import (
+    CHECKPOINT_PHASE,
+    MANIFEST_FILE,
+    MODELS_DIR,
+    model_filename,
+    state_filename,
+)
+from coadapt_study.seeds import SEED_MAX, SESSION_SEED_MAX
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
 from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
 from coadapt_study.study.lock import acquire_participant_lock, ensure_not_locked
@@ -49,6 +64,7 @@ from coadapt_study.study.participants import (
 )
 from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire, load_answers
 from coadapt_study.study.screens import TaskScreens, wait_for_confirm
+from coadapt_study.study.startup import check_protocol
 from coadapt_study.study.terminal import Terminal
 
 TRAINING_EVENT = "training_done"
@@ -65,6 +81,7 @@ class SessionOptions:
     participant: str
     task: int | None = None
     protocol_path: Path | None = None
+    overrides: tuple[str, ...] = ()  # ``--set KEY=VALUE`` items (protocol/overrides.py)
     device: str = "synthetic"
     data: Path = Path("participants")
     resume: bool = False
@@ -119,10 +136,11 @@ class Session:
     def __init__(self, opts: SessionOptions, terminal: Terminal | None = None) -> None:
         self.opts = opts
         self.term = terminal or Terminal()
-        self.protocol_path = Path(opts.protocol_path) if opts.protocol_path else default_protocol_path()
-        self.protocol: Protocol = load_protocol(self.protocol_path)
-        if self.protocol.study is None:
-            raise ProtocolError(f"{self.protocol_path}: has no study section; `coadapt run` needs one")
+        self.source = ProtocolSource.of(opts.protocol_path, opts.overrides)
+        self.protocol_path = self.source.path
+        checked = check_protocol(self.source)
+        self.protocol: Protocol = checked.protocol
+        self._loop: ControlLoop | None = checked.loop  # the start poses are solved on it
         self.study: StudyConfig = self.protocol.study
         self.pid = validate_participant_id(opts.participant, self.study.participant_id)
         self.tick_s = self.protocol.learning.tick_s
@@ -138,20 +156,22 @@ class Session:
         self.data = Path(opts.data)
         self.folder = participant_folder(self.data, self.pid)
         self.seed = participant_seed(self.pid, opts.seed)
+        if not 0 <= self.seed <= SESSION_SEED_MAX:
+            raise ParticipantError(
+                f"--seed {self.seed}: must be within 0..{SESSION_SEED_MAX} (each block is seeded "
+                f"seed + task, and stable-baselines3 takes seeds up to {SEED_MAX})"
+            )
         self.blocks = self._requested_blocks()
         self.answers = self._load_answers(opts.answers) if opts.answers else None
         if opts.screenshot is not None and Path(opts.screenshot).suffix.lower() != ".png":
             raise RecordingError(f"--screenshot {opts.screenshot}: the file name must end in .png")
         self.registry = Registry(self.data)
-        self._loop = None
         self._screenshot_saved = False
 
     @property
-    def loop(self):
+    def loop(self) -> ControlLoop:
         """One control loop (plant) for the whole session: the display window shows it throughout."""
         if self._loop is None:
-            from coadapt_study.loop import ControlLoop
-
             self._loop = ControlLoop(self.protocol)
         return self._loop
 
@@ -197,7 +217,8 @@ class Session:
 
     def _check_can_start(self, state: dict[int, str]) -> None:
         exists = (self.folder / MANIFEST_FILE).exists()
-        if self.folder.exists() and not exists and any(self.folder.iterdir()):
+        unstarted = interrupted_create(self.folder)  # cleared by the recorder under the lock
+        if self.folder.exists() and not exists and not unstarted and any(self.folder.iterdir()):
             raise ParticipantError(f"{self.folder}: holds files but no {MANIFEST_FILE}; refusing to mix data")
         if self.opts.resume and not exists:
             raise ParticipantError(f"--resume: participant {self.pid} has no data in {self.data}")
@@ -217,16 +238,20 @@ class Session:
         """A participant's later sessions run the protocol (by content) and the device they started with."""
         manifest = read_manifest(self.folder)
         started = manifest.get("protocol_sha256")
-        now = protocol_hash(self.protocol_path)
+        now = self.source.sha256()
         if started is not None and started != now:
             changed = _changed_fields(manifest.get("protocol"), self.protocol.model_dump(mode="json"))
             what = f"changed: {', '.join(changed[:3])}{' …' if len(changed) > 3 else ''}" if changed else (
                 "the same values; only comments or formatting differ"
             )  # fmt: skip
+            before = manifest.get("protocol_overrides") or []
+            if before != self.source.override_texts:
+                shown = " ".join(f"--set {o}" for o in before) or "none"
+                what += f"; --set then: {shown}"
             raise ParticipantError(
-                f"{self.protocol_path}: differs from the protocol {self.pid} started with "
+                f"{self.source.describe()}: differs from the protocol {self.pid} started with "
                 f"({manifest.get('protocol_file')}, sha256 {str(started)[:12]}, now {now[:12]}; {what}); "
-                "continue with the original protocol or use a new participant id"
+                "continue with the original protocol and overrides or use a new participant id"
             )
         device = manifest.get("device")
         if device is not None and device != self.opts.device:
@@ -329,15 +354,21 @@ class Session:
         return self.device
 
     def _snapshot_path(self) -> Path | None:
-        """The state file of the most recent whole checkpoint (any task), for restoring a synthetic
-        participant; torn ones are passed over (the block logs the fallback)."""
+        """The state file of the most recent completed episode's whole checkpoint (any task), for
+        restoring a synthetic participant: completed means its ``episodes.csv`` row exists, so the
+        checkpoint of an episode a crash or a failed write cut short (an orphan, set aside when the
+        recorder opens) is never used; torn ones are passed over (the block logs the fallback)."""
         models = self.folder / MODELS_DIR
-        if not models.is_dir():
+        if not models.is_dir() or not (self.folder / MANIFEST_FILE).exists():
             return None
-        states = sorted(models.glob(STATE_GLOB), key=lambda p: p.stat().st_mtime, reverse=True)
-        for state in states:
-            model = model_of_state(state)
-            if model is not None and model.is_file() and torn_reason(model, state) is None:
+        from coadapt_study.recording.readers import read_episodes
+
+        eps = read_episodes(self.folder)
+        human = eps[eps["phase"] == CHECKPOINT_PHASE]
+        for task, episode in reversed(list(zip(human["task"], human["episode"], strict=True))):
+            state = models / state_filename(int(task), int(episode))
+            model = models / model_filename(int(task), int(episode))
+            if state.is_file() and model.is_file() and torn_reason(model, state) is None:
                 return state
         return None
 
@@ -355,7 +386,8 @@ class Session:
         return {
             "protocol": self.protocol.model_dump(mode="json"),
             "protocol_file": str(self.protocol_path),
-            "protocol_sha256": protocol_hash(self.protocol_path),
+            "protocol_overrides": self.source.override_texts,
+            "protocol_sha256": self.source.sha256(),
             "package_version": __version__,
             "versions": software_versions(),
             "git_commit": git_commit(),

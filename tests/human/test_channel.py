@@ -15,8 +15,8 @@ from coadapt_study.human.devices.base import HumanCommand, HumanDevice
 from coadapt_study.human.feedback import RunningDominance, vibrotactile_intensity
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import HumanForceSource
-from coadapt_study.protocol import Protocol
-from coadapt_study.protocol.human import FeedbackConfig
+from coadapt_study.protocol.loader import shipped_protocol
+from tests.shipped import changed
 
 DT = 0.02  # agent tick of the default protocol, s
 #: AI press ~80 N at z stiffness 100 (Task 1 needs ~127 N in total).
@@ -25,7 +25,7 @@ AI_ACTION = np.array([-0.467, 0.0])
 
 @pytest.fixture(scope="module")
 def env() -> CoAdaptEnv:
-    return CoAdaptEnv(task=1, protocol=Protocol())
+    return CoAdaptEnv(task=1, protocol=shipped_protocol())
 
 
 class ListDevice(HumanDevice):
@@ -81,20 +81,20 @@ def _run(env: CoAdaptEnv, channel: HumanChannel, steps: int) -> list[dict[str, A
 
 def test_channel_is_a_human_force_source() -> None:
     with ScriptedDevice(lambda t: 0.0, 100.0, DT) as device:
-        assert isinstance(HumanChannel(device, FeedbackConfig(), True, DT), HumanForceSource)
+        assert isinstance(HumanChannel(device, shipped_protocol().human.feedback, True, DT), HumanForceSource)
 
 
 def test_force_read_at_tick_k_is_applied_by_the_env_at_tick_k_plus_1(env: CoAdaptEnv) -> None:
     k = 6
     with ScriptedDevice(lambda t: 30.0 if t >= k * DT - 1e-9 else 0.0, 100.0, DT) as device:
-        infos = _run(env, HumanChannel(device, FeedbackConfig(), True, DT), 12)
+        infos = _run(env, HumanChannel(device, shipped_protocol().human.feedback, True, DT), 12)
     applied = [info["f_human_n"] for info in infos]
     assert applied[: k + 1] == [0.0] * (k + 1)  # the read of tick k has not arrived at tick k
     assert applied[k + 1 :] == pytest.approx([30.0] * (12 - k - 1))
 
 
 def test_rumble_reaching_the_device_is_eq13_of_the_force_error_and_info_records_it(env: CoAdaptEnv) -> None:
-    fb = FeedbackConfig()
+    fb = shipped_protocol().human.feedback
     with ScriptedDevice(lambda t: 45.0, 100.0, DT) as device:
         infos = _run(env, HumanChannel(device, fb, True, DT), 30)
         sent = list(device.feedback_log)
@@ -110,7 +110,7 @@ def test_rumble_reaching_the_device_is_eq13_of_the_force_error_and_info_records_
 
 def test_visual_only_condition_sends_zero_rumble(env: CoAdaptEnv) -> None:
     with ScriptedDevice(lambda t: 45.0, 100.0, DT) as device:
-        infos = _run(env, HumanChannel(device, FeedbackConfig(), False, DT), 20)
+        infos = _run(env, HumanChannel(device, shipped_protocol().human.feedback, False, DT), 20)
         assert device.feedback_log == [0.0] * 20
     assert all(i["rumble"] == 0.0 for i in infos)
     assert all(0.0 <= i["dominance_running"] <= 1.0 for i in infos)
@@ -124,7 +124,7 @@ def test_percept_shows_what_the_display_shows_and_no_force_error() -> None:
 
 def test_device_is_handed_only_the_rumble_and_the_percept_in_that_order() -> None:
     device = ListDevice([HumanCommand(12.0), HumanCommand(15.0)]).open()
-    channel = HumanChannel(device, FeedbackConfig(), True, DT)
+    channel = HumanChannel(device, shipped_protocol().human.feedback, True, DT)
     channel.reset()
     assert channel.after_step(_info(0, human=0.0)) == 12.0
     assert channel.after_step(_info(1, human=12.0)) == 15.0
@@ -147,7 +147,7 @@ def test_button_events_accumulate_until_consumed() -> None:
         HumanCommand(1.0, confirm=True),
     ]
     device = ListDevice(commands).open()
-    channel = HumanChannel(device, FeedbackConfig(), True, DT)
+    channel = HumanChannel(device, shipped_protocol().human.feedback, True, DT)
     channel.reset()
     for k in range(3):
         channel.after_step(_info(k))
@@ -159,7 +159,9 @@ def test_button_events_accumulate_until_consumed() -> None:
 
 def test_reset_restarts_the_running_dominance() -> None:
     device = ListDevice([HumanCommand(0.0)]).open()
-    channel = HumanChannel(device, FeedbackConfig(dominance_window_s=1.0), False, DT)
+    channel = HumanChannel(
+        device, changed(shipped_protocol().human.feedback, dominance_window_s=1.0), False, DT
+    )
     channel.reset()
     info = _info(0, f_ai=0.0, human=50.0)
     channel.after_step(info)
@@ -191,7 +193,9 @@ class FakeClock:
 def test_paced_ticks_sleep_to_a_drift_corrected_schedule() -> None:
     clock = FakeClock()
     device = ListDevice([HumanCommand(0.0)]).open()
-    channel = HumanChannel(device, FeedbackConfig(), False, DT, paced=True, clock=clock, sleep=clock.sleep)
+    channel = HumanChannel(
+        device, shipped_protocol().human.feedback, False, DT, paced=True, clock=clock, sleep=clock.sleep
+    )
     channel.reset()
     t0 = clock.t
     reads = []
@@ -219,7 +223,9 @@ def test_paced_ticks_sleep_to_a_drift_corrected_schedule() -> None:
 def test_unpaced_channel_never_sleeps() -> None:
     clock = FakeClock()
     device = ListDevice([HumanCommand(0.0)]).open()
-    channel = HumanChannel(device, FeedbackConfig(), True, DT, clock=clock, sleep=clock.sleep)
+    channel = HumanChannel(
+        device, shipped_protocol().human.feedback, True, DT, clock=clock, sleep=clock.sleep
+    )
     channel.reset()
     for k in range(10):
         channel.after_step(_info(k))
@@ -255,7 +261,14 @@ def test_display_is_drawn_every_n_ticks_with_the_runners_state() -> None:
         return DisplayState(human_force_n=p.human_force_n, dominance=p.dominance, episode=2, episode_limit=10)
 
     channel = HumanChannel(
-        device, FeedbackConfig(), True, DT, display=display, plant=plant, draw_every=3, state_fn=state_fn
+        device,
+        shipped_protocol().human.feedback,
+        True,
+        DT,
+        display=display,
+        plant=plant,
+        draw_every=3,
+        state_fn=state_fn,
     )
     channel.reset()
     for k in range(7):
@@ -268,7 +281,7 @@ def test_display_is_drawn_every_n_ticks_with_the_runners_state() -> None:
 def test_a_display_without_the_plant_is_refused() -> None:
     device = ListDevice([HumanCommand(0.0)]).open()
     with pytest.raises(DeviceError, match="plant"):
-        HumanChannel(device, FeedbackConfig(), True, DT, display=FakeDisplay())
+        HumanChannel(device, shipped_protocol().human.feedback, True, DT, display=FakeDisplay())
 
 
 def test_a_tick_read_past_its_deadline_counts_as_an_overrun() -> None:
@@ -282,7 +295,9 @@ def test_a_tick_read_past_its_deadline_counts_as_an_overrun() -> None:
     def oversleep(dt: float) -> None:
         clock.sleep(dt + 0.5 * DT)
 
-    channel = HumanChannel(device, FeedbackConfig(), False, DT, paced=True, clock=clock, sleep=clock.sleep)
+    channel = HumanChannel(
+        device, shipped_protocol().human.feedback, False, DT, paced=True, clock=clock, sleep=clock.sleep
+    )
     channel.reset()
     clock.work(0.5 * LATE_TOLERANCE * DT)
     channel.after_step(_info(0))  # on time

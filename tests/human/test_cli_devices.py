@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.devices import register
 from coadapt_study.human.feedback import vibrotactile_intensity
-from coadapt_study.protocol.human import HumanConfig
+from coadapt_study.protocol.loader import shipped_protocol
 
 
 def _app() -> typer.Typer:
@@ -48,7 +48,7 @@ def test_devices_virtual_test_shows_force_and_rumbles(pygame_events, tmp_path) -
     assert "tested PS4 pad 'Wireless Controller'" in result.stdout
     lines = [line for line in result.stdout.splitlines() if line.startswith("t=")]
     assert len(lines) >= 10
-    fb = HumanConfig().feedback
+    fb = shipped_protocol().human.feedback
     for line in lines:  # the rumble sent follows eq. 13 of the sweep's force error
         fields = dict(re.findall(r"(\w+)=\s*([-+\d.]+)", line))
         expected = vibrotactile_intensity(float(fields["error"]), fb)

@@ -13,7 +13,7 @@ from coadapt_study.human.channel import DisplayPercept, HumanChannel
 from coadapt_study.human.devices import make_device
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice, restore_device
 from coadapt_study.protocol import load_protocol
-from coadapt_study.protocol.human import DeviceConfig, FeedbackConfig
+from coadapt_study.protocol.loader import shipped_protocol
 
 DT = 0.02  # agent tick of the default protocol, s
 
@@ -86,7 +86,7 @@ def test_snapshot_without_the_capability_is_refused() -> None:
     ],
 )
 def test_each_shipped_device_declares_what_it_can_do(spec, paced, needs_window, answers, snapshots) -> None:
-    device = make_device(spec, DeviceConfig(), tick_s=DT)
+    device = make_device(spec, shipped_protocol().human.device, tick_s=DT)
     assert (device.paced, device.needs_window, device.answers_questionnaires, device.snapshots) == (
         paced, needs_window, answers, snapshots,
     )  # fmt: skip
@@ -95,13 +95,13 @@ def test_each_shipped_device_declares_what_it_can_do(spec, paced, needs_window, 
 def test_a_scripted_device_is_not_paced(tmp_path) -> None:
     script = tmp_path / "press.csv"
     script.write_text("t_s,force_n\n0.0,10.0\n")
-    device = make_device(f"scripted:{script}", DeviceConfig(), tick_s=DT)
+    device = make_device(f"scripted:{script}", shipped_protocol().human.device, tick_s=DT)
     assert device.paced is False
     assert not (device.needs_window or device.answers_questionnaires or device.snapshots)
 
 
 def test_a_synthetic_snapshot_restores_a_closed_device_that_continues_identically() -> None:
-    device = make_device("synthetic:attentive:5", DeviceConfig(), tick_s=DT).open()
+    device = make_device("synthetic:attentive:5", shipped_protocol().human.device, tick_s=DT).open()
     device.begin_task(1)
     device.new_episode()
     for step in range(30):
@@ -127,7 +127,7 @@ def test_restore_device_refuses_bytes_that_hold_no_device() -> None:
 
 def test_the_channel_drives_a_device_that_overrides_no_hook() -> None:
     device = PlainDevice(force_n=7.0).open()
-    channel = HumanChannel(device, FeedbackConfig(), True, DT)
+    channel = HumanChannel(device, shipped_protocol().human.feedback, True, DT)
     channel.begin_task(1)
     channel.reset()
     info = {
@@ -153,7 +153,7 @@ class TaskDevice(PlainDevice):
 
 def test_the_channel_tells_the_device_each_task_block() -> None:
     device = TaskDevice().open()
-    channel = HumanChannel(device, FeedbackConfig(), False, DT)
+    channel = HumanChannel(device, shipped_protocol().human.feedback, False, DT)
     channel.begin_task(2)
     channel.begin_task(3)
     assert device.tasks == [2, 3]

@@ -18,7 +18,8 @@ from coadapt_study.human.feedback import (
     vibrotactile_intensity,
     vibrotactile_intensity_array,
 )
-from coadapt_study.protocol.human import FeedbackConfig
+from coadapt_study.protocol.loader import shipped_protocol
+from tests.shipped import changed
 
 # |e| <= 60 N: the intensity is still ~1e-6 there, far above float resolution, so a 0.01 N step in |e|
 # changes it by many ulps. Beyond ~450 N it underflows to exactly 0 (monotone, but not strictly).
@@ -70,7 +71,7 @@ def test_array_variant_equals_scalar(values: list[float]) -> None:
 
 
 def test_intensity_peaks_at_configured_mu() -> None:
-    cfg = FeedbackConfig(mu=5.0)
+    cfg = changed(shipped_protocol().human.feedback, mu=5.0)
     assert vibrotactile_intensity(5.0, cfg) == 1.0
     assert vibrotactile_intensity(0.0, cfg) < 1.0
 
@@ -94,7 +95,7 @@ def test_feedback_input_error_is_a_coadapt_and_value_error() -> None:
 )
 def test_feedback_config_rejects_invalid_parameters(kwargs: dict) -> None:
     with pytest.raises(ValidationError):
-        FeedbackConfig(**kwargs)
+        changed(shipped_protocol().human.feedback, **kwargs)
 
 
 signals = st.lists(st.tuples(forces, forces), min_size=1, max_size=60)
@@ -171,7 +172,10 @@ def test_running_dominance_rejects_nan_and_bad_window() -> None:
 
 
 def test_running_dominance_window_from_config() -> None:
-    assert RunningDominance.from_config(FeedbackConfig(), tick_s=0.02).window_steps == 50
+    assert RunningDominance.from_config(shipped_protocol().human.feedback, tick_s=0.02).window_steps == 50
     assert (
-        RunningDominance.from_config(FeedbackConfig(dominance_window_s=0.001), tick_s=0.02).window_steps == 1
+        RunningDominance.from_config(
+            changed(shipped_protocol().human.feedback, dominance_window_s=0.001), tick_s=0.02
+        ).window_steps
+        == 1
     )

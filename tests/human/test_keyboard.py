@@ -6,7 +6,10 @@ import pytest
 
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.devices.keyboard import KeyboardDevice, key_codes
-from coadapt_study.protocol.human import KeyboardConfig, KeyboardKeys
+from coadapt_study.protocol.loader import shipped_protocol
+from tests.shipped import changed
+
+KB = shipped_protocol().human.device.keyboard
 
 
 class Keys:
@@ -25,7 +28,7 @@ class Keys:
 @pytest.fixture
 def setup(clock, pygame_events):
     keys = Keys()
-    cfg = KeyboardConfig()
+    cfg = shipped_protocol().human.device.keyboard
     device = KeyboardDevice(cfg, 100.0, key_state=keys, clock=clock).open()
     yield device, keys, key_codes(cfg), clock
     device.close()
@@ -77,14 +80,14 @@ def test_button_keys_give_events_on_press_only(setup) -> None:
 
 
 def test_unknown_key_name_names_the_field(pygame_events) -> None:
-    cfg = KeyboardConfig(keys=KeyboardKeys(pause="nosuchkey"))
+    cfg = changed(KB, keys=changed(KB.keys, pause="nosuchkey"))
     with pytest.raises(DeviceError, match=r"keys\.pause.*'nosuchkey'"):
         KeyboardDevice(cfg, 100.0, key_state=Keys()).open()
 
 
 def test_real_key_state_opens_a_small_window_when_none_exists(pygame_events) -> None:
     pg = pygame_events
-    with KeyboardDevice(KeyboardConfig(), 100.0) as device:
+    with KeyboardDevice(shipped_protocol().human.device.keyboard, 100.0) as device:
         assert pg.display.get_surface() is not None
         assert device.read().force_n == 0.0
     pg.display.quit()

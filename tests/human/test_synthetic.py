@@ -19,7 +19,7 @@ from coadapt_study.human.personas import sample_cohort
 from coadapt_study.human.synthetic import SyntheticParticipant
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.protocol import load_protocol
-from coadapt_study.protocol.human import DeviceConfig, FeedbackConfig
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.protocol.synthetic import PersonaParams, PersonaSet, default_personas_path, load_personas
 from coadapt_study.study.questionnaire import answer_from_mapping
 
@@ -73,7 +73,7 @@ def toy_episode(
 
 
 def toy_channel(device: SyntheticParticipant, vibrotactile: bool = True) -> HumanChannel:
-    return HumanChannel(device, FeedbackConfig(), vibrotactile, DT)
+    return HumanChannel(device, shipped_protocol().human.feedback, vibrotactile, DT)
 
 
 # -- it perceives only rumble and display ---------------------------------------------------------------
@@ -314,17 +314,17 @@ def test_rumble_brings_an_attentive_participant_into_the_band_faster_than_visual
 
 # -- factory ---------------------------------------------------------------------------------------------
 def test_synthetic_spec_opens_the_default_persona_and_a_named_one() -> None:
-    with open_device("synthetic", DeviceConfig(), tick_s=DT) as device:
+    with open_device("synthetic", shipped_protocol().human.device, tick_s=DT) as device:
         assert isinstance(device, SyntheticParticipant) and device.persona == "attentive"
-    with open_device("synthetic:erratic", DeviceConfig(), tick_s=DT) as device:
+    with open_device("synthetic:erratic", shipped_protocol().human.device, tick_s=DT) as device:
         assert device.persona == "erratic" and device.params == load_personas().personas["erratic"]
-    with open_device("synthetic:average:7", DeviceConfig(), tick_s=DT) as device:
+    with open_device("synthetic:average:7", shipped_protocol().human.device, tick_s=DT) as device:
         assert device.seed == 7
 
 
 def test_unknown_persona_is_one_line_naming_it_and_the_valid_ones() -> None:
     with pytest.raises(DeviceError) as info:
-        open_device("synthetic:sleepy", DeviceConfig(), tick_s=DT)
+        open_device("synthetic:sleepy", shipped_protocol().human.device, tick_s=DT)
     message = str(info.value)
     assert "'sleepy'" in message and all(n in message for n in ("attentive", "average", "erratic"))
     assert "\n" not in message
@@ -332,7 +332,7 @@ def test_unknown_persona_is_one_line_naming_it_and_the_valid_ones() -> None:
 
 def test_synthetic_spec_needs_the_tick_period() -> None:
     with pytest.raises(DeviceError, match="tick_s"):
-        open_device("synthetic", DeviceConfig())
+        open_device("synthetic", shipped_protocol().human.device)
 
 
 # -- personas and cohorts --------------------------------------------------------------------------------

@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from coadapt_study.learning.reward import RewardFunction, huber
-from coadapt_study.protocol.learning import RewardConfig
+from coadapt_study.protocol.loader import shipped_protocol
 
 
 @given(st.floats(-1e4, 1e4), st.floats(0.01, 100))
@@ -23,7 +23,7 @@ def test_huber_is_quadratic_inside_and_linear_outside(x, d):
 
 
 def test_each_term_uses_its_own_weight_delta_and_quantity():
-    cfg = RewardConfig()
+    cfg = shipped_protocol().learning.reward
     terms = RewardFunction(cfg).terms(
         f_ref_n=80, f_meas_n=60, z_ref_m=0.41, z_m=0.31, force_rate_n_s=500.0, z_dot_m_s=0.02
     )
@@ -36,8 +36,8 @@ def test_each_term_uses_its_own_weight_delta_and_quantity():
 
 
 def test_band_term_peaks_at_the_reference():
-    f = RewardFunction(RewardConfig())
+    f = RewardFunction(shipped_protocol().learning.reward)
     at = f.terms(80, 80, 0, 0, 0, 0)
-    assert at.r_band == pytest.approx(RewardConfig().w_band)
+    assert at.r_band == pytest.approx(shipped_protocol().learning.reward.w_band)
     assert f.terms(80, 70, 0, 0, 0, 0).r_band < at.r_band
     assert at.r_force == 0.0 and at.total == pytest.approx(at.r_band)

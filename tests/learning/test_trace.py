@@ -13,7 +13,7 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.ppo.coppo import CoAdaptivePPO
 from coadapt_study.ppo.training import EpisodeTrainer
-from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.recording.recorder import steps_parquet_bytes
 from coadapt_study.recording.records import STEP_COLUMNS, vector_columns
 
@@ -25,7 +25,7 @@ def _columns(frame: pd.DataFrame, name: str) -> list[str]:
 def test_rollout_rebuilt_from_a_recorded_episode_has_the_saved_models_log_probabilities(tmp_path):
     # A human pressing during the middle of the episode, so some ticks store the executed action.
     human = ScriptedForce(lambda t: 15.0 if 1.0 <= t <= 2.5 else 0.0)
-    trainer = EpisodeTrainer(Protocol(), task=1, seed=3, human=human)
+    trainer = EpisodeTrainer(shipped_protocol(), task=1, seed=3, human=human)
     trainer.train_episode()  # one update, so the policy is not the initial one
     trainer.save(tmp_path / "before.zip")  # the policy that collects the next episode
     episode = trainer.train_episode()
@@ -75,7 +75,7 @@ def test_rollout_rebuilt_from_a_recorded_episode_has_the_saved_models_log_probab
 
 
 def test_joint_state_and_observation_are_recorded_per_tick():
-    trainer = EpisodeTrainer(Protocol(), task=1, seed=0)
+    trainer = EpisodeTrainer(shipped_protocol(), task=1, seed=0)
     result = trainer.test()
     rows = result.trace.step_records("P01", 1, 1, "test", 1)
     frame = pd.read_parquet(io.BytesIO(steps_parquet_bytes(rows)))

@@ -27,9 +27,9 @@ def _runs(threads: int | None) -> dict[str, np.ndarray]:
         th.set_num_threads(threads)
     from coadapt_study.learning.human_seam import ScriptedForce
     from coadapt_study.ppo.training import EpisodeTrainer
-    from coadapt_study.protocol.schema import Protocol
+    from coadapt_study.protocol.loader import shipped_protocol
 
-    proto = Protocol()
+    proto = shipped_protocol()
     out: dict[str, np.ndarray] = {}
     plans = [
         ("coadaptive", 1, 11, True, True, 3),

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.errors import ProtocolError
-from coadapt_study.protocol import Protocol, default_protocol_path, load_protocol
+from coadapt_study.protocol import default_protocol_path, load_protocol
 
 
 def _write(tmp_path: Path, mutate) -> Path:
@@ -32,8 +32,25 @@ def test_the_shipped_protocol_is_valid_and_frozen():
         p.scene.timestep_s = 0.002  # type: ignore[misc]
 
 
-def test_code_defaults_equal_the_shipped_file():
-    assert load_protocol().model_dump(exclude={"study"}) == Protocol().model_dump(exclude={"study"})
+@pytest.mark.parametrize(
+    "path",
+    [("learning", "ppo", "learning_rate"), ("study",), ("scene", "timestep_s"), ("human", "feedback", "mu"),
+     ("study", "assignment", "seed"), ("tasks", "task2", "amplitude_m"), ("name",)],
+)  # fmt: skip
+def test_a_study_defining_field_left_out_is_refused_naming_it(tmp_path, path):
+    def drop(d):
+        node = d
+        for key in path[:-1]:
+            node = node[key]
+        del node[path[-1]]
+
+    with pytest.raises(ProtocolError) as err:
+        load_protocol(_write(tmp_path, drop))
+    message = str(err.value)
+    assert "\n" not in message and "required" in message
+    assert f"{'.'.join(path)}: required field missing" in message or (
+        f"{'.'.join(path[:-1])}: {path[-1]} is required" in message
+    )
 
 
 def test_bad_value_is_refused_naming_the_field_and_value(tmp_path):

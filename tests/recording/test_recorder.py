@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from coadapt_study.errors import RecordingError
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.recording.readers import (
     read_episodes,
     read_events,
@@ -270,11 +271,10 @@ def test_a_torn_last_checkpoint_falls_back_to_the_one_before_and_logs_it(
 def test_a_real_checkpoint_cut_anywhere_is_recognised_as_torn(tmp_path: Path) -> None:
     """An SB3 zip holds uncompressed inner zips: a cut can leave a file that opens as the inner zip."""
     from coadapt_study.ppo.training import EpisodeTrainer
-    from coadapt_study.protocol import Protocol
     from coadapt_study.recording.recorder import torn_reason
 
     model = tmp_path / "m.zip"
-    EpisodeTrainer(Protocol(), 1, seed=0).save(model)
+    EpisodeTrainer(shipped_protocol(), 1, seed=0).save(model)
     assert torn_reason(model, None) is None
     data = model.read_bytes()
     cut = tmp_path / "cut.zip"

@@ -21,8 +21,7 @@ import pytest
 from coadapt_study.display.window import StudyDisplay
 from coadapt_study.human.devices.base import pygame_with_events
 from coadapt_study.human.devices.dualshock import DualShockDevice
-from coadapt_study.protocol.human import DualShockConfig
-from coadapt_study.protocol.loader import default_protocol_path, load_protocol
+from coadapt_study.protocol.loader import default_protocol_path, load_protocol, shipped_protocol
 from coadapt_study.protocol.study import Questionnaire
 from coadapt_study.recording.readers import read_events, read_questionnaires
 from coadapt_study.recording.recorder import ParticipantRecorder
@@ -31,13 +30,20 @@ from coadapt_study.study.mirror import PageMirror
 from coadapt_study.study.pages import PageFlow, ScreenshotSink
 from coadapt_study.study.terminal import Terminal
 
+#: The labels of a 5-point agreement scale (a protocol names its own).
+AGREE = ["Strongly disagree", "Disagree", "Neutral", "Agree", "Strongly agree"]
 Q = Questionnaire.model_validate(
     {
         "id": "pre",
         "title": "Before the experiment",
         "instructions": "A few questions.",
         "items": [
-            {"id": "comfortable", "type": "likert", "text": "I feel comfortable with game pads."},
+            {
+                "id": "comfortable",
+                "type": "likert",
+                "text": "I feel comfortable with game pads.",
+                "anchors": AGREE,
+            },
             {
                 "id": "age_band",
                 "type": "choice",
@@ -45,7 +51,7 @@ Q = Questionnaire.model_validate(
                 "text": "Age",
                 "options": ["18-24", "25-34"],
             },
-            {"id": "trusted_robot", "type": "likert", "text": "I trust robots."},
+            {"id": "trusted_robot", "type": "likert", "text": "I trust robots.", "anchors": AGREE},
             {"id": "comments", "type": "free_text", "optional": True, "text": "Comments?"},
         ],
     }
@@ -127,7 +133,7 @@ def test_virtual_pad_answers_goes_back_with_circle_and_the_change_supersedes(
     ]  # fmt: skip
     script = Script(actions)
     term = Terminal(echo=False)
-    with DualShockDevice(DualShockConfig(), 100.0) as device:
+    with DualShockDevice(shipped_protocol().human.device.dualshock, 100.0) as device:
         flow = PageFlow(
             display, device, mirror=PageMirror(term), sleep=script,
             screenshots=ScreenshotSink(tmp_path / "shots"),

@@ -12,12 +12,21 @@ from coadapt_study.errors import ProtocolError
 from coadapt_study.protocol.study import Questionnaire
 from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire, load_answers
 
+#: The labels of a 5-point agreement scale (a protocol names its own).
+AGREE = ["Strongly disagree", "Disagree", "Neutral", "Agree", "Strongly agree"]
 Q = Questionnaire.model_validate(
     {
         "id": "post_task2",
         "title": "After Task 2",
+        "instructions": "",
         "items": [
-            {"id": "comfortable_over_time", "type": "likert", "group": "adaptation", "text": "Comfortable."},
+            {
+                "id": "comfortable_over_time",
+                "type": "likert",
+                "group": "adaptation",
+                "text": "Comfortable.",
+                "anchors": AGREE,
+            },
             {
                 "id": "age_band",
                 "type": "choice",
@@ -25,7 +34,13 @@ Q = Questionnaire.model_validate(
                 "text": "Age",
                 "options": ["18-24", "25-34"],
             },
-            {"id": "trusted_robot", "type": "likert", "group": "agency_trust", "text": "Trusted."},
+            {
+                "id": "trusted_robot",
+                "type": "likert",
+                "group": "agency_trust",
+                "text": "Trusted.",
+                "anchors": AGREE,
+            },
             {"id": "comments", "type": "free_text", "optional": True, "text": "Comments?"},
         ],
     }

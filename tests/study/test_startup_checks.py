@@ -193,7 +193,7 @@ def test_an_out_path_that_is_a_file_is_a_one_line_error(tmp_path, short_protocol
 def test_a_protocol_or_answers_file_that_is_not_utf8_is_a_one_line_error(tmp_path, short_protocol) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_bytes(short_protocol.read_bytes().replace(b"coadaptation", b"co\xffadaptation", 1))
-    with pytest.raises(ProtocolError, match=r"bad\.yaml: not UTF-8"):
+    with pytest.raises(ProtocolError, match=r"bad\.yaml: protocol file is not UTF-8"):
         load_protocol(bad)
     answers = tmp_path / "answers.yaml"
     answers.write_bytes(b"pre:\n  prior_joystick_use: \xff\n")

@@ -90,8 +90,8 @@ def test_likert_anchors_must_label_every_point(section: dict[str, Any]) -> None:
 
 def test_missing_consent_file_is_refused_when_base_dir_known(tmp_path: Path) -> None:
     with pytest.raises(ValidationError, match="consent file not found"):
-        ConsentConfig.model_validate({"file": "nope.md", "version": 1}, context={"base_dir": tmp_path})
-    unchecked = ConsentConfig.model_validate({"file": "nope.md", "version": 1})
+        ConsentConfig.model_validate({"file": "nope.md", "version": "1"}, context={"base_dir": tmp_path})
+    unchecked = ConsentConfig.model_validate({"file": "nope.md", "version": "1"})
     assert unchecked.version == "1"
     with pytest.raises(ProtocolError, match="not loaded"):
         _ = unchecked.text

@@ -11,7 +11,9 @@ The script is either a callable ``f(t_s) -> force_n`` or a CSV file with a heade
 - buttons: a row with ``confirm=1`` is one press *event*, reported by the first read with ``t >= t_s`` of
   that row (events of rows passed between two reads are combined).
 
-``t_s`` must strictly increase. Forces are clipped to ``0 .. force_max_n``. Every :meth:`send_feedback`
+``t_s`` must strictly increase from 0 s or later. ``force_n`` is a press magnitude: a negative value is
+refused (naming its line), and a value above the device's full scale ``force_max_n`` is clipped to it,
+as the pad's stick is. Every :meth:`send_feedback`
 value is appended to :attr:`ScriptedDevice.feedback_log`.
 """
 
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import bisect
 import csv
+import io
 import itertools
 import math
 from collections.abc import Callable
@@ -27,6 +30,7 @@ from pathlib import Path
 
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice, full_scale_n
+from coadapt_study.protocol.files import MAX_SCRIPT_BYTES, read_bounded_text
 
 REQUIRED_COLUMNS = ("t_s", "force_n")
 EVENT_COLUMNS = ("confirm", "end_early", "pause")
@@ -48,28 +52,25 @@ class ScriptRow:
 def load_force_script(path: str | Path) -> list[ScriptRow]:
     """Read and check a force-script CSV; :class:`DeviceError` names the file, line and column at fault."""
     path = Path(path)
+    text = read_bounded_text(path, limit=MAX_SCRIPT_BYTES, what="force script", error=DeviceError)
+    reader = csv.DictReader(io.StringIO(text, newline=""))
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            reader = csv.DictReader(fh)
-            header = [h.strip() for h in (reader.fieldnames or [])]
-            for column in REQUIRED_COLUMNS:
-                if column not in header:
-                    raise DeviceError(
-                        f"{path}: missing column {column!r} (header: {','.join(header) or 'empty'})"
-                    )
-            unknown = sorted(set(header) - set(REQUIRED_COLUMNS) - set(EVENT_COLUMNS))
-            if unknown:
-                raise DeviceError(
-                    f"{path}: unknown column {unknown[0]!r} (allowed: t_s,force_n,confirm,end_early,pause)"
-                )
-            rows = [
-                _parse_row(path, reader.line_num, {k.strip(): v for k, v in raw.items() if k})
-                for raw in reader
-            ]
-    except OSError as exc:
-        raise DeviceError(f"{path}: cannot read force script ({exc.strerror or exc})") from exc
-    except UnicodeDecodeError as exc:
-        raise DeviceError(f"{path}: not a UTF-8 text file") from exc
+        header = [h.strip() for h in (reader.fieldnames or [])]
+        for column in REQUIRED_COLUMNS:
+            if column not in header:
+                shown = ",".join(header) or "empty"
+                raise DeviceError(f"{path}: missing column {column!r} (header: {shown})")
+        unknown = sorted(set(header) - set(REQUIRED_COLUMNS) - set(EVENT_COLUMNS))
+        if unknown:
+            raise DeviceError(
+                f"{path}: unknown column {unknown[0]!r} (allowed: t_s,force_n,confirm,end_early,pause)"
+            )
+        rows = [
+            _parse_row(path, reader.line_num, {k.strip(): v for k, v in raw.items() if isinstance(k, str)})
+            for raw in reader
+        ]
+    except csv.Error as exc:
+        raise DeviceError(f"{path}: line {reader.line_num}: not a CSV force script ({exc})") from None
     if not rows:
         raise DeviceError(f"{path}: force script has no rows")
     for prev, row in itertools.pairwise(rows):
@@ -86,10 +87,9 @@ def _parse_row(path: Path, line: int, raw: dict[str, str | None]) -> ScriptRow:
             value = float(text)
         except ValueError:
             raise DeviceError(f"{path}: line {line}, column {column!r}: not a number ({text!r})") from None
-        if not math.isfinite(value) or (column == "t_s" and value < 0.0):
-            raise DeviceError(
-                f"{path}: line {line}, column {column!r}: must be finite (and t_s >= 0), got {text!r}"
-            )
+        if not math.isfinite(value) or value < 0.0:
+            what = "a time >= 0 s" if column == "t_s" else "a press force >= 0 N (a magnitude along -z)"
+            raise DeviceError(f"{path}: line {line}, column {column!r}: must be {what}, got {text!r}")
         values[column] = value
     for column in EVENT_COLUMNS:
         text = (raw.get(column) or "").strip().lower()

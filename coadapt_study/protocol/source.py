@@ -1,0 +1,56 @@
+"""Where a run's protocol comes from: a file plus its ``--set`` overrides, carried as one small value.
+
+A :class:`ProtocolSource` is frozen and picklable, so it travels to worker processes and Ray tasks in
+place of a bare path, and every worker loads the same protocol. Its :meth:`~ProtocolSource.sha256`
+is what a manifest records and a resumed session compares: the SHA-256 of the file's bytes when there
+are no overrides (unchanged from a plain file), else of the file's bytes followed by one line
+``# --set KEY=VALUE`` per override in key order, so the same file with the same overrides (in any order)
+has the same hash, and any other override does not.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from coadapt_study.protocol.files import MAX_PROTOCOL_BYTES, read_bounded_bytes
+from coadapt_study.protocol.loader import default_protocol_path, load_protocol
+from coadapt_study.protocol.overrides import Override, parse_overrides
+from coadapt_study.protocol.schema import Protocol
+
+
+@dataclass(frozen=True, slots=True)
+class ProtocolSource:
+    """A protocol file and the overrides applied to it (sorted by key)."""
+
+    path: Path
+    overrides: tuple[Override, ...] = ()
+
+    @classmethod
+    def of(cls, path: str | Path | None, sets: Iterable[str] = ()) -> ProtocolSource:
+        """The source for ``--protocol`` (the shipped protocol when None) and ``--set`` items (parsed
+        here: a malformed item is a one-line ProtocolError)."""
+        p = Path(path) if path is not None else default_protocol_path()
+        return cls(p, parse_overrides(sets))
+
+    def load(self) -> Protocol:
+        """Read, override and validate the protocol (one line per error, naming the file or override)."""
+        return load_protocol(self.path, self.overrides)
+
+    def sha256(self) -> str:
+        """The SHA-256 of the resulting protocol (see the module docstring)."""
+        digest = hashlib.sha256(read_bounded_bytes(self.path, limit=MAX_PROTOCOL_BYTES, what="protocol file"))
+        for o in self.overrides:
+            digest.update(f"\n# --set {o}".encode())
+        return digest.hexdigest()
+
+    @property
+    def override_texts(self) -> list[str]:
+        """The overrides as ``KEY=VALUE`` texts, in key order (as the manifest records them)."""
+        return [str(o) for o in self.overrides]
+
+    def describe(self) -> str:
+        """``path`` followed by its overrides, for messages."""
+        return " ".join([str(self.path), *(f"--set {o}" for o in self.overrides)])
