@@ -208,8 +208,8 @@ def reconcile_registry(registry: Registry) -> list[str]:
     the ids of the rebuilt rows.
     """
     root = registry.path.parent
-    if not root.is_dir():
-        return []
+    if not root.is_dir() or next(root.glob(f"*/{MANIFEST_FILE}"), None) is None:
+        return []  # nothing to reconcile: not even the registry's lock file is written
     rebuilt: list[str] = []
     with registry.locked():
         known = {e.participant: e for e in registry.entries()}
