@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
 import subprocess
@@ -98,4 +99,69 @@ def test_sigkill_then_resume_loses_nothing_completed(tmp_path, kind, kill_after)
     cols = ["task", "phase", "episode", "return", "force_mae_n", "dominance"]
     pd.testing.assert_frame_equal(
         final[cols].reset_index(drop=True), reference_run[cols].reset_index(drop=True), check_exact=True
+    )
+
+
+def _session(protocol: Path, data: Path, resume: bool = False):
+    from coadapt_study.study.session import SessionOptions, run_session
+    from coadapt_study.study.terminal import Terminal
+
+    opts = SessionOptions(participant="P07", task=1, protocol_path=protocol, device="synthetic", data=data,
+                          seed=11, resume=resume, display=False)  # fmt: skip
+    return run_session(opts, Terminal(echo=False))
+
+
+class _FullDisk:
+    """``open`` for the recorder's atomic writes that fails writing one steps file, as a full disk does."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.failed = 0
+
+    def __call__(self, path, mode="r", *args, **kwargs):
+        fh = open(path, mode, *args, **kwargs)  # noqa: SIM115 (returned to the caller)
+        if "w" in mode and Path(path).name.endswith(self.name):
+            self.failed += 1
+
+            def write(_data: bytes) -> int:
+                raise OSError(errno.ENOSPC, "No space left on device")
+
+            fh.write = write  # type: ignore[method-assign]
+        return fh
+
+
+def test_a_failed_write_resumes_exactly_from_the_last_completed_episode(tmp_path, monkeypatch):
+    """A full disk at episode 3's steps file: the checkpoint and state of episode 3 were already written;
+    the resumed session sets them aside and restores the policy, the random state and the synthetic
+    participant of episode 2, so every episode equals the uninterrupted run's."""
+    from coadapt_study.errors import RecordingError
+    from coadapt_study.recording import atomic
+
+    protocol = write_short_protocol(tmp_path / "protocols", episodes=(5, 2, 2))
+    _session(protocol, tmp_path / "reference")
+    reference_run = read_episodes(tmp_path / "reference" / "P07")
+    assert len(reference_run[reference_run["phase"] == "human"]) >= 4  # the failure lands mid-block
+    data = tmp_path / "participants"
+    disk = _FullDisk("task1_human_ep003.parquet")
+    monkeypatch.setattr(atomic, "open", disk, raising=False)
+    with pytest.raises(RecordingError, match="No space left on device"):
+        _session(protocol, data)
+    monkeypatch.undo()
+    assert disk.failed == 1
+    folder = data / "P07"
+    assert sorted(p.name for p in (folder / "models").iterdir()) == [
+        "task1_ep001.state.pkl", "task1_ep001.zip", "task1_ep002.state.pkl", "task1_ep002.zip",
+        "task1_ep003.state.pkl", "task1_ep003.zip",
+    ]  # fmt: skip
+    assert not list(folder.rglob(".tmp-*"))
+    _session(protocol, data, resume=True)
+    events = read_events(folder)
+    aside = sorted(e["file"] for e in events if e["event"] == "orphan_renamed")
+    assert aside == ["models/task1_ep003.state.pkl", "models/task1_ep003.zip"]
+    assert [e["next_episode"] for e in events if e["event"] == "block_resumed"] == [3]
+    cols = ["task", "phase", "episode", "return", "force_mae_n", "dominance", "f_human_mean_n"]
+    pd.testing.assert_frame_equal(
+        read_episodes(folder)[cols].reset_index(drop=True),
+        reference_run[cols].reset_index(drop=True),
+        check_exact=True,
     )
