@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 
@@ -170,3 +171,33 @@ def test_analysis_output_has_a_datapackage_that_frictionless_validates(small_res
     units = {f["name"]: f.get("unit") for f in outcomes["schema"]["fields"]}
     assert units["test_mae_n"] == "N" and units["test_stiffness_z"] == "1/s^2"
     assert all(f["description"] for r in package["resources"] for f in r["schema"]["fields"])
+
+
+def test_an_interrupted_run_is_named_under_data_issues_and_kept_out_of_the_tables(fresh_cohort, tmp_path):
+    runs = sorted((fresh_cohort.data).glob("P*/retrain/task*/s*"))
+    assert runs, "the generated cohort has a retrained model"
+    run = runs[0]
+    aside = run.with_name(f"{run.name}.incomplete-20250101T000000Z")
+    shutil.copytree(run, aside)
+    base_runs = sorted(p for p in fresh_cohort.baseline.iterdir() if p.is_dir())
+    shutil.copytree(base_runs[0], base_runs[0].with_name(f"{base_runs[0].name}.incomplete-20250101T000000Z"))
+    result = analyze(fresh_cohort.data, fresh_cohort.baseline, tmp_path / "out")
+    assert len(result.retrain) and ".incomplete-" not in result.retrain.to_csv()
+    text = result.report.read_text(encoding="utf-8")
+    retrained = text.split("### Retrained models", 1)[1].split("\n## ", 1)[0]
+    assert ".incomplete-" not in retrained
+    issues = pd.read_csv(tmp_path / "out" / "issues.csv")
+    reasons = " ".join(issues["reason"])
+    assert f"{run.name}.incomplete-20250101T000000Z: an interrupted run set aside" in reasons
+    assert f"{base_runs[0].name}.incomplete-20250101T000000Z: an interrupted run set aside" in reasons
+    assert "an interrupted run set aside" in text.split("## Missing or partial data", 1)[1]
+
+
+def test_issues_csv_writes_tasks_as_integers(fresh_cohort, tmp_path):
+    (fresh_cohort.data / "P01" / STEPS_DIR / steps_filename(1, "human", 2)).unlink()
+    (fresh_cohort.data / "P02" / EPISODES_FILE).unlink()
+    analyze(fresh_cohort.data, fresh_cohort.baseline, tmp_path / "out")
+    lines = (tmp_path / "out" / "issues.csv").read_text().splitlines()
+    assert any(line.startswith("P01,1,steps/task1_human_ep002.parquet missing") for line in lines)
+    assert any(line.startswith("P02,,") for line in lines)
+    assert not any(",1.0," in line for line in lines)

@@ -77,3 +77,10 @@ def test_missing_csv_file_names_the_file(tmp_path: Path) -> None:
 def test_command_rejects_negative_force() -> None:
     with pytest.raises(DeviceError, match="force_n"):
         HumanCommand(force_n=-1.0)
+
+
+def test_a_negative_scripted_force_is_refused_and_one_above_full_scale_clipped(tmp_path: Path) -> None:
+    with pytest.raises(DeviceError, match=r"line 3, column 'force_n': must be a press force >= 0 N"):
+        ScriptedDevice(_csv(tmp_path, "t_s,force_n\n0,10\n1,-5\n"), 100.0, 0.02)
+    with ScriptedDevice(_csv(tmp_path, "t_s,force_n\n0,250\n"), 100.0, 0.02) as device:
+        assert device.read().force_n == 100.0

@@ -281,3 +281,23 @@ def test_a_real_checkpoint_cut_anywhere_is_recognised_as_torn(tmp_path: Path) ->
     for size in (1, 1000, len(data) // 10, len(data) // 4, len(data) // 2, 2 * len(data) // 3, len(data) - 1):
         cut.write_bytes(data[:size])
         assert torn_reason(cut, None) is not None, size
+
+
+def test_a_start_killed_before_its_manifest_is_cleared_and_anything_else_is_kept(tmp_path: Path) -> None:
+    from coadapt_study.recording.recorder import interrupted_create
+
+    folder = tmp_path / PID
+    (folder / "steps").mkdir(parents=True)
+    (folder / "models").mkdir()
+    (folder / ".tmp-abc-manifest.json").write_text("{")  # the atomic manifest write, cut by the kill
+    assert interrupted_create(folder)
+    rec = ParticipantRecorder(tmp_path, PID, SESSION, CONDITION)
+    rec.create({})
+    assert sorted(p.name for p in folder.iterdir()) == ["events.jsonl", "manifest.json", "models", "steps"]
+    other = tmp_path / "P02"
+    (other / "steps").mkdir(parents=True)
+    (other / "notes.txt").write_text("data")
+    assert not interrupted_create(other)
+    with pytest.raises(RecordingError, match=r"not empty but has no manifest\.json"):
+        ParticipantRecorder(tmp_path, "P02", SESSION, CONDITION).create({})
+    assert (other / "notes.txt").read_text() == "data"

@@ -70,3 +70,16 @@ def test_registry_update_counts_sessions_and_survives_reload(tmp_path: Path) -> 
     assert registry.path == tmp_path / "participants.csv"
     with pytest.raises(ParticipantError, match="P02"):
         registry.update("P02", status="completed")
+
+
+def test_a_registry_write_cut_by_a_kill_leaves_no_temp_file_for_long(tmp_path: Path) -> None:
+    registry = Registry(tmp_path)
+    assign_condition(registry, CONDITIONS, "P01", seed=0)
+    stale = tmp_path / ".tmp-k1ll3d-participants.csv"
+    stale.write_text("participant,condition")  # a writer killed between its temp file and the rename
+    other = tmp_path / ".tmp-xyz-notes.txt"  # not the registry's
+    other.write_text("x")
+    assert Registry(tmp_path).get("P01") is not None  # reading takes no lock and removes nothing
+    assert stale.exists()
+    registry.update("P01", status="in_progress")  # the next holder of the registry's lock
+    assert not stale.exists() and other.exists()

@@ -11,6 +11,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.recording.records import RUN_CURVE_COLUMNS
+from tests.study.conftest import write_scripted_device, write_short_protocol
 
 runner = CliRunner()
 
@@ -72,3 +73,44 @@ def test_retrain_leaves_the_human_phase_byte_identical_and_analyze_reads_it_all(
     outcomes = pd.read_csv(out / "outcomes.csv")
     assert {"P01", "P02"} <= set(outcomes["participant"])
     assert "retrain" in report.lower()
+
+
+def test_retrain_passes_over_torn_checkpoints_and_names_the_models_folder_when_none_loads(tmp_path):
+    protocol = write_short_protocol(tmp_path / "protocols", episodes=(3, 1, 1))
+    device, answers = write_scripted_device(tmp_path)  # a constant press: never ends the task early
+    data = tmp_path / "participants"
+    common = ["--data", str(data), "--protocol", str(protocol)]
+    res = runner.invoke(
+        app,
+        [
+            "run",
+            "--participant",
+            "P01",
+            "--task",
+            "1",
+            "--device",
+            device,
+            "--answers",
+            str(answers),
+            *common,
+        ],
+    )
+    assert res.exit_code == 0, res.output
+    models = data / "P01" / "models"
+    zips = sorted(models.glob("*.zip"))
+    assert len(zips) == 3
+    zips[-1].write_bytes(zips[-1].read_bytes()[:100])  # the last checkpoint torn
+    res = runner.invoke(app, ["retrain", "--participant", "P01", "--task", "1", "--episodes", "1", "--json",
+                              "--seed", "1", *common])  # fmt: skip
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["prior_episodes"] == 2  # the model of episode 2 was continued
+    for z in zips:
+        z.write_bytes(b"PK\x03\x04 not a checkpoint")
+    for state in models.glob("*.state.pkl"):
+        state.write_bytes(b"junk")
+    res = runner.invoke(app, ["retrain", "--participant", "P01", "--task", "1", "--episodes", "1",
+                              "--seed", "2", *common])  # fmt: skip
+    assert res.exit_code == 2 and "Traceback" not in res.output
+    (line,) = res.stderr.splitlines()
+    assert line.startswith(f"error: {models}: no loadable checkpoint of task 1 (")
+    assert not (data / "P01" / "retrain" / "task1" / "s2").exists()
