@@ -198,10 +198,11 @@ def load_study(data: Path, baseline: Path | None = None, *, check_step_schemas: 
     ``check_step_schemas`` reads every step file's parquet footer (not its rows) to check its columns.
     """
     data = Path(data)
-    if not data.is_dir():
-        raise AnalysisError(f"{data}: data folder not found (expected participants/ with one folder each)")
-    if baseline is not None and not Path(baseline).is_dir():
-        raise AnalysisError(f"{baseline}: baseline folder not found (expected runs/ with one folder per run)")
+    for folder, what, expected in ((data, "data", "participants/ with one folder each"),
+                                   (baseline, "baseline", "runs/ with one folder per run")):  # fmt: skip
+        if folder is not None and not Path(folder).is_dir():
+            found = "is a file, not a folder" if Path(folder).exists() else "folder not found"
+            raise AnalysisError(f"{folder}: {what} {found} (expected {expected})")
     issues: list[DataIssue] = []
     registry = _load_registry(data, issues)
 

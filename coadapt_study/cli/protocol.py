@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 import yaml
@@ -13,13 +13,26 @@ from coadapt_study.errors import ProtocolError
 
 
 class _ShowDumper(yaml.SafeDumper):
-    """Block mappings with lists on one line each (``torque_limits_nm: [87.0, ...]``), as a protocol is
-    written by hand."""
+    """Block mappings, with lists of numbers or words on one line each (``torque_limits_nm: [87.0, ...]``),
+    as a protocol is written by hand."""
 
 
 _ShowDumper.add_representer(
-    list, lambda dumper, data: dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=True)
+    list,
+    lambda dumper, data: dumper.represent_sequence(
+        "tag:yaml.org,2002:seq", data, flow_style=not any(isinstance(v, dict | list) for v in data)
+    ),
 )
+
+
+def _plain(value: Any) -> Any:
+    """A protocol dump as YAML writes it back: tuples as lists, paths as text (mapping keys kept as they
+    are, so ``baseline.episodes`` stays keyed by task number and the shown text is a valid protocol)."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return str(value) if isinstance(value, Path) else value
 
 
 def register(app: typer.Typer) -> None:
@@ -46,7 +59,7 @@ def register(app: typer.Typer) -> None:
                 typer.echo(line, err=True)
             raise typer.Exit(EXIT_ERROR) from None
         if show:
-            values = checked.protocol.model_dump(mode="json")
+            values = _plain(checked.protocol.model_dump())
             typer.echo(yaml.dump(values, Dumper=_ShowDumper, sort_keys=False, allow_unicode=True), nl=False)
         else:
             typer.echo("ok")
