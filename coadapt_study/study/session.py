@@ -163,6 +163,7 @@ class Session:
             )
         self.blocks = self._requested_blocks()
         self.answers = self._load_answers(opts.answers) if opts.answers else None
+        self._check_someone_answers()
         if opts.screenshot is not None and Path(opts.screenshot).suffix.lower() != ".png":
             raise RecordingError(f"--screenshot {opts.screenshot}: the file name must end in .png")
         self.registry = Registry(self.data)
@@ -193,6 +194,43 @@ class Session:
                     f"{path}: consent.given must be one of {sorted(CONSENT_VALUES)} (got {given!r})"
                 )
         return answers
+
+    def _check_someone_answers(self) -> None:
+        """Refuse before consent a session whose consent or questionnaires would be asked at a terminal
+        where no one can answer (standard input closed or /dev/null: a job without input), instead of
+        failing at the first question after consent was recorded."""
+        if self.device.answers_questionnaires or self.show_display or self.opts.screenshot_dir:
+            return
+        if self.term.can_answer():
+            return
+        given = set(self.answers or {})
+        asked = [q.id for q in self._needed_questionnaires() if q.id not in given]
+        exists = (self.folder / MANIFEST_FILE).exists()
+        if CONSENT_KEY not in given and not (
+            exists and consent_recorded(self.folder, self.study.consent.version)
+        ):
+            asked.insert(0, CONSENT_KEY)
+        if exists:
+            from coadapt_study.recording.readers import read_questionnaires
+
+            done = read_questionnaires(self.folder)
+            asked = [q for q in asked if q == CONSENT_KEY or not self._answered_all(done, q)]
+        if asked:
+            raise ParticipantError(
+                f"--device {self.opts.device} answers no questions and no one can at this terminal (standard "
+                f"input is closed or /dev/null): give {', '.join(asked)} in --answers"
+            )
+
+    def _needed_questionnaires(self) -> list[Questionnaire]:
+        """The pre-questionnaire and those after the requested blocks."""
+        after = [
+            self.study.questionnaire(b.questionnaire_after) for b in self.blocks if b.questionnaire_after
+        ]
+        return [self.study.pre_questionnaire, *after]
+
+    def _answered_all(self, done: Any, questionnaire_id: str) -> bool:
+        have = set(done.loc[done["questionnaire"] == questionnaire_id, "item"])
+        return all(i.id in have for i in self.study.questionnaire(questionnaire_id).items)
 
     def _requested_blocks(self) -> list[TaskBlock]:
         if self.opts.task is not None:
@@ -484,14 +522,7 @@ class Session:
         from coadapt_study.recording.readers import read_questionnaires
 
         answers = read_questionnaires(self.folder)
-        needed = [self.study.pre_questionnaire] + [
-            self.study.questionnaire(b.questionnaire_after) for b in self.blocks if b.questionnaire_after
-        ]
-        for q in needed:
-            have = set(answers.loc[answers["questionnaire"] == q.id, "item"])
-            if not all(i.id in have for i in q.items):
-                return False
-        return True
+        return all(self._answered_all(answers, q.id) for q in self._needed_questionnaires())
 
     def _training(self, rec: ParticipantRecorder, device: HumanDevice, condition: ConditionConfig) -> None:
         if any(e.get("event") == TRAINING_EVENT for e in read_events(rec.folder)):

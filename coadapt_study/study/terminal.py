@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass, field
 
 import typer
@@ -25,6 +27,21 @@ class Terminal:
                 f"input ended while asking {prompt.strip()[:60]!r}; "
                 "answer at the terminal or pass --answers FILE"
             ) from None
+
+    def can_answer(self) -> bool:
+        """Whether anyone can type answers: False when standard input is closed or ``/dev/null`` (a
+        job or CI run without input), True otherwise (a terminal, a pipe, a test's replaced stdin)."""
+        stdin = sys.stdin
+        if stdin is None or stdin.closed:
+            return False
+        try:
+            fd = stdin.fileno()
+        except (OSError, ValueError):  # not a file (a test's replaced stdin): its lines are the answers
+            return True
+        try:
+            return not os.path.samestat(os.fstat(fd), os.stat(os.devnull))
+        except OSError:
+            return False
 
     def say(self, text: str) -> None:
         """Print a line for the experimenter and the participant."""

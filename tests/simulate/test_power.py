@@ -37,11 +37,14 @@ def test_power_writes_power_csv_and_reuses_the_pool(tmp_path, tiny_protocol):
     pd.testing.assert_frame_equal(pd.read_csv(out / "power.csv"), table)
 
 
-def test_power_refuses_bad_cohort_sizes(tmp_path):
-    res = runner.invoke(app, ["power", "--pool", "1", "--n", "2,x", "--out", str(tmp_path)])
-    assert res.exit_code == 2 and "comma-separated integers" in res.output
-    res = runner.invoke(app, ["power", "--pool", "1", "--n", "1", "--out", str(tmp_path)])
-    assert res.exit_code == 2 and "must be integers >= 2" in res.output
+def test_power_refuses_bad_cohort_sizes(tmp_path, capsys):
+    from coadapt_study.cli.app import main
+
+    assert main(["power", "--pool", "1", "--n", "2,x", "--out", str(tmp_path / "p")]) == 2
+    assert "'2,x': expected comma-separated integers" in capsys.readouterr().err
+    assert main(["power", "--pool", "1", "--n", "1", "--out", str(tmp_path / "p")]) == 2
+    assert "'1': cohort sizes must be within 2..999" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists()
 
 
 def test_bench_power_projects_a_pool_of_40_per_condition(tiny_protocol):

@@ -7,6 +7,8 @@ import os
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -205,4 +207,25 @@ def test_a_device_that_reads_through_the_window_is_refused_without_it(tmp_path, 
     data = tmp_path / "participants"
     with pytest.raises(DeviceError, match=r"device 'keyboard' reads keys through the display window"):
         Session(_opts(short_protocol, data, device="keyboard", display=False), QUIET)
+    assert not data.exists()
+
+
+def test_questions_no_one_can_answer_are_refused_before_consent(tmp_path, short_protocol) -> None:
+    """A scripted device answers nothing; with standard input at /dev/null (a job without input), the
+    questionnaires missing from --answers would fail after consent: refused at start-up instead."""
+    script = tmp_path / "f.csv"
+    script.write_text("t_s,force_n\n0,35\n")
+    answers = tmp_path / "consent.yaml"
+    answers.write_text("consent:\n  given: 'yes'\n")
+    data = tmp_path / "participants"
+    cmd = [sys.executable, "-m", "coadapt_study", "run", "--participant", "P01", "--task", "1",
+           "--no-display", "--device", f"scripted:{script}", "--answers", str(answers), "--data", str(data),
+           "--protocol", str(short_protocol)]  # fmt: skip
+    with open(os.devnull) as devnull:
+        res = subprocess.run(cmd, stdin=devnull, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [
+        f"error: --device scripted:{script} answers no questions and no one can at this terminal "
+        "(standard input is closed or /dev/null): give pre in --answers"
+    ]
     assert not data.exists()
