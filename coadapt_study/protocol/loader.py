@@ -66,7 +66,8 @@ def format_validation_errors(
         message = " ".join(str(err["msg"]).removeprefix("Value error, ").split())
         value = err.get("input")
         if err["type"] == "value_error" and isinstance(value, dict | list | tuple):
-            lines.append(f"{where}: {loc}: {message}")
+            # a check of a whole section; at the top level its message names the fields itself
+            lines.append(f"{where}: {message}" if not err["loc"] else f"{where}: {loc}: {message}")
             continue
         shown = repr(value)
         if len(shown) > 60:

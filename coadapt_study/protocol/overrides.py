@@ -180,7 +180,12 @@ def _model_of(annotation: Any) -> type[BaseModel] | None:
 
 
 def unknown_key_message(o: Override, candidates: Sequence[str]) -> str:
-    """``--set KEY=VALUE: KEY is not a protocol field; did you mean ...?`` (difflib's nearest key)."""
-    near = difflib.get_close_matches(o.key, candidates, n=1, cutoff=0.6)
+    """``--set KEY=VALUE: KEY is not a protocol field; did you mean ...?``: difflib's nearest field in the
+    same section when the section exists (``learning.ppo.lr`` -> ``learning.ppo.learning_rate``), else
+    the nearest field anywhere."""
+    parent = o.key.rpartition(".")[0]
+    siblings = [c for c in candidates if c.rpartition(".")[0] == parent] if parent else []
+    near = difflib.get_close_matches(o.key, siblings, n=1, cutoff=0.0) if siblings else []
+    near = near or difflib.get_close_matches(o.key, candidates, n=1, cutoff=0.6)
     hint = f"; did you mean {near[0]}?" if near else " (`coadapt protocol check --show` lists the fields)"
     return f"--set {o}: {o.key} is not a protocol field{hint}"

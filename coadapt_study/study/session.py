@@ -154,6 +154,8 @@ class Session:
                 f"device {opts.device!r} reads keys through the display window; drop --no-display"
             )
         self.data = Path(opts.data)
+        if self.data.exists() and not self.data.is_dir():
+            raise RecordingError(f"--data {self.data}: is a file, not a data folder")
         self.folder = participant_folder(self.data, self.pid)
         self.seed = participant_seed(self.pid, opts.seed)
         if not 0 <= self.seed <= SESSION_SEED_MAX:
