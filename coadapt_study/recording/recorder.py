@@ -17,8 +17,8 @@ appended last: after the steps Parquet and after any checkpoint the runner saves
 all its files, or files of an uncompleted episode (orphans). On resume (``create(..., resume=True)``)
 orphans are renamed to ``<name>.orphan-<UTC stamp>`` and logged (never overwritten, never deleted), a
 partial last line of an append-only file is moved to ``<file>.truncated-<UTC stamp>``, and stale
-temporary files (incomplete atomic writes) are removed. The runner then continues with episode
-``max(completed_episodes(task, phase)) + 1`` from ``last_checkpoint(task)``.
+temporary files (incomplete atomic writes) are removed (:mod:`.repair`). The runner then continues with
+episode ``max(completed_episodes(task, phase)) + 1`` from ``last_checkpoint(task)``.
 """
 
 from __future__ import annotations
@@ -29,29 +29,21 @@ import json
 import os
 import pickle
 import re
-import zipfile
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from datetime import UTC, datetime
 from numbers import Integral, Real
-from operator import attrgetter
 from pathlib import Path
 from typing import Any
-
-import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from coadapt_study.constraints import constraints_sha256
 from coadapt_study.errors import RecordingError
 from coadapt_study.recording.atomic import (
-    TEMP_PREFIX,
     append_line,
     atomic_write_bytes,
     atomic_write_text,
     commit_file,
     fsync_dir,
-    rename_no_replace,
     temp_path_for,
 )
 from coadapt_study.recording.datapackage import package_json, participant_package
@@ -68,35 +60,29 @@ from coadapt_study.recording.records import (
     MODELS_DIR,
     QUESTIONNAIRE_COLUMNS,
     QUESTIONNAIRES_FILE,
-    STEP_COLUMNS,
     STEPS_DIR,
-    VECTOR_FIELDS,
     EpisodeRecord,
     Phase,
     StepRecord,
-    committed_text,
     model_filename,
-    parse_model_filename,
-    parse_steps_filename,
     state_filename,
-    step_field_doc,
     steps_filename,
 )
+from coadapt_study.recording.repair import (
+    clear_interrupted_create,
+    move_partial_tails,
+    remove_temp_files,
+    rename_orphans,
+    torn_reason,
+)
+from coadapt_study.recording.steps_parquet import arrow_schema, step_values, steps_parquet_bytes
 
 _SAFE_NAME = re.compile(r"\A[A-Za-z0-9][A-Za-z0-9_-]*\Z")
-_APPEND_ONLY_FILES: tuple[str, ...] = (EVENTS_FILE, EPISODES_FILE, QUESTIONNAIRES_FILE)
-_ARROW_TYPES = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
-_step_values = attrgetter(*STEP_COLUMNS, *VECTOR_FIELDS)
 
 
 def utc_now_iso() -> str:
     """Current time, ISO-8601 UTC with milliseconds, e.g. ``2025-03-01T14:02:07.123+00:00``."""
     return datetime.now(UTC).isoformat(timespec="milliseconds")
-
-
-def utc_stamp() -> str:
-    """Current time for file names, e.g. ``20250301T140207Z``."""
-    return datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
 
 
 def participant_folder(root: str | Path, participant: str) -> Path:
@@ -115,39 +101,6 @@ def participant_folder(root: str | Path, participant: str) -> Path:
     if folder.resolve().parent != base:
         raise RecordingError(f"participant {participant}: {folder} resolves outside the data folder {base}")
     return folder
-
-
-def interrupted_create(folder: Path) -> bool:
-    """Whether ``folder`` holds only what a :meth:`ParticipantRecorder.create` killed before its manifest
-    was written leaves: the empty ``steps/`` and ``models/`` folders and temporary files, no data."""
-    if not folder.is_dir() or (folder / MANIFEST_FILE).exists():
-        return False
-    for entry in folder.iterdir():
-        if entry.name in (STEPS_DIR, MODELS_DIR) and entry.is_dir() and not entry.is_symlink():
-            if any(not child.name.startswith(TEMP_PREFIX) for child in entry.iterdir()):
-                return False
-        elif not entry.name.startswith(TEMP_PREFIX) or not entry.is_file():
-            return False
-    return True
-
-
-def clear_interrupted_create(folder: Path) -> None:
-    """Remove what an interrupted create left in ``folder`` (see :func:`interrupted_create`: no data), so
-    the participant can start; a folder holding anything else is left as it is."""
-    if not interrupted_create(folder):
-        return
-    try:
-        for sub in (folder / STEPS_DIR, folder / MODELS_DIR, folder):
-            if sub.is_dir():
-                for temp in sub.glob(f"{TEMP_PREFIX}*"):
-                    temp.unlink()
-        for sub in (folder / STEPS_DIR, folder / MODELS_DIR):
-            if sub.is_dir():
-                sub.rmdir()
-        folder.rmdir()
-    except OSError as exc:
-        raise RecordingError(f"{folder}: cannot clear an interrupted start: {exc.strerror}") from None
-    fsync_dir(folder.parent)
 
 
 def csv_line(values: list[Any]) -> str:
@@ -177,54 +130,6 @@ class ResumeReport:
     temp_removed: tuple[Path, ...] = ()
 
 
-def _documented(name: str, type_: pa.DataType) -> pa.Field:
-    """A Parquet field carrying the contract's unit and description as field metadata."""
-    doc = step_field_doc(name)
-    return pa.field(name, type_, metadata={"unit": doc.unit, "description": doc.description})
-
-
-def _arrow_schema() -> pa.Schema:
-    """Parquet schema of the scalar step columns, from StepRecord's annotations, with units."""
-    try:
-        return pa.schema(
-            [
-                _documented(f.name, _ARROW_TYPES[str(f.type)])
-                for f in fields(StepRecord)
-                if f.name in STEP_COLUMNS
-            ]
-        )
-    except KeyError as exc:
-        raise RecordingError(f"records.StepRecord: field type {exc} has no Parquet mapping") from None
-
-
-def steps_parquet_bytes(rows: list[tuple] | list[StepRecord]) -> bytes:
-    """A steps Parquet file from StepRecords or their value tuples (scalars, then the vector fields):
-    STEP_COLUMNS typed, then each vector field as float64 columns ``<name>_0 ..``, all with units."""
-    tuples = [_step_values(r) if isinstance(r, StepRecord) else r for r in rows]
-    schema = _arrow_schema()
-    n_scalar = len(STEP_COLUMNS)
-    width = n_scalar + len(VECTOR_FIELDS)
-    if any(len(t) != width for t in tuples):
-        raise RecordingError(f"steps rows must have {width} values (scalars and vectors)")
-    columns = list(zip(*tuples, strict=True)) if tuples else [[] for _ in range(width)]
-    arrays = [pa.array(columns[i], type=schema.field(i).type) for i in range(n_scalar)]
-    out_fields = list(schema)
-    for name, values in zip(VECTOR_FIELDS, columns[n_scalar:], strict=True):
-        try:
-            matrix = np.asarray(values, dtype=np.float64).reshape(len(values), -1) if len(values) else None
-        except ValueError:
-            raise RecordingError(f"steps column {name}: the vectors differ in length between ticks") from None
-        if matrix is None or matrix.shape[1] == 0:
-            continue
-        for k in range(matrix.shape[1]):
-            out_fields.append(_documented(f"{name}_{k}", pa.float64()))
-            arrays.append(pa.array(matrix[:, k]))
-    table = pa.Table.from_arrays(arrays, schema=pa.schema(out_fields))
-    buf = io.BytesIO()
-    pq.write_table(table, buf)
-    return buf.getvalue()
-
-
 class ParticipantRecorder:
     """Writes one participant's folder ``<root>/<participant>/`` crash-safely (``root`` = the data folder).
 
@@ -248,7 +153,7 @@ class ParticipantRecorder:
         self._answered: set[tuple[str, str]] = set()
         self._buffer: list[tuple] = []
         self._episode_key: tuple[int, str, int] | None = None
-        self._schema = _arrow_schema()
+        self._schema = arrow_schema()
         self._fallbacks: set[tuple[int, int]] = set()
 
     def episode_identity(self, task: int, phase: str, episode: int) -> dict[str, Any]:
@@ -309,8 +214,8 @@ class ParticipantRecorder:
                 )
         for sub in (STEPS_DIR, MODELS_DIR):
             (self.folder / sub).mkdir(exist_ok=True)
-        truncated = tuple(self._move_partial_tails())
-        temp_removed = tuple(self._remove_temp_files())
+        truncated = tuple(move_partial_tails(self.folder))
+        temp_removed = tuple(remove_temp_files(self.folder))
         episodes = read_episodes(self.folder)
         stray = episodes.loc[episodes["participant"] != self.participant, "participant"]
         if len(stray):
@@ -321,7 +226,7 @@ class ParticipantRecorder:
         }
         answers = read_questionnaires(self.folder)
         self._answered = set(zip(answers["questionnaire"], answers["item"], strict=True))
-        orphans = tuple(self._rename_orphans())
+        orphans = tuple(rename_orphans(self.folder, self._completed))
         self._open = True
         for sidecar in truncated:
             self.event("truncated_record_moved", file=sidecar.name)
@@ -331,57 +236,6 @@ class ParticipantRecorder:
             self.event("orphan_renamed", file=str(old.relative_to(self.folder)), renamed_to=new.name)
         self.event("session_resumed", completed_episodes=len(self._completed))
         return ResumeReport(resumed=True, orphans=orphans, truncated=truncated, temp_removed=temp_removed)
-
-    def _move_partial_tails(self) -> list[Path]:
-        """Cut a partial last line off each append-only file, keeping its bytes in a sidecar file."""
-        sidecars = []
-        for name in _APPEND_ONLY_FILES:
-            path = self.folder / name
-            if not path.exists():
-                continue
-            text, tail = committed_text(path)
-            if not tail:
-                continue
-            sidecar = atomic_write_bytes(path.with_name(f"{name}.truncated-{utc_stamp()}"), tail.encode())
-            try:
-                os.truncate(path, len(text.encode("utf-8")))
-                with open(path, "rb+") as fh:
-                    os.fsync(fh.fileno())
-            except OSError as exc:
-                raise RecordingError(f"{path}: cannot cut its partial last line: {exc.strerror}") from None
-            sidecars.append(sidecar)
-        return sidecars
-
-    def _remove_temp_files(self) -> list[Path]:
-        removed = []
-        for folder in (self.folder, self.folder / STEPS_DIR, self.folder / MODELS_DIR):
-            for temp in sorted(folder.glob(f"{TEMP_PREFIX}*")):
-                temp.unlink()
-                removed.append(temp)
-        return removed
-
-    def _rename_orphans(self) -> list[tuple[Path, Path]]:
-        """Rename steps and checkpoint files of episodes without an episodes.csv row."""
-        orphans = []
-        stamp = utc_stamp()
-        for path in sorted((self.folder / STEPS_DIR).glob("*.parquet")):
-            key = parse_steps_filename(path.name)
-            if key is not None and key not in self._completed:
-                orphans.append((path, self._set_aside(path, stamp)))
-        for path in sorted((self.folder / MODELS_DIR).iterdir()):
-            parsed = parse_model_filename(path.name)
-            if parsed is not None and (parsed[0], CHECKPOINT_PHASE, parsed[1]) not in self._completed:
-                orphans.append((path, self._set_aside(path, stamp)))
-        return orphans
-
-    @staticmethod
-    def _set_aside(path: Path, stamp: str) -> Path:
-        target = path.with_name(f"{path.name}.orphan-{stamp}")
-        n = 1
-        while target.exists():
-            n += 1
-            target = path.with_name(f"{path.name}.orphan-{stamp}-{n}")
-        return rename_no_replace(path, target)
 
     def _require_open(self) -> None:
         if not self._open:
@@ -423,7 +277,7 @@ class ParticipantRecorder:
             raise RecordingError(
                 f"{_key_name(key)}: step {step.step} out of order (expected {len(self._buffer)})"
             )
-        self._buffer.append(_step_values(step))
+        self._buffer.append(step_values(step))
 
     def _check_new_episode(self, key: tuple[int, str, int]) -> None:
         self._require_open()
@@ -588,34 +442,6 @@ class ParticipantRecorder:
         manifest = manifest if manifest is not None else read_manifest(self.folder)
         text = package_json(participant_package(self.folder, manifest))
         return atomic_write_text(self.folder / DATAPACKAGE_FILE, text, replace=True)
-
-
-#: Members every checkpoint zip holds (stable-baselines3's ``save``: the JSON ``data`` and the policy's
-#: state). The policy members are themselves zip archives stored uncompressed, so a checkpoint cut in
-#: the middle can still open as "a zip" (the inner archive's directory): their absence gives it away.
-CHECKPOINT_MEMBERS: tuple[str, ...] = ("data", "policy.pth")
-
-
-def torn_reason(model: Path, state: Path | None) -> str | None:
-    """Why a checkpoint cannot be used (a torn zip or state file), or None when it is whole."""
-    try:
-        with zipfile.ZipFile(model) as zf:
-            names = set(zf.namelist())
-            bad = zf.testzip()
-        missing = [m for m in CHECKPOINT_MEMBERS if m not in names]
-        if missing:
-            return f"{model.name}: lacks {', '.join(missing)} (cut short)"
-        if bad is not None:
-            return f"{model.name}: member {bad} fails its CRC check"
-    except (OSError, zipfile.BadZipFile) as exc:
-        return f"{model.name}: not a whole zip ({exc})"
-    if state is not None:
-        try:
-            with open(state, "rb") as fh:
-                pickle.load(fh)
-        except (OSError, EOFError, pickle.UnpicklingError, ValueError, TypeError, AttributeError) as exc:
-            return f"{state.name}: does not unpickle ({type(exc).__name__})"
-    return None
 
 
 def _key_name(key: tuple[int, str, int] | None) -> str:

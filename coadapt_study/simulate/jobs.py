@@ -184,6 +184,6 @@ def _retrain(job: RetrainJob) -> dict[str, Any]:
 def _set_aside_partial(folder: Path) -> None:
     """A run folder left incomplete by a crash is renamed (never deleted) so the run can start again."""
     if folder.exists() and any(folder.iterdir()):
-        from coadapt_study.recording.recorder import utc_stamp
+        from coadapt_study.recording.repair import utc_stamp
 
         folder.rename(folder.with_name(f"{folder.name}.incomplete-{utc_stamp()}"))

@@ -18,8 +18,9 @@ from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.readers import read_episodes
-from coadapt_study.recording.recorder import participant_folder, torn_reason
+from coadapt_study.recording.recorder import participant_folder
 from coadapt_study.recording.records import MODELS_DIR, Phase, model_filename, state_filename
+from coadapt_study.recording.repair import torn_reason
 
 RETRAIN_DIR = "retrain"
 

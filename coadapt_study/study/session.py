@@ -26,52 +26,38 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study import __version__
-from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, ProtocolError, RecordingError
+from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, RecordingError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
 from coadapt_study.human.devices import HumanDevice, make_device
-from coadapt_study.human.devices.base import restore_device
-from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
+from coadapt_study.protocol.study import ConditionConfig, StudyConfig, TaskBlock
 from coadapt_study.recording.datapackage import software_versions
-from coadapt_study.recording.readers import read_events, read_manifest
 from coadapt_study.recording.recorder import (
     ParticipantRecorder,
-    interrupted_create,
     participant_folder,
-    torn_reason,
 )
 from coadapt_study.recording.records import (
-    CHECKPOINT_PHASE,
     MANIFEST_FILE,
-    MODELS_DIR,
-    model_filename,
-    state_filename,
 )
 from coadapt_study.seeds import SEED_MAX, SESSION_SEED_MAX
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
-from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
+from coadapt_study.study.consent import consent_event_fields, consent_recorded
 from coadapt_study.study.lock import acquire_participant_lock, ensure_not_locked
 from coadapt_study.study.pacing import REAL_TIME, Pacing
 from coadapt_study.study.participants import (
     Registry,
     assign_condition,
-    choose_condition,
     reconcile_registry,
     validate_participant_id,
 )
-from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire, load_answers
 from coadapt_study.study.screens import TaskScreens, wait_for_confirm
+from coadapt_study.study.session_checks import StartupChecks
+from coadapt_study.study.session_resume import ResumedDevice
+from coadapt_study.study.session_steps import ParticipantSteps
 from coadapt_study.study.startup import check_protocol
 from coadapt_study.study.terminal import Terminal
-
-TRAINING_EVENT = "training_done"
-#: The answers file's consent section (``consent: {given: yes}``) and the values it accepts.
-CONSENT_KEY = "consent"
-CONSENT_YES = frozenset({"yes", "true", "1"})
-CONSENT_VALUES = CONSENT_YES | {"no", "false", "0"}
 
 
 @dataclass
@@ -124,8 +110,10 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
-class Session:
-    """One invocation of ``coadapt run``."""
+class Session(StartupChecks, ParticipantSteps, ResumedDevice):
+    """One invocation of ``coadapt run``: the order of the session and its recording. The checks before
+    consent (:mod:`.session_checks`), consent, questionnaires and training (:mod:`.session_steps`) and the
+    device of a resumed session (:mod:`.session_resume`) are mixed in from their own modules."""
 
     _display: Any = None  # the participant's window, once opened
     _flow: Any = None  # the participant pages in that window (study.pages.PageFlow)
@@ -179,126 +167,10 @@ class Session:
         return self._loop
 
     # -- start-up checks (write nothing) ---------------------------------------------------------------
-    def _load_answers(self, path: Path) -> dict[str, dict[str, Any]]:
-        """Read the answers file and validate every answer in it now, not when its questionnaire comes."""
-        qs = [self.study.pre_questionnaire, self.study.post_questionnaire]
-        answers = load_answers(path, [q.id for q in qs] + [CONSENT_KEY])
-        for q in qs:
-            if q.id in answers:
-                try:
-                    answer_from_mapping(q, answers[q.id])
-                except ProtocolError as exc:
-                    raise ProtocolError(f"{path}: {exc}") from None
-        if CONSENT_KEY in answers:
-            given = str(answers[CONSENT_KEY].get("given", "")).strip().lower()
-            if given not in CONSENT_VALUES:
-                raise ProtocolError(
-                    f"{path}: consent.given must be one of {sorted(CONSENT_VALUES)} (got {given!r})"
-                )
-        return answers
-
-    def _check_someone_answers(self) -> None:
-        """Refuse before consent a session whose consent or questionnaires would be asked at a terminal
-        where no one can answer (standard input closed or /dev/null: a job without input), instead of
-        failing at the first question after consent was recorded."""
-        if self.device.answers_questionnaires or self.show_display or self.opts.screenshot_dir:
-            return
-        if self.term.can_answer():
-            return
-        given = set(self.answers or {})
-        asked = [q.id for q in self._needed_questionnaires() if q.id not in given]
-        exists = (self.folder / MANIFEST_FILE).exists()
-        if CONSENT_KEY not in given and not (
-            exists and consent_recorded(self.folder, self.study.consent.version)
-        ):
-            asked.insert(0, CONSENT_KEY)
-        if exists:
-            from coadapt_study.recording.readers import read_questionnaires
-
-            done = read_questionnaires(self.folder)
-            asked = [q for q in asked if q == CONSENT_KEY or not self._answered_all(done, q)]
-        if asked:
-            raise ParticipantError(
-                f"--device {self.opts.device} answers no questions and no one can at this terminal (standard "
-                f"input is closed or /dev/null): give {', '.join(asked)} in --answers"
-            )
-
-    def _needed_questionnaires(self) -> list[Questionnaire]:
-        """The pre-questionnaire and those after the requested blocks."""
-        after = [
-            self.study.questionnaire(b.questionnaire_after) for b in self.blocks if b.questionnaire_after
-        ]
-        return [self.study.pre_questionnaire, *after]
-
-    def _answered_all(self, done: Any, questionnaire_id: str) -> bool:
-        have = set(done.loc[done["questionnaire"] == questionnaire_id, "item"])
-        return all(i.id in have for i in self.study.questionnaire(questionnaire_id).items)
-
     def _requested_blocks(self) -> list[TaskBlock]:
         if self.opts.task is not None:
             return [self.study.block(self.opts.task)]
         return [b for b in self.study.blocks if not b.selected_only]
-
-    def _existing_state(self) -> dict[int, str]:
-        """Per requested task: 'none', 'partial' (human episodes, no test) or 'done' (test recorded)."""
-        state = {b.task: "none" for b in self.blocks}
-        if not (self.folder / MANIFEST_FILE).exists():
-            return state
-        from coadapt_study.recording.readers import read_episodes
-
-        eps = read_episodes(self.folder)
-        for b in self.blocks:
-            rows = eps[eps["task"] == b.task]
-            if (rows["phase"] == TEST).any():
-                state[b.task] = "done"
-            elif len(rows):
-                state[b.task] = "partial"
-        return state
-
-    def _check_can_start(self, state: dict[int, str]) -> None:
-        exists = (self.folder / MANIFEST_FILE).exists()
-        unstarted = interrupted_create(self.folder)  # cleared by the recorder under the lock
-        if self.folder.exists() and not exists and not unstarted and any(self.folder.iterdir()):
-            raise ParticipantError(f"{self.folder}: holds files but no {MANIFEST_FILE}; refusing to mix data")
-        if self.opts.resume and not exists:
-            raise ParticipantError(f"--resume: participant {self.pid} has no data in {self.data}")
-        if exists:
-            self._check_same_study()
-        if not self.opts.resume:
-            started = [t for t, s in state.items() if s != "none"]
-            if started:
-                raise ParticipantError(
-                    f"participant {self.pid} already has data for task {started[0]} in {self.folder}; "
-                    "use --resume to continue"
-                )
-        if not exists:
-            choose_condition(self.registry, self.study.conditions, self.pid, self.study.assignment.seed)
-
-    def _check_same_study(self) -> None:
-        """A participant's later sessions run the protocol (by content) and the device they started with."""
-        manifest = read_manifest(self.folder)
-        started = manifest.get("protocol_sha256")
-        now = self.source.sha256()
-        if started is not None and started != now:
-            changed = _changed_fields(manifest.get("protocol"), self.protocol.model_dump(mode="json"))
-            what = f"changed: {', '.join(changed[:3])}{' …' if len(changed) > 3 else ''}" if changed else (
-                "the same values; only comments or formatting differ"
-            )  # fmt: skip
-            before = manifest.get("protocol_overrides") or []
-            if before != self.source.override_texts:
-                shown = " ".join(f"--set {o}" for o in before) or "none"
-                what += f"; --set then: {shown}"
-            raise ParticipantError(
-                f"{self.source.describe()}: differs from the protocol {self.pid} started with "
-                f"({manifest.get('protocol_file')}, sha256 {str(started)[:12]}, now {now[:12]}; {what}); "
-                "continue with the original protocol and overrides or use a new participant id"
-            )
-        device = manifest.get("device")
-        if device is not None and device != self.opts.device:
-            raise ParticipantError(
-                f"--device {self.opts.device}: {self.pid} started with --device {device}; "
-                "a participant keeps their device"
-            )
 
     # -- the session -----------------------------------------------------------------------------------
     def run(self) -> SessionResult:
@@ -385,43 +257,6 @@ class Session:
         entry = self.registry.get(self.pid)
         return entry.condition if entry else ""
 
-    def _make_device(self) -> HumanDevice:
-        """The session's device; on ``--resume``, a device that snapshots comes back as last saved."""
-        if self.device.snapshots and self.opts.resume:
-            restored = self._restore_device()
-            if restored is not None:
-                return restored
-        return self.device
-
-    def _snapshot_path(self) -> Path | None:
-        """The state file of the most recent completed episode's whole checkpoint (any task), for
-        restoring a synthetic participant: completed means its ``episodes.csv`` row exists, so the
-        checkpoint of an episode a crash or a failed write cut short (an orphan, set aside when the
-        recorder opens) is never used; torn ones are passed over (the block logs the fallback)."""
-        models = self.folder / MODELS_DIR
-        if not models.is_dir() or not (self.folder / MANIFEST_FILE).exists():
-            return None
-        from coadapt_study.recording.readers import read_episodes
-
-        eps = read_episodes(self.folder)
-        human = eps[eps["phase"] == CHECKPOINT_PHASE]
-        for task, episode in reversed(list(zip(human["task"], human["episode"], strict=True))):
-            state = models / state_filename(int(task), int(episode))
-            model = models / model_filename(int(task), int(episode))
-            if state.is_file() and model.is_file() and torn_reason(model, state) is None:
-                return state
-        return None
-
-    def _restore_device(self) -> HumanDevice | None:
-        """The device saved with the most recent whole checkpoint, or None if there is none."""
-        path = self._snapshot_path()
-        if path is None:
-            return None
-        snap = (load_state(path) or {}).get("device")
-        if snap is None:
-            return None
-        return restore_device(snap)  # restored closed (HumanDevice.__getstate__); the session opens it
-
     def _manifest(self, condition: ConditionConfig) -> dict[str, Any]:
         return {
             "protocol": self.protocol.model_dump(mode="json"),
@@ -436,126 +271,6 @@ class Session:
             "condition_label": condition.label,
             "vibrotactile": condition.vibrotactile,
         }
-
-    def _ask_consent(self, device: HumanDevice, stack: ExitStack | None = None) -> bool:
-        scripted: bool | None = None
-        if self.answers is not None and CONSENT_KEY in self.answers:
-            scripted = str(self.answers[CONSENT_KEY].get("given", "")).strip().lower() in CONSENT_YES
-        elif device.answers_questionnaires:
-            scripted = True
-        flow = self._page_flow(device, stack)
-        if flow is not None and (flow.responder is None) == (scripted is None):
-            if flow.responder is not None:
-                flow.responder.consent = bool(scripted)
-            return flow.consent(self.study.consent)
-        if self.answers is not None and CONSENT_KEY in self.answers:
-            self.term.say(f"consent (version {self.study.consent.version}) from the answers file: {scripted}")
-            return bool(scripted)
-        if device.answers_questionnaires:
-            self.term.say(f"consent (version {self.study.consent.version}): {device.name} consents")
-            return True
-        return request_consent(self.study.consent, self.term.ask, self.term.say)
-
-    def _page_flow(self, device: HumanDevice, stack: ExitStack | None = None) -> Any:
-        """The participant pages in the window (a person answers; a script answers with the same moves), or
-        None without a window. Opens the window (with ``stack``) and the device on first use."""
-        if self._flow is not None:
-            return self._flow
-        if not (self.show_display or self.opts.screenshot_dir):
-            return None
-        if self._display is None:
-            if stack is None:
-                return None
-            self._make_display(stack)
-        if not device.is_open:
-            device.open()
-            if stack is not None:
-                stack.callback(device.close)
-        from coadapt_study.study.mirror import PageMirror
-        from coadapt_study.study.pages import PageFlow, ScriptedResponder
-
-        self._flow = PageFlow(
-            self._display, device, mirror=PageMirror(self.term), screenshots=self._screenshots(),
-            responder=None if self.person else ScriptedResponder(),
-        )  # fmt: skip
-        return self._flow
-
-    def _screenshots(self) -> Any:
-        if self._shots is None and self.opts.screenshot_dir is not None:
-            from coadapt_study.study.pages import ScreenshotSink
-
-            self._shots = ScreenshotSink(self.opts.screenshot_dir)
-        return self._shots
-
-    def _questionnaire(self, rec: ParticipantRecorder, device: HumanDevice, q: Questionnaire) -> None:
-        answered = rec.answered(q.id)
-        if all(item.id in answered for item in q.items):
-            return
-        rec.event("questionnaire_started", questionnaire=q.id)
-        script = None
-        if self.answers is not None and q.id in self.answers:
-            script = answer_from_mapping(q, self.answers[q.id], answered)
-        elif device.answers_questionnaires:
-            script = answer_from_mapping(q, device.answer(q), answered)
-        flow = self._page_flow(device)
-        if flow is not None and (flow.responder is None) == (script is None):
-            from coadapt_study.display.pages import InfoPage
-            from coadapt_study.study.pages import INSTRUCTIONS_MD
-
-            if flow.responder is not None:
-                flow.responder.answers[q.id] = dict(script or [])
-            if "instructions" not in flow.visited:
-                flow.info(InfoPage("instructions", "Instructions", INSTRUCTIONS_MD, button="Start"))
-
-            def record(item: str, value: Any, revised: bool) -> None:
-                rec.answer(q.id, item, value, revised=revised)
-                if revised:
-                    rec.event("answer_changed", questionnaire=q.id, item=item)
-
-            flow.questionnaire(q, record, answered)
-        elif script is not None:
-            for item, value in script:
-                rec.answer(q.id, item, value)
-        else:
-            ask_questionnaire(q, self.term.ask, self.term.say, lambda i, v: rec.answer(q.id, i, v), answered)
-        rec.event("questionnaire_finished", questionnaire=q.id)
-
-    def _questionnaires_done(self) -> bool:
-        from coadapt_study.recording.readers import read_questionnaires
-
-        answers = read_questionnaires(self.folder)
-        return all(self._answered_all(answers, q.id) for q in self._needed_questionnaires())
-
-    def _training(self, rec: ParticipantRecorder, device: HumanDevice, condition: ConditionConfig) -> None:
-        if any(e.get("event") == TRAINING_EVENT for e in read_events(rec.folder)):
-            return
-        from coadapt_study.display.pages import InfoPage
-        from coadapt_study.study.pages import feedback_demo_md
-
-        tr = self.study.training
-        flow = self._page_flow(device)
-        if flow is not None:
-            flow.info(InfoPage("training", "Training", tr.explanation.strip()))
-        else:
-            self.term.say(tr.explanation.strip())
-        if condition.vibrotactile:
-            self.term.say("Feedback demonstration: the pad vibrates as it will for these force errors (N):")
-            shown: list[tuple[float, float]] = []
-            for err in tr.rumble_sweep_errors_n:
-                level = vibrotactile_intensity(err, self.protocol.human.feedback)
-                device.send_feedback(level)
-                shown.append((err, level))
-                self.term.say(f"  error {err:+6.1f} N -> vibration {level:.2f}")
-                if flow is not None:
-                    flow.present(InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown)))
-                if self.person:
-                    self.opts.pacing.sleep(tr.sweep_step_s)
-            device.send_feedback(0.0)
-            if flow is not None:
-                flow.info(
-                    InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown, done=True))
-                )
-        rec.event(TRAINING_EVENT, vibrotactile_demo=condition.vibrotactile)
 
     def _open_live_view(self, stack: ExitStack) -> None:
         """After consent (it records the session): the experimenter's live view (``--rerun``)."""
@@ -704,16 +419,6 @@ class Session:
     def _all_done(self, rec: ParticipantRecorder) -> bool:
         blocks = [b for b in self.study.blocks if not b.selected_only]
         return all(rec.completed_episodes(b.task, TEST) for b in blocks) and self._questionnaires_done()
-
-
-def _changed_fields(old: Any, new: Any, prefix: str = "") -> list[str]:
-    """Dotted paths where two protocol dumps differ (``tasks.task1.reference_force_n``)."""
-    if isinstance(old, dict) and isinstance(new, dict):
-        out: list[str] = []
-        for key in sorted(set(old) | set(new), key=str):
-            out += _changed_fields(old.get(key), new.get(key), f"{prefix}{key}.")
-        return out
-    return [] if old == new else [prefix.rstrip(".") or "<protocol>"]
 
 
 def run_session(opts: SessionOptions, terminal: Terminal | None = None) -> SessionResult:

@@ -271,7 +271,7 @@ def test_a_torn_last_checkpoint_falls_back_to_the_one_before_and_logs_it(
 def test_a_real_checkpoint_cut_anywhere_is_recognised_as_torn(tmp_path: Path) -> None:
     """An SB3 zip holds uncompressed inner zips: a cut can leave a file that opens as the inner zip."""
     from coadapt_study.ppo.training import EpisodeTrainer
-    from coadapt_study.recording.recorder import torn_reason
+    from coadapt_study.recording.repair import torn_reason
 
     model = tmp_path / "m.zip"
     EpisodeTrainer(shipped_protocol(), 1, seed=0).save(model)
@@ -284,7 +284,7 @@ def test_a_real_checkpoint_cut_anywhere_is_recognised_as_torn(tmp_path: Path) ->
 
 
 def test_a_start_killed_before_its_manifest_is_cleared_and_anything_else_is_kept(tmp_path: Path) -> None:
-    from coadapt_study.recording.recorder import interrupted_create
+    from coadapt_study.recording.repair import interrupted_create
 
     folder = tmp_path / PID
     (folder / "steps").mkdir(parents=True)
