@@ -140,6 +140,7 @@ def generate_cohort(
             {
                 "protocol": dump,
                 "protocol_file": str(path),
+                "protocol_overrides": [],
                 "protocol_sha256": protocol_hash(path),
                 "package_version": __version__,
                 "versions": software_versions(),
