@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.records import arm_run_dirname
 from coadapt_study.simulate.arm_run import ArmJob
 from coadapt_study.simulate.arm_specs import ARMS
@@ -23,7 +24,7 @@ class Unit:
 
 
 def plan_arm_jobs(
-    protocol_path: Path,
+    protocol: ProtocolSource,
     tasks: Sequence[int],
     arms: Sequence[str],
     units: Sequence[Unit],
@@ -31,6 +32,7 @@ def plan_arm_jobs(
     caps: dict[int, int],
     tensorboard: Path | None = None,
     folder: Path | None = None,
+    group: str = "",
 ) -> list[ArmJob]:
     """The arm runs, task by task, arm by arm (the table's order), unit by unit.
 
@@ -50,12 +52,13 @@ def plan_arm_jobs(
                         unit=u.id,
                         seed=u.seed,
                         episodes=caps[task],
-                        protocol=protocol_path,
+                        protocol=protocol,
                         cohort_seed=cohort_seed,
                         index=u.index,
                         vibrotactile=u.vibrotactile,
                         condition=u.condition if participant else "none",
                         tensorboard=tensorboard,
+                        group=group,
                         out=None if folder is None else folder / arm_run_dirname(task, arm, u.id),
                     )
                 )

@@ -30,8 +30,8 @@ from coadapt_study.ppo.baseline import curve_row, prepare_run_folder
 from coadapt_study.ppo.evaluation import TestResult, is_test_episode
 from coadapt_study.ppo.tensorboard import training_logger
 from coadapt_study.ppo.training import EpisodeTrainer, protocol_rule
-from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import append_line, atomic_write_text
 from coadapt_study.recording.recorder import csv_line
 from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
@@ -48,12 +48,13 @@ class ArmJob:
         unit: the unit's id (its participant's, ``P03``), the same in every arm.
         seed: PPO's seed (the unit's).
         episodes: the cap on training episodes (human phase included).
-        protocol: the protocol file.
+        protocol: the protocol file and its ``--set`` overrides.
         cohort_seed / index: the unit's participant is ``sample_cohort(..., cohort_seed)[index]``.
         vibrotactile: the participant's condition has rumble.
         condition: the participant's condition id (``none`` for an arm without a participant).
         tensorboard: ``--tensorboard`` folder, or None.
         out: the run folder (``<out>/arms/T1-coadaptive-P03``), or None: nothing is written.
+        group: the sweep cell the run belongs to (``""`` outside a sweep).
     """
 
     arm: str
@@ -61,18 +62,19 @@ class ArmJob:
     unit: str
     seed: int
     episodes: int
-    protocol: Path
+    protocol: ProtocolSource
     cohort_seed: int = 0
     index: int = 0
     vibrotactile: bool = True
     condition: str = "none"
     tensorboard: Path | None = None
     out: Path | None = None
+    group: str = ""
 
     @property
     def name(self) -> str:
-        """Label for progress and reports."""
-        return f"arm {self.arm} T{self.task} {self.unit}"
+        """Label for progress and reports (with the sweep cell it belongs to, if any)."""
+        return f"arm {self.arm} T{self.task} {self.unit}" + (f" in {self.group}" if self.group else "")
 
     @property
     def spec(self) -> ArmSpec:
@@ -175,7 +177,7 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
     """Train one arm run (module docstring) and return its outcome."""
     spec = job.spec
     t0 = time.perf_counter()
-    protocol = load_protocol(job.protocol)
+    protocol = job.protocol.load()
     log = (
         None
         if job.tensorboard is None

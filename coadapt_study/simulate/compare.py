@@ -20,8 +20,8 @@ from pathlib import Path
 
 from coadapt_study.analysis.comparison import comparison_markdown, comparison_stats, km_figure
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
-from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.records import ARM_RUNS_DIR
@@ -51,6 +51,7 @@ class ComparisonOptions:
     cap: int
     out: Path
     protocol_path: Path | None = None
+    sets: tuple[str, ...] = ()
     cohort_seed: int = 0
     workers: int = 2
     ray: str | None = None
@@ -68,7 +69,7 @@ class ComparisonResult:
     files: list[Path] = field(default_factory=list)
 
 
-def check_options(opts: ComparisonOptions, protocol: Protocol, where: Path) -> None:
+def check_options(opts: ComparisonOptions, protocol: Protocol, where: str) -> None:
     """One-line errors for what cannot be compared: no arm, an unknown arm, a task without a block, a cap
     below a task's human phase, no unit, more units than the conditions' caps hold."""
     if not opts.arms:
@@ -103,25 +104,32 @@ def protocol_digest(protocol: Protocol) -> str:
     return hashlib.sha256(protocol.model_dump_json().encode("utf-8")).hexdigest()
 
 
-def settings(opts: ComparisonOptions, protocol: Protocol, protocol_path: Path) -> dict:
+def settings(opts: ComparisonOptions, protocol: Protocol, source: ProtocolSource) -> dict:
     """The comparison's defining settings (``comparison.json``): what a rerun must repeat to resume (all
-    but the protocol's path, which is recorded for the reader)."""
+    but the protocol's path and overrides, which are recorded for the reader: the protocol's values are
+    compared through their SHA-256)."""
     return {
         "tasks": list(opts.tasks), "arms": list(opts.arms), "units": opts.units, "cap": opts.cap,
-        "cohort_seed": opts.cohort_seed, "protocol": str(protocol_path),
-        "protocol_sha256": protocol_digest(protocol),
+        "cohort_seed": opts.cohort_seed, "protocol": str(source.path), "sets": source.override_texts,
+        "protocol_values_sha256": protocol_digest(protocol),
     }  # fmt: skip
 
 
-def _claim(out: Path, wanted: dict) -> None:
-    """Write ``comparison.json``, or check that the one there asks for the same comparison."""
-    path = out / SETTINGS_FILE
+#: Settings recorded for the reader, not compared on a rerun.
+RECORDED_ONLY = ("protocol", "sets")
+
+
+def claim(path: Path, wanted: dict, what: str = "comparison") -> None:
+    """Write the settings file ``path``, or check that the one there asks for the same run (but
+    :data:`RECORDED_ONLY`)."""
     if path.is_file():
         have = json.loads(path.read_text(encoding="utf-8"))
-        diff = sorted(k for k in wanted if k != "protocol" and have.get(k) != wanted[k])
+        diff = sorted(k for k in wanted if k not in RECORDED_ONLY and have.get(k) != wanted[k])
         if diff:
             shown = ", ".join(f"{k} {have.get(k)!r} (now {wanted[k]!r})" for k in diff)
-            raise ProtocolError(f"{out} holds a comparison with other settings: {shown}; use another --out")
+            raise ProtocolError(
+                f"{path.parent} holds a {what} with other settings: {shown}; use another --out"
+            )
         return
     atomic_write_text(path, json.dumps(wanted, indent=2) + "\n")
 
@@ -139,12 +147,14 @@ def comparison_units(out: Path, protocol: Protocol, n: int, cohort_seed: int) ->
     return units
 
 
-def plan(opts: ComparisonOptions, protocol: Protocol, protocol_path: Path, out: Path) -> list[ArmJob]:
-    """The arm runs of the comparison (after :func:`check_options`)."""
+def plan(
+    opts: ComparisonOptions, protocol: Protocol, source: ProtocolSource, out: Path, group: str = ""
+) -> list[ArmJob]:
+    """The arm runs of the comparison (after :func:`check_options`); ``group``: the sweep cell."""
     units = comparison_units(out, protocol, opts.units, opts.cohort_seed)
     return plan_arm_jobs(
-        protocol_path, opts.tasks, opts.arms, units, opts.cohort_seed, dict.fromkeys(opts.tasks, opts.cap),
-        tensorboard=opts.tensorboard, folder=out / ARM_RUNS_DIR,
+        source, opts.tasks, opts.arms, units, opts.cohort_seed, dict.fromkeys(opts.tasks, opts.cap),
+        tensorboard=opts.tensorboard, folder=out / ARM_RUNS_DIR, group=group,
     )  # fmt: skip
 
 
@@ -167,13 +177,14 @@ def execute(jobs: list[ArmJob], workers: int, ray: str | None, progress: Episode
 
 def run_comparison(opts: ComparisonOptions) -> ComparisonResult:
     """Run (or resume) the comparison and write its files (module docstring)."""
-    protocol_path = Path(opts.protocol_path or default_protocol_path()).resolve()
-    protocol = load_protocol(protocol_path)
-    check_options(opts, protocol, protocol_path)
+    path = None if opts.protocol_path is None else Path(opts.protocol_path).resolve()
+    source = ProtocolSource.of(path, opts.sets)
+    protocol = source.load()
+    check_options(opts, protocol, source.describe())
     out = Path(opts.out).resolve()
     output_folder(out)
-    _claim(out, settings(opts, protocol, protocol_path))
-    jobs = plan(opts, protocol, protocol_path, out)
+    claim(out / SETTINGS_FILE, settings(opts, protocol, source))
+    jobs = plan(opts, protocol, source, out)
     progress = EpisodeProgress(out, sum(j.episodes for j in jobs), enabled=opts.progress)
     try:
         results = execute(jobs, opts.workers, opts.ray, progress)

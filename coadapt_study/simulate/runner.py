@@ -32,11 +32,13 @@ import pandas as pd
 
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.human.personas import PersonaDraw, sample_cohort
-from coadapt_study.protocol.loader import default_protocol_path, load_protocol
+from coadapt_study.protocol.loader import default_protocol_path
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
 from coadapt_study.recording.records import ARM_RUNS_DIR, EPISODES_FILE, Phase
+from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX, SIMULATION_SEED_STRIDE
 from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
 from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
 from coadapt_study.simulate.arm_specs import ARMS
@@ -47,6 +49,7 @@ from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, 
 from coadapt_study.simulate.progress import EpisodeProgress
 from coadapt_study.simulate.units import participant_id, participant_index, unit_seed
 from coadapt_study.study.participants import Registry, assign_condition
+from coadapt_study.study.startup import check_protocol
 
 
 @dataclass
@@ -55,6 +58,7 @@ class SimulationOptions:
 
     cohort: int
     protocol_path: Path | None = None
+    overrides: tuple[str, ...] = ()  # ``--set KEY=VALUE`` items: every job loads the protocol with them
     seed: int = 0
     out: Path = Path("simulation")
     workers: int = 2
@@ -95,12 +99,17 @@ class Simulation:
     def __init__(self, opts: SimulationOptions) -> None:
         self.opts = opts
         self.protocol_path = Path(opts.protocol_path or default_protocol_path()).resolve()
-        self.protocol = load_protocol(self.protocol_path)
-        if self.protocol.study is None:
-            raise ProtocolError(f"{self.protocol_path}: has no study section; `coadapt simulate` needs one")
+        #: the protocol every job loads (the file and the overrides; picklable for workers and Ray)
+        self.source = ProtocolSource.of(self.protocol_path, opts.overrides)
+        self.protocol = check_protocol(self.source).protocol
         self.study = self.protocol.study
-        if opts.cohort < 1:
-            raise ProtocolError(f"--cohort must be >= 1, got {opts.cohort}")
+        if not 1 <= opts.cohort <= MAX_COHORT:
+            raise ProtocolError(f"--cohort must be within 1..{MAX_COHORT} (ids P01..P999), got {opts.cohort}")
+        if not 0 <= opts.seed <= SIMULATION_SEED_MAX:
+            raise ProtocolError(
+                f"--seed must be within 0..{SIMULATION_SEED_MAX} (participant i's sessions are seeded "
+                f"seed * {SIMULATION_SEED_STRIDE} + i), got {opts.seed}"
+            )
         self.out = Path(opts.out).resolve()
         self.data = self.out / "participants"
         self.runs = self.out / "runs"
@@ -220,7 +229,7 @@ class Simulation:
             units.append(Unit(pid, d.index, unit_seed(self.opts.seed, d.index), condition, vib[condition]))
         tasks = sorted({b.task for b in self.study.blocks if not b.selected_only})
         return plan_arm_jobs(
-            self.protocol_path, tasks, self.opts.arms, units, self.opts.seed,
+            self.source, tasks, self.opts.arms, units, self.opts.seed,
             {t: self._episodes(t) for t in tasks}, tensorboard=self.opts.tensorboard,
             folder=self.out / ARM_RUNS_DIR,
         )  # fmt: skip
@@ -308,7 +317,7 @@ class Simulation:
         return ParticipantJob(
             participant=pid, persona=d.persona, seed=unit_seed(self.opts.seed, d.index),
             cohort_seed=self.opts.seed,
-            index=d.index, protocol=self.protocol_path, data=self.data, task=task,
+            index=d.index, protocol=self.source, data=self.data, task=task,
             fail=pid in self.opts.fail_participants,
         )  # fmt: skip
 
@@ -324,7 +333,7 @@ class Simulation:
                 task,
                 seed,
                 self._episodes(task),
-                self.protocol_path,
+                self.source,
                 self.runs / f"T{task}-s{seed}",
                 self.opts.tensorboard,
             )
@@ -390,7 +399,7 @@ class Simulation:
                         plan.task,
                         plan.episodes,
                         seed,
-                        self.protocol_path,
+                        self.source,
                         self.data,
                         self.opts.tensorboard,
                     )

@@ -1,12 +1,15 @@
 """The sampling units of a simulated study and of its comparisons: participant ids and PPO seeds.
 
 Unit ``i`` (0-based) of the cohort sampled with ``cohort_seed`` is participant ``P{i+1:02d}``, whose
-session trains PPO from seed ``cohort_seed * 1000 + i``. Every arm of a comparison runs unit ``i``
-with that same seed (and, where a participant pushes, that same participant), so the arms are paired
-unit by unit, and with cohort seed 0 the PPO-only baseline of seed ``i`` is unit ``i``'s ``ppo_only``.
+session trains PPO from seed ``cohort_seed * SIMULATION_SEED_STRIDE + i`` (the stride is 1000). Every
+arm of a comparison runs unit ``i`` with that same seed (and, where a participant pushes, that same
+participant), so the arms are paired unit by unit, and with cohort seed 0 the PPO-only baseline of seed
+``i`` is unit ``i``'s ``ppo_only``.
 """
 
 from __future__ import annotations
+
+from coadapt_study.seeds import SIMULATION_SEED_STRIDE
 
 
 def participant_id(index: int) -> str:
@@ -21,4 +24,4 @@ def participant_index(pid: str) -> int:
 
 def unit_seed(cohort_seed: int, index: int) -> int:
     """PPO's seed for unit ``index`` of the cohort sampled with ``cohort_seed``."""
-    return cohort_seed * 1000 + index
+    return cohort_seed * SIMULATION_SEED_STRIDE + index

@@ -4,9 +4,11 @@ Order: consent ▶ pre-questionnaire ▶ training (task explanation, rumble demo
 (co-adaptive training within the episode limit, ended early on the participant's "end early", then a
 scored autonomous test episode) ▶ the post-questionnaire after the block that names it ▶ done.
 
-Start-up checks come first and write nothing: the protocol, the participant id, the device spec, the
-state of existing data (a task that already has data is refused unless ``resume``). No folder is
-created and nothing is recorded before consent is given for the protocol's consent version.
+Start-up checks come first and write nothing: the protocol with its ``--set`` overrides
+(:func:`~coadapt_study.study.startup.check_protocol`, the same check as ``coadapt protocol check``), the
+seed, the participant id, the device spec, the state of existing data (a task that already has data is
+refused unless ``resume``). No folder is created and nothing is recorded before consent is given for the
+protocol's consent version.
 The same loop serves a person (wall-clock paced, display on), the synthetic participant (as fast as
 the CPU allows, answering the questionnaires itself) and the scripted device; only the device and the
 pacing differ, and the session asks the device what it can do (its capabilities, declared on
@@ -24,38 +26,38 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study import __version__
-from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, ProtocolError, RecordingError
+from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, RecordingError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
 from coadapt_study.human.devices import HumanDevice, make_device
-from coadapt_study.human.devices.base import restore_device
-from coadapt_study.human.feedback import vibrotactile_intensity
-from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
+from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
-from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
+from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.protocol.study import ConditionConfig, StudyConfig, TaskBlock
 from coadapt_study.recording.datapackage import software_versions
-from coadapt_study.recording.readers import read_events, read_manifest
-from coadapt_study.recording.recorder import ParticipantRecorder, participant_folder, torn_reason
-from coadapt_study.recording.records import MANIFEST_FILE, MODELS_DIR, STATE_GLOB, model_of_state
+from coadapt_study.recording.recorder import (
+    ParticipantRecorder,
+    participant_folder,
+)
+from coadapt_study.recording.records import (
+    MANIFEST_FILE,
+)
+from coadapt_study.seeds import SEED_MAX, SESSION_SEED_MAX
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
-from coadapt_study.study.consent import consent_event_fields, consent_recorded, request_consent
+from coadapt_study.study.consent import consent_event_fields, consent_recorded
 from coadapt_study.study.lock import acquire_participant_lock, ensure_not_locked
 from coadapt_study.study.pacing import REAL_TIME, Pacing
 from coadapt_study.study.participants import (
     Registry,
     assign_condition,
-    choose_condition,
     reconcile_registry,
     validate_participant_id,
 )
-from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire, load_answers
 from coadapt_study.study.screens import TaskScreens, wait_for_confirm
+from coadapt_study.study.session_checks import StartupChecks
+from coadapt_study.study.session_resume import ResumedDevice
+from coadapt_study.study.session_steps import ParticipantSteps
+from coadapt_study.study.startup import check_protocol
 from coadapt_study.study.terminal import Terminal
-
-TRAINING_EVENT = "training_done"
-#: The answers file's consent section (``consent: {given: yes}``) and the values it accepts.
-CONSENT_KEY = "consent"
-CONSENT_YES = frozenset({"yes", "true", "1"})
-CONSENT_VALUES = CONSENT_YES | {"no", "false", "0"}
 
 
 @dataclass
@@ -65,6 +67,7 @@ class SessionOptions:
     participant: str
     task: int | None = None
     protocol_path: Path | None = None
+    overrides: tuple[str, ...] = ()  # ``--set KEY=VALUE`` items (protocol/overrides.py)
     device: str = "synthetic"
     data: Path = Path("participants")
     resume: bool = False
@@ -107,8 +110,10 @@ def git_commit() -> str | None:
     return out.stdout.strip() or None
 
 
-class Session:
-    """One invocation of ``coadapt run``."""
+class Session(StartupChecks, ParticipantSteps, ResumedDevice):
+    """One invocation of ``coadapt run``: the order of the session and its recording. The checks before
+    consent (:mod:`.session_checks`), consent, questionnaires and training (:mod:`.session_steps`) and the
+    device of a resumed session (:mod:`.session_resume`) are mixed in from their own modules."""
 
     _display: Any = None  # the participant's window, once opened
     _flow: Any = None  # the participant pages in that window (study.pages.PageFlow)
@@ -119,10 +124,11 @@ class Session:
     def __init__(self, opts: SessionOptions, terminal: Terminal | None = None) -> None:
         self.opts = opts
         self.term = terminal or Terminal()
-        self.protocol_path = Path(opts.protocol_path) if opts.protocol_path else default_protocol_path()
-        self.protocol: Protocol = load_protocol(self.protocol_path)
-        if self.protocol.study is None:
-            raise ProtocolError(f"{self.protocol_path}: has no study section; `coadapt run` needs one")
+        self.source = ProtocolSource.of(opts.protocol_path, opts.overrides)
+        self.protocol_path = self.source.path
+        checked = check_protocol(self.source)
+        self.protocol: Protocol = checked.protocol
+        self._loop: ControlLoop | None = checked.loop  # the start poses are solved on it
         self.study: StudyConfig = self.protocol.study
         self.pid = validate_participant_id(opts.participant, self.study.participant_id)
         self.tick_s = self.protocol.learning.tick_s
@@ -136,104 +142,35 @@ class Session:
                 f"device {opts.device!r} reads keys through the display window; drop --no-display"
             )
         self.data = Path(opts.data)
+        if self.data.exists() and not self.data.is_dir():
+            raise RecordingError(f"--data {self.data}: is a file, not a data folder")
         self.folder = participant_folder(self.data, self.pid)
         self.seed = participant_seed(self.pid, opts.seed)
+        if not 0 <= self.seed <= SESSION_SEED_MAX:
+            raise ParticipantError(
+                f"--seed {self.seed}: must be within 0..{SESSION_SEED_MAX} (each block is seeded "
+                f"seed + task, and stable-baselines3 takes seeds up to {SEED_MAX})"
+            )
         self.blocks = self._requested_blocks()
         self.answers = self._load_answers(opts.answers) if opts.answers else None
+        self._check_someone_answers()
         if opts.screenshot is not None and Path(opts.screenshot).suffix.lower() != ".png":
             raise RecordingError(f"--screenshot {opts.screenshot}: the file name must end in .png")
         self.registry = Registry(self.data)
-        self._loop = None
         self._screenshot_saved = False
 
     @property
-    def loop(self):
+    def loop(self) -> ControlLoop:
         """One control loop (plant) for the whole session: the display window shows it throughout."""
         if self._loop is None:
-            from coadapt_study.loop import ControlLoop
-
             self._loop = ControlLoop(self.protocol)
         return self._loop
 
     # -- start-up checks (write nothing) ---------------------------------------------------------------
-    def _load_answers(self, path: Path) -> dict[str, dict[str, Any]]:
-        """Read the answers file and validate every answer in it now, not when its questionnaire comes."""
-        qs = [self.study.pre_questionnaire, self.study.post_questionnaire]
-        answers = load_answers(path, [q.id for q in qs] + [CONSENT_KEY])
-        for q in qs:
-            if q.id in answers:
-                try:
-                    answer_from_mapping(q, answers[q.id])
-                except ProtocolError as exc:
-                    raise ProtocolError(f"{path}: {exc}") from None
-        if CONSENT_KEY in answers:
-            given = str(answers[CONSENT_KEY].get("given", "")).strip().lower()
-            if given not in CONSENT_VALUES:
-                raise ProtocolError(
-                    f"{path}: consent.given must be one of {sorted(CONSENT_VALUES)} (got {given!r})"
-                )
-        return answers
-
     def _requested_blocks(self) -> list[TaskBlock]:
         if self.opts.task is not None:
             return [self.study.block(self.opts.task)]
         return [b for b in self.study.blocks if not b.selected_only]
-
-    def _existing_state(self) -> dict[int, str]:
-        """Per requested task: 'none', 'partial' (human episodes, no test) or 'done' (test recorded)."""
-        state = {b.task: "none" for b in self.blocks}
-        if not (self.folder / MANIFEST_FILE).exists():
-            return state
-        from coadapt_study.recording.readers import read_episodes
-
-        eps = read_episodes(self.folder)
-        for b in self.blocks:
-            rows = eps[eps["task"] == b.task]
-            if (rows["phase"] == TEST).any():
-                state[b.task] = "done"
-            elif len(rows):
-                state[b.task] = "partial"
-        return state
-
-    def _check_can_start(self, state: dict[int, str]) -> None:
-        exists = (self.folder / MANIFEST_FILE).exists()
-        if self.folder.exists() and not exists and any(self.folder.iterdir()):
-            raise ParticipantError(f"{self.folder}: holds files but no {MANIFEST_FILE}; refusing to mix data")
-        if self.opts.resume and not exists:
-            raise ParticipantError(f"--resume: participant {self.pid} has no data in {self.data}")
-        if exists:
-            self._check_same_study()
-        if not self.opts.resume:
-            started = [t for t, s in state.items() if s != "none"]
-            if started:
-                raise ParticipantError(
-                    f"participant {self.pid} already has data for task {started[0]} in {self.folder}; "
-                    "use --resume to continue"
-                )
-        if not exists:
-            choose_condition(self.registry, self.study.conditions, self.pid, self.study.assignment.seed)
-
-    def _check_same_study(self) -> None:
-        """A participant's later sessions run the protocol (by content) and the device they started with."""
-        manifest = read_manifest(self.folder)
-        started = manifest.get("protocol_sha256")
-        now = protocol_hash(self.protocol_path)
-        if started is not None and started != now:
-            changed = _changed_fields(manifest.get("protocol"), self.protocol.model_dump(mode="json"))
-            what = f"changed: {', '.join(changed[:3])}{' …' if len(changed) > 3 else ''}" if changed else (
-                "the same values; only comments or formatting differ"
-            )  # fmt: skip
-            raise ParticipantError(
-                f"{self.protocol_path}: differs from the protocol {self.pid} started with "
-                f"({manifest.get('protocol_file')}, sha256 {str(started)[:12]}, now {now[:12]}; {what}); "
-                "continue with the original protocol or use a new participant id"
-            )
-        device = manifest.get("device")
-        if device is not None and device != self.opts.device:
-            raise ParticipantError(
-                f"--device {self.opts.device}: {self.pid} started with --device {device}; "
-                "a participant keeps their device"
-            )
 
     # -- the session -----------------------------------------------------------------------------------
     def run(self) -> SessionResult:
@@ -320,42 +257,12 @@ class Session:
         entry = self.registry.get(self.pid)
         return entry.condition if entry else ""
 
-    def _make_device(self) -> HumanDevice:
-        """The session's device; on ``--resume``, a device that snapshots comes back as last saved."""
-        if self.device.snapshots and self.opts.resume:
-            restored = self._restore_device()
-            if restored is not None:
-                return restored
-        return self.device
-
-    def _snapshot_path(self) -> Path | None:
-        """The state file of the most recent whole checkpoint (any task), for restoring a synthetic
-        participant; torn ones are passed over (the block logs the fallback)."""
-        models = self.folder / MODELS_DIR
-        if not models.is_dir():
-            return None
-        states = sorted(models.glob(STATE_GLOB), key=lambda p: p.stat().st_mtime, reverse=True)
-        for state in states:
-            model = model_of_state(state)
-            if model is not None and model.is_file() and torn_reason(model, state) is None:
-                return state
-        return None
-
-    def _restore_device(self) -> HumanDevice | None:
-        """The device saved with the most recent whole checkpoint, or None if there is none."""
-        path = self._snapshot_path()
-        if path is None:
-            return None
-        snap = (load_state(path) or {}).get("device")
-        if snap is None:
-            return None
-        return restore_device(snap)  # restored closed (HumanDevice.__getstate__); the session opens it
-
     def _manifest(self, condition: ConditionConfig) -> dict[str, Any]:
         return {
             "protocol": self.protocol.model_dump(mode="json"),
             "protocol_file": str(self.protocol_path),
-            "protocol_sha256": protocol_hash(self.protocol_path),
+            "protocol_overrides": self.source.override_texts,
+            "protocol_sha256": self.source.sha256(),
             "package_version": __version__,
             "versions": software_versions(),
             "git_commit": git_commit(),
@@ -364,133 +271,6 @@ class Session:
             "condition_label": condition.label,
             "vibrotactile": condition.vibrotactile,
         }
-
-    def _ask_consent(self, device: HumanDevice, stack: ExitStack | None = None) -> bool:
-        scripted: bool | None = None
-        if self.answers is not None and CONSENT_KEY in self.answers:
-            scripted = str(self.answers[CONSENT_KEY].get("given", "")).strip().lower() in CONSENT_YES
-        elif device.answers_questionnaires:
-            scripted = True
-        flow = self._page_flow(device, stack)
-        if flow is not None and (flow.responder is None) == (scripted is None):
-            if flow.responder is not None:
-                flow.responder.consent = bool(scripted)
-            return flow.consent(self.study.consent)
-        if self.answers is not None and CONSENT_KEY in self.answers:
-            self.term.say(f"consent (version {self.study.consent.version}) from the answers file: {scripted}")
-            return bool(scripted)
-        if device.answers_questionnaires:
-            self.term.say(f"consent (version {self.study.consent.version}): {device.name} consents")
-            return True
-        return request_consent(self.study.consent, self.term.ask, self.term.say)
-
-    def _page_flow(self, device: HumanDevice, stack: ExitStack | None = None) -> Any:
-        """The participant pages in the window (a person answers; a script answers with the same moves), or
-        None without a window. Opens the window (with ``stack``) and the device on first use."""
-        if self._flow is not None:
-            return self._flow
-        if not (self.show_display or self.opts.screenshot_dir):
-            return None
-        if self._display is None:
-            if stack is None:
-                return None
-            self._make_display(stack)
-        if not device.is_open:
-            device.open()
-            if stack is not None:
-                stack.callback(device.close)
-        from coadapt_study.study.mirror import PageMirror
-        from coadapt_study.study.pages import PageFlow, ScriptedResponder
-
-        self._flow = PageFlow(
-            self._display, device, mirror=PageMirror(self.term), screenshots=self._screenshots(),
-            responder=None if self.person else ScriptedResponder(),
-        )  # fmt: skip
-        return self._flow
-
-    def _screenshots(self) -> Any:
-        if self._shots is None and self.opts.screenshot_dir is not None:
-            from coadapt_study.study.pages import ScreenshotSink
-
-            self._shots = ScreenshotSink(self.opts.screenshot_dir)
-        return self._shots
-
-    def _questionnaire(self, rec: ParticipantRecorder, device: HumanDevice, q: Questionnaire) -> None:
-        answered = rec.answered(q.id)
-        if all(item.id in answered for item in q.items):
-            return
-        rec.event("questionnaire_started", questionnaire=q.id)
-        script = None
-        if self.answers is not None and q.id in self.answers:
-            script = answer_from_mapping(q, self.answers[q.id], answered)
-        elif device.answers_questionnaires:
-            script = answer_from_mapping(q, device.answer(q), answered)
-        flow = self._page_flow(device)
-        if flow is not None and (flow.responder is None) == (script is None):
-            from coadapt_study.display.pages import InfoPage
-            from coadapt_study.study.pages import INSTRUCTIONS_MD
-
-            if flow.responder is not None:
-                flow.responder.answers[q.id] = dict(script or [])
-            if "instructions" not in flow.visited:
-                flow.info(InfoPage("instructions", "Instructions", INSTRUCTIONS_MD, button="Start"))
-
-            def record(item: str, value: Any, revised: bool) -> None:
-                rec.answer(q.id, item, value, revised=revised)
-                if revised:
-                    rec.event("answer_changed", questionnaire=q.id, item=item)
-
-            flow.questionnaire(q, record, answered)
-        elif script is not None:
-            for item, value in script:
-                rec.answer(q.id, item, value)
-        else:
-            ask_questionnaire(q, self.term.ask, self.term.say, lambda i, v: rec.answer(q.id, i, v), answered)
-        rec.event("questionnaire_finished", questionnaire=q.id)
-
-    def _questionnaires_done(self) -> bool:
-        from coadapt_study.recording.readers import read_questionnaires
-
-        answers = read_questionnaires(self.folder)
-        needed = [self.study.pre_questionnaire] + [
-            self.study.questionnaire(b.questionnaire_after) for b in self.blocks if b.questionnaire_after
-        ]
-        for q in needed:
-            have = set(answers.loc[answers["questionnaire"] == q.id, "item"])
-            if not all(i.id in have for i in q.items):
-                return False
-        return True
-
-    def _training(self, rec: ParticipantRecorder, device: HumanDevice, condition: ConditionConfig) -> None:
-        if any(e.get("event") == TRAINING_EVENT for e in read_events(rec.folder)):
-            return
-        from coadapt_study.display.pages import InfoPage
-        from coadapt_study.study.pages import feedback_demo_md
-
-        tr = self.study.training
-        flow = self._page_flow(device)
-        if flow is not None:
-            flow.info(InfoPage("training", "Training", tr.explanation.strip()))
-        else:
-            self.term.say(tr.explanation.strip())
-        if condition.vibrotactile:
-            self.term.say("Feedback demonstration: the pad vibrates as it will for these force errors (N):")
-            shown: list[tuple[float, float]] = []
-            for err in tr.rumble_sweep_errors_n:
-                level = vibrotactile_intensity(err, self.protocol.human.feedback)
-                device.send_feedback(level)
-                shown.append((err, level))
-                self.term.say(f"  error {err:+6.1f} N -> vibration {level:.2f}")
-                if flow is not None:
-                    flow.present(InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown)))
-                if self.person:
-                    self.opts.pacing.sleep(tr.sweep_step_s)
-            device.send_feedback(0.0)
-            if flow is not None:
-                flow.info(
-                    InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown, done=True))
-                )
-        rec.event(TRAINING_EVENT, vibrotactile_demo=condition.vibrotactile)
 
     def _open_live_view(self, stack: ExitStack) -> None:
         """After consent (it records the session): the experimenter's live view (``--rerun``)."""
@@ -639,16 +419,6 @@ class Session:
     def _all_done(self, rec: ParticipantRecorder) -> bool:
         blocks = [b for b in self.study.blocks if not b.selected_only]
         return all(rec.completed_episodes(b.task, TEST) for b in blocks) and self._questionnaires_done()
-
-
-def _changed_fields(old: Any, new: Any, prefix: str = "") -> list[str]:
-    """Dotted paths where two protocol dumps differ (``tasks.task1.reference_force_n``)."""
-    if isinstance(old, dict) and isinstance(new, dict):
-        out: list[str] = []
-        for key in sorted(set(old) | set(new), key=str):
-            out += _changed_fields(old.get(key), new.get(key), f"{prefix}{key}.")
-        return out
-    return [] if old == new else [prefix.rstrip(".") or "<protocol>"]
 
 
 def run_session(opts: SessionOptions, terminal: Terminal | None = None) -> SessionResult:

@@ -45,9 +45,9 @@ def runs() -> dict[str, np.ndarray]:
     from coadapt_study.learning.human_seam import ScriptedForce
     from coadapt_study.ppo.algorithm import LearningRule
     from coadapt_study.ppo.training import EpisodeTrainer
-    from coadapt_study.protocol.loader import load_protocol
+    from coadapt_study.protocol.loader import shipped_protocol
 
-    proto = load_protocol()
+    proto = shipped_protocol()
     out: dict[str, np.ndarray] = {}
     for name, task, seed, human, rule, episodes in PLANS:
         press = ScriptedForce(lambda t: 40.0 if t > 0.5 else 0.0) if human else None

@@ -1,0 +1,217 @@
+"""``coadapt sweep``: where does human guidance help? The comparison of ``coadapt compare`` in every cell
+of a grid of protocol settings, on paired units, on local workers or a Ray cluster.
+
+Each cell (:mod:`.sweep_grid`) is a comparison folder ``<out>/cells/<cell>/`` laid out and resumed as
+``coadapt compare``'s; every cell's arm runs join one queue, longest first. ``<out>/sweep.json`` records
+the grid and the settings: an ``--out`` that holds a sweep of another grid is refused, and a rerun of
+the same command resumes (finished arm runs are kept; a run cut short by Ctrl-C or a killed worker is
+set aside and run again). Then it writes, into ``<out>``:
+
+- ``sweep.csv``: one row per arm run, the cell (``cell`` and one column per grid key) and the columns of
+  ``comparison.csv``;
+- ``sweep_stats.csv``: per cell, task and arm, its Kaplan-Meier median and the ratio to ``ppo_only``'s
+  with a paired bootstrap 95 % CI (:func:`coadapt_study.analysis.comparison.ratio_to_reference`);
+- ``figures/``: the ratio per cell, a line plot for one grid key and heat maps for two (PDF + PNG);
+- ``sweep.md``: in plain words, per task and arm, where it beats ``ppo_only``, where it does not, and
+  where the data cannot tell.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from coadapt_study.analysis.comparison import ratio_to_reference, sweep_figures
+from coadapt_study.errors import ProtocolError, SimulationInterruptedError
+from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.folders import output_folder
+from coadapt_study.simulate.arm_report import comparison_frame
+from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
+from coadapt_study.simulate.arm_specs import REFERENCE_ARM
+from coadapt_study.simulate.compare import SETTINGS_FILE as COMPARISON_SETTINGS
+from coadapt_study.simulate.compare import (
+    ComparisonOptions,
+    check_options,
+    claim,
+    execute,
+    plan,
+    protocol_digest,
+    settings,
+    write_comparison,
+)
+from coadapt_study.simulate.jobs import JobResult
+from coadapt_study.simulate.progress import EpisodeProgress
+from coadapt_study.simulate.sweep_grid import Cell, GridAxis, parse_grid, plan_cells
+
+SETTINGS_FILE, CELLS_DIR = "sweep.json", "cells"
+SWEEP_FILE, STATS_FILE, WORDS_FILE, FIGURES_DIR = "sweep.csv", "sweep_stats.csv", "sweep.md", "figures"
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """What ``coadapt sweep`` was asked to do (``grid``: the ``--grid`` items; ``sets``: ``--set``)."""
+
+    grid: tuple[str, ...]
+    tasks: tuple[int, ...]
+    arms: tuple[str, ...]
+    units: int
+    cap: int
+    out: Path
+    protocol_path: Path | None = None
+    sets: tuple[str, ...] = ()
+    cohort_seed: int = 0
+    workers: int = 2
+    ray: str | None = None
+    progress: bool = True
+
+
+@dataclass
+class SweepResult:
+    """The cells, every arm run's outcome by cell, the failed jobs and the files written."""
+
+    out: Path
+    cells: list[Cell]
+    outcomes: dict[str, list[ArmOutcome]] = field(default_factory=dict)
+    failed: list[JobResult] = field(default_factory=list)
+    files: list[Path] = field(default_factory=list)
+
+
+def prepare(opts: SweepOptions) -> tuple[ProtocolSource, tuple[GridAxis, ...], list[Cell]]:
+    """Every check before anything is written: the grid, each cell's protocol and comparison settings."""
+    path = None if opts.protocol_path is None else Path(opts.protocol_path).resolve()
+    base = ProtocolSource.of(path, opts.sets)
+    axes = parse_grid(opts.grid)
+    cells = plan_cells(base, axes, opts.tasks)
+    for cell in cells:
+        check_options(_comparison(opts, cell), cell.source.load(), cell.source.describe())
+    return base, axes, cells
+
+
+def _comparison(opts: SweepOptions, cell: Cell) -> ComparisonOptions:
+    """The comparison of one cell."""
+    return ComparisonOptions(
+        tasks=opts.tasks, arms=opts.arms, units=opts.units, cap=opts.cap, cohort_seed=opts.cohort_seed,
+        out=Path(opts.out) / CELLS_DIR / cell.id, workers=opts.workers, ray=opts.ray, progress=False,
+    )  # fmt: skip
+
+
+def sweep_settings(opts: SweepOptions, base: ProtocolSource, axes: tuple[GridAxis, ...]) -> dict:
+    """What ``sweep.json`` records: the grid, the settings and the protocol (a rerun must repeat them)."""
+    return {
+        "grid": [[a.key, list(a.texts)] for a in axes], "tasks": list(opts.tasks), "arms": list(opts.arms),
+        "units": opts.units, "cap": opts.cap, "cohort_seed": opts.cohort_seed,
+        "protocol": str(base.path), "sets": base.override_texts,
+        "protocol_values_sha256": protocol_digest(base.load()),
+    }  # fmt: skip
+
+
+def run_sweep(opts: SweepOptions) -> SweepResult:
+    """Run (or resume) the sweep and write its files (module docstring)."""
+    base, axes, cells = prepare(opts)
+    out = Path(opts.out).resolve()
+    output_folder(out)
+    claim(out / SETTINGS_FILE, sweep_settings(opts, base, axes), what="sweep")
+    jobs: dict[str, list[ArmJob]] = {}
+    for cell in cells:
+        copts = _comparison(opts, cell)
+        protocol = cell.source.load()
+        cell_out = out / CELLS_DIR / cell.id
+        output_folder(cell_out)
+        claim(cell_out / COMPARISON_SETTINGS, settings(copts, protocol, cell.source))
+        jobs[cell.id] = plan(copts, protocol, cell.source, cell_out, group=cell.id)
+    queue = [j for cell_jobs in jobs.values() for j in cell_jobs]
+    progress = EpisodeProgress(out, sum(j.episodes for j in queue), enabled=opts.progress)
+    try:
+        results = execute(queue, opts.workers, opts.ray, progress)
+    except KeyboardInterrupt:
+        raise SimulationInterruptedError(
+            f"interrupted; run the same command again to resume (finished arm runs are kept in {out})"
+        ) from None
+    finally:
+        progress.close()
+    ran = {r.name: r for r in results}
+    result = SweepResult(out, cells, failed=[r for r in results if not r.ok])
+    caps = {(a, t): opts.cap for a in opts.arms for t in opts.tasks}
+    for cell in cells:
+        done = [
+            ArmOutcome.from_dict(ran[j.name].detail)
+            for j in jobs[cell.id]
+            if j.name in ran and ran[j.name].ok
+        ]
+        result.outcomes[cell.id] = done
+        write_comparison(done, caps, out / CELLS_DIR / cell.id)
+    result.files = write_sweep(result, axes, caps)
+    return result
+
+
+def sweep_frame(result: SweepResult, axes: tuple[GridAxis, ...]) -> pd.DataFrame:
+    """``sweep.csv``: the cell, one column per grid key, then the comparison's columns."""
+    frames = []
+    for cell in result.cells:
+        frame = comparison_frame(result.outcomes.get(cell.id, []))
+        values = dict(cell.values)
+        for i, axis in enumerate(axes):
+            frame.insert(i, axis.key, values[axis.key])
+        frame.insert(0, "cell", cell.id)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
+
+
+def write_sweep(
+    result: SweepResult, axes: tuple[GridAxis, ...], caps: dict[tuple[str, int], int]
+) -> list[Path]:
+    """``sweep.csv``, ``sweep_stats.csv``, the figures and ``sweep.md`` (module docstring)."""
+    out = result.out
+    frame = sweep_frame(result, axes)
+    frame.to_csv(out / SWEEP_FILE, index=False)
+    files = [out / SWEEP_FILE]
+    if frame.empty or REFERENCE_ARM not in set(frame["arm"]):
+        return files
+    keys = ["cell", *(a.key for a in axes)]
+    ratios = ratio_to_reference(frame, caps, keys=keys, source=str(out / SWEEP_FILE))
+    ratios.to_csv(out / STATS_FILE, index=False)
+    files.append(out / STATS_FILE)
+    figures = sweep_figures(ratios.drop(columns=["cell"]), out / FIGURES_DIR, keys=[a.key for a in axes])
+    files += figures
+    atomic_write_text(out / WORDS_FILE, sweep_markdown(ratios, axes), replace=True)  # derived: rewritten
+    files.append(out / WORDS_FILE)
+    return files
+
+
+def sweep_markdown(ratios: pd.DataFrame, axes: tuple[GridAxis, ...]) -> str:
+    """Per task and arm: the cells where it needs fewer episodes than ``ppo_only`` (the ratio's CI below
+    1), more (above 1), and where the data cannot tell (the CI crosses 1, or no median is reached)."""
+    grid = "; ".join(f"`{a.key}` = {', '.join(a.texts)}" for a in axes)
+    lines = [
+        "# Sweep: where does the arm beat `ppo_only`?", "",
+        f"Grid: {grid}. In each cell every arm trained the same paired units (a participant and a PPO seed);",
+        "the ratio is the arm's Kaplan-Meier median episodes to success over `ppo_only`'s, with a paired",
+        "bootstrap 95 % CI; below 1 the arm needs fewer episodes. `sweep_stats.csv` has every number.", "",
+    ]  # fmt: skip
+    for task in sorted(set(ratios["task"].astype(int))):
+        lines.append(f"## Task {task}")
+        lines.append("")
+        at_task = ratios[ratios["task"] == task]
+        for arm in dict.fromkeys(at_task["arm"]):
+            rows = at_task[at_task["arm"] == arm]
+            parts = []
+            for verdict, words in (("faster", "beats `ppo_only`"), ("slower", "is slower than `ppo_only`"),
+                                   ("cannot tell", "cannot be told from `ppo_only`")):  # fmt: skip
+                cells = [f"{r.cell} ({r.reported})" for r in rows.itertuples() if r.verdict == verdict]
+                if cells:
+                    parts.append(f"{words} in {len(cells)} of {len(rows)} cells: " + "; ".join(cells))
+            lines.append(f"- **`{arm}`** " + ". It ".join(parts) + ".")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def load_settings(out: Path) -> dict:
+    """The ``sweep.json`` of a sweep folder (for ``coadapt bench sweep --from``)."""
+    path = out / SETTINGS_FILE
+    if not path.is_file():
+        raise ProtocolError(f"{out}: not a sweep folder (no {SETTINGS_FILE})")
+    return json.loads(path.read_text(encoding="utf-8"))

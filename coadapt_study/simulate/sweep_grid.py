@@ -1,0 +1,185 @@
+"""The grid of ``coadapt sweep``: ``--grid KEY=V1,V2,...`` axes, their cells and each cell's protocol.
+
+A key is the dotted path of a protocol field (as ``--set``), or the derived ``regime.human_share``
+(:mod:`coadapt_study.learning.human_share`): the share of the force the untrained mean action lacks that
+the human's full press supplies, which sets each task's ``z_offset_m`` (and the controller's error bound
+where it must follow); the values it resolves to are written into the cell's protocol as overrides. A
+cell is one combination of the axes' values. Its protocol is the sweep's protocol with the sweep's
+``--set`` overrides and the cell's values written in, validated by the schema like a file, so a bad
+value is a one-line error naming the key and value before anything runs.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from coadapt_study.errors import ProtocolError
+from coadapt_study.learning.human_share import KEY as HUMAN_SHARE
+from coadapt_study.learning.human_share import apply_human_share
+from coadapt_study.protocol.files import parse_yaml
+from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.source import ProtocolSource
+
+#: Grid keys that are not protocol fields but are resolved to protocol fields per cell.
+DERIVED_KEYS = (HUMAN_SHARE,)
+#: Characters a value may not contain (it names the cell's folder).
+_UNSAFE = set('/\\\0\n\r\t"')
+
+
+@dataclass(frozen=True, slots=True)
+class GridAxis:
+    """One ``--grid KEY=V1,V2,...``: the key and its values as given."""
+
+    key: str
+    texts: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class Cell:
+    """One combination of the axes' values and the protocol it runs on."""
+
+    id: str
+    values: tuple[tuple[str, str], ...]  # (key, value text), one per axis, in the axes' order
+    source: ProtocolSource
+    derived: tuple[str, ...] = ()  # the KEY=VALUE overrides a derived key resolved to
+
+    def value(self, key: str) -> str:
+        """This cell's value of axis ``key``."""
+        return dict(self.values)[key]
+
+
+def split_values(text: str) -> list[str]:
+    """``V1,V2,...`` split at the commas outside brackets and quotes (``[32,32],[64,64]`` is two values)."""
+    values, depth, quote, start = [], 0, "", 0
+    for i, ch in enumerate(text):
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            values.append(text[start:i].strip())
+            start = i + 1
+    values.append(text[start:].strip())
+    return values
+
+
+def parse_grid(items: Sequence[str]) -> tuple[GridAxis, ...]:
+    """The ``--grid`` items as axes.
+
+    Raises:
+        ProtocolError: no item, an item that is not ``KEY=V1,V2,...``, an empty or repeated value, a key
+        given twice, a value that cannot name a folder.
+    """
+    if not items:
+        raise ProtocolError("--grid: give at least one KEY=V1,V2,... (e.g. learning.ppo.log_std_init=-1,0)")
+    axes: list[GridAxis] = []
+    for item in items:
+        key, sep, rest = item.partition("=")
+        key = key.strip()
+        if not sep or not key or not rest.strip():
+            raise ProtocolError(f"--grid {item!r}: expected KEY=V1,V2,... (e.g. regime.human_share=0.3,0.5)")
+        texts = split_values(rest)
+        if any(not t for t in texts):
+            raise ProtocolError(f"--grid {item!r}: an empty value")
+        if len(set(texts)) != len(texts):
+            raise ProtocolError(f"--grid {item!r}: a value is listed twice")
+        bad = [t for t in texts if _UNSAFE & set(t)]
+        if bad:
+            raise ProtocolError(f"--grid {key}={bad[0]}: no / \\ or quotes in a value (it names a folder)")
+        if key in (a.key for a in axes):
+            raise ProtocolError(f"--grid {key}: given more than once")
+        axes.append(GridAxis(key, tuple(texts)))
+    return tuple(axes)
+
+
+def cell_id(values: Sequence[tuple[str, str]]) -> str:
+    """The cell's name and folder: ``key=value`` per axis, joined by ``,``."""
+    return ",".join(f"{k}={v}" for k, v in values)
+
+
+def human_share_overrides(protocol: Protocol, text: str, tasks: Sequence[int]) -> tuple[str, ...]:
+    """The overrides that give ``protocol`` the human share ``text`` in ``tasks``: each task's
+    ``z_offset_m`` and, where it must follow, ``controller.max_position_error_m``."""
+    value = parse_yaml(text, f"--grid {HUMAN_SHARE}={text}")
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, int | float)
+        or not math.isfinite(value)
+        or value <= 0
+    ):
+        raise ProtocolError(f"--grid {HUMAN_SHARE}={text}: the share must be a finite number > 0")
+    shaped = apply_human_share(protocol, float(value), tasks)
+    sets = [f"tasks.task{t}.z_offset_m={shaped.tasks.get(t).z_offset_m!r}" for t in tasks]
+    bound = shaped.controller.max_position_error_m
+    if bound != protocol.controller.max_position_error_m:
+        sets.append(f"controller.max_position_error_m={bound!r}")
+    return tuple(sets)
+
+
+def used_digest(protocol: Protocol, tasks: Sequence[int]) -> str:
+    """SHA-256 of what a comparison of ``tasks`` reads: the protocol without the other tasks' references,
+    blocks and baseline lengths."""
+    data = json.loads(protocol.model_dump_json())
+    for name in list(data.get("tasks", {})):
+        if name.startswith("task") and name[4:].isdigit() and int(name[4:]) not in tasks:
+            del data["tasks"][name]
+    study = data.get("study") or {}
+    if "blocks" in study:
+        study["blocks"] = [b for b in study["blocks"] if b.get("task") in tasks]
+    episodes = data.get("learning", {}).get("baseline", {}).get("episodes", {})
+    for task in list(episodes):
+        if int(task) not in tasks:
+            del episodes[task]
+    return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
+
+
+def plan_cells(base: ProtocolSource, axes: Sequence[GridAxis], tasks: Sequence[int]) -> list[Cell]:
+    """Every cell of the grid with its validated protocol.
+
+    Raises:
+        ProtocolError: a key that is not a protocol field (with the nearest one), a value the schema
+        refuses, a key the sweep's ``--set`` already sets, an axis whose values change nothing the
+        ``tasks`` use.
+    """
+    fixed = {o.key for o in base.overrides}
+    for axis in axes:
+        if axis.key in fixed:
+            raise ProtocolError(f"--grid {axis.key}: also set with --set; give it in one of the two")
+    cells = []
+    for combo in itertools.product(*([(a.key, t) for t in a.texts] for a in axes)):
+        sets = [*base.override_texts, *(f"{k}={v}" for k, v in combo if k not in DERIVED_KEYS)]
+        source = ProtocolSource.of(base.path, sets)
+        protocol = source.load()
+        derived: tuple[str, ...] = ()
+        for key, text in combo:
+            if key == HUMAN_SHARE:
+                derived = human_share_overrides(protocol, text, tasks)
+                source = ProtocolSource.of(base.path, [*sets, *derived])
+                source.load()
+        cells.append(Cell(cell_id(combo), tuple(combo), source, derived))
+    _check_each_axis_matters(cells, axes, tasks)
+    return cells
+
+
+def _check_each_axis_matters(cells: Sequence[Cell], axes: Sequence[GridAxis], tasks: Sequence[int]) -> None:
+    """Refuse an axis along which every cell runs the same comparison (a field the tasks do not use)."""
+    digests = {c.id: used_digest(c.source.load(), tasks) for c in cells}
+    for axis in axes:
+        groups: dict[tuple, set[str]] = {}
+        for c in cells:
+            rest = tuple(v for v in c.values if v[0] != axis.key)
+            groups.setdefault(rest, set()).add(digests[c.id])
+        if all(len(found) == 1 for found in groups.values()):
+            shown = ", ".join(str(t) for t in tasks)
+            raise ProtocolError(
+                f"--grid {axis.key}: its values change nothing task(s) {shown} use; grid a field they read"
+            )
