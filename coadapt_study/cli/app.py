@@ -29,6 +29,7 @@ from coadapt_study.cli import (
     retrain,
     run,
     simulate,
+    sweep,
 )
 from coadapt_study.cli.common import EXIT_ERROR
 
@@ -67,6 +68,7 @@ def build_app() -> typer.Typer:
     retrain.register(app)
     simulate.register(app)
     compare.register(app)
+    sweep.register(app)
     protocol.register(app)
     baseline.register(app)
     bench.register(app)

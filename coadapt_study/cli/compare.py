@@ -8,8 +8,9 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import ProtocolOpt, run_or_exit
+from coadapt_study.cli.common import MAX_EPISODES, MAX_WORKERS, ProtocolOpt, SetOpt, run_or_exit
 from coadapt_study.errors import ProtocolError
+from coadapt_study.seeds import SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
 
@@ -40,13 +41,19 @@ def register(app: typer.Typer) -> None:
         arms: Annotated[str, typer.Option(help=f"Arms, comma-separated, or 'all'. {arm_names_help()}.")],
         units: Annotated[int, typer.Option(help="Paired units (participant + PPO seed) per arm.")],
         cap: Annotated[
-            int, typer.Option(help="Cap on training episodes per arm run (human phase included).")
+            int,
+            typer.Option(
+                min=1, max=MAX_EPISODES, help="Cap on training episodes per arm run (with the human phase)."
+            ),
         ],
         out: Annotated[Path, typer.Option(help="Output folder (a rerun of the same command resumes).")],
         protocol: ProtocolOpt = None,
-        seed: Annotated[int, typer.Option(min=0, help="Cohort seed: participants and PPO seeds.")] = 0,
+        sets: SetOpt = None,
+        seed: Annotated[
+            int, typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Cohort seed: participants and PPO seeds.")
+        ] = 0,
         workers: Annotated[
-            int | None, typer.Option(min=1, help="Worker processes (default: CPU count).")
+            int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
         ] = None,
         ray: Annotated[
             str | None, typer.Option(help="Run the arm runs as Ray tasks: a cluster address, or 'local'.")
@@ -68,8 +75,9 @@ def register(app: typer.Typer) -> None:
         if tensorboard is not None:
             run_or_exit(lambda: check_available(tensorboard))
         opts = ComparisonOptions(
-            tasks=tasks, arms=chosen, units=units, cap=cap, out=out, protocol_path=protocol, cohort_seed=seed,
-            workers=workers or os.cpu_count() or 1, ray=ray, tensorboard=tensorboard, progress=progress,
+            tasks=tasks, arms=chosen, units=units, cap=cap, out=out, protocol_path=protocol,
+            sets=tuple(sets or ()), cohort_seed=seed, workers=workers or os.cpu_count() or 1, ray=ray,
+            tensorboard=tensorboard, progress=progress,
         )  # fmt: skip
         result = run_or_exit(lambda: run_comparison(opts))
         typer.echo(f"{len(result.outcomes)} arm runs finished; comparison in {result.out}")

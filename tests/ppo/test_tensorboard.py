@@ -15,6 +15,7 @@ from typer.testing import CliRunner
 from coadapt_study.cli.app import app
 from coadapt_study.ppo import tensorboard
 from coadapt_study.protocol.loader import default_protocol_path
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.arm_run import ArmJob, run_arm
 from coadapt_study.simulate.runner import Simulation, SimulationOptions
 
@@ -64,9 +65,9 @@ def test_baseline_logs_ppo_statistics_per_run_folder(tmp_path, monkeypatch):
 
 def test_an_arm_run_logs_to_its_own_folder(tmp_path, monkeypatch):
     monkeypatch.setattr(tensorboard, "FORMATS", ("csv",))
-    job = ArmJob("ppo_only", 1, "s0", 0, 2, default_protocol_path(), tensorboard=tmp_path / "tb")
+    job = ArmJob("ppo_only", 1, "P01", 0, 2, ProtocolSource.of(None), tensorboard=tmp_path / "tb")
     run_arm(job)
-    progress = pd.read_csv(tmp_path / "tb" / "arm-ppo_only-T1-s0" / "progress.csv")
+    progress = pd.read_csv(tmp_path / "tb" / "arm-ppo_only-T1-P01" / "progress.csv")
     assert len(progress) == 2 and progress["train/clip_fraction"].notna().sum() == 1
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from coadapt_study.errors import ProtocolError
 from coadapt_study.ppo.evaluation import count_test_episodes, is_test_episode
-from coadapt_study.protocol import default_protocol_path
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
 from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
 from coadapt_study.simulate.arm_report import COMPARISON_COLUMNS, write_tables
@@ -66,7 +66,7 @@ def test_each_arm_learns_by_its_own_rule(protocol):
 
 def test_every_arm_runs_every_unit_with_the_units_seed():
     units = [Unit("P01", 0, 7000, "visual", False), Unit("P02", 1, 7001, "vibrotactile_visual", True)]
-    jobs = plan_arm_jobs(default_protocol_path(), [1, 2], tuple(ARMS), units, 7, {1: 60, 2: 70})
+    jobs = plan_arm_jobs(ProtocolSource.of(None), [1, 2], tuple(ARMS), units, 7, {1: 60, 2: 70})
     by_arm: dict[tuple[str, int], list[tuple[str, int]]] = {}
     for job in jobs:
         by_arm.setdefault((job.arm, job.task), []).append((job.unit, job.seed))
@@ -84,8 +84,8 @@ def test_every_arm_runs_every_unit_with_the_units_seed():
 @pytest.fixture(scope="module")
 def outcomes() -> list[ArmOutcome]:
     """Every arm for 2 episodes of Task 1 (unit P01 of cohort 0, vibrotactile)."""
-    path = default_protocol_path()
-    return [run_arm(ArmJob(arm, 1, "P01", 0, 2, path, condition="vibrotactile_visual")) for arm in ARMS]
+    source = ProtocolSource.of(None)
+    return [run_arm(ArmJob(arm, 1, "P01", 0, 2, source, condition="vibrotactile_visual")) for arm in ARMS]
 
 
 def test_every_arm_trains_and_tests_after_every_episode(outcomes):
@@ -119,7 +119,7 @@ def test_an_arm_run_folder_gets_a_row_per_episode_as_it_goes_and_its_outcome_las
         rows = pd.read_csv(out / ARM_CURVE_FILE)
         seen.append((episode, len(rows), (out / ARM_OUTCOME_FILE).exists()))
 
-    job = ArmJob("dapg", 1, "P01", 0, 3, default_protocol_path(), out=out)
+    job = ArmJob("dapg", 1, "P01", 0, 3, ProtocolSource.of(None), out=out)
     outcome = run_arm(job, on_episode=during)
     assert seen == [(1, 1, False), (2, 2, False), (3, 3, False)]
     curve = pd.read_csv(out / ARM_CURVE_FILE)

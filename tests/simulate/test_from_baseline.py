@@ -17,6 +17,7 @@ import yaml
 
 from coadapt_study.ppo.baseline import run_baseline
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, repo_protocols_dir
+from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.arm_run import ArmJob, run_arm
 from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
 
@@ -60,7 +61,7 @@ def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_first_successful_test(
             seen.append((episode, row["test_mae_ratio"], row["success"]))
 
     run_baseline(proto, task, cap, seed, tmp_path / "run", on_episode=record)
-    arm = run_arm(ArmJob("ppo_only", task, f"P0{seed + 1}", seed, cap, path))
+    arm = run_arm(ArmJob("ppo_only", task, f"P0{seed + 1}", seed, cap, ProtocolSource.of(path)))
 
     scheduled = [(e, r, ok) for e, r, ok in seen if e <= until or e % every == 0]
     first = next((e for e, _, ok in scheduled if ok), None)

@@ -1,0 +1,73 @@
+"""``coadapt sweep``: the arm comparison in every cell of a grid of protocol settings."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from coadapt_study.cli.common import MAX_EPISODES, MAX_WORKERS, ProtocolOpt, SetOpt, run_or_exit
+from coadapt_study.cli.compare import parse_tasks
+from coadapt_study.seeds import SIMULATION_SEED_MAX
+from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``sweep`` to ``app``."""
+
+    @app.command(
+        "sweep",
+        epilog="Example: coadapt sweep --grid regime.human_share=0.3,0.5,0.8 --task 1,2 "
+        "--arms ppo_only,coadaptive,coadaptive_recomputed,disturbance --units 10 --cap 200 --out runs/share",
+    )
+    def sweep_cmd(
+        grid: Annotated[
+            list[str],
+            typer.Option(
+                metavar="KEY=V1,V2",
+                help="A grid axis: a protocol field's dotted path (as --set) or regime.human_share, and its "
+                "values; repeatable (the cells are every combination).",
+            ),
+        ],
+        task: Annotated[str, typer.Option(help="Task, or tasks comma-separated (1, 2, 3).")],
+        arms: Annotated[str, typer.Option(help=f"Arms, comma-separated, or 'all'. {arm_names_help()}.")],
+        units: Annotated[int, typer.Option(help="Paired units (participant + PPO seed) per arm and cell.")],
+        cap: Annotated[
+            int, typer.Option(min=1, max=MAX_EPISODES, help="Cap on training episodes per arm run.")
+        ],
+        out: Annotated[Path, typer.Option(help="Output folder (a rerun of the same command resumes).")],
+        protocol: ProtocolOpt = None,
+        sets: SetOpt = None,
+        seed: Annotated[
+            int, typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Cohort seed: participants and PPO seeds.")
+        ] = 0,
+        workers: Annotated[
+            int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
+        ] = None,
+        ray: Annotated[
+            str | None, typer.Option(help="Run the arm runs as Ray tasks: a cluster address, or 'local'.")
+        ] = None,
+        progress: Annotated[bool, typer.Option("--progress/--no-progress", help="A progress bar.")] = True,
+    ) -> None:
+        """Run the comparison of `coadapt compare` in every cell of the grid: sweep.csv, sweep_stats.csv
+        (each arm's ratio to ppo_only per cell), figures/ and sweep.md."""
+        from coadapt_study.simulate.sweep import SweepOptions, run_sweep  # imports torch: --help stays fast
+
+        tasks = run_or_exit(lambda: parse_tasks(task))
+        chosen = run_or_exit(lambda: parse_arms(arms))
+        opts = SweepOptions(
+            grid=tuple(grid), tasks=tasks, arms=chosen, units=units, cap=cap, out=out, protocol_path=protocol,
+            sets=tuple(sets or ()), cohort_seed=seed, workers=workers or os.cpu_count() or 1, ray=ray,
+            progress=progress,
+        )  # fmt: skip
+        result = run_or_exit(lambda: run_sweep(opts))
+        runs = sum(len(v) for v in result.outcomes.values())
+        typer.echo(f"{len(result.cells)} cells, {runs} arm runs finished; sweep in {result.out}")
+        for path in result.files:
+            typer.echo(f"  {path}")
+        for r in result.failed:
+            typer.echo(f"FAILED {r.name}: {r.error}", err=True)
+        if result.failed:
+            raise typer.Exit(1)
