@@ -87,12 +87,14 @@ def probe_protocol(protocol: Protocol, press_n: float) -> Protocol:
         return protocol
     if press_n > PRESS_LIMIT_N:
         raise ProtocolError(f"a held press of {press_n:.0f} N is above the schema's {PRESS_LIMIT_N:.0f} N")
-    data = protocol.model_dump(mode="python", exclude={"study"})
+    data = protocol.model_dump(mode="python")  # validated without a base_dir: the consent text is not read
     data["learning"]["actions"]["press_force_n"] = {
         "low": min(press.low, press_n),
         "high": max(press.high, press_n),
     }
-    return protocol_from_mapping(data, source="held-action probe")
+    return protocol_from_mapping(data, source="held-action probe").model_copy(
+        update={"study": protocol.study}
+    )
 
 
 def held_contact(

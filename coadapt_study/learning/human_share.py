@@ -162,7 +162,7 @@ def with_geometry(protocol: Protocol, z_offsets_m: dict[int, float]) -> Protocol
 
     ``max_position_error_m`` becomes the largest z offset plus :data:`ERROR_MARGIN_M` if it was lower.
     """
-    data = protocol.model_dump(mode="python", exclude={"study"})
+    data = protocol.model_dump(mode="python")  # validated without a base_dir: the consent text is not read
     for task, z in z_offsets_m.items():
         data["tasks"][f"task{task}"]["z_offset_m"] = round(float(z), OFFSET_DECIMALS)
     offsets = [t["z_offset_m"] for t in data["tasks"].values()]
@@ -171,7 +171,7 @@ def with_geometry(protocol: Protocol, z_offsets_m: dict[int, float]) -> Protocol
         bound, round(max(offsets) + ERROR_MARGIN_M, OFFSET_DECIMALS)
     )
     out = protocol_from_mapping(data, source=KEY)
-    return out.model_copy(update={"study": protocol.study})
+    return out.model_copy(update={"study": protocol.study})  # the study as loaded (its consent text)
 
 
 def apply_human_share(protocol: Protocol, share: float, tasks: Iterable[int]) -> Protocol:

@@ -173,7 +173,7 @@ def plan_cells(base: ProtocolSource, axes: Sequence[GridAxis], tasks: Sequence[i
 def _check_each_axis_matters(cells: Sequence[Cell], axes: Sequence[GridAxis], tasks: Sequence[int]) -> None:
     """Refuse an axis along which every cell runs the same comparison (a field the tasks do not use)."""
     digests = {c.id: used_digest(c.source.load(), tasks) for c in cells}
-    for axis in axes:
+    for axis in (a for a in axes if len(a.texts) > 1):
         groups: dict[tuple, set[str]] = {}
         for c in cells:
             rest = tuple(v for v in c.values if v[0] != axis.key)
