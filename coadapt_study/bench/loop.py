@@ -79,7 +79,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
     """
     from coadapt_study.display import StudyDisplay
     from coadapt_study.human.channel import LATE_TOLERANCE, HumanChannel
-    from coadapt_study.human.devices import make_device
+    from coadapt_study.human.device_registry import make_device
     from coadapt_study.learning.env import CoAdaptEnv
 
     if episodes < 1:

@@ -24,6 +24,7 @@ import typer
 
 from coadapt_study.cli.common import ProtocolOpt, run_or_exit
 from coadapt_study.errors import CoadaptError, DeviceError
+from coadapt_study.human.device_registry import device_option_help
 
 #: Seed of the demo episode's reset (start offset noise).
 DEMO_SEED = 0
@@ -67,7 +68,7 @@ def run_demo(
     """Run one demo episode (see the module docstring).
 
     Args:
-        device_spec: ``ps4``, ``keyboard``, ``synthetic[:PERSONA[:SEED]]`` (or ``scripted:FILE.csv``).
+        device_spec: a ``--device`` spec (:data:`~coadapt_study.human.device_registry.DEVICE_KINDS`).
         protocol_path: protocol YAML (default: the repository's).
         task: 1, 2 or 3.
         screenshot: save one display frame (in contact, from the middle of the episode on) as PNG.
@@ -83,7 +84,7 @@ def run_demo(
     from coadapt_study.bench.loop import fixed_ai_action
     from coadapt_study.display.errors import DisplayError
     from coadapt_study.human.channel import HumanChannel
-    from coadapt_study.human.devices import make_device
+    from coadapt_study.human.device_registry import make_device
     from coadapt_study.learning.trace import EpisodeTrace
     from coadapt_study.protocol.loader import load_protocol
     from coadapt_study.study.screens import TaskScreens, wait_for_confirm
@@ -195,7 +196,7 @@ def register(app: typer.Typer) -> None:
 
     @app.command("demo", epilog="Example: coadapt demo --device keyboard")
     def demo(
-        device: Annotated[str, typer.Option(help="ps4 | keyboard | synthetic[:persona]")] = "synthetic",
+        device: Annotated[str, typer.Option(help=device_option_help())] = "synthetic",
         protocol: ProtocolOpt = None,
         task: Annotated[int, typer.Option(min=1, max=3, help="The task of the episode.")] = 1,
         screenshot: Annotated[

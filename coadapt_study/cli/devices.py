@@ -1,5 +1,7 @@
 """``coadapt devices``: list the pads SDL sees, optionally test one live (stick, force, rumble).
 
+``--kinds`` prints the ``--device`` specs instead (:mod:`coadapt_study.human.device_registry`).
+
 ``--virtual`` first attaches the virtual PS4 pad (:mod:`coadapt_study.human.devices.virtual`) so the command
 works on a machine without a pad; in ``--test`` mode its stick then sweeps and its buttons are pressed by
 themselves. ``--test`` shows the pad check page (:mod:`coadapt_study.display.padtest`): the stick as a force,
@@ -17,6 +19,7 @@ from typing import Annotated
 import typer
 
 from coadapt_study.errors import CoadaptError, DeviceError
+from coadapt_study.human.device_registry import device_table_text
 from coadapt_study.protocol.human import DeviceConfig, HumanConfig
 from coadapt_study.protocol.loader import shipped_protocol
 
@@ -100,8 +103,15 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option("--window/--no-window", help="Show the --test page in a window.")
         ] = True,
         screenshot: Annotated[Path | None, typer.Option(help="Save the --test page as PNG.")] = None,
+        kinds: Annotated[
+            bool, typer.Option("--kinds", help="Print the --device specs and what each needs, and stop.")
+        ] = False,
     ) -> None:
         """List the game pads SDL sees and whether each matches the PS4 selection; optionally test one."""
+        if kinds:
+            for line in device_table_text():
+                typer.echo(line)
+            return
         cfg = shipped_protocol().human
         try:
             with _maybe_virtual(virtual) as pad:

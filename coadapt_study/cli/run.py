@@ -9,6 +9,7 @@ import typer
 
 from coadapt_study.cli.common import EXIT_ERROR, EXIT_INTERRUPTED, ProtocolOpt, SetOpt
 from coadapt_study.errors import CoadaptError, ConsentError
+from coadapt_study.human.device_registry import device_option_help
 from coadapt_study.seeds import SESSION_SEED_MAX
 
 #: Exit code when the participant does not consent (nothing recorded).
@@ -25,9 +26,7 @@ def register(app: typer.Typer) -> None:
         ],
         task: Annotated[int | None, typer.Option(min=1, max=3, help="Run only this task's block.")] = None,
         protocol: ProtocolOpt = None,
-        device: Annotated[
-            str, typer.Option(help="ps4 | keyboard | synthetic[:persona] | scripted:FILE.csv")
-        ] = "synthetic",
+        device: Annotated[str, typer.Option(help=device_option_help())] = "synthetic",
         data: Annotated[Path, typer.Option(help="Data folder (one sub-folder per participant).")] = Path(
             "participants"
         ),

@@ -19,17 +19,21 @@ def cohort_spec(cohort_seed: int, index: int) -> str:
 
 
 def make_cohort_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> SyntheticParticipant:
-    """The device for ``cohort:SEED:INDEX`` (the part after ``synthetic:``)."""
-    parts = arg.split(":")
+    """The device for ``synthetic:cohort:SEED:INDEX`` (``arg`` is ``SEED:INDEX``).
+
+    Raises:
+        DeviceError: ``arg`` is not two integers >= 0, or ``tick_s`` is missing.
+    """
+    spec = f"synthetic:cohort:{arg}"
     try:
-        _, seed_text, index_text = parts
+        seed_text, index_text = arg.split(":")
         seed, index = int(seed_text), int(index_text)
     except ValueError:
-        raise DeviceError(f"device 'synthetic:{arg}': expected synthetic:cohort:SEED:INDEX") from None
+        raise DeviceError(f"device {spec!r}: expected synthetic:cohort:SEED:INDEX") from None
     if seed < 0 or index < 0:
-        raise DeviceError(f"device 'synthetic:{arg}': seed and index must be >= 0")
+        raise DeviceError(f"device {spec!r}: seed and index must be >= 0")
     if tick_s is None:
-        raise DeviceError(f"device 'synthetic:{arg}' needs tick_s (the agent tick period in s)")
+        raise DeviceError(f"device {spec!r} needs tick_s (the agent tick period in s)")
     personas = load_personas()
     draw = sample_cohort(index + 1, seed, personas)[index]
     return SyntheticParticipant(

@@ -22,7 +22,8 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.human.channel import HumanChannel
-from coadapt_study.human.cohort_device import cohort_spec, make_cohort_device
+from coadapt_study.human.cohort_device import cohort_spec
+from coadapt_study.human.device_registry import make_device
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.learning.trace import EpisodeSummary
 from coadapt_study.ppo.algorithm import LearningRule
@@ -140,7 +141,7 @@ def participant_channel(job: ArmJob, protocol: Protocol) -> HumanChannel:
     """The unit's cohort participant on its channel, after the training demonstration of its condition."""
     tick_s = protocol.learning.tick_s
     spec = cohort_spec(job.cohort_seed, job.index)
-    device = make_cohort_device(spec.removeprefix("synthetic:"), protocol.human.device, tick_s).open()
+    device = make_device(spec, protocol.human.device, tick_s=tick_s).open()
     if job.vibrotactile and protocol.study is not None:  # the session's feedback demonstration
         for err in protocol.study.training.rumble_sweep_errors_n:
             device.send_feedback(vibrotactile_intensity(err, protocol.human.feedback))

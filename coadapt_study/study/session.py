@@ -28,7 +28,8 @@ from typing import Any
 from coadapt_study import __version__
 from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, RecordingError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
-from coadapt_study.human.devices import HumanDevice, make_device
+from coadapt_study.human.device_registry import make_device
+from coadapt_study.human.devices import HumanDevice
 from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource

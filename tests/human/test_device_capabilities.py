@@ -10,7 +10,7 @@ import pytest
 
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
-from coadapt_study.human.devices import make_device
+from coadapt_study.human.device_registry import make_device
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice, restore_device
 from coadapt_study.protocol import load_protocol
 from coadapt_study.protocol.loader import shipped_protocol

@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from coadapt_study.errors import DeviceError
-from coadapt_study.human.devices import DualShockDevice, ScriptedDevice, open_device
+from coadapt_study.human.device_registry import open_device
+from coadapt_study.human.devices import DualShockDevice, ScriptedDevice
 from coadapt_study.protocol.loader import shipped_protocol
 
 

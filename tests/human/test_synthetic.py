@@ -14,7 +14,7 @@ import yaml
 
 from coadapt_study.errors import DeviceError, ProtocolError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
-from coadapt_study.human.devices import open_device
+from coadapt_study.human.device_registry import open_device
 from coadapt_study.human.personas import sample_cohort
 from coadapt_study.human.synthetic import SyntheticParticipant
 from coadapt_study.learning.env import CoAdaptEnv

@@ -1,0 +1,107 @@
+"""The device registry: one table of ``--device`` kinds behind the parser, the errors, the help and README."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from coadapt_study.cli.app import app
+from coadapt_study.errors import DeviceError
+from coadapt_study.human.device_registry import (
+    DEVICE_KINDS,
+    device_option_help,
+    device_table_markdown,
+    make_device,
+    parse_spec,
+)
+from coadapt_study.human.devices import DualShockDevice, KeyboardDevice, ScriptedDevice
+from coadapt_study.human.synthetic import SyntheticParticipant
+from coadapt_study.protocol.loader import shipped_protocol
+
+README = Path(__file__).resolve().parents[2] / "README.md"
+DT = 0.02
+
+
+def test_readme_device_table_is_the_registrys() -> None:
+    text = README.read_text(encoding="utf-8")
+    found = re.search(r"<!-- device table:[^\n]*-->\n(.*?)\n<!-- end of device table -->", text, flags=re.S)
+    assert found is not None, "README.md has no generated device table"
+    assert found.group(1) == device_table_markdown()
+
+
+@pytest.mark.parametrize("command", ["run", "demo"])
+def test_every_device_option_help_lists_every_kind(command: str) -> None:
+    result = CliRunner().invoke(app, [command, "--help"], env={"COLUMNS": "400", "TERMINAL_WIDTH": "400"})
+    assert result.exit_code == 0
+    flat = " ".join(result.output.replace("│", " ").split())
+    assert " ".join(device_option_help().split()) in flat
+    for kind in DEVICE_KINDS:
+        assert kind.grammar in flat
+
+
+def test_devices_kinds_prints_each_spec_and_its_needs() -> None:
+    result = CliRunner().invoke(app, ["devices", "--kinds"])
+    assert result.exit_code == 0
+    for kind in DEVICE_KINDS:
+        assert kind.grammar in result.output
+    assert result.output.count("needs:") == len(DEVICE_KINDS)
+
+
+@pytest.mark.parametrize(
+    ("spec", "name", "argument"),
+    [
+        ("ps4", "ps4", ""),
+        ("PS4", "ps4", ""),
+        ("keyboard", "keyboard", ""),
+        ("scripted:C:/forces.csv", "scripted", "C:/forces.csv"),
+        ("synthetic", "synthetic", ""),
+        ("synthetic:average:7", "synthetic", "average:7"),
+        ("synthetic:cohort:3:1", "synthetic:cohort", "3:1"),
+        ("Synthetic:Cohort:3:1", "synthetic:cohort", "3:1"),
+    ],
+)
+def test_a_spec_is_its_kind_and_argument(spec: str, name: str, argument: str) -> None:
+    kind, arg = parse_spec(spec)
+    assert (kind.name, arg) == (name, argument)
+
+
+BAD_SPECS = ["bogus", "ps4:1", "keyboard:x", "scripted", "scripted:", "synthetic:cohort"]
+
+
+@pytest.mark.parametrize("spec", BAD_SPECS)
+def test_a_bad_spec_is_refused_in_one_line_listing_every_valid_spec(spec: str) -> None:
+    with pytest.raises(DeviceError) as info:
+        parse_spec(spec)
+    message = str(info.value)
+    assert repr(spec) in message and "\n" not in message
+    for kind in DEVICE_KINDS:
+        assert kind.grammar in message
+
+
+def test_each_kind_builds_its_device(tmp_path: Path) -> None:
+    cfg = shipped_protocol().human.device
+    script = tmp_path / "forces.csv"
+    script.write_text("t_s,force_n\n0,5\n", encoding="utf-8")
+    assert isinstance(make_device("ps4", cfg), DualShockDevice)
+    assert isinstance(make_device("keyboard", cfg), KeyboardDevice)
+    assert isinstance(make_device(f"scripted:{script}", cfg, tick_s=DT), ScriptedDevice)
+    average = make_device("synthetic:average:7", cfg, tick_s=DT)
+    assert isinstance(average, SyntheticParticipant) and average.name.startswith("synthetic")
+    assert isinstance(make_device("synthetic:cohort:3:1", cfg, tick_s=DT), SyntheticParticipant)
+
+
+@pytest.mark.parametrize("kind", [k for k in DEVICE_KINDS if k.needs_tick], ids=lambda k: k.name)
+def test_a_kind_needing_the_tick_is_refused_without_it(kind, tmp_path: Path) -> None:
+    example = {"scripted": f"scripted:{tmp_path / 'f.csv'}", "synthetic:cohort": "synthetic:cohort:0:0"}
+    with pytest.raises(DeviceError, match="tick_s"):
+        make_device(example.get(kind.name, kind.name), shipped_protocol().human.device)
+
+
+def test_a_cohort_spec_with_bad_numbers_names_the_whole_spec() -> None:
+    with pytest.raises(DeviceError, match=r"'synthetic:cohort:x:1'.*SEED:INDEX"):
+        make_device("synthetic:cohort:x:1", shipped_protocol().human.device, tick_s=DT)
+    with pytest.raises(DeviceError, match=r"'synthetic:cohort:-1:0'.*>= 0"):
+        make_device("synthetic:cohort:-1:0", shipped_protocol().human.device, tick_s=DT)
