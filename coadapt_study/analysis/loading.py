@@ -32,6 +32,7 @@ from coadapt_study.analysis.files import (
 )
 from coadapt_study.analysis.runs import RunData, load_baseline, load_retrain
 from coadapt_study.errors import AnalysisError, RecordingError
+from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.recording.readers import last_answers, read_events
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
@@ -50,9 +51,6 @@ from coadapt_study.recording.records import (
     parse_steps_filename,
     steps_filename,
 )
-
-#: Used when a manifest lacks ``protocol.learning.evaluation.success_threshold`` (the paper's +-12 %).
-DEFAULT_SUCCESS_THRESHOLD = 0.12
 
 #: Phases of ``episodes.csv`` rows the analysis reads (records.Phase).
 HUMAN_PHASE = Phase.HUMAN
@@ -510,16 +508,17 @@ def _manifest_threshold(manifest: dict[str, Any], pid: str, issues: list[DataIss
     value = dig(manifest, "protocol", "learning", "evaluation", "success_threshold")
     threshold = as_float(value)
     if not np.isfinite(threshold) or threshold <= 0:
+        fallback = shipped_protocol().learning.evaluation.success_threshold
         if manifest:
             issues.append(
                 DataIssue(
                     pid,
                     None,
                     "manifest has no protocol.learning.evaluation.success_threshold; "
-                    f"{DEFAULT_SUCCESS_THRESHOLD} used",
+                    f"the shipped protocol's {fallback} used",
                 )
             )
-        return DEFAULT_SUCCESS_THRESHOLD
+        return fallback
     return threshold
 
 

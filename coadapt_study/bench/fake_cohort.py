@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from coadapt_study import __version__
-from coadapt_study.human.feedback import dominance_score, vibrotactile_intensity_array
+from coadapt_study.human.feedback import RunningDominance, dominance_score, vibrotactile_intensity_array
 from coadapt_study.learning.actions import ActionMap
 from coadapt_study.learning.observation import observation_dim
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
@@ -189,6 +189,9 @@ class _Fake:
         self.p = protocol
         self.steps = steps
         self.rate_hz = protocol.learning.agent_rate_hz
+        self.running_dominance = RunningDominance.from_config(
+            protocol.human.feedback, protocol.learning.tick_s
+        )
         self.threshold = protocol.learning.evaluation.success_threshold
         self.test_every = protocol.learning.evaluation.test_every_episodes
         st = protocol.controller.stiffness
@@ -269,8 +272,7 @@ class _Fake:
             else np.zeros(steps)
         )
         f_ai = np.maximum(press - f_human, 0.0)
-        window = max(1, round(self.p.human.feedback.dominance_window_s * self.rate_hz))
-        dom_run = _running_dominance(f_ai, f_human, window)
+        dom_run = self.running_dominance.series(f_ai, f_human)
         rumble = (
             vibrotactile_intensity_array(error, self.p.human.feedback)
             if vibrotactile and phase == Phase.HUMAN
@@ -457,18 +459,6 @@ def _answer(rng, rec: ParticipantRecorder, questionnaire: Questionnaire, vibrota
             rec.answer(questionnaire.id, item.id, str(rng.choice(item.options)))
         else:
             rec.answer(questionnaire.id, item.id, str(rng.choice(_COMMENTS)))
-
-
-def _running_dominance(f_ai: np.ndarray, f_human: np.ndarray, window: int) -> np.ndarray:
-    """Eq. 14 over the last ``window`` ticks at every tick (1.0 where neither presses)."""
-    n = f_ai.size
-    cs_ai = np.concatenate([[0.0], np.cumsum(f_ai**2)])
-    cs_h = np.concatenate([[0.0], np.cumsum(f_human**2)])
-    lo = np.maximum(np.arange(n) + 1 - window, 0)
-    count = np.arange(n) + 1 - lo
-    rms_ai = np.sqrt((cs_ai[1:] - cs_ai[lo]) / count)
-    rms_h = np.sqrt((cs_h[1:] - cs_h[lo]) / count)
-    return np.where(rms_ai + rms_h > 0, rms_ai / np.maximum(rms_ai + rms_h, 1e-12), 1.0)
 
 
 def _ar_noise(rng, n: int, phi: float) -> np.ndarray:

@@ -161,6 +161,22 @@ class RunningDominance:
             math.sqrt(max(self._sum_human, 0.0) / self._count),
         )
 
+    def series(self, f_ai: ArrayLike, f_human: ArrayLike) -> NDArray[np.float64]:
+        """The running dominance after each tick of two whole signals (N), from an empty window.
+
+        The same values as :meth:`update` called tick by tick after :meth:`reset` (which this does);
+        for signals generated in one go, such as a fake cohort's episodes.
+
+        Raises:
+            FeedbackInputError: the signals are not 1-D, differ in length, or hold non-finite values.
+        """
+        ai = np.asarray(f_ai, dtype=np.float64)
+        hu = np.asarray(f_human, dtype=np.float64)
+        if ai.ndim != 1 or ai.shape != hu.shape:
+            raise FeedbackInputError(f"force signals must be 1-D of one length, got {ai.shape}, {hu.shape}")
+        self.reset()
+        return np.array([self.update(a, h) for a, h in zip(ai.tolist(), hu.tolist(), strict=True)])
+
     def update(self, f_ai: float, f_human: float) -> float:
         """Add one agent tick's forces (N) and return the dominance over the last window."""
         sq_ai = _check_finite_scalar("f_ai", f_ai) ** 2

@@ -74,14 +74,8 @@ class CoAdaptEnv(gym.Env):
         self.task_cfg = self.protocol.tasks.get(task)
         lc = self.protocol.learning
         self.loop = loop if loop is not None else ControlLoop(self.protocol)
-        dt = self.loop.dt
         self.tick_s = lc.tick_s
-        self.substeps = round(self.tick_s / dt)
-        if self.substeps < 1 or abs(self.substeps * dt - self.tick_s) > 1e-9:
-            raise ValueError(
-                f"learning.agent_rate_hz = {lc.agent_rate_hz} Hz is not an integer divisor of the physics "
-                f"rate {1.0 / dt:g} Hz"
-            )
+        self.substeps = self.protocol.physics_steps_per_tick
         self.episode_steps = round(self.task_cfg.duration_s / self.tick_s)
         st = self.protocol.controller.stiffness
         self.actions = ActionMap(task, lc.actions, self.protocol.tasks, (st.x, st.y))

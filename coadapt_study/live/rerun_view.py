@@ -126,8 +126,9 @@ class RerunView:
         recording_name: shown in the viewer, e.g. ``"P03 session 1"``.
         spawn: start a viewer and stream to it.
         save: also (or only) write the recording to this ``.rrd`` file.
-        success_threshold: half-width of the success band as a fraction of the reference force.
-        agent_rate_hz: agent ticks per second (sets the camera's tick interval).
+        success_threshold: half-width of the success band as a fraction of the reference force
+            (``learning.evaluation.success_threshold``).
+        agent_rate_hz: agent ticks per second, Hz (``learning.agent_rate_hz``; sets the camera's interval).
         plant: the scene (a ``MujocoPlant``) for the camera images, or None for no images.
         camera_hz: scene-camera image rate, Hz.
     """
@@ -138,8 +139,8 @@ class RerunView:
         *,
         spawn: bool = False,
         save: str | Path | None = None,
-        success_threshold: float = 0.12,
-        agent_rate_hz: float = 50.0,
+        success_threshold: float,
+        agent_rate_hz: float,
         plant: Any = None,
         camera_hz: float = CAMERA_HZ,
     ) -> None:

@@ -1,7 +1,7 @@
 """The success criterion (section III): a deterministic, autonomous test episode.
 
 Success when the mean absolute error between measured and reference contact force over the episode
-is at most ``success_threshold`` (12 %) of the mean reference force.
+is at most ``learning.evaluation.success_threshold`` of the mean reference force.
 """
 
 from __future__ import annotations

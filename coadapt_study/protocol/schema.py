@@ -63,13 +63,19 @@ class Protocol(StrictModel):
     human: HumanConfig = Field(description="the human side: feedback, devices, display")
     study: StudyConfig = Field(description="the participant-facing procedure")
 
+    @property
+    def physics_steps_per_tick(self) -> int:
+        """Physics steps per agent tick, ``learning.tick_s / scene.timestep_s`` (a whole number >= 1 in a
+        validated protocol: :meth:`_rates_fit` refuses any other)."""
+        return round(self.learning.tick_s / self.scene.timestep_s)
+
     @model_validator(mode="after")
     def _rates_fit(self) -> Protocol:
         """The agent tick is a whole number of physics steps, and every task lasts at least 10 ticks and
         at most the episode bounds in physics steps and agent ticks."""
         dt = self.scene.timestep_s
         tick_s = self.learning.tick_s
-        substeps = round(tick_s / dt)
+        substeps = self.physics_steps_per_tick
         if substeps < 1 or abs(substeps * dt - tick_s) > 1e-9:
             raise ValueError(
                 f"learning.agent_rate_hz = {self.learning.agent_rate_hz:g} Hz is not an integer divisor of "

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.analysis.comparison.runs import COMPARISON_FILE
 from coadapt_study.simulate.arm_run import ArmOutcome
 from coadapt_study.simulate.arm_specs import ARMS
 
@@ -21,7 +22,7 @@ COMPARISON_COLUMNS = (
     "arm", "task", "unit", "seed", "condition", "episodes_to_success", "success", "episodes_run",
 )  # fmt: skip
 #: The file names of a comparison's tables.
-COMPARISON_FILE, DETAIL_FILE, DIAGNOSTICS_FILE = "comparison.csv", "arms_detail.csv", "arm_diagnostics.csv"
+DETAIL_FILE, DIAGNOSTICS_FILE = "arms_detail.csv", "arm_diagnostics.csv"
 
 
 def ordered(outcomes: Iterable[ArmOutcome]) -> list[ArmOutcome]:

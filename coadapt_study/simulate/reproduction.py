@@ -29,6 +29,9 @@ class Comparison:
 
 
 # The paper's numbers (section III): episodes to success human-guided vs PPO-only, retrain, successes.
+#: The report's files, written under the simulation's ``analysis/``.
+REPRODUCTION_MD, REPRODUCTION_CSV = "reproduction.md", "reproduction.csv"
+
 PAPER_EPISODES = {1: ("≈ 10", "≈ 600"), 2: ("15", "≈ 700"), 3: ("6 + ≈ 100", "≈ 400")}
 PAPER_SUCCESS = {2: "6/10 (60 %)"}
 PAPER_RETRAIN = "165 (15 human + 150 autonomous) vs 700"
@@ -203,7 +206,7 @@ def write_reproduction(result: AnalysisResult, out: Path, sim: Any | None = None
     """Write ``reproduction.md`` and ``reproduction.csv`` under ``out``; returns the markdown path."""
     rows = comparisons(result)
     frame = pd.DataFrame([dataclasses.asdict(r) for r in rows])
-    frame.to_csv(out / "reproduction.csv", index=False)
+    frame.to_csv(out / REPRODUCTION_CSV, index=False)
     lines = [
         "# Reproduction: the paper beside this simulated cohort",
         "",
@@ -221,6 +224,6 @@ def write_reproduction(result: AnalysisResult, out: Path, sim: Any | None = None
     if sim is not None and getattr(sim, "selected", None):
         lines += ["", "Selected for Task 3 (best and worst Task-2 test): " + ", ".join(
             f"task {t}: {', '.join(p)}" for t, p in sim.selected.items())]  # fmt: skip
-    path = out / "reproduction.md"
+    path = out / REPRODUCTION_MD
     path.write_text("\n".join(lines) + "\n")
     return path

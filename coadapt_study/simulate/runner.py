@@ -42,7 +42,7 @@ from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX, SIMULATION_SEED
 from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
 from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
 from coadapt_study.simulate.arm_specs import ARMS
-from coadapt_study.simulate.compare import write_comparison
+from coadapt_study.simulate.compare import WORDS_FILE, write_comparison
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
@@ -51,6 +51,8 @@ from coadapt_study.simulate.units import participant_id, participant_index, unit
 from coadapt_study.study.participants import Registry, assign_condition
 from coadapt_study.study.startup import check_protocol
 
+#: Under the output folder: every job's result (JSON list) and the analysis of the simulated study.
+JOBS_FILE, ANALYSIS_DIR = "jobs.json", "analysis"
 
 @dataclass
 class SimulationOptions:
@@ -201,16 +203,16 @@ class Simulation:
             self._progress.close()
             if self._ray is not None:
                 self._ray.shutdown()
-        (self.out / "jobs.json").write_text(
+        (self.out / JOBS_FILE).write_text(
             json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str)
         )
         if self.opts.analyze:
             from coadapt_study.analysis.api import analyze
             from coadapt_study.simulate.reproduction import write_reproduction
 
-            analysis = analyze(self.data, self.runs if self.opts.baselines else None, self.out / "analysis")
+            analysis = analyze(self.data, self.runs if self.opts.baselines else None, self.out / ANALYSIS_DIR)
             result.report = analysis.report
-            result.reproduction = write_reproduction(analysis, self.out / "analysis", result)
+            result.reproduction = write_reproduction(analysis, self.out / ANALYSIS_DIR, result)
         if self.opts.arms:
             result.comparison = self._write_arms(planned, arm_results, derived, result.reproduction)
         return result
@@ -273,10 +275,10 @@ class Simulation:
         in plan order whichever worker finished first; its words are appended to ``reproduction.md``."""
         ran = {r.name: ArmOutcome.from_dict(r.detail) for r in results if r.ok}
         outcomes = [o for job in planned if (o := derived.get(job.name) or ran.get(job.name)) is not None]
-        folder = self.out / "analysis"
+        folder = self.out / ANALYSIS_DIR
         caps = {(o.arm, o.task): self._episodes(o.task) for o in outcomes}
         files = write_comparison(outcomes, caps, folder)
-        words = folder / "comparison.md"
+        words = folder / WORDS_FILE
         if reproduction is not None and words.is_file():
             reproduction.write_text(reproduction.read_text() + "\n" + words.read_text())
         return files[0]
@@ -413,6 +415,6 @@ def simulate(opts: SimulationOptions) -> SimulationResult:
 
 
 def episodes_frame(data: Path) -> pd.DataFrame:
-    """All participants' ``episodes.csv`` rows (for comparisons between runs)."""
-    frames = [read_episodes(p) for p in sorted(data.iterdir()) if (p / "episodes.csv").is_file()]
+    """All participants' episodes rows (for comparisons between runs)."""
+    frames = [read_episodes(p) for p in sorted(data.iterdir()) if (p / EPISODES_FILE).is_file()]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()

@@ -155,6 +155,22 @@ def test_running_dominance_equals_score_over_last_window(
     assert running.count == min(window, len(pairs))
 
 
+@given(st.integers(1, 12), st.lists(st.tuples(forces, forces), min_size=1, max_size=80))
+def test_running_dominance_series_is_the_tick_by_tick_value_from_an_empty_window(
+    window: int, pairs: list[tuple[float, float]]
+) -> None:
+    running = RunningDominance(window)
+    running.update(40.0, 3.0)  # a window left over from before: series starts afresh
+    series = running.series([p[0] for p in pairs], [p[1] for p in pairs])
+    fresh = RunningDominance(window)
+    assert series.tolist() == [fresh.update(ai, hu) for ai, hu in pairs]
+
+
+def test_running_dominance_series_refuses_signals_of_two_lengths() -> None:
+    with pytest.raises(FeedbackInputError, match="one length"):
+        RunningDominance(3).series([1.0, 2.0], [1.0])
+
+
 def test_running_dominance_reset_and_empty_value() -> None:
     running = RunningDominance(3)
     assert running.value == 1.0

@@ -34,7 +34,15 @@ from pingouin import multicomp
 
 from coadapt_study.analysis.comparison import aggregates, survival
 from coadapt_study.analysis.comparison.paired import sign_test
-from coadapt_study.analysis.comparison.runs import ArmRuns, Caps, arm_runs, arms_in_order, paired, tasks_of
+from coadapt_study.analysis.comparison.runs import (
+    COMPARISON_FILE,
+    ArmRuns,
+    Caps,
+    arm_runs,
+    arms_in_order,
+    paired,
+    tasks_of,
+)
 
 COMPARISON_STATS_COLUMNS: tuple[str, ...] = (
     "task", "arm", "reference", "test", "method", "units", "successes", "estimate", "ci_low", "ci_high",
@@ -99,7 +107,7 @@ def comparison_stats(
     n_boot: int = BOOTSTRAP_RESAMPLES,
     seed: int = BOOTSTRAP_SEED,
     pair_on: str = "unit",
-    source: str = "comparison.csv",
+    source: str = COMPARISON_FILE,
 ) -> pd.DataFrame:
     """Every test of every arm and task in ``frame`` (a ``comparison.csv`` table), as one table.
 

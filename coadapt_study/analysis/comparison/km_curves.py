@@ -20,7 +20,7 @@ from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from coadapt_study.analysis.comparison import survival
 from coadapt_study.analysis.comparison.arm_stats import REFERENCE, episodes_text, median_text
-from coadapt_study.analysis.comparison.runs import ArmRuns, Caps, arm_runs, arms_in_order
+from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, ArmRuns, Caps, arm_runs, arms_in_order
 from coadapt_study.analysis.figures import BASELINE_COLOUR, CONDITION_PALETTE, _figure, _save
 from coadapt_study.errors import AnalysisError
 
@@ -52,7 +52,7 @@ def km_figure(
     *,
     reference: str = REFERENCE,
     log_x: bool | None = None,
-    source: str = "comparison.csv",
+    source: str = COMPARISON_FILE,
 ) -> Path:
     """Write ``<out_stem>.png`` (300 dpi) and ``<out_stem>.pdf`` for ``task``; returns the PNG path.
 

@@ -31,7 +31,15 @@ import pandas as pd
 
 from coadapt_study.analysis.comparison import survival
 from coadapt_study.analysis.comparison.arm_stats import BOOTSTRAP_SEED, MIN_UNITS, REFERENCE, median_text
-from coadapt_study.analysis.comparison.runs import ArmRuns, Caps, arm_runs, grid_keys, paired, tasks_of
+from coadapt_study.analysis.comparison.runs import (
+    SWEEP_FILE,
+    ArmRuns,
+    Caps,
+    arm_runs,
+    grid_keys,
+    paired,
+    tasks_of,
+)
 from coadapt_study.errors import AnalysisError
 
 RATIO_BOOTSTRAP = 2000
@@ -52,7 +60,7 @@ def ratio_to_reference(
     *,
     keys: Sequence[str] | None = None,
     pair_on: str = "unit",
-    source: str = "sweep.csv",
+    source: str = SWEEP_FILE,
 ) -> pd.DataFrame:
     """One row per (grid cell, task, arm other than ``reference``): :data:`RATIO_COLUMNS` after ``keys``.
 

@@ -22,7 +22,7 @@ from coadapt_study.analysis.comparison.arm_stats import (
     SIGN_TEST,
     format_p,
 )
-from coadapt_study.analysis.comparison.runs import Caps, arm_runs, arms_in_order, tasks_of
+from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, Caps, arm_runs, arms_in_order, tasks_of
 
 _INTRO = (
     "Each unit is one participant (or PPO seed) trained in every arm with the same PPO seed. "
@@ -43,7 +43,7 @@ def comparison_markdown(
     caps: Caps,
     reference: str = REFERENCE,
     *,
-    source: str = "comparison.csv",
+    source: str = COMPARISON_FILE,
 ) -> str:
     """The text of ``comparison.md`` from the runs (``frame``) and their :func:`comparison_stats` table."""
     runs = arm_runs(frame, caps, source=source)

@@ -33,6 +33,9 @@ Caps = int | Mapping[tuple[str, int], int]
 #: The condition of a unit that has none (the PPO-only and scripted arms).
 NO_CONDITION = "none"
 
+#: The tables these functions read, by the names their errors use: the arms' runs and a sweep's cells.
+COMPARISON_FILE, SWEEP_FILE = "comparison.csv", "sweep.csv"
+
 
 @dataclass(frozen=True, slots=True)
 class ArmRuns:
@@ -104,7 +107,7 @@ def arm_runs(
     frame: pd.DataFrame,
     caps: Caps,
     *,
-    source: str = "comparison.csv",
+    source: str = COMPARISON_FILE,
     pair_on: str = "unit",
 ) -> dict[tuple[str, int], ArmRuns]:
     """Every (arm, task) of ``frame`` as :class:`ArmRuns`, in the order the arms first appear.
