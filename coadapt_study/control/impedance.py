@@ -51,6 +51,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from coadapt_study.control import kernel_layouts as kl
 from coadapt_study.control import kernels as kn
 from coadapt_study.control.dynamics import RobotDynamics
 from coadapt_study.control.references import ReferenceSample, TaskTrajectory
@@ -99,7 +100,7 @@ class _Param:
     the vector the compiled kernel reads: reading and setting the attribute go through it."""
 
     def __init__(self, index: int) -> None:
-        self.index = kn.C_PARAMS + index
+        self.index = kl.C_PARAMS + index
 
     def __set_name__(self, owner: type, name: str) -> None:
         self.name = name
@@ -130,7 +131,7 @@ class _Joints:
         return view
 
 
-_TAU_MAX = _Joints(kn.C_TAUMAX)
+_TAU_MAX = _Joints(kl.C_TAUMAX)
 
 
 class OperationalSpaceImpedance:
@@ -149,20 +150,20 @@ class OperationalSpaceImpedance:
     setting one changes the next tick of both the kernel and the numpy reference.
     """
 
-    k1 = _Param(kn.P_K1)  #: eq. 7 task-torque minimisation gain
-    k2 = _Param(kn.P_K2)  #: eq. 7 joint damping (N m s/rad)
-    k3 = _Param(kn.P_K3)  #: eq. 7 manipulability-gradient gain
-    k4 = _Param(kn.P_K4)  #: eq. 7 joint-limit avoidance gain (N m)
-    k5 = _Param(kn.P_K5)  #: eq. 7 elbow-height gain (N/m)
-    elbow_min = _Param(kn.P_ELBOW_MIN)  #: elbow height below which the k5 term acts (m)
-    xi0 = _Param(kn.P_XI0)  #: manipulability below which eq. 3 is damped
-    lam2_max = _Param(kn.P_LAM2MAX)  #: largest singular damping lambda^2 (1/kg)
-    e_pos_max = _Param(kn.P_EPOS)  #: bound on the position error's norm (m)
-    e_rot_max = _Param(kn.P_EROT)  #: bound on the orientation error's norm (rad)
-    v2_max = _Param(kn.P_V2MAX)  #: squared joint-speed norm above which the state diverged (rad^2/s^2)
-    W = _Joints(kn.C_W)  #: eq. 7 weights diag(1 / tau_max^2) (1/(N m)^2), derived from ``tau_max``
-    q_mid = _Joints(kn.C_QMID)  #: joint-range mid points (rad)
-    q_range2 = _Joints(kn.C_QRANGE2)  #: squared joint ranges (rad^2)
+    k1 = _Param(kl.P_K1)  #: eq. 7 task-torque minimisation gain
+    k2 = _Param(kl.P_K2)  #: eq. 7 joint damping (N m s/rad)
+    k3 = _Param(kl.P_K3)  #: eq. 7 manipulability-gradient gain
+    k4 = _Param(kl.P_K4)  #: eq. 7 joint-limit avoidance gain (N m)
+    k5 = _Param(kl.P_K5)  #: eq. 7 elbow-height gain (N/m)
+    elbow_min = _Param(kl.P_ELBOW_MIN)  #: elbow height below which the k5 term acts (m)
+    xi0 = _Param(kl.P_XI0)  #: manipulability below which eq. 3 is damped
+    lam2_max = _Param(kl.P_LAM2MAX)  #: largest singular damping lambda^2 (1/kg)
+    e_pos_max = _Param(kl.P_EPOS)  #: bound on the position error's norm (m)
+    e_rot_max = _Param(kl.P_EROT)  #: bound on the orientation error's norm (rad)
+    v2_max = _Param(kl.P_V2MAX)  #: squared joint-speed norm above which the state diverged (rad^2/s^2)
+    W = _Joints(kl.C_W)  #: eq. 7 weights diag(1 / tau_max^2) (1/(N m)^2), derived from ``tau_max``
+    q_mid = _Joints(kl.C_QMID)  #: joint-range mid points (rad)
+    q_range2 = _Joints(kl.C_QRANGE2)  #: squared joint ranges (rad^2)
 
     def __init__(
         self,
@@ -177,15 +178,15 @@ class OperationalSpaceImpedance:
         # the static configuration and the outputs live in two packed vectors the compiled kernel reads;
         # every gain and limit below is stored there only (the class attributes ``_Param``/``_Joints``
         # read and write it), so setting e.g. ``ctl.k3`` changes the kernel's torque and numpy's alike
-        self.cfg_vec = np.zeros(kn.N_CFG)
+        self.cfg_vec = np.zeros(kl.N_CFG)
         cv = self.cfg_vec
-        self.Kp = cv[kn.C_KP : kn.C_KP + 6]
-        self.Kd = cv[kn.C_KD : kn.C_KD + 6]
+        self.Kp = cv[kl.C_KP : kl.C_KP + 6]
+        self.Kd = cv[kl.C_KD : kl.C_KD + 6]
         self.tau_max = torque_limits_nm  # also sets W
-        cv[kn.C_QMID : kn.C_QMID + n] = 0.5 * (dynamics.q_lower + dynamics.q_upper)
-        cv[kn.C_QRANGE2 : kn.C_QRANGE2 + n] = (dynamics.q_upper - dynamics.q_lower) ** 2
+        cv[kl.C_QMID : kl.C_QMID + n] = 0.5 * (dynamics.q_lower + dynamics.q_upper)
+        cv[kl.C_QRANGE2 : kl.C_QRANGE2 + n] = (dynamics.q_upper - dynamics.q_lower) ** 2
         #: extra null-space torque (N m) added to tau_nl: a seam for experiments and tests
-        self.tau_nl_extra = cv[kn.C_TAUEXTRA : kn.C_TAUEXTRA + n]
+        self.tau_nl_extra = cv[kl.C_TAUEXTRA : kl.C_TAUEXTRA + n]
         self.k1, self.k2, self.k3, self.k4, self.k5 = ns.k1, ns.k2, ns.k3, ns.k4, ns.k5
         self.elbow_min = ns.elbow_min_height_m
         self.xi0 = config.manipulability_threshold
@@ -193,43 +194,43 @@ class OperationalSpaceImpedance:
         self.e_pos_max = config.max_position_error_m
         self.e_rot_max = config.max_orientation_error_rad
         self.v2_max = config.divergence_joint_speed_rad_s**2
-        prm = cv[kn.C_PARAMS : kn.C_PARAMS + kn.N_PARAMS]
+        prm = cv[kl.C_PARAMS : kl.C_PARAMS + kl.N_PARAMS]
         model = dynamics.model
         tip = model.frames[dynamics.tip_id]
         elbow = model.frames[dynamics.elbow_id]
         if tip.parentJoint != dynamics.flange_joint_id:
             raise ValueError(f"the tip frame must hang on the flange joint, not joint {tip.parentJoint}")
-        cv[kn.C_TIP_T : kn.C_TIP_T + 3] = tip.placement.translation
-        cv[kn.C_TIP_R : kn.C_TIP_R + 9] = tip.placement.rotation.reshape(-1)  # row-major
-        cv[kn.C_ELBOW_T : kn.C_ELBOW_T + 3] = elbow.placement.translation
+        cv[kl.C_TIP_T : kl.C_TIP_T + 3] = tip.placement.translation
+        cv[kl.C_TIP_R : kl.C_TIP_R + 9] = tip.placement.rotation.reshape(-1)  # row-major
+        cv[kl.C_ELBOW_T : kl.C_ELBOW_T + 3] = elbow.placement.translation
         self._elbow_joint = int(elbow.parentJoint)
         # a serial chain: the elbow frame moves with the joints up to its parent (Jacobian columns 0..k-1)
         ej = model.joints[self._elbow_joint]
-        prm[kn.P_ELBOW_NV] = ej.idx_v + ej.nv
-        self.out = np.zeros(kn.N_OUT)
+        prm[kl.P_ELBOW_NV] = ej.idx_v + ej.nv
+        self.out = np.zeros(kl.N_OUT)
         o = self.out
-        self.tau = o[kn.O_TAU : kn.O_TAU + n]
-        self.tau_raw = o[kn.O_TAURAW : kn.O_TAURAW + n]
-        self.F_tsk = o[kn.O_FTSK : kn.O_FTSK + 6]
-        self.F_cmd = o[kn.O_FCMD : kn.O_FCMD + 6]
-        self.e = o[kn.O_E : kn.O_E + 6]
-        self.saturated = o[kn.O_SAT : kn.O_SAT + n]  # 1.0 where the joint's torque hit its limit
-        self.J_tip = o[kn.O_J : kn.O_J + 6 * n].reshape(6, n)
-        self.tip_pos = o[kn.O_TIP : kn.O_TIP + 3]
-        self.dJv = o[kn.O_DJV : kn.O_DJV + 6]
-        self.tau_nl = o[kn.O_TAUNL : kn.O_TAUNL + n]  # eq. 7, before the projection (N m)
+        self.tau = o[kl.O_TAU : kl.O_TAU + n]
+        self.tau_raw = o[kl.O_TAURAW : kl.O_TAURAW + n]
+        self.F_tsk = o[kl.O_FTSK : kl.O_FTSK + 6]
+        self.F_cmd = o[kl.O_FCMD : kl.O_FCMD + 6]
+        self.e = o[kl.O_E : kl.O_E + 6]
+        self.saturated = o[kl.O_SAT : kl.O_SAT + n]  # 1.0 where the joint's torque hit its limit
+        self.J_tip = o[kl.O_J : kl.O_J + 6 * n].reshape(6, n)
+        self.tip_pos = o[kl.O_TIP : kl.O_TIP + 3]
+        self.dJv = o[kl.O_DJV : kl.O_DJV + 6]
+        self.tau_nl = o[kl.O_TAUNL : kl.O_TAUNL + n]  # eq. 7, before the projection (N m)
         #: the reference sample the last tick used
-        self.reference = ReferenceSample(o[kn.O_REF : kn.O_REF + kn.N_REF])
+        self.reference = ReferenceSample(o[kl.O_REF : kl.O_REF + kl.N_REF])
         s = config.stiffness
         self.set_stiffness(s.x, s.y, s.z)
         self._q = np.zeros(n)
         self._v = np.zeros(n)
         self._F = np.zeros(6)
-        self._ws = np.zeros(kn.N_WS)  # the kernel's scratch space
+        self._ws = np.zeros(kl.N_WS)  # the kernel's scratch space
         self._bind_pinocchio()
-        self._io_own = self._table(self._q, self._v, self._F, None, kn.REF_GIVEN)
+        self._io_own = self._table(self._q, self._v, self._F, None, kl.REF_GIVEN)
         # until bind(): the controller's own buffers, reference evaluated at t
-        self._io_bound = self._table(self._q, self._v, self._F, None, kn.REF_FROM_TRAJECTORY)
+        self._io_bound = self._table(self._q, self._v, self._F, None, kl.REF_FROM_TRAJECTORY)
         self._bound_q, self._bound_v = self._q, self._v
 
     def __reduce__(self) -> None:
@@ -254,8 +255,8 @@ class OperationalSpaceImpedance:
             raise ValueError(f"torque_limits_nm must have {n} entries, got {lim.shape}")
         if not (np.isfinite(lim).all() and (lim > 0.0).all()):
             raise ValueError(f"torque_limits_nm must be finite and positive, got {lim}")
-        self.cfg_vec[kn.C_TAUMAX : kn.C_TAUMAX + n] = lim
-        self.cfg_vec[kn.C_W : kn.C_W + n] = 1.0 / lim**2
+        self.cfg_vec[kl.C_TAUMAX : kl.C_TAUMAX + n] = lim
+        self.cfg_vec[kl.C_W : kl.C_W + n] = 1.0 / lim**2
 
     def set_stiffness(self, kx: float, ky: float, kz: float, k_rot: float | None = None) -> None:
         """Set the translational K_p diagonal (1/s^2) and, optionally, the rotational one."""
@@ -267,7 +268,7 @@ class OperationalSpaceImpedance:
     def set_trajectory(self, trajectory: TaskTrajectory) -> None:
         """The task reference the bound :meth:`tick` evaluates. Its parameters are copied: a later change
         to ``trajectory`` takes effect only through another call (ControlLoop.reset makes one)."""
-        self.cfg_vec[kn.C_TRAJ : kn.C_TRAJ + kn.N_TRAJ] = trajectory.params
+        self.cfg_vec[kl.C_TRAJ : kl.C_TRAJ + kl.N_TRAJ] = trajectory.params
 
     def torque(
         self,
@@ -293,7 +294,7 @@ class OperationalSpaceImpedance:
         ``F_ext``: the external wrench command (6; N, N m); ``tau_out``: where tau (N m) is written
         each tick as well (e.g. a view of MuJoCo's qfrc_applied).
         """
-        self._io_bound = self._table(q, v, F_ext, tau_out, kn.REF_FROM_TRAJECTORY)
+        self._io_bound = self._table(q, v, F_ext, tau_out, kl.REF_FROM_TRAJECTORY)
         self._bound_q, self._bound_v = q, v
         self._bound_keep = (F_ext, tau_out)  # the arrays behind the table's addresses stay alive
 
@@ -322,7 +323,7 @@ class OperationalSpaceImpedance:
         o = self.out
         return TickResult(
             self.tau, self.F_tsk, self.F_cmd, self.saturated, n_saturated,
-            float(o[kn.O_XI]), float(o[kn.O_LAM2]), float(o[kn.O_SCALE]),
+            float(o[kl.O_XI]), float(o[kl.O_LAM2]), float(o[kl.O_SCALE]),
         )  # fmt: skip
 
     def _bind_pinocchio(self) -> None:
@@ -356,17 +357,17 @@ class OperationalSpaceImpedance:
         self, q: np.ndarray, v: np.ndarray, F_ext: np.ndarray, tau_out: np.ndarray | None, ref_mode: int
     ) -> np.ndarray:
         n = self.dyn.nv
-        io = np.zeros(kn.N_IO, dtype=np.int64)
-        io[kn.IO_Q] = _address(q, (n,), "q")
-        io[kn.IO_V] = _address(v, (n,), "v")
-        io[kn.IO_FEXT] = _address(F_ext, (6,), "F_ext")
-        io[kn.IO_TAU_DST] = 0 if tau_out is None else _address(tau_out, (n,), "tau_out")
-        slots = (kn.IO_J, kn.IO_M, kn.IO_NLE, kn.IO_G, kn.IO_P_FLANGE, kn.IO_R_FLANGE, kn.IO_P_ELBOWJ,
-                 kn.IO_R_ELBOWJ)  # fmt: skip
+        io = np.zeros(kl.N_IO, dtype=np.int64)
+        io[kl.IO_Q] = _address(q, (n,), "q")
+        io[kl.IO_V] = _address(v, (n,), "v")
+        io[kl.IO_FEXT] = _address(F_ext, (6,), "F_ext")
+        io[kl.IO_TAU_DST] = 0 if tau_out is None else _address(tau_out, (n,), "tau_out")
+        slots = (kl.IO_J, kl.IO_M, kl.IO_NLE, kl.IO_G, kl.IO_P_FLANGE, kl.IO_R_FLANGE, kl.IO_P_ELBOWJ,
+                 kl.IO_R_ELBOWJ)  # fmt: skip
         for slot, (arr, shape, what) in zip(slots, self._pin_arrays, strict=True):
             io[slot] = _address(arr, shape, what)
-        io[kn.IO_REF_MODE] = ref_mode
-        io[kn.IO_WS] = _address(self._ws, (kn.N_WS,), "workspace")
+        io[kl.IO_REF_MODE] = ref_mode
+        io[kl.IO_WS] = _address(self._ws, (kl.N_WS,), "workspace")
         return io
 
     def _raise_diverged(self, code: int, q: np.ndarray, v: np.ndarray) -> None:

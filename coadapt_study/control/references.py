@@ -17,21 +17,22 @@ import math
 
 import numpy as np
 
-from coadapt_study.control import kernels as kn
+from coadapt_study.control import kernel_layouts as kl
+from coadapt_study.control.kernel_reference import reference_into
 from coadapt_study.protocol.control import TaskReference
 
 #: Tool orientation reference: the tool axis (flange +z) points straight down.
 TOOL_DOWN = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]])
 
 
-_KIND_CODE = {"static": kn.KIND_STATIC, "line_y": kn.KIND_LINE_Y, "circle": kn.KIND_CIRCLE}
+_KIND_CODE = {"static": kl.KIND_STATIC, "line_y": kl.KIND_LINE_Y, "circle": kl.KIND_CIRCLE}
 
 
 class ReferenceSample:
     """One sample of a reference; arrays are reused from call to call.
 
     ``pos``, ``vel``, ``acc`` (3,) and ``rot`` (3x3) are views into one packed buffer ``packed``
-    (layout ``kernels.R_*``: position, velocity, acceleration, row-major rotation, reference force),
+    (layout ``kernel_layouts.R_*``: position, velocity, acceleration, row-major rotation, reference force),
     which the compiled controller kernel reads.
     """
 
@@ -39,23 +40,23 @@ class ReferenceSample:
 
     def __init__(self, packed: np.ndarray | None = None) -> None:
         """``packed``: a buffer to view (N_REF floats; its rotation is set to TOOL_DOWN), or a new one."""
-        self.packed = np.zeros(kn.N_REF) if packed is None else packed
-        self.pos = self.packed[kn.R_POS : kn.R_POS + 3]
-        self.vel = self.packed[kn.R_VEL : kn.R_VEL + 3]
-        self.acc = self.packed[kn.R_ACC : kn.R_ACC + 3]
-        self.rot = self.packed[kn.R_ROT : kn.R_ROT + 9].reshape(3, 3)
+        self.packed = np.zeros(kl.N_REF) if packed is None else packed
+        self.pos = self.packed[kl.R_POS : kl.R_POS + 3]
+        self.vel = self.packed[kl.R_VEL : kl.R_VEL + 3]
+        self.acc = self.packed[kl.R_ACC : kl.R_ACC + 3]
+        self.rot = self.packed[kl.R_ROT : kl.R_ROT + 9].reshape(3, 3)
         self.rot[:] = TOOL_DOWN
 
     @property
     def force_n(self) -> float:
         """Reference contact force (N, >= 0)."""
-        return float(self.packed[kn.R_FORCE])
+        return float(self.packed[kl.R_FORCE])
 
 
 class TaskTrajectory:
     """The reference of one task, evaluated at simulated time ``t`` (s) since the episode start.
 
-    The evaluation itself is :func:`coadapt_study.control.kernels.reference_into`, compiled, so the
+    The evaluation itself is :func:`coadapt_study.control.kernel_reference.reference_into`, compiled, so the
     controller kernel can evaluate the same reference inside its tick; ``params`` holds its inputs.
     """
 
@@ -67,22 +68,22 @@ class TaskTrajectory:
         offset = task.z_offset_m if z_offset_m is None else z_offset_m
         self.z_ref = touch_height_m + offset
         self.touch_height_m = touch_height_m
-        p = np.zeros(kn.N_TRAJ)
-        p[kn.T_KIND] = _KIND_CODE[task.kind]
-        p[kn.T_X0], p[kn.T_Y0], p[kn.T_Z] = self.x0, self.y0, self.z_ref
-        p[kn.T_OMEGA], p[kn.T_AMP], p[kn.T_RAMP] = (
+        p = np.zeros(kl.N_TRAJ)
+        p[kl.T_KIND] = _KIND_CODE[task.kind]
+        p[kl.T_X0], p[kl.T_Y0], p[kl.T_Z] = self.x0, self.y0, self.z_ref
+        p[kl.T_OMEGA], p[kl.T_AMP], p[kl.T_RAMP] = (
             2.0 * math.pi / task.motion_period_s,
             task.motion_amplitude_m,
             task.ramp_s,
         )
-        p[kn.T_FREF], p[kn.T_FRAMP] = task.reference_force_n, task.force_ramp_s
-        p[kn.T_ROT : kn.T_ROT + 9] = TOOL_DOWN.reshape(-1)
+        p[kl.T_FREF], p[kl.T_FRAMP] = task.reference_force_n, task.force_ramp_s
+        p[kl.T_ROT : kl.T_ROT + 9] = TOOL_DOWN.reshape(-1)
         self.params = p
         self.sample_out = ReferenceSample()
 
     def sample(self, t: float) -> ReferenceSample:
         """The reference at time ``t`` (s); the returned object is reused by the next call."""
-        kn.reference_into(self.params, t, self.sample_out.packed)
+        reference_into(self.params, t, self.sample_out.packed)
         return self.sample_out
 
     def start_position(self) -> np.ndarray:

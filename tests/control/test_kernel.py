@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from coadapt_study.control import kernel_layouts as kl
 from coadapt_study.control import kernels as kn
 from coadapt_study.control.dynamics import RobotDynamics
 from coadapt_study.control.impedance import OperationalSpaceImpedance
@@ -194,23 +195,23 @@ def test_torque_limits_and_their_weights_have_one_home(loop, protocol):
 
 
 def test_workspace_regions_are_consecutive_disjoint_and_fill_the_workspace():
-    names = [name for name, _ in kn.WORKSPACE]
+    names = [name for name, _ in kl.WORKSPACE]
     spans = sorted(
-        (kn.WORKSPACE_OFFSETS[name], kn.WORKSPACE_OFFSETS[name] + size) for name, size in kn.WORKSPACE
+        (kl.WORKSPACE_OFFSETS[name], kl.WORKSPACE_OFFSETS[name] + size) for name, size in kl.WORKSPACE
     )
     assert spans[0][0] == 0
     for (_, end), (start, _) in itertools.pairwise(spans):
         assert start == end  # no overlap and no gap
-    assert spans[-1][1] == kn.N_WS == sum(size for _, size in kn.WORKSPACE)
+    assert spans[-1][1] == kl.N_WS == sum(size for _, size in kl.WORKSPACE)
     for name in names:  # the module constants the kernel reads are the generated offsets
-        assert getattr(kn, name) == kn.WORKSPACE_OFFSETS[name]
+        assert getattr(kn, name) == kl.WORKSPACE_OFFSETS[name]
 
 
 def test_the_kernel_slices_each_workspace_region_with_its_listed_size():
     source = inspect.getsource(kn)
     sliced = re.findall(r"ws\[(W_\w+) : (W_\w+) \+ (\d+)\]", source)
     assert sliced, "no workspace slices found in the kernel source"
-    sizes = dict(kn.WORKSPACE)
+    sizes = dict(kl.WORKSPACE)
     for start, again, size in sliced:
         assert start == again
         assert int(size) == sizes[start], f"{start}: sliced with {size}, listed with {sizes[start]}"
@@ -218,8 +219,8 @@ def test_the_kernel_slices_each_workspace_region_with_its_listed_size():
 
 
 def test_layout_refuses_repeated_names_and_empty_regions():
-    assert kn.layout((("a", 2), ("b", 3))) == ({"a": 0, "b": 2}, 5)
+    assert kl.layout((("a", 2), ("b", 3))) == ({"a": 0, "b": 2}, 5)
     with pytest.raises(ValueError, match="listed twice"):
-        kn.layout((("a", 2), ("a", 3)))
+        kl.layout((("a", 2), ("a", 3)))
     with pytest.raises(ValueError, match="size 0"):
-        kn.layout((("a", 0),))
+        kl.layout((("a", 0),))

@@ -27,8 +27,9 @@ import json, warnings
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
     from coadapt_study.control import kernels as kn
-kn.smoothstep(0.3)
-stats = kn.smoothstep.stats
+    from coadapt_study.control.kernel_reference import smoothstep
+smoothstep(0.3)
+stats = smoothstep.stats
 print(json.dumps({
     "cache_dir": kn.kernel_cache_dir(),
     "hits": sum(stats.cache_hits.values()),
@@ -73,7 +74,7 @@ def test_read_only_package_caches_in_the_user_cache_folder_and_loads_from_it(tmp
     first = _probe([KERNELS_DIR], {"XDG_CACHE_HOME": str(xdg)})
     assert first["cache_dir"] is not None and Path(first["cache_dir"]).is_relative_to(xdg / "numba")
     assert first["misses"] == 1 and first["hits"] == 0  # compiled, and saved there
-    assert any(Path(first["cache_dir"]).glob("kernels.smoothstep-*.nbi"))
+    assert any(Path(first["cache_dir"]).glob("kernel_reference.smoothstep-*.nbi"))
     second = _probe([KERNELS_DIR], {"XDG_CACHE_HOME": str(xdg)})
     assert second["cache_dir"] == first["cache_dir"]
     assert second["hits"] == 1 and second["misses"] == 0  # a fresh process loads instead of compiling
