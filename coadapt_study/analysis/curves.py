@@ -12,9 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from coadapt_study.analysis.loading import HUMAN_PHASE
 from coadapt_study.analysis.runs import RunData
 from coadapt_study.analysis.stats import band, quantile_band
+from coadapt_study.analysis.study_data import HUMAN_PHASE
 
 CURVE_COLUMNS = ["participant", "condition", "task", "episode", "return"]
 

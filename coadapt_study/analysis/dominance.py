@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from coadapt_study.analysis.loading import HUMAN_PHASE
 from coadapt_study.analysis.stats import Summary, band, summarize
+from coadapt_study.analysis.study_data import HUMAN_PHASE
 
 DOMINANCE_COLUMNS = ["participant", "condition", "task", "episode", "dominance"]
 

@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 
 from coadapt_study.analysis.files import DataIssue, load_trace
-from coadapt_study.analysis.loading import TEST_PHASE, StudyData
 from coadapt_study.analysis.stats import band, quantile_band
+from coadapt_study.analysis.study_data import TEST_PHASE, StudyData
 
 TRACE_COLUMNS = ("t_s", "force_error_n", "f_ref_n", "stiffness_z", "f_ai_n")
 

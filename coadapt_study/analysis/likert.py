@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from coadapt_study.analysis.loading import ItemSpec
+from coadapt_study.analysis.study_data import ItemSpec
 
 #: The pseudo-condition that pools every participant.
 ALL_CONDITIONS = "all"

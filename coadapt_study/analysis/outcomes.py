@@ -17,9 +17,9 @@ import pandas as pd
 
 from coadapt_study.analysis.force_error import BASELINE, RETRAIN, TestTrace
 from coadapt_study.analysis.likert import ALL_CONDITIONS
-from coadapt_study.analysis.loading import HUMAN_PHASE, PROBE_PHASE, TEST_PHASE, StudyData
 from coadapt_study.analysis.runs import RunData
 from coadapt_study.analysis.stats import summarize
+from coadapt_study.analysis.study_data import HUMAN_PHASE, PROBE_PHASE, TEST_PHASE, StudyData
 from coadapt_study.learning.success import episodes_to_success as first_lasting_success
 
 OUTCOME_COLUMNS = [

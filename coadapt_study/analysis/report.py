@@ -15,9 +15,9 @@ from coadapt_study.analysis.curves import human_band
 from coadapt_study.analysis.dominance import dominance_matrix, dominance_trend
 from coadapt_study.analysis.force_error import BASELINE, HUMAN, RETRAIN
 from coadapt_study.analysis.likert import ALL_CONDITIONS
-from coadapt_study.analysis.loading import HUMAN_PHASE, TEST_PHASE
 from coadapt_study.analysis.result import AnalysisResult
 from coadapt_study.analysis.stats import Summary, summarize
+from coadapt_study.analysis.study_data import HUMAN_PHASE, TEST_PHASE
 
 REPORT_FILE = "report.md"
 

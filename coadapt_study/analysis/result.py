@@ -9,7 +9,7 @@ import pandas as pd
 
 from coadapt_study.analysis.files import DataIssue
 from coadapt_study.analysis.force_error import TestTrace
-from coadapt_study.analysis.loading import StudyData
+from coadapt_study.analysis.study_data import StudyData
 
 
 @dataclass(slots=True)

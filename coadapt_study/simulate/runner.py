@@ -54,6 +54,7 @@ from coadapt_study.study.startup import check_protocol
 #: Under the output folder: every job's result (JSON list) and the analysis of the simulated study.
 JOBS_FILE, ANALYSIS_DIR = "jobs.json", "analysis"
 
+
 @dataclass
 class SimulationOptions:
     """What ``coadapt simulate`` was asked to do."""
