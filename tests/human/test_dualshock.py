@@ -5,12 +5,8 @@ from __future__ import annotations
 import pytest
 
 from coadapt_study.errors import DeviceError
-from coadapt_study.human.devices.dualshock import (
-    DualShockDevice,
-    guid_vendor_product,
-    list_pads,
-    resolve_layout,
-)
+from coadapt_study.human.devices.dualshock import DualShockDevice
+from coadapt_study.human.devices.sdl_mapping import guid_vendor_product, list_pads, resolve_layout
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.loader import shipped_protocol
 from tests.shipped import changed

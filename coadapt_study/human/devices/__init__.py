@@ -7,9 +7,10 @@ participant is :mod:`coadapt_study.human.synthetic`.
 from __future__ import annotations
 
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice
-from coadapt_study.human.devices.dualshock import DualShockDevice, PadInfo, list_pads
+from coadapt_study.human.devices.dualshock import DualShockDevice
 from coadapt_study.human.devices.keyboard import KeyboardDevice
 from coadapt_study.human.devices.scripted import ScriptedDevice, load_force_script
+from coadapt_study.human.devices.sdl_mapping import PadInfo, list_pads
 
 __all__ = [
     "DualShockDevice",
