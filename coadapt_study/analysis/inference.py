@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
+from pingouin import multicomp
 from scipy import stats
 from scipy.stats.contingency import odds_ratio
 
@@ -351,7 +352,6 @@ def median_ci(outcome: str, arm: str, values: np.ndarray, rng: np.random.Generat
 
 def holm(rows: list[StatRow]) -> list[StatRow]:
     """Holm-adjusted p (``pingouin.multicomp``) across the rows that ran."""
-    from pingouin import multicomp  # imported here: it is only needed once tests have run
 
     ran = [i for i, r in enumerate(rows) if np.isfinite(r.p)]
     if not ran:

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from coadapt_study.analysis.figures import power_figure
 from coadapt_study.analysis.inference import ALPHA, ARMS, planned_tests
 
 POWER_COLUMNS = ["n", "outcome", "test", "power", "ci_low", "ci_high"]
@@ -180,7 +181,6 @@ def write_power_outputs(
     out: Path, table: pd.DataFrame, draws: pd.DataFrame, pool: dict, resamples: int
 ) -> dict[str, Path]:
     """``power.csv``, the power-curve figure (PDF + PNG) and ``power.md`` in ``out``."""
-    from coadapt_study.analysis.figures import power_figure
 
     out.mkdir(parents=True, exist_ok=True)
     paths = {"csv": out / POWER_FILE}

@@ -8,15 +8,14 @@ nothing on tmpfs) and only the analysis is timed.
 
 from __future__ import annotations
 
-import json
 import os
 import statistics
 import tempfile
 import time
 from pathlib import Path
-from typing import Annotated
 
-import typer
+from coadapt_study.analysis.api import analyze
+from coadapt_study.bench.fake_cohort import generate_cohort
 
 REPEATS = 3
 #: Scratch space for the generated cohort when it exists and is writable (Linux's tmpfs).
@@ -30,8 +29,6 @@ def scratch_dir() -> str | None:
 
 def bench_analyze(participants: int = 10, tasks: int = 3, episodes: int = 50, seed: int = 0) -> dict:
     """Median wall time (s) of ``analyze`` over REPEATS runs on a cohort of the given size."""
-    from coadapt_study.analysis.api import analyze
-    from coadapt_study.bench.fake_cohort import generate_cohort
 
     with tempfile.TemporaryDirectory(prefix="coadapt-bench-", dir=scratch_dir()) as tmp:
         root = Path(tmp)
@@ -56,25 +53,3 @@ def bench_analyze(participants: int = 10, tasks: int = 3, episodes: int = 50, se
             "issues": len(result.issues),
             "generate_seconds": round(generate_s, 3),
         }
-
-
-def register_bench(bench_app: typer.Typer) -> None:
-    """Add ``analyze`` to the ``bench`` sub-app."""
-
-    @bench_app.command("analyze", epilog="Example: coadapt bench analyze --participants 10 --json")
-    def analyze_bench(
-        participants: Annotated[int, typer.Option(min=1, help="Synthetic participants.")] = 10,
-        tasks: Annotated[int, typer.Option(min=1, help="Tasks per participant.")] = 3,
-        episodes: Annotated[int, typer.Option(min=1, help="Human-phase episodes per task.")] = 50,
-        seed: Annotated[int, typer.Option(help="Seed of the synthetic cohort.")] = 0,
-        as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
-    ) -> None:
-        """Time the analysis of a synthetic cohort (median of 3 runs)."""
-        result = bench_analyze(participants=participants, tasks=tasks, episodes=episodes, seed=seed)
-        if as_json:
-            typer.echo(json.dumps(result))
-        else:
-            typer.echo(
-                f"analyze: {result['seconds']:.2f} s (median of {REPEATS}) for {participants} participants x "
-                f"{tasks} tasks x {episodes} episodes ({result['files']} files)"
-            )

@@ -18,32 +18,21 @@ import statistics
 import time
 from typing import Any
 
-import numpy as np
-
 from coadapt_study.control.impedance import TickResult
+from coadapt_study.display import StudyDisplay
+from coadapt_study.display.state import running_state
+from coadapt_study.human.channel import LATE_TOLERANCE, HumanChannel
+from coadapt_study.human.device_registry import make_device
+from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.loop import ControlLoop, LoopStats
 from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.protocol.schema import Protocol
+from coadapt_study.study.demo_episode import fixed_ai_action
 
 #: Agent ticks run (and drawn) before timing starts: GL context, first text renders, caches.
 WARMUP_TICKS = 5
 #: The device of the benchmark (no person: as fast as the CPU allows, deterministic).
 BENCH_DEVICE = "synthetic"
-#: The fixed AI press of the benchmark and of ``coadapt demo``, N: the middle of the action range, where
-#: an untrained policy presses. At the mid-range stiffness it makes no contact in the paper's regime
-#: (docs/regime.md): the participant must add ~40 N to touch and ~100 N to reach the 68 N reference.
-FIXED_AI_PRESS_N = 150.0
-#: The fixed normalised z-stiffness action (0 = the middle of the protocol's range).
-FIXED_STIFFNESS_ACTION = 0.0
-
-
-def fixed_ai_action(env: Any, press_n: float = FIXED_AI_PRESS_N) -> np.ndarray:
-    """A constant normalised action for ``env`` (a CoAdaptEnv): press ``press_n`` N, z stiffness
-    :data:`FIXED_STIFFNESS_ACTION`, everything else mid-range (Task 3: 0 N lateral force)."""
-    action = np.zeros(env.actions.dim, dtype=np.float32)
-    action[env.actions.press_index] = env.actions.normalised_press(press_n)
-    action[-1] = FIXED_STIFFNESS_ACTION  # z stiffness: the last entry in both layouts
-    return action
 
 
 class TimedControlLoop(ControlLoop):
@@ -77,10 +66,6 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
         last MuJoCo scene render time; ``episode_s``: median wall time of one episode, s;
         ``compute_ms``: median time of a tick's work before it waits for its deadline.
     """
-    from coadapt_study.display import StudyDisplay
-    from coadapt_study.human.channel import LATE_TOLERANCE, HumanChannel
-    from coadapt_study.human.device_registry import make_device
-    from coadapt_study.learning.env import CoAdaptEnv
 
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
@@ -101,7 +86,7 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
         with device.open():
             channel = HumanChannel(
                 device, proto.human.feedback, True, tick_s, paced=True, display=display, plant=loop.plant,
-                draw_every=dc.draw_every,
+                draw_every=dc.draw_every, state_fn=running_state,
             )  # fmt: skip
             env = CoAdaptEnv(task, proto, human=channel, loop=loop)
             channel.begin_task(task)

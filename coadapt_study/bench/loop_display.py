@@ -11,7 +11,9 @@ import math
 import statistics
 import time
 
+from coadapt_study.display.demo import build_demo_scene
 from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
+from coadapt_study.display.window import StudyDisplay
 
 #: Physics steps per drawn frame: a 50 Hz agent tick at 1 kHz physics.
 STEPS_PER_FRAME = 20
@@ -34,8 +36,6 @@ def measure_display_fps(
         ``render_ms``: median MuJoCo scene render time; ``compose_ms``: median panel drawing time;
         ``physics_ms``: median time of the 20 physics steps; ``frames``: frames timed.
     """
-    from coadapt_study.display.demo import build_demo_scene
-    from coadapt_study.display.window import StudyDisplay
 
     scene = build_demo_scene(in_contact=True, settle_steps=300)
     plant = scene.plant

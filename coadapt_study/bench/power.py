@@ -14,16 +14,17 @@ import time
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.analysis.power import simulate_power
+from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.simulate.pool import simulate_pool
+from coadapt_study.simulate.power import pool_measures
+
 POOL_TARGET = 40  # participants per condition of the projected pool
 GOAL_MIN = 30.0
 
 
 def bench_power(protocol_path: Path | None = None, workers: int = 2, resamples: int = 20) -> dict[str, Any]:
     """Time one participant per condition and project a 40-per-condition pool."""
-    from coadapt_study.analysis.power import simulate_power
-    from coadapt_study.protocol.source import ProtocolSource
-    from coadapt_study.simulate.pool import simulate_pool
-    from coadapt_study.simulate.power import pool_measures
 
     with tempfile.TemporaryDirectory(prefix="coadapt-bench-power-") as tmp:
         result = simulate_pool(1, Path(tmp), protocol=ProtocolSource.of(protocol_path), workers=1)

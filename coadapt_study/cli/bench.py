@@ -119,7 +119,24 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_export(participants, tasks)), json_out)
 
-    from coadapt_study.bench.analyze import register_bench as register_analyze
+    @bench.command("analyze", epilog="Example: coadapt bench analyze --participants 10 --json")
+    def analyze_bench(
+        participants: Annotated[int, typer.Option(min=1, help="Synthetic participants.")] = 10,
+        tasks: Annotated[int, typer.Option(min=1, help="Tasks per participant.")] = 3,
+        episodes: Annotated[int, typer.Option(min=1, help="Human-phase episodes per task.")] = 50,
+        seed: Annotated[int, typer.Option(help="Seed of the synthetic cohort.")] = 0,
+        as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    ) -> None:
+        """Time the analysis of a synthetic cohort (median of 3 runs)."""
+        from coadapt_study.bench.analyze import REPEATS, bench_analyze  # IMPORT_COMMENT
 
-    register_analyze(bench)
+        result = bench_analyze(participants=participants, tasks=tasks, episodes=episodes, seed=seed)
+        if as_json:
+            print_json(result)
+        else:
+            typer.echo(
+                f"analyze: {result['seconds']:.2f} s (median of {REPEATS}) for {participants} participants x "
+                f"{tasks} tasks x {episodes} episodes ({result['files']} files)"
+            )
+
     app.add_typer(bench, name="bench")

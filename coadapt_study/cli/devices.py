@@ -20,6 +20,8 @@ import typer
 
 from coadapt_study.errors import CoadaptError, DeviceError
 from coadapt_study.human.device_registry import device_table_text
+from coadapt_study.human.devices import list_pads
+from coadapt_study.human.devices.virtual import VirtualPad
 from coadapt_study.protocol.human import DeviceConfig, HumanConfig
 from coadapt_study.protocol.loader import shipped_protocol
 
@@ -29,7 +31,6 @@ def _maybe_virtual(enabled: bool) -> Iterator[object | None]:
     if not enabled:
         yield None
         return
-    from coadapt_study.human.devices.virtual import VirtualPad
 
     with VirtualPad() as pad:
         yield pad
@@ -41,7 +42,6 @@ def _fmt_id(value: int | None) -> str:
 
 def list_command(cfg: DeviceConfig, require: bool) -> int:
     """Print one line per pad; returns the number of matching pads. ``require`` raises if none matches."""
-    from coadapt_study.human.devices import list_pads
 
     pads = list_pads(cfg.dualshock)
     if not pads:

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
+from coadapt_study.display.window import StudyDisplay
 from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.sim.plant import MujocoPlant
@@ -84,7 +85,6 @@ def render_demo_screenshot(
     path: str | Path, in_contact: bool = True, width: int = 1280, height: int = 720
 ) -> Path:
     """Draw one headless frame of the demo scene and save it as PNG at ``path``; returns the path."""
-    from coadapt_study.display.window import StudyDisplay
 
     scene = build_demo_scene(in_contact)
     with StudyDisplay(scene.plant.model, width, height, headless=True) as display:

@@ -20,6 +20,7 @@ from typing import Any
 from coadapt_study.display.pages import style as st
 from coadapt_study.display.pages.style import PageFonts
 from coadapt_study.human.devices.base import pygame_with_events
+from coadapt_study.human.devices.dualshock import DualShockDevice
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.human import HumanConfig
 
@@ -233,7 +234,6 @@ def run_pad_test(
         screenshot: save the last frame as PNG here.
         report: called every ``report_every_s`` with the current state (the terminal's lines).
     """
-    from coadapt_study.human.devices.dualshock import DualShockDevice
 
     pg = pygame_with_events()
     size = (cfg.display.width, cfg.display.height)

@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 
 from coadapt_study.display.errors import DisplayError
+from coadapt_study.human.percept import DisplayPercept
 
 #: Prompts the session runner shows; ``✕`` falls back to ``X (cross)`` when the font has no glyph for it.
 PROMPT_START = "Press ✕ to start"
@@ -88,3 +89,13 @@ class DisplayState:
     def force_fraction(self) -> float:
         """The input bar's fill in [0, 1]: ``human_force_n / force_max_n``, clipped."""
         return min(1.0, self.human_force_n / self.force_max_n)
+
+
+def running_state(percept: DisplayPercept) -> DisplayState:
+    """The panel during an episode from the percept alone: own input, running dominance, contact."""
+    return DisplayState(
+        human_force_n=percept.human_force_n,
+        dominance=percept.dominance,
+        contact=percept.contact,
+        prompt=PROMPT_RUNNING,
+    )

@@ -27,32 +27,12 @@ from typing import Any
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.devices.base import HumanDevice
 from coadapt_study.human.feedback import RunningDominance, vibrotactile_intensity
+from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.protocol.human import FeedbackConfig
 
 #: A paced tick counts as late (``overrun_ticks``) when its read comes more than this fraction of a tick
 #: after its deadline (2 ms at 50 Hz: far below what a person perceives, well above sleep jitter).
 LATE_TOLERANCE = 0.1
-
-
-@dataclass(frozen=True, slots=True)
-class DisplayPercept:
-    """What the participant's display shows at one agent tick: all a participant can see.
-
-    Deliberately without the force error, the measured force and the reference force.
-
-    Attributes:
-        contact: the red contact marker is visible (the tool touches the surface).
-        human_force_n: the participant's own current input, N (the last press read from the device).
-        dominance: running dominance score C (eq. 14) in [0, 1]; 0 = human, 1 = robot.
-        t_s: episode time, s.
-        step: agent tick index in the episode (0-based).
-    """
-
-    contact: bool
-    human_force_n: float
-    dominance: float
-    t_s: float
-    step: int
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,13 +58,15 @@ class HumanChannel:
         plant: the scene to draw (a :class:`~coadapt_study.sim.plant.MujocoPlant`, e.g.
             ``env.loop.plant``); its contact marker is updated before every drawn frame.
         draw_every: draw every n-th agent tick.
-        state_fn: ``state_fn(percept) -> DisplayState`` (adds episode counts, prompts); default: a state
-            with the percept's own input, dominance and contact.
+        state_fn: ``state_fn(percept) -> DisplayState``: what to draw for a percept (with episode counts,
+            prompts; :func:`coadapt_study.display.state.running_state` draws the percept alone). Required
+            with a display: the channel sits below the display and builds no display state itself.
         clock: monotonic clock, s (``time.perf_counter``; injectable for tests).
         sleep: ``sleep(seconds)`` (``time.sleep``; injectable for tests).
 
     Raises:
-        DeviceError: ``tick_s`` or ``draw_every`` not positive, or a display without a plant.
+        DeviceError: ``tick_s`` or ``draw_every`` not positive, or a display without a plant or a
+            ``state_fn``.
     """
 
     def __init__(
@@ -108,6 +90,10 @@ class HumanChannel:
             raise DeviceError(f"draw_every must be an int >= 1, got {draw_every!r}")
         if display is not None and plant is None:
             raise DeviceError("a display needs the plant to draw (pass plant=env.loop.plant)")
+        if display is not None and state_fn is None:
+            raise DeviceError(
+                "a display needs state_fn (what to draw for a percept: display.state.running_state)"
+            )
         self.device = device
         self.feedback = feedback
         self.vibrotactile = bool(vibrotactile)
@@ -213,16 +199,5 @@ class HumanChannel:
             self._t0 = now - self._k * self.tick_s
 
     def _draw(self, percept: DisplayPercept) -> None:
-        if self.state_fn is not None:
-            state = self.state_fn(percept)
-        else:
-            from coadapt_study.display.state import PROMPT_RUNNING, DisplayState
-
-            state = DisplayState(
-                human_force_n=percept.human_force_n,
-                dominance=percept.dominance,
-                contact=percept.contact,
-                prompt=PROMPT_RUNNING,
-            )
         self.plant.update_marker()
-        self.display.draw(self.plant.data, state)
+        self.display.draw(self.plant.data, self.state_fn(percept))

@@ -33,12 +33,13 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 
 from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.learning.actions import ActionMap
 from coadapt_study.learning.human_seam import HumanForceSource
-from coadapt_study.learning.observation import ObservationBuilder
+from coadapt_study.learning.observation_builder import ObservationBuilder
 from coadapt_study.learning.reward import RewardFunction, RewardTerms
 from coadapt_study.loop import ControlLoop, LoopStats
 from coadapt_study.protocol.loader import shipped_protocol
@@ -220,7 +221,6 @@ class CoAdaptEnv(gym.Env):
         """An RGB frame of the scene (``render_mode="rgb_array"``), from the study camera."""
         if self.render_mode != "rgb_array":
             return None
-        import mujoco
 
         if self._renderer is None:
             self._renderer = mujoco.Renderer(self.loop.plant.model, 480, 640)

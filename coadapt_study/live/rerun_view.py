@@ -33,6 +33,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.display.renderer import SceneRenderer
 from coadapt_study.errors import CoadaptError
 from coadapt_study.recording.records import REWARD_TERMS
 
@@ -171,8 +172,6 @@ class RerunView:
         self._renderer = None
         self._plant = plant
         if plant is not None:
-            from coadapt_study.display.renderer import SceneRenderer
-
             self._renderer = SceneRenderer(plant.model, *CAMERA_SIZE)
 
     def marker(self, text: str, episode: int | None = None) -> None:

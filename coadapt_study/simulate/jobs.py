@@ -11,14 +11,23 @@ between local worker processes and Ray tasks).
 from __future__ import annotations
 
 import dataclasses
+import json
 import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.human.cohort_device import cohort_spec
+from coadapt_study.ppo.baseline import run_baseline
+from coadapt_study.ppo.training import single_thread
 from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.recording.records import MANIFEST_FILE, RUN_SUMMARY_FILE
+from coadapt_study.recording.repair import utc_stamp
 from coadapt_study.simulate.arm_run import ArmJob, load_arm_outcome, run_arm
+from coadapt_study.study.retrain import retrain_folder, retrain_participant
+from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.terminal import Terminal
 
 
 @dataclass(frozen=True, slots=True)
@@ -95,8 +104,6 @@ def run_job(job: Any) -> JobResult:
     """
     t0 = time.perf_counter()
     try:
-        from coadapt_study.ppo.training import single_thread
-
         single_thread()
         if isinstance(job, ParticipantJob):
             detail = _participant(job)
@@ -113,10 +120,6 @@ def run_job(job: Any) -> JobResult:
 
 
 def _participant(job: ParticipantJob) -> dict[str, Any]:
-    from coadapt_study.human.cohort_device import cohort_spec
-    from coadapt_study.recording.records import MANIFEST_FILE
-    from coadapt_study.study.session import SessionOptions, run_session
-    from coadapt_study.study.terminal import Terminal
 
     if job.fail:
         raise RuntimeError(f"injected failure of {job.participant}")
@@ -139,10 +142,6 @@ def _participant(job: ParticipantJob) -> dict[str, Any]:
 
 
 def _baseline(job: BaselineJob) -> dict[str, Any]:
-    import json
-
-    from coadapt_study.ppo.baseline import run_baseline
-    from coadapt_study.recording.records import RUN_SUMMARY_FILE
 
     done = job.out / RUN_SUMMARY_FILE
     if done.is_file():  # finished in an earlier run of the simulation: keep it
@@ -164,10 +163,6 @@ def _arm(job: ArmJob) -> dict[str, Any]:
 
 
 def _retrain(job: RetrainJob) -> dict[str, Any]:
-    import json
-
-    from coadapt_study.recording.records import RUN_SUMMARY_FILE
-    from coadapt_study.study.retrain import retrain_folder, retrain_participant
 
     out = retrain_folder(job.data, job.participant, job.task, job.seed)
     if (out / RUN_SUMMARY_FILE).is_file():
@@ -182,6 +177,4 @@ def _retrain(job: RetrainJob) -> dict[str, Any]:
 def _set_aside_partial(folder: Path) -> None:
     """A run folder left incomplete by a crash is renamed (never deleted) so the run can start again."""
     if folder.exists() and any(folder.iterdir()):
-        from coadapt_study.recording.repair import utc_stamp
-
         folder.rename(folder.with_name(f"{folder.name}.incomplete-{utc_stamp()}"))

@@ -8,6 +8,12 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.analysis.dominance import dominance_table
+from coadapt_study.analysis.inference import arm_of_conditions, participant_measures
+from coadapt_study.analysis.likert import likert_answers
+from coadapt_study.analysis.loading import load_study
+from coadapt_study.analysis.outcomes import outcomes_table
+from coadapt_study.analysis.power import pool_sizes, simulate_power, size_warnings, write_power_outputs
 from coadapt_study.errors import CoadaptError
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.pool import PoolResult, simulate_pool
@@ -30,11 +36,6 @@ class PowerResult:
 
 def pool_measures(data: Path) -> tuple[pd.DataFrame, list[int], list[tuple[str, str]]]:
     """The planned tests' inputs from a participants folder: measures, tasks, Likert (id, text)."""
-    from coadapt_study.analysis.dominance import dominance_table
-    from coadapt_study.analysis.inference import arm_of_conditions, participant_measures
-    from coadapt_study.analysis.likert import likert_answers
-    from coadapt_study.analysis.loading import load_study
-    from coadapt_study.analysis.outcomes import outcomes_table
 
     study = load_study(data, None, check_step_schemas=False)
     outcomes = outcomes_table(study)
@@ -60,7 +61,6 @@ def run_power(
     progress: bool = False,
 ) -> PowerResult:
     """The whole power analysis; writes ``power.csv``, ``power.png``/``.pdf`` and ``power.md`` in ``out``."""
-    from coadapt_study.analysis.power import pool_sizes, simulate_power, size_warnings, write_power_outputs
 
     if not ns or any(n < 2 for n in ns):
         raise PowerError(f"--n: cohort sizes must be integers >= 2, got {ns}")

@@ -30,6 +30,7 @@ from typing import Any
 
 import pandas as pd
 
+from coadapt_study.analysis.api import analyze
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.human.personas import PersonaDraw, sample_cohort
 from coadapt_study.protocol.loader import default_protocol_path
@@ -47,7 +48,9 @@ from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
+from coadapt_study.simulate.reproduction import write_reproduction
 from coadapt_study.simulate.units import participant_id, participant_index, unit_seed
+from coadapt_study.study.block import block_rows_at_most
 from coadapt_study.study.participants import Registry, assign_condition
 from coadapt_study.study.startup import check_protocol
 
@@ -147,8 +150,6 @@ class Simulation:
             return tasks.get(task).duration_s * rate
 
         if isinstance(job, ParticipantJob):
-            from coadapt_study.study.block import block_rows_at_most  # imports torch: not at start-up
-
             blocks = self._blocks_of(job)
             return sum(block_rows_at_most(b.max_episodes, probe=True) * ticks(b.task) for b in blocks)
         return job.episodes * ticks(job.task)
@@ -208,9 +209,6 @@ class Simulation:
             json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str)
         )
         if self.opts.analyze:
-            from coadapt_study.analysis.api import analyze
-            from coadapt_study.simulate.reproduction import write_reproduction
-
             analysis = analyze(self.data, self.runs if self.opts.baselines else None, self.out / ANALYSIS_DIR)
             result.report = analysis.report
             result.reproduction = write_reproduction(analysis, self.out / ANALYSIS_DIR, result)
@@ -298,7 +296,6 @@ class Simulation:
         """Episodes ``jobs`` may record: a participant block's rows (human episodes, probe tests, the test:
         :func:`~coadapt_study.study.block.block_rows_at_most`), a baseline's or a retrain's episodes (the
         progress bar's total)."""
-        from coadapt_study.study.block import block_rows_at_most  # imports torch: not at start-up
 
         total = 0
         for job in jobs:

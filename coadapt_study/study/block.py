@@ -21,6 +21,7 @@ from coadapt_study.ppo.evaluation import TestResult
 from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import TaskBlock
+from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import ParticipantRecorder, utc_now_iso
 from coadapt_study.recording.records import EpisodeRecord, Phase
 
@@ -219,7 +220,6 @@ class BlockRunner:
     def _ended_early(self, done: list[int]) -> bool:
         if not done:
             return False
-        from coadapt_study.recording.readers import read_episodes
 
         eps = read_episodes(self.rec.folder)
         rows = eps[(eps["task"] == self.task) & (eps["phase"] == HUMAN)]

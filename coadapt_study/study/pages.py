@@ -5,7 +5,8 @@ through it on :class:`~coadapt_study.human.devices.base.MenuEvent` s from three 
 window (keyboard: arrows, Enter, Escape, Backspace, typed text; mouse: clicks and the wheel), the input
 device (:meth:`HumanDevice.navigate`: the PS4 pad's d-pad / stick, ✕, ○) and, for a participant who answers
 from a script (the synthetic participant, an answers file), a :class:`ScriptedResponder` that makes the
-same moves a person would, so every page is drawn as a person would see it.
+same moves a person would, so every page is drawn as a person would see it (those inputs:
+:mod:`.page_input`; the pages' texts: :mod:`.page_texts`).
 
 Questionnaires: one item per page with a progress line, a review page before submitting, going back to
 change an answer. Each answer is handed to ``record(item, value, revised)`` the moment it is confirmed;
@@ -20,8 +21,7 @@ and, with ``screenshot_dir``, saved once per distinct page as ``<page_id>.png`` 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Collection, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Callable, Collection
 from pathlib import Path
 from typing import Any
 
@@ -38,25 +38,11 @@ from coadapt_study.protocol.study import (
     Questionnaire,
     QuestionnaireItem,
 )
+from coadapt_study.study.page_input import ScriptedResponder, first_selection, window_events
 from coadapt_study.study.questionnaire import Answer, parse_answer
 
 #: Seconds between two polls of the inputs while a person looks at a page (about the display's 60 Hz).
 POLL_S = 1.0 / 60.0
-
-#: The page shown before the first questionnaire: how to answer with each input.
-INSTRUCTIONS_MD = """\
-## How to answer
-
-You answer every question on this screen. One question is shown at a time.
-
-- **Gamepad:** move with the **d-pad** or the **left stick**, confirm with **✕ (cross)**, go back with
-  **○ (circle)**.
-- **Keyboard:** move with the **arrow keys**, confirm with **Enter**, go back with **Escape**; type
-  free-text answers and correct them with **Backspace**.
-- **Mouse:** click an answer, then **Next**; the wheel scrolls long pages.
-
-Before a questionnaire is submitted you see all your answers on one page and can change any of them.
-"""
 
 ANSWERED = object()  # marker for "keep the recorded value"
 
@@ -109,96 +95,6 @@ class ScreenshotSink:
         if self.on_saved is not None:
             self.on_saved(path)
         return path
-
-
-@dataclass
-class ScriptedResponder:
-    """Answers pages from a script with the moves a person would make (one move per frame).
-
-    ``answers`` maps questionnaire id -> item id -> value (a validated answer); ``consent`` is the
-    consent decision. Info pages are confirmed, review pages submitted.
-    """
-
-    answers: dict[str, dict[str, Answer]] = field(default_factory=dict)
-    consent: bool = True
-
-    def moves(self, page: Page, questionnaire: str = "") -> Iterator[MenuEvent]:
-        """The next moves on ``page`` (re-planned every frame from the page's state)."""
-        if isinstance(page, ConsentPage):
-            want = 0 if self.consent else 1
-            if page.focus != want:
-                yield MenuEvent(MenuAction.LEFT if want == 0 else MenuAction.RIGHT)
-            else:
-                yield MenuEvent(MenuAction.CONFIRM)
-        elif isinstance(page, ItemPage):
-            value = self.answers.get(questionnaire, {}).get(page.item.id)
-            yield from _moves_to(page, value)
-        elif isinstance(page, ReviewPage):
-            yield MenuEvent(MenuAction.CONFIRM if page.on_submit else MenuAction.DOWN)
-        else:
-            yield MenuEvent(MenuAction.CONFIRM)
-
-
-def _moves_to(page: ItemPage, value: Answer) -> Iterator[MenuEvent]:
-    item = page.item
-    if isinstance(item, FreeTextItem):
-        want = "" if value is None else str(value)
-        if page.text != want:
-            if want.startswith(page.text):
-                yield MenuEvent(MenuAction.TEXT, text=want[len(page.text) :])
-            else:
-                yield MenuEvent(MenuAction.ERASE)
-            return
-        yield MenuEvent(MenuAction.CONFIRM)
-        return
-    if value is None:
-        target = None
-    elif isinstance(item, LikertItem):
-        target = int(value) - 1
-    else:
-        target = list(item.options).index(value)  # type: ignore[union-attr]
-    if target is None or page.selected == target:
-        yield MenuEvent(MenuAction.CONFIRM)
-        return
-    likert = isinstance(item, LikertItem)
-    current = page.selected if page.selected is not None else _first_selection(page)
-    if page.selected is None or target > current:
-        yield MenuEvent(MenuAction.RIGHT if likert else MenuAction.DOWN)
-    else:
-        yield MenuEvent(MenuAction.LEFT if likert else MenuAction.UP)
-
-
-def _first_selection(page: ItemPage) -> int:
-    """The option the first move selects: the middle Likert point, the first choice option."""
-    return (len(page.options) - 1) // 2 if isinstance(page.item, LikertItem) else 0
-
-
-_KEYS = {
-    "K_UP": MenuAction.UP,
-    "K_DOWN": MenuAction.DOWN,
-    "K_LEFT": MenuAction.LEFT,
-    "K_RIGHT": MenuAction.RIGHT,
-    "K_RETURN": MenuAction.CONFIRM,
-    "K_KP_ENTER": MenuAction.CONFIRM,
-    "K_ESCAPE": MenuAction.BACK,
-    "K_BACKSPACE": MenuAction.ERASE,
-}
-
-
-def window_events(pygame: Any, events: list[Any]) -> list[MenuEvent]:
-    """Menu events from the window's pygame events (keys, typed text, clicks, the wheel)."""
-    keys = {getattr(pygame, name): action for name, action in _KEYS.items()}
-    out: list[MenuEvent] = []
-    for e in events:
-        if e.type == pygame.KEYDOWN and e.key in keys:
-            out.append(MenuEvent(keys[e.key]))
-        elif e.type == pygame.TEXTINPUT and e.text:
-            out.append(MenuEvent(MenuAction.TEXT, text=e.text))
-        elif e.type == pygame.MOUSEBUTTONDOWN and e.button == 1:
-            out.append(MenuEvent(MenuAction.CLICK, pos=tuple(e.pos)))
-        elif e.type == pygame.MOUSEWHEEL and e.y:
-            out.append(MenuEvent(MenuAction.SCROLL, amount=int(e.y)))
-    return out
 
 
 class PageFlow:
@@ -497,48 +393,9 @@ def _edit(page: ItemPage, ev: MenuEvent) -> None:
     if a not in forward + backward:
         return
     if page.selected is None:
-        page.selected = _first_selection(page)
+        page.selected = first_selection(page)
     elif a in forward:
         page.selected = min(n - 1, page.selected + 1)
     else:
         page.selected = max(0, page.selected - 1)
     page.message = ""
-
-
-def feedback_demo_md(shown: list[tuple[float, float]], done: bool = False) -> str:
-    """The feedback demonstration page: each force error shown so far and the vibration it gives."""
-    rows = "\n".join(
-        f"- force error **{err:+.0f} N**: vibration **{100 * level:.0f} %**".replace("+0 N", "0 N")
-        for err, level in shown
-    )
-    tail = (
-        "That was the whole range. The closer the force is to the target, the stronger the vibration."
-        if done
-        else "*Feel the gamepad: this is how it vibrates for this force error.*"
-    )
-    return (
-        "The gamepad now vibrates as it will during the tasks, for a series of force errors "
-        "(target force minus measured force).\n\n" + rows + "\n\n" + tail
-    )
-
-
-def block_page(task: int, kind: str, max_episodes: int, *, first: bool) -> InfoPage:
-    """The page before a task: its start ("press ✕ to start") or, after an earlier task, a break."""
-    start = (
-        f"Task {task} ({kind}) has up to **{max_episodes} trials**. Before each trial the screen asks you to "
-        "press **✕** to start; press **△** during a trial when you think the robot can do the task alone."
-    )
-    if first:
-        return InfoPage(f"start_task{task}", f"Task {task}", start, button=f"Start Task {task}")
-    body = (
-        "The previous task is finished. Thank you!\n\n"
-        "Take a short break: rest your hands and eyes, and tell the experimenter if anything is "
-        "uncomfortable.\n\n" + start + "\n\nWhen you are ready, press **✕** to start."
-    )
-    return InfoPage(f"break_before_task{task}", "Break", body, button=f"Start Task {task}")
-
-
-def start_pressed(display: Any) -> bool:
-    """Whether Enter, ✕ on the window's keyboard or a click arrived in the window since the last poll."""
-    events = window_events(display.pygame, display.pump())
-    return any(e.action in (MenuAction.CONFIRM, MenuAction.CLICK) for e in events)

@@ -18,9 +18,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from coadapt_study.display.state import PROMPT_LEARNING, PROMPT_RUNNING, PROMPT_START, DisplayState
-from coadapt_study.human.channel import DisplayPercept
 from coadapt_study.human.devices.base import HumanDevice
+from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.protocol.schema import Protocol
+from coadapt_study.study.page_input import start_pressed
 
 
 def task_title(protocol: Protocol, task: int) -> str:
@@ -98,7 +99,7 @@ def wait_for_confirm(
     With a ``display`` every poll first draws ``start_state(force_n)`` over the scene of ``plant`` (its
     contact marker updated), ``force_n`` being the press read at the previous poll (0 N at first), and
     calls ``on_frame(display)`` (screenshots); then it reads the device and, unless that confirmed, the
-    window's events (:func:`~coadapt_study.study.pages.start_pressed`). When the window was closed,
+    window's events (:func:`~coadapt_study.study.page_input.start_pressed`). When the window was closed,
     ``on_closed()`` is called (it may raise to stop waiting; without it the wait goes on and the device's
     ✕ still starts).
 
@@ -112,7 +113,6 @@ def wait_for_confirm(
         on_frame: called with the display after each drawn start screen.
         on_closed: called when the window reports that it was closed.
     """
-    from coadapt_study.study.pages import start_pressed
 
     force = 0.0
     while True:

@@ -26,10 +26,13 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study import __version__
+from coadapt_study.display import StudyDisplay
+from coadapt_study.display.state import running_state
 from coadapt_study.errors import ConsentError, DeviceError, ParticipantError, RecordingError
-from coadapt_study.human.channel import DisplayPercept, HumanChannel
+from coadapt_study.human.channel import HumanChannel
 from coadapt_study.human.device_registry import make_device
 from coadapt_study.human.devices import HumanDevice
+from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.loop import ControlLoop
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
@@ -47,6 +50,7 @@ from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_stat
 from coadapt_study.study.consent import consent_event_fields, consent_recorded
 from coadapt_study.study.lock import acquire_participant_lock, ensure_not_locked
 from coadapt_study.study.pacing import REAL_TIME, Pacing
+from coadapt_study.study.page_texts import block_page
 from coadapt_study.study.participants import (
     Registry,
     assign_condition,
@@ -291,7 +295,6 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
             return self._display
         if not self.show_display and self.opts.screenshot is None and self.opts.screenshot_dir is None:
             return None
-        from coadapt_study.display import StudyDisplay
 
         dc = self.protocol.human.display
         display = StudyDisplay(
@@ -340,15 +343,13 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
         self.term.say(f"Task {block.task}: at most {block.max_episodes} episodes")
         self._blocks_started += 1
         if self._flow is not None:
-            from coadapt_study.study.pages import block_page
-
             kind = self.protocol.tasks.get(block.task).kind.replace("_", " ")
             self._flow.info(block_page(block.task, kind, block.max_episodes, first=self._blocks_started == 1))
         screens = TaskScreens.for_block(self.protocol, block.task, block.max_episodes)
         channel = HumanChannel(
             device, self.protocol.human.feedback, condition.vibrotactile, self.tick_s, paced=self.person,
             display=display, plant=self.loop.plant if display is not None else None,
-            draw_every=self.protocol.human.display.draw_every,
+            draw_every=self.protocol.human.display.draw_every, state_fn=running_state,
             clock=self.opts.pacing.clock, sleep=self.opts.pacing.sleep,
         )  # fmt: skip
         ckpt = rec.last_checkpoint(block.task)

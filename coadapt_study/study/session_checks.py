@@ -16,7 +16,7 @@ from coadapt_study.human.devices import HumanDevice
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.protocol.study import Questionnaire, StudyConfig, TaskBlock
-from coadapt_study.recording.readers import read_manifest
+from coadapt_study.recording.readers import read_episodes, read_manifest, read_questionnaires
 from coadapt_study.recording.records import MANIFEST_FILE, Phase
 from coadapt_study.recording.repair import interrupted_create
 from coadapt_study.study.consent import consent_recorded
@@ -81,8 +81,6 @@ class StartupChecks:
         ):
             asked.insert(0, CONSENT_KEY)
         if exists:
-            from coadapt_study.recording.readers import read_questionnaires
-
             done = read_questionnaires(self.folder)
             asked = [q for q in asked if q == CONSENT_KEY or not self._answered_all(done, q)]
         if asked:
@@ -107,7 +105,6 @@ class StartupChecks:
         state = {b.task: "none" for b in self.blocks}
         if not (self.folder / MANIFEST_FILE).exists():
             return state
-        from coadapt_study.recording.readers import read_episodes
 
         eps = read_episodes(self.folder)
         for b in self.blocks:

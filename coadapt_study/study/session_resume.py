@@ -9,6 +9,7 @@ from typing import Any
 
 from coadapt_study.human.devices import HumanDevice
 from coadapt_study.human.devices.base import restore_device
+from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.records import (
     CHECKPOINT_PHASE,
     MANIFEST_FILE,
@@ -43,7 +44,6 @@ class ResumedDevice:
         models = self.folder / MODELS_DIR
         if not models.is_dir() or not (self.folder / MANIFEST_FILE).exists():
             return None
-        from coadapt_study.recording.readers import read_episodes
 
         eps = read_episodes(self.folder)
         human = eps[eps["phase"] == CHECKPOINT_PHASE]

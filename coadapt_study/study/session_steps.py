@@ -8,13 +8,18 @@ from __future__ import annotations
 from contextlib import ExitStack
 from typing import Any
 
+from coadapt_study.display.pages import InfoPage
 from coadapt_study.human.devices import HumanDevice
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
-from coadapt_study.recording.readers import read_events
+from coadapt_study.recording.readers import read_events, read_questionnaires
 from coadapt_study.recording.recorder import ParticipantRecorder
 from coadapt_study.study.consent import request_consent
+from coadapt_study.study.mirror import PageMirror
+from coadapt_study.study.page_input import ScriptedResponder
+from coadapt_study.study.page_texts import INSTRUCTIONS_MD, feedback_demo_md
+from coadapt_study.study.pages import PageFlow, ScreenshotSink
 from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire
 from coadapt_study.study.session_checks import CONSENT_KEY, CONSENT_YES
 from coadapt_study.study.terminal import Terminal
@@ -72,8 +77,6 @@ class ParticipantSteps:
             device.open()
             if stack is not None:
                 stack.callback(device.close)
-        from coadapt_study.study.mirror import PageMirror
-        from coadapt_study.study.pages import PageFlow, ScriptedResponder
 
         self._flow = PageFlow(
             self._display, device, mirror=PageMirror(self.term), screenshots=self._screenshots(),
@@ -83,8 +86,6 @@ class ParticipantSteps:
 
     def _screenshots(self) -> Any:
         if self._shots is None and self.opts.screenshot_dir is not None:
-            from coadapt_study.study.pages import ScreenshotSink
-
             self._shots = ScreenshotSink(self.opts.screenshot_dir)
         return self._shots
 
@@ -100,9 +101,6 @@ class ParticipantSteps:
             script = answer_from_mapping(q, device.answer(q), answered)
         flow = self._page_flow(device)
         if flow is not None and (flow.responder is None) == (script is None):
-            from coadapt_study.display.pages import InfoPage
-            from coadapt_study.study.pages import INSTRUCTIONS_MD
-
             if flow.responder is not None:
                 flow.responder.answers[q.id] = dict(script or [])
             if "instructions" not in flow.visited:
@@ -122,7 +120,6 @@ class ParticipantSteps:
         rec.event("questionnaire_finished", questionnaire=q.id)
 
     def _questionnaires_done(self) -> bool:
-        from coadapt_study.recording.readers import read_questionnaires
 
         answers = read_questionnaires(self.folder)
         return all(self._answered_all(answers, q.id) for q in self._needed_questionnaires())
@@ -130,8 +127,6 @@ class ParticipantSteps:
     def _training(self, rec: ParticipantRecorder, device: HumanDevice, condition: ConditionConfig) -> None:
         if any(e.get("event") == TRAINING_EVENT for e in read_events(rec.folder)):
             return
-        from coadapt_study.display.pages import InfoPage
-        from coadapt_study.study.pages import feedback_demo_md
 
         tr = self.study.training
         flow = self._page_flow(device)

@@ -18,8 +18,8 @@ import pygame
 from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
-from coadapt_study.cli.demo import run_demo
 from coadapt_study.human.devices.virtual import VirtualPad
+from coadapt_study.study.demo_episode import run_demo
 from tests.display.pixels import red_mask
 
 RIGHT_Y, CROSS = 3, 0

@@ -38,13 +38,11 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import StrEnum
 from types import ModuleType, TracebackType
-from typing import TYPE_CHECKING, Any, ClassVar, Self
+from typing import Any, ClassVar, Self
 
 from coadapt_study.errors import DeviceError
-
-if TYPE_CHECKING:
-    from coadapt_study.human.channel import DisplayPercept
-    from coadapt_study.protocol.study import Questionnaire
+from coadapt_study.human.percept import DisplayPercept
+from coadapt_study.protocol.study import Questionnaire
 
 
 def pygame_with_events() -> ModuleType:

@@ -19,14 +19,11 @@ knows the rumble exists; if it never felt one, its expectation of a rumble decay
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from coadapt_study.human.synthetic.episode import EpisodeOutcome
 from coadapt_study.protocol.synthetic import HandoverConfig, LearningConfig
-
-if TYPE_CHECKING:
-    from coadapt_study.human.synthetic.search import EpisodeOutcome
 
 
 @dataclass(slots=True)

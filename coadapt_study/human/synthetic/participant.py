@@ -24,24 +24,22 @@ exploration, coin flips) and the questionnaire answers, so answering a questionn
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from coadapt_study.errors import DeviceError, ProtocolError
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice
+from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.human.synthetic import answers, judgement
 from coadapt_study.human.synthetic.answers import Answer, EpisodeExperience
+from coadapt_study.human.synthetic.episode import Timing
 from coadapt_study.human.synthetic.memory import Beliefs, TaskMemories, learn, start_input
 from coadapt_study.human.synthetic.motor import Motor
 from coadapt_study.human.synthetic.perception import Perception
-from coadapt_study.human.synthetic.search import EpisodeSearch, Timing
+from coadapt_study.human.synthetic.search import EpisodeSearch
 from coadapt_study.protocol.human import DeviceConfig
 from coadapt_study.protocol.study import Questionnaire
 from coadapt_study.protocol.synthetic import AnswerSource, PersonaParams, QuestionnaireMapping, load_personas
-
-if TYPE_CHECKING:
-    from coadapt_study.human.channel import DisplayPercept
 
 
 class SyntheticParticipant(HumanDevice):

@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from coadapt_study.human.synthetic.episode import EpisodeOutcome
 from coadapt_study.human.synthetic.memory import Beliefs, TaskMemories, TaskMemory, clip, learn, start_input
-from coadapt_study.human.synthetic.search import EpisodeOutcome
 
 OUTCOME = EpisodeOutcome(
     ticks=200, felt_ticks=150, start_n=30.0, best_n=40.0, let_go=False, holding_feel=0.6, regained_n=None,

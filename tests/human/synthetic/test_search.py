@@ -7,10 +7,11 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
+from coadapt_study.human.synthetic.episode import Phase, Timing
 from coadapt_study.human.synthetic.memory import Beliefs, TaskMemory
 from coadapt_study.human.synthetic.motor import Motor
 from coadapt_study.human.synthetic.perception import Perception
-from coadapt_study.human.synthetic.search import EpisodeSearch, Phase, Timing
+from coadapt_study.human.synthetic.search import EpisodeSearch
 from tests.human.synthetic.conftest import TICK_S, with_section
 
 DELAY_TICKS = 8  # 0.16 s
