@@ -15,10 +15,12 @@ __all__ = ["AnalysisResult", "DataIssue", "analyze"]
 
 def __getattr__(name: str) -> Any:
     if name in ("analyze", "AnalysisResult"):
+        # imports pandas, matplotlib and pingouin: `import coadapt_study.analysis` stays cheap
         from coadapt_study.analysis import api
 
         return getattr(api, name)
     if name == "DataIssue":
+        # imports pandas, which a reader of only this package's docstring does not need
         from coadapt_study.analysis.files import DataIssue
 
         return DataIssue

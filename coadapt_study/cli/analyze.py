@@ -23,7 +23,8 @@ def analyze_command(
     ] = Path("analysis"),
 ) -> None:
     """Analyse recorded sessions: Likert shares, dominance, learning curves, test force error, outcomes."""
-    from coadapt_study.analysis.api import analyze  # matplotlib loads only when the command runs
+    # imports pandas, matplotlib and pingouin: --help stays fast
+    from coadapt_study.analysis.api import analyze
 
     try:
         result = analyze(data, baseline, out)

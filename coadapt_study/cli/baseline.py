@@ -66,7 +66,10 @@ def register(app: typer.Typer) -> None:
         sets: SetOpt = None,
     ) -> None:
         """Train PPO alone, one update per episode, with a test episode every N episodes."""
+        # imports torch: --help stays fast
         from coadapt_study.ppo.baseline import run_baseline
+
+        # imports torch: --help stays fast
         from coadapt_study.ppo.tensorboard import check_available
 
         source = protocol_source(protocol, sets)

@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from coadapt_study.cli.common import ProtocolOpt, print_json, run_or_exit
+from coadapt_study.protocol.loader import load_protocol
 
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object (default: a table).")]
 
@@ -40,8 +41,8 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Median cost of one control tick (controller + mj_step) against a bare mj_step, and the first
         step's latency in a fresh process with a cold and a warm kernel cache."""
+        # imports mujoco and pinocchio: --help stays fast
         from coadapt_study.bench.control import bench_control
-        from coadapt_study.protocol.loader import load_protocol
 
         _emit(
             run_or_exit(
@@ -60,8 +61,8 @@ def register(app: typer.Typer) -> None:
         protocol: ProtocolOpt = None,
     ) -> None:
         """PPO training throughput: agent steps/s, episodes/min, projected minutes for 600 episodes."""
+        # imports torch: --help stays fast
         from coadapt_study.bench.train import bench_train
-        from coadapt_study.protocol.loader import load_protocol
 
         _emit(run_or_exit(lambda: bench_train(load_protocol(protocol), task, episodes)), json_out)
 
@@ -72,8 +73,8 @@ def register(app: typer.Typer) -> None:
         protocol: ProtocolOpt = None,
     ) -> None:
         """The whole agent loop with the display on: display fps, real-time factor, input-to-force latency."""
+        # imports mujoco and pinocchio: --help stays fast
         from coadapt_study.bench.loop import bench_loop
-        from coadapt_study.protocol.loader import load_protocol
 
         _emit(run_or_exit(lambda: bench_loop(load_protocol(protocol), episodes=episodes)), json_out)
 
@@ -93,6 +94,7 @@ def register(app: typer.Typer) -> None:
         ] = None,
     ) -> None:
         """Median minutes per synthetic participant and the projected 10-participant cohort with baselines."""
+        # imports torch and the analysis: --help stays fast
         from coadapt_study.bench.simulate import bench_simulate
 
         _emit(run_or_exit(lambda: bench_simulate(cohort, protocol, workers, arms_from)), json_out)
@@ -104,6 +106,7 @@ def register(app: typer.Typer) -> None:
         protocol: ProtocolOpt = None,
     ) -> None:
         """Minutes to simulate a power-analysis pool of 40 synthetic participants per condition."""
+        # imports torch and the analysis: --help stays fast
         from coadapt_study.bench.power import bench_power
 
         _emit(run_or_exit(lambda: bench_power(protocol, workers)), json_out)
@@ -115,7 +118,8 @@ def register(app: typer.Typer) -> None:
         json_out: JsonOpt = False,
     ) -> None:
         """Minari export speed (episodes/s) and dataset size on disk, a synthetic cohort's human episodes."""
-        from coadapt_study.bench.export import bench_export  # minari loads only when this runs
+        # imports torch and minari: --help stays fast
+        from coadapt_study.bench.export import bench_export
 
         _emit(run_or_exit(lambda: bench_export(participants, tasks)), json_out)
 
@@ -128,7 +132,11 @@ def register(app: typer.Typer) -> None:
         as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     ) -> None:
         """Time the analysis of a synthetic cohort (median of 3 runs)."""
-        from coadapt_study.bench.analyze import REPEATS, bench_analyze  # IMPORT_COMMENT
+        # imports pandas, matplotlib and pingouin: --help stays fast
+        from coadapt_study.bench.analyze import (
+            REPEATS,
+            bench_analyze,
+        )
 
         result = bench_analyze(participants=participants, tasks=tasks, episodes=episodes, seed=seed)
         if as_json:

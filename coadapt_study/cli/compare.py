@@ -67,8 +67,14 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Train the chosen arms on paired units and compare them: comparison.csv, comparison_stats.csv,
         Kaplan-Meier curves and comparison.md."""
+        # imports torch: --help stays fast
         from coadapt_study.ppo.tensorboard import check_available
-        from coadapt_study.simulate.compare import ComparisonOptions, run_comparison  # imports torch
+
+        # imports torch and the analysis: --help stays fast
+        from coadapt_study.simulate.compare import (
+            ComparisonOptions,
+            run_comparison,
+        )
 
         tasks = run_or_exit(lambda: parse_tasks(task))
         chosen = run_or_exit(lambda: parse_arms(arms))

@@ -35,7 +35,12 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """One episode with the display and the rumble; a fixed, untrained AI presses, the human adds."""
 
-        from coadapt_study.study.demo_episode import DemoResult, format_summary, run_demo  # IMPORT_COMMENT
+        # imports mujoco and pinocchio: --help stays fast
+        from coadapt_study.study.demo_episode import (
+            DemoResult,
+            format_summary,
+            run_demo,
+        )
 
         def go() -> DemoResult:
             return run_demo(

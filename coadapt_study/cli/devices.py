@@ -66,6 +66,7 @@ def live_test(
     screenshot: Path | None = None,
 ) -> None:
     """The pad check page (:mod:`coadapt_study.display.padtest`) for ``seconds``, with a line every 0.1 s."""
+    # imports mujoco and pygame: --help stays fast
     from coadapt_study.display.padtest import run_pad_test
 
     def line(check) -> None:

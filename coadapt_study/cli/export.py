@@ -50,8 +50,13 @@ def export_command(
 
     def run():
         _require(fmt.value, MINARI_EXTRA)
-        # minari (and the env it recovers) load only when the command runs
-        from coadapt_study.export.episodes import parse_participants, parse_phases
+        # imports pandas and pyarrow: --help stays fast
+        from coadapt_study.export.episodes import (
+            parse_participants,
+            parse_phases,
+        )
+
+        # imports minari and gymnasium: --help stays fast
         from coadapt_study.export.minari_dataset import export_minari
 
         return export_minari(data, out, parse_participants(participants), parse_phases(phases))

@@ -62,6 +62,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Simulate a pool of synthetic participants once, resample cohorts of n per condition, and report
         how often each planned test of `coadapt analyze` finds the difference (power.csv, power.md)."""
+        # imports torch and the analysis: --help stays fast
         from coadapt_study.simulate.power import run_power
 
         sizes = parse_sizes(n)

@@ -10,6 +10,7 @@ import yaml
 
 from coadapt_study.cli.common import EXIT_ERROR, SetOpt, protocol_source
 from coadapt_study.errors import ProtocolError
+from coadapt_study.protocol.json_schema import protocol_json_schema_text
 
 
 class _ShowDumper(yaml.SafeDumper):
@@ -53,6 +54,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Print "ok" (or the effective protocol with --show), or one line per error with the field's
         location and the bad value. Accepts exactly what `coadapt run` accepts."""
+        # imports mujoco and pinocchio: --help stays fast
         from coadapt_study.study.startup import check_protocol
 
         source = protocol_source(file, sets)
@@ -71,7 +73,6 @@ def register(app: typer.Typer) -> None:
     @group.command("schema", epilog="Example: coadapt protocol schema > coadaptation.schema.json")
     def schema() -> None:
         """Print the protocol's JSON Schema (draft 2020-12), generated from the validating models."""
-        from coadapt_study.protocol.json_schema import protocol_json_schema_text
 
         typer.echo(protocol_json_schema_text(), nl=False)
 

@@ -42,8 +42,14 @@ def register(app: typer.Typer) -> None:
         sets: SetOpt = None,
     ) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
+        # imports torch: --help stays fast
         from coadapt_study.ppo.tensorboard import check_available
-        from coadapt_study.study.retrain import retrain_folder, retrain_participant
+
+        # imports torch: --help stays fast
+        from coadapt_study.study.retrain import (
+            retrain_folder,
+            retrain_participant,
+        )
 
         source = protocol_source(protocol, sets)
 

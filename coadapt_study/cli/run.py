@@ -66,7 +66,11 @@ def register(app: typer.Typer) -> None:
         Without --task the whole protocol runs in order and what is done is skipped; blocks the protocol
         marks selected_only (Task 3) run only when asked for with --task.
         """
-        from coadapt_study.study.session import SessionOptions, run_session
+        # imports torch: --help stays fast
+        from coadapt_study.study.session import (
+            SessionOptions,
+            run_session,
+        )
 
         opts = SessionOptions(
             participant=participant, task=task, protocol_path=protocol, overrides=tuple(sets or ()),

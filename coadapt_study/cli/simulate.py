@@ -63,8 +63,14 @@ def register(app: typer.Typer) -> None:
         sets: SetOpt = None,
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
+        # imports torch: --help stays fast
         from coadapt_study.ppo.tensorboard import check_available
-        from coadapt_study.simulate.runner import SimulationOptions, simulate
+
+        # imports torch and the analysis: --help stays fast
+        from coadapt_study.simulate.runner import (
+            SimulationOptions,
+            simulate,
+        )
 
         chosen = run_or_exit(lambda: parse_arms(arms))
         if tensorboard is not None:

@@ -53,7 +53,11 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Run the comparison of `coadapt compare` in every cell of the grid: sweep.csv, sweep_stats.csv
         (each arm's ratio to ppo_only per cell), figures/ and sweep.md."""
-        from coadapt_study.simulate.sweep import SweepOptions, run_sweep  # imports torch: --help stays fast
+        # imports torch and the analysis: --help stays fast
+        from coadapt_study.simulate.sweep import (
+            SweepOptions,
+            run_sweep,
+        )
 
         tasks = run_or_exit(lambda: parse_tasks(task))
         chosen = run_or_exit(lambda: parse_arms(arms))

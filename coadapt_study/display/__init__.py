@@ -42,9 +42,9 @@ def render_demo_screenshot(
 ) -> Path:
     """One headless frame of the demo scene as PNG at ``path`` (in contact: the red marker shown).
 
-    See :func:`coadapt_study.display.demo.render_demo_screenshot`; imported lazily because the demo scene
-    needs the controller (Pinocchio).
+    See :func:`coadapt_study.display.demo.render_demo_screenshot`.
     """
+    # imports the controller and Pinocchio: the window and the pad check page do without them
     from coadapt_study.display.demo import render_demo_screenshot as _render
 
     return _render(path, in_contact, width, height)

@@ -68,6 +68,7 @@ def _import_pygame() -> Any:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     # the pad is read even while the window lacks focus (see human.devices.base.pygame_with_events)
     os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
+    # here, not at the top: pygame reads these variables at import
     import pygame
 
     return pygame

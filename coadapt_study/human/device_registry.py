@@ -17,12 +17,10 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from coadapt_study.errors import DeviceError
-from coadapt_study.human.cohort_device import make_cohort_device
 from coadapt_study.human.devices.base import HumanDevice
 from coadapt_study.human.devices.dualshock import DualShockDevice
 from coadapt_study.human.devices.keyboard import KeyboardDevice
 from coadapt_study.human.devices.scripted import ScriptedDevice
-from coadapt_study.human.synthetic import make_synthetic_device
 from coadapt_study.protocol.human import DeviceConfig
 
 #: ``factory(argument, cfg, tick_s)``: the (not yet opened) device; ``argument`` is the text after the
@@ -97,7 +95,7 @@ DEVICE_KINDS: tuple[DeviceKind, ...] = (
         "(default: its `default`), seed 0",
         needs="nothing outside the process; as fast as the CPU allows",
         needs_tick=True,
-        factory=make_synthetic_device,
+        factory=lambda arg, cfg, tick: _synthetic(arg, cfg, tick),
     ),
     DeviceKind(
         name="synthetic:cohort",
@@ -107,9 +105,26 @@ DEVICE_KINDS: tuple[DeviceKind, ...] = (
         "as `coadapt simulate` draws it",
         needs="nothing outside the process; as fast as the CPU allows",
         needs_tick=True,
-        factory=make_cohort_device,
+        factory=lambda arg, cfg, tick: _cohort(arg, cfg, tick),
     ),
 )  # fmt: skip
+
+
+def _synthetic(arg: str, cfg: DeviceConfig, tick_s: float | None) -> HumanDevice:
+    """``synthetic[:PERSONA[:SEED]]``."""
+    # imports the synthetic participant and the persona model: the CLI's --help, which shows
+    # this table, stays fast
+    from coadapt_study.human.synthetic import make_synthetic_device
+
+    return make_synthetic_device(arg, cfg, tick_s)
+
+
+def _cohort(arg: str, cfg: DeviceConfig, tick_s: float | None) -> HumanDevice:
+    """``synthetic:cohort:SEED:INDEX``."""
+    # imports the synthetic participant and the persona model: --help stays fast
+    from coadapt_study.human.cohort_device import make_cohort_device
+
+    return make_cohort_device(arg, cfg, tick_s)
 
 
 def _tick(tick_s: float | None) -> float:

@@ -84,6 +84,7 @@ def rerun_executable() -> str:
     if found:
         return found
     try:
+        # the viewer binary's package, optional beside the SDK: looked for only when rerun is not on PATH
         import rerun_cli
 
         exe = Path(rerun_cli.__file__).with_name("rerun")

@@ -57,6 +57,7 @@ class RayExecutor:
 
     def __init__(self, address: str, workers: int | None = None) -> None:
         try:
+            # here: Ray is the optional [cluster] extra (0.6 s to import), needed only with --ray
             import ray
         except ImportError:
             raise ClusterError("--ray needs Ray: pip install 'coadapt-study[cluster]'") from None

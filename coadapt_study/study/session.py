@@ -280,6 +280,7 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
     def _open_live_view(self, stack: ExitStack) -> None:
         """After consent (it records the session): the experimenter's live view (``--rerun``)."""
         if self._live is None and (self.opts.rerun or self.opts.rerun_save is not None):
+            # imports the Rerun SDK: a session without --rerun never loads it
             from coadapt_study.live.rerun_view import RerunView
 
             self._live = RerunView(

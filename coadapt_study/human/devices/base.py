@@ -55,6 +55,7 @@ def pygame_with_events() -> ModuleType:
     """
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
+    # here, not at the top: pygame reads these variables at import; only devices and windows need it
     import pygame
 
     try:

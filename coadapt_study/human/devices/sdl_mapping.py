@@ -105,6 +105,7 @@ def parse_binding(binding: str | None, kind: str) -> tuple[int, bool] | None:
 def controller_mapping(index: int) -> dict[str, str]:
     """SDL's game-controller mapping of device ``index`` (``{"righty": "a3", "a": "b0", ...}``), or {}."""
     try:
+        # pygame through pygame_with_events first; _sdl2 is experimental: a pygame without it is handled
         from pygame._sdl2 import controller
 
         if not controller.get_init():
