@@ -97,6 +97,26 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_simulate(cohort, protocol, workers, arms_from)), json_out)
 
+    @bench.command("sweep", epilog="Example: coadapt bench sweep --json --from runs/sweep-sigma")
+    def sweep_bench(
+        workers: Annotated[int, typer.Option(min=1, help="Workers the projection assumes.")] = 2,
+        json_out: JsonOpt = False,
+        protocol: ProtocolOpt = None,
+        from_dirs: Annotated[
+            list[Path] | None,
+            typer.Option(
+                "--from",
+                help="Finished compare or sweep folders: cost each arm at the episodes its runs there took "
+                "(default: at the cap, an upper bound); repeatable.",
+            ),
+        ] = None,
+    ) -> None:
+        """Projected minutes of the two shipped sweep maps (docs/sweeps.md), cells per hour, Ray workers
+        for 15 minutes."""
+        from coadapt_study.bench.sweep import bench_sweep
+
+        _emit(run_or_exit(lambda: bench_sweep(protocol, workers, tuple(from_dirs or ()))), json_out)
+
     @bench.command("power", epilog="Example: coadapt bench power --workers 2 --json")
     def power_bench(
         workers: Annotated[int, typer.Option(min=1, help="Workers the projection assumes.")] = 2,

@@ -20,6 +20,11 @@ from coadapt_study.simulate.arm_specs import ARMS
 COMPARISON_COLUMNS = (
     "arm", "task", "unit", "seed", "condition", "episodes_to_success", "success", "episodes_run",
 )  # fmt: skip
+#: The columns of ``arms_detail.csv``.
+DETAIL_COLUMNS = (
+    "arm", "task", "unit", "seed", "condition", "episodes_to_success", "success", "success_in_human_phase",
+    "human_episodes", "episodes_run", "best_test_ratio", "seconds", "source",
+)  # fmt: skip
 #: The file names of a comparison's tables.
 COMPARISON_FILE, DETAIL_FILE, DIAGNOSTICS_FILE = "comparison.csv", "arms_detail.csv", "arm_diagnostics.csv"
 
@@ -53,7 +58,8 @@ def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
           "episodes_to_success": o.episodes_to_success, "success": o.success,
           "success_in_human_phase": o.success_in_human_phase, "human_episodes": o.human_episodes,
           "episodes_run": o.episodes_run, "best_test_ratio": min((r for _, r in o.tests), default=None),
-          "seconds": round(o.seconds, 1), "source": o.source} for o in rows]
+          "seconds": round(o.seconds, 1), "source": o.source} for o in rows],
+        columns=list(DETAIL_COLUMNS),
     )  # fmt: skip
     detail["episodes_to_success"] = detail["episodes_to_success"].astype("Int64")
     detail.to_csv(out / DETAIL_FILE, index=False)

@@ -111,7 +111,7 @@ def test_a_sweep_runs_every_cell_writes_its_files_and_resumes(tmp_path, tiny_pro
     other = CliRunner().invoke(app, _args(tiny_protocol, out, grid="learning.ppo.log_std_init=-1,0.5"))
     assert other.exit_code == 2
     lines = [ln for ln in other.output.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "holds a sweep of other settings" in lines[0]
+    assert len(lines) == 1 and "holds a sweep with other settings" in lines[0]
 
 
 def test_a_local_ray_cluster_gives_the_same_sweep_as_local_workers(tmp_path, tiny_protocol):
