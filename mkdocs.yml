@@ -40,7 +40,10 @@ nav:
   - Simulating a study and its ablations:
       - Overview: simulating.md
       - The paper's regime: regime.md
+      - Comparing arms: comparisons.md
       - Ablations: ablations.md
+      - Sweep maps: sweeps.md
+      - Power: power.md
   - Analysing data: analysing.md
   - Exporting to Minari: export.md
   - Reference:

@@ -1,7 +1,5 @@
 """``python -m coadapt_study`` = the ``coadapt`` command."""
 
-import sys
+from coadapt_study.cli.app import exit_with_main
 
-from coadapt_study.cli.app import main
-
-sys.exit(main())
+exit_with_main()

@@ -7,7 +7,8 @@ codes.
 
 from __future__ import annotations
 
-from typing import Annotated
+import sys
+from typing import Annotated, NoReturn
 
 import typer
 from pydantic import ValidationError
@@ -117,3 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     except typer.Exit as exc:
         return exc.exit_code
     return code if isinstance(code, int) else 0
+
+
+def exit_with_main() -> NoReturn:
+    """``python -m coadapt_study``: run :func:`main` and exit with its code (the CLI layer owns the exit)."""
+    sys.exit(main())
