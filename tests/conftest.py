@@ -1,4 +1,5 @@
-"""Test-wide settings: headless rendering and SDL, shared (session-scoped) simulation objects."""
+"""Test-wide settings: headless rendering and SDL, shared (session-scoped) simulation objects, the
+virtual PS4 pad."""
 
 from __future__ import annotations
 
@@ -7,6 +8,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
 from collections.abc import Iterator
 from typing import Any
@@ -42,18 +44,27 @@ def loop(protocol: Protocol):
 
 
 @pytest.fixture
-def virtual_pad() -> Iterator[Any]:
-    """SDL's virtual DualShock 4, attached for one test (skipped on a machine with a real pad attached)."""
+def pygame_events() -> Any:
+    """pygame with its event system (dummy video driver); skipped on a machine with a real pad attached, and
+    no joystick may be left over from other tests."""
     from coadapt_study.human.devices.base import pygame_with_events
-    from coadapt_study.human.devices.virtual import VirtualPad
 
     pg = pygame_with_events()
     pg.event.pump()
     if pg.joystick.get_count():
         pytest.skip("a joystick is attached: this test needs a machine without game pads")
+    return pg
+
+
+@pytest.fixture
+def virtual_pad(pygame_events: Any) -> Iterator[Any]:
+    """SDL's virtual DualShock 4, attached for one test and detached after it."""
+    from coadapt_study.human.devices.base import pygame_with_events
+    from coadapt_study.human.devices.virtual import VirtualPad
+
     pad = VirtualPad()
     pad.attach()
-    pg.event.pump()
+    pygame_events.event.pump()
     yield pad
     pad.detach()
     pygame_with_events().event.pump()  # the window of the session or demo closed the video subsystem

@@ -11,12 +11,15 @@ import pytest
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.channel import ChannelEvents, DisplayPercept, HumanChannel
 from coadapt_study.human.devices import ScriptedDevice
-from coadapt_study.human.devices.base import HumanCommand, HumanDevice
+from coadapt_study.human.devices.base import HumanCommand
 from coadapt_study.human.feedback import RunningDominance, vibrotactile_intensity
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.protocol.loader import shipped_protocol
 from tests.shipped import changed
+from tests.support.clock import FakeClock
+from tests.support.devices import ListDevice
+from tests.support.display import FakeDisplay, FakePlant
 
 DT = 0.02  # agent tick of the default protocol, s
 #: AI press ~80 N at z stiffness 100 (Task 1 needs ~127 N in total).
@@ -26,39 +29,6 @@ AI_ACTION = np.array([-0.467, 0.0])
 @pytest.fixture(scope="module")
 def env() -> CoAdaptEnv:
     return CoAdaptEnv(task=1, protocol=shipped_protocol())
-
-
-class ListDevice(HumanDevice):
-    """Replays a list of commands (the last one repeats); records every call it receives."""
-
-    def __init__(self, commands: list[HumanCommand]) -> None:
-        super().__init__()
-        self.commands = commands
-        self.i = 0
-        self.calls: list[tuple[str, Any]] = []
-
-    @property
-    def name(self) -> str:
-        return "list"
-
-    def _open(self) -> None: ...
-
-    def _close(self) -> None: ...
-
-    def _read(self) -> HumanCommand:
-        self.calls.append(("read", None))
-        cmd = self.commands[min(self.i, len(self.commands) - 1)]
-        self.i += 1
-        return cmd
-
-    def _send_feedback(self, intensity: float) -> None:
-        self.calls.append(("send_feedback", intensity))
-
-    def observe(self, percept: DisplayPercept) -> None:
-        self.calls.append(("observe", percept))
-
-    def new_episode(self) -> None:
-        self.calls.append(("new_episode", None))
 
 
 def _info(step: int, error: float = 10.0, f_ai: float = 80.0, human: float = 20.0) -> dict[str, Any]:
@@ -172,24 +142,6 @@ def test_reset_restarts_the_running_dominance() -> None:
     assert info["dominance_running"] == 1.0  # the window forgot the previous episode
 
 
-class FakeClock:
-    """A clock whose ``sleep`` advances it; ``work(dt)`` stands for the env's computation between ticks."""
-
-    def __init__(self, t: float = 100.0) -> None:
-        self.t = t
-        self.sleeps: list[float] = []
-
-    def __call__(self) -> float:
-        return self.t
-
-    def sleep(self, dt: float) -> None:
-        self.sleeps.append(dt)
-        self.t += dt
-
-    def work(self, dt: float) -> None:
-        self.t += dt
-
-
 def test_paced_ticks_sleep_to_a_drift_corrected_schedule() -> None:
     clock = FakeClock()
     device = ListDevice([HumanCommand(0.0)]).open()
@@ -200,22 +152,22 @@ def test_paced_ticks_sleep_to_a_drift_corrected_schedule() -> None:
     t0 = clock.t
     reads = []
     for k in range(5):
-        clock.work(0.003 + 0.001 * k)  # varying computation time must not accumulate as drift
+        clock.advance(0.003 + 0.001 * k)  # varying computation time must not accumulate as drift
         channel.after_step(_info(k))
         reads.append(channel.last_read_time)
     assert reads == pytest.approx([t0 + (k + 1) * DT for k in range(5)])
     assert channel.late_ticks == 0
-    clock.work(DT + 0.005)  # late by less than a tick: no sleep, the schedule is kept
+    clock.advance(DT + 0.005)  # late by less than a tick: no sleep, the schedule is kept
     channel.after_step(_info(5))
     assert channel.last_read_time == pytest.approx(t0 + 6 * DT + 0.005) and channel.late_ticks == 0
-    clock.work(0.002)  # the next tick catches up: back on the original grid
+    clock.advance(0.002)  # the next tick catches up: back on the original grid
     channel.after_step(_info(6))
     assert channel.last_read_time == pytest.approx(t0 + 7 * DT)
-    clock.work(3 * DT)  # a stall of more than one tick: re-anchored, counted
+    clock.advance(3 * DT)  # a stall of more than one tick: re-anchored, counted
     stalled = clock.t
     channel.after_step(_info(7))
     assert channel.late_ticks == 1 and channel.last_read_time == pytest.approx(stalled)
-    clock.work(0.002)
+    clock.advance(0.002)
     channel.after_step(_info(8))
     assert channel.last_read_time == pytest.approx(stalled + DT)
 
@@ -230,23 +182,6 @@ def test_unpaced_channel_never_sleeps() -> None:
     for k in range(10):
         channel.after_step(_info(k))
     assert clock.sleeps == [] and channel.last_read_time == clock.t
-
-
-class FakeDisplay:
-    def __init__(self) -> None:
-        self.frames: list[tuple[Any, Any]] = []
-
-    def draw(self, data: Any, state: Any) -> None:
-        self.frames.append((data, state))
-
-
-class FakePlant:
-    def __init__(self) -> None:
-        self.data = object()
-        self.marker_updates = 0
-
-    def update_marker(self) -> None:
-        self.marker_updates += 1
 
 
 def test_display_is_drawn_every_n_ticks_with_the_runners_state() -> None:
@@ -299,9 +234,9 @@ def test_a_tick_read_past_its_deadline_counts_as_an_overrun() -> None:
         device, shipped_protocol().human.feedback, False, DT, paced=True, clock=clock, sleep=clock.sleep
     )
     channel.reset()
-    clock.work(0.5 * LATE_TOLERANCE * DT)
+    clock.advance(0.5 * LATE_TOLERANCE * DT)
     channel.after_step(_info(0))  # on time
-    clock.work(DT + 2 * LATE_TOLERANCE * DT)
+    clock.advance(DT + 2 * LATE_TOLERANCE * DT)
     channel.after_step(_info(1))  # past its deadline by 2 tolerances, less than a tick
     assert (channel.overrun_ticks, channel.late_ticks) == (1, 0)
     channel._sleep = oversleep

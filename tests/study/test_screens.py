@@ -15,43 +15,10 @@ from coadapt_study.display.state import PROMPT_LEARNING, PROMPT_RUNNING, PROMPT_
 from coadapt_study.human.channel import DisplayPercept
 from coadapt_study.human.devices.base import HumanCommand
 from coadapt_study.study.screens import TaskScreens, task_title, wait_for_confirm
-from tests.human.test_channel import ListDevice  # replays commands; .i counts the reads
+from tests.support.devices import ListDevice  # replays commands; .i counts the reads
+from tests.support.display import FakeDisplay, FakePlant
 
 TICK_S = 0.02
-
-
-class FakeDisplay:
-    """Records the drawn states; ``pump`` hands out the pygame events queued for each poll."""
-
-    pygame = pygame
-
-    def __init__(self, events_per_poll: list[list[Any]] | None = None, quit_at: int | None = None) -> None:
-        self.states: list[DisplayState] = []
-        self.events_per_poll = events_per_poll or []
-        self.pumps = 0
-        self.quit_at = quit_at
-        self.quit_requested = False
-
-    def draw(self, data: Any, state: DisplayState) -> None:
-        assert data == "plant-data"
-        self.states.append(state)
-
-    def pump(self) -> list[Any]:
-        events = self.events_per_poll[self.pumps] if self.pumps < len(self.events_per_poll) else []
-        if self.quit_at is not None and self.pumps >= self.quit_at:
-            self.quit_requested = True
-        self.pumps += 1
-        return events
-
-
-class FakePlant:
-    data = "plant-data"
-
-    def __init__(self) -> None:
-        self.marker_updates = 0
-
-    def update_marker(self) -> None:
-        self.marker_updates += 1
 
 
 def _press(force_n: float, confirm: bool = False) -> HumanCommand:
