@@ -7,7 +7,8 @@ import json
 import typer
 from typer.testing import CliRunner
 
-from coadapt_study.bench.analyze import bench_analyze, register_bench
+from coadapt_study.bench.analyze import bench_analyze
+from coadapt_study.cli import bench as cli_bench
 from coadapt_study.cli.analyze import register
 
 
@@ -61,15 +62,15 @@ def test_bench_returns_timing_and_size(monkeypatch):
 
 def test_bench_command_prints_one_json_object(monkeypatch):
     monkeypatch.setattr("coadapt_study.bench.analyze.REPEATS", 1)
-    bench = typer.Typer()
+    app = typer.Typer()
 
-    @bench.callback()
+    @app.callback()
     def main() -> None:
-        """Local bench app."""
+        """Local app with the bench group."""
 
-    register_bench(bench)
+    cli_bench.register(app)
     result = CliRunner().invoke(
-        bench, ["analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"]
+        app, ["bench", "analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"]
     )
     assert result.exit_code == 0, result.output
     payload = json.loads(result.stdout)
