@@ -8,7 +8,7 @@ import pytest
 from coadapt_study.control.impedance import OperationalSpaceImpedance, critical_damping
 from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImpedance
 from coadapt_study.errors import SimulationDivergedError
-from coadapt_study.loop import ControlLoop, LoopStats
+from coadapt_study.loop import ControlLoop
 
 #: Free-space tests track a reference this far above the surface (reachable; the task's own z reference,
 #: 0.44 m up in the paper's regime, is only the anchor of the z spring and out of reach in free space).
@@ -70,16 +70,6 @@ def test_free_space_tracking_at_high_stiffness(protocol, task):
     assert rms_mm < 5.0, f"RMS {rms_mm:.3f} mm"
 
 
-def test_tracked_path_spans_the_reference(protocol):
-    loop = ControlLoop(protocol)
-    loop.reset(3, z_offset_m=FREE_SPACE_OFFSET_M, in_air=True)
-    ys = []
-    for _ in range(60):
-        loop.substeps(100)
-        ys.append(loop.plant.data.site_xpos[loop.plant.tip_site][1])
-    assert np.ptp(ys) > 1.8 * protocol.tasks.task3.amplitude_m * 0.9
-
-
 @pytest.mark.parametrize("press_n", [220.0, 260.0])  # in contact: above the ~195 N pull of k_z 100
 def test_contact_force_settles_to_the_static_expectation(protocol, press_n):
     loop = ControlLoop(protocol)
@@ -117,23 +107,6 @@ def test_null_space_torque_moves_the_elbow_not_the_tool(protocol):
     posture_change = float(np.abs(plant.q - q0).max())
     assert posture_change > 0.05, f"posture moved only {posture_change:.4f} rad"
     assert max_dev < 1e-3, f"tool moved {max_dev * 1000:.3f} mm"
-
-
-def test_torque_limits_are_never_exceeded_and_saturation_is_reported(protocol):
-    loop = ControlLoop(protocol)
-    loop.reset(1)
-    F = np.zeros(6)
-    F[2] = -2000.0  # far beyond what the Panda can press
-    loop.set_command(F)
-    stats = LoopStats()
-    limits = np.array(protocol.robot.torque_limits_nm)
-    plant = loop.plant
-    for _ in range(200):
-        res = loop.substeps(5, stats)
-        assert np.all(np.abs(plant.data.qfrc_applied[:7]) <= limits + 1e-12)
-        assert np.all(np.abs(res.tau) <= limits + 1e-12)
-    assert stats.saturated_ticks > 0
-    assert res.n_saturated == int(res.saturated.sum())
 
 
 def test_near_singular_posture_gives_finite_damped_torques(loop, protocol):

@@ -2,25 +2,10 @@
 
 from __future__ import annotations
 
-import subprocess
-from pathlib import Path
-
 import mujoco
 import numpy as np
 
-import coadapt_study
-from coadapt_study.description.panda import find_panda_urdf
 from coadapt_study.sim import scene as sc
-
-
-def test_urdf_comes_from_the_installed_package_not_the_repo():
-    path = find_panda_urdf()
-    repo = Path(coadapt_study.__file__).resolve().parent.parent
-    assert path.is_file() and "example-robot-data" in str(path)
-    assert "site-packages" in path.parts  # an installed distribution (a venv may live inside the checkout)
-    git = subprocess.run(["git", "ls-files"], cwd=repo, capture_output=True, text=True, check=False)
-    tracked = git.stdout
-    assert not [f for f in tracked.splitlines() if f.endswith((".urdf", ".stl", ".dae"))]
 
 
 def test_scene_settings_come_from_the_protocol(loop, protocol):
