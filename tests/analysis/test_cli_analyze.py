@@ -8,7 +8,7 @@ import typer
 from typer.testing import CliRunner
 
 from coadapt_study.bench.analyze import bench_analyze
-from coadapt_study.cli import bench as bench_cli
+from coadapt_study.cli import bench as cli_bench
 from coadapt_study.cli.analyze import register
 
 
@@ -68,7 +68,7 @@ def test_bench_command_prints_one_json_object(monkeypatch):
     def main() -> None:
         """Local app with the bench group."""
 
-    bench_cli.register(app)
+    cli_bench.register(app)
     result = CliRunner().invoke(
         app, ["bench", "analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"]
     )
