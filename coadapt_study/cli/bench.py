@@ -108,6 +108,7 @@ def register(app: typer.Typer) -> None:
             list[Path] | None,
             typer.Option(
                 "--from",
+                metavar="DIR",
                 help="Finished compare or sweep folders: cost each arm at the episodes its runs there took "
                 "(default: at the cap, an upper bound); repeatable.",
             ),

@@ -57,6 +57,7 @@ def test_every_command_help_has_an_example_that_parses(path, capsys):
     shown = " ".join(capsys.readouterr().out.split())  # the help page, rewrapped
     assert f"Example: {example}" in shown
     words = shlex.split(example)
+    words = words[: words.index(">")] if ">" in words else words  # the command, not the shell's redirect
     assert words[: len(path)] == list(path)  # the example is of this command (or, for a group, of one below)
     parsed, ctx = _parse(words[1:])
     assert not hasattr(parsed, "commands") and ctx.params is not None

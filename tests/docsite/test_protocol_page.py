@@ -36,7 +36,9 @@ def test_every_field_of_every_model_has_a_row():
 def test_a_field_shows_its_type_unit_bounds_and_default():
     rows = _rows(protocol_page())
     assert rows[("TaskReference", "duration_s")][1:5] == ["number", "s", "> 0, <= 120", "required"]
-    assert rows[("TaskReference", "z_offset_m")][1:5] == ["number", "m", ">= 0, <= 1", "`0.4375`"]
+    assert rows[("TaskReference", "z_offset_m")][1:5] == ["number", "m", ">= 0, <= 1", "required"]
+    assert rows[("TaskReference", "amplitude_m")][1:5] == ["number or null", "m", "> 0, <= 0.3", "`null`"]
+    assert rows[("DualShockConfig", "rumble_duration_ms")][1:5] == ["integer", "ms", "> 0, <= 65535", "`100`"]
     assert rows[("LearningConfig", "ppo")][1] == "[PPOConfig](#ppoconfig)"
     assert rows[("RobotConfig", "torque_limits_nm")][2:4] == ["N m", "7 items"]
 
