@@ -116,6 +116,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Projected minutes of the two shipped sweep maps (docs/sweeps.md), cells per hour, Ray workers
         for 15 minutes."""
+        # imports torch and the analysis: --help stays fast
         from coadapt_study.bench.sweep import bench_sweep
 
         _emit(run_or_exit(lambda: bench_sweep(protocol, workers, tuple(from_dirs or ()))), json_out)
