@@ -11,6 +11,7 @@ from coadapt_study.human.personas import sample_cohort
 from coadapt_study.human.synthetic import SyntheticParticipant
 from coadapt_study.protocol.human import DeviceConfig
 from coadapt_study.protocol.synthetic import load_personas
+from coadapt_study.seeds import MAX_COHORT
 
 
 def cohort_spec(cohort_seed: int, index: int) -> str:
@@ -22,7 +23,9 @@ def make_cohort_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> Syn
     """The device for ``synthetic:cohort:SEED:INDEX`` (``arg`` is ``SEED:INDEX``).
 
     Raises:
-        DeviceError: ``arg`` is not two integers >= 0, or ``tick_s`` is missing.
+        DeviceError: ``arg`` is not two integers >= 0, INDEX is past the largest cohort
+            (:data:`~coadapt_study.seeds.MAX_COHORT`; drawing participant INDEX draws the INDEX before
+            it, so an unbounded INDEX would never finish), or ``tick_s`` is missing.
     """
     spec = f"synthetic:cohort:{arg}"
     try:
@@ -32,6 +35,11 @@ def make_cohort_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> Syn
         raise DeviceError(f"device {spec!r}: expected synthetic:cohort:SEED:INDEX") from None
     if seed < 0 or index < 0:
         raise DeviceError(f"device {spec!r}: seed and index must be >= 0")
+    if index >= MAX_COHORT:
+        raise DeviceError(
+            f"device {spec!r}: index {index} is past the largest cohort ({MAX_COHORT} participants: "
+            f"index 0..{MAX_COHORT - 1})"
+        )
     if tick_s is None:
         raise DeviceError(f"device {spec!r} needs tick_s (the agent tick period in s)")
     personas = load_personas()

@@ -20,6 +20,7 @@ from coadapt_study.human.device_registry import (
 from coadapt_study.human.devices import DualShockDevice, KeyboardDevice, ScriptedDevice
 from coadapt_study.human.synthetic import SyntheticParticipant
 from coadapt_study.protocol.loader import shipped_protocol
+from coadapt_study.seeds import MAX_COHORT
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 DT = 0.02
@@ -105,3 +106,13 @@ def test_a_cohort_spec_with_bad_numbers_names_the_whole_spec() -> None:
         make_device("synthetic:cohort:x:1", shipped_protocol().human.device, tick_s=DT)
     with pytest.raises(DeviceError, match=r"'synthetic:cohort:-1:0'.*>= 0"):
         make_device("synthetic:cohort:-1:0", shipped_protocol().human.device, tick_s=DT)
+
+
+def test_a_cohort_index_past_the_largest_cohort_is_refused_at_once() -> None:
+    # drawing INDEX draws every participant before it: 10**11 would never finish
+    with pytest.raises(DeviceError, match=rf"'synthetic:cohort:0:{MAX_COHORT}'.*0\.\.{MAX_COHORT - 1}"):
+        make_device(f"synthetic:cohort:0:{MAX_COHORT}", shipped_protocol().human.device, tick_s=DT)
+    with pytest.raises(DeviceError, match="largest cohort"):
+        make_device("synthetic:cohort:0:99999999999", shipped_protocol().human.device, tick_s=DT)
+    last = make_device(f"synthetic:cohort:0:{MAX_COHORT - 1}", shipped_protocol().human.device, tick_s=DT)
+    assert isinstance(last, SyntheticParticipant)
