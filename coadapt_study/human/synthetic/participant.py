@@ -243,7 +243,9 @@ class SyntheticParticipant(HumanDevice):
 def make_synthetic_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> SyntheticParticipant:
     """The device of the spec ``synthetic[:PERSONA[:SEED]]`` (``arg`` is the part after ``synthetic:``).
 
-    The persona defaults to the persona file's ``default`` (attentive), the seed to 0.
+    The persona defaults to the persona file's ``default`` (attentive), the seed to 0; a ``:`` given
+    with an empty part around it (``synthetic::``, ``synthetic:average:``) is refused, not read as a
+    default.
 
     Raises:
         DeviceError: missing ``tick_s``, unknown persona (the message lists the valid ones), bad seed.
@@ -252,7 +254,12 @@ def make_synthetic_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> 
     if tick_s is None:
         raise DeviceError(f"device 'synthetic:{arg}' needs tick_s (the agent tick period in s)")
     personas = load_personas()
-    name, _, seed_text = arg.partition(":")
+    name, colon, seed_text = arg.partition(":")
+    if colon and not (name.strip() and seed_text.strip()):
+        raise DeviceError(
+            f"device 'synthetic:{arg}': expected synthetic[:PERSONA[:SEED]] (a ':' is followed by a persona "
+            f"and a seed); personas: {', '.join(personas.names)}"
+        )
     name = name.strip().lower() or personas.default
     try:
         params = personas.persona(name)

@@ -7,10 +7,12 @@ import pickle
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 import coadapt_study.human.synthetic as package
+from coadapt_study.errors import DeviceError
 from coadapt_study.human.channel import DisplayPercept
-from coadapt_study.human.synthetic import SyntheticParticipant, answer
+from coadapt_study.human.synthetic import SyntheticParticipant, answer, make_synthetic_device
 from coadapt_study.protocol import load_protocol
 from coadapt_study.protocol.synthetic import load_personas
 from tests.human.synthetic.conftest import TICK_S
@@ -107,3 +109,11 @@ def test_a_participant_pickled_mid_episode_continues_with_the_same_presses():
     assert copy._search.rng is copy._rng
     rest = [_tick(p, i, 0.3) for i in range(60, 200)]
     assert [_tick(copy, i, 0.3) for i in range(60, 200)] == rest
+
+
+@pytest.mark.parametrize("arg", [":", "attentive:", ":3", " : "])
+def test_a_spec_with_an_empty_persona_or_seed_is_refused_not_defaulted(arg: str) -> None:
+    cfg = load_protocol().human.device
+    with pytest.raises(DeviceError, match=r"'synthetic:.*expected synthetic\[:PERSONA\[:SEED\]\]"):
+        make_synthetic_device(arg, cfg, TICK_S)
+    assert make_synthetic_device("", cfg, TICK_S).seed == 0  # plain `synthetic`: the default persona, seed 0
