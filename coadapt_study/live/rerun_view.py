@@ -159,7 +159,7 @@ class RerunView:
         sinks: list[Any] = []
         if save is not None:
             path = Path(save)
-            if path.suffix != ".rrd":
+            if path.suffix.lower() != ".rrd":
                 raise RerunViewError(f"--rerun-save {path}: the file name must end in .rrd")
             path.parent.mkdir(parents=True, exist_ok=True)
             sinks.append(rr.FileSink(str(path)))

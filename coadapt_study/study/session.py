@@ -159,8 +159,7 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
         self.blocks = self._requested_blocks()
         self.answers = self._load_answers(opts.answers) if opts.answers else None
         self._check_someone_answers()
-        if opts.screenshot is not None and Path(opts.screenshot).suffix.lower() != ".png":
-            raise RecordingError(f"--screenshot {opts.screenshot}: the file name must end in .png")
+        self._check_output_paths()
         self.registry = Registry(self.data)
         self._screenshot_saved = False
 

@@ -1,17 +1,19 @@
 """The start-up checks of a session (:class:`~coadapt_study.study.session.Session` mixes them in): they
 read, never write, and refuse in one line before consent what the session could not finish.
 
-The answers file in full, someone to answer what the device cannot, the state of the participant's data
-(a started task needs ``--resume``), and a later session's protocol, overrides and device against the
+The answers file in full, someone to answer what the device cannot, the files the session will write
+besides its data (``--screenshot``, ``--screenshot-dir``, ``--rerun-save``), the state of the participant's
+data (a started task needs ``--resume``), and a later session's protocol, overrides and device against the
 ones the participant started with.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
-from coadapt_study.errors import ParticipantError, ProtocolError
+from coadapt_study.errors import ParticipantError, ProtocolError, RecordingError
 from coadapt_study.human.devices import HumanDevice
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
@@ -89,6 +91,18 @@ class StartupChecks:
                 f"input is closed or /dev/null): give {', '.join(asked)} in --answers"
             )
 
+    def _check_output_paths(self) -> None:
+        """Refuse before consent an output the session could not write after it: ``--screenshot`` (a
+        .png file), ``--screenshot-dir`` (a folder) and ``--rerun-save`` (an .rrd file) must be of that
+        kind where they exist, and be creatable (their nearest existing folder writable) where not."""
+        for option, path, suffix in (
+            ("--screenshot", self.opts.screenshot, ".png"),
+            ("--screenshot-dir", self.opts.screenshot_dir, None),
+            ("--rerun-save", self.opts.rerun_save, ".rrd"),
+        ):
+            if path is not None:
+                check_output_path(option, Path(path), suffix)
+
     def _needed_questionnaires(self) -> list[Questionnaire]:
         """The pre-questionnaire and those after the requested blocks."""
         after = [
@@ -159,6 +173,25 @@ class StartupChecks:
                 f"--device {self.opts.device}: {self.pid} started with --device {device}; "
                 "a participant keeps their device"
             )
+
+
+def check_output_path(option: str, path: Path, suffix: str | None) -> None:
+    """RecordingError naming ``option`` unless ``path`` can be written: a file ending in ``suffix``
+    (any case), or a folder when ``suffix`` is None; an existing path of the other kind, or a nearest
+    existing ancestor that is a file or not writable, is refused."""
+    folder = suffix is None
+    if suffix is not None and path.suffix.lower() != suffix:
+        raise RecordingError(f"{option} {path}: the file name must end in {suffix}")
+    if path.exists() and path.is_dir() != folder:
+        kind, wanted = ("a file", "a folder") if folder else ("a folder", "a file")
+        raise RecordingError(f"{option} {path}: is {kind}, not {wanted}")
+    ancestor = path if folder else path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise RecordingError(f"{option} {path}: {ancestor} is a file, not a folder")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise RecordingError(f"{option} {path}: the folder {ancestor} is not writable")
 
 
 def changed_fields(old: Any, new: Any, prefix: str = "") -> list[str]:

@@ -229,3 +229,43 @@ def test_questions_no_one_can_answer_are_refused_before_consent(tmp_path, short_
         "(standard input is closed or /dev/null): give pre in --answers"
     ]
     assert not data.exists()
+
+
+@pytest.mark.parametrize(
+    ("option", "make", "needle"),
+    [
+        ("screenshot_dir", lambda d: (d / "f").write_text("x") and d / "f", "is a file, not a folder"),
+        (
+            "screenshot_dir",
+            lambda d: (d / "f").write_text("x") and d / "f" / "shots",
+            "is a file, not a folder",
+        ),
+        ("rerun_save", lambda d: (d / "live.rrd").mkdir() or d / "live.rrd", "is a folder, not a file"),
+        ("rerun_save", lambda d: d / "live.txt", r"must end in \.rrd"),
+        (
+            "rerun_save",
+            lambda d: (d / "f").write_text("x") and d / "f" / "live.rrd",
+            "is a file, not a folder",
+        ),
+        ("screenshot", lambda d: d / "shot.jpg", r"must end in \.png"),
+        ("screenshot", lambda d: (d / "s.png").mkdir() or d / "s.png", "is a folder, not a file"),
+    ],
+)
+def test_an_output_the_session_could_not_write_is_refused_before_consent(
+    tmp_path, short_protocol, option, make, needle
+) -> None:
+    """Each of these failed only after consent (a traceback, or an error with the folder written)."""
+    data = tmp_path / "participants"
+    path = make(tmp_path)
+    with pytest.raises(RecordingError, match=f"--{option.replace('_', '-')} .*{needle}"):
+        Session(_opts(short_protocol, data, **{option: path}), QUIET)
+    assert not data.exists()
+
+
+def test_outputs_that_do_not_exist_yet_are_accepted(tmp_path, short_protocol) -> None:
+    data = tmp_path / "participants"
+    opts = _opts(
+        short_protocol, data, screenshot_dir=tmp_path / "a" / "shots", rerun_save=tmp_path / "b" / "x.RRD"
+    )
+    Session(opts, QUIET)  # the folders are created when the session writes to them
+    assert not (tmp_path / "a").exists() and not data.exists()
