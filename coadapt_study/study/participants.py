@@ -31,10 +31,21 @@ STATUSES: tuple[str, ...] = tuple(REGISTRY_STATUSES)
 FREED_STATUSES: frozenset[str] = frozenset({"withdrawn"})
 
 
+#: The longest participant id, characters: an id names a folder and its lock file (``<id>.lock``), and
+#: a file name may have at most 255 bytes; pseudonymous ids are short (P01).
+MAX_PARTICIPANT_ID_LENGTH = 64
+
+
 def validate_participant_id(participant: str, cfg: ParticipantIdConfig) -> str:
-    """Return ``participant`` if the whole id matches ``cfg.pattern``; ParticipantError otherwise."""
+    """Return ``participant`` if the whole id matches ``cfg.pattern`` and has at most
+    :data:`MAX_PARTICIPANT_ID_LENGTH` characters; ParticipantError otherwise."""
     if not isinstance(participant, str) or re.fullmatch(cfg.pattern, participant) is None:
         raise ParticipantError(f"participant id {participant!r} does not match the pattern {cfg.pattern}")
+    if len(participant) > MAX_PARTICIPANT_ID_LENGTH:
+        raise ParticipantError(
+            f"participant id {participant[:12]!r}... has {len(participant)} characters, more than the "
+            f"{MAX_PARTICIPANT_ID_LENGTH} an id (a folder name) may have"
+        )
     return participant
 
 

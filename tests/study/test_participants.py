@@ -10,6 +10,7 @@ import pytest
 from coadapt_study.errors import ParticipantError
 from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
 from coadapt_study.study.participants import (
+    MAX_PARTICIPANT_ID_LENGTH,
     Registry,
     assign_condition,
     choose_condition,
@@ -31,6 +32,16 @@ def test_valid_participant_ids(pid: str) -> None:
 def test_invalid_participant_ids_name_id_and_pattern(pid: str) -> None:
     with pytest.raises(ParticipantError, match=r"does not match the pattern \^P"):
         validate_participant_id(pid, ParticipantIdConfig())
+
+
+def test_an_id_longer_than_a_folder_name_may_be_is_refused_whatever_the_pattern_admits() -> None:
+    # a 300-digit id once matched ^P[0-9]+$ and failed at the lock file ("File name too long"), leaving
+    # the data folder's .locks/ behind
+    cfg = ParticipantIdConfig(pattern="^P[0-9]+$")
+    longest = "P" + "1" * (MAX_PARTICIPANT_ID_LENGTH - 1)
+    assert validate_participant_id(longest, cfg) == longest
+    with pytest.raises(ParticipantError, match=rf"301 characters, more than the {MAX_PARTICIPANT_ID_LENGTH}"):
+        validate_participant_id("P" + "1" * 300, cfg)
 
 
 def test_ten_participants_split_five_five_and_the_eleventh_is_refused(tmp_path: Path) -> None:
