@@ -4,10 +4,12 @@ of errors to exit codes, and JSON output."""
 from __future__ import annotations
 
 import json
+import socket
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
+from urllib.parse import urlsplit
 
 import typer
 
@@ -43,6 +45,32 @@ def protocol_source(protocol: Path | None, sets: list[str] | None) -> ProtocolSo
     """The run's protocol: ``--protocol`` (default: the shipped one) with its ``--set`` overrides parsed
     (a malformed item is a one-line error)."""
     return run_or_exit(lambda: ProtocolSource.of(protocol, sets or ()))
+
+
+#: Seconds ``--ray HOST:PORT`` is given to accept a connection before the command is refused.
+RAY_CONNECT_TIMEOUT_S = 5.0
+
+
+def check_ray_address(address: str | None) -> str | None:
+    """``--ray``'s callback: an address with a port (``HOST:PORT``, ``ray://HOST:PORT``) must accept a TCP
+    connection within :data:`RAY_CONNECT_TIMEOUT_S`, checked before anything is written (Ray itself
+    retries an unreachable address for minutes, after the command has made its output folders).
+    ``local``, ``auto`` and other forms are left to Ray."""
+    if address is None or ":" not in address:
+        return address
+    try:
+        parts = urlsplit(address if "://" in address else f"ray://{address}")
+        host, port = parts.hostname, parts.port
+    except ValueError as exc:
+        raise typer.BadParameter(f"{address!r} is not HOST:PORT ({exc})") from None
+    if not host or port is None:
+        raise typer.BadParameter(f"{address!r} is not HOST:PORT")
+    try:
+        socket.create_connection((host, port), timeout=RAY_CONNECT_TIMEOUT_S).close()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise typer.BadParameter(f"no Ray cluster answers at {host}:{port} ({reason})") from None
+    return address
 
 
 #: Exit code for a refused request (bad input, missing file, invalid protocol).

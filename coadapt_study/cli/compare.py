@@ -8,7 +8,14 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import MAX_EPISODES, MAX_WORKERS, ProtocolOpt, SetOpt, run_or_exit
+from coadapt_study.cli.common import (
+    MAX_EPISODES,
+    MAX_WORKERS,
+    ProtocolOpt,
+    SetOpt,
+    check_ray_address,
+    run_or_exit,
+)
 from coadapt_study.errors import ProtocolError
 from coadapt_study.seeds import SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
@@ -56,7 +63,11 @@ def register(app: typer.Typer) -> None:
             int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
         ] = None,
         ray: Annotated[
-            str | None, typer.Option(help="Run the arm runs as Ray tasks: a cluster address, or 'local'.")
+            str | None,
+            typer.Option(
+                callback=check_ray_address,
+                help="Run the arm runs as Ray tasks: a cluster address, or 'local'.",
+            ),
         ] = None,
         tensorboard: Annotated[
             Path | None, typer.Option(help="Log each arm run's PPO statistics here (needs the extra).")

@@ -13,6 +13,7 @@ from coadapt_study.cli.common import (
     MAX_WORKERS,
     ProtocolOpt,
     SetOpt,
+    check_ray_address,
     protocol_source,
     run_or_exit,
 )
@@ -56,7 +57,10 @@ def register(app: typer.Typer) -> None:
         ] = None,
         ray: Annotated[
             str | None,
-            typer.Option(help="Run the pool's sessions as Ray tasks: a cluster address, or 'local'."),
+            typer.Option(
+                callback=check_ray_address,
+                help="Run the pool's sessions as Ray tasks: a cluster address, or 'local'.",
+            ),
         ] = None,
         sets: SetOpt = None,
     ) -> None:

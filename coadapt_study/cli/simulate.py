@@ -8,7 +8,14 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import MAX_EPISODES, MAX_WORKERS, ProtocolOpt, SetOpt, run_or_exit
+from coadapt_study.cli.common import (
+    MAX_EPISODES,
+    MAX_WORKERS,
+    ProtocolOpt,
+    SetOpt,
+    check_ray_address,
+    run_or_exit,
+)
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
@@ -33,7 +40,10 @@ def register(app: typer.Typer) -> None:
             int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
         ] = None,
         ray: Annotated[
-            str | None, typer.Option(help="Run the jobs as Ray tasks: a cluster address, or 'local'.")
+            str | None,
+            typer.Option(
+                callback=check_ray_address, help="Run the jobs as Ray tasks: a cluster address, or 'local'."
+            ),
         ] = None,
         baselines: Annotated[
             bool, typer.Option("--baselines/--no-baselines", help="Run the PPO-only runs.")
