@@ -17,6 +17,7 @@ from coadapt_study.cli.common import (
     run_or_exit,
 )
 from coadapt_study.errors import ProtocolError
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import SEED_MAX
 
 
@@ -77,6 +78,7 @@ def register(app: typer.Typer) -> None:
         def go() -> list[dict]:
             proto = source.load()
             if tensorboard is not None:
+                check_output_path("--tensorboard", tensorboard, None)
                 check_available(tensorboard)
             seed_list = parse_seeds(seed, seeds)
             n = episodes or proto.learning.baseline.episodes[task]

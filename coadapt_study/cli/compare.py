@@ -17,6 +17,7 @@ from coadapt_study.cli.common import (
     run_or_exit,
 )
 from coadapt_study.errors import ProtocolError
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
@@ -90,6 +91,7 @@ def register(app: typer.Typer) -> None:
         tasks = run_or_exit(lambda: parse_tasks(task))
         chosen = run_or_exit(lambda: parse_arms(arms))
         if tensorboard is not None:
+            run_or_exit(lambda: check_output_path("--tensorboard", tensorboard, None))
             run_or_exit(lambda: check_available(tensorboard))
         opts = ComparisonOptions(
             tasks=tasks, arms=chosen, units=units, cap=cap, out=out, protocol_path=protocol,

@@ -17,6 +17,7 @@ from coadapt_study.cli.common import (
     protocol_source,
     run_or_exit,
 )
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 
 
@@ -70,6 +71,7 @@ def register(app: typer.Typer) -> None:
         from coadapt_study.simulate.power import run_power
 
         sizes = parse_sizes(n)
+        run_or_exit(lambda: check_output_path("--out", out, None))
         source = protocol_source(protocol, sets)
         result = run_or_exit(
             lambda: run_power(

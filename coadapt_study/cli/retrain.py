@@ -16,6 +16,7 @@ from coadapt_study.cli.common import (
     protocol_source,
     run_or_exit,
 )
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import SEED_MAX
 
 
@@ -66,6 +67,7 @@ def register(app: typer.Typer) -> None:
 
         def run() -> object:
             if tensorboard is not None:
+                check_output_path("--tensorboard", tensorboard, None)
                 check_available(tensorboard)
             try:
                 return retrain_participant(

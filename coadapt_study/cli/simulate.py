@@ -16,6 +16,7 @@ from coadapt_study.cli.common import (
     check_ray_address,
     run_or_exit,
 )
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
@@ -84,6 +85,7 @@ def register(app: typer.Typer) -> None:
 
         chosen = run_or_exit(lambda: parse_arms(arms))
         if tensorboard is not None:
+            run_or_exit(lambda: check_output_path("--tensorboard", tensorboard, None))
             run_or_exit(lambda: check_available(tensorboard))
         opts = SimulationOptions(
             cohort=cohort, protocol_path=protocol, overrides=tuple(sets or ()), seed=seed, out=out,

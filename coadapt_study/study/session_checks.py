@@ -9,15 +9,15 @@ ones the participant started with.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
-from coadapt_study.errors import ParticipantError, ProtocolError, RecordingError
+from coadapt_study.errors import ParticipantError, ProtocolError
 from coadapt_study.human.devices import HumanDevice
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.protocol.study import Questionnaire, StudyConfig, TaskBlock
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.recording.readers import read_episodes, read_manifest, read_questionnaires
 from coadapt_study.recording.records import MANIFEST_FILE, Phase
 from coadapt_study.recording.repair import interrupted_create
@@ -173,25 +173,6 @@ class StartupChecks:
                 f"--device {self.opts.device}: {self.pid} started with --device {device}; "
                 "a participant keeps their device"
             )
-
-
-def check_output_path(option: str, path: Path, suffix: str | None) -> None:
-    """RecordingError naming ``option`` unless ``path`` can be written: a file ending in ``suffix``
-    (any case), or a folder when ``suffix`` is None; an existing path of the other kind, or a nearest
-    existing ancestor that is a file or not writable, is refused."""
-    folder = suffix is None
-    if suffix is not None and path.suffix.lower() != suffix:
-        raise RecordingError(f"{option} {path}: the file name must end in {suffix}")
-    if path.exists() and path.is_dir() != folder:
-        kind, wanted = ("a file", "a folder") if folder else ("a folder", "a file")
-        raise RecordingError(f"{option} {path}: is {kind}, not {wanted}")
-    ancestor = path if folder else path.parent
-    while not ancestor.exists() and ancestor != ancestor.parent:
-        ancestor = ancestor.parent
-    if not ancestor.is_dir():
-        raise RecordingError(f"{option} {path}: {ancestor} is a file, not a folder")
-    if not os.access(ancestor, os.W_OK | os.X_OK):
-        raise RecordingError(f"{option} {path}: the folder {ancestor} is not writable")
 
 
 def changed_fields(old: Any, new: Any, prefix: str = "") -> list[str]:

@@ -42,3 +42,24 @@ def test_version_prints_the_package_version(capsys) -> None:
 
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"coadapt-study {__version__}"
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["baseline", "--task", "1", "--episodes", "1", "--seed", "0", "--out", "{tmp}/bl",
+          "--tensorboard", "/dev/null/tb"], "--tensorboard /dev/null/tb: /dev/null is a file, not a folder"),
+        (["retrain", "--participant", "P01", "--task", "1", "--data", "{tmp}/p", "--tensorboard", "{tmp}/f"],
+         "--tensorboard {tmp}/f: is a file, not a folder"),
+        (["power", "--pool", "2", "--n", "2", "--out", "{tmp}/f"], "--out {tmp}/f: is a file, not a folder"),
+    ],
+    ids=lambda a: a[0] if isinstance(a, list) else None,
+)  # fmt: skip
+def test_an_output_under_a_file_is_one_line_not_a_traceback(capsys, tmp_path, argv, needle) -> None:
+    # each was a NotADirectoryError traceback from deep in the run
+    (tmp_path / "f").write_text("x")
+    before = sorted(tmp_path.rglob("*"))
+    assert main([a.replace("{tmp}", str(tmp_path)) for a in argv]) == 2
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert lines == [f"error: {needle.replace('{tmp}', str(tmp_path))}"]
+    assert sorted(tmp_path.rglob("*")) == before

@@ -1,0 +1,36 @@
+"""Output folders and files named on the command line: checked in one line, without creating anything."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from coadapt_study.errors import RecordingError
+from coadapt_study.recording.folders import check_output_path, output_folder
+
+
+def test_output_folder_creates_a_folder_and_refuses_a_file(tmp_path: Path) -> None:
+    assert output_folder(tmp_path / "a" / "b").is_dir()
+    (tmp_path / "f").write_text("x")
+    with pytest.raises(RecordingError, match=r"--out .*f: is a file, not a folder"):
+        output_folder(tmp_path / "f")
+
+
+def test_check_output_path_refuses_what_cannot_be_written_and_creates_nothing(tmp_path: Path) -> None:
+    (tmp_path / "f").write_text("x")
+    (tmp_path / "d.rrd").mkdir()
+    with pytest.raises(RecordingError, match=r"--tensorboard .*f: is a file, not a folder"):
+        check_output_path("--tensorboard", tmp_path / "f", None)
+    with pytest.raises(RecordingError, match=r"--tensorboard .*f/tb: .*f is a file, not a folder"):
+        check_output_path("--tensorboard", tmp_path / "f" / "tb", None)
+    with pytest.raises(RecordingError, match="is a folder, not a file"):
+        check_output_path("--rerun-save", tmp_path / "d.rrd", ".rrd")
+    with pytest.raises(RecordingError, match=r"must end in \.png"):
+        check_output_path("--screenshot", tmp_path / "x.jpg", ".png")
+    with pytest.raises(RecordingError, match="/dev/null is a file, not a folder"):
+        check_output_path("--tensorboard", Path("/dev/null/tb"), None)
+    before = sorted(tmp_path.rglob("*"))
+    check_output_path("--tensorboard", tmp_path / "new" / "tb", None)
+    check_output_path("--screenshot", tmp_path / "new" / "s.PNG", ".png")
+    assert sorted(tmp_path.rglob("*")) == before  # nothing created
