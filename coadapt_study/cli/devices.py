@@ -25,6 +25,9 @@ from coadapt_study.human.devices.virtual import VirtualPad
 from coadapt_study.protocol.human import DeviceConfig, HumanConfig
 from coadapt_study.protocol.loader import shipped_protocol
 
+#: Longest ``--test``, s (an hour; ``inf`` would never end).
+MAX_TEST_SECONDS = 3600.0
+
 
 @contextmanager
 def _maybe_virtual(enabled: bool) -> Iterator[object | None]:
@@ -96,7 +99,9 @@ def register(app: typer.Typer) -> None:
     def devices(
         require: bool = typer.Option(False, "--require", help="Exit non-zero if no PS4 pad is found."),
         test: bool = typer.Option(False, "--test", help="Show live stick value and force, pulse the rumble."),
-        seconds: float = typer.Option(5.0, "--seconds", min=0.0, help="Duration of --test, s."),
+        seconds: float = typer.Option(
+            5.0, "--seconds", min=0.0, max=MAX_TEST_SECONDS, help="Duration of --test, s."
+        ),
         virtual: bool = typer.Option(
             False, "--virtual", help="Attach a virtual PS4 pad first (headless demo)."
         ),

@@ -18,6 +18,7 @@ from coadapt_study.cli.app import main
         (["run", "--bogus"], ["run", "--bogus"]),
         (["run"], ["run", "--participant"]),
         (["simulat"], ["simulat"]),
+        (["devices", "--test", "--seconds", "inf"], ["devices", "'--seconds'", "3600"]),
     ],
 )
 def test_a_usage_error_is_one_line_naming_the_option_and_value(capsys, argv, needles) -> None:
