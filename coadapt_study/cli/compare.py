@@ -8,8 +8,16 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import MAX_EPISODES, MAX_WORKERS, ProtocolOpt, SetOpt, run_or_exit
+from coadapt_study.cli.common import (
+    MAX_EPISODES,
+    MAX_WORKERS,
+    ProtocolOpt,
+    SetOpt,
+    check_ray_address,
+    run_or_exit,
+)
 from coadapt_study.errors import ProtocolError
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
@@ -56,7 +64,11 @@ def register(app: typer.Typer) -> None:
             int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
         ] = None,
         ray: Annotated[
-            str | None, typer.Option(help="Run the arm runs as Ray tasks: a cluster address, or 'local'.")
+            str | None,
+            typer.Option(
+                callback=check_ray_address,
+                help="Run the arm runs as Ray tasks: a cluster address, or 'local'.",
+            ),
         ] = None,
         tensorboard: Annotated[
             Path | None, typer.Option(help="Log each arm run's PPO statistics here (needs the extra).")
@@ -79,6 +91,7 @@ def register(app: typer.Typer) -> None:
         tasks = run_or_exit(lambda: parse_tasks(task))
         chosen = run_or_exit(lambda: parse_arms(arms))
         if tensorboard is not None:
+            run_or_exit(lambda: check_output_path("--tensorboard", tensorboard, None))
             run_or_exit(lambda: check_available(tensorboard))
         opts = ComparisonOptions(
             tasks=tasks, arms=chosen, units=units, cap=cap, out=out, protocol_path=protocol,

@@ -13,9 +13,11 @@ from coadapt_study.cli.common import (
     MAX_WORKERS,
     ProtocolOpt,
     SetOpt,
+    check_ray_address,
     protocol_source,
     run_or_exit,
 )
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 
 
@@ -56,7 +58,10 @@ def register(app: typer.Typer) -> None:
         ] = None,
         ray: Annotated[
             str | None,
-            typer.Option(help="Run the pool's sessions as Ray tasks: a cluster address, or 'local'."),
+            typer.Option(
+                callback=check_ray_address,
+                help="Run the pool's sessions as Ray tasks: a cluster address, or 'local'.",
+            ),
         ] = None,
         sets: SetOpt = None,
     ) -> None:
@@ -66,6 +71,7 @@ def register(app: typer.Typer) -> None:
         from coadapt_study.simulate.power import run_power
 
         sizes = parse_sizes(n)
+        run_or_exit(lambda: check_output_path("--out", out, None))
         source = protocol_source(protocol, sets)
         result = run_or_exit(
             lambda: run_power(

@@ -8,7 +8,15 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import MAX_EPISODES, MAX_WORKERS, ProtocolOpt, SetOpt, run_or_exit
+from coadapt_study.cli.common import (
+    MAX_EPISODES,
+    MAX_WORKERS,
+    ProtocolOpt,
+    SetOpt,
+    check_ray_address,
+    run_or_exit,
+)
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
@@ -33,7 +41,10 @@ def register(app: typer.Typer) -> None:
             int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
         ] = None,
         ray: Annotated[
-            str | None, typer.Option(help="Run the jobs as Ray tasks: a cluster address, or 'local'.")
+            str | None,
+            typer.Option(
+                callback=check_ray_address, help="Run the jobs as Ray tasks: a cluster address, or 'local'."
+            ),
         ] = None,
         baselines: Annotated[
             bool, typer.Option("--baselines/--no-baselines", help="Run the PPO-only runs.")
@@ -74,6 +85,7 @@ def register(app: typer.Typer) -> None:
 
         chosen = run_or_exit(lambda: parse_arms(arms))
         if tensorboard is not None:
+            run_or_exit(lambda: check_output_path("--tensorboard", tensorboard, None))
             run_or_exit(lambda: check_available(tensorboard))
         opts = SimulationOptions(
             cohort=cohort, protocol_path=protocol, overrides=tuple(sets or ()), seed=seed, out=out,

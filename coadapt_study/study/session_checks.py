@@ -1,8 +1,9 @@
 """The start-up checks of a session (:class:`~coadapt_study.study.session.Session` mixes them in): they
 read, never write, and refuse in one line before consent what the session could not finish.
 
-The answers file in full, someone to answer what the device cannot, the state of the participant's data
-(a started task needs ``--resume``), and a later session's protocol, overrides and device against the
+The answers file in full, someone to answer what the device cannot, the files the session will write
+besides its data (``--screenshot``, ``--screenshot-dir``, ``--rerun-save``), the state of the participant's
+data (a started task needs ``--resume``), and a later session's protocol, overrides and device against the
 ones the participant started with.
 """
 
@@ -16,6 +17,7 @@ from coadapt_study.human.devices import HumanDevice
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.protocol.study import Questionnaire, StudyConfig, TaskBlock
+from coadapt_study.recording.folders import check_output_path
 from coadapt_study.recording.readers import read_episodes, read_manifest, read_questionnaires
 from coadapt_study.recording.records import MANIFEST_FILE, Phase
 from coadapt_study.recording.repair import interrupted_create
@@ -88,6 +90,18 @@ class StartupChecks:
                 f"--device {self.opts.device} answers no questions and no one can at this terminal (standard "
                 f"input is closed or /dev/null): give {', '.join(asked)} in --answers"
             )
+
+    def _check_output_paths(self) -> None:
+        """Refuse before consent an output the session could not write after it: ``--screenshot`` (a
+        .png file), ``--screenshot-dir`` (a folder) and ``--rerun-save`` (an .rrd file) must be of that
+        kind where they exist, and be creatable (their nearest existing folder writable) where not."""
+        for option, path, suffix in (
+            ("--screenshot", self.opts.screenshot, ".png"),
+            ("--screenshot-dir", self.opts.screenshot_dir, None),
+            ("--rerun-save", self.opts.rerun_save, ".rrd"),
+        ):
+            if path is not None:
+                check_output_path(option, Path(path), suffix)
 
     def _needed_questionnaires(self) -> list[Questionnaire]:
         """The pre-questionnaire and those after the requested blocks."""
