@@ -132,6 +132,25 @@ def read_events(folder: str | Path) -> list[dict[str, Any]]:
     return events
 
 
+def read_json_object(path: str | Path, what: str = "JSON file") -> dict[str, Any]:
+    """A JSON object file (a run's summary, a comparison's settings, a pool's record) as a dict.
+
+    Raises:
+        RecordingError: one line naming the file when it cannot be read, is not JSON (torn, binary) or
+            holds something other than an object.
+    """
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise RecordingError(
+            f"{path}: unreadable {what} ({type(exc).__name__}); move it aside to redo it"
+        ) from None
+    if not isinstance(data, dict):
+        raise RecordingError(f"{path}: the {what} is not a JSON object")
+    return data
+
+
 def read_manifest(folder: str | Path) -> dict[str, Any]:
     """``manifest.json`` as a dict; RecordingError if missing, not JSON, or lacking a key the recorder
     stamps in (records.MANIFEST_STAMPED_KEYS)."""

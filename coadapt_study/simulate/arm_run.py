@@ -34,6 +34,7 @@ from coadapt_study.ppo.training import EpisodeTrainer, protocol_rule
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import append_line, atomic_write_text
+from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.recorder import csv_line
 from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
 from coadapt_study.simulate.arm_specs import ARMS, ArmSpec
@@ -253,4 +254,4 @@ def load_arm_outcome(out: Path) -> ArmOutcome | None:
     path = out / ARM_OUTCOME_FILE
     if not path.is_file():
         return None
-    return ArmOutcome.from_dict(json.loads(path.read_text(encoding="utf-8")))
+    return ArmOutcome.from_dict(read_json_object(path, "arm outcome"))

@@ -24,6 +24,7 @@ from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
+from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.records import ARM_RUNS_DIR
 from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
 from coadapt_study.simulate.arm_report import comparison_frame, write_tables
@@ -123,7 +124,7 @@ def claim(path: Path, wanted: dict, what: str = "comparison") -> None:
     """Write the settings file ``path``, or check that the one there asks for the same run (but
     :data:`RECORDED_ONLY`)."""
     if path.is_file():
-        have = json.loads(path.read_text(encoding="utf-8"))
+        have = read_json_object(path, f"{what} settings file")
         diff = sorted(k for k in wanted if k not in RECORDED_ONLY and have.get(k) != wanted[k])
         if diff:
             shown = ", ".join(f"{k} {have.get(k)!r} (now {wanted[k]!r})" for k in diff)

@@ -22,11 +22,12 @@ decimal (the csv module's ``str(float)``), read back here with ``float()``: the 
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
+from coadapt_study.errors import RecordingError
 from coadapt_study.ppo.evaluation import is_test_episode
 from coadapt_study.protocol.learning import EvaluationConfig
+from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.records import RUN_CURVE_FILE, RUN_SUMMARY_FILE
 from coadapt_study.simulate.arm_run import ArmOutcome
 
@@ -49,10 +50,10 @@ def ppo_only_from_baseline(
     if not summary_path.is_file() or not curve_path.is_file():
         return None
     try:
-        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+        summary = read_json_object(summary_path, "run summary")
         with curve_path.open(newline="", encoding="utf-8") as fh:
             rows = {int(r["episode"]): r for r in csv.DictReader(fh)}
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, RecordingError):
         return None
     if not isinstance(summary, dict) or (summary.get("kind"), summary.get("task"), summary.get("seed")) != (
         "baseline",

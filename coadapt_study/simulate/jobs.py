@@ -11,7 +11,6 @@ between local worker processes and Ray tasks).
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -22,6 +21,7 @@ from coadapt_study.human.cohort_device import cohort_spec
 from coadapt_study.ppo.baseline import run_baseline
 from coadapt_study.ppo.training import single_thread
 from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.records import MANIFEST_FILE, RUN_SUMMARY_FILE
 from coadapt_study.recording.repair import utc_stamp
 from coadapt_study.simulate.arm_run import ArmJob, load_arm_outcome, run_arm
@@ -145,7 +145,7 @@ def _baseline(job: BaselineJob) -> dict[str, Any]:
 
     done = job.out / RUN_SUMMARY_FILE
     if done.is_file():  # finished in an earlier run of the simulation: keep it
-        return json.loads(done.read_text()) | {"reused": True}
+        return read_json_object(done, "run summary") | {"reused": True}
     _set_aside_partial(job.out)
     proto = job.protocol.load()
     return run_baseline(
@@ -166,7 +166,7 @@ def _retrain(job: RetrainJob) -> dict[str, Any]:
 
     out = retrain_folder(job.data, job.participant, job.task, job.seed)
     if (out / RUN_SUMMARY_FILE).is_file():
-        return json.loads((out / RUN_SUMMARY_FILE).read_text()) | {"reused": True}
+        return read_json_object(out / RUN_SUMMARY_FILE, "run summary") | {"reused": True}
     _set_aside_partial(out)
     return retrain_participant(
         job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol=job.protocol,

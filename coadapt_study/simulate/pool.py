@@ -28,6 +28,7 @@ from coadapt_study.protocol.files import MAX_PROTOCOL_BYTES, load_yaml_file
 from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.protocol.overrides import apply_overrides
 from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.recording.readers import read_json_object
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import JobResult
@@ -117,7 +118,7 @@ def simulate_pool(
             "source_protocol_sha256": source.sha256()}  # fmt: skip
     meta = folder / POOL_FILE
     if meta.is_file():
-        found = json.loads(meta.read_text(encoding="utf-8"))
+        found = read_json_object(meta, "pool record")
         if found.get("source_protocol_sha256") != spec["source_protocol_sha256"]:
             was = " ".join([str(found.get("source_protocol"))] + [f"--set {o}" for o in found.get(
                 "source_protocol_overrides", []

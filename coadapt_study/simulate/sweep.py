@@ -18,7 +18,6 @@ set aside and run again). Then it writes, into ``<out>``:
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,6 +28,7 @@ from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
+from coadapt_study.recording.readers import read_json_object
 from coadapt_study.simulate.arm_report import comparison_frame
 from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
 from coadapt_study.simulate.arm_specs import REFERENCE_ARM
@@ -214,4 +214,4 @@ def load_settings(out: Path) -> dict:
     path = out / SETTINGS_FILE
     if not path.is_file():
         raise ProtocolError(f"{out}: not a sweep folder (no {SETTINGS_FILE})")
-    return json.loads(path.read_text(encoding="utf-8"))
+    return read_json_object(path, "sweep settings file")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -13,6 +14,7 @@ from coadapt_study.recording.readers import (
     TruncatedRecordWarning,
     read_episodes,
     read_events,
+    read_json_object,
     read_manifest,
     read_questionnaires,
     read_steps,
@@ -76,3 +78,20 @@ def test_steps_with_other_columns_name_the_file(tmp_path: Path) -> None:
     pd.DataFrame({"step": [0]}).to_parquet(tmp_path / "steps" / "task1_human_ep001.parquet")
     with pytest.raises(RecordingError, match=r"task1_human_ep001\.parquet"):
         read_steps(tmp_path, 1, "human", 1)
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b'{"kind": "baseline", "ta', "unreadable run summary (JSONDecodeError)"),
+        (b"\xff\xfe\x00binary", "unreadable run summary (UnicodeDecodeError)"),
+        (b"[1, 2]", "the run summary is not a JSON object"),
+    ],
+)
+def test_read_json_object_names_the_file_of_a_torn_or_foreign_object(tmp_path, content, message):
+    path = tmp_path / "summary.json"
+    path.write_bytes(content)
+    with pytest.raises(RecordingError, match=r"^.*summary\.json: " + re.escape(message)):
+        read_json_object(path, "run summary")
+    path.write_text('{"kind": "baseline"}', encoding="utf-8")
+    assert read_json_object(path, "run summary") == {"kind": "baseline"}

@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.analysis.power import POWER_COLUMNS
 from coadapt_study.cli.app import app
-from coadapt_study.simulate.pool import pool_folder
+from coadapt_study.simulate.pool import POOL_FILE, pool_folder
 
 runner = CliRunner()
 
@@ -57,3 +57,17 @@ def test_bench_power_projects_a_pool_of_40_per_condition(tiny_protocol):
     expected = 40 * obj["conditions"] * obj["participant_minutes"] / obj["workers"]
     assert abs(obj["projected_min_pool40"] - expected) <= 0.01 + 0.01 * expected
     assert obj["met"] == (obj["projected_min_pool40"] <= obj["goal_min"])
+
+
+def test_power_names_a_torn_pool_record_in_one_line(tmp_path, capsys):
+    from coadapt_study.cli.app import main
+
+    out = tmp_path / "p"
+    folder = pool_folder(out, 1, 0)
+    folder.mkdir(parents=True)
+    for torn in (b'{"pool_per_condition": 1, "se', b"\x89PNG\r\n\x1a\n\x00\xff"):
+        (folder / POOL_FILE).write_bytes(torn)
+        assert main(["power", "--pool", "1", "--n", "2", "--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+        assert f"{folder / POOL_FILE}: unreadable pool record" in err
