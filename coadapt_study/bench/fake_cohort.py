@@ -83,7 +83,8 @@ def cohort_protocol(
     tasks: int = 3, episodes: int | None = None, path: Path | None = None
 ) -> tuple[Protocol, dict[str, Any]]:
     """The shipped protocol (or ``path``) and its manifest dump, restricted to the blocks of tasks
-    ``1..tasks`` and, if ``episodes`` is given, with that human-episode limit in every block."""
+    ``1..tasks`` (the post-questionnaire after the last block kept) and, if ``episodes`` is given, with
+    that human-episode limit in every block."""
     path = Path(path) if path is not None else default_protocol_path()
     protocol = load_protocol(path)
     dump = protocol.model_dump(mode="json")
@@ -91,6 +92,9 @@ def cohort_protocol(
     if episodes is not None:
         for b in blocks:
             b["max_episodes"] = episodes
+    post = dump["study"]["post_questionnaire"]["id"]
+    if blocks and not any(b.get("questionnaire_after") == post for b in blocks):
+        blocks[-1]["questionnaire_after"] = post  # the post-questionnaire follows the last block kept
     dump["study"]["blocks"] = blocks
     return protocol, dump
 

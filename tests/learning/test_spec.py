@@ -10,7 +10,8 @@ from gymnasium.envs.registration import EnvSpec
 
 from coadapt_study.errors import ProtocolError
 from coadapt_study.learning.spec import make_recorded_env, protocol_from_dump, recorded_env_spec
-from coadapt_study.protocol import Protocol, load_protocol
+from coadapt_study.protocol import load_protocol
+from coadapt_study.protocol.loader import shipped_protocol
 
 
 def test_a_json_dump_of_a_protocol_validates_back_to_the_same_protocol():
@@ -44,7 +45,7 @@ def test_the_spec_survives_json_and_makes_the_recorded_env():
 def test_without_a_protocol_the_env_is_the_registered_ids():
     env, registered = make_recorded_env(1), gym.make("coadapt/Task1-v0").unwrapped
     try:
-        assert env.protocol == registered.protocol == Protocol()
+        assert env.protocol == registered.protocol == shipped_protocol()
         assert env.observation_space == registered.observation_space
     finally:
         env.close()

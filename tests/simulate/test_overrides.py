@@ -37,7 +37,7 @@ def test_simulate_refuses_bad_options_before_writing(tmp_path, tiny_protocol, ca
     out = tmp_path / "sim"
     base = ["simulate", "--protocol", str(tiny_protocol), "--out", str(out)]
     cases = [
-        (["--set", "tasks.task1.reference_force_n=60"], "--set: the ablation arms read their protocol"),
+        (["--set", "learning.ppo.no_such_field=1"], "learning.ppo.no_such_field"),  # with the arms on
         (["--set", "tasks.task1.reference_force_n=-1", "--arms", "none"], "tasks.task1.reference_force_n"),
         (["--seed", str(SIMULATION_SEED_MAX + 1)], "'--seed'"),
         (["--cohort", "1000"], "'--cohort'"),
