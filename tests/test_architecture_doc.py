@@ -147,4 +147,4 @@ def test_the_real_graph_has_the_rules_the_page_states_in_words():
     graph = import_graph()
     assert "ppo/" not in graph["learning/"] and "learning/" in graph["ppo/"]
     assert not graph["analysis/"] & {"sim/", "control/", "loop/", "ppo/", "study/", "simulate/"}
-    assert graph["human/"] <= {"errors.py", "protocol/"}
+    assert graph["human/"] <= {"errors.py", "protocol/", "seeds.py"}

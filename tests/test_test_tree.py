@@ -14,6 +14,7 @@ SHARED_HELPERS = ("FakeClock", "FakeDisplay", "FakePlant", "ListDevice", "virtua
 #: Test modules allowed at the top level of tests/, each with what it tests: a top-level module of the
 #: package, or the package (or the test tree) as a whole; anything else belongs in a package's folder.
 TOP_LEVEL_MODULES = {
+    "test_architecture_doc.py": "docs/architecture.md against the whole package",
     "test_constraints.py": "coadapt_study/constraints.py",
     "test_layers.py": "the import direction between all packages",
     "test_test_tree.py": "the test tree",
