@@ -73,6 +73,20 @@ def check_ray_address(address: str | None) -> str | None:
     return address
 
 
+#: ``--workers``: the local worker processes of the simulation commands.
+WorkersOpt = Annotated[
+    int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
+]
+
+#: ``--ray``: run a simulation command's jobs as Ray tasks; a ``HOST:PORT`` is checked when parsed.
+RayOpt = Annotated[
+    str | None,
+    typer.Option(
+        callback=check_ray_address, help="Run the jobs as Ray tasks: a cluster address, or 'local'."
+    ),
+]
+
+
 #: Exit code for a refused request (bad input, missing file, invalid protocol).
 EXIT_ERROR = 2
 #: Exit code of a run stopped by Ctrl-C (128 + SIGINT).

@@ -10,10 +10,10 @@ import typer
 
 from coadapt_study.cli.common import (
     MAX_EPISODES,
-    MAX_WORKERS,
     ProtocolOpt,
+    RayOpt,
     SetOpt,
-    check_ray_address,
+    WorkersOpt,
     run_or_exit,
 )
 from coadapt_study.errors import ProtocolError
@@ -60,16 +60,8 @@ def register(app: typer.Typer) -> None:
         seed: Annotated[
             int, typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Cohort seed: participants and PPO seeds.")
         ] = 0,
-        workers: Annotated[
-            int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
-        ] = None,
-        ray: Annotated[
-            str | None,
-            typer.Option(
-                callback=check_ray_address,
-                help="Run the arm runs as Ray tasks: a cluster address, or 'local'.",
-            ),
-        ] = None,
+        workers: WorkersOpt = None,
+        ray: RayOpt = None,
         tensorboard: Annotated[
             Path | None, typer.Option(help="Log each arm run's PPO statistics here (needs the extra).")
         ] = None,

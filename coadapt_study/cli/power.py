@@ -10,10 +10,10 @@ import typer
 
 from coadapt_study.cli.common import (
     MAX_RESAMPLES,
-    MAX_WORKERS,
     ProtocolOpt,
+    RayOpt,
     SetOpt,
-    check_ray_address,
+    WorkersOpt,
     protocol_source,
     run_or_exit,
 )
@@ -53,16 +53,8 @@ def register(app: typer.Typer) -> None:
         seed: Annotated[
             int, typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Pool and resampling seed.")
         ] = 0,
-        workers: Annotated[
-            int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
-        ] = None,
-        ray: Annotated[
-            str | None,
-            typer.Option(
-                callback=check_ray_address,
-                help="Run the pool's sessions as Ray tasks: a cluster address, or 'local'.",
-            ),
-        ] = None,
+        workers: WorkersOpt = None,
+        ray: RayOpt = None,
         sets: SetOpt = None,
     ) -> None:
         """Simulate a pool of synthetic participants once, resample cohorts of n per condition, and report

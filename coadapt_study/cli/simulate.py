@@ -10,10 +10,10 @@ import typer
 
 from coadapt_study.cli.common import (
     MAX_EPISODES,
-    MAX_WORKERS,
     ProtocolOpt,
+    RayOpt,
     SetOpt,
-    check_ray_address,
+    WorkersOpt,
     run_or_exit,
 )
 from coadapt_study.recording.folders import check_output_path
@@ -37,15 +37,8 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path, typer.Option(help="Output folder: participants/, runs/, analysis/.")] = Path(
             "simulation"
         ),
-        workers: Annotated[
-            int | None, typer.Option(min=1, max=MAX_WORKERS, help="Worker processes (default: CPU count).")
-        ] = None,
-        ray: Annotated[
-            str | None,
-            typer.Option(
-                callback=check_ray_address, help="Run the jobs as Ray tasks: a cluster address, or 'local'."
-            ),
-        ] = None,
+        workers: WorkersOpt = None,
+        ray: RayOpt = None,
         baselines: Annotated[
             bool, typer.Option("--baselines/--no-baselines", help="Run the PPO-only runs.")
         ] = True,
