@@ -3,14 +3,14 @@ its layer table is the real import graph (each package imports only packages of 
 
 from __future__ import annotations
 
-import ast
 import re
 from pathlib import Path
 
 import pytest
 
+from tests.support.imports import PACKAGE, absolute_imports
+
 REPO = Path(__file__).resolve().parents[1]
-PACKAGE = REPO / "coadapt_study"
 PAGE = REPO / "docs" / "architecture.md"
 
 #: A row of the layer table: | layer | `unit` | what it decides | `import`, `import` |
@@ -30,15 +30,9 @@ def imported_units(path: Path, units: set[str]) -> set[str]:
     ``from coadapt_study import __version__`` imports the package root, ``__init__.py``.
     """
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names = [node.module]
-            if node.module == "coadapt_study":
-                names = [f"coadapt_study.{alias.name}" for alias in node.names]
-        elif isinstance(node, ast.Import):
-            names = [alias.name for alias in node.names]
-        else:
-            continue
+    for module, imported in absolute_imports(path):
+        from_root = module == "coadapt_study" and imported  # from coadapt_study import errors, __version__
+        names = [f"coadapt_study.{name}" for name in imported] if from_root else [module]
         for name in names:
             parts = name.split(".")
             if parts[0] != "coadapt_study":

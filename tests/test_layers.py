@@ -3,27 +3,19 @@
 from __future__ import annotations
 
 import ast
-from pathlib import Path
 
-PACKAGE = Path(__file__).resolve().parents[1] / "coadapt_study"
+from tests.support.imports import PACKAGE, absolute_imports
 
 
 def imported_packages(package: str) -> dict[str, set[str]]:
     """For each module of ``coadapt_study.<package>``: the ``coadapt_study`` subpackages it imports."""
     found: dict[str, set[str]] = {}
     for path in sorted((PACKAGE / package).rglob("*.py")):
-        names: set[str] = set()
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
-                modules = [node.module]
-            elif isinstance(node, ast.Import):
-                modules = [alias.name for alias in node.names]
-            else:
-                continue
-            for module in modules:
-                parts = module.split(".")
-                if parts[0] == "coadapt_study" and len(parts) > 1:
-                    names.add(parts[1])
+        names = {
+            parts[1]
+            for module, _ in absolute_imports(path)
+            if (parts := module.split("."))[0] == "coadapt_study" and len(parts) > 1
+        }
         found[str(path.relative_to(PACKAGE))] = names
     return found
 
