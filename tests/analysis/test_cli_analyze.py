@@ -4,29 +4,18 @@ from __future__ import annotations
 
 import json
 
-import typer
 from typer.testing import CliRunner
 
 from coadapt_study.bench.analyze import bench_analyze
 from coadapt_study.cli import bench as cli_bench
 from coadapt_study.cli.analyze import register
-
-
-def _app() -> typer.Typer:
-    app = typer.Typer()
-
-    @app.callback()
-    def main() -> None:
-        """Local test app."""
-
-    register(app)
-    return app
+from tests.support.cli import app_with
 
 
 def test_analyze_prints_the_report_path(fresh_cohort, tmp_path):
     out = tmp_path / "out"
     result = CliRunner().invoke(
-        _app(),
+        app_with(register),
         [
             "analyze",
             "--data",
@@ -45,7 +34,7 @@ def test_analyze_prints_the_report_path(fresh_cohort, tmp_path):
 
 def test_missing_data_folder_exits_2_with_one_line(tmp_path):
     result = CliRunner().invoke(
-        _app(), ["analyze", "--data", str(tmp_path / "nope"), "--out", str(tmp_path / "o")]
+        app_with(register), ["analyze", "--data", str(tmp_path / "nope"), "--out", str(tmp_path / "o")]
     )
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
@@ -62,16 +51,8 @@ def test_bench_returns_timing_and_size(monkeypatch):
 
 def test_bench_command_prints_one_json_object(monkeypatch):
     monkeypatch.setattr("coadapt_study.bench.analyze.REPEATS", 1)
-    app = typer.Typer()
-
-    @app.callback()
-    def main() -> None:
-        """Local app with the bench group."""
-
-    cli_bench.register(app)
-    result = CliRunner().invoke(
-        app, ["bench", "analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"]
-    )
+    argv = ["bench", "analyze", "--participants", "1", "--tasks", "1", "--episodes", "2", "--json"]
+    result = CliRunner().invoke(app_with(cli_bench.register), argv)
     assert result.exit_code == 0, result.output
     payload = json.loads(result.stdout)
     assert {"seconds", "participants", "episodes_per_task", "files"} <= set(payload)

@@ -5,27 +5,16 @@ from __future__ import annotations
 import re
 
 import pytest
-import typer
 from typer.testing import CliRunner
 
 from coadapt_study.cli.devices import register
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.loader import shipped_protocol
-
-
-def _app() -> typer.Typer:
-    app = typer.Typer()
-
-    @app.callback()
-    def main() -> None:
-        """Test app."""
-
-    register(app)
-    return app
+from tests.support.cli import app_with
 
 
 def test_devices_virtual_lists_the_virtual_ps4_pad(pygame_events) -> None:
-    result = CliRunner().invoke(_app(), ["devices", "--virtual"])
+    result = CliRunner().invoke(app_with(register), ["devices", "--virtual"])
     assert result.exit_code == 0, result.output
     assert "'Wireless Controller'" in result.stdout
     assert "vid:pid=054c:09cc" in result.stdout and "PS4 match" in result.stdout
@@ -33,7 +22,7 @@ def test_devices_virtual_lists_the_virtual_ps4_pad(pygame_events) -> None:
 
 
 def test_devices_require_without_pad_exits_2_with_one_line(pygame_events) -> None:
-    result = CliRunner().invoke(_app(), ["devices", "--require"])
+    result = CliRunner().invoke(app_with(register), ["devices", "--require"])
     assert result.exit_code == 2
     assert result.stderr.startswith("error: no PS4 pad found")
     assert result.stderr.count("\n") == 1
@@ -42,7 +31,7 @@ def test_devices_require_without_pad_exits_2_with_one_line(pygame_events) -> Non
 def test_devices_virtual_test_shows_force_and_rumbles(pygame_events, tmp_path) -> None:
     shot = tmp_path / "pad.png"
     result = CliRunner().invoke(
-        _app(), ["devices", "--virtual", "--test", "--seconds", "2.2", "--screenshot", str(shot)]
+        app_with(register), ["devices", "--virtual", "--test", "--seconds", "2.2", "--screenshot", str(shot)]
     )
     assert result.exit_code == 0, result.output
     assert "tested PS4 pad 'Wireless Controller'" in result.stdout
