@@ -12,12 +12,12 @@ from coadapt_study.cli.common import (
     MAX_EPISODES,
     ProtocolOpt,
     SetOpt,
+    TensorboardOpt,
     print_json,
     protocol_source,
     run_or_exit,
 )
 from coadapt_study.errors import ProtocolError
-from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import SEED_MAX
 
 
@@ -60,26 +60,17 @@ def register(app: typer.Typer) -> None:
         ] = None,
         protocol: ProtocolOpt = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print the summaries as JSON.")] = False,
-        tensorboard: Annotated[
-            Path | None,
-            typer.Option(help="Also log PPO's statistics here (SB3's TensorBoard logger; needs the extra)."),
-        ] = None,
+        tensorboard: TensorboardOpt = None,
         sets: SetOpt = None,
     ) -> None:
         """Train PPO alone, one update per episode, with a test episode every N episodes."""
         # imports torch: --help stays fast
         from coadapt_study.ppo.baseline import run_baseline
 
-        # imports torch: --help stays fast
-        from coadapt_study.ppo.tensorboard import check_available
-
         source = protocol_source(protocol, sets)
 
         def go() -> list[dict]:
             proto = source.load()
-            if tensorboard is not None:
-                check_output_path("--tensorboard", tensorboard, None)
-                check_available(tensorboard)
             seed_list = parse_seeds(seed, seeds)
             n = episodes or proto.learning.baseline.episodes[task]
             summaries = []

@@ -15,6 +15,7 @@ import typer
 
 from coadapt_study.errors import CoadaptError, SimulationInterruptedError
 from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.recording.folders import check_output_path
 
 T = TypeVar("T")
 
@@ -83,6 +84,29 @@ RayOpt = Annotated[
     str | None,
     typer.Option(
         callback=check_ray_address, help="Run the jobs as Ray tasks: a cluster address, or 'local'."
+    ),
+]
+
+
+def check_tensorboard(folder: Path | None) -> Path | None:
+    """``--tensorboard``'s callback: the folder must be writable and the TensorBoard extra installed,
+    checked when the option is parsed, before any run starts (a one-line error and exit code 2)."""
+    if folder is None:
+        return None
+    # imports SB3 (torch), and only when the option is given: --help stays fast
+    from coadapt_study.ppo.tensorboard import check_available
+
+    run_or_exit(lambda: check_output_path("--tensorboard", folder, None))
+    run_or_exit(lambda: check_available(folder))
+    return folder
+
+
+#: ``--tensorboard``: also log PPO's statistics, one subfolder per training run; checked when parsed.
+TensorboardOpt = Annotated[
+    Path | None,
+    typer.Option(
+        callback=check_tensorboard,
+        help="Also log PPO's statistics here, a folder per run (SB3's TensorBoard logger; needs the extra).",
     ),
 ]
 

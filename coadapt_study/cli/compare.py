@@ -13,11 +13,11 @@ from coadapt_study.cli.common import (
     ProtocolOpt,
     RayOpt,
     SetOpt,
+    TensorboardOpt,
     WorkersOpt,
     run_or_exit,
 )
 from coadapt_study.errors import ProtocolError
-from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
@@ -62,18 +62,13 @@ def register(app: typer.Typer) -> None:
         ] = 0,
         workers: WorkersOpt = None,
         ray: RayOpt = None,
-        tensorboard: Annotated[
-            Path | None, typer.Option(help="Log each arm run's PPO statistics here (needs the extra).")
-        ] = None,
+        tensorboard: TensorboardOpt = None,
         progress: Annotated[
             bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")
         ] = True,
     ) -> None:
         """Train the chosen arms on paired units and compare them: comparison.csv, comparison_stats.csv,
         Kaplan-Meier curves and comparison.md."""
-        # imports torch: --help stays fast
-        from coadapt_study.ppo.tensorboard import check_available
-
         # imports torch and the analysis: --help stays fast
         from coadapt_study.simulate.compare import (
             ComparisonOptions,
@@ -82,9 +77,6 @@ def register(app: typer.Typer) -> None:
 
         tasks = run_or_exit(lambda: parse_tasks(task))
         chosen = run_or_exit(lambda: parse_arms(arms))
-        if tensorboard is not None:
-            run_or_exit(lambda: check_output_path("--tensorboard", tensorboard, None))
-            run_or_exit(lambda: check_available(tensorboard))
         opts = ComparisonOptions(
             tasks=tasks, arms=chosen, units=units, cap=cap, out=out, protocol_path=protocol,
             sets=tuple(sets or ()), cohort_seed=seed, workers=workers or os.cpu_count() or 1, ray=ray,

@@ -12,11 +12,11 @@ from coadapt_study.cli.common import (
     MAX_EPISODES,
     ProtocolOpt,
     SetOpt,
+    TensorboardOpt,
     print_json,
     protocol_source,
     run_or_exit,
 )
-from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import SEED_MAX
 
 
@@ -36,16 +36,10 @@ def register(app: typer.Typer) -> None:
         data: Annotated[Path, typer.Option(help="Data folder.")] = Path("participants"),
         protocol: ProtocolOpt = None,
         json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
-        tensorboard: Annotated[
-            Path | None,
-            typer.Option(help="Also log PPO's statistics here (SB3's TensorBoard logger; needs the extra)."),
-        ] = None,
+        tensorboard: TensorboardOpt = None,
         sets: SetOpt = None,
     ) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
-        # imports torch: --help stays fast
-        from coadapt_study.ppo.tensorboard import check_available
-
         # imports torch: --help stays fast
         from coadapt_study.study.retrain import (
             retrain_folder,
@@ -66,9 +60,6 @@ def register(app: typer.Typer) -> None:
                 bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
 
         def run() -> object:
-            if tensorboard is not None:
-                check_output_path("--tensorboard", tensorboard, None)
-                check_available(tensorboard)
             try:
                 return retrain_participant(
                     participant, task, episodes, seed=seed, data=data, protocol=source,

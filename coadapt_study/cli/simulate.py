@@ -13,10 +13,10 @@ from coadapt_study.cli.common import (
     ProtocolOpt,
     RayOpt,
     SetOpt,
+    TensorboardOpt,
     WorkersOpt,
     run_or_exit,
 )
-from coadapt_study.recording.folders import check_output_path
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
 from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
@@ -57,19 +57,10 @@ def register(app: typer.Typer) -> None:
                 help="Cap on episodes per baseline and arm run (default: the protocol's).",
             ),
         ] = None,
-        tensorboard: Annotated[
-            Path | None,
-            typer.Option(
-                help="Log the PPO statistics of the baseline, retrain and arm runs here (SB3's TensorBoard "
-                "logger; needs the extra)."
-            ),
-        ] = None,
+        tensorboard: TensorboardOpt = None,
         sets: SetOpt = None,
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
-        # imports torch: --help stays fast
-        from coadapt_study.ppo.tensorboard import check_available
-
         # imports torch and the analysis: --help stays fast
         from coadapt_study.simulate.runner import (
             SimulationOptions,
@@ -77,9 +68,6 @@ def register(app: typer.Typer) -> None:
         )
 
         chosen = run_or_exit(lambda: parse_arms(arms))
-        if tensorboard is not None:
-            run_or_exit(lambda: check_output_path("--tensorboard", tensorboard, None))
-            run_or_exit(lambda: check_available(tensorboard))
         opts = SimulationOptions(
             cohort=cohort, protocol_path=protocol, overrides=tuple(sets or ()), seed=seed, out=out,
             workers=workers or os.cpu_count() or 1, ray=ray, baselines=baselines, arms=chosen, seeds=seeds,

@@ -132,8 +132,15 @@ def read_events(folder: str | Path) -> list[dict[str, Any]]:
     return events
 
 
-def read_json_object(path: str | Path, what: str = "JSON file") -> dict[str, Any]:
-    """A JSON object file (a run's summary, a comparison's settings, a pool's record) as a dict.
+#: What :func:`read_json_object` tells the user to do with an unreadable file that a rerun writes again.
+REDO_REMEDY = "move it aside to redo it"
+
+
+def read_json_object(
+    path: str | Path, what: str = "JSON file", remedy: str | None = REDO_REMEDY
+) -> dict[str, Any]:
+    """A JSON object file (a run's summary, a comparison's settings, a pool's record, a manifest) as a
+    dict. ``remedy`` ends the message of an unreadable file (None: the file is data, not to be redone).
 
     Raises:
         RecordingError: one line naming the file when it cannot be read, is not JSON (torn, binary) or
@@ -143,9 +150,8 @@ def read_json_object(path: str | Path, what: str = "JSON file") -> dict[str, Any
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise RecordingError(
-            f"{path}: unreadable {what} ({type(exc).__name__}); move it aside to redo it"
-        ) from None
+        hint = f"; {remedy}" if remedy else ""
+        raise RecordingError(f"{path}: unreadable {what} ({type(exc).__name__}){hint}") from None
     if not isinstance(data, dict):
         raise RecordingError(f"{path}: the {what} is not a JSON object")
     return data
@@ -157,12 +163,7 @@ def read_manifest(folder: str | Path) -> dict[str, Any]:
     path = Path(folder) / MANIFEST_FILE
     if not path.is_file():
         raise RecordingError(f"{path}: manifest not found")
-    try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise RecordingError(f"{path}: unreadable manifest: {exc}") from None
-    if not isinstance(manifest, dict):
-        raise RecordingError(f"{path}: manifest is not a JSON object")
+    manifest = read_json_object(path, "manifest", remedy=None)
     missing = [k for k in MANIFEST_STAMPED_KEYS if k not in manifest]
     if missing:
         raise RecordingError(f"{path}: manifest lacks keys {missing}")

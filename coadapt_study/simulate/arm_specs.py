@@ -90,15 +90,19 @@ def parse_arms(text: str) -> tuple[str, ...]:
     """``--arms``: comma-separated arm names, ``all`` or ``none``, in the table's order.
 
     Raises:
-        ProtocolError: an unknown arm (the message lists the valid ones).
+        ProtocolError: an unknown arm, or no name at all (an empty value is more likely a lost shell
+            variable than a wish for no arms, which is spelt ``none``); the message lists the valid ones.
     """
     t = text.strip().lower()
+    valid = f"valid: {', '.join(ARMS)}, all, none"
     if t == "all":
         return tuple(ARMS)
-    if t in ("", "none"):
+    if t == "none":
         return ()
     names = [n.strip() for n in t.split(",") if n.strip()]
+    if not names:
+        raise ProtocolError(f"--arms: {text!r} names no arm; {valid}")
     bad = [n for n in names if n not in ARMS]
     if bad:
-        raise ProtocolError(f"--arms: unknown arm(s) {', '.join(bad)}; valid: {', '.join(ARMS)}, all, none")
+        raise ProtocolError(f"--arms: unknown arm(s) {', '.join(bad)}; {valid}")
     return tuple(a for a in ARMS if a in names)

@@ -53,6 +53,10 @@ def test_version_prints_the_package_version(capsys) -> None:
         (["retrain", "--participant", "P01", "--task", "1", "--data", "{tmp}/p", "--tensorboard", "{tmp}/f"],
          "--tensorboard {tmp}/f: is a file, not a folder"),
         (["power", "--pool", "2", "--n", "2", "--out", "{tmp}/f"], "--out {tmp}/f: is a file, not a folder"),
+        (["compare", "--task", "1", "--arms", "ppo_only", "--units", "1", "--cap", "1", "--out", "{tmp}/c",
+          "--tensorboard", "{tmp}/f"], "--tensorboard {tmp}/f: is a file, not a folder"),
+        (["simulate", "--cohort", "1", "--out", "{tmp}/s", "--tensorboard", "{tmp}/f/tb"],
+         "--tensorboard {tmp}/f/tb: {tmp}/f is a file, not a folder"),
     ],
     ids=lambda a: a[0] if isinstance(a, list) else None,
 )  # fmt: skip

@@ -73,6 +73,20 @@ def test_manifest_without_required_key_names_the_file(tmp_path: Path) -> None:
         read_manifest(tmp_path)
 
 
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        (b'{"participant": "P0', "unreadable manifest (JSONDecodeError)"),
+        (b"[]", "the manifest is not a JSON object"),
+    ],
+)
+def test_a_torn_manifest_is_named_and_not_offered_to_be_redone(tmp_path: Path, content, message) -> None:
+    (tmp_path / "manifest.json").write_bytes(content)
+    with pytest.raises(RecordingError, match=r"manifest\.json: " + re.escape(message)) as caught:
+        read_manifest(tmp_path)
+    assert "redo" not in str(caught.value)  # a session's record is data: moving it aside would lose it
+
+
 def test_steps_with_other_columns_name_the_file(tmp_path: Path) -> None:
     (tmp_path / "steps").mkdir()
     pd.DataFrame({"step": [0]}).to_parquet(tmp_path / "steps" / "task1_human_ep001.parquet")

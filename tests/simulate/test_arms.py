@@ -44,6 +44,9 @@ def test_arms_option_parses_names_all_and_none_in_table_order_and_rejects_unknow
     assert parse_arms("dapg, ppo_only,dapg") == ("ppo_only", "dapg")
     with pytest.raises(ProtocolError, match=r"bogus.*valid: ppo_only"):
         parse_arms("ppo_only,bogus")
+    for empty in ("", " , "):
+        with pytest.raises(ProtocolError, match=r"names no arm; valid: ppo_only"):
+            parse_arms(empty)
     assert all(f"{a.name}: {a.summary}" in arm_names_help() for a in ARM_SPECS)
 
 
