@@ -3,37 +3,21 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
-from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import (
-    MAX_EPISODES,
-    ProtocolOpt,
-    RayOpt,
-    SetOpt,
-    TensorboardOpt,
-    WorkersOpt,
-    run_or_exit,
+from coadapt_study.cli.arm_options import (
+    ArmsOpt,
+    CapOpt,
+    CohortSeedOpt,
+    ProgressOpt,
+    ResumableOutOpt,
+    TasksOpt,
+    UnitsOpt,
+    parse_tasks,
 )
-from coadapt_study.errors import ProtocolError
-from coadapt_study.seeds import SIMULATION_SEED_MAX
-from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
-
-
-def parse_tasks(text: str) -> tuple[int, ...]:
-    """``--task``: one task or a comma-separated list (1, 2, 3).
-
-    Raises:
-        ProtocolError: a value that is not 1, 2 or 3.
-    """
-    tasks = []
-    for part in (p.strip() for p in text.split(",")):
-        if part not in ("1", "2", "3"):
-            raise ProtocolError(f"--task: {part!r} is not a task (1, 2 or 3)")
-        tasks.append(int(part))
-    return tuple(dict.fromkeys(tasks))
+from coadapt_study.cli.common import ProtocolOpt, RayOpt, SetOpt, TensorboardOpt, WorkersOpt, run_or_exit
+from coadapt_study.simulate.arm_specs import parse_arms
 
 
 def register(app: typer.Typer) -> None:
@@ -45,27 +29,18 @@ def register(app: typer.Typer) -> None:
         "--units 10 --cap 150 --workers 2 --out runs/compare",
     )
     def compare_cmd(
-        task: Annotated[str, typer.Option(help="Task, or tasks comma-separated (1, 2, 3).")],
-        arms: Annotated[str, typer.Option(help=f"Arms, comma-separated, or 'all'. {arm_names_help()}.")],
-        units: Annotated[int, typer.Option(help="Paired units (participant + PPO seed) per arm.")],
-        cap: Annotated[
-            int,
-            typer.Option(
-                min=1, max=MAX_EPISODES, help="Cap on training episodes per arm run (with the human phase)."
-            ),
-        ],
-        out: Annotated[Path, typer.Option(help="Output folder (a rerun of the same command resumes).")],
+        task: TasksOpt,
+        arms: ArmsOpt,
+        units: UnitsOpt,
+        cap: CapOpt,
+        out: ResumableOutOpt,
         protocol: ProtocolOpt = None,
         sets: SetOpt = None,
-        seed: Annotated[
-            int, typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Cohort seed: participants and PPO seeds.")
-        ] = 0,
+        seed: CohortSeedOpt = 0,
         workers: WorkersOpt = None,
         ray: RayOpt = None,
         tensorboard: TensorboardOpt = None,
-        progress: Annotated[
-            bool, typer.Option("--progress/--no-progress", help="Show a progress bar.")
-        ] = True,
+        progress: ProgressOpt = True,
     ) -> None:
         """Train the chosen arms on paired units and compare them: comparison.csv, comparison_stats.csv,
         Kaplan-Meier curves and comparison.md."""

@@ -3,22 +3,22 @@
 from __future__ import annotations
 
 import os
-from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import (
-    MAX_EPISODES,
-    ProtocolOpt,
-    RayOpt,
-    SetOpt,
-    WorkersOpt,
-    run_or_exit,
+from coadapt_study.cli.arm_options import (
+    ArmsOpt,
+    CapOpt,
+    CohortSeedOpt,
+    ProgressOpt,
+    ResumableOutOpt,
+    TasksOpt,
+    UnitsOpt,
+    parse_tasks,
 )
-from coadapt_study.cli.compare import parse_tasks
-from coadapt_study.seeds import SIMULATION_SEED_MAX
-from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
+from coadapt_study.cli.common import ProtocolOpt, RayOpt, SetOpt, WorkersOpt, run_or_exit
+from coadapt_study.simulate.arm_specs import parse_arms
 
 
 def register(app: typer.Typer) -> None:
@@ -38,21 +38,17 @@ def register(app: typer.Typer) -> None:
                 "values; repeatable (the cells are every combination).",
             ),
         ],
-        task: Annotated[str, typer.Option(help="Task, or tasks comma-separated (1, 2, 3).")],
-        arms: Annotated[str, typer.Option(help=f"Arms, comma-separated, or 'all'. {arm_names_help()}.")],
-        units: Annotated[int, typer.Option(help="Paired units (participant + PPO seed) per arm and cell.")],
-        cap: Annotated[
-            int, typer.Option(min=1, max=MAX_EPISODES, help="Cap on training episodes per arm run.")
-        ],
-        out: Annotated[Path, typer.Option(help="Output folder (a rerun of the same command resumes).")],
+        task: TasksOpt,
+        arms: ArmsOpt,
+        units: UnitsOpt,
+        cap: CapOpt,
+        out: ResumableOutOpt,
         protocol: ProtocolOpt = None,
         sets: SetOpt = None,
-        seed: Annotated[
-            int, typer.Option(min=0, max=SIMULATION_SEED_MAX, help="Cohort seed: participants and PPO seeds.")
-        ] = 0,
+        seed: CohortSeedOpt = 0,
         workers: WorkersOpt = None,
         ray: RayOpt = None,
-        progress: Annotated[bool, typer.Option("--progress/--no-progress", help="A progress bar.")] = True,
+        progress: ProgressOpt = True,
     ) -> None:
         """Run the comparison of `coadapt compare` in every cell of the grid: sweep.csv, sweep_stats.csv
         (each arm's ratio to ppo_only per cell), figures/ and sweep.md."""
