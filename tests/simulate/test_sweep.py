@@ -47,9 +47,29 @@ def test_a_malformed_grid_is_refused_in_one_line(items, message):
 @pytest.mark.parametrize(
     ("item", "sets", "message"),
     [
-        ("learning.ppo.log_std_int=-1,0", (), "did you mean learning.ppo.log_std_init"),
-        ("learning.ppo.log_std_init=-1,.nan", (), "learning.ppo.log_std_init"),
-        ("learning.ppo.log_std_init=-1,5", (), "less than or equal to 2"),
+        (
+            "learning.ppo.log_std_int=-1,0",
+            (),
+            "--grid learning.ppo.log_std_int=-1: "
+            "learning.ppo.log_std_int is not a protocol field; did you mean learning.ppo.log_std_init",
+        ),
+        (
+            "learning.ppo.log_std_init=-1,.nan",
+            (),
+            "--grid learning.ppo.log_std_init=.nan: "
+            "learning.ppo.log_std_init: Input should be a finite number",
+        ),
+        (
+            "learning.ppo.log_std_init=-1,5",
+            (),
+            "--grid learning.ppo.log_std_init=5: "
+            "learning.ppo.log_std_init: Input should be less than or equal to 2",
+        ),
+        (
+            "learning.ppo.log_std_init=-1",
+            ("learning.ppo.n_epochs=0",),
+            "--set learning.ppo.n_epochs=0: learning.ppo.n_epochs",
+        ),
         ("tasks.task3.reference_force_n=50,60", (), "change nothing task(s) 1 use"),
         ("learning.ppo.log_std_init=-1,0", ("learning.ppo.log_std_init=0",), "also set with --set"),
     ],
