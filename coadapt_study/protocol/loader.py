@@ -56,7 +56,7 @@ def format_validation_errors(
     for err in exc.errors():
         loc = ".".join(str(p) for p in err["loc"]) or "<root>"
         culprit = override_of(tuple(err["loc"]), overrides)
-        where = source if culprit is None else f"--set {culprit}"
+        where = source if culprit is None else culprit.label
         if err["type"] == "extra_forbidden" and culprit is not None:
             lines.append(unknown_key_message(culprit, candidates))
             continue

@@ -20,7 +20,7 @@ import re
 import types
 import typing
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from pydantic import BaseModel
@@ -35,14 +35,22 @@ MAX_OVERRIDE_CHARS = 10_000
 
 @dataclass(frozen=True, slots=True)
 class Override:
-    """One ``--set KEY=VALUE``: the dotted key, the value's text as given and the value it parses to."""
+    """One ``--set KEY=VALUE``: the dotted key, the value's text as given and the value it parses to.
+    ``option`` is the command-line option that gave it (a sweep's cell values are overrides given by
+    ``--grid``), named by every message about it; it is not part of the override's identity."""
 
     key: str
     text: str
     value: Any
+    option: str = field(default="--set", compare=False)
 
     def __str__(self) -> str:
         return f"{self.key}={self.text}"
+
+    @property
+    def label(self) -> str:
+        """``--set KEY=VALUE`` (with the option that gave it), as messages name the override."""
+        return f"{self.option} {self}"
 
     @property
     def parts(self) -> tuple[str, ...]:
@@ -50,28 +58,32 @@ class Override:
         return tuple(self.key.split("."))
 
 
-def parse_override(item: str) -> Override:
-    """``"KEY=VALUE"`` as an :class:`Override`; ProtocolError naming the item when it is malformed."""
+def parse_override(item: str, option: str = "--set") -> Override:
+    """``"KEY=VALUE"``, given by ``option``, as an :class:`Override`; ProtocolError naming the item when it
+    is malformed."""
     if len(item) > MAX_OVERRIDE_CHARS:
-        raise ProtocolError(f"--set {item[:40]}...: longer than {MAX_OVERRIDE_CHARS} characters")
+        raise ProtocolError(f"{option} {item[:40]}...: longer than {MAX_OVERRIDE_CHARS} characters")
     key, sep, text = item.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise ProtocolError(f"--set {item!r}: expected KEY=VALUE, e.g. tasks.task1.reference_force_n=60")
+        raise ProtocolError(f"{option} {item!r}: expected KEY=VALUE, e.g. tasks.task1.reference_force_n=60")
     if not _KEY.match(key):
-        raise ProtocolError(f"--set {item!r}: {key!r} is not a dotted field path (letters, digits, '_', '.')")
-    value = parse_yaml(text, f"--set {key}={text}")
-    return Override(key, text, value)
+        raise ProtocolError(
+            f"{option} {item!r}: {key!r} is not a dotted field path (letters, digits, '_', '.')"
+        )
+    value = parse_yaml(text, f"{option} {key}={text}")
+    return Override(key, text, value, option)
 
 
-def parse_overrides(items: Iterable[str]) -> tuple[Override, ...]:
-    """Every ``--set`` item parsed, sorted by key (the order they are given in does not matter); the same
-    key given twice is refused."""
-    parsed = [parse_override(item) for item in items]
+def parse_overrides(items: Iterable[str | Override]) -> tuple[Override, ...]:
+    """Every ``--set`` item parsed (an :class:`Override` is taken as it is), sorted by key (the order they
+    are given in does not matter); the same key given twice is refused."""
+    parsed = [item if isinstance(item, Override) else parse_override(item) for item in items]
     keys = [o.key for o in parsed]
     twice = sorted({k for k in keys if keys.count(k) > 1})
     if twice:
-        raise ProtocolError(f"--set {twice[0]}: given more than once")
+        first = next(o for o in parsed if o.key == twice[0])
+        raise ProtocolError(f"{first.option} {twice[0]}: given more than once")
     return tuple(sorted(parsed, key=lambda o: o.key))
 
 
@@ -91,14 +103,14 @@ def apply_overrides(data: Any, overrides: Sequence[Override]) -> Any:
             if isinstance(node, list):
                 if not part.isdigit() or int(part) >= len(node):
                     raise ProtocolError(
-                        f"--set {o}: {'.'.join(parts[:depth])} is a list of {len(node)}; "
+                        f"{o.label}: {'.'.join(parts[:depth])} is a list of {len(node)}; "
                         f"{part!r} is not an index in it (0..{len(node) - 1})"
                     )
                 index: Any = int(part)
             elif isinstance(node, dict):
                 index = _dict_key(node, part)
             else:
-                raise ProtocolError(f"--set {o}: {'.'.join(parts[:depth])} is a value, not a section")
+                raise ProtocolError(f"{o.label}: {'.'.join(parts[:depth])} is a value, not a section")
             if last:
                 node[index] = o.value
             else:
@@ -106,7 +118,7 @@ def apply_overrides(data: Any, overrides: Sequence[Override]) -> Any:
                     node[index] = {}
                 node = node[index]
                 if not isinstance(node, dict | list):
-                    raise ProtocolError(f"--set {o}: {where} is a value, not a section")
+                    raise ProtocolError(f"{o.label}: {where} is a value, not a section")
     return out
 
 
@@ -188,4 +200,4 @@ def unknown_key_message(o: Override, candidates: Sequence[str]) -> str:
     near = difflib.get_close_matches(o.key, siblings, n=1, cutoff=0.0) if siblings else []
     near = near or difflib.get_close_matches(o.key, candidates, n=1, cutoff=0.6)
     hint = f"; did you mean {near[0]}?" if near else " (`coadapt protocol check --show` lists the fields)"
-    return f"--set {o}: {o.key} is not a protocol field{hint}"
+    return f"{o.label}: {o.key} is not a protocol field{hint}"

@@ -29,9 +29,9 @@ class ProtocolSource:
     overrides: tuple[Override, ...] = ()
 
     @classmethod
-    def of(cls, path: str | Path | None, sets: Iterable[str] = ()) -> ProtocolSource:
+    def of(cls, path: str | Path | None, sets: Iterable[str | Override] = ()) -> ProtocolSource:
         """The source for ``--protocol`` (the shipped protocol when None) and ``--set`` items (parsed
-        here: a malformed item is a one-line ProtocolError)."""
+        here: a malformed item is a one-line ProtocolError; an :class:`Override` is taken as it is)."""
         p = Path(path) if path is not None else default_protocol_path()
         return cls(p, parse_overrides(sets))
 
@@ -53,4 +53,4 @@ class ProtocolSource:
 
     def describe(self) -> str:
         """``path`` followed by its overrides, for messages."""
-        return " ".join([str(self.path), *(f"--set {o}" for o in self.overrides)])
+        return " ".join([str(self.path), *(o.label for o in self.overrides)])

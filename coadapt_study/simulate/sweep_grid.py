@@ -22,6 +22,7 @@ from coadapt_study.errors import ProtocolError
 from coadapt_study.learning.human_share import KEY as HUMAN_SHARE
 from coadapt_study.learning.human_share import apply_human_share
 from coadapt_study.protocol.files import parse_yaml
+from coadapt_study.protocol.overrides import parse_override
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 
@@ -156,12 +157,10 @@ def plan_cells(base: ProtocolSource, axes: Sequence[GridAxis], tasks: Sequence[i
             raise ProtocolError(f"--grid {axis.key}: also set with --set; give it in one of the two")
     cells = []
     for combo in itertools.product(*([(a.key, t) for t in a.texts] for a in axes)):
-        sets = [*base.override_texts, *(f"{k}={v}" for k, v in combo if k not in DERIVED_KEYS)]
-        try:
-            source = ProtocolSource.of(base.path, sets)
-            protocol = source.load()
-        except ProtocolError as exc:
-            raise ProtocolError(_as_grid_message(str(exc), combo)) from None
+        grid = [parse_override(f"{k}={v}", "--grid") for k, v in combo if k not in DERIVED_KEYS]
+        sets = [*base.overrides, *grid]
+        source = ProtocolSource.of(base.path, sets)
+        protocol = source.load()
         derived: tuple[str, ...] = ()
         for key, text in combo:
             if key == HUMAN_SHARE:
@@ -171,14 +170,6 @@ def plan_cells(base: ProtocolSource, axes: Sequence[GridAxis], tasks: Sequence[i
         cells.append(Cell(cell_id(combo), tuple(combo), source, derived))
     _check_each_axis_matters(cells, axes, tasks)
     return cells
-
-
-def _as_grid_message(message: str, combo: Sequence[tuple[str, str]]) -> str:
-    """``message`` of a cell's refused protocol naming its grid values as the user gave them: the
-    loader names every override ``--set KEY=VALUE``, and a cell's grid values are overrides too."""
-    for key, text in combo:
-        message = message.replace(f"--set {key}={text}", f"--grid {key}={text}")
-    return message
 
 
 def _check_each_axis_matters(cells: Sequence[Cell], axes: Sequence[GridAxis], tasks: Sequence[int]) -> None:

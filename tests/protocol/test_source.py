@@ -6,6 +6,7 @@ import hashlib
 import pickle
 
 from coadapt_study.protocol.loader import default_protocol_path, protocol_hash
+from coadapt_study.protocol.overrides import parse_override
 from coadapt_study.protocol.source import ProtocolSource
 
 
@@ -33,3 +34,11 @@ def test_a_source_travels_to_a_worker_and_loads_the_same_protocol() -> None:
     assert copy == source
     assert copy.load() == source.load()
     assert copy.load().tasks.task2.reference_force_n == 55.0
+
+
+def test_an_override_given_by_grid_is_the_same_override_named_by_its_option() -> None:
+    by_set = ProtocolSource.of(None, ["learning.ppo.log_std_init=0"])
+    by_grid = ProtocolSource.of(None, [parse_override("learning.ppo.log_std_init=0", "--grid")])
+    assert by_grid == by_set and by_grid.sha256() == by_set.sha256()  # a sweep's cell resumes a --set run
+    assert by_grid.describe().endswith(" --grid learning.ppo.log_std_init=0")
+    assert pickle.loads(pickle.dumps(by_grid)).overrides[0].option == "--grid"
