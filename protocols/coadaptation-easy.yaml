@@ -137,6 +137,7 @@ learning:                    # the PPO agent (section II.C)
     success_threshold: 0.12  # success: test-episode force MAE <= 12 % of the mean reference force
     test_every_episodes: 10
     test_every_episode_until: 100
+    sustain_tests: 2         # sustained success: 3 consecutive passing tests (k = 2; 0 = first pass)
   baseline:                  # PPO-only comparison
     episodes: {1: 600, 2: 700, 3: 400}
     seeds: [0, 1, 2]

@@ -150,6 +150,7 @@ learning:                    # the PPO agent (section II.C)
     success_threshold: 0.12  # success: test-episode force MAE <= 12 % of the mean reference force
     test_every_episode_until: 100   # autonomous runs test after every episode up to here,
     test_every_episodes: 5           # then after every 5th (and after the last)
+    sustain_tests: 2                 # sustained success: 3 consecutive passing tests (k = 2; 0 = first pass)
   baseline:                  # PPO-only comparison
     episodes: {1: 600, 2: 700, 3: 400}
     seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]   # one per paired unit of the arms (P01..P10 train from seeds 0..9)

@@ -101,7 +101,9 @@ def register(app: typer.Typer) -> None:
                 summaries.append(d)
                 if not json_out:
                     typer.echo(
-                        f"{folder}: episodes_to_success = {d['episodes_to_success']}, "
+                        f"{folder}: episodes_to_first_success = {d['episodes_to_first_success']}, "
+                        f"episodes_to_sustained_success = {d['episodes_to_sustained_success']} "
+                        f"(k = {d['sustain_tests']}), "
                         f"final test MAE {d['final_test_mae_n']:.2f} N "
                         f"({100 * d['final_test_mae_ratio']:.1f} %)"
                     )

@@ -74,10 +74,11 @@ def register(app: typer.Typer) -> None:
         if json_out:
             print_json(d)
         else:
-            total = d["total_episodes_to_success"]
+            first, sustained = d["total_episodes_to_first_success"], d["total_episodes_to_sustained_success"]
             typer.echo(
                 f"{participant} task {task}: {d['prior_episodes']} human + {episodes} autonomous episodes; "
-                f"episodes to success (human + autonomous) = "
-                f"{total if total is not None else 'not reached'}; "
+                f"episodes (human + autonomous) to first success = "
+                f"{first if first is not None else 'not reached'}, to sustained success "
+                f"(k = {d['sustain_tests']}) = {sustained if sustained is not None else 'not reached'}; "
                 f"final test MAE {d['final_test_mae_n']:.2f} N ({100 * d['final_test_mae_ratio']:.1f} %)"
             )

@@ -6,7 +6,8 @@ folder* (``RUN_*`` files of :mod:`coadapt_study.recording.records`):
 - ``learning_curve.csv``: one row per training episode, appended and flushed as it happens
 - ``model.zip``: the final SB3 model (loadable with ``PPO.load``)
 - ``test_trace.parquet``: the final test episode's agent ticks (STEP_COLUMNS)
-- ``summary.json``: ``episodes_to_success`` (the first test after which every later test succeeds) etc.
+- ``summary.json``: ``episodes_to_first_success`` and ``episodes_to_sustained_success``
+  (:mod:`coadapt_study.learning.success`) etc.
 
 A run folder is never overwritten: an existing, non-empty folder is refused.
 """
@@ -20,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.errors import RecordingError
-from coadapt_study.learning.success import episodes_to_success
+from coadapt_study.learning.success import episodes_to_first_success, episodes_to_sustained_success
 from coadapt_study.learning.trace import EpisodeSummary
 from coadapt_study.ppo.evaluation import TestResult, is_test_episode
 from coadapt_study.ppo.tensorboard import training_logger
@@ -48,9 +49,12 @@ class RunSummary:
     task: int
     seed: int
     episodes: int
-    episodes_to_success: int | None
+    episodes_to_first_success: int | None
+    episodes_to_sustained_success: int | None
+    sustain_tests: int
     prior_episodes: int
-    total_episodes_to_success: int | None
+    total_episodes_to_first_success: int | None
+    total_episodes_to_sustained_success: int | None
     final_test_mae_n: float
     final_test_mae_ratio: float
     final_success: bool
@@ -122,15 +126,19 @@ def run_autonomous(
     trainer.save(out / RUN_MODEL_FILE)
     records = last_test.trace.step_records(kind, 1, trainer.task, Phase.TEST, episodes)
     atomic_write_bytes(out / RUN_TRACE_FILE, steps_parquet_bytes(records))
-    ets = episodes_to_success(tests)
+    first = episodes_to_first_success(tests)
+    sustained = episodes_to_sustained_success(tests, cfg.sustain_tests)
     summary = RunSummary(
         kind=kind,
         task=trainer.task,
         seed=trainer.seed,
         episodes=episodes,
-        episodes_to_success=ets,
+        episodes_to_first_success=first,
+        episodes_to_sustained_success=sustained,
+        sustain_tests=cfg.sustain_tests,
         prior_episodes=prior_episodes,
-        total_episodes_to_success=None if ets is None else prior_episodes + ets,
+        total_episodes_to_first_success=None if first is None else prior_episodes + first,
+        total_episodes_to_sustained_success=None if sustained is None else prior_episodes + sustained,
         final_test_mae_n=last_test.mae_n,
         final_test_mae_ratio=last_test.ratio,
         final_success=last_test.success,

@@ -1,7 +1,6 @@
-"""The success criterion (section III): a deterministic, autonomous test episode.
-
-Success when the mean absolute error between measured and reference contact force over the episode
-is at most ``learning.evaluation.success_threshold`` of the mean reference force.
+"""The test episode of section III: a deterministic, autonomous episode of the policy, scored by the
+success test of :func:`coadapt_study.learning.success.is_successful_test` (the force MAE at most
+``learning.evaluation.success_threshold`` of the mean reference force), and the test schedule.
 """
 
 from __future__ import annotations
@@ -15,6 +14,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 
 from coadapt_study.errors import LearningError
 from coadapt_study.learning.env import CoAdaptEnv
+from coadapt_study.learning.success import is_successful_test
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.ppo.policy import MlpHeads, unsupported_policy
 from coadapt_study.protocol.learning import EvaluationConfig
@@ -48,7 +48,7 @@ def run_test_episode(
         trace.add(info)
         done = terminated or truncated
     s = trace.summary()
-    ok = (not s.diverged) and s.force_mae_ratio <= threshold
+    ok = is_successful_test(s.force_mae_ratio, threshold, s.diverged)
     return TestResult(s.force_mae_n, s.force_mae_ratio, ok, threshold, s, trace)
 
 

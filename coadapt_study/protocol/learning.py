@@ -190,6 +190,21 @@ class EvaluationConfig(StrictModel):
     test_every_episode_until: Annotated[Int, Field(ge=0, le=1_000_000)] = Field(
         description="autonomous runs test after every episode up to this one"
     )
+    #: The sustained endpoint (:func:`coadapt_study.learning.success.episodes_to_sustained_success`):
+    #: the first test of a run of ``sustain_tests + 1`` consecutive passes. The test is deterministic
+    #: and the environment seeded, so a test repeated on the same policy repeats its result; what can
+    #: undo a pass is the next PPO update. ``k`` further passes mean the success survived ``k`` updates.
+    #: The shipped 2 (three consecutive passes) follows the trials-to-criterion convention of learning
+    #: research, where a criterion of several consecutive correct trials, three being the common
+    #: choice, tells a skill from one lucky trial; on the shipped schedule (a test after every episode
+    #: up to episode 100) it costs a run at most 2 episodes past its first pass there. ``0`` is the
+    #: first success itself, reported beside it as ``episodes_to_first_success``.
+    sustain_tests: Annotated[Int, Field(ge=0, le=1_000)] = Field(
+        description="sustained success: the first test of a run of sustain_tests + 1 consecutive passing "
+        "tests; an arm run trains on after its first pass until then or its cap (0: the first pass). "
+        "2 = three consecutive passes, the trials-to-criterion convention (several consecutive correct "
+        "trials, commonly three); at most 2 extra episodes on the every-episode test schedule"
+    )
 
 
 class BaselineConfig(StrictModel):

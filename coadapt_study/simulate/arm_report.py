@@ -1,5 +1,8 @@
 """The files of an arm comparison: ``comparison.csv`` and its companions, from the arm runs' outcomes.
 
+Both endpoints of :mod:`coadapt_study.learning.success` are columns, empty where the run did not reach
+that endpoint within its cap, with ``sustain_tests`` (the ``k`` of the sustained one) beside them.
+
 - ``comparison.csv``: one row per arm run (:data:`COMPARISON_COLUMNS`); units are paired across arms;
 - ``arms_detail.csv``: the same runs with their human phase, best test and cost;
 - ``arm_diagnostics.csv``: one row per PPO update of every arm run with a pusher
@@ -13,18 +16,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from coadapt_study.analysis.comparison.runs import COMPARISON_FILE
+from coadapt_study.analysis.comparison.runs import COMPARISON_COLUMNS, COMPARISON_FILE
+from coadapt_study.learning.success import ENDPOINTS
 from coadapt_study.simulate.arm_run import ArmOutcome
 from coadapt_study.simulate.arm_specs import ARMS
 
-#: The columns of ``comparison.csv``.
-COMPARISON_COLUMNS = (
-    "arm", "task", "unit", "seed", "condition", "episodes_to_success", "success", "episodes_run",
-)  # fmt: skip
 #: The columns of ``arms_detail.csv``.
 DETAIL_COLUMNS = (
-    "arm", "task", "unit", "seed", "condition", "episodes_to_success", "success", "success_in_human_phase",
-    "human_episodes", "episodes_run", "best_test_ratio", "seconds", "source",
+    "arm", "task", "unit", "seed", "condition", *ENDPOINTS, "sustain_tests", "success",
+    "success_in_human_phase", "human_episodes", "episodes_run", "best_test_ratio", "seconds", "source",
 )  # fmt: skip
 #: The file names of a comparison's tables.
 DETAIL_FILE, DIAGNOSTICS_FILE = "arms_detail.csv", "arm_diagnostics.csv"
@@ -37,15 +37,16 @@ def ordered(outcomes: Iterable[ArmOutcome]) -> list[ArmOutcome]:
 
 
 def comparison_frame(outcomes: Sequence[ArmOutcome]) -> pd.DataFrame:
-    """The rows of ``comparison.csv`` (``episodes_to_success`` empty where a run never succeeded)."""
+    """The rows of ``comparison.csv`` (an endpoint empty where the run did not reach it)."""
     frame = pd.DataFrame(
         [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
-          "episodes_to_success": o.episodes_to_success, "success": o.success, "episodes_run": o.episodes_run}
+          "episodes_to_first_success": o.episodes_to_first_success,
+          "episodes_to_sustained_success": o.episodes_to_sustained_success, "sustain_tests": o.sustain_tests,
+          "success": o.success, "episodes_run": o.episodes_run}
          for o in ordered(outcomes)],
         columns=list(COMPARISON_COLUMNS),
     )  # fmt: skip
-    frame["episodes_to_success"] = frame["episodes_to_success"].astype("Int64")
-    return frame
+    return frame.astype(dict.fromkeys(ENDPOINTS, "Int64"))
 
 
 def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
@@ -56,13 +57,15 @@ def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
     comparison_frame(rows).to_csv(path, index=False)
     detail = pd.DataFrame(
         [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
-          "episodes_to_success": o.episodes_to_success, "success": o.success,
+          "episodes_to_first_success": o.episodes_to_first_success,
+          "episodes_to_sustained_success": o.episodes_to_sustained_success, "sustain_tests": o.sustain_tests,
+          "success": o.success,
           "success_in_human_phase": o.success_in_human_phase, "human_episodes": o.human_episodes,
           "episodes_run": o.episodes_run, "best_test_ratio": min((r for _, r in o.tests), default=None),
           "seconds": round(o.seconds, 1), "source": o.source} for o in rows],
         columns=list(DETAIL_COLUMNS),
     )  # fmt: skip
-    detail["episodes_to_success"] = detail["episodes_to_success"].astype("Int64")
+    detail = detail.astype(dict.fromkeys(ENDPOINTS, "Int64"))
     detail.to_csv(out / DETAIL_FILE, index=False)
     diag = [{"arm": o.arm, "task": o.task, "unit": o.unit, **d} for o in rows for d in o.diagnostics]
     pd.DataFrame(diag).to_csv(out / DIAGNOSTICS_FILE, index=False)

@@ -3,8 +3,11 @@
 A unit is a paired sampling unit of a comparison: the same synthetic participant (for the arms a
 participant pushes in) and the same PPO seed in every arm. An arm run trains the protocol's PPO one
 episode at a time, with the arm's pusher during the human phase (the task block's ``max_episodes``),
-tests on the protocol's schedule (``learning.evaluation``) and stops at the first successful test or
-at the cap. ``episodes_to_success`` is that episode (None: no success within the cap). Each run is a
+tests on the protocol's schedule (``learning.evaluation``), and records both endpoints of
+:mod:`coadapt_study.learning.success`: ``episodes_to_first_success`` (the first passing test) and
+``episodes_to_sustained_success`` (the first test of a run of ``learning.evaluation.sustain_tests + 1``
+consecutive passes). It trains on after its first pass and stops when the sustained endpoint is reached
+or at the cap (None: that endpoint was not reached within the cap). Each run is a
 picklable :class:`ArmJob`, run like every other simulation job by
 :func:`coadapt_study.simulate.jobs.run_job` (local worker processes or Ray tasks). With a folder, a run
 appends a curve row per episode as it ends and writes its outcome last (its presence marks the run
@@ -21,10 +24,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.errors import RecordingError
 from coadapt_study.human.channel import HumanChannel
 from coadapt_study.human.cohort_device import cohort_spec
 from coadapt_study.human.device_registry import make_device
 from coadapt_study.human.feedback import vibrotactile_intensity
+from coadapt_study.learning.success import (
+    check_not_retired,
+    episodes_to_first_success,
+    episodes_to_sustained_success,
+)
 from coadapt_study.learning.trace import EpisodeSummary
 from coadapt_study.ppo.algorithm import LearningRule
 from coadapt_study.ppo.baseline import curve_row, prepare_run_folder
@@ -86,14 +95,17 @@ class ArmJob:
 
 @dataclass(frozen=True, slots=True)
 class ArmOutcome:
-    """What one arm run gave (episodes are 1-based; None: no success within the cap)."""
+    """What one arm run gave (episodes are 1-based; an endpoint is None where it was not reached within
+    the cap; ``sustain_tests`` is the ``k`` of the sustained endpoint)."""
 
     arm: str
     task: int
     unit: str
     seed: int
     condition: str
-    episodes_to_success: int | None
+    episodes_to_first_success: int | None
+    episodes_to_sustained_success: int | None
+    sustain_tests: int
     episodes_run: int
     human_episodes: int
     success_in_human_phase: bool
@@ -106,8 +118,8 @@ class ArmOutcome:
 
     @property
     def success(self) -> bool:
-        """Some test succeeded within the cap."""
-        return self.episodes_to_success is not None
+        """Some test passed within the cap."""
+        return self.episodes_to_first_success is not None
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ArmOutcome:
@@ -196,8 +208,10 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
     elif spec.pusher == "teacher":
         source = teacher
     curve = None if job.out is None else ArmCurve(job.out)
+    evaluation = protocol.learning.evaluation
+    k = evaluation.sustain_tests
     tests: list[tuple[int, float]] = []
-    first: int | None = None
+    passes: list[tuple[int, bool]] = []
     episode = 0
     for episode in range(1, job.episodes + 1):
         in_phase = episode <= human_eps
@@ -206,19 +220,21 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
         teacher.press_n = teacher_press_n(episode, human_eps, protocol.human.device.force_max_n)
         trained = trainer.train_episode()
         result = None
-        if is_test_episode(episode, protocol.learning.evaluation):
+        if is_test_episode(episode, evaluation):
             result = trainer.test()
             tests.append((episode, float(result.ratio)))
+            passes.append((episode, result.success))
         if curve is not None:
             curve.append(episode, trained.summary, result)
         if on_episode is not None:
             on_episode(episode)
-        if result is not None and result.success:
-            first = episode
+        if result is not None and result.success and episodes_to_sustained_success(passes, k) is not None:
             break
+    first, sustained = episodes_to_first_success(passes), episodes_to_sustained_success(passes, k)
     outcome = ArmOutcome(
         arm=job.arm, task=job.task, unit=job.unit, seed=job.seed, condition=job.condition,
-        episodes_to_success=first, episodes_run=episode, human_episodes=human_eps,
+        episodes_to_first_success=first, episodes_to_sustained_success=sustained, sustain_tests=k,
+        episodes_run=episode, human_episodes=human_eps,
         success_in_human_phase=first is not None and first <= human_eps, tests=tests,
         diagnostics=[dataclasses.asdict(d) for d in model.update_log], seconds=time.perf_counter() - t0,
     )  # fmt: skip
@@ -250,8 +266,15 @@ class ArmCurve:
 
 
 def load_arm_outcome(out: Path) -> ArmOutcome | None:
-    """The outcome of the finished arm run in folder ``out``, or None (no outcome file: unfinished)."""
+    """The outcome of the finished arm run in folder ``out``, or None (no outcome file: unfinished).
+
+    Raises:
+        RecordingError: an outcome with the retired field ``episodes_to_success``
+            (:func:`~coadapt_study.learning.success.check_not_retired`): refused in one line, not mapped.
+    """
     path = out / ARM_OUTCOME_FILE
     if not path.is_file():
         return None
-    return ArmOutcome.from_dict(read_json_object(path, "arm outcome"))
+    data = read_json_object(path, "arm outcome")
+    check_not_retired(data, str(path), RecordingError)
+    return ArmOutcome.from_dict(data)

@@ -2,7 +2,8 @@
 
 For each task and arm, unit ``i`` (participant ``P{i+1:02d}`` of the cohort, PPO seed of
 :func:`~coadapt_study.simulate.units.unit_seed`) is trained by :func:`~coadapt_study.simulate.arm_run.run_arm`
-up to its first successful test or the cap, as local worker processes or Ray tasks. The participants'
+up to its sustained success or the cap (both endpoints are recorded: :mod:`coadapt_study.learning.success`),
+as local worker processes or Ray tasks. The participants'
 conditions are assigned by the protocol's counterbalancing in participant order, as ``coadapt simulate``
 assigns them (a registry in ``<out>/participants``). Arm runs are written as they go
 (``<out>/arms/T1-coadaptive-P03``) and a rerun of the same command resumes: finished runs are kept, an
@@ -20,6 +21,7 @@ from pathlib import Path
 
 from coadapt_study.analysis.comparison import comparison_markdown, comparison_stats, km_figure
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
+from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text
@@ -208,8 +210,8 @@ def run_comparison(opts: ComparisonOptions) -> ComparisonResult:
 def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int], out: Path) -> list[Path]:
     """Into ``out``: ``comparison.csv`` and its companions (:mod:`.arm_report`), ``comparison_stats.csv``
     (Kaplan-Meier medians, log-rank and sign tests, IQM and probability of improvement against
-    ``ppo_only``: :mod:`coadapt_study.analysis.comparison`), ``km_taskT.png`` / ``.pdf`` per task and
-    ``comparison.md``; the files written."""
+    ``ppo_only``: :mod:`coadapt_study.analysis.comparison`), for both endpoints), ``km_taskT_first`` and
+    ``km_taskT_sustained`` ``.png`` / ``.pdf`` per task and ``comparison.md``; the files written."""
     table = write_tables(outcomes, out)
     files = [table]
     if not outcomes:
@@ -218,10 +220,12 @@ def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int
     stats = comparison_stats(frame, caps, source=str(table))
     stats.to_csv(out / STATS_FILE, index=False)
     files.append(out / STATS_FILE)
+    k = outcomes[0].sustain_tests if len({o.sustain_tests for o in outcomes}) == 1 else None
     for task in sorted({o.task for o in outcomes}):
-        stem = out / f"km_task{task}"
-        km_figure(frame, caps, task, stem)
-        files += [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
+        for endpoint in ENDPOINTS:
+            stem = out / f"km_task{task}_{ENDPOINT_SLUGS[endpoint]}"
+            km_figure(frame, caps, task, stem, endpoint=endpoint, sustain_tests=k, source=str(table))
+            files += [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
     words = out / WORDS_FILE
     atomic_write_text(words, comparison_markdown(frame, stats, caps), replace=True)  # derived: rewritten
     files.append(words)

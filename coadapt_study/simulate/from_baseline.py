@@ -5,15 +5,15 @@ of the baseline run of the same seed and task (:func:`coadapt_study.ppo.baseline
 the same ``EpisodeTrainer(protocol, task, seed)``, no human attached (so ``CoAdaptivePPO`` stores the
 sampled actions whatever its ablation switches say), the same test schedule
 (:func:`~coadapt_study.ppo.evaluation.is_test_episode`), and tests on the trainer's own test
-environment that consume no training randomness. The arm stops at its first successful test; the
-baseline goes on to its cap. So the arm's tests are the baseline's scheduled tests up to and including
-the first success, bit for bit (tested: ``tests/simulate/test_from_baseline.py``). Two differences are
-handled here:
+environment that consume no training randomness. The arm stops at its sustained success (the first test
+of ``sustain_tests + 1`` consecutive passes); the baseline goes on to its cap. So the arm's tests are
+the baseline's scheduled tests up to and including the last test of that run of passes, bit for bit
+(tested: ``tests/simulate/test_from_baseline.py``). Two differences are handled here:
 
 - the baseline also tests after its last episode when that one is off the schedule; the arm does not,
   so such a test is ignored;
-- the baseline's ``episodes_to_success`` is the first test after which every later test succeeded; the
-  arm's is the first successful test, so it is recomputed from the curve.
+- the baseline's endpoints are read off all of its tests, the arm's off the tests up to its cap, so both
+  are recomputed from the curve (by the same functions, :mod:`coadapt_study.learning.success`).
 
 The baseline's ``learning_curve.csv`` holds each test's MAE ratio as Python's shortest round-trip
 decimal (the csv module's ``str(float)``), read back here with ``float()``: the same double.
@@ -25,6 +25,7 @@ import csv
 from pathlib import Path
 
 from coadapt_study.errors import RecordingError
+from coadapt_study.learning.success import episodes_to_first_success, episodes_to_sustained_success
 from coadapt_study.ppo.evaluation import is_test_episode
 from coadapt_study.protocol.learning import EvaluationConfig
 from coadapt_study.recording.readers import read_json_object
@@ -43,8 +44,8 @@ def ppo_only_from_baseline(
 
     It can when its ``summary.json`` exists (the run finished: it is written last) and names a baseline
     of this task and seed of at least ``episodes`` episodes, and its ``learning_curve.csv`` has every
-    episode up to the cap and a test on every scheduled episode up to the arm's first success (or the
-    cap). The outcome's ``seconds`` is 0 (nothing was run).
+    episode up to the cap and a test on every scheduled episode up to the arm's sustained success (or
+    the cap). The outcome's ``seconds`` is 0 (nothing was run).
     """
     summary_path, curve_path = folder / RUN_SUMMARY_FILE, folder / RUN_CURVE_FILE
     if not summary_path.is_file() or not curve_path.is_file():
@@ -64,7 +65,8 @@ def ppo_only_from_baseline(
     if not isinstance(summary.get("episodes"), int) or summary["episodes"] < episodes:
         return None
     tests: list[tuple[int, float]] = []
-    first: int | None = None
+    passes: list[tuple[int, bool]] = []
+    k = evaluation.sustain_tests
     for episode in range(1, episodes + 1):
         row = rows.get(episode)
         if row is None:
@@ -75,11 +77,13 @@ def ppo_only_from_baseline(
         if ratio in ("", None) or success not in ("True", "False"):
             return None
         tests.append((episode, float(ratio)))
-        if success == "True":
-            first = episode
+        passes.append((episode, success == "True"))
+        if success == "True" and episodes_to_sustained_success(passes, k) is not None:
             break
+    sustained = episodes_to_sustained_success(passes, k)
     return ArmOutcome(
-        arm="ppo_only", task=task, unit=unit, seed=seed, condition="none", episodes_to_success=first,
-        episodes_run=episodes if first is None else first, human_episodes=0,
-        success_in_human_phase=False, tests=tests, source=FROM_BASELINE,
+        arm="ppo_only", task=task, unit=unit, seed=seed, condition="none",
+        episodes_to_first_success=episodes_to_first_success(passes), episodes_to_sustained_success=sustained,
+        sustain_tests=k, episodes_run=episodes if sustained is None else passes[-1][0],
+        human_episodes=0, success_in_human_phase=False, tests=tests, source=FROM_BASELINE,
     )  # fmt: skip

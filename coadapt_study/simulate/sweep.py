@@ -9,9 +9,12 @@ set aside and run again). Then it writes, into ``<out>``:
 
 - ``sweep.csv``: one row per arm run, the cell (``cell`` and one column per grid key) and the columns of
   ``comparison.csv``;
-- ``sweep_stats.csv``: per cell, task and arm, its Kaplan-Meier median and the ratio to ``ppo_only``'s
-  with a paired bootstrap 95 % CI (:func:`coadapt_study.analysis.comparison.ratio_to_reference`);
-- ``figures/``: the ratio per cell, a line plot for one grid key and heat maps for two (PDF + PNG);
+- ``sweep_stats.csv``: per endpoint (``endpoint`` column: ``episodes_to_first_success`` and
+  ``episodes_to_sustained_success``, :mod:`coadapt_study.learning.success`), cell, task and arm, its
+  Kaplan-Meier median and the ratio to ``ppo_only``'s with a paired bootstrap 95 % CI
+  (:func:`coadapt_study.analysis.comparison.ratio_to_reference`);
+- ``figures/``: per endpoint, the ratio per cell, a line plot for one grid key and heat maps for two
+  (PDF + PNG; the file names start ``sweep_first_`` or ``sweep_sustained_``);
 - ``sweep.md``: in plain words, per task and arm, where it beats ``ppo_only``, where it does not, and
   where the data cannot tell.
 """
@@ -25,6 +28,7 @@ import pandas as pd
 
 from coadapt_study.analysis.comparison import ratio_to_reference, sweep_figures
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
+from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINT_WORDS, ENDPOINTS
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
@@ -172,28 +176,47 @@ def write_sweep(
     if frame.empty or REFERENCE_ARM not in set(frame["arm"]):
         return files
     keys = ["cell", *(a.key for a in axes)]
-    ratios = ratio_to_reference(frame, caps, keys=keys, source=str(out / SWEEP_FILE))
+    per_endpoint = {
+        e: ratio_to_reference(frame, caps, keys=keys, source=str(out / SWEEP_FILE), endpoint=e)
+        for e in ENDPOINTS
+    }
+    ratios = pd.concat([r.assign(endpoint=e) for e, r in per_endpoint.items()], ignore_index=True)
+    ratios = ratios[["endpoint", *(c for c in ratios.columns if c != "endpoint")]]
     ratios.to_csv(out / STATS_FILE, index=False)
     files.append(out / STATS_FILE)
-    figures = sweep_figures(ratios.drop(columns=["cell"]), out / FIGURES_DIR, keys=[a.key for a in axes])
-    files += figures
+    for endpoint, table in per_endpoint.items():
+        files += sweep_figures(
+            table.drop(columns=["cell"]), out / FIGURES_DIR, keys=[a.key for a in axes],
+            stem=f"sweep_{ENDPOINT_SLUGS[endpoint]}",
+        )  # fmt: skip
     atomic_write_text(out / WORDS_FILE, sweep_markdown(ratios, axes), replace=True)  # derived: rewritten
     files.append(out / WORDS_FILE)
     return files
 
 
 def sweep_markdown(ratios: pd.DataFrame, axes: tuple[GridAxis, ...]) -> str:
-    """Per task and arm: the cells where it needs fewer episodes than ``ppo_only`` (the ratio's CI below
-    1), more (above 1), and where the data cannot tell (the CI crosses 1, or no median is reached)."""
+    """Per endpoint, task and arm: the cells where it needs fewer episodes than ``ppo_only`` (the ratio's
+    CI below 1), more (above 1), and where the data cannot tell (the CI crosses 1, or no median is
+    reached). ``ratios``: the ``sweep_stats.csv`` table (with its ``endpoint`` column)."""
     grid = "; ".join(f"`{a.key}` = {', '.join(a.texts)}" for a in axes)
     lines = [
         "# Sweep: where does the arm beat `ppo_only`?", "",
         f"Grid: {grid}. In each cell every arm trained the same paired units (a participant and a PPO seed);",
         "the ratio is the arm's Kaplan-Meier median episodes to success over `ppo_only`'s, with a paired",
-        "bootstrap 95 % CI; below 1 the arm needs fewer episodes. `sweep_stats.csv` has every number.", "",
+        "bootstrap 95 % CI; below 1 the arm needs fewer episodes. `sweep_stats.csv` has every number.",
+        "Each endpoint has its own section and every number in it is of that endpoint.", "",
     ]  # fmt: skip
+    for endpoint in dict.fromkeys(ratios["endpoint"]):
+        lines += [f"## `{endpoint}`: {ENDPOINT_WORDS[endpoint]}", ""]
+        lines += _endpoint_lines(ratios[ratios["endpoint"] == endpoint])
+    return "\n".join(lines)
+
+
+def _endpoint_lines(ratios: pd.DataFrame) -> list[str]:
+    """The per-task verdicts of one endpoint's ratios."""
+    lines: list[str] = []
     for task in sorted(set(ratios["task"].astype(int))):
-        lines.append(f"## Task {task}")
+        lines.append(f"### Task {task}")
         lines.append("")
         at_task = ratios[ratios["task"] == task]
         for arm in dict.fromkeys(at_task["arm"]):
@@ -206,7 +229,7 @@ def sweep_markdown(ratios: pd.DataFrame, axes: tuple[GridAxis, ...]) -> str:
                     parts.append(f"{words} in {len(cells)} of {len(rows)} cells: " + "; ".join(cells))
             lines.append(f"- **`{arm}`** " + ". It ".join(parts) + ".")
         lines.append("")
-    return "\n".join(lines)
+    return lines
 
 
 def load_settings(out: Path) -> dict:

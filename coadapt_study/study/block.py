@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from coadapt_study.human.channel import HumanChannel
+from coadapt_study.learning.success import is_successful_test
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.loop import ControlLoop
 from coadapt_study.ppo.evaluation import TestResult
@@ -59,7 +60,7 @@ def episode_row(
         dominance=s.dominance,
         force_mae_n=s.force_mae_n,
         force_mae_ratio=s.force_mae_ratio,
-        success=(not s.diverged) and s.force_mae_ratio <= threshold,
+        success=is_successful_test(s.force_mae_ratio, threshold, s.diverged),
         stiffness_z_mean=s.stiffness_z_mean,
         f_ai_mean_n=s.f_ai_mean_n,
         f_human_mean_n=s.f_human_mean_n,

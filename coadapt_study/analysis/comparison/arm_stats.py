@@ -1,6 +1,8 @@
 """``comparison_stats.csv``: per arm and task, how many episodes it took to succeed, against a reference arm.
 
-One row per (task, arm, test), :data:`COMPARISON_STATS_COLUMNS`; every arm gets every test of its task,
+One row per (endpoint, task, arm, test), :data:`COMPARISON_STATS_COLUMNS`: every test is run once per
+endpoint of :mod:`coadapt_study.learning.success` that the table has (``endpoint`` column:
+``episodes_to_first_success`` or ``episodes_to_sustained_success``). Every arm gets every test of its task,
 and a test that cannot run (too few units, the reference arm absent, no common unit) is a row whose
 ``note`` says why, with empty numbers. Tests (``test`` column):
 
@@ -36,6 +38,7 @@ from coadapt_study.analysis.comparison import aggregates, survival
 from coadapt_study.analysis.comparison.paired import sign_test
 from coadapt_study.analysis.comparison.runs import (
     COMPARISON_FILE,
+    ENDPOINTS,
     ArmRuns,
     Caps,
     arm_runs,
@@ -45,8 +48,8 @@ from coadapt_study.analysis.comparison.runs import (
 )
 
 COMPARISON_STATS_COLUMNS: tuple[str, ...] = (
-    "task", "arm", "reference", "test", "method", "units", "successes", "estimate", "ci_low", "ci_high",
-    "reported", "statistic", "p", "p_holm", "wins", "losses", "ties", "note",
+    "endpoint", "task", "arm", "reference", "test", "method", "units", "successes", "estimate", "ci_low",
+    "ci_high", "reported", "statistic", "p", "p_holm", "wins", "losses", "ties", "note",
 )  # fmt: skip
 REFERENCE = "ppo_only"
 BOOTSTRAP_RESAMPLES = 10_000
@@ -94,6 +97,7 @@ class StatsRow:
     losses: float = math.nan
     ties: float = math.nan
     note: str = field(default="")
+    endpoint: str = ""
 
     def __post_init__(self) -> None:
         self.method = self.method or _METHODS[self.test]
@@ -109,7 +113,8 @@ def comparison_stats(
     pair_on: str = "unit",
     source: str = COMPARISON_FILE,
 ) -> pd.DataFrame:
-    """Every test of every arm and task in ``frame`` (a ``comparison.csv`` table), as one table.
+    """Every test of every arm and task in ``frame`` (a ``comparison.csv`` table), as one table, for each
+    endpoint column the table has (:data:`~.runs.ENDPOINTS`, in that order; at least one).
 
     ``caps``: the episode cap of each (arm, task) (or one for all); a unit that never succeeded is
     censored at it. Units are paired on ``pair_on`` for the sign test. Bootstrap CIs use ``n_boot``
@@ -119,7 +124,22 @@ def comparison_stats(
     Raises:
         AnalysisError: bad input (:func:`~coadapt_study.analysis.comparison.runs.arm_runs`).
     """
-    runs = arm_runs(frame, caps, source=source, pair_on=pair_on)
+    endpoints = [e for e in ENDPOINTS if e in frame.columns] or [ENDPOINTS[0]]
+    rows: list[StatsRow] = []
+    for endpoint in endpoints:
+        runs = arm_runs(frame, caps, endpoint=endpoint, source=source, pair_on=pair_on)
+        at = len(rows)
+        rows += _endpoint_rows(runs, reference, n_boot, seed)
+        for row in rows[at:]:
+            row.endpoint = endpoint
+    table = pd.DataFrame([asdict(r) for r in rows], columns=list(COMPARISON_STATS_COLUMNS))
+    return table.astype({c: "Int64" for c in ("task", "units", "successes", "wins", "losses", "ties")})
+
+
+def _endpoint_rows(
+    runs: dict[tuple[str, int], ArmRuns], reference: str, n_boot: int, seed: int
+) -> list[StatsRow]:
+    """The rows of one endpoint's runs."""
     rows: list[StatsRow] = []
     for task in tasks_of(runs):
         ref = runs.get((reference, task))
@@ -137,8 +157,7 @@ def comparison_stats(
         for test in HOLM_TESTS:
             _holm([row for row in task_rows if row.test == test])
         rows += task_rows
-    table = pd.DataFrame([asdict(r) for r in rows], columns=list(COMPARISON_STATS_COLUMNS))
-    return table.astype({c: "Int64" for c in ("task", "units", "successes", "wins", "losses", "ties")})
+    return rows
 
 
 def _rng(seed: int, task: int, arm: str) -> np.random.Generator:

@@ -1,4 +1,5 @@
-"""``km_taskT.png`` / ``.pdf``: Kaplan–Meier curves of the fraction of units not yet successful, per arm.
+"""``km_taskT_<endpoint>.png`` / ``.pdf``: Kaplan–Meier curves of the fraction of units that have not yet
+reached an endpoint (:mod:`coadapt_study.learning.success`; the title names it), per arm.
 
 One step curve per arm (lifelines' estimate and its 95 % pointwise band, drawn on a bare matplotlib
 ``Figure`` like every figure of the analysis), a tick mark where a unit was censored (it never
@@ -23,6 +24,7 @@ from coadapt_study.analysis.comparison.arm_stats import REFERENCE, episodes_text
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, ArmRuns, Caps, arm_runs, arms_in_order
 from coadapt_study.analysis.figures import BASELINE_COLOUR, CONDITION_PALETTE, _figure, _save
 from coadapt_study.errors import AnalysisError
+from coadapt_study.learning.success import ENDPOINT_WORDS, FIRST_SUCCESS
 
 #: Line styles after the reference's solid line: arms whose curves coincide (e.g. none succeeded) stay
 #: visible through each other's gaps.
@@ -53,16 +55,19 @@ def km_figure(
     reference: str = REFERENCE,
     log_x: bool | None = None,
     source: str = COMPARISON_FILE,
+    endpoint: str = FIRST_SUCCESS,
+    sustain_tests: int | None = None,
 ) -> Path:
     """Write ``<out_stem>.png`` (300 dpi) and ``<out_stem>.pdf`` for ``task``; returns the PNG path.
 
     ``log_x``: force the episode axis logarithmic (True) or linear (False); None decides by
-    :data:`LOG_SPAN`.
+    :data:`LOG_SPAN`. ``endpoint``: the column drawn (a name of
+    :data:`~coadapt_study.learning.success.ENDPOINTS`); ``sustain_tests``: its ``k``, for the title.
 
     Raises:
         AnalysisError: no run of ``task`` in ``frame``, or bad input (see :func:`.runs.arm_runs`).
     """
-    runs = arm_runs(frame, caps, source=source)
+    runs = arm_runs(frame, caps, endpoint=endpoint, source=source)
     arms = arms_in_order(runs, task, reference)
     if not arms:
         raise AnalysisError(
@@ -93,14 +98,19 @@ def km_figure(
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("training episode")
     ax.set_title(
-        f"Task {task}: episodes until the first successful test\n"
-        "Kaplan–Meier estimate, 95 % CI band; | = unit censored (no success by then)",
+        f"Task {task}: {_endpoint_words(endpoint, sustain_tests)}\n"
+        f"Kaplan–Meier estimate of {endpoint}, 95 % CI band; | = unit censored (not reached by then)",
         fontsize=9.5,
     )
     ax.grid(alpha=0.3)
     fig.legend(loc="outside lower center", ncols=ncols, fontsize=7.5, frameon=False,
                title="arm: units succeeded, KM median episode [95 % CI]", title_fontsize=7.5)  # fmt: skip
     return _save(fig, Path(f"{out_stem}.png"))
+
+
+def _endpoint_words(endpoint: str, k: int | None) -> str:
+    words = ENDPOINT_WORDS[endpoint]
+    return words if k is None else words.replace("sustain_tests + 1", str(k + 1))
 
 
 def _label(r: ArmRuns) -> str:

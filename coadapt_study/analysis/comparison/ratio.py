@@ -32,6 +32,7 @@ import pandas as pd
 from coadapt_study.analysis.comparison import survival
 from coadapt_study.analysis.comparison.arm_stats import BOOTSTRAP_SEED, MIN_UNITS, REFERENCE, median_text
 from coadapt_study.analysis.comparison.runs import (
+    FIRST_SUCCESS,
     SWEEP_FILE,
     ArmRuns,
     Caps,
@@ -61,11 +62,13 @@ def ratio_to_reference(
     keys: Sequence[str] | None = None,
     pair_on: str = "unit",
     source: str = SWEEP_FILE,
+    endpoint: str = FIRST_SUCCESS,
 ) -> pd.DataFrame:
     """One row per (grid cell, task, arm other than ``reference``): :data:`RATIO_COLUMNS` after ``keys``.
 
     ``keys``: the columns that identify a cell (default: every column that is not a comparison column,
-    e.g. ``cell`` and one column per grid key). Each row's bootstrap generator is seeded by ``seed``,
+    e.g. ``cell`` and one column per grid key); ``endpoint``: the endpoint column the medians are of.
+    Each row's bootstrap generator is seeded by ``seed``,
     the cell, the task and the arm, so a cell's result does not depend on the other cells.
 
     Raises:
@@ -83,7 +86,7 @@ def ratio_to_reference(
     for values, cell in groups:
         values = values if isinstance(values, tuple) else (values,)
         cell_id = dict(zip(keys, values, strict=True))
-        runs = arm_runs(cell, caps, source=source, pair_on=pair_on)
+        runs = arm_runs(cell, caps, endpoint=endpoint, source=source, pair_on=pair_on)
         for task in tasks_of(runs):
             ref = runs.get((reference, task))
             for (arm, t), r in runs.items():

@@ -1,5 +1,6 @@
-"""``comparison.md``: per task, in plain words, which arms needed fewer or more episodes than the reference
-arm, and whether the data can tell, with the numbers of ``comparison_stats.csv``.
+"""``comparison.md``: per endpoint and task, in plain words, which arms needed fewer or more episodes than
+the reference arm, and whether the data can tell, with the numbers of ``comparison_stats.csv``. Each
+endpoint (:mod:`coadapt_study.learning.success`) has its own section, which names it.
 
 The direction is read off the probability of improvement (above one half: the arm tends to succeed
 sooner). Whether the data can tell is the Holm-adjusted log-rank test at :data:`ALPHA`; the paired sign
@@ -23,11 +24,15 @@ from coadapt_study.analysis.comparison.arm_stats import (
     format_p,
 )
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, Caps, arm_runs, arms_in_order, tasks_of
+from coadapt_study.learning.success import ENDPOINT_WORDS, FIRST_SUCCESS
 
 _INTRO = (
     "Each unit is one participant (or PPO seed) trained in every arm with the same PPO seed. "
-    "*Episodes to success* is the training episode after which the first successful test came; a unit "
-    "that never succeeded is censored at its arm's cap (Kaplan–Meier, lifelines) or, for the "
+    "Two endpoints are analysed, each in its own section: `episodes_to_first_success`, the training "
+    "episode of the first successful test, and `episodes_to_sustained_success`, that of the first test "
+    "of a run of {runs} consecutive successful tests (`learning.evaluation.sustain_tests` = {k}; an arm "
+    "trains on after its first success until then or its cap). A unit "
+    "that did not reach the endpoint is censored at its arm's cap (Kaplan–Meier, lifelines) or, for the "
     "interquartile mean (IQM) and the probability of improvement, counted as the cap. "
     "*P(faster)* is P(the arm needs fewer episodes than {ref}) + ½ P(tie), both arms at their common "
     "cap: 0.5 is no difference. The log-rank test compares the Kaplan–Meier curves; the sign test counts, "
@@ -46,14 +51,35 @@ def comparison_markdown(
     source: str = COMPARISON_FILE,
 ) -> str:
     """The text of ``comparison.md`` from the runs (``frame``) and their :func:`comparison_stats` table."""
-    runs = arm_runs(frame, caps, source=source)
+    k = _sustain_tests(frame)
+    lines = ["# Arm comparison: episodes to success", ""]
+    lines += [_INTRO.format(ref=f"`{reference}`", alpha=ALPHA, k=k, runs="k + 1" if k == "?" else k + 1), ""]
+    endpoints = list(dict.fromkeys(stats["endpoint"])) if len(stats) else [FIRST_SUCCESS]
+    for endpoint in endpoints:
+        words = ENDPOINT_WORDS[endpoint].replace("sustain_tests + 1", str(k + 1) if k != "?" else "k + 1")
+        lines += [f"## `{endpoint}`: {words}", "", f"Every number in this section is of `{endpoint}`.", ""]
+        at = stats[stats["endpoint"] == endpoint]
+        lines += _endpoint_section(frame, at, caps, reference, source, endpoint)
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def _sustain_tests(frame: pd.DataFrame) -> int | str:
+    """The ``k`` of the runs' sustained endpoint (``?`` where the table does not say or mixes values)."""
+    values = set(frame["sustain_tests"].dropna().astype(int)) if "sustain_tests" in frame else set()
+    return values.pop() if len(values) == 1 else "?"
+
+
+def _endpoint_section(
+    frame: pd.DataFrame, stats: pd.DataFrame, caps: Caps, reference: str, source: str, endpoint: str
+) -> list[str]:
+    """The per-task tables and verdicts of one endpoint."""
+    runs = arm_runs(frame, caps, endpoint=endpoint, source=source)
     index = {(int(r.task), str(r.arm), str(r.test)): r for r in stats.itertuples(index=False)}
-    lines = ["# Arm comparison: episodes until the first successful test", ""]
-    lines += [_INTRO.format(ref=f"`{reference}`", alpha=ALPHA), ""]
+    lines: list[str] = []
     for task in tasks_of(runs):
         arms = arms_in_order(runs, task, reference)
         cap_text = ", ".join(f"{a} {runs[(a, task)].cap}" for a in arms)
-        lines += [f"## Task {task}", "", f"Caps (episodes): {cap_text}.", ""]
+        lines += [f"### Task {task}", "", f"Caps (episodes): {cap_text}.", ""]
         lines += _table(index, task, arms, reference)
         lines.append("")
         if reference not in arms:
@@ -65,7 +91,7 @@ def comparison_markdown(
         if len(arms) == 1:
             lines.append(f"- Only `{reference}` ran in task {task}: nothing to compare.")
         lines.append("")
-    return "\n".join(lines).rstrip("\n") + "\n"
+    return lines
 
 
 def _get(index: dict, task: int, arm: str, test: str):

@@ -1,9 +1,13 @@
 """The arm runs of a comparison, checked once: who succeeded when, and where each run was censored.
 
-Input is a ``comparison.csv`` table (:data:`COMPARISON_COLUMNS`; ``seed``, ``condition``, ``success`` and
-``episodes_run`` are optional) or a ``sweep.csv`` table, which adds grid-key columns. One row is one arm
-run of one unit in one task. ``episodes_to_success`` is the 1-based training episode after which the
-first successful test came (empty when the run never succeeded within its cap).
+Input is a ``comparison.csv`` table (:data:`COMPARISON_COLUMNS`; ``seed``, ``condition``,
+``sustain_tests``, ``success`` and ``episodes_run`` are optional, and so is the endpoint column that is
+not analysed) or a ``sweep.csv`` table, which adds grid-key columns. One row is one arm run of one unit
+in one task. Each analysis reads one endpoint (:data:`~coadapt_study.learning.success.ENDPOINTS`):
+``episodes_to_first_success``, the 1-based training episode of the first passing test, or
+``episodes_to_sustained_success``, that of the first test of a run of ``sustain_tests + 1`` passes
+(:mod:`coadapt_study.learning.success`); empty where the run did not reach it within its cap. A table
+with the retired column ``episodes_to_success`` is refused in one line.
 
 Censoring: a run that never succeeded is right-censored at the last episode it was observed, which is
 its cap (``caps``: per (arm, task), or one number for all) unless ``episodes_run`` says it stopped
@@ -21,13 +25,14 @@ import numpy as np
 import pandas as pd
 
 from coadapt_study.errors import AnalysisError
+from coadapt_study.learning.success import ENDPOINTS, FIRST_SUCCESS, SUSTAINED_SUCCESS, check_not_retired
 
 #: Columns of ``comparison.csv`` (``coadapt compare``), in file order.
 COMPARISON_COLUMNS: tuple[str, ...] = (
-    "arm", "task", "unit", "seed", "condition", "episodes_to_success", "success", "episodes_run",
+    "arm", "task", "unit", "seed", "condition", *ENDPOINTS, "sustain_tests", "success", "episodes_run",
 )  # fmt: skip
-#: Columns every comparison table must have; the others are optional.
-REQUIRED_COLUMNS: tuple[str, ...] = ("arm", "task", "unit", "episodes_to_success")
+#: Columns every comparison table must have, with the endpoint analysed; the others are optional.
+REQUIRED_COLUMNS: tuple[str, ...] = ("arm", "task", "unit")
 #: The episode cap of each (arm, task), or one cap for every arm and task.
 Caps = int | Mapping[tuple[str, int], int]
 #: The condition of a unit that has none (the PPO-only and scripted arms).
@@ -41,8 +46,9 @@ COMPARISON_FILE, SWEEP_FILE = "comparison.csv", "sweep.csv"
 class ArmRuns:
     """The runs of one arm in one task, one entry per unit (sorted by ``pair_key``).
 
-    ``durations`` are episodes (float): the success episode where ``events`` is True, else the episode
-    the run was censored at. ``pair_key`` is the value the units are paired on across arms (``unit``).
+    ``durations`` are episodes (float): the episode of the ``endpoint`` where ``events`` is True, else the
+    episode the run was censored at. ``pair_key`` is the value the units are paired on across arms
+    (``unit``).
     """
 
     arm: str
@@ -53,6 +59,7 @@ class ArmRuns:
     conditions: np.ndarray
     durations: np.ndarray
     events: np.ndarray
+    endpoint: str = FIRST_SUCCESS
 
     @property
     def n(self) -> int:
@@ -107,27 +114,36 @@ def arm_runs(
     frame: pd.DataFrame,
     caps: Caps,
     *,
+    endpoint: str = FIRST_SUCCESS,
     source: str = COMPARISON_FILE,
     pair_on: str = "unit",
 ) -> dict[tuple[str, int], ArmRuns]:
-    """Every (arm, task) of ``frame`` as :class:`ArmRuns`, in the order the arms first appear.
+    """Every (arm, task) of ``frame`` as :class:`ArmRuns` of ``endpoint`` (a name of
+    :data:`~coadapt_study.learning.success.ENDPOINTS`), in the order the arms first appear.
 
     Raises:
-        AnalysisError: a missing column, a unit twice in one arm and task, an episode count that is not
-            a positive whole number, a success after the cap, or a ``success`` that contradicts
-            ``episodes_to_success``; each message names ``source``, the row's arm, task and unit.
+        AnalysisError: the retired column ``episodes_to_success``, an unknown endpoint, a missing column,
+            a unit twice in one arm and task, an episode count that is not a positive whole number, an
+            endpoint after the cap, a ``success`` that contradicts ``episodes_to_first_success``, or a
+            sustained success without a first success or before it; each message names ``source``,
+            the row's arm, task and unit.
     """
-    check_columns(frame, source, (*REQUIRED_COLUMNS, pair_on))
+    check_not_retired(frame.columns, source, AnalysisError)
+    if endpoint not in ENDPOINTS:
+        raise AnalysisError(f"{source}: unknown endpoint {endpoint!r}; valid: {', '.join(ENDPOINTS)}")
+    check_columns(frame, source, (*REQUIRED_COLUMNS, endpoint, pair_on))
     out: dict[tuple[str, int], ArmRuns] = {}
     if frame.empty:
         return out
     tasks = _whole_numbers(frame["task"], source, "task", frame)
     for (arm, task), rows in frame.assign(task=tasks).groupby(["arm", "task"], sort=False):
-        out[(str(arm), int(task))] = _one_arm(rows, str(arm), int(task), caps, source, pair_on)
+        out[(str(arm), int(task))] = _one_arm(rows, str(arm), int(task), caps, source, pair_on, endpoint)
     return out
 
 
-def _one_arm(rows: pd.DataFrame, arm: str, task: int, caps: Caps, source: str, pair_on: str) -> ArmRuns:
+def _one_arm(
+    rows: pd.DataFrame, arm: str, task: int, caps: Caps, source: str, pair_on: str, endpoint: str
+) -> ArmRuns:
     cap = cap_of(caps, arm, task)
     keys = rows[pair_on].astype(str).to_numpy()
     dup = pd.Series(keys).duplicated()
@@ -139,7 +155,9 @@ def _one_arm(rows: pd.DataFrame, arm: str, task: int, caps: Caps, source: str, p
         )
     order = np.argsort(keys, kind="stable")
     rows, keys = rows.iloc[order], keys[order]
-    first = _optional_numbers(rows["episodes_to_success"], source, "episodes_to_success", rows, arm, task)
+    first = _optional_numbers(rows[endpoint], source, endpoint, rows, arm, task)
+    if FIRST_SUCCESS in rows and SUSTAINED_SUCCESS in rows:
+        _check_order(rows, source, arm, task)
     run = (
         _optional_numbers(rows["episodes_run"], source, "episodes_run", rows, arm, task)
         if "episodes_run" in rows
@@ -149,8 +167,8 @@ def _one_arm(rows: pd.DataFrame, arm: str, task: int, caps: Caps, source: str, p
     for i in range(len(rows)):
         where = f"{source}: arm {arm!r}, task {task}, unit {rows['unit'].iloc[i]!r}"
         if events[i] and first[i] > cap:
-            raise AnalysisError(f"{where}: episodes_to_success {int(first[i])} is after the cap {cap}")
-        if "success" in rows:
+            raise AnalysisError(f"{where}: {endpoint} {int(first[i])} is after the cap {cap}")
+        if "success" in rows and endpoint == FIRST_SUCCESS:
             flag = _truth(rows["success"].iloc[i])
             if flag == "invalid":
                 raise AnalysisError(
@@ -158,7 +176,7 @@ def _one_arm(rows: pd.DataFrame, arm: str, task: int, caps: Caps, source: str, p
                 )
             if flag is not None and flag != bool(events[i]):
                 raise AnalysisError(
-                    f"{where}: success {_shown(rows['success'].iloc[i])!r} contradicts episodes_to_success "
+                    f"{where}: success {_shown(rows['success'].iloc[i])!r} contradicts {endpoint} "
                     f"{'empty' if not events[i] else int(first[i])}"
                 )
     censor = np.where(np.isfinite(run), np.minimum(run, cap), cap)
@@ -169,8 +187,30 @@ def _one_arm(rows: pd.DataFrame, arm: str, task: int, caps: Caps, source: str, p
         else np.full(len(rows), NO_CONDITION)
     )
     return ArmRuns(
-        arm, task, cap, rows["unit"].astype(str).to_numpy(), keys, conditions, durations, events.astype(bool)
+        arm,
+        task,
+        cap,
+        rows["unit"].astype(str).to_numpy(),
+        keys,
+        conditions,
+        durations,
+        events.astype(bool),
+        endpoint,
     )
+
+
+def _check_order(rows: pd.DataFrame, source: str, arm: str, task: int) -> None:
+    """A sustained success needs a first success at or before it (its run of passes starts with one)."""
+    first = _optional_numbers(rows[FIRST_SUCCESS], source, FIRST_SUCCESS, rows, arm, task)
+    sustained = _optional_numbers(rows[SUSTAINED_SUCCESS], source, SUSTAINED_SUCCESS, rows, arm, task)
+    bad = np.isfinite(sustained) & ~(np.isfinite(first) & (sustained >= first))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        shown = "empty" if not np.isfinite(first[i]) else int(first[i])
+        raise AnalysisError(
+            f"{source}: arm {arm!r}, task {task}, unit {rows['unit'].iloc[i]!r}: {SUSTAINED_SUCCESS} "
+            f"{int(sustained[i])} needs {FIRST_SUCCESS} at or before it (got {shown})"
+        )
 
 
 def _whole_numbers(values: pd.Series, source: str, column: str, rows: pd.DataFrame) -> np.ndarray:
