@@ -27,13 +27,14 @@ from coadapt_study.analysis.loading import load_study
 from coadapt_study.analysis.outcomes import (
     actions_table,
     adaptation_table,
-    episodes_to_success,
     outcomes_table,
     retrain_table,
+    success_episodes,
     success_rates,
 )
 from coadapt_study.analysis.result import AnalysisResult
 from coadapt_study.errors import AnalysisError
+from coadapt_study.learning.success import FIRST_SUCCESS
 
 __all__ = ["AnalysisResult", "analyze"]
 
@@ -86,7 +87,7 @@ def analyze(data: Path, baseline: Path | None, out: Path) -> AnalysisResult:
         outcomes=outcomes,
         success_rates=success_rates(outcomes, data_tasks, conditions),
         actions=actions_table(outcomes, data_tasks, traces, study.baseline, study.retrain_runs),
-        episodes_to_success=episodes_to_success(outcomes, retrain, study.baseline, data_tasks),
+        success_episodes=success_episodes(outcomes, retrain, study.baseline, data_tasks),
         adaptation=adaptation_table(outcomes, data_tasks, conditions),
         retrain=retrain,
         traces=traces,
@@ -153,7 +154,7 @@ def _write_tables(result: AnalysisResult) -> None:
         "outcomes": result.outcomes,
         "success_rates": result.success_rates,
         "actions": result.actions,
-        "episodes_to_success": result.episodes_to_success,
+        "success_episodes": result.success_episodes,
         "adaptation": result.adaptation,
         "retrain": result.retrain,
         "test_traces": traces,
@@ -185,7 +186,8 @@ def _write_figures(result: AnalysisResult, labels: dict[str, str], conditions: l
             result.skipped_figures[name] = f"no human-phase episodes in task {task}"
         else:
             result.figures[name] = figures.dominance_figure(matrix, labels, colours, out / f"{name}.png")
-        ets = result.episodes_to_success.loc[result.episodes_to_success["task"] == task]
+        table = result.success_episodes  # the figure marks the first success
+        ets = table.loc[(table["task"] == task) & (table["endpoint"] == FIRST_SUCCESS)]
         markers = {
             row.method: float(row.mean) for row in ets.itertuples(index=False) if np.isfinite(row.mean)
         }

@@ -66,8 +66,15 @@ ANALYSIS_FIELDS: dict[str, tuple[str, str]] = {
     "run": ("", "run folder name"),
     "prior_episodes": ("1", "human-phase episodes before the autonomous run"),
     "episodes": ("1", "autonomous training episodes run"),
-    "episodes_to_success": ("1", "first test after which every later test succeeded (episodes)"),
-    "total_episodes_to_success": ("1", "prior_episodes + episodes_to_success"),
+    "episodes_to_first_success": ("1", "episode of the first passing test (empty: none)"),
+    "episodes_to_sustained_success": (
+        "1",
+        "episode of the first test of a run of sustain_tests + 1 consecutive passing tests (empty: none)",
+    ),
+    "sustain_tests": ("1", "k of the sustained endpoint (learning.evaluation.sustain_tests)"),
+    "total_episodes_to_first_success": ("1", "prior_episodes + episodes_to_first_success"),
+    "total_episodes_to_sustained_success": ("1", "prior_episodes + episodes_to_sustained_success"),
+    "endpoint": ("", "episodes_to_first_success or episodes_to_sustained_success"),
     "final_test_mae_n": ("N", "force MAE of the final test episode"),
     "final_test_mae_ratio": ("1", "final test force MAE / mean reference force"),
     "final_success": ("", "the final test met the threshold"),
@@ -92,8 +99,8 @@ ANALYSIS_FIELDS: dict[str, tuple[str, str]] = {
 
 #: Column meanings that depend on the table.
 TABLE_OVERRIDES: dict[tuple[str, str], tuple[str, str]] = {
-    ("episodes_to_success", "mean"): ("1", "mean episodes to success over those that reached it"),
-    ("episodes_to_success", "sd"): ("1", "sample sd of the episodes to success"),
+    ("success_episodes", "mean"): ("1", "mean episodes to the endpoint over those that reached it"),
+    ("success_episodes", "sd"): ("1", "sample sd of the episodes to the endpoint"),
     ("likert", "mean"): ("1", "mean answer 1..5"),
     ("outcomes", "success"): ("", "the test episode met the threshold (empty: not tested)"),
     ("test_traces", "success"): ("", "the participant's test outcome (empty for runs)"),

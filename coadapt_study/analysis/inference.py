@@ -8,9 +8,10 @@ Planned tests (one row each in ``stats.csv``, :data:`STATS_COLUMNS`):
 * ``success_rate`` (per task): Fisher's exact test on the 2 x 2 table arm x test success; effect: the
   conditional maximum-likelihood odds ratio with its exact 95 % CI (``scipy.stats.contingency.
   odds_ratio``); ``statistic`` is the sample odds ratio ``fisher_exact`` returns.
-* ``episodes_to_success`` (per task): Mann-Whitney U on the participants' human episodes to success
-  (outcomes' ``episodes_to_success``: from the probe tests in silico, else the episodes used) of
-  those whose test succeeded (the others never reached success and are left out).
+* ``episodes_to_first_success`` and ``episodes_to_sustained_success`` (per task; the two endpoints of
+  :mod:`coadapt_study.learning.success`): Mann-Whitney U on the participants' human episodes to the
+  endpoint (the outcomes' columns of the same names: from the probe tests in silico, else the episodes
+  used) of those who reached it (the others are left out).
 * ``likert`` (per item): Mann-Whitney U on the 1..5 answers, Holm-corrected across the items.
   For both Mann-Whitney families the p is exact for small samples: scipy's exact null distribution
   without ties, an exact permutation distribution (every split enumerated) with ties while there are
@@ -20,7 +21,7 @@ Planned tests (one row each in ``stats.csv``, :data:`STATS_COLUMNS`):
 * ``dominance`` (per task): Wilcoxon signed-rank test on each participant's first vs last human-phase
   dominance (eq. 14); effect: the matched-pairs rank-biserial correlation (positive: last > first),
   bootstrap 95 % CI.
-* ``median``: the median per arm of episodes to success, last dominance and every Likert item, with a
+* ``median``: the median per arm of episodes to each endpoint, last dominance and every Likert item, with a
   percentile-bootstrap 95 % CI (:data:`BOOTSTRAP_RESAMPLES` resamples, fixed seed).
 
 ``p_adj`` equals ``p`` outside the Likert family (one test per outcome). A test that cannot run
@@ -39,6 +40,8 @@ import pandas as pd
 from pingouin import multicomp
 from scipy import stats
 from scipy.stats.contingency import odds_ratio
+
+from coadapt_study.learning.success import FIRST_SUCCESS, SUSTAINED_SUCCESS
 
 STATS_COLUMNS = [
     "family",
@@ -66,7 +69,11 @@ BOOTSTRAP_RESAMPLES = 9999
 BOOTSTRAP_SEED = 20250301
 
 SUCCESS = "success"
-EPISODES_TO_SUCCESS = "episodes_to_success"
+#: The measures (and test families) of the two endpoints, with their words.
+ENDPOINT_MEASURES = {
+    FIRST_SUCCESS: "human episodes to first success",
+    SUSTAINED_SUCCESS: "human episodes to sustained success",
+}
 DOMINANCE_FIRST = "dominance_first"
 DOMINANCE_LAST = "dominance_last"
 LIKERT_PREFIX = "likert:"
@@ -101,9 +108,10 @@ def participant_measures(
             continue
         if r.tested and r.success is not None and not pd.isna(r.success):
             rows.append((r.participant, arm, int(r.task), SUCCESS, float(bool(r.success))))
-            if r.success and not pd.isna(r.episodes_to_success):
-                value = float(r.episodes_to_success)
-                rows.append((r.participant, arm, int(r.task), EPISODES_TO_SUCCESS, value))
+            for endpoint in ENDPOINT_MEASURES:
+                value = getattr(r, endpoint)
+                if not pd.isna(value):
+                    rows.append((r.participant, arm, int(r.task), endpoint, float(value)))
     if len(dominance):
         ordered = dominance.sort_values("episode", kind="stable")
         for (pid, task), g in ordered.groupby(["participant", "task"], sort=True):
@@ -157,19 +165,14 @@ def planned_tests(
     rows: list[StatRow] = []
     for task in tasks:
         rows.append(fisher_success(measures, task))
-    for task in tasks:
-        x, y = _arm_values(measures, task, EPISODES_TO_SUCCESS)
-        rows.append(
-            mann_whitney(
-                "episodes_to_success",
-                f"task {task}: human episodes to success",
-                x,
-                y,
-                rng,
-                bootstrap,
-                who="successful participant",
+    for endpoint, words in ENDPOINT_MEASURES.items():
+        for task in tasks:
+            x, y = _arm_values(measures, task, endpoint)
+            rows.append(
+                mann_whitney(
+                    endpoint, f"task {task}: {words}", x, y, rng, bootstrap, who="successful participant"
+                )
             )
-        )
     likert_rows = []
     for item, text in likert_items:
         x, y = _arm_values(measures, 0, f"{LIKERT_PREFIX}{item}")
@@ -180,7 +183,7 @@ def planned_tests(
     if bootstrap:
         for task in tasks:
             for outcome, label in (
-                (EPISODES_TO_SUCCESS, "human episodes to success"),
+                *ENDPOINT_MEASURES.items(),
                 (DOMINANCE_LAST, "last human-phase dominance"),
             ):
                 for arm, values in zip(ARMS, _arm_values(measures, task, outcome), strict=True):

@@ -175,6 +175,7 @@ def _load_participant(
     episodes = _load_episodes(folder, pid, issues)
     condition = _resolve_condition(pid, manifest, registry, episodes, issues)
     threshold = _manifest_threshold(manifest, pid, issues)
+    sustain_tests = _manifest_sustain_tests(manifest, pid, issues)
     step_files = _index_steps(folder, pid, episodes, issues, check_step_schemas)
     check_task_blocks(pid, episodes, issues)
     check_success_flags(pid, episodes, threshold, issues)
@@ -190,6 +191,7 @@ def _load_participant(
         condition=condition,
         manifest=manifest,
         threshold=threshold,
+        sustain_tests=sustain_tests,
         episodes=episodes,
         questionnaires=questionnaires,
         step_files=step_files,
@@ -340,6 +342,25 @@ def _manifest_threshold(manifest: dict[str, Any], pid: str, issues: list[DataIss
             )
         return fallback
     return threshold
+
+
+def _manifest_sustain_tests(manifest: dict[str, Any], pid: str, issues: list[DataIssue]) -> int:
+    """The session's ``k`` of the sustained endpoint; the shipped protocol's (noted as an issue) where
+    the manifest has none, e.g. a session recorded before the field existed: its test records do not
+    depend on ``k``, so its endpoints are still computed, with the shipped ``k``."""
+    value = as_float(dig(manifest, "protocol", "learning", "evaluation", "sustain_tests"))
+    if np.isfinite(value) and value >= 0 and float(value).is_integer():
+        return int(value)
+    fallback = shipped_protocol().learning.evaluation.sustain_tests
+    if manifest:
+        issues.append(
+            DataIssue(
+                pid, None,
+                "manifest has no protocol.learning.evaluation.sustain_tests; "
+                f"the shipped protocol's {fallback} used",
+            )
+        )  # fmt: skip
+    return fallback
 
 
 def _index_steps(

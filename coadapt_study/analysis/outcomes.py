@@ -6,7 +6,9 @@
 * ``success_rates``: per task (and condition) the share of tested participants who succeeded.
 * ``actions``: learned stiffness K_p,z (1/s^2) and AI press force (N, >= 0 presses down) in the test
   episode, mean +- sd across successful participants beside PPO-only and retrained models.
-* ``episodes_to_success``: human-guided vs human + retrain vs PPO-only, with the speed-up ratio.
+* ``success_episodes``: per endpoint (``episodes_to_first_success``, ``episodes_to_sustained_success``:
+  :mod:`coadapt_study.learning.success`), human-guided vs human + retrain vs PPO-only, with the speed-up
+  ratio.
 * ``adaptation``: episodes until the human-phase MAE ratio first reached the threshold, per condition.
 """
 
@@ -20,7 +22,13 @@ from coadapt_study.analysis.likert import ALL_CONDITIONS
 from coadapt_study.analysis.runs import RunData
 from coadapt_study.analysis.stats import summarize
 from coadapt_study.analysis.study_data import HUMAN_PHASE, PROBE_PHASE, TEST_PHASE, StudyData
-from coadapt_study.learning.success import episodes_to_success as first_lasting_success
+from coadapt_study.learning.success import (
+    ENDPOINTS,
+    FIRST_SUCCESS,
+    SUSTAINED_SUCCESS,
+    episodes_to_first_success,
+    episodes_to_sustained_success,
+)
 
 OUTCOME_COLUMNS = [
     "participant",
@@ -38,12 +46,13 @@ OUTCOME_COLUMNS = [
     "test_stiffness_z",
     "test_f_ai_n",
     "probes",
-    "episodes_to_success",
+    FIRST_SUCCESS,
+    SUSTAINED_SUCCESS,
 ]
 SUCCESS_COLUMNS = ["task", "condition", "participants", "tested", "successful", "success_rate_pct"]
 ACTION_COLUMNS = ["task", "source", "n", "stiffness_z_mean", "stiffness_z_sd", "f_ai_mean_n", "f_ai_sd_n"]
 ETS_COLUMNS = [
-    "task", "method", "n", "not_reached", "mean", "sd", "median", "q1", "q3", "speedup_vs_ppo",
+    "endpoint", "task", "method", "n", "not_reached", "mean", "sd", "median", "q1", "q3", "speedup_vs_ppo",
 ]  # fmt: skip
 ADAPTATION_COLUMNS = [
     "task",
@@ -61,30 +70,35 @@ RETRAIN_COLUMNS = [
     "run",
     "prior_episodes",
     "episodes",
-    "episodes_to_success",
-    "total_episodes_to_success",
+    FIRST_SUCCESS,
+    SUSTAINED_SUCCESS,
+    "sustain_tests",
+    f"total_{FIRST_SUCCESS}",
+    f"total_{SUSTAINED_SUCCESS}",
     "final_test_mae_n",
     "final_test_mae_ratio",
     "final_success",
 ]
 
 
-def participant_episodes_to_success(
-    probes: pd.DataFrame, last_human: int, final_success: bool | None
-) -> float:
-    """The human episode after which every later autonomous test succeeded (NaN: the final test failed).
+def participant_endpoints(
+    probes: pd.DataFrame, last_human: int, final_success: bool | None, k: int
+) -> tuple[float, float]:
+    """(``episodes_to_first_success``, ``episodes_to_sustained_success``) of one participant's block, in
+    human episodes (NaN: not reached, or never tested).
 
     The tests are the probe tests after human episodes (``probe`` rows, in silico) and the block's test
-    episode, which follows the last human episode ``last_human``: the same definition as a PPO-only
-    run's ``episodes_to_success`` (:func:`coadapt_study.learning.success.episodes_to_success`). With no
-    probes (a real session) it is ``last_human`` for a successful participant.
+    episode, which follows the last human episode ``last_human``; both endpoints are those of a PPO-only
+    run (:mod:`coadapt_study.learning.success`), with ``k`` = ``sustain_tests``. With no probes (a real
+    session) the only test is the block's: the first success is ``last_human`` for a successful
+    participant, and the sustained endpoint is reached only with ``k = 0``.
     """
     if final_success is None:
-        return np.nan
+        return np.nan, np.nan
     tests = [(int(e), bool(ok)) for e, ok in zip(probes["episode"], probes["success"], strict=True)]
-    tests = [t for t in tests if t[0] < last_human] + [(last_human, bool(final_success))]
-    first = first_lasting_success(sorted(tests))
-    return float(first) if first is not None else np.nan
+    tests = sorted([t for t in tests if t[0] < last_human] + [(last_human, bool(final_success))])
+    first, sustained = episodes_to_first_success(tests), episodes_to_sustained_success(tests, k)
+    return (np.nan if first is None else float(first)), (np.nan if sustained is None else float(sustained))
 
 
 def outcomes_table(study: StudyData) -> pd.DataFrame:
@@ -100,6 +114,11 @@ def outcomes_table(study: StudyData) -> pd.DataFrame:
             ratio = float(last_test["force_mae_ratio"]) if last_test is not None else np.nan
             within = human.loc[human["force_mae_ratio"] <= p.threshold, "episode"]
             success = bool(ratio <= p.threshold) if np.isfinite(ratio) else None
+            first, sustained = (
+                participant_endpoints(probes, len(human), success, p.sustain_tests)
+                if len(human)
+                else (np.nan, np.nan)
+            )
             rows.append(
                 {
                     "participant": p.id,
@@ -119,9 +138,8 @@ def outcomes_table(study: StudyData) -> pd.DataFrame:
                     else np.nan,
                     "test_f_ai_n": float(last_test["f_ai_mean_n"]) if last_test is not None else np.nan,
                     "probes": len(probes),
-                    "episodes_to_success": participant_episodes_to_success(probes, len(human), success)
-                    if len(human)
-                    else np.nan,
+                    FIRST_SUCCESS: first,
+                    SUSTAINED_SUCCESS: sustained,
                 }
             )
     return pd.DataFrame(rows, columns=OUTCOME_COLUMNS)
@@ -193,10 +211,13 @@ def retrain_table(retrain: list[RunData]) -> pd.DataFrame:
     rows = []
     for run in retrain:
         prior = run.summary_number("prior_episodes")
-        ets = run.summary_number("episodes_to_success")
-        total = run.summary_number("total_episodes_to_success")
-        if not np.isfinite(total) and np.isfinite(prior) and np.isfinite(ets):
-            total = prior + ets
+        endpoints = {}
+        for endpoint in ENDPOINTS:
+            value = run.summary_number(endpoint)
+            total = run.summary_number(f"total_{endpoint}")
+            if not np.isfinite(total) and np.isfinite(prior) and np.isfinite(value):
+                total = prior + value
+            endpoints |= {endpoint: value, f"total_{endpoint}": total}
         rows.append(
             {
                 "participant": run.participant,
@@ -204,8 +225,8 @@ def retrain_table(retrain: list[RunData]) -> pd.DataFrame:
                 "run": run.name,
                 "prior_episodes": prior,
                 "episodes": run.summary_number("episodes"),
-                "episodes_to_success": ets,
-                "total_episodes_to_success": total,
+                "sustain_tests": run.summary_number("sustain_tests"),
+                **endpoints,
                 "final_test_mae_n": run.summary_number("final_test_mae_n"),
                 "final_test_mae_ratio": run.summary_number("final_test_mae_ratio"),
                 "final_success": run.summary.get("final_success"),
@@ -214,46 +235,61 @@ def retrain_table(retrain: list[RunData]) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=RETRAIN_COLUMNS)
 
 
-def episodes_to_success(
+def success_episodes(
     outcomes: pd.DataFrame, retrain: pd.DataFrame, baseline: list[RunData], tasks: list[int]
 ) -> pd.DataFrame:
-    """Human-guided: each tested participant's ``episodes_to_success`` (:func:`participant_episodes_to_
-    success`: from the probe tests where a simulation ran them, else the episodes used by a successful
-    participant); retrain: prior + autonomous episodes to success; PPO-only: ``episodes_to_success`` of
-    the baseline summaries. Mean, sd, median and quartiles are over those that reached success
-    (``not_reached`` counts the rest)."""
+    """Per endpoint of :data:`~coadapt_study.learning.success.ENDPOINTS` and task. Human-guided: each
+    tested participant's endpoint (:func:`participant_endpoints`: from the probe tests where a simulation
+    ran them, else the episodes used by a successful participant); retrain: prior + autonomous episodes
+    to it; PPO-only: the baseline summaries'. Mean, sd, median and quartiles are over those that reached
+    it (``not_reached`` counts the rest). A participant without probe tests cannot show a sustained
+    success with ``k >= 1`` (one test), so the human-guided sustained row counts only participants with
+    probe tests or ``k = 0``."""
     rows = []
-    for task in tasks:
-        sub = outcomes.loc[(outcomes["task"] == task) & outcomes["tested"]]
-        ok = sub["episodes_to_success"].astype(float).dropna()
-        methods = [("human-guided", ok.tolist(), len(sub) - len(ok))]
-        rt = retrain.loc[retrain["task"] == task, "total_episodes_to_success"].astype(float)
-        if len(rt):
-            methods.append(("human-guided + retrain", rt.dropna().tolist(), int(rt.isna().sum())))
-        bl = [r.summary_number("episodes_to_success") for r in baseline if r.task == task]
-        if bl:
-            reached = [v for v in bl if np.isfinite(v)]
-            methods.append(("PPO-only", reached, len(bl) - len(reached)))
-        ppo = summarize(bl).mean if bl else np.nan
-        for name, values, missing in methods:
-            s = summarize(values)
-            q1, median, q3 = np.percentile(values, [25, 50, 75]) if len(values) else (np.nan,) * 3
-            speed = ppo / s.mean if np.isfinite(ppo) and s.n and s.mean > 0 and name != "PPO-only" else np.nan
-            rows.append(
-                {
-                    "task": task,
-                    "method": name,
-                    "n": s.n,
-                    "not_reached": missing,
-                    "mean": s.mean,
-                    "sd": s.sd,
-                    "median": float(median),
-                    "q1": float(q1),
-                    "q3": float(q3),
-                    "speedup_vs_ppo": speed,
-                }
-            )
+    for endpoint in ENDPOINTS:
+        for task in tasks:
+            rows += _endpoint_rows(outcomes, retrain, baseline, task, endpoint)
     return pd.DataFrame(rows, columns=ETS_COLUMNS)
+
+
+def _endpoint_rows(
+    outcomes: pd.DataFrame, retrain: pd.DataFrame, baseline: list[RunData], task: int, endpoint: str
+) -> list[dict]:
+    """The rows of one endpoint and task (:func:`success_episodes`)."""
+    rows = []
+    sub = outcomes.loc[(outcomes["task"] == task) & outcomes["tested"]]
+    if endpoint == SUSTAINED_SUCCESS:
+        sub = sub.loc[(sub["probes"] > 0) | sub[SUSTAINED_SUCCESS].notna()]
+    ok = sub[endpoint].astype(float).dropna()
+    methods = [("human-guided", ok.tolist(), len(sub) - len(ok))]
+    rt = retrain.loc[retrain["task"] == task, f"total_{endpoint}"].astype(float)
+    if len(rt):
+        methods.append(("human-guided + retrain", rt.dropna().tolist(), int(rt.isna().sum())))
+    bl = [r.summary_number(endpoint) for r in baseline if r.task == task]
+    if bl:
+        reached = [v for v in bl if np.isfinite(v)]
+        methods.append(("PPO-only", reached, len(bl) - len(reached)))
+    ppo = summarize(bl).mean if bl else np.nan
+    for name, values, missing in methods:
+        s = summarize(values)
+        q1, median, q3 = np.percentile(values, [25, 50, 75]) if len(values) else (np.nan,) * 3
+        speed = ppo / s.mean if np.isfinite(ppo) and s.n and s.mean > 0 and name != "PPO-only" else np.nan
+        rows.append(
+            {
+                "endpoint": endpoint,
+                "task": task,
+                "method": name,
+                "n": s.n,
+                "not_reached": missing,
+                "mean": s.mean,
+                "sd": s.sd,
+                "median": float(median),
+                "q1": float(q1),
+                "q3": float(q3),
+                "speedup_vs_ppo": speed,
+            }
+        )
+    return rows
 
 
 def adaptation_table(outcomes: pd.DataFrame, tasks: list[int], conditions: list[str]) -> pd.DataFrame:

@@ -31,7 +31,8 @@ POWER_FILE = "power.csv"
 #: Stable names of the planned tests in power.csv (the stats.csv ``test`` text varies with the data).
 TEST_NAMES = {
     "success_rate": "Fisher's exact test",
-    "episodes_to_success": "Mann-Whitney U",
+    "episodes_to_first_success": "Mann-Whitney U",
+    "episodes_to_sustained_success": "Mann-Whitney U",
     "likert": "Mann-Whitney U, Holm-adjusted across the Likert items",
     "dominance": "Wilcoxon signed-rank (first vs last dominance)",
 }

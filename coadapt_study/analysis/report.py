@@ -18,6 +18,7 @@ from coadapt_study.analysis.likert import ALL_CONDITIONS
 from coadapt_study.analysis.result import AnalysisResult
 from coadapt_study.analysis.stats import Summary, summarize
 from coadapt_study.analysis.study_data import HUMAN_PHASE, TEST_PHASE
+from coadapt_study.learning.success import ENDPOINTS
 
 REPORT_FILE = "report.md"
 
@@ -49,20 +50,21 @@ def curves_caption(result: AnalysisResult, task: int) -> str:
             f"Human-guided episode return went from {plain(summarize(firsts), 1)} in episode 1 to "
             f"{plain(summarize(lasts), 1)} {last_where} (n = {band.curves})."
         )
-    ets = result.episodes_to_success.loc[result.episodes_to_success["task"] == task].set_index("method")
-    if "PPO-only" in ets.index:
-        ppo = ets.loc["PPO-only"]
-        ppo_text = _ets_text(ppo)
-        parts.append(f"PPO-only reached success after {ppo_text}.")
+    table = result.success_episodes
+    at_task = table.loc[table["task"] == task]
+    has_ppo = bool((at_task["method"] == "PPO-only").any())
+    for endpoint in ENDPOINTS if has_ppo else ():
+        ets = at_task.loc[at_task["endpoint"] == endpoint].set_index("method")
+        parts.append(f"`{endpoint}`: PPO-only reached it after {_ets_text(ets.loc['PPO-only'])}.")
         for method in ("human-guided", "human-guided + retrain"):
             if method in ets.index and ets.loc[method, "n"] > 0:
                 row = ets.loc[method]
                 ratio = row["speedup_vs_ppo"]
                 ratio_text = f", {ratio:.1f}× fewer" if np.isfinite(ratio) else ""
                 parts.append(f"{method.capitalize()}: {_ets_text(row)}{ratio_text}.")
-    elif result.study.baseline_root is None:
+    if not has_ppo and result.study.baseline_root is None:
         parts.append("No PPO-only baseline was given (--baseline).")
-    else:
+    elif not has_ppo:
         parts.append(f"The baseline has no run for task {task}.")
     return " ".join(parts)
 
@@ -316,13 +318,15 @@ def _outcomes_section(result: AnalysisResult) -> list[str]:
         "",
     ]
     lines += [
-        "### Episodes to success",
+        "### Episodes to success, per endpoint",
         "",
-        "Human-guided: episodes used by participants whose test succeeded; human-guided + retrain: prior "
-        "human episodes plus autonomous episodes to success; PPO-only: from the baseline summaries "
-        "(means over runs that reached success). `speedup_vs_ppo` = PPO-only mean / method mean.",
+        "`episodes_to_first_success`: the first passing test; `episodes_to_sustained_success`: the first "
+        "test of a run of `sustain_tests` + 1 consecutive passes (`learning.evaluation.sustain_tests`). "
+        "Human-guided: from the probe tests and the block's test (human episodes); human-guided + "
+        "retrain: prior human episodes plus autonomous episodes; PPO-only: from the baseline summaries "
+        "(means over runs that reached the endpoint). `speedup_vs_ppo` = PPO-only mean / method mean.",
         "",
-        markdown_table(result.episodes_to_success, 1),
+        markdown_table(result.success_episodes, 1),
         "",
     ]
     lines += ["### Learned stiffness and force actions (test episode means)", ""]
@@ -391,11 +395,11 @@ def _statistics_section(result: AnalysisResult) -> list[str]:
         "",
         "Vibrotactile + visual vs visual-only feedback, every planned test with its effect size "
         "(all in `stats.csv`): Fisher's exact test on test success per task (odds ratio with exact CI); "
-        "Mann–Whitney U on episodes to success and on each Likert item (exact p for small samples; "
-        "rank-biserial r, which equals Cliff's δ, with a bootstrap CI; Holm-adjusted across the Likert "
-        "items); Wilcoxon signed-rank on each participant's first vs last dominance; bootstrap 95 % CIs "
-        "of the medians per arm. Tests are two-sided. With samples this small a p above 0.05 is not "
-        "evidence of no difference: read the effect sizes and their intervals.",
+        "Mann–Whitney U on episodes to first and to sustained success and on each Likert item (exact p "
+        "for small samples; rank-biserial r, which equals Cliff's δ, with a bootstrap CI; Holm-adjusted "
+        "across the Likert items); Wilcoxon signed-rank on each participant's first vs last dominance; "
+        "bootstrap 95 % CIs of the medians per arm. Tests are two-sided. With samples this small a p "
+        "above 0.05 is not evidence of no difference: read the effect sizes and their intervals.",
         "",
     ]
     sentences = stats_sentences(result.stats)

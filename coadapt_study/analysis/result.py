@@ -31,7 +31,7 @@ class AnalysisResult:
     outcomes: pd.DataFrame
     success_rates: pd.DataFrame
     actions: pd.DataFrame
-    episodes_to_success: pd.DataFrame
+    success_episodes: pd.DataFrame  # per endpoint (analysis.outcomes.success_episodes)
     adaptation: pd.DataFrame
     retrain: pd.DataFrame
     traces: list[TestTrace]

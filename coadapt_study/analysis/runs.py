@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from coadapt_study.analysis.files import DataIssue, as_bool, as_float, as_int, one_line
+from coadapt_study.learning.success import RETIRED_NAME
 from coadapt_study.recording.records import (
     RUN_CURVE_COLUMNS,
     RUN_CURVE_FILE,
@@ -123,6 +124,14 @@ def _load_run(
             issues.append(
                 DataIssue(who, task_hint, f"{name}: {RUN_SUMMARY_FILE} unreadable: {one_line(exc)}")
             )
+        if RETIRED_NAME in summary:  # neither endpoint can be read from it: both are left empty
+            issues.append(
+                DataIssue(
+                    who, task_hint,
+                    f"{name}: {RUN_SUMMARY_FILE} has the retired {RETIRED_NAME!r}; its endpoints are left "
+                    "empty (rerun it with this version)",
+                )
+            )  # fmt: skip
         missing = [k for k in RUN_SUMMARY_KEYS if k not in summary]
         if summary and missing:
             issues.append(

@@ -88,6 +88,7 @@ class ParticipantData:
     condition: str | None
     manifest: dict[str, Any]
     threshold: float
+    sustain_tests: int  # k of the sustained endpoint (learning.evaluation.sustain_tests)
     episodes: pd.DataFrame  # EPISODE_COLUMNS, typed (ints, bools, floats)
     questionnaires: pd.DataFrame  # QUESTIONNAIRE_COLUMNS, value kept as text
     step_files: dict[tuple[int, str, int], Path]

@@ -34,6 +34,7 @@ from coadapt_study import __version__
 from coadapt_study.human.feedback import RunningDominance, dominance_score, vibrotactile_intensity_array
 from coadapt_study.learning.actions import ActionMap
 from coadapt_study.learning.observation import observation_dim
+from coadapt_study.learning.success import episodes_to_first_success, episodes_to_sustained_success
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, protocol_hash
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import ChoiceItem, LikertItem, Questionnaire
@@ -197,6 +198,7 @@ class _Fake:
             protocol.human.feedback, protocol.learning.tick_s
         )
         self.threshold = protocol.learning.evaluation.success_threshold
+        self.sustain_tests = protocol.learning.evaluation.sustain_tests
         self.test_every = protocol.learning.evaluation.test_every_episodes
         st = protocol.controller.stiffness
         self.maps = {
@@ -417,7 +419,11 @@ class _Fake:
         # the rows of run_autonomous's per-episode appends, written at once (one fsync, not one per row)
         atomic_write_text(folder / RUN_CURVE_FILE, "\n".join(lines) + "\n")
         test_eps, test_ok = ep[tests], (ratio <= self.threshold)[tests]
-        ets = next((int(test_eps[j]) for j in range(test_ok.size) if test_ok[j:].all()), None)
+        passes = [(int(e), bool(ok)) for e, ok in zip(test_eps, test_ok, strict=True)]
+        first, sustained = (
+            episodes_to_first_success(passes),
+            episodes_to_sustained_success(passes, self.sustain_tests),
+        )
         tick = self.episode_ticks(
             rng, task, Phase.TEST, final_ratio, 0.0, 95.0 if kind == "retrain" else k_run, False, progress=1.0
         )
@@ -429,9 +435,12 @@ class _Fake:
             "task": task,
             "seed": seed,
             "episodes": n,
-            "episodes_to_success": ets,
+            "episodes_to_first_success": first,
+            "episodes_to_sustained_success": sustained,
+            "sustain_tests": self.sustain_tests,
             "prior_episodes": prior,
-            "total_episodes_to_success": prior + ets if ets is not None else None,
+            "total_episodes_to_first_success": prior + first if first is not None else None,
+            "total_episodes_to_sustained_success": prior + sustained if sustained is not None else None,
             "final_test_mae_n": mae,
             "final_test_mae_ratio": mae / ref,
             "final_success": bool(mae / ref <= self.threshold),

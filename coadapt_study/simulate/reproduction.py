@@ -1,7 +1,9 @@
 """The reproduction report of a simulated cohort: per task, the paper's number beside ours.
 
 It reads only the analysis tables (which read only recorded files) and says, for every comparison,
-whether ours agrees and by how much it differs. Written as ``reproduction.md`` and ``reproduction.csv``.
+whether ours agrees and by how much it differs. Episodes to success are given for both endpoints of
+:mod:`coadapt_study.learning.success` (each line names its endpoint); the paper reports one number,
+the episodes until a test first succeeded. Written as ``reproduction.md`` and ``reproduction.csv``.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from typing import Any
 import pandas as pd
 
 from coadapt_study.analysis.result import AnalysisResult
+from coadapt_study.learning.success import ENDPOINTS
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,10 +70,10 @@ def _row(table: pd.DataFrame, **where: Any) -> pd.Series | None:
 def comparisons(result: AnalysisResult) -> list[Comparison]:
     """Every paper-vs-ours line that the data supports (missing data is stated, not skipped)."""
     out: list[Comparison] = []
-    ets = result.episodes_to_success
-    for task in (1, 2, 3):
-        human = _row(ets, task=task, method="human-guided")
-        ppo = _row(ets, task=task, method="PPO-only")
+    ets = result.success_episodes
+    for endpoint, task in ((e, t) for e in ENDPOINTS for t in (1, 2, 3)):
+        human = _row(ets, endpoint=endpoint, task=task, method="human-guided")
+        ppo = _row(ets, endpoint=endpoint, task=task, method="PPO-only")
         h = None if human is None else human.get("mean")
         p = None if ppo is None else ppo.get("mean")
         paper_h, paper_p = PAPER_EPISODES[task]
@@ -96,7 +99,7 @@ def comparisons(result: AnalysisResult) -> list[Comparison]:
         out.append(
             Comparison(
                 f"Task {task}",
-                "episodes to success, human-guided vs PPO-only",
+                f"{endpoint}, human-guided vs PPO-only",
                 f"{paper_h} vs {paper_p}",
                 ours,
                 verdict,
@@ -105,17 +108,17 @@ def comparisons(result: AnalysisResult) -> list[Comparison]:
 
     rt = result.retrain
     if rt is not None and not rt.empty:
-        for _, r in rt.iterrows():
-            total = r.get("total_episodes_to_success")
-            ppo = _row(ets, task=int(r["task"]), method="PPO-only")
+        for endpoint, (_, r) in ((e, row) for e in ENDPOINTS for row in rt.iterrows()):
+            total = r.get(f"total_{endpoint}")
+            ppo = _row(ets, endpoint=endpoint, task=int(r["task"]), method="PPO-only")
             p = None if ppo is None else ppo.get("mean")
             out.append(
                 Comparison(
                     f"Task {int(r['task'])}",
-                    f"retrain {r['participant']}: total episodes to success vs PPO-only",
+                    f"retrain {r['participant']}: total {endpoint} vs PPO-only",
                     PAPER_RETRAIN if int(r["task"]) == 2 else "6 + ≈ 100 vs ≈ 400",
                     f"{_fmt(total, 0)} ({_fmt(r.get('prior_episodes'), 0)} human + "
-                    f"{_fmt(r.get('episodes_to_success'), 0)}) vs {_fmt(p)}",
+                    f"{_fmt(r.get(endpoint), 0)}) vs {_fmt(p)}",
                     "reached"
                     if total is not None and not pd.isna(total)
                     else "the retrained model did not meet the criterion",

@@ -66,7 +66,7 @@ def test_grid_keys_are_the_columns_beyond_the_comparison_columns(frame_of):
 
 U01 = "runs.csv: arm 'a', task 1, unit 'U01': "
 U02 = "runs.csv: arm 'a', task 1, unit 'U02': "
-WHOLE = "episodes_to_success must be a whole number ≥ 1 or empty"
+WHOLE = "episodes_to_first_success must be a whole number ≥ 1 or empty"
 
 
 @pytest.mark.parametrize(
@@ -74,11 +74,11 @@ WHOLE = "episodes_to_success must be a whole number ≥ 1 or empty"
     [
         (lambda f: f.drop(columns="unit"), "runs.csv: missing column 'unit'"),
         (lambda f: f.assign(unit="U01"), "runs.csv: arm 'a', task 1: unit 'U01' appears more than once"),
-        (lambda f: f.assign(episodes_to_success=[3, 99]), U02 + "episodes_to_success 99 is after the cap 60"),
-        (lambda f: f.assign(episodes_to_success=[3, 0]), U02 + WHOLE + " (got 0)"),
-        (lambda f: f.assign(episodes_to_success=[3.5, 4]), U01 + WHOLE + " (got 3.5)"),
-        (lambda f: f.assign(episodes_to_success=["x", 4]), U01 + WHOLE + " (got 'x')"),
-        (lambda f: f.assign(success=[False, True]), U01 + "success False contradicts episodes_to_success 3"),
+        (lambda f: f.assign(episodes_to_first_success=[3, 99]), U02 + "episodes_to_first_success 99 is after the cap 60"),
+        (lambda f: f.assign(episodes_to_first_success=[3, 0]), U02 + WHOLE + " (got 0)"),
+        (lambda f: f.assign(episodes_to_first_success=[3.5, 4]), U01 + WHOLE + " (got 3.5)"),
+        (lambda f: f.assign(episodes_to_first_success=["x", 4]), U01 + WHOLE + " (got 'x')"),
+        (lambda f: f.assign(success=[False, True]), U01 + "success False contradicts episodes_to_first_success 3"),
         (lambda f: f.assign(success=["maybe", True]), U01 + "success must be true or false (got 'maybe')"),
         (lambda f: f.assign(task=["one", 1]), "runs.csv: row 1: task must be a whole number (got 'one')"),
     ],
