@@ -21,7 +21,7 @@ FIGURES = [
     "likert",
     *(f"{kind}_task{t}" for t in (1, 2, 3) for kind in ("dominance", "curves", "force_error")),
 ]
-TABLES = ["likert", "dominance", "outcomes", "success_rates", "actions", "episodes_to_success", "adaptation"]
+TABLES = ["likert", "dominance", "outcomes", "success_rates", "actions", "success_episodes", "adaptation"]
 
 
 def _non_blank(path) -> bool:
@@ -48,8 +48,12 @@ def test_every_table_is_written_with_its_columns(small_result):
         outcomes
     )
     assert len(outcomes) == 4 * 3
-    ets = pd.read_csv(small_result.out / "episodes_to_success.csv")
+    ets = pd.read_csv(small_result.out / "success_episodes.csv")
     assert {"human-guided", "PPO-only"} <= set(ets["method"])
+    assert set(ets["endpoint"]) == {"episodes_to_first_success", "episodes_to_sustained_success"}
+    assert {"episodes_to_first_success", "episodes_to_sustained_success"} <= set(outcomes)
+    both = outcomes.dropna(subset=["episodes_to_first_success", "episodes_to_sustained_success"])
+    assert (both["episodes_to_sustained_success"] >= both["episodes_to_first_success"]).all()
 
 
 def test_success_follows_the_threshold(small_result):

@@ -11,7 +11,6 @@ import pytest
 from coadapt_study.analysis.inference import (
     DOMINANCE_FIRST,
     DOMINANCE_LAST,
-    EPISODES_TO_SUCCESS,
     MEASURE_COLUMNS,
     STATS_COLUMNS,
     SUCCESS,
@@ -150,7 +149,8 @@ def test_planned_tests_on_a_one_participant_study_do_not_crash_or_invent_numbers
     measures = _measures(
         [
             ("P1", VIBROTACTILE, 1, SUCCESS, 1.0),
-            ("P1", VIBROTACTILE, 1, EPISODES_TO_SUCCESS, 7.0),
+            ("P1", VIBROTACTILE, 1, "episodes_to_first_success", 7.0),
+            ("P1", VIBROTACTILE, 1, "episodes_to_sustained_success", 9.0),
             ("P1", VIBROTACTILE, 1, DOMINANCE_FIRST, 0.4),
             ("P1", VIBROTACTILE, 1, DOMINANCE_LAST, 0.7),
             ("P1", VIBROTACTILE, 0, "likert:calm", 4.0),
@@ -158,6 +158,13 @@ def test_planned_tests_on_a_one_participant_study_do_not_crash_or_invent_numbers
     )
     frame = planned_tests(measures, [1], [("calm", "I was calm.")])
     assert list(frame.columns) == STATS_COLUMNS
-    assert set(frame["family"]) == {"success_rate", "episodes_to_success", "likert", "dominance", "median"}
+    assert set(frame["family"]) == {
+        "success_rate",
+        "episodes_to_first_success",
+        "episodes_to_sustained_success",
+        "likert",
+        "dominance",
+        "median",
+    }
     assert frame["test"].str.contains("not run").all()
     assert frame[["p", "p_adj", "statistic", "effect"]].isna().all().all()

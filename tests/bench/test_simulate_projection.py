@@ -47,7 +47,8 @@ def _write_outcome(folder, **kw) -> None:
 
     from coadapt_study.simulate.arm_run import ArmOutcome
 
-    base = dict(arm="coadaptive", task=1, unit="P01", seed=0, condition="visual", episodes_to_success=None,
+    base = dict(arm="coadaptive", task=1, unit="P01", seed=0, condition="visual",
+                episodes_to_first_success=None, episodes_to_sustained_success=None, sustain_tests=2,
                 episodes_run=10, human_episodes=10, success_in_human_phase=False)  # fmt: skip
     outcome = ArmOutcome(**(base | kw))
     folder.mkdir(parents=True)

@@ -10,15 +10,8 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.learning.env import CoAdaptEnv
-from coadapt_study.ppo.baseline import episodes_to_success
+from coadapt_study.learning.success import episodes_to_first_success, episodes_to_sustained_success
 from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_KEYS, step_columns
-
-
-def test_episodes_to_success_is_the_first_test_of_the_final_successful_streak():
-    assert episodes_to_success([(10, False), (20, True), (30, False), (40, True), (50, True)]) == 40
-    assert episodes_to_success([(10, True), (20, True)]) == 10
-    assert episodes_to_success([(10, True), (20, False)]) is None
-    assert episodes_to_success([]) is None
 
 
 def test_cli_baseline_writes_a_complete_run_folder(tmp_path):
@@ -33,6 +26,11 @@ def test_cli_baseline_writes_a_complete_run_folder(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary) == set(RUN_SUMMARY_KEYS)
     assert summary["episodes"] == 4 and summary["kind"] == "baseline"
+    tests = [(int(e), bool(ok)) for e, ok in zip(curve["episode"], curve["success"], strict=True)]
+    assert summary["sustain_tests"] == 2  # the shipped protocol's
+    assert summary["episodes_to_first_success"] == episodes_to_first_success(tests)
+    assert summary["episodes_to_sustained_success"] == episodes_to_sustained_success(tests, 2)
+    assert summary["total_episodes_to_first_success"] == summary["episodes_to_first_success"]  # no prior
     env = CoAdaptEnv(1)
     n_obs, n_act = env.observation_space.shape[0], env.action_space.shape[0]
     sizes = {"obs": n_obs, "action_ai": n_act, "action_exec": n_act, "q": 7, "qd": 7}

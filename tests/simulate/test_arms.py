@@ -93,7 +93,7 @@ def outcomes() -> list[ArmOutcome]:
 
 def test_every_arm_trains_and_tests_after_every_episode(outcomes):
     for o in outcomes:
-        assert o.episodes_run == 2 or o.episodes_to_success is not None
+        assert o.episodes_run == 2 or o.episodes_to_sustained_success is not None
         assert [e for e, _ in o.tests] == list(range(1, o.episodes_run + 1))
         assert o.seed == 0 and o.unit == "P01"
     by_arm = {o.arm: o for o in outcomes}

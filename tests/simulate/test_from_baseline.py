@@ -49,7 +49,7 @@ def _protocol(folder: Path, source: str, until: int, every: int) -> Path:
     ],
     ids=["easy-T1-s0", "easy-T2-s1", "paper-T1-s2-off-schedule-cap"],
 )
-def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_first_successful_test(
+def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_sustained_success(
     tmp_path, source, task, seed, cap, until, every
 ):
     path = _protocol(tmp_path / "protocols", source, until, every)
@@ -64,13 +64,20 @@ def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_first_successful_test(
     arm = run_arm(ArmJob("ppo_only", task, f"P0{seed + 1}", seed, cap, ProtocolSource.of(path)))
 
     scheduled = [(e, r, ok) for e, r, ok in seen if e <= until or e % every == 0]
+    k = proto.learning.evaluation.sustain_tests
     first = next((e for e, _, ok in scheduled if ok), None)
-    expected = [(e, r) for e, r, _ in scheduled if first is None or e <= first]
+    # the run of k + 1 passes, by hand: the arm stops at its last test
+    ends = [scheduled[i + k][0] for i in range(len(scheduled) - k)
+            if all(ok for *_, ok in scheduled[i : i + k + 1])]  # fmt: skip
+    last = ends[0] if ends else None
+    expected = [(e, r) for e, r, _ in scheduled if last is None or e <= last]
     assert arm.tests == expected  # exact: the same doubles
-    assert arm.episodes_to_success == first
-    assert arm.episodes_run == (cap if first is None else first)
+    assert arm.episodes_to_first_success == first
+    assert arm.episodes_to_sustained_success == (None if last is None else expected[-k - 1][0])
+    assert arm.episodes_run == (cap if last is None else last)
     if source == "coadaptation-easy.yaml":
-        assert first is not None and first < cap  # the truncation is exercised
+        assert k >= 1 and last is not None and last < cap  # the truncation is exercised
+        assert arm.episodes_to_sustained_success >= first
     else:
         assert first is None and [e for e, *_ in seen] == [1, 2, 4, 5]
         assert [e for e, _ in arm.tests] == [1, 2, 4]
@@ -102,15 +109,26 @@ def test_a_success_only_at_the_baselines_off_schedule_last_test_is_not_the_arms(
     tests = {5: (0.5, False), 10: (0.2, False), 12: (0.05, True)}
     out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 12), 1, 0, 12, cfg, "P01")
     assert out is not None
-    assert out.tests == [(5, 0.5), (10, 0.2)] and out.episodes_to_success is None and out.episodes_run == 12
+    assert out.tests == [(5, 0.5), (10, 0.2)] and out.episodes_run == 12
+    assert out.episodes_to_first_success is None and out.episodes_to_sustained_success is None
 
 
 def test_the_first_success_counts_even_if_a_later_test_fails(tmp_path):
     cfg = load_protocol(default_protocol_path()).learning.evaluation
+    assert cfg.sustain_tests == 2
     tests = {1: (0.3, False), 2: (0.1, True), 3: (0.2, False), 4: (0.1, True)}
     out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 4), 1, 0, 4, cfg, "P01")
-    assert out is not None and out.episodes_to_success == 2 and out.tests == [(1, 0.3), (2, 0.1)]
+    assert out is not None and (out.episodes_to_first_success, out.episodes_to_sustained_success) == (2, None)
+    assert out.tests == [(1, 0.3), (2, 0.1), (3, 0.2), (4, 0.1)] and out.episodes_run == 4  # not sustained
     assert out.success and out.condition == "none" and out.human_episodes == 0
+
+
+def test_the_arm_ends_at_the_last_test_of_its_run_of_k_plus_1_passes(tmp_path):
+    cfg = load_protocol(default_protocol_path()).learning.evaluation  # k = 2
+    tests = {1: (0.1, True), 2: (0.3, False), 3: (0.1, True), 4: (0.1, True), 5: (0.1, True), 6: (0.5, False)}
+    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 8), 1, 0, 8, cfg, "P01")
+    assert out is not None and (out.episodes_to_first_success, out.episodes_to_sustained_success) == (1, 3)
+    assert [e for e, _ in out.tests] == [1, 2, 3, 4, 5] and out.episodes_run == 5 and out.sustain_tests == 2
 
 
 @pytest.mark.parametrize(

@@ -39,10 +39,11 @@ def test_retrain_leaves_the_human_phase_byte_identical_and_analyze_reads_it_all(
     assert summary["kind"] == "retrain" and summary["episodes"] == 3
     human_eps = pd.read_csv(data / "P01" / "episodes.csv").query("task == 2 and phase == 'human'")
     assert summary["prior_episodes"] == len(human_eps)
-    if summary["episodes_to_success"] is not None:
-        assert (
-            summary["total_episodes_to_success"] == summary["prior_episodes"] + summary["episodes_to_success"]
-        )
+    for endpoint in ("episodes_to_first_success", "episodes_to_sustained_success"):
+        if summary[endpoint] is not None:
+            assert summary[f"total_{endpoint}"] == summary["prior_episodes"] + summary[endpoint]
+        else:
+            assert summary[f"total_{endpoint}"] is None
     run = data / "P01" / "retrain" / "task2" / "s0"
     assert list(pd.read_csv(run / "learning_curve.csv").columns) == RUN_CURVE_COLUMNS
     assert _hashes(data / "P01") == before

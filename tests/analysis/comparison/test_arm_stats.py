@@ -127,3 +127,24 @@ def test_the_table_survives_a_csv_round_trip(three_arms):
     assert again["p"].equals(table["p"].astype(float)) or np.allclose(
         again["p"].to_numpy(float), table["p"].to_numpy(float), equal_nan=True
     )
+
+
+def test_both_endpoints_get_every_test_and_the_endpoint_column_names_them(frame_of):
+    sustained = {
+        "ppo_only": [None if v is None else v + 3 for v in SLOW],
+        "coadaptive": [v + 1 for v in FAST],
+    }
+    frame = frame_of({"ppo_only": SLOW, "coadaptive": FAST}, sustained=sustained)
+    table = comparison_stats(frame, 50, n_boot=200)
+    assert list(table.columns) == list(COMPARISON_STATS_COLUMNS) and COMPARISON_STATS_COLUMNS[0] == "endpoint"
+    first = table[table["endpoint"] == "episodes_to_first_success"]
+    later = table[table["endpoint"] == "episodes_to_sustained_success"]
+    assert len(first) == len(later) == 7 and list(table["endpoint"].iloc[:7]) == [first.iloc[0].endpoint] * 7
+    # each endpoint's table is the one computed from that column alone
+    alone = comparison_stats(
+        frame.drop(columns="episodes_to_first_success").assign(success=None), 50, n_boot=200
+    )
+    assert set(alone["endpoint"]) == {"episodes_to_sustained_success"}
+    pd.testing.assert_frame_equal(later.reset_index(drop=True), alone.reset_index(drop=True))
+    assert _row(first, "coadaptive", KM_MEDIAN)["estimate"] == 5
+    assert _row(later, "coadaptive", KM_MEDIAN)["estimate"] == 6

@@ -23,8 +23,10 @@ def _markdown(frame: pd.DataFrame, caps=40, **kw) -> str:
 def test_a_clear_difference_is_reported_as_one_the_data_can_tell(frame_of):
     text = _markdown(frame_of({"ppo_only": SLOW, "coadaptive": FAST, "disturbance": SLOW[::-1]}))
     lines = text.splitlines()
-    assert lines[0] == "# Arm comparison: episodes until the first successful test"
-    assert "## Task 1" in lines and "Caps (episodes): ppo_only 40, coadaptive 40, disturbance 40." in lines
+    assert lines[0] == "# Arm comparison: episodes to success"
+    assert "## `episodes_to_first_success`: episodes until the first successful test" in lines
+    assert "Every number in this section is of `episodes_to_first_success`." in lines
+    assert "### Task 1" in lines and "Caps (episodes): ppo_only 40, coadaptive 40, disturbance 40." in lines
     coadaptive = next(line for line in lines if line.startswith("- **`coadaptive`**"))
     assert "tended to need fewer episodes than `ppo_only`" in coadaptive
     assert "KM median 5 [" in coadaptive and "against 25 [" in coadaptive
@@ -59,3 +61,20 @@ def test_arms_where_nothing_succeeded_are_said_to_tell_nothing(frame_of):
     assert (
         "not run: not run" not in coadaptive and "KM median 2 [2, 4] against not reached (> 40)" in coadaptive
     )
+
+
+def test_each_endpoint_has_its_own_section_with_its_own_numbers(frame_of):
+    sustained = {
+        "ppo_only": [None if v is None or v > 30 else v + 6 for v in SLOW],
+        "coadaptive": [v + 2 for v in FAST],
+    }
+    frame = frame_of({"ppo_only": SLOW, "coadaptive": FAST}, sustained=sustained).assign(sustain_tests=2)
+    text = _markdown(frame)
+    first_at = text.index("## `episodes_to_first_success`: episodes until the first successful test")
+    sustained_at = text.index(
+        "## `episodes_to_sustained_success`: episodes until the first of 3 consecutive successful tests"
+    )
+    assert first_at < sustained_at and "`learning.evaluation.sustain_tests` = 2" in text
+    first, later = text[first_at:sustained_at], text[sustained_at:]
+    assert "KM median 5 [" in first and "against 25 [" in first
+    assert "KM median 7 [" in later and "against 31 [" in later and "KM median 5 [" not in later

@@ -66,7 +66,8 @@ def test_grid_keys_are_the_columns_beyond_the_comparison_columns(frame_of):
 
 U01 = "runs.csv: arm 'a', task 1, unit 'U01': "
 U02 = "runs.csv: arm 'a', task 1, unit 'U02': "
-WHOLE = "episodes_to_first_success must be a whole number ≥ 1 or empty"
+FIRST = "episodes_to_first_success"
+WHOLE = FIRST + " must be a whole number ≥ 1 or empty"
 
 
 @pytest.mark.parametrize(
@@ -74,15 +75,22 @@ WHOLE = "episodes_to_first_success must be a whole number ≥ 1 or empty"
     [
         (lambda f: f.drop(columns="unit"), "runs.csv: missing column 'unit'"),
         (lambda f: f.assign(unit="U01"), "runs.csv: arm 'a', task 1: unit 'U01' appears more than once"),
-        (lambda f: f.assign(episodes_to_first_success=[3, 99]), U02 + "episodes_to_first_success 99 is after the cap 60"),
+        (lambda f: f.assign(episodes_to_first_success=[3, 99]), U02 + FIRST + " 99 is after the cap 60"),
         (lambda f: f.assign(episodes_to_first_success=[3, 0]), U02 + WHOLE + " (got 0)"),
         (lambda f: f.assign(episodes_to_first_success=[3.5, 4]), U01 + WHOLE + " (got 3.5)"),
         (lambda f: f.assign(episodes_to_first_success=["x", 4]), U01 + WHOLE + " (got 'x')"),
-        (lambda f: f.assign(success=[False, True]), U01 + "success False contradicts episodes_to_first_success 3"),
+        (lambda f: f.assign(success=[False, True]), U01 + "success False contradicts " + FIRST + " 3"),
         (lambda f: f.assign(success=["maybe", True]), U01 + "success must be true or false (got 'maybe')"),
         (lambda f: f.assign(task=["one", 1]), "runs.csv: row 1: task must be a whole number (got 'one')"),
+        (lambda f: f.assign(episodes_to_sustained_success=[2, 4]),
+         U01 + "episodes_to_sustained_success 2 needs " + FIRST + " at or before it (got 3)"),
+        (lambda f: f.assign(episodes_to_first_success=[None, 4], success=[False, True],
+                            episodes_to_sustained_success=[5, None]),
+         U01 + "episodes_to_sustained_success 5 needs " + FIRST + " at or before it (got empty)"),
+        (lambda f: f.rename(columns={FIRST: "episodes_to_success"}),
+         "runs.csv: has 'episodes_to_success', a name retired for the two endpoints"),
     ],
-)
+)  # fmt: skip
 def test_bad_tables_get_one_line_errors_naming_the_file_and_row(frame_of, edit, message):
     frame = edit(frame_of({"a": [3, 4]}))
     with pytest.raises(AnalysisError) as info:
@@ -98,3 +106,21 @@ def test_a_missing_or_invalid_cap_is_named():
     with pytest.raises(AnalysisError, match="must be ≥ 1"):
         cap_of(0, "a", 1)
     assert cap_of(np.int64(7), "a", 1) == 7
+
+
+def test_each_endpoint_is_read_from_its_own_column_and_censored_where_not_reached(frame_of):
+    frame = frame_of({"a": [3, 4, None]}, sustained={"a": [3, 9, None]}).assign(episodes_run=[3, 12, 20])
+    first = arm_runs(frame, 20)[("a", 1)]
+    sustained = arm_runs(frame, 20, endpoint="episodes_to_sustained_success")[("a", 1)]
+    assert (first.endpoint, sustained.endpoint) == (
+        "episodes_to_first_success",
+        "episodes_to_sustained_success",
+    )
+    assert list(first.durations) == [3, 4, 20] and list(first.events) == [True, True, False]
+    assert list(sustained.durations) == [3, 9, 20] and list(sustained.events) == [True, True, False]
+    # a run stopped at its cap after a first success but before a sustained one is censored at the cap
+    capped = frame.assign(episodes_to_sustained_success=pd.array([3, None, None], dtype="Int64"))
+    again = arm_runs(capped, 20, endpoint="episodes_to_sustained_success")[("a", 1)]
+    assert list(again.durations) == [3, 12, 20] and list(again.events) == [True, False, False]
+    with pytest.raises(AnalysisError, match="unknown endpoint 'episodes_to_success'; valid: "):
+        arm_runs(frame, 20, endpoint="episodes_to_success")
