@@ -37,6 +37,22 @@ def test_compare_runs_every_arm_on_paired_units_and_resumes_what_is_unfinished(t
     ]  # fmt: skip
     assert set(table.loc[table["arm"] == "ppo_only", "condition"]) == {"none"}
     assert set(table.loc[table["arm"] == "coadaptive", "condition"]) <= {"visual", "vibrotactile_visual"}
+    both = table.dropna(subset=["episodes_to_first_success", "episodes_to_sustained_success"])
+    assert (both["episodes_to_sustained_success"] >= both["episodes_to_first_success"]).all()
+    sustained_only = (
+        table["episodes_to_sustained_success"].notna() & table["episodes_to_first_success"].isna()
+    )
+    assert not sustained_only.any()
+    assert set(table["sustain_tests"]) == {2}
+    stats = pd.read_csv(out / "comparison_stats.csv")
+    assert list(dict.fromkeys(stats["endpoint"])) == [
+        "episodes_to_first_success",
+        "episodes_to_sustained_success",
+    ]
+    for slug in ("first", "sustained"):
+        assert (out / f"km_task1_{slug}.png").is_file() and (out / f"km_task1_{slug}.pdf").is_file()
+    words = (out / "comparison.md").read_text()
+    assert "## `episodes_to_first_success`" in words and "## `episodes_to_sustained_success`" in words
     runs = sorted(p for p in (out / "arms").iterdir())
     assert [p.name for p in runs] == [
         "T1-coadaptive-P01",

@@ -117,9 +117,15 @@ def test_a_sweep_runs_every_cell_writes_its_files_and_resumes(tmp_path, tiny_pro
     assert len(table) == 2 * 2 * 2  # cells x arms x units
     assert set(table["learning.ppo.log_std_init"]) == {-1, 0}
     stats = pd.read_csv(out / "sweep_stats.csv")
-    assert set(stats["arm"]) == {"coadaptive"} and len(stats) == 2  # one ratio per cell
+    assert set(stats["arm"]) == {"coadaptive"} and len(stats) == 2 * 2  # one ratio per cell and endpoint
+    assert (
+        list(stats["endpoint"]) == ["episodes_to_first_success"] * 2 + ["episodes_to_sustained_success"] * 2
+    )
     assert {"ratio", "ci_low", "ci_high", "verdict", "median", "reference_median"} <= set(stats.columns)
-    assert list((out / "figures").glob("*.png")) and (out / "sweep.md").read_text().startswith("# Sweep")
+    for slug in ("first", "sustained"):
+        assert list((out / "figures").glob(f"sweep_{slug}_task1_*.png"))
+    words = (out / "sweep.md").read_text()
+    assert words.startswith("# Sweep") and "## `episodes_to_sustained_success`" in words
     for cell in ("learning.ppo.log_std_init=-1", "learning.ppo.log_std_init=0"):
         assert (out / "cells" / cell / "comparison.csv").is_file()
     outcomes = sorted((out / "cells").glob(f"*/arms/*/{ARM_OUTCOME_FILE}"))
