@@ -1,8 +1,9 @@
 """Seed bounds: what stable-baselines3 accepts, and the room derived seeds need.
 
 SB3 seeds numpy's legacy ``RandomState`` (and the env's), which takes 0 .. 2**32 - 1. Seeds derived from a
-command's ``--seed`` must stay inside that range too: a session's blocks use ``seed + task``
-(:data:`SESSION_SEED_MAX`), a simulation's participants ``seed * 1000 + index``
+command's ``--seed`` must stay inside that range too: every block of a session trains from the
+session's seed (:data:`SESSION_SEED_MAX`), as the PPO-only baseline of that seed does, so that a
+session and its baseline are paired; a simulation's participants use ``seed * 1000 + index``
 (:data:`SIMULATION_SEED_MAX`). Commands check their seeds against these bounds before anything runs.
 """
 
@@ -10,8 +11,8 @@ from __future__ import annotations
 
 #: The largest seed SB3 accepts.
 SEED_MAX = 2**32 - 1
-#: The largest base seed of a session (its blocks are seeded ``seed + task``, task <= 3).
-SESSION_SEED_MAX = SEED_MAX - 3
+#: The largest seed of a session (every block is seeded with it).
+SESSION_SEED_MAX = SEED_MAX
 #: The largest simulated cohort (participant ids P01..P999).
 MAX_COHORT = 999
 #: Participant ``i``'s session seed is ``seed * SIMULATION_SEED_STRIDE + i``.

@@ -153,7 +153,7 @@ learning:                    # the PPO agent (section II.C)
     sustain_tests: 2                 # sustained success: 3 consecutive passing tests (k = 2; 0 = first pass)
   baseline:                  # PPO-only comparison
     episodes: {1: 600, 2: 700, 3: 400}
-    seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]   # one per paired unit of the arms (P01..P10 train from seeds 0..9)
+    seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]   # one per paired unit: P01..P10's sessions and arm runs train from seeds 0..9
 
 human:
   feedback:

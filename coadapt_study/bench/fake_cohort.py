@@ -150,7 +150,7 @@ def generate_cohort(
                 "package_version": __version__,
                 "versions": software_versions(),
                 "git_commit": None,
-                "seeds": {"base": seed * 1000 + i, **{f"task{t}": seed * 1000 + i + t for t in limits}},
+                "seeds": {"base": seed * 1000 + i, **{f"task{t}": seed * 1000 + i for t in limits}},
                 "device": "synthetic",
                 "condition_label": cond.label,
                 "vibrotactile": cond.vibrotactile,

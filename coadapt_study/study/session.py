@@ -153,8 +153,8 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
         self.seed = participant_seed(self.pid, opts.seed)
         if not 0 <= self.seed <= SESSION_SEED_MAX:
             raise ParticipantError(
-                f"--seed {self.seed}: must be within 0..{SESSION_SEED_MAX} (each block is seeded "
-                f"seed + task, and stable-baselines3 takes seeds up to {SEED_MAX})"
+                f"--seed {self.seed}: must be within 0..{SESSION_SEED_MAX} (stable-baselines3 takes seeds "
+                f"up to {SEED_MAX})"
             )
         self.blocks = self._requested_blocks()
         self.answers = self._load_answers(opts.answers) if opts.answers else None
@@ -270,7 +270,7 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
             "package_version": __version__,
             "versions": software_versions(),
             "git_commit": git_commit(),
-            "seeds": {"base": self.seed, **{f"task{b.task}": self.seed + b.task for b in self.study.blocks}},
+            "seeds": {"base": self.seed, **{f"task{b.task}": self.seed for b in self.study.blocks}},
             "device": self.opts.device,
             "condition_label": condition.label,
             "vibrotactile": condition.vibrotactile,
@@ -365,7 +365,7 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
                     self._screenshot_saved = True
 
         runner = BlockRunner(
-            self.protocol, block, rec, channel, self.seed + block.task, self.term.say,
+            self.protocol, block, rec, channel, self.seed, self.term.say,  # paired with baseline seed
             wait_to_start=self._wait_to_start(channel, screens) if self.person else None,
             device_snapshot=device.snapshot if device.snapshots else None, loop=self.loop,
             after_episode=after_episode,
