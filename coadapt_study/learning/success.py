@@ -75,6 +75,13 @@ def episodes_to_sustained_success(tests: Sequence[tuple[int, bool]], k: int) -> 
     return None
 
 
+def endpoint_words(endpoint: str, k: int | None = None) -> str:
+    """``endpoint`` in words (:data:`ENDPOINT_WORDS`), with the run length ``k + 1`` written out when
+    ``k`` is known."""
+    words = ENDPOINT_WORDS[endpoint]
+    return words if k is None else words.replace("sustain_tests + 1", str(k + 1))
+
+
 def check_not_retired(keys: Iterable[str], where: str, error: type[CoadaptError]) -> None:
     """Refuse, in one line naming ``where``, a record or table that has :data:`RETIRED_NAME`.
 

@@ -28,7 +28,7 @@ import pandas as pd
 
 from coadapt_study.analysis.comparison import ratio_to_reference, sweep_figures
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
-from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINT_WORDS, ENDPOINTS
+from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS, endpoint_words
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
@@ -207,7 +207,7 @@ def sweep_markdown(ratios: pd.DataFrame, axes: tuple[GridAxis, ...]) -> str:
         "Each endpoint has its own section and every number in it is of that endpoint.", "",
     ]  # fmt: skip
     for endpoint in dict.fromkeys(ratios["endpoint"]):
-        lines += [f"## `{endpoint}`: {ENDPOINT_WORDS[endpoint]}", ""]
+        lines += [f"## `{endpoint}`: {endpoint_words(endpoint)}", ""]
         lines += _endpoint_lines(ratios[ratios["endpoint"] == endpoint])
     return "\n".join(lines)
 

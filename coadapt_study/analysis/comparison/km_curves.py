@@ -24,7 +24,7 @@ from coadapt_study.analysis.comparison.arm_stats import REFERENCE, episodes_text
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, ArmRuns, Caps, arm_runs, arms_in_order
 from coadapt_study.analysis.figures import BASELINE_COLOUR, CONDITION_PALETTE, _figure, _save
 from coadapt_study.errors import AnalysisError
-from coadapt_study.learning.success import ENDPOINT_WORDS, FIRST_SUCCESS
+from coadapt_study.learning.success import FIRST_SUCCESS, endpoint_words
 
 #: Line styles after the reference's solid line: arms whose curves coincide (e.g. none succeeded) stay
 #: visible through each other's gaps.
@@ -98,7 +98,7 @@ def km_figure(
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("training episode")
     ax.set_title(
-        f"Task {task}: {_endpoint_words(endpoint, sustain_tests)}\n"
+        f"Task {task}: {endpoint_words(endpoint, sustain_tests)}\n"
         f"Kaplan–Meier estimate of {endpoint}, 95 % CI band; | = unit censored (not reached by then)",
         fontsize=9.5,
     )
@@ -106,11 +106,6 @@ def km_figure(
     fig.legend(loc="outside lower center", ncols=ncols, fontsize=7.5, frameon=False,
                title="arm: units succeeded, KM median episode [95 % CI]", title_fontsize=7.5)  # fmt: skip
     return _save(fig, Path(f"{out_stem}.png"))
-
-
-def _endpoint_words(endpoint: str, k: int | None) -> str:
-    words = ENDPOINT_WORDS[endpoint]
-    return words if k is None else words.replace("sustain_tests + 1", str(k + 1))
 
 
 def _label(r: ArmRuns) -> str:

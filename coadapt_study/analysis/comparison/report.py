@@ -24,7 +24,7 @@ from coadapt_study.analysis.comparison.arm_stats import (
     format_p,
 )
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, Caps, arm_runs, arms_in_order, tasks_of
-from coadapt_study.learning.success import ENDPOINT_WORDS, FIRST_SUCCESS
+from coadapt_study.learning.success import FIRST_SUCCESS, endpoint_words
 
 _INTRO = (
     "Each unit is one participant (or PPO seed) trained in every arm with the same PPO seed. "
@@ -52,21 +52,22 @@ def comparison_markdown(
 ) -> str:
     """The text of ``comparison.md`` from the runs (``frame``) and their :func:`comparison_stats` table."""
     k = _sustain_tests(frame)
+    runs = "k + 1" if k is None else k + 1
     lines = ["# Arm comparison: episodes to success", ""]
-    lines += [_INTRO.format(ref=f"`{reference}`", alpha=ALPHA, k=k, runs="k + 1" if k == "?" else k + 1), ""]
+    lines += [_INTRO.format(ref=f"`{reference}`", alpha=ALPHA, k="k" if k is None else k, runs=runs), ""]
     endpoints = list(dict.fromkeys(stats["endpoint"])) if len(stats) else [FIRST_SUCCESS]
     for endpoint in endpoints:
-        words = ENDPOINT_WORDS[endpoint].replace("sustain_tests + 1", str(k + 1) if k != "?" else "k + 1")
+        words = endpoint_words(endpoint, k)
         lines += [f"## `{endpoint}`: {words}", "", f"Every number in this section is of `{endpoint}`.", ""]
         at = stats[stats["endpoint"] == endpoint]
         lines += _endpoint_section(frame, at, caps, reference, source, endpoint)
     return "\n".join(lines).rstrip("\n") + "\n"
 
 
-def _sustain_tests(frame: pd.DataFrame) -> int | str:
-    """The ``k`` of the runs' sustained endpoint (``?`` where the table does not say or mixes values)."""
+def _sustain_tests(frame: pd.DataFrame) -> int | None:
+    """The ``k`` of the runs' sustained endpoint (None where the table does not say or mixes values)."""
     values = set(frame["sustain_tests"].dropna().astype(int)) if "sustain_tests" in frame else set()
-    return values.pop() if len(values) == 1 else "?"
+    return values.pop() if len(values) == 1 else None
 
 
 def _endpoint_section(

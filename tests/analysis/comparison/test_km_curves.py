@@ -59,3 +59,20 @@ def test_a_long_reference_cap_beside_early_successes_gets_a_log_axis(tmp_path, f
 def test_a_task_without_runs_is_a_one_line_error(tmp_path, frame_of):
     with pytest.raises(AnalysisError, match=r"comparison.csv: no run of task 2 to draw \(tasks: \[1\]\)"):
         km.km_figure(frame_of({"ppo_only": [3]}), 30, 2, tmp_path / "km_task2")
+
+
+def test_each_endpoint_is_drawn_from_its_column_and_named_in_the_title(tmp_path, frame_of, monkeypatch):
+    seen = _drawn(monkeypatch)
+    sustained = {"ppo_only": [12, None, None], "coadaptive": [4, 6, 9]}
+    frame = frame_of({"ppo_only": [10, 14, None], "coadaptive": [2, 3, 5]}, sustained=sustained)
+    km.km_figure(frame, 30, 1, tmp_path / "first")
+    km.km_figure(
+        frame, 30, 1, tmp_path / "sustained", endpoint="episodes_to_sustained_success", sustain_tests=2
+    )
+    first, later = seen
+    assert "first successful test" in first.get_title() and "episodes_to_first_success" in first.get_title()
+    assert "3 consecutive successful tests" in later.get_title()
+    assert "episodes_to_sustained_success" in later.get_title()
+    labels = [t.get_text() for t in later.figure.legends[0].get_texts()]
+    assert any(t.startswith("coadaptive (cap 30): 3/3, 6") for t in labels)  # the sustained median
+    assert any(t.startswith("ppo_only (cap 30): 1/3") for t in labels)
