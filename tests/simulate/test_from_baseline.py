@@ -40,9 +40,10 @@ def _protocol(folder: Path, source: str, until: int, every: int) -> Path:
 @pytest.mark.parametrize(
     ("source", "task", "seed", "cap", "until", "every"),
     [
-        # the easy regime: PPO alone succeeds within a few episodes, so the arm stops early
-        ("coadaptation-easy.yaml", 1, 0, 5, 100, 5),
-        ("coadaptation-easy.yaml", 2, 1, 5, 100, 5),
+        # the easy regime: PPO alone succeeds within a few episodes; in Task 1 it holds it, so the arm
+        # stops at its sustained success before the cap, in Task 2 it trains on to the cap
+        ("coadaptation-easy.yaml", 1, 0, 8, 100, 5),
+        ("coadaptation-easy.yaml", 2, 1, 8, 100, 5),
         # the paper's regime: no success within the cap; tests after 1, 2, 4, and the baseline's
         # extra test after its last episode (5, off the schedule) is not the arm's
         ("coadaptation.yaml", 1, 2, 5, 2, 2),
@@ -75,9 +76,11 @@ def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_sustained_success(
     assert arm.episodes_to_first_success == first
     assert arm.episodes_to_sustained_success == (None if last is None else expected[-k - 1][0])
     assert arm.episodes_run == (cap if last is None else last)
-    if source == "coadaptation-easy.yaml":
+    if source == "coadaptation-easy.yaml" and task == 1:
         assert k >= 1 and last is not None and last < cap  # the truncation is exercised
         assert arm.episodes_to_sustained_success >= first
+    elif source == "coadaptation-easy.yaml":  # a first pass the run trained on from, not sustained by the cap
+        assert first is not None and first < cap and last is None and arm.episodes_run == cap
     else:
         assert first is None and [e for e, *_ in seen] == [1, 2, 4, 5]
         assert [e for e, _ in arm.tests] == [1, 2, 4]
