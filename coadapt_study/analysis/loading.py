@@ -17,6 +17,7 @@ The contract is :mod:`coadapt_study.recording.records`; this module never import
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -174,8 +175,10 @@ def _load_participant(
     manifest = _load_manifest(folder, pid, issues)
     episodes = _load_episodes(folder, pid, issues)
     condition = _resolve_condition(pid, manifest, registry, episodes, issues)
-    threshold = _manifest_threshold(manifest, pid, issues)
-    sustain_tests = _manifest_sustain_tests(manifest, pid, issues)
+    threshold = _manifest_evaluation(manifest, pid, issues, "success_threshold", lambda v: v > 0)
+    sustain_tests = int(
+        _manifest_evaluation(manifest, pid, issues, "sustain_tests", lambda v: v >= 0 and v.is_integer())
+    )
     step_files = _index_steps(folder, pid, episodes, issues, check_step_schemas)
     check_task_blocks(pid, episodes, issues)
     check_success_flags(pid, episodes, threshold, issues)
@@ -326,40 +329,24 @@ def _resolve_condition(
     return str(condition)
 
 
-def _manifest_threshold(manifest: dict[str, Any], pid: str, issues: list[DataIssue]) -> float:
-    value = dig(manifest, "protocol", "learning", "evaluation", "success_threshold")
-    threshold = as_float(value)
-    if not np.isfinite(threshold) or threshold <= 0:
-        fallback = shipped_protocol().learning.evaluation.success_threshold
-        if manifest:
-            issues.append(
-                DataIssue(
-                    pid,
-                    None,
-                    "manifest has no protocol.learning.evaluation.success_threshold; "
-                    f"the shipped protocol's {fallback} used",
-                )
-            )
-        return fallback
-    return threshold
-
-
-def _manifest_sustain_tests(manifest: dict[str, Any], pid: str, issues: list[DataIssue]) -> int:
-    """The session's ``k`` of the sustained endpoint; the shipped protocol's (noted as an issue) where
-    the manifest has none, e.g. a session recorded before the field existed: its test records do not
-    depend on ``k``, so its endpoints are still computed, with the shipped ``k``."""
-    value = as_float(dig(manifest, "protocol", "learning", "evaluation", "sustain_tests"))
-    if np.isfinite(value) and value >= 0 and float(value).is_integer():
-        return int(value)
-    fallback = shipped_protocol().learning.evaluation.sustain_tests
+def _manifest_evaluation(
+    manifest: dict[str, Any], pid: str, issues: list[DataIssue], field: str, valid: Callable[[float], bool]
+) -> float:
+    """``protocol.learning.evaluation.<field>`` of the manifest, else the shipped protocol's (an issue):
+    test records do not depend on ``sustain_tests``, so the endpoints of a session without it are kept."""
+    value = as_float(dig(manifest, "protocol", "learning", "evaluation", field))
+    if np.isfinite(value) and valid(value):
+        return value
+    fallback = getattr(shipped_protocol().learning.evaluation, field)
     if manifest:
         issues.append(
             DataIssue(
-                pid, None,
-                "manifest has no protocol.learning.evaluation.sustain_tests; "
+                pid,
+                None,
+                f"manifest has no protocol.learning.evaluation.{field}; "
                 f"the shipped protocol's {fallback} used",
             )
-        )  # fmt: skip
+        )
     return fallback
 
 
