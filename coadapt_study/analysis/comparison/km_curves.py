@@ -99,7 +99,7 @@ def km_figure(
         ax.set_xlabel("training episode")
     ax.set_title(
         f"Task {task}: {endpoint_words(endpoint, sustain_tests)}\n"
-        f"Kaplan–Meier estimate of {endpoint}, 95 % CI band; | = unit censored (not reached by then)",
+        f"Kaplan–Meier estimate of {endpoint}, 95 % CI band\n| = unit censored (not reached by then)",
         fontsize=9.5,
     )
     ax.grid(alpha=0.3)
