@@ -9,8 +9,8 @@ Phases (each phase's jobs run in parallel, queued longest first):
    worst of the Task-2 test episode), and the retraining plans of the regular tasks (the worst failed
    Task-2 model, 150 episodes). The ``ppo_only`` arm of a (task, seed) whose baseline finished (in
    this run or an earlier one) is read from that baseline run instead of trained again
-   (:mod:`coadapt_study.simulate.from_baseline`: it is the baseline run up to its first successful
-   test); a ``ppo_only`` run whose baseline failed is trained here;
+   (:mod:`coadapt_study.simulate.from_baseline`: it is the baseline run up to its sustained
+   success); a ``ppo_only`` run whose baseline failed is trained here;
 3. the retraining plans of the selected tasks (Task 3's human-initialised fine-tuning);
 4. ``coadapt analyze`` on the result and the reproduction report (paper beside ours).
 
