@@ -47,7 +47,7 @@ def hand_protocol(tasks: int, episodes: int) -> dict:
     """A hand-written slice of a protocol mapping (what the analysis reads) for hand-built folders."""
     return {
         "version": "hand-built-1",
-        "learning": {"evaluation": {"success_threshold": 0.12}},
+        "learning": {"evaluation": {"success_threshold": 0.12, "sustain_tests": 2}},
         "study": {
             "blocks": [
                 {"task": t, "max_episodes": episodes, "selected_only": False} for t in range(1, tasks + 1)

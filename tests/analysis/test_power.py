@@ -43,7 +43,9 @@ def test_separated_success_has_power_one_at_five_and_zero_at_two_per_arm():
     assert success.loc[2, "ci_high"] == pytest.approx(1 - 0.025 ** (1 / 20))
     calm = table.loc[table["outcome"].str.startswith("calm")]
     assert (calm["power"] == 0.0).all()  # identical answers in both arms never differ
-    assert len(draws) == 2 * 20 * 4  # two sizes x 20 draws x four planned tests (two cannot run)
+    # two sizes x 20 draws x five planned tests (success, first and sustained success, calm, dominance;
+    # the two endpoints and dominance have no data and cannot run)
+    assert len(draws) == 2 * 20 * 5
 
 
 def test_power_is_reproducible_for_a_seed():
