@@ -2,8 +2,8 @@
 
 The API, each taking a ``comparison.csv`` (or ``sweep.csv``) table and the episode cap of each arm:
 
-* :func:`comparison_stats` -> the ``comparison_stats.csv`` table (:mod:`.arm_stats`);
-* :func:`km_figure` -> ``km_taskT.png`` / ``.pdf`` (:mod:`.km_curves`);
+* :func:`comparison_stats` -> the ``comparison_stats.csv`` table, per endpoint (:mod:`.arm_stats`);
+* :func:`km_figure` -> ``km_taskT_<endpoint>.png`` / ``.pdf`` (:mod:`.km_curves`);
 * :func:`comparison_markdown` -> the text of ``comparison.md`` (:mod:`.report`);
 * :func:`ratio_to_reference` -> per sweep cell, each arm's KM median over the reference's (:mod:`.ratio`),
   drawn by :func:`ratio_heatmap`, :func:`ratio_lineplot` and :func:`sweep_figures` (:mod:`.ratio_figures`).
