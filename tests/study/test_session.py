@@ -83,6 +83,9 @@ def test_whole_synthetic_participant_runs_and_every_file_matches_the_contract(tm
         "ended_at",
     ):
         assert key in manifest, key
+    # every block trains from the session's seed, as the PPO-only baseline of that seed does (paired)
+    seeds = manifest["seeds"]
+    assert {k: v for k, v in seeds.items() if k.startswith("task")} and set(seeds.values()) == {seeds["base"]}
     events = [json.loads(line) for line in (folder / "events.jsonl").read_text().splitlines()]
     names = [e["event"] for e in events]
     assert names[0] == "session_started" and names[1] == "consent"
