@@ -11,11 +11,15 @@ and a test that cannot run (too few units, the reference arm absent, no common u
   succeeded counts as the cap, with a stratified-bootstrap 95 % CI (:mod:`.aggregates`).
 * ``logrank`` (arms other than the reference): lifelines' log-rank test against the reference arm;
   ``statistic`` is the chi-square (1 dof), ``p_holm`` Holm-adjusted across the arms of the task.
-* ``probability_of_improvement``: P(arm needs fewer episodes than the reference) + 0.5 P(tie), both at
-  their common cap, with a bootstrap 95 % CI (:mod:`.aggregates`); 0.5 is no difference.
+* ``unpaired_probability_of_improvement``: P(arm needs fewer episodes than the reference) + 0.5 P(tie)
+  over all pairs of runs (any unit against any), both at their common cap, with a bootstrap 95 % CI
+  (:mod:`.aggregates`); 0.5 is no difference.
 * ``sign_test``: the paired test, unit by unit, of which arm succeeded first (exact binomial sign test,
   :mod:`.paired`), with ``wins`` / ``losses`` / ``ties`` counts from the arm's side, ``statistic`` the
   share of wins among untied units, ``p_holm`` Holm-adjusted across the arms of the task.
+* ``paired_probability_of_improvement``: the share of paired units where the arm succeeded first, a tie
+  counting 1/2 (:func:`.paired.paired_improvement`), with a paired-bootstrap 95 % CI over the units and
+  the ``wins`` / ``losses`` / ``ties`` counts; 0.5 is no difference.
 
 Holm's correction comes from pingouin (``multicomp``), the log-rank test and the KM fit from lifelines,
 the sign test from scipy; nothing here re-implements a test.
@@ -33,7 +37,7 @@ import pandas as pd
 from pingouin import multicomp
 
 from coadapt_study.analysis.comparison import aggregates, survival
-from coadapt_study.analysis.comparison.paired import sign_test
+from coadapt_study.analysis.comparison.paired import paired_improvement, sign_test
 from coadapt_study.analysis.comparison.runs import (
     COMPARISON_FILE,
     ArmRuns,
@@ -57,18 +61,22 @@ ALPHA = 0.05
 KM_MEDIAN = "km_median"
 IQM = "iqm_failures_at_cap"
 LOGRANK = "logrank"
-POI = "probability_of_improvement"
+POI = "unpaired_probability_of_improvement"
 SIGN_TEST = "sign_test"
+PAIRED_POI = "paired_probability_of_improvement"
 #: The tests of each arm, in row order; the reference arm has the first two only.
-ARM_TESTS = (KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST)
+ARM_TESTS = (KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST, PAIRED_POI)
 HOLM_TESTS = (LOGRANK, SIGN_TEST)
 
 _METHODS = {
     KM_MEDIAN: "Kaplan–Meier median, failures censored at the cap; 95 % CI from lifelines' Greenwood band",
     IQM: "interquartile mean, failures counted at the cap; stratified percentile bootstrap 95 % CI",
     LOGRANK: "log-rank test vs the reference (lifelines; chi-square, 1 dof, two-sided)",
-    POI: "P(fewer episodes than the reference) + 0.5 P(tie), at the common cap; percentile bootstrap 95 % CI",
+    POI: "unpaired: P(fewer episodes than the reference) + 0.5 P(tie) over all pairs of runs, at the common "
+         "cap; percentile bootstrap 95 % CI, arms resampled independently",
     SIGN_TEST: "paired sign test of which arm succeeded first (exact binomial, two-sided), at the common cap",
+    PAIRED_POI: "share of paired units where the arm succeeded first, ties count 1/2, at the common cap; "
+                "paired percentile bootstrap 95 % CI over the units",
 }  # fmt: skip
 
 
@@ -134,6 +142,7 @@ def comparison_stats(
             task_rows.append(_logrank_row(r, ref, reference))
             task_rows.append(_poi_row(r, ref, reference, n_boot, rng))
             task_rows.append(_sign_row(r, ref, reference))
+            task_rows.append(_paired_poi_row(r, ref, reference, n_boot, rng))
         for test in HOLM_TESTS:
             _holm([row for row in task_rows if row.test == test])
         rows += task_rows
@@ -250,6 +259,28 @@ def _sign_row(r: ArmRuns, ref: ArmRuns | None, reference: str) -> StatsRow:
         return row
     row.reported = f"{counts}; p = {format_p(res.p)}"
     row.note = f"common cap {res.common_cap}"
+    return row
+
+
+def _paired_poi_row(
+    r: ArmRuns, ref: ArmRuns | None, reference: str, n_boot: int, rng: np.random.Generator
+) -> StatsRow:
+    missing = _missing(r, ref, reference, PAIRED_POI)
+    if missing is not None:
+        return missing
+    assert ref is not None
+    row = StatsRow(r.task, r.arm, reference, PAIRED_POI, r.n, r.successes)
+    res = paired_improvement(r, ref, n_boot, rng)
+    if res.pairs < MIN_UNITS:
+        row.note = f"not run: {res.pairs} unit(s) in common with the reference (needs ≥ {MIN_UNITS})"
+        return row
+    row.wins, row.losses, row.ties = res.wins, res.losses, res.ties
+    row.estimate, row.ci_low, row.ci_high = res.estimate, res.ci_low, res.ci_high
+    row.reported = f"{res.estimate:.2f} [{res.ci_low:.2f}, {res.ci_high:.2f}]"
+    row.note = (
+        f"first in {res.wins}, later in {res.losses}, tied in {res.ties} of {res.pairs} paired units "
+        f"(a tie counts 1/2), common cap {res.common_cap}"
+    )
     return row
 
 

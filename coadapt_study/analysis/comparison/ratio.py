@@ -3,21 +3,39 @@
 For each group of runs (a sweep cell: the grid-key columns of ``sweep.csv``; the whole table when there
 are none), each task and each arm other than the reference: the arm's KM median episodes to success
 divided by the reference arm's, on the units both ran (paired), with a paired bootstrap 95 % CI (the same
-resampled units for both arms). A ratio below 1 means the arm succeeds in fewer episodes.
+resampled units for both arms). A ratio below 1 means the arm succeeds in fewer episodes. The input is one
+endpoint's column of episodes to success (``runs.arm_runs`` reads it), so every statistic here is of one
+endpoint.
 
 A median that is not reached makes the ratio open-ended, and the table says so in ``relation``:
 
 * ``=``: both medians reached; ``ratio`` is their quotient;
 * ``>``: the arm's median is not reached; ``ratio`` is a lower bound (the arm's last observed episode
   over the reference's median);
-* ``<``: the reference's median is not reached; ``ratio`` is an upper bound;
+* ``<``: the reference's median is not reached; ``ratio`` is an upper bound (the arm's median over the
+  reference's last observed episode);
 * ``undefined``: neither is reached; ``ratio`` is empty.
 
-In a resample the same rule gives ``inf`` (arm not reached), ``0`` (reference not reached) or no value
-(neither; left out of the CI, counted in ``undefined_share``). The CI is the percentile interval of the
-resampled ratios, read as actual resample values (``lower`` / ``higher`` order statistics) so that an
-unbounded side is ``inf`` rather than an interpolation. ``crosses_one`` is True when the CI contains 1
-(or the ratio is undefined): there the data cannot tell the arm from the reference.
+Every resample gets the same rule, as an interval ``[lo, hi]`` that holds its ratio: one value when both
+medians are reached, ``[f_a / m_r, ∞)`` when the arm's is not (``f_a``: the arm's last observed episode in
+the resample), ``(0, m_a / f_r]`` when the reference's is not, and ``(0, ∞)`` when neither is. A resample
+is *below 1* when ``hi < 1``, *above 1* when ``lo > 1``, and *undefined* otherwise: its ratio may lie on
+either side of 1 (neither median reached, or the bound of an open-ended ratio does not settle the side),
+so it counts as "cannot tell". ``undefined_share`` is the share of undefined resamples among all
+``n_boot``. The verdict is ``faster`` when at least 97.5 % of all resamples are below 1, ``slower`` when at
+least 97.5 % are above 1, else ``cannot tell``; with more than 2.5 % undefined resamples there is no
+verdict.
+
+The CI is the percentile interval read off the same intervals, on their outer side: the lower end is the
+value that at least 97.5 % of the resamples' ``lo`` reach, the upper end the value that at least 97.5 %
+of their ``hi`` stay under, so that the CI excludes 1 exactly where there is a verdict. An end that an
+open-ended resample leaves open is written as a bound, never as 0 or ∞: ``ci_low_relation`` ``<`` says
+the lower end is below ``ci_low`` (read off the resamples' ``hi``), ``ci_high_relation`` ``>`` says the
+upper end is above ``ci_high`` (read off their ``lo``); an end that no resample bounds is empty, with
+relation ``?``. ``reported`` prints them as ``0.23 [< 0.05, 0.88]`` or ``>3.33 [2.10, > 5.00]``.
+
+The paired probability of improvement (:func:`.paired.paired_improvement`) is given per row too, with
+its percentile CI over the same resamples of units.
 """
 
 from __future__ import annotations
@@ -31,6 +49,7 @@ import pandas as pd
 
 from coadapt_study.analysis.comparison import survival
 from coadapt_study.analysis.comparison.arm_stats import BOOTSTRAP_SEED, MIN_UNITS, REFERENCE, median_text
+from coadapt_study.analysis.comparison.paired import first_to_succeed, improvement_scores
 from coadapt_study.analysis.comparison.runs import (
     SWEEP_FILE,
     ArmRuns,
@@ -44,11 +63,17 @@ from coadapt_study.errors import AnalysisError
 
 RATIO_BOOTSTRAP = 2000
 CONFIDENCE = 0.95
+#: The share of all resamples that must lie on one side of 1 for a verdict (the CI's one-sided tail).
+VERDICT_SHARE = 1.0 - (1.0 - CONFIDENCE) / 2.0
 RATIO_COLUMNS: tuple[str, ...] = (
-    "task", "arm", "reference", "pairs", "median", "reference_median", "ratio", "relation", "ci_low",
-    "ci_high", "crosses_one", "undefined_share", "verdict", "reported", "note",
+    "task", "arm", "reference", "pairs", "median", "reference_median", "ratio", "relation",
+    "ci_low_relation", "ci_low", "ci_high_relation", "ci_high", "crosses_one", "below_one_share",
+    "above_one_share", "undefined_share", "verdict", "reported", "paired_improvement",
+    "paired_improvement_ci_low", "paired_improvement_ci_high", "note",
 )  # fmt: skip
 FASTER, SLOWER, CANNOT_TELL = "faster", "slower", "cannot tell"
+#: ``ci_*_relation``: the end is this value, below it, above it, or not bounded by any resample.
+EXACT, BELOW, ABOVE, UNBOUNDED = "=", "<", ">", "?"
 
 
 def ratio_to_reference(
@@ -98,13 +123,18 @@ def _crc(text: str) -> int:
     return zlib.crc32(text.encode())
 
 
+def _empty_row(arm: ArmRuns, reference: str) -> dict:
+    row = dict.fromkeys(RATIO_COLUMNS, math.nan)
+    row.update(task=arm.task, arm=arm.arm, reference=reference, pairs=0, relation="undefined",
+               ci_low_relation=UNBOUNDED, ci_high_relation=UNBOUNDED, crosses_one=True,
+               verdict=CANNOT_TELL, reported="", note="")  # fmt: skip
+    return row
+
+
 def _ratio_row(
     arm: ArmRuns, ref: ArmRuns | None, reference: str, n_boot: int, rng: np.random.Generator
 ) -> dict:
-    row: dict = {"task": arm.task, "arm": arm.arm, "reference": reference, "pairs": 0, "median": math.nan,
-                 "reference_median": math.nan, "ratio": math.nan, "relation": "undefined",
-                 "ci_low": math.nan, "ci_high": math.nan, "crosses_one": True, "undefined_share": math.nan,
-                 "verdict": CANNOT_TELL, "reported": "", "note": ""}  # fmt: skip
+    row = _empty_row(arm, reference)
     if ref is None:
         row["note"] = f"not run: the reference arm {reference!r} has no runs in task {arm.task}"
         return row
@@ -122,26 +152,82 @@ def _ratio_row(
     draws = rng.integers(0, ia.size, size=(n_boot, ia.size))
     weights = np.zeros((n_boot, ia.size))
     np.add.at(weights, (np.arange(n_boot)[:, None], draws), 1.0)
-    ratios = _quotients(
-        survival.bootstrap_medians(ta, ea, weights), survival.bootstrap_medians(tr, er, weights)
-    )
-    defined = ratios[~np.isnan(ratios)]
-    row["undefined_share"] = 1.0 - defined.size / n_boot
-    if defined.size:
-        tail = (1.0 - CONFIDENCE) / 2.0
-        row["ci_low"] = float(np.quantile(defined, tail, method="lower"))
-        row["ci_high"] = float(np.quantile(defined, 1.0 - tail, method="higher"))
-    lo, hi = row["ci_low"], row["ci_high"]
-    crosses = relation == "undefined" or not defined.size or lo <= 1.0 <= hi
-    row["crosses_one"] = bool(crosses)
-    row["verdict"] = CANNOT_TELL if crosses else (FASTER if hi < 1.0 else SLOWER)
-    row["reported"] = f"{ratio_text(relation, ratio)} [{_bound(lo)}, {_bound(hi)}]"
+    lo, hi = resample_bounds(ta, ea, tr, er, weights)
+    row.update(bootstrap_summary(lo, hi))
+    scores = improvement_scores(first_to_succeed(arm, ref))
+    row["paired_improvement"] = float(scores.mean())
+    boot = weights @ scores / ia.size
+    tail = (1.0 - CONFIDENCE) / 2.0
+    row["paired_improvement_ci_low"] = float(np.quantile(boot, tail))
+    row["paired_improvement_ci_high"] = float(np.quantile(boot, 1.0 - tail))
+    if relation == "undefined":
+        row["verdict"], row["crosses_one"] = CANNOT_TELL, True
+    row["reported"] = f"{ratio_text(relation, ratio)} [{ci_text(row)}]"
     row["note"] = f"KM median {median_text(ka)} vs {median_text(kr)} episodes on {ia.size} paired units"
     if row["undefined_share"] > 0:
         row["note"] += (
-            f"; {row['undefined_share']:.1%} of resamples reached neither median (left out of the CI)"
+            f"; {row['undefined_share']:.1%} of resamples cannot be placed on a side of 1 (a median not "
+            "reached) and count as cannot tell"
         )
     return row
+
+
+def resample_bounds(
+    ta: np.ndarray, ea: np.ndarray, tr: np.ndarray, er: np.ndarray, weights: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per resample (a row of ``weights``): the interval ``[lo, hi]`` that holds its ratio (module doc).
+
+    ``lo`` is 0 where the reference's median is not reached, ``hi`` is ``inf`` where the arm's is not;
+    both where neither is.
+    """
+    ma = survival.bootstrap_medians(ta, ea, weights)
+    mr = survival.bootstrap_medians(tr, er, weights)
+    drawn = weights > 0
+    fa = np.where(drawn, ta[None, :], -math.inf).max(axis=1)
+    fr = np.where(drawn, tr[None, :], -math.inf).max(axis=1)
+    a_in, r_in = np.isfinite(ma), np.isfinite(mr)
+    lo = np.zeros(ma.shape)
+    hi = np.full(ma.shape, math.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        both = a_in & r_in
+        lo[both] = hi[both] = ma[both] / mr[both]
+        only_r = ~a_in & r_in  # the arm's median lies beyond its last observed episode
+        lo[only_r] = fa[only_r] / mr[only_r]
+        only_a = a_in & ~r_in  # the reference's median lies beyond its last observed episode
+        hi[only_a] = ma[only_a] / fr[only_a]
+    return lo, hi
+
+
+def bootstrap_summary(lo: np.ndarray, hi: np.ndarray) -> dict:
+    """The CI ends with their relations, the shares below / above 1 and undefined, and the verdict."""
+    n = lo.size
+    n_below, n_above = int(np.sum(hi < 1.0)), int(np.sum(lo > 1.0))
+    k = verdict_count(n)
+    low_outer, low_inner = np.sort(lo)[n - k], np.sort(hi)[n - k]
+    high_outer, high_inner = np.sort(hi)[k - 1], np.sort(lo)[k - 1]
+    out: dict = {"below_one_share": n_below / n, "above_one_share": n_above / n,
+                 "undefined_share": (n - n_below - n_above) / n}  # fmt: skip
+    if low_outer > 0:
+        out["ci_low_relation"], out["ci_low"] = EXACT, float(low_outer)
+    elif math.isfinite(low_inner):
+        out["ci_low_relation"], out["ci_low"] = BELOW, float(low_inner)
+    else:
+        out["ci_low_relation"], out["ci_low"] = UNBOUNDED, math.nan
+    if math.isfinite(high_outer):
+        out["ci_high_relation"], out["ci_high"] = EXACT, float(high_outer)
+    elif high_inner > 0:
+        out["ci_high_relation"], out["ci_high"] = ABOVE, float(high_inner)
+    else:
+        out["ci_high_relation"], out["ci_high"] = UNBOUNDED, math.nan
+    verdict = FASTER if n_below >= k else SLOWER if n_above >= k else CANNOT_TELL
+    out["verdict"], out["crosses_one"] = verdict, verdict == CANNOT_TELL
+    return out
+
+
+def verdict_count(n_boot: int) -> int:
+    """The resamples (of ``n_boot``) that must lie on one side of 1 for a verdict: 97.5 %, rounded up."""
+    tail_permille = round(1000 * (1.0 - CONFIDENCE) / 2.0)  # 25: integer arithmetic, no rounding drift
+    return -(-n_boot * (1000 - tail_permille) // 1000)
 
 
 def _point(ka: survival.KmMedian, kr: survival.KmMedian) -> tuple[str, float]:
@@ -154,16 +240,6 @@ def _point(ka: survival.KmMedian, kr: survival.KmMedian) -> tuple[str, float]:
     return "undefined", math.nan
 
 
-def _quotients(arm: np.ndarray, ref: np.ndarray) -> np.ndarray:
-    """arm / ref in the extended reals: inf / finite = inf, finite / inf = 0, inf / inf = NaN."""
-    out = np.full(arm.shape, np.nan)
-    both = np.isfinite(arm) & np.isfinite(ref)
-    out[both] = arm[both] / ref[both]
-    out[~np.isfinite(arm) & np.isfinite(ref)] = math.inf
-    out[np.isfinite(arm) & ~np.isfinite(ref)] = 0.0
-    return out
-
-
 def ratio_text(relation: str, ratio: float) -> str:
     """``0.45``, ``>2.73``, ``<0.10`` or ``undefined``."""
     if relation == "undefined" or not math.isfinite(ratio):
@@ -171,7 +247,16 @@ def ratio_text(relation: str, ratio: float) -> str:
     return f"{'' if relation == '=' else relation}{ratio:.2f}"
 
 
-def _bound(value: float) -> str:
-    if math.isnan(value):
+def bound_text(relation: str, value: float, digits: int = 2) -> str:
+    """One CI end: ``0.25``, ``< 0.25``, ``> 2.30``, or ``–`` where no resample bounds it."""
+    if relation == UNBOUNDED or not math.isfinite(float(value)):
         return "–"
-    return "∞" if math.isinf(value) else f"{value:.2f}"
+    number = f"{float(value):.{digits}f}"
+    return number if relation == EXACT else f"{relation} {number}"
+
+
+def ci_text(row: dict | pd.Series, digits: int = 2) -> str:
+    """Both CI ends of a ratio row: ``0.05, 0.88`` or ``< 0.05, > 2.30``."""
+    low = bound_text(str(row["ci_low_relation"]), float(row["ci_low"]), digits)
+    high = bound_text(str(row["ci_high_relation"]), float(row["ci_high"]), digits)
+    return f"{low}, {high}"

@@ -16,6 +16,7 @@ from coadapt_study.analysis.comparison.arm_stats import (
     IQM,
     KM_MEDIAN,
     LOGRANK,
+    PAIRED_POI,
     POI,
     SIGN_TEST,
     comparison_stats,
@@ -42,7 +43,9 @@ def test_every_arm_gets_every_test_and_the_reference_only_its_own(three_arms):
     assert tuple(table.columns) == COMPARISON_STATS_COLUMNS
     assert table[table["arm"] == "ppo_only"]["test"].tolist() == [KM_MEDIAN, IQM]
     for arm in ("coadaptive", "disturbance"):
-        assert table[table["arm"] == arm]["test"].tolist() == [KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST]
+        assert table[table["arm"] == arm]["test"].tolist() == [
+            KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST, PAIRED_POI
+        ]  # fmt: skip
     assert (table["reference"] == "ppo_only").all() and (table["task"] == 1).all()
 
 
@@ -98,7 +101,7 @@ def test_tests_that_cannot_run_are_rows_that_say_why(frame_of):
     row = _row(no_reference, "dapg", LOGRANK)
     assert "the reference arm 'ppo_only' has no runs in task 1" in row["note"] and math.isnan(row["p"])
     one_unit = comparison_stats(frame_of({"ppo_only": [3], "coadaptive": [2]}), 40, n_boot=100)
-    for test in (LOGRANK, POI, SIGN_TEST):
+    for test in (LOGRANK, POI, SIGN_TEST, PAIRED_POI):
         row = _row(one_unit, "coadaptive", test)
         assert "fewer than 2 units" in row["note"] and math.isnan(row["p"]) and math.isnan(row["estimate"])
     assert "CI not computed" in _row(one_unit, "coadaptive", IQM)["note"]
@@ -127,3 +130,23 @@ def test_the_table_survives_a_csv_round_trip(three_arms):
     assert again["p"].equals(table["p"].astype(float)) or np.allclose(
         again["p"].to_numpy(float), table["p"].to_numpy(float), equal_nan=True
     )
+
+
+def test_the_paired_probability_of_improvement_compares_each_unit_with_itself(frame_of):
+    # every unit one episode faster than its reference run: paired, the arm wins every unit (1.0, CI
+    # [1, 1]); unpaired, any run against any, it is only 10 of 16 pairs (0.625)
+    frame = frame_of({"ppo_only": [2, 4, 6, 8], "coadaptive": [1, 3, 5, 7]})
+    table = comparison_stats(frame, 40, n_boot=500)
+    paired_row, unpaired_row = _row(table, "coadaptive", PAIRED_POI), _row(table, "coadaptive", POI)
+    assert (paired_row["estimate"], paired_row["ci_low"], paired_row["ci_high"]) == (1.0, 1.0, 1.0)
+    assert unpaired_row["estimate"] == pytest.approx(10 / 16)
+    assert (paired_row["wins"], paired_row["losses"], paired_row["ties"]) == (4, 0, 0)
+
+
+def test_a_tie_counts_half_in_the_paired_probability_of_improvement(frame_of):
+    # unit by unit: tie (2 v 2), win (3 v 4), loss (7 v 6), tie (neither succeeded): (0.5 + 1 + 0 + 0.5) / 4
+    frame = frame_of({"ppo_only": [2, 4, 6, None], "coadaptive": [2, 3, 7, None]})
+    row = _row(comparison_stats(frame, 40, n_boot=2000, seed=1), "coadaptive", PAIRED_POI)
+    assert row["estimate"] == 0.5 and (row["wins"], row["losses"], row["ties"]) == (1, 1, 2)
+    assert 0.0 <= row["ci_low"] < 0.5 < row["ci_high"] <= 1.0
+    assert "a tie counts 1/2" in row["note"] and "ties count 1/2" in row["method"]

@@ -51,25 +51,67 @@ def test_open_ended_ratios_are_bounds_and_neither_reached_is_undefined(frame_of)
     frame = frame_of({"ppo_only": REF, "dapg": never})
     row = _one(ratio_to_reference(frame, 40, n_boot=300), arm="dapg")
     assert row["relation"] == ">" and row["ratio"] == pytest.approx(40 / 12)
-    assert (
-        math.isinf(row["ci_high"])
-        and row["reported"].startswith(">3.33 [")
-        and row["reported"].endswith("∞]")
-    )
+    # every resample's ratio is at least 40 over its reference median: a verdict, and an upper CI end
+    # that is a bound (above the 97.5 % point of those lower bounds), not ∞
+    assert row["ci_high_relation"] == ">" and math.isfinite(row["ci_high"]) and row["ci_high"] > 1.0
+    assert row["reported"].startswith(">3.33 [") and row["reported"].endswith(f"> {row['ci_high']:.2f}]")
+    assert "∞" not in row["reported"] and row["above_one_share"] == 1.0
     assert row["verdict"] == "slower" and math.isnan(row["median"])
     frame = frame_of({"ppo_only": never, "coadaptive": REF})
     row = _one(ratio_to_reference(frame, 40, n_boot=300), arm="coadaptive")
-    assert row["relation"] == "<" and row["ratio"] == pytest.approx(12 / 40) and row["ci_low"] == 0.0
+    assert row["relation"] == "<" and row["ratio"] == pytest.approx(12 / 40)
+    assert row["ci_low_relation"] == "<" and row["ci_low"] > 0.0 and "[< " in row["reported"]
     frame = frame_of({"ppo_only": never, "dapg": never})
     row = _one(ratio_to_reference(frame, 40, n_boot=300), arm="dapg")
     assert row["relation"] == "undefined" and math.isnan(row["ratio"]) and row["crosses_one"]
     assert row["undefined_share"] == 1.0 and row["reported"] == "undefined [–, –]"
+    assert (row["ci_low_relation"], row["ci_high_relation"]) == ("?", "?")
 
 
-def test_resamples_reaching_neither_median_are_left_out_and_counted(frame_of):
-    frame = frame_of({"ppo_only": [3, None, None, None], "coadaptive": [None, 2, 2, None]})
+def test_a_reference_median_missing_in_some_resamples_gives_a_bound_not_zero(frame_of):
+    # the reference reaches its median (12) only just: 5 of 10 succeed; many resamples draw fewer
+    # successes and do not reach it. The arm succeeds early in every unit, so each such resample's ratio
+    # is below (its median) / 40 < 1: on one side of 1, and the lower CI end is a bound, never 0
+    ref = [4, 6, 8, 10, 12, None, None, None, None, None]
+    frame = frame_of({"ppo_only": ref, "coadaptive": [1, 1, 2, 2, 3, 3, 4, 4, 5, 5]})
     row = _one(ratio_to_reference(frame, 40, n_boot=2000), arm="coadaptive")
-    assert 0.0 < row["undefined_share"] < 1.0 and "reached neither median" in row["note"]
+    assert row["relation"] == "=" and row["ratio"] == pytest.approx(3 / 12)
+    assert row["ci_low_relation"] == "<" and 0.0 < row["ci_low"] < 1.0
+    assert "0.00" not in row["reported"] and row["reported"].startswith("0.25 [< ")
+    assert row["below_one_share"] == 1.0 and row["undefined_share"] == 0.0 and row["verdict"] == "faster"
+
+
+def test_more_than_2_5_percent_undefined_resamples_leave_no_verdict(frame_of):
+    # a sweep cell like docs/sweeps.md's Task 2 share 0.3: the reference succeeds in 2 of 10 units
+    # (median not reached), the arm in 6 of 10 (median 185 at cap 200). Resamples that reach neither
+    # median cannot be placed on a side of 1 and count as cannot tell
+    ref = [50, 120, None, None, None, None, None, None, None, None]
+    arm = [20, 60, 100, 150, 185, 190, None, None, None, None]
+    row = _one(ratio_to_reference(frame_of({"ppo_only": ref, "coadaptive": arm}), 200), arm="coadaptive")
+    assert row["relation"] == "<" and row["ratio"] == pytest.approx(185 / 200)
+    assert row["undefined_share"] > 0.025 and row["verdict"] == "cannot tell" and row["crosses_one"]
+    assert row["below_one_share"] < 0.975
+    assert row["below_one_share"] + row["above_one_share"] + row["undefined_share"] == pytest.approx(1.0)
+    assert row["ci_low"] != 0.0 and row["ci_high_relation"] in (">", "?") and "0.00" not in row["reported"]
+    assert "count as cannot tell" in row["note"]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_verdict_is_where_the_ci_excludes_one(frame_of, seed):
+    rng = np.random.default_rng(seed)
+
+    def arm(p_fail: float, scale: float) -> list:
+        return [None if rng.random() < p_fail else int(rng.integers(1, scale)) for _ in range(10)]
+
+    frame = frame_of({"ppo_only": arm(0.4, 40), "coadaptive": arm(0.2, 15)})
+    row = _one(ratio_to_reference(frame, 40, n_boot=400, seed=seed), arm="coadaptive")
+    upper_below = row["ci_high_relation"] == "=" and row["ci_high"] < 1.0
+    lower_above = row["ci_low_relation"] == "=" and row["ci_low"] > 1.0
+    if row["relation"] != "undefined":
+        assert (row["verdict"] == "faster") == upper_below
+        assert (row["verdict"] == "slower") == lower_above
+    assert row["verdict"] == "cannot tell" or max(row["below_one_share"], row["above_one_share"]) >= 0.975
+    assert row["ci_low"] != 0.0 and not math.isinf(row["ci_high"])
 
 
 def test_sweep_cells_are_grouped_by_their_key_columns_and_seeded_independently(frame_of):
