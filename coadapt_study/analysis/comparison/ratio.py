@@ -247,16 +247,17 @@ def ratio_text(relation: str, ratio: float) -> str:
     return f"{'' if relation == '=' else relation}{ratio:.2f}"
 
 
-def bound_text(relation: str, value: float, digits: int = 2) -> str:
-    """One CI end: ``0.25``, ``< 0.25``, ``> 2.30``, or ``–`` where no resample bounds it."""
+def bound_text(relation: str, value: float, spec: str = ".2f") -> str:
+    """One CI end (``spec``: its number format): ``0.25``, ``< 0.25``, ``> 2.30``, or ``–`` where no
+    resample bounds it."""
     if relation == UNBOUNDED or not math.isfinite(float(value)):
         return "–"
-    number = f"{float(value):.{digits}f}"
+    number = format(float(value), spec)
     return number if relation == EXACT else f"{relation} {number}"
 
 
-def ci_text(row: dict | pd.Series, digits: int = 2) -> str:
+def ci_text(row: dict | pd.Series, spec: str = ".2f") -> str:
     """Both CI ends of a ratio row: ``0.05, 0.88`` or ``< 0.05, > 2.30``."""
-    low = bound_text(str(row["ci_low_relation"]), float(row["ci_low"]), digits)
-    high = bound_text(str(row["ci_high_relation"]), float(row["ci_high"]), digits)
+    low = bound_text(str(row["ci_low_relation"]), float(row["ci_low"]), spec)
+    high = bound_text(str(row["ci_high_relation"]), float(row["ci_high"]), spec)
     return f"{low}, {high}"

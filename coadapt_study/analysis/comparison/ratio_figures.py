@@ -2,11 +2,17 @@
 
 * :func:`ratio_heatmap`: one arm in one task over two grid keys; the colour is log2 of the ratio (blue:
   fewer episodes than the reference, red: more, white: as many), each cell lettered with the ratio and
-  its 95 % CI; a hatched cell is one whose CI contains 1 (the data cannot tell), a grey one has no
-  ratio (neither median reached, or not run).
+  its 95 % CI; a hatched cell is one whose ``verdict`` is "cannot tell", a grey one has no ratio
+  (neither median reached, or not run).
 * :func:`ratio_lineplot`: every arm in one task along one grid key; the ratio with its CI on a log axis,
-  a filled marker where the CI excludes 1 and a hollow one where it contains 1; a triangle is an
-  open-ended ratio (▲ at a lower bound, ▼ at an upper bound) and an arrow a CI bound at infinity.
+  a filled marker where the ``verdict`` is "faster" or "slower" and a hollow one where it is "cannot
+  tell"; a triangle is an open-ended ratio (▲ at a lower bound, ▼ at an upper bound) and an arrow a CI
+  end that is open (a bound, or not bounded at all).
+
+A figure draws the ``verdict`` of its row of the ratios table (:func:`.ratio.ratio_to_reference`) and
+never decides one itself, so that a cell is marked as a difference exactly where ``sweep_stats.csv`` and
+``sweep.md`` call it one. ``caption`` (e.g. the importance rule and the endpoint the table was made with)
+is printed under each title.
 * :func:`sweep_figures`: all of them for a ratios table: a line plot per task for a one-key grid, a heat
   map per pair of keys, task and arm (and per value of any further key) otherwise.
 """
@@ -26,7 +32,15 @@ from matplotlib.colors import TwoSlopeNorm
 from matplotlib.patches import Rectangle
 
 from coadapt_study.analysis.comparison.km_curves import arm_colours
-from coadapt_study.analysis.comparison.ratio import RATIO_COLUMNS, ratio_text
+from coadapt_study.analysis.comparison.ratio import (
+    CANNOT_TELL,
+    EXACT,
+    FASTER,
+    RATIO_COLUMNS,
+    SLOWER,
+    bound_text,
+    ratio_text,
+)
 from coadapt_study.analysis.figures import _figure, _save
 from coadapt_study.errors import AnalysisError
 
@@ -59,6 +73,12 @@ def _check_fixed(ratios: pd.DataFrame, plotted: Sequence[str], what: str) -> Non
 
 
 def _select(ratios: pd.DataFrame, task: int, arm: str | None, what: str) -> pd.DataFrame:
+    missing = [c for c in RATIO_COLUMNS if c not in ratios.columns]
+    if missing:
+        raise AnalysisError(f"{what}: the ratios table has no column {missing[0]!r}")
+    bad = sorted(set(ratios["verdict"]) - {FASTER, SLOWER, CANNOT_TELL}, key=str)
+    if bad:
+        raise AnalysisError(f"{what}: unknown verdict {bad[0]!r} (one of {FASTER}, {SLOWER}, {CANNOT_TELL})")
     sub = ratios[(ratios["task"] == task) & ((ratios["arm"] == arm) if arm is not None else True)]
     if sub.empty:
         raise AnalysisError(f"{what}: no ratio for task {task}{f' and arm {arm!r}' if arm else ''}")
@@ -76,14 +96,29 @@ def _records(frame: pd.DataFrame, keys: Sequence[str]) -> list[SimpleNamespace]:
 def _label(row: SimpleNamespace) -> str:
     if row.relation == "undefined" or not math.isfinite(float(row.ratio)):
         return "no ratio"
-    lo, hi = float(row.ci_low), float(row.ci_high)
-    bound = "–" if math.isnan(hi) else ("∞" if math.isinf(hi) else f"{hi:.2g}")
-    low = "–" if math.isnan(lo) else f"{lo:.2g}"
-    return f"{ratio_text(row.relation, float(row.ratio))}\n[{low}, {bound}]"
+    low = bound_text(str(row.ci_low_relation), float(row.ci_low), ".2g")
+    high = bound_text(str(row.ci_high_relation), float(row.ci_high), ".2g")
+    return f"{ratio_text(row.relation, float(row.ratio))}\n[{low}, {high}]"
+
+
+def differs(row: SimpleNamespace) -> bool:
+    """Whether the table calls this row a difference (``verdict`` "faster" or "slower")."""
+    return str(row.verdict) != CANNOT_TELL
+
+
+def _title(first: str, caption: str) -> str:
+    return f"{first}\n{caption}" if caption else first
 
 
 def ratio_heatmap(
-    ratios: pd.DataFrame, x_key: str, y_key: str, task: int, arm: str, out_stem: Path | str
+    ratios: pd.DataFrame,
+    x_key: str,
+    y_key: str,
+    task: int,
+    arm: str,
+    out_stem: Path | str,
+    *,
+    caption: str = "",
 ) -> Path:
     """The ratio of ``arm`` to the reference over ``x_key`` x ``y_key`` in ``task``; returns the PNG path.
 
@@ -109,7 +144,7 @@ def ratio_heatmap(
         if r is None:
             ax.text(j, i, "not run", ha="center", va="center", fontsize=7, color="0.3")
             continue
-        if bool(r.crosses_one):
+        if not differs(r):
             ax.add_patch(_hatch(j, i))
         ax.text(j, i, _label(r), ha="center", va="center", fontsize=7.5, linespacing=1.2,
                 color="white" if abs(grid[i, j]) > 0.65 * LOG2_LIMIT else "black")  # fmt: skip
@@ -119,8 +154,11 @@ def ratio_heatmap(
     ax.set_ylabel(y_key)
     reference = str(sub["reference"].iloc[0])
     ax.set_title(
-        f"Task {task}: KM median episodes to success, {arm} / {reference}\n"
-        "ratio [95 % CI]; hatched: CI contains 1 (cannot tell)",
+        _title(
+            f"Task {task}: KM median episodes to success, {arm} / {reference}\n"
+            "ratio [95 % CI]; hatched: verdict 'cannot tell' (sweep_stats.csv)",
+            caption,
+        ),
         fontsize=9,
     )
     bar = fig.colorbar(image, ax=ax, ticks=np.arange(-LOG2_LIMIT, LOG2_LIMIT + 1))
@@ -134,7 +172,13 @@ def _hatch(j: int, i: int) -> Rectangle:
 
 
 def ratio_lineplot(
-    ratios: pd.DataFrame, key: str, task: int, out_stem: Path | str, arms: Sequence[str] | None = None
+    ratios: pd.DataFrame,
+    key: str,
+    task: int,
+    out_stem: Path | str,
+    arms: Sequence[str] | None = None,
+    *,
+    caption: str = "",
 ) -> Path:
     """Every arm's ratio to the reference along ``key`` in ``task``; returns the PNG path.
 
@@ -176,8 +220,11 @@ def ratio_lineplot(
     ax.set_xlabel(key)
     ax.set_ylabel(f"KM median ratio to {reference}\n(< 1: fewer episodes to success)")
     ax.set_title(
-        f"Task {task}: episodes to success relative to {reference} (95 % CI)\n"
-        "filled: CI excludes 1; hollow: cannot tell; ▲/▼: open-ended ratio (median not reached)",
+        _title(
+            f"Task {task}: episodes to success relative to {reference} (95 % CI)\n"
+            "filled: verdict faster/slower; hollow: cannot tell; ▲/▼: open-ended ratio (median not reached)",
+            caption,
+        ),
         fontsize=9,
     )
     ax.grid(alpha=0.3)
@@ -195,17 +242,16 @@ def _point(ax, r: SimpleNamespace, x: float, colour: str, low: float, high: floa
     if r.relation == "undefined" or not math.isfinite(ratio):
         ax.text(x, 1.0, "?", ha="center", va="center", color=colour, fontsize=9)
         return
-    lo, hi = float(r.ci_low), float(r.ci_high)
-    if math.isfinite(lo) or math.isfinite(hi):
-        top = min(hi, high) if not math.isnan(hi) else ratio
-        bottom = max(lo, low) if not math.isnan(lo) else ratio
-        ax.plot([x, x], [bottom, top], color=colour, lw=1.3)
-        if math.isinf(hi):
-            ax.annotate("", (x, high), (x, high / 1.3), arrowprops={"arrowstyle": "->", "color": colour})
-        if lo <= low:
-            ax.annotate("", (x, low), (x, low * 1.3), arrowprops={"arrowstyle": "->", "color": colour})
+    # an open end (a bound, or unbounded) is drawn to the axis edge with an arrow
+    bottom = float(r.ci_low) if r.ci_low_relation == EXACT else low
+    top = float(r.ci_high) if r.ci_high_relation == EXACT else high
+    ax.plot([x, x], [max(bottom, low), min(top, high)], color=colour, lw=1.3)
+    if r.ci_high_relation != EXACT:
+        ax.annotate("", (x, high), (x, high / 1.3), arrowprops={"arrowstyle": "->", "color": colour})
+    if r.ci_low_relation != EXACT or bottom <= low:
+        ax.annotate("", (x, low), (x, low * 1.3), arrowprops={"arrowstyle": "->", "color": colour})
     marker = {"=": "o", ">": "^", "<": "v"}[r.relation]
-    face = "white" if bool(r.crosses_one) else colour
+    face = colour if differs(r) else "white"
     ax.plot([x], [min(max(ratio, low), high)], marker=marker, ms=7, mfc=face, mec=colour, mew=1.5, ls="none")
 
 
@@ -214,9 +260,14 @@ def _slug(text: object) -> str:
 
 
 def sweep_figures(
-    ratios: pd.DataFrame, out_dir: Path | str, keys: Sequence[str] | None = None, stem: str = "sweep"
+    ratios: pd.DataFrame,
+    out_dir: Path | str,
+    keys: Sequence[str] | None = None,
+    stem: str = "sweep",
+    *,
+    caption: str = "",
 ) -> list[Path]:
-    """Every ratio figure of a sweep into ``out_dir``; returns the PNG paths.
+    """Every ratio figure of a sweep into ``out_dir``, each captioned ``caption``; returns the PNG paths.
 
     One grid key: ``<stem>_taskT_<key>.png``, all arms. Two or more: ``<stem>_taskT_<arm>_<x>_x_<y>.png``
     per pair of keys (with ``_<other>-<value>`` for each further key's value).
@@ -230,7 +281,7 @@ def sweep_figures(
         at_task = ratios[ratios["task"] == task]
         if len(keys) == 1:
             name = f"{stem}_task{task}_{_slug(keys[0])}"
-            paths.append(ratio_lineplot(at_task, keys[0], task, out_dir / name))
+            paths.append(ratio_lineplot(at_task, keys[0], task, out_dir / name, caption=caption))
             continue
         for arm in dict.fromkeys(at_task["arm"]):
             for x_key, y_key in itertools.combinations(keys, 2):
@@ -242,5 +293,5 @@ def sweep_figures(
                         sel = sel[sel[k] == v]
                     suffix = "".join(f"_{_slug(k)}-{_slug(v)}" for k, v in zip(others, combo, strict=True))
                     name = f"{stem}_task{task}_{_slug(arm)}_{_slug(x_key)}_x_{_slug(y_key)}{suffix}"
-                    paths.append(ratio_heatmap(sel, x_key, y_key, task, arm, out_dir / name))
+                    paths.append(ratio_heatmap(sel, x_key, y_key, task, arm, out_dir / name, caption=caption))
     return paths

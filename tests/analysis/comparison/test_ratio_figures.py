@@ -86,3 +86,54 @@ def test_sweep_figures_draw_a_heat_map_per_arm_for_two_keys_and_a_line_plot_for_
     one = rf.sweep_figures(one_key, tmp_path / "one")
     assert [p.name for p in one] == ["sweep_task1_regime-human_share.png"]
     assert all(p.exists() and p.with_suffix(".pdf").exists() for p in two + one)
+
+
+def test_a_figure_marks_a_difference_exactly_where_its_table_has_a_verdict(ratios, tmp_path, monkeypatch):
+    # the figure draws the table's verdict and decides nothing itself: with the verdicts of the table
+    # turned around (a CI below 1 called "cannot tell", one containing 1 called "faster"), the hatching
+    # and the filled markers follow the verdicts, not the CIs
+    sub = ratios[ratios["arm"] == "coadaptive"].copy()
+    assert sorted(sub["verdict"]) == ["cannot tell", "cannot tell", "faster", "faster", "slower", "slower"]
+    flipped = sub.assign(verdict=sub["verdict"].map({"faster": "cannot tell", "cannot tell": "faster",
+                                                     "slower": "slower"}))  # fmt: skip
+    seen = _captured(monkeypatch)
+    for table, name in ((sub, "as_is"), (flipped, "flipped")):
+        rf.ratio_heatmap(
+            table, "regime.human_share", "learning.ppo.log_std_init", 1, "coadaptive", tmp_path / name
+        )
+    for ax, table in zip(seen, (sub, flipped), strict=True):
+        hatched = sorted(
+            (round(p.get_x() + 0.5), round(p.get_y() + 0.5))
+            for p in ax.patches
+            if isinstance(p, Rectangle) and p.get_hatch()
+        )
+        shares, stds = [0.2, 0.5, 0.8], [-1.0, 0.0]
+        expected = sorted(
+            (shares.index(r["regime.human_share"]), stds.index(r["learning.ppo.log_std_init"]))
+            for _, r in table.iterrows()
+            if r["verdict"] == "cannot tell"
+        )
+        assert hatched == expected
+    line_seen = _captured(monkeypatch)
+    one = flipped[flipped["learning.ppo.log_std_init"] == 0.0]
+    rf.ratio_lineplot(one, "regime.human_share", 1, tmp_path / "line_flipped")
+    (ax,) = line_seen[-1:]
+    markers = [m for m in ax.get_lines() if m.get_marker() == "o"]
+    hollow = [m for m in markers if m.get_markerfacecolor() == "white"]
+    filled_x = sorted(float(m.get_xdata()[0]) for m in markers if m.get_markerfacecolor() != "white")
+    assert len(hollow) == int((one["verdict"] == "cannot tell").sum()) == 1  # share 0.2, CI [0.5, 0.5]
+    assert len(filled_x) == 2 and filled_x[0] == pytest.approx(0.5, abs=0.05)  # share 0.5 called faster
+
+
+def test_a_figure_caption_names_what_the_table_was_made_with(ratios, tmp_path, monkeypatch):
+    seen = _captured(monkeypatch)
+    caption = "rule: decoupled; endpoint: episodes_to_sustained_success"
+    rf.sweep_figures(ratios, tmp_path / "c", caption=caption)
+    assert seen and all(caption in ax.get_title() for ax in seen)
+
+
+def test_a_table_without_verdicts_is_refused_in_one_line(ratios, tmp_path):
+    with pytest.raises(AnalysisError, match="no column 'verdict'"):
+        rf.ratio_lineplot(ratios.drop(columns="verdict"), "regime.human_share", 1, tmp_path / "x")
+    with pytest.raises(AnalysisError, match="unknown verdict 'maybe'"):
+        rf.ratio_lineplot(ratios.assign(verdict="maybe"), "regime.human_share", 1, tmp_path / "x")
