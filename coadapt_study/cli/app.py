@@ -27,6 +27,7 @@ from coadapt_study.cli import (
     export,
     power,
     protocol,
+    results,
     retrain,
     run,
     simulate,
@@ -77,6 +78,7 @@ def build_app() -> typer.Typer:
     analyze.register(app)
     export.register(app)
     power.register(app)
+    results.register(app)
     demo.register(app)
     return app
 
