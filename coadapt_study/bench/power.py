@@ -14,7 +14,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from coadapt_study.analysis.power import simulate_power
+import numpy as np
+
+from coadapt_study.analysis.inference import planned_tests
+from coadapt_study.analysis.power import Pool
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.pool import simulate_pool
 from coadapt_study.simulate.power import pool_measures
@@ -33,8 +36,10 @@ def bench_power(protocol_path: Path | None = None, workers: int = 2, resamples: 
         per_participant_min = result.seconds / 60.0 / result.participants
         conditions = result.participants
         measures, tasks, items = pool_measures(result.data)
+        pool, rng = Pool(measures), np.random.default_rng(0)
         t0 = time.perf_counter()
-        simulate_power(measures, [10], resamples, tasks, items)
+        for _ in range(resamples):  # the work of one resampled cohort in coadapt power
+            planned_tests(pool.draw(10, rng), tasks, items, bootstrap=False)
         resample_s = (time.perf_counter() - t0) / resamples
     projected = POOL_TARGET * conditions * per_participant_min / max(workers, 1)
     return {

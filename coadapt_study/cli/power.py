@@ -37,7 +37,9 @@ def parse_sizes(text: str) -> list[int]:
 def register(app: typer.Typer) -> None:
     """Add ``power`` to ``app``."""
 
-    @app.command("power", epilog="Example: coadapt power --pool 40 --n 5,10,20 --resamples 1000 --out power")
+    @app.command(
+        "power", epilog="Example: coadapt power --pool 400 --pools 2 --n 5,10,20 --resamples 1000 --out power"
+    )
     def power_cmd(
         pool: Annotated[
             int, typer.Option(min=1, max=MAX_COHORT, help="Synthetic participants per condition in the pool.")
@@ -56,9 +58,18 @@ def register(app: typer.Typer) -> None:
         workers: WorkersOpt = None,
         ray: RayOpt = None,
         sets: SetOpt = None,
+        pools: Annotated[
+            int,
+            typer.Option(
+                min=1,
+                max=MAX_COHORT,
+                help="Disjoint pools the participants are split into; power.md shows their spread.",
+            ),
+        ] = 2,
     ) -> None:
-        """Simulate a pool of synthetic participants once, resample cohorts of n per condition, and report
-        how often each planned test of `coadapt analyze` finds the difference (power.csv, power.md)."""
+        """Simulate synthetic participants once, split them into independent pools, draw cohorts of n per
+        condition from each (resampled from a pool of at least 10 x n, else disjoint), and report how often
+        each planned test of `coadapt analyze` finds the difference (power.csv, power_pools.csv, power.md)."""
         # imports torch and the analysis: --help stays fast
         from coadapt_study.simulate.power import run_power
 
@@ -76,12 +87,15 @@ def register(app: typer.Typer) -> None:
                 workers=workers or os.cpu_count() or 1,
                 ray=ray,
                 progress=True,
+                pools=pools,
             )
         )
         p = result.pool
         reused = "reused" if p.simulated == 0 else f"{p.simulated} simulated in {p.seconds / 60:.1f} min"
         typer.echo(f"pool: {p.participants} participants ({reused}) in {p.folder}")
-        typer.echo(f"power: {result.paths['csv']}  report: {result.paths['report']}")
+        typer.echo(
+            f"power: {result.paths['csv']}  pools: {result.paths['pools']}  report: {result.paths['report']}"
+        )
         for warning in result.warnings:
             typer.echo(f"warning: {warning}", err=True)
         typer.echo("note: power is only as good as the synthetic participant model")

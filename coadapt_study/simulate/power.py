@@ -13,7 +13,7 @@ from coadapt_study.analysis.inference import arm_of_conditions, participant_meas
 from coadapt_study.analysis.likert import likert_answers
 from coadapt_study.analysis.loading import load_study
 from coadapt_study.analysis.outcomes import outcomes_table
-from coadapt_study.analysis.power import pool_sizes, simulate_power, size_warnings, write_power_outputs
+from coadapt_study.analysis.power import POOL_FACTOR, pool_sizes, simulate_power, write_power_outputs
 from coadapt_study.errors import CoadaptError
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.pool import PoolResult, simulate_pool
@@ -31,7 +31,7 @@ class PowerResult:
     table: pd.DataFrame
     paths: dict[str, Path]
     pool_sizes: dict[str, int]
-    warnings: list[str]  # cohort sizes whose power is not an estimate (see analysis.power.size_warnings)
+    warnings: list[str]  # what the power rests on where it is thin (participants left out of the pools)
 
 
 def pool_measures(data: Path) -> tuple[pd.DataFrame, list[int], list[tuple[str, str]]]:
@@ -59,13 +59,30 @@ def run_power(
     workers: int = 1,
     ray: str | None = None,
     progress: bool = False,
+    pools: int = 2,
 ) -> PowerResult:
-    """The whole power analysis; writes ``power.csv``, ``power.png``/``.pdf`` and ``power.md`` in ``out``."""
+    """The whole power analysis; writes ``power.csv``, ``power_pools.csv``, ``power.png``/``.pdf`` and
+    ``power.md`` in ``out``.
+
+    The ``pool`` participants per condition are split into ``pools`` disjoint pools of ``pool // pools``
+    (:func:`coadapt_study.analysis.power.split_pools`); each cohort size must fit in one of them. Where a
+    pool holds fewer than :data:`~coadapt_study.analysis.power.POOL_FACTOR` x n per condition, its cohorts
+    of n are fresh (disjoint) instead of resampled.
+    """
 
     if not ns or any(n < 2 for n in ns):
         raise PowerError(f"--n: cohort sizes must be integers >= 2, got {ns}")
     if resamples < 1:
         raise PowerError(f"--resamples must be >= 1, got {resamples}")
+    if pools < 1:
+        raise PowerError(f"--pools must be >= 1, got {pools}")
+    per_pool, largest = pool // pools, max(ns)
+    if per_pool < largest:
+        raise PowerError(
+            f"--n {largest}: --pool {pool} split into --pools {pools} leaves {per_pool} per condition in a "
+            f"pool, fewer than the cohort; use --pool {pools * largest} or more "
+            f"({pools * POOL_FACTOR * largest} for resampled cohorts)"
+        )
     out = Path(out)
     result = simulate_pool(
         pool, out, protocol=protocol, seed=seed, workers=workers, ray=ray, progress=progress
@@ -77,12 +94,26 @@ def run_power(
     sizes = pool_sizes(measures)
     if not tasks or min(sizes.values()) == 0:
         raise PowerError(f"{result.data}: the pool has no usable participants in both arms ({sizes})")
-    table, draws = simulate_power(measures, ns, resamples, tasks, items, seed=seed, workers=workers)
+    warnings = []
+    if min(sizes.values()) // pools < max(ns):
+        raise PowerError(
+            f"{result.data}: the pool has {sizes} usable participants; {pools} pools of them cannot hold "
+            f"cohorts of {max(ns)}"
+        )
+    if max(sizes.values()) % pools or min(sizes.values()) != max(sizes.values()):
+        warnings.append(
+            f"the arms hold {sizes} participants; each pool takes {min(sizes.values()) // pools} of the "
+            "smallest arm's share and the rest are left out"
+        )
+    table, draws = simulate_power(
+        measures, ns, resamples, tasks, items, seed=seed, workers=workers, pools=pools
+    )
     info = {
         "participants": result.participants,
         "per_arm": ", ".join(f"{k}: {v}" for k, v in sizes.items()),
         "folder": result.folder,
-        "warnings": size_warnings(ns, sizes),
+        "pool_size": min(sizes.values()) // pools,
+        "warnings": warnings,
     }
     paths = write_power_outputs(out, table, draws, info, resamples)
     return PowerResult(result, table, paths, sizes, info["warnings"])
