@@ -10,7 +10,8 @@ importance rule and the endpoint. A Markdown page shows a result only between tw
     ...
     <!-- end results table -->
 
-The opening marker is one line: the CSV's path from the repository root, then ``key=value`` items
+Both markers start their line (an indented one, e.g. in a code example, is text); the opening marker
+is one line: the CSV's path from the repository root, then ``key=value`` items
 (quoted where a value has spaces): ``columns=a,b``, ``headers="arm,KM median [95 % CI]"``, and any number
 of ``where=column:value``. The text between them is :func:`render_table` of the marker: the rows
 of the CSV that match every ``where=column:value`` (``value`` may list alternatives as ``a|b``), in file
@@ -146,7 +147,7 @@ def blocks(text: str, root: Path, where: str = "page") -> list[Block]:
         spec = parse_marker(match.group("spec"), f"{where}:{line}")
         found.append(Block(spec, line, match.group("body"), render_table(spec, root)))
         spans.append((match.start(), match.end()))
-    for opening in re.finditer(re.escape(OPEN), text):
+    for opening in re.finditer("^" + re.escape(OPEN), text, flags=re.M):
         if not any(start <= opening.start() < end for start, end in spans):
             line = text.count("\n", 0, opening.start()) + 1
             raise AnalysisError(f"{where}:{line}: a results-table marker without its line {CLOSE}")

@@ -94,6 +94,8 @@ def test_bad_markers_are_one_line_errors_naming_the_page_and_line(result):
         render_text(absent + "\n" + CLOSE, result)
     with pytest.raises(AnalysisError, match="no such results table"):
         render_text(MARKER.replace("fixture", "missing") + "\n" + CLOSE, result)
+    indented = "An example:\n\n    " + MARKER + "\n    | x |\n"
+    assert render_text(indented, result) == indented  # a marker in a code example is text
     with pytest.raises(AnalysisError, match="unknown key 'sort'"):
         parse_marker("docs/results/x.csv columns=a sort=a")
     with pytest.raises(AnalysisError, match="2 headers for 1 columns"):
