@@ -24,6 +24,8 @@ outcomes the simulated sessions produce (test success, episodes to success, domi
 ``persona_model`` for the Likert items, whose answers the persona model writes from its own rules
 (:mod:`coadapt_study.human.synthetic.answers`): their power is a property of that model, not of a
 simulated effect. Every number here is a property of the synthetic participant model, not of people.
+``rule`` names the importance rule of the pool's protocol (``learning.coadaptive.importance``) the
+sessions trained with.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ from coadapt_study.errors import AnalysisError
 
 POWER_COLUMNS = [
     "n", "outcome", "test", "source", "draw", "cohorts", "power", "ci_low", "ci_high", "pools",
-    "pool_power_min", "pool_power_max", "pool_power_sd",
+    "pool_power_min", "pool_power_max", "pool_power_sd", "rule",
 ]  # fmt: skip
 POOLS_COLUMNS = ["pool", "pool_size", "n", "outcome", "test", "source", "draw", "cohorts", "hits", "power"]
 POWER_FILE, POOLS_FILE = "power.csv", "power_pools.csv"
@@ -200,6 +202,7 @@ def simulate_power(
     seed: int = 0,
     workers: int = 1,
     pools: int = 1,
+    rule: str = "",
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(power table with :data:`POWER_COLUMNS`, per-cohort hits with :data:`DRAW_COLUMNS`) for each
     cohort size in ``ns``, from ``pools`` disjoint pools of ``measures`` (:func:`split_pools`)."""
@@ -221,7 +224,7 @@ def simulate_power(
     else:
         parts = [_run_job(j) for j in jobs]
     draws = pd.concat(parts, ignore_index=True)
-    return power_table(draws), draws
+    return power_table(draws, rule), draws
 
 
 def pool_power(draws: pd.DataFrame) -> pd.DataFrame:
@@ -237,7 +240,7 @@ def pool_power(draws: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=POOLS_COLUMNS)
 
 
-def power_table(draws: pd.DataFrame) -> pd.DataFrame:
+def power_table(draws: pd.DataFrame, rule: str = "") -> pd.DataFrame:
     """Per (n, outcome): the share of all cohorts with p_adj < alpha and its Clopper-Pearson 95 % CI, and
     the spread of that share between the pools (module docstring)."""
     per_pool = pool_power(draws)
@@ -251,7 +254,7 @@ def power_table(draws: pd.DataFrame) -> pd.DataFrame:
             "draw": "+".join(kinds), "cohorts": cohorts, "power": hits / cohorts, "ci_low": float(ci.low),
             "ci_high": float(ci.high), "pools": int(g["pool"].nunique()),
             "pool_power_min": float(g["power"].min()), "pool_power_max": float(g["power"].max()),
-            "pool_power_sd": float(g["power"].std(ddof=1)) if len(g) > 1 else math.nan,
+            "pool_power_sd": float(g["power"].std(ddof=1)) if len(g) > 1 else math.nan, "rule": rule,
         })  # fmt: skip
     return pd.DataFrame(rows, columns=POWER_COLUMNS)
 
@@ -315,6 +318,9 @@ def write_power_outputs(
         "planned tests of `coadapt analyze` (stats.csv); a cohort in which a test could not run counts as "
         "not significant. CI: Clopper–Pearson 95 % over all cohorts (resampling error only); 'between "
         "pools': the range and SD of the pools' powers (the pool's own variability; `power_pools.csv`).",
+        "",
+        f"Importance rule of the sessions (`learning.coadaptive.importance`): `{pool.get('rule', '?')}`; "
+        "episodes to success as `coadapt analyze` defines it (`coadapt_study.learning.success`).",
         "",
         f"**Caveat.** {CAVEAT} The rows with source `{PERSONA_MODEL}` (the Likert items) are a property "
         "of the persona model's answer rules, not of a simulated effect: see docs/power.md.",

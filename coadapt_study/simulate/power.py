@@ -15,6 +15,7 @@ from coadapt_study.analysis.loading import load_study
 from coadapt_study.analysis.outcomes import outcomes_table
 from coadapt_study.analysis.power import POOL_FACTOR, pool_sizes, simulate_power, write_power_outputs
 from coadapt_study.errors import CoadaptError
+from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.simulate.pool import PoolResult, simulate_pool
 
@@ -105,14 +106,16 @@ def run_power(
             f"the arms hold {sizes} participants; each pool takes {min(sizes.values()) // pools} of the "
             "smallest arm's share and the rest are left out"
         )
+    rule = load_protocol(result.protocol).learning.coadaptive.importance
     table, draws = simulate_power(
-        measures, ns, resamples, tasks, items, seed=seed, workers=workers, pools=pools
+        measures, ns, resamples, tasks, items, seed=seed, workers=workers, pools=pools, rule=rule
     )
     info = {
         "participants": result.participants,
         "per_arm": ", ".join(f"{k}: {v}" for k, v in sizes.items()),
         "folder": result.folder,
         "pool_size": min(sizes.values()) // pools,
+        "rule": rule,
         "warnings": warnings,
     }
     paths = write_power_outputs(out, table, draws, info, resamples)

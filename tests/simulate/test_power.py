@@ -24,6 +24,7 @@ def test_power_writes_power_csv_and_reuses_the_pool(tmp_path, tiny_protocol):
     assert list(table.columns) == POWER_COLUMNS
     assert set(table["n"]) == {2} and set(table["pools"]) == {2} and set(table["draw"]) == {"fresh"}
     assert set(table["cohorts"]) == {2} and set(table["source"]) <= {"simulation", "persona_model"}
+    assert set(table["rule"]) == {"behaviour"}  # the tiny protocol's learning.coadaptive.importance
     pools = pd.read_csv(out / "power_pools.csv")
     assert sorted(set(pools["pool"])) == [0, 1] and set(pools["cohorts"]) == {1}
     assert table["power"].between(0, 1).all() and (table["ci_low"] <= table["ci_high"]).all()

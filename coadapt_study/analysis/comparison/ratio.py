@@ -34,8 +34,9 @@ the lower end is below ``ci_low`` (read off the resamples' ``hi``), ``ci_high_re
 upper end is above ``ci_high`` (read off their ``lo``); an end that no resample bounds is empty, with
 relation ``?``. ``reported`` prints them as ``0.23 [< 0.05, 0.88]`` or ``>3.33 [2.10, > 5.00]``.
 
-The paired probability of improvement (:func:`.paired.paired_improvement`) is given per row too, with
-its percentile CI over the same resamples of units.
+Each row also has the paired probability of improvement (the statistic of
+:func:`.paired.paired_improvement`: the share of paired units the arm wins, a tie counting 1/2), with its
+percentile CI over the ratio's own resamples of units.
 """
 
 from __future__ import annotations
