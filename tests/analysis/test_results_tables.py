@@ -146,3 +146,28 @@ def test_every_csv_a_results_table_names_is_tracked_by_git():
         pytest.skip("no page shows a rendered results table yet")
     tracked = subprocess.run(["git", "ls-files", *sorted(named)], cwd=REPO, capture_output=True, text=True)
     assert set(tracked.stdout.split()) == named
+
+
+def _shipped(name: str) -> list[Path]:
+    return sorted((REPO / "docs" / "results").glob(f"*/{name}"))
+
+
+def test_no_shipped_sweep_stats_has_a_verdict_over_undefined_resamples_or_a_zero_bound():
+    tables = _shipped("sweep_stats.csv")
+    if not tables:
+        pytest.skip("no sweep result is shipped yet")
+    for path in tables:
+        stats = pd.read_csv(path)
+        decided = stats[stats["verdict"] != "cannot tell"]
+        assert (decided["undefined_share"] <= 0.025).all(), path
+        assert not (stats["ci_low"] == 0.0).any(), path
+        assert "∞" not in " ".join(stats["reported"].astype(str)), path
+
+
+def test_every_shipped_result_says_what_made_it():
+    readmes = [p.parent / "README.md" for p in (REPO / "docs" / "results").glob("*/*.csv")]
+    if not readmes:
+        pytest.skip("no result is shipped yet")
+    for readme in set(readmes):
+        text = readme.read_text(encoding="utf-8")
+        assert "Made by this command" in text and "importance rule" in text and "endpoint" in text, readme
