@@ -16,6 +16,7 @@ from coadapt_study.analysis.comparison.arm_stats import (
     IQM,
     KM_MEDIAN,
     LOGRANK,
+    PAIRED_POI,
     POI,
     SIGN_TEST,
     comparison_stats,
@@ -42,7 +43,9 @@ def test_every_arm_gets_every_test_and_the_reference_only_its_own(three_arms):
     assert tuple(table.columns) == COMPARISON_STATS_COLUMNS
     assert table[table["arm"] == "ppo_only"]["test"].tolist() == [KM_MEDIAN, IQM]
     for arm in ("coadaptive", "disturbance"):
-        assert table[table["arm"] == arm]["test"].tolist() == [KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST]
+        assert table[table["arm"] == arm]["test"].tolist() == [
+            KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST, PAIRED_POI
+        ]  # fmt: skip
     assert (table["reference"] == "ppo_only").all() and (table["task"] == 1).all()
 
 
@@ -98,7 +101,7 @@ def test_tests_that_cannot_run_are_rows_that_say_why(frame_of):
     row = _row(no_reference, "dapg", LOGRANK)
     assert "the reference arm 'ppo_only' has no runs in task 1" in row["note"] and math.isnan(row["p"])
     one_unit = comparison_stats(frame_of({"ppo_only": [3], "coadaptive": [2]}), 40, n_boot=100)
-    for test in (LOGRANK, POI, SIGN_TEST):
+    for test in (LOGRANK, POI, SIGN_TEST, PAIRED_POI):
         row = _row(one_unit, "coadaptive", test)
         assert "fewer than 2 units" in row["note"] and math.isnan(row["p"]) and math.isnan(row["estimate"])
     assert "CI not computed" in _row(one_unit, "coadaptive", IQM)["note"]
@@ -139,7 +142,7 @@ def test_both_endpoints_get_every_test_and_the_endpoint_column_names_them(frame_
     assert list(table.columns) == list(COMPARISON_STATS_COLUMNS) and COMPARISON_STATS_COLUMNS[0] == "endpoint"
     first = table[table["endpoint"] == "episodes_to_first_success"]
     later = table[table["endpoint"] == "episodes_to_sustained_success"]
-    assert len(first) == len(later) == 7 and list(table["endpoint"].iloc[:7]) == [first.iloc[0].endpoint] * 7
+    assert len(first) == len(later) == 8 and list(table["endpoint"].iloc[:8]) == [first.iloc[0].endpoint] * 8
     # each endpoint's table is the one computed from that column alone
     alone = comparison_stats(
         frame.drop(columns="episodes_to_first_success").assign(success=None), 50, n_boot=200
@@ -148,3 +151,23 @@ def test_both_endpoints_get_every_test_and_the_endpoint_column_names_them(frame_
     pd.testing.assert_frame_equal(later.reset_index(drop=True), alone.reset_index(drop=True))
     assert _row(first, "coadaptive", KM_MEDIAN)["estimate"] == 5
     assert _row(later, "coadaptive", KM_MEDIAN)["estimate"] == 6
+
+
+def test_the_paired_probability_of_improvement_compares_each_unit_with_itself(frame_of):
+    # every unit one episode faster than its reference run: paired, the arm wins every unit (1.0, CI
+    # [1, 1]); unpaired, any run against any, it is only 10 of 16 pairs (0.625)
+    frame = frame_of({"ppo_only": [2, 4, 6, 8], "coadaptive": [1, 3, 5, 7]})
+    table = comparison_stats(frame, 40, n_boot=500)
+    paired_row, unpaired_row = _row(table, "coadaptive", PAIRED_POI), _row(table, "coadaptive", POI)
+    assert (paired_row["estimate"], paired_row["ci_low"], paired_row["ci_high"]) == (1.0, 1.0, 1.0)
+    assert unpaired_row["estimate"] == pytest.approx(10 / 16)
+    assert (paired_row["wins"], paired_row["losses"], paired_row["ties"]) == (4, 0, 0)
+
+
+def test_a_tie_counts_half_in_the_paired_probability_of_improvement(frame_of):
+    # unit by unit: tie (2 v 2), win (3 v 4), loss (7 v 6), tie (neither succeeded): (0.5 + 1 + 0 + 0.5) / 4
+    frame = frame_of({"ppo_only": [2, 4, 6, None], "coadaptive": [2, 3, 7, None]})
+    row = _row(comparison_stats(frame, 40, n_boot=2000, seed=1), "coadaptive", PAIRED_POI)
+    assert row["estimate"] == 0.5 and (row["wins"], row["losses"], row["ties"]) == (1, 1, 2)
+    assert 0.0 <= row["ci_low"] < 0.5 < row["ci_high"] <= 1.0
+    assert "a tie counts 1/2" in row["note"] and "ties count 1/2" in row["method"]
