@@ -19,6 +19,7 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import Logger
+from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from coadapt_study.learning.env import CoAdaptEnv
@@ -26,6 +27,7 @@ from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.loop import ControlLoop
 from coadapt_study.ppo.algorithm import CoAdaptivePPO, EpisodeVecEnv, LearningRule
+from coadapt_study.ppo.checkpoint_load import load_checkpoint
 from coadapt_study.ppo.evaluation import TestResult, run_test_episode
 from coadapt_study.protocol.schema import Protocol
 
@@ -136,7 +138,7 @@ class EpisodeTrainer:
         if model_path is None:
             self.model = make_model(self.vec_env, protocol, self.n_steps, seed)
         else:
-            self.model = CoAdaptivePPO.load(model_path, env=self.vec_env, device="cpu")
+            self.model = load_checkpoint(model_path, self.vec_env, protocol)
             self.model.rule = protocol_rule(protocol)
             if self.model.n_steps != self.n_steps:
                 raise ValueError(
@@ -186,13 +188,16 @@ class EpisodeTrainer:
     def rng_state(self) -> dict[str, Any]:
         """Every random state training depends on (torch, numpy global, random, env), for exact resume."""
         return {
-            "torch": th.get_rng_state(),
+            "torch": th.get_rng_state().numpy(),  # uint8: saved as an array, no pickle
             "numpy": np.random.get_state(),
             "random": random.getstate(),
             "env": self.env.np_random.bit_generator.state if self.env._np_random is not None else None,
             "episodes_trained": self.episodes_trained,
             "reward_normalizer": None if self.normalizer is None else self.normalizer_state(),
         }
+
+    #: The classes :meth:`rng_state` holds besides plain values and arrays (for its state file).
+    STATE_CLASSES: tuple[type, ...] = (RunningMeanStd,)
 
     def normalizer_state(self) -> dict[str, Any]:
         """The reward normaliser's running statistics (``VecNormalize.ret_rms``) and discounted returns."""
@@ -201,7 +206,7 @@ class EpisodeTrainer:
 
     def set_rng_state(self, state: dict[str, Any]) -> None:
         """Restore :meth:`rng_state`."""
-        th.set_rng_state(state["torch"])
+        th.set_rng_state(th.as_tensor(state["torch"], dtype=th.uint8))
         np.random.set_state(state["numpy"])
         random.setstate(state["random"])
         if state.get("env") is not None:

@@ -26,10 +26,8 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
-import pickle
 import re
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from numbers import Integral, Real
@@ -42,14 +40,13 @@ from coadapt_study.recording.atomic import (
     append_line,
     atomic_write_bytes,
     atomic_write_text,
-    commit_file,
     fsync_dir,
-    temp_path_for,
 )
+from coadapt_study.recording.checkpoints import CheckpointFiles
 from coadapt_study.recording.datapackage import package_json, participant_package
+from coadapt_study.recording.integrity import refuse_pickled_states
 from coadapt_study.recording.readers import read_episodes, read_manifest, read_questionnaires
 from coadapt_study.recording.records import (
-    CHECKPOINT_PHASE,
     DATAPACKAGE_FILE,
     EPISODE_COLUMNS,
     EPISODE_DTYPES,
@@ -64,8 +61,6 @@ from coadapt_study.recording.records import (
     EpisodeRecord,
     Phase,
     StepRecord,
-    model_filename,
-    state_filename,
     steps_filename,
 )
 from coadapt_study.recording.repair import (
@@ -73,7 +68,6 @@ from coadapt_study.recording.repair import (
     move_partial_tails,
     remove_temp_files,
     rename_orphans,
-    torn_reason,
 )
 from coadapt_study.recording.steps_parquet import arrow_schema, step_values, steps_parquet_bytes
 
@@ -111,16 +105,6 @@ def csv_line(values: list[Any]) -> str:
 
 
 @dataclass(frozen=True, slots=True)
-class Checkpoint:
-    """The latest usable checkpoint of a task: model after human episode ``episode``."""
-
-    task: int
-    episode: int
-    model_path: Path
-    state_path: Path | None  # None when no state was saved for that episode
-
-
-@dataclass(frozen=True, slots=True)
 class ResumeReport:
     """What :meth:`ParticipantRecorder.create` found and repaired."""
 
@@ -130,7 +114,7 @@ class ResumeReport:
     temp_removed: tuple[Path, ...] = ()
 
 
-class ParticipantRecorder:
+class ParticipantRecorder(CheckpointFiles):
     """Writes one participant's folder ``<root>/<participant>/`` crash-safely (``root`` = the data folder).
 
     Call :meth:`create` first (it fails at start-up if the folder holds data, unless resuming).
@@ -212,6 +196,7 @@ class ParticipantRecorder:
                 raise RecordingError(
                     f"{self.folder / MANIFEST_FILE}: {key} is {manifest[key]!r}, not {getattr(self, key)!r}"
                 )
+        refuse_pickled_states(self.folder / MODELS_DIR)
         for sub in (STEPS_DIR, MODELS_DIR):
             (self.folder / sub).mkdir(exist_ok=True)
         truncated = tuple(move_partial_tails(self.folder))
@@ -363,59 +348,10 @@ class ParticipantRecorder:
         """Item ids of ``questionnaire`` already recorded (including skipped ones), for resuming it."""
         return {item for q, item in self._answered if q == questionnaire}
 
-    # --- checkpoints -----------------------------------------------------------------------------------
-    def save_model(self, task: int, episode: int, write_fn: Callable[[Path], Any]) -> Path:
-        """Save the checkpoint after human episode ``episode``: ``write_fn(tmp)`` writes it (e.g.
-        ``model.save``) to a temporary ``.zip`` path, which is then fsync'd and renamed to
-        ``models/task{T}_ep{NNN}.zip``. Call before ``end_episode`` of that episode.
-        """
-        self._require_open()
-        target = self.folder / MODELS_DIR / model_filename(task, episode)
-        if target.exists():
-            raise RecordingError(f"{target}: already exists; recorded data are never overwritten")
-        tmp = temp_path_for(target)
-        try:
-            write_fn(tmp)
-            if tmp.stat().st_size == 0:
-                raise RecordingError(f"{target}: the model writer wrote nothing to {tmp.name}")
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-        except BaseException:
-            tmp.unlink(missing_ok=True)
-            raise
-        return commit_file(tmp, target)
-
-    def save_state(self, task: int, episode: int, obj: Any) -> Path:
-        """Pickle ``obj`` (RNG and learner state) to ``models/task{T}_ep{NNN}.state.pkl``."""
-        self._require_open()
-        data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-        return atomic_write_bytes(self.folder / MODELS_DIR / state_filename(task, episode), data)
-
     # --- resume queries --------------------------------------------------------------------------------
     def completed_episodes(self, task: int, phase: str) -> list[int]:
         """Episode numbers of (task, phase) that have an ``episodes.csv`` row, ascending."""
         return sorted(e for t, p, e in self._completed if t == task and p == phase)
-
-    def last_checkpoint(self, task: int) -> Checkpoint | None:
-        """The checkpoint of the latest completed human episode of ``task`` that is whole, or None.
-
-        Every checkpoint is kept. A torn one (a model zip that does not pass ``zipfile``'s CRC check, or
-        a state file that does not unpickle) is passed over for the one before it, and the fallback is
-        logged as a ``checkpoint_fallback`` event (once per torn checkpoint and session).
-        """
-        for episode in reversed(self.completed_episodes(task, CHECKPOINT_PHASE)):
-            model = self.folder / MODELS_DIR / model_filename(task, episode)
-            if not model.is_file():
-                continue
-            state_path = self.folder / MODELS_DIR / state_filename(task, episode)
-            state = state_path if state_path.is_file() else None
-            reason = torn_reason(model, state)
-            if reason is None:
-                return Checkpoint(task, episode, model, state)
-            if (task, episode) not in self._fallbacks:
-                self._fallbacks.add((task, episode))
-                self.event("checkpoint_fallback", task=task, episode=episode, reason=reason)
-        return None
 
     # --- closing ---------------------------------------------------------------------------------------
     def finish(self, status: str = "completed", **fields: Any) -> None:

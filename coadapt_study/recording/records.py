@@ -34,7 +34,7 @@ EPISODES_FILE = "episodes.csv"
 QUESTIONNAIRES_FILE = "questionnaires.csv"
 EVENTS_FILE = "events.jsonl"
 STEPS_DIR = "steps"  # steps/task{T}_{phase}_ep{NNN}.parquet
-MODELS_DIR = "models"  # models/task{T}_ep{NNN}.zip (+ .state.pkl for RNG state)
+MODELS_DIR = "models"  # models/task{T}_ep{NNN}.zip, .state.npz (random state), each with its .sha256 record
 REGISTRY_FILE = "participants.csv"  # at the data root, not in a participant folder
 
 
@@ -60,10 +60,17 @@ PHASE_MEANINGS: dict[Phase, str] = {
 CHECKPOINT_PHASE = Phase.HUMAN
 
 _STEPS_NAME = re.compile(r"^task(\d+)_([a-z]+)_ep(\d+)\.parquet$")
-_MODEL_NAME = re.compile(r"^task(\d+)_ep(\d+)\.zip$")
-_STATE_NAME = re.compile(r"^task(\d+)_ep(\d+)\.state\.pkl$")
+_STATE_NAME = re.compile(r"^task(\d+)_ep(\d+)\.state\.npz$")
+_CHECKPOINT_FILE = re.compile(r"^task(\d+)_ep(\d+)\.(?:zip|state\.npz)(?:\.sha256)?$")
 #: Glob of the state files in ``models/`` (see :func:`state_filename`).
-STATE_GLOB = "task*_ep*.state.pkl"
+STATE_GLOB = "task*_ep*.state.npz"
+#: Glob of the state files of the pickle format, which is no longer read (a pickle can run code).
+PICKLED_STATE_GLOB = "*.state.pkl"
+#: The suffix of a checkpoint file's integrity record (its SHA-256 and size, :mod:`.integrity`).
+RECORD_SUFFIX = ".sha256"
+#: The synthetic participant's state after the training page (``models/device_training.state.npz``):
+#: the device changes there (it feels the rumble demonstration) and the page is not shown again on resume.
+DEVICE_TRAINING_STATE = "device_training.state.npz"
 
 
 def steps_filename(task: int, phase: str, episode: int) -> str:
@@ -83,18 +90,25 @@ def model_filename(task: int, episode: int) -> str:
 
 
 def state_filename(task: int, episode: int) -> str:
-    """Pickled RNG/learner state beside a checkpoint, e.g. ``task1_ep003.state.pkl``."""
-    return f"task{task}_ep{episode:03d}.state.pkl"
+    """The random and learner state beside a checkpoint (JSON and arrays in an ``.npz``, read without
+    pickle: :mod:`.state_codec`), e.g. ``task1_ep003.state.npz``."""
+    return f"task{task}_ep{episode:03d}.state.npz"
+
+
+def record_filename(name: str) -> str:
+    """The integrity record of the checkpoint file ``name``, e.g. ``task1_ep003.zip.sha256``."""
+    return name + RECORD_SUFFIX
 
 
 def parse_model_filename(name: str) -> tuple[int, int] | None:
-    """(task, episode) of a :func:`model_filename` or :func:`state_filename` name; None otherwise."""
-    m = _MODEL_NAME.match(name) or _STATE_NAME.match(name)
+    """(task, episode) of a :func:`model_filename` or :func:`state_filename` name, or of either's
+    :func:`record_filename`; None otherwise."""
+    m = _CHECKPOINT_FILE.match(name)
     return (int(m[1]), int(m[2])) if m else None
 
 
 def model_of_state(state: Path) -> Path | None:
-    """The checkpoint zip beside a state file (``task1_ep003.state.pkl`` -> ``task1_ep003.zip``); None
+    """The checkpoint zip beside a state file (``task1_ep003.state.npz`` -> ``task1_ep003.zip``); None
     when ``state`` is not named like a state file."""
     m = _STATE_NAME.match(state.name)
     return state.with_name(model_filename(int(m[1]), int(m[2]))) if m else None

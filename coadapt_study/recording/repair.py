@@ -10,7 +10,6 @@ files (cleared). Nothing recorded is ever deleted.
 from __future__ import annotations
 
 import os
-import pickle
 import zipfile
 from datetime import UTC, datetime
 from pathlib import Path
@@ -29,6 +28,7 @@ from coadapt_study.recording.records import (
     parse_model_filename,
     parse_steps_filename,
 )
+from coadapt_study.recording.state_codec import decode_state
 
 #: The files a session appends to line by line (a crash can cut their last line).
 APPEND_ONLY_FILES: tuple[str, ...] = (EVENTS_FILE, EPISODES_FILE, QUESTIONNAIRES_FILE)
@@ -138,7 +138,9 @@ CHECKPOINT_MEMBERS: tuple[str, ...] = ("data", "policy.pth")
 
 
 def torn_reason(model: Path, state: Path | None) -> str | None:
-    """Why a checkpoint cannot be used (a torn zip or state file), or None when it is whole."""
+    """Why a checkpoint's files are not whole in form (a torn zip, a state file that does not decode), or
+    None when they are. Read only as data (no pickle); the integrity record (:mod:`.integrity`) is what
+    a loader checks, this tells what a cut left."""
     try:
         with zipfile.ZipFile(model) as zf:
             names = set(zf.namelist())
@@ -152,8 +154,7 @@ def torn_reason(model: Path, state: Path | None) -> str | None:
         return f"{model.name}: not a whole zip ({exc})"
     if state is not None:
         try:
-            with open(state, "rb") as fh:
-                pickle.load(fh)
-        except (OSError, EOFError, pickle.UnpicklingError, ValueError, TypeError, AttributeError) as exc:
-            return f"{state.name}: does not unpickle ({type(exc).__name__})"
+            decode_state(state.read_bytes(), state.name)
+        except (OSError, RecordingError) as exc:
+            return f"{state.name}: does not decode ({exc})"
     return None

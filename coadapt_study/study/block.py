@@ -1,19 +1,21 @@
 """One task block: co-adaptive PPO training one episode at a time, then the scored test episode.
 
 Per episode (the recorder's resume rule, see :mod:`coadapt_study.recording.recorder`): the episode's
-steps are buffered, then the policy checkpoint and the random state are saved, and the
-``episodes.csv`` row is written last, which completes the episode. A crash loses at most the episode
-in flight; a resume reloads the last completed episode's checkpoint and random state.
+steps are buffered, then the policy checkpoint and the random state (with the synthetic participant's
+state) are saved, each with its integrity record, and the ``episodes.csv`` row is written last, which
+completes the episode. A crash loses at most the episode in flight; a resume reloads the last completed
+episode's checkpoint and random state, checked against their records and read without pickle.
 """
 
 from __future__ import annotations
 
-import pickle
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
+from coadapt_study.errors import RecordingError
 from coadapt_study.human.channel import HumanChannel
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.loop import ControlLoop
@@ -21,11 +23,15 @@ from coadapt_study.ppo.evaluation import TestResult
 from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import TaskBlock
+from coadapt_study.recording.integrity import verified_bytes
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import ParticipantRecorder, utc_now_iso
 from coadapt_study.recording.records import EpisodeRecord, Phase
+from coadapt_study.recording.state_codec import class_table, decode_state
 
 HUMAN, TEST, PROBE = Phase.HUMAN, Phase.TEST, Phase.PROBE
+#: The classes a checkpoint's state file may hold besides plain values (the reward normaliser's).
+STATE_CLASSES = class_table(EpisodeTrainer.STATE_CLASSES)
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,7 +172,7 @@ class BlockRunner:
             state = {"rng": trainer.rng_state()}
             if self.device_snapshot is not None:
                 state["device"] = self.device_snapshot()
-            rec.save_state(task, ep, state)
+            rec.save_state(task, ep, state, STATE_CLASSES)
             row = episode_row(
                 rec, task, HUMAN, ep, trained.summary, threshold=self.threshold,
                 duration_s=time.perf_counter() - t0, ended_early=ended_early, started_at=started_at,
@@ -251,9 +257,12 @@ class BlockRunner:
         return result
 
 
-def load_state(path) -> dict[str, Any] | None:
-    """The pickled random state saved beside a checkpoint (None if there is none)."""
+def load_state(path: Path | None) -> dict[str, Any] | None:
+    """The random state saved beside a checkpoint (None if there is none), checked against its integrity
+    record and decoded without pickle (:mod:`~coadapt_study.recording.state_codec`)."""
     if path is None:
         return None
-    with open(path, "rb") as fh:
-        return pickle.load(fh)
+    state = decode_state(verified_bytes(path), str(path), STATE_CLASSES)
+    if not isinstance(state, dict):
+        raise RecordingError(f"{path}: holds a {type(state).__name__}, not a checkpoint state")
+    return state

@@ -7,22 +7,24 @@ trace, model). The human-phase files are only read: the checkpoint is loaded, no
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from coadapt_study.errors import ParticipantError
+from coadapt_study.errors import ParticipantError, RecordingError
 from coadapt_study.ppo.baseline import RunSummary, run_autonomous
 from coadapt_study.ppo.tensorboard import training_logger
 from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.recording.integrity import TornCheckpointError, refuse_pickled_states, verified_bytes
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
-from coadapt_study.recording.records import MODELS_DIR, Phase, model_filename, state_filename
-from coadapt_study.recording.repair import torn_reason
+from coadapt_study.recording.records import MODELS_DIR, Phase, model_filename
 
 RETRAIN_DIR = "retrain"
+_log = logging.getLogger(__name__)
 
 
 def retrain_folder(data: Path, participant: str, task: int, seed: int) -> Path:
@@ -44,9 +46,12 @@ def retrain_participant(
     """Load the participant's last loadable human-phase checkpoint of ``task`` and train it ``episodes``
     more; PPO's statistics also to ``tensorboard/<ID>-T{task}-retrain-s{seed}/`` when given.
 
-    A torn checkpoint (see :func:`~coadapt_study.recording.recorder.torn_reason`) or one PPO cannot load
-    is passed over for the one before it; the run's ``prior_episodes`` are the human episodes the loaded
-    model was trained on. ParticipantError naming the models folder when no checkpoint loads.
+    A torn checkpoint (its write cut short: no integrity record, or shorter than it; see
+    :mod:`~coadapt_study.recording.integrity`) or one PPO cannot load is passed over for the one before
+    it, with a warning line naming the file (``logging``, to stderr); the run's ``prior_episodes`` are the
+    human episodes the loaded model was trained on. ParticipantError naming the models folder when no
+    checkpoint loads; RecordingError naming the file when a checkpoint does not match its integrity record
+    or holds pickled code, and a models folder of the pickle format is refused (nothing is unpickled).
     """
     proto = (protocol or ProtocolSource.of(None)).load()
     folder = participant_folder(data, participant)
@@ -79,20 +84,23 @@ def _last_loadable(
 ) -> tuple[EpisodeTrainer, int]:
     """A trainer on the latest checkpoint of ``task`` that is whole and loads, and its episode."""
     models = folder / MODELS_DIR
+    refuse_pickled_states(models)
     reasons: list[str] = []
     for episode in reversed(episodes):
         model = models / model_filename(task, int(episode))
         if not model.is_file():
             reasons.append(f"{model.name} missing")
-            continue
-        state = models / state_filename(task, int(episode))
-        torn = torn_reason(model, state if state.is_file() else None)
-        if torn is not None:
-            reasons.append(torn)
+            _log.warning("warning: %s: %s; passed over for the checkpoint before it", models, reasons[-1])
             continue
         try:
+            verified_bytes(model)  # a file that is not the one the study wrote: RecordingError, no fallback
             return EpisodeTrainer(protocol, task, seed, model_path=model, log=log), int(episode)
+        except TornCheckpointError as exc:
+            reasons.append(str(exc))
+        except RecordingError:
+            raise
         except Exception as exc:  # SB3 raises assertion, key and value errors on a checkpoint it cannot read
             reasons.append(f"{model.name}: cannot be loaded ({type(exc).__name__})")
+        _log.warning("warning: %s: %s; passed over for the checkpoint before it", models, reasons[-1])
     shown = "; ".join(reasons[:2]) + (" ..." if len(reasons) > 2 else "")
     raise ParticipantError(f"{models}: no loadable checkpoint of task {task} ({shown})")

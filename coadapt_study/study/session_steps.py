@@ -42,6 +42,7 @@ class ParticipantSteps:
     _display: Any
     _flow: Any
     _shots: Any
+    _save_training_state: Any  # session_resume.ResumedDevice
 
     def _ask_consent(self, device: HumanDevice, stack: ExitStack | None = None) -> bool:
         scripted: bool | None = None
@@ -151,4 +152,5 @@ class ParticipantSteps:
                 flow.info(
                     InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown, done=True))
                 )
+        self._save_training_state(rec, device)  # the device felt the demonstration (session_resume.py)
         rec.event(TRAINING_EVENT, vibrotactile_demo=condition.vibrotactile)

@@ -182,7 +182,7 @@ def test_checkpoint_counts_only_for_completed_episodes(recorder: ParticipantReco
     recorder.save_model(1, 3, write_zip)  # crash before episode 3's row
     cp = recorder.last_checkpoint(1)
     assert cp is not None and cp.episode == 2 and cp.model_path.name == "task1_ep002.zip"
-    assert cp.state_path is not None and cp.state_path.name == "task1_ep002.state.pkl"
+    assert cp.state_path is not None and cp.state_path.name == "task1_ep002.state.npz"
     with pytest.raises(RecordingError, match=r"task1_ep002\.zip"):
         recorder.save_model(1, 2, lambda p: p.write_bytes(b"again"))
     rec = reopen(tmp_path)
@@ -256,7 +256,7 @@ def test_a_torn_last_checkpoint_falls_back_to_the_one_before_and_logs_it(
         recorder.save_state(1, ep, {"rng": ep})
         run_episode(recorder, 1, "human", ep)
     models = recorder.folder / "models"
-    victim = models / ("task1_ep003.zip" if torn == "model" else "task1_ep003.state.pkl")
+    victim = models / ("task1_ep003.zip" if torn == "model" else "task1_ep003.state.npz")
     data = victim.read_bytes()
     victim.write_bytes(data[: len(data) // 2])  # a torn write (e.g. power loss on a bad disk)
     rec = reopen(tmp_path)

@@ -56,7 +56,7 @@ def test_other_names_are_not_steps_or_checkpoints(name):
     assert parse_model_filename(name) is None
 
 
-@pytest.mark.parametrize("name", ["task1_ep001.zip", "task1_epX.state.pkl", "task1_ep001.state.pkl.orphan-1"])
+@pytest.mark.parametrize("name", ["task1_ep001.zip", "task1_epX.state.npz", "task1_ep001.state.npz.orphan-1"])
 def test_a_name_that_is_not_a_state_file_has_no_model(name):
     assert model_of_state(Path(name)) is None
 

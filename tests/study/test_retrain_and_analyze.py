@@ -106,7 +106,7 @@ def test_retrain_passes_over_torn_checkpoints_and_names_the_models_folder_when_n
     assert json.loads(res.stdout)["prior_episodes"] == 2  # the model of episode 2 was continued
     for z in zips:
         z.write_bytes(b"PK\x03\x04 not a checkpoint")
-    for state in models.glob("*.state.pkl"):
+    for state in models.glob("*.state.npz"):
         state.write_bytes(b"junk")
     res = runner.invoke(app, ["retrain", "--participant", "P01", "--task", "1", "--episodes", "1",
                               "--seed", "2", *common])  # fmt: skip

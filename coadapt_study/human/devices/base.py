@@ -24,7 +24,9 @@ its spec string:
 - :attr:`~HumanDevice.answers_questionnaires` (False): it gives consent and answers the questionnaires
   itself (:meth:`~HumanDevice.answer`);
 - :attr:`~HumanDevice.snapshots` (False): its state is saved with each checkpoint and restored on resume
-  (:meth:`~HumanDevice.snapshot`, :func:`restore_device`);
+  (:meth:`~HumanDevice.snapshot`, :func:`restore_device`), as JSON and arrays that cannot run code
+  (:mod:`coadapt_study.recording.state_codec`), holding only the classes the device registered
+  (:func:`register_snapshot_classes`);
 - :meth:`~HumanDevice.observe`, :meth:`~HumanDevice.new_episode`, :meth:`~HumanDevice.begin_task`
   (no-ops): it sees each tick's display percept, is told an episode or a task block starts.
 """
@@ -33,7 +35,6 @@ from __future__ import annotations
 
 import math
 import os
-import pickle
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import StrEnum
@@ -43,6 +44,7 @@ from typing import Any, ClassVar, Self
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.protocol.study import Questionnaire
+from coadapt_study.recording.state_codec import class_table, decode_state, encode_state
 
 
 def pygame_with_events() -> ModuleType:
@@ -157,8 +159,8 @@ class HumanDevice(ABC):
         self._is_open = False
 
     def __getstate__(self) -> dict[str, Any]:
-        """A pickled device comes back closed: open handles (a pad, a window) do not survive pickling,
-        so the restored device is opened again with :meth:`open` (a resumed synthetic session does so)."""
+        """A saved device comes back closed: open handles (a pad, a window) do not survive saving, so
+        the restored device is opened again with :meth:`open` (a resumed synthetic session does so)."""
         state = self.__dict__.copy()
         state["_is_open"] = False
         return state
@@ -231,10 +233,11 @@ class HumanDevice(ABC):
 
     def snapshot(self) -> bytes:
         """The device's state as bytes for :func:`restore_device`, when :attr:`snapshots`; otherwise
-        DeviceError. A pickled device comes back closed (see :meth:`__getstate__`)."""
+        DeviceError. A saved device comes back closed (see :meth:`__getstate__`); the bytes are a state
+        file (:func:`~coadapt_study.recording.state_codec.encode_state`) of registered classes only."""
         if not self.snapshots:
             raise DeviceError(f"{self.name} keeps no state to save with a checkpoint")
-        return pickle.dumps(self, protocol=pickle.HIGHEST_PROTOCOL)
+        return encode_state(self, _SNAPSHOT_CLASSES)
 
     def __enter__(self) -> Self:
         return self.open()
@@ -261,10 +264,20 @@ class HumanDevice(ABC):
     def _send_feedback(self, intensity: float) -> None: ...
 
 
-def restore_device(blob: bytes) -> HumanDevice:
-    """The device saved by :meth:`HumanDevice.snapshot` (closed; open it again). DeviceError if ``blob``
-    holds something else."""
-    device = pickle.loads(blob)
+#: The classes a device snapshot may hold, by ``module.qualname`` (:func:`register_snapshot_classes`).
+_SNAPSHOT_CLASSES: dict[str, type] = {}
+
+
+def register_snapshot_classes(*classes: type) -> None:
+    """Allow ``classes`` (a snapshotting device and the parts of its state) in device snapshots; a
+    snapshot naming any other class is refused when restored, and nothing of it is built."""
+    _SNAPSHOT_CLASSES.update(class_table(classes))
+
+
+def restore_device(blob: bytes, where: str = "device snapshot") -> HumanDevice:
+    """The device saved by :meth:`HumanDevice.snapshot` (closed; open it again). RecordingError naming
+    ``where`` if ``blob`` is not a state file of registered classes, DeviceError if it holds no device."""
+    device = decode_state(blob, where, _SNAPSHOT_CLASSES)
     if not isinstance(device, HumanDevice):
         raise DeviceError(f"a device snapshot holds a {type(device).__name__}, not a HumanDevice")
     return device

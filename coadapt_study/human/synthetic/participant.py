@@ -16,27 +16,37 @@ stick (0 N) and presses confirm; such a poll also closes the episode that ran be
 pressed on the tick at which it expects the episode to end (episodes of a task last as long as the previous
 one), or, in a task's first episode, on the first read after it closed.
 
-Time advances one agent tick (``tick_s``) per read. Its three random streams (children of its seed's
+Time advances one agent tick (``tick_s``) per read. Its random streams (children of its seed's
 :class:`numpy.random.SeedSequence`) are the motor noise, the strategy (reaction delay, prior guesses,
 exploration, coin flips) and the questionnaire answers, so answering a questionnaire never changes a press.
+Each questionnaire's answers draw from their own stream, derived from (seed, questionnaire id) alone
+(:func:`answer_stream`): the answers are a function of what it experienced and of the questionnaire, not
+of what it answered before, so a session resumed in the middle of a questionnaire (or after one) gives
+the answers the uninterrupted session gives, with nothing to replay.
+
+Its whole state (all of the above, its memory and the running episode) is saved with every checkpoint as
+JSON and arrays (:meth:`~coadapt_study.human.devices.base.HumanDevice.snapshot`), of the classes
+registered below only.
 """
 
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 
 from coadapt_study.errors import DeviceError, ProtocolError
-from coadapt_study.human.devices.base import HumanCommand, HumanDevice
+from coadapt_study.human.devices.base import HumanCommand, HumanDevice, register_snapshot_classes
 from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.human.synthetic import answers, judgement
 from coadapt_study.human.synthetic.answers import Answer, EpisodeExperience
-from coadapt_study.human.synthetic.episode import Timing
-from coadapt_study.human.synthetic.memory import Beliefs, TaskMemories, learn, start_input
+from coadapt_study.human.synthetic.episode import Phase, Timing
+from coadapt_study.human.synthetic.memory import Beliefs, TaskMemories, TaskMemory, learn, start_input
 from coadapt_study.human.synthetic.motor import Motor
-from coadapt_study.human.synthetic.perception import Perception
+from coadapt_study.human.synthetic.perception import EpisodePercepts, Perception
 from coadapt_study.human.synthetic.search import EpisodeSearch
+from coadapt_study.protocol import synthetic as pf
 from coadapt_study.protocol.human import DeviceConfig
 from coadapt_study.protocol.study import Questionnaire
 from coadapt_study.protocol.synthetic import AnswerSource, PersonaParams, QuestionnaireMapping, load_personas
@@ -84,9 +94,8 @@ class SyntheticParticipant(HumanDevice):
         self.seed = int(seed)
         self.persona = persona
         self._mapping = questionnaire
-        motor_ss, strategy_ss, answer_ss = np.random.SeedSequence(self.seed).spawn(3)
+        motor_ss, strategy_ss, _answers_ss = np.random.SeedSequence(self.seed).spawn(3)
         self._rng = np.random.default_rng(strategy_ss)
-        self._rng_answer = np.random.default_rng(answer_ss)
         d = params.reaction_delay_s
         #: This participant's reaction delay, s (drawn from the persona's range).
         self.reaction_delay_s = float(self._rng.uniform(d.low_s, d.high_s))
@@ -237,7 +246,19 @@ class SyntheticParticipant(HumanDevice):
         """
         mapping = self._mapping if self._mapping is not None else load_personas().questionnaire
         self._finish_episode()
-        return answers.answer(self.experience, self.params.answers, self._rng_answer, questionnaire, mapping)
+        rng = answer_stream(self.seed, questionnaire.id)
+        return answers.answer(self.experience, self.params.answers, rng, questionnaire, mapping)
+
+
+def answer_stream(seed: int, questionnaire: str) -> np.random.Generator:
+    """The answer noise of ``questionnaire``: a child of the answer stream (the seed's third child),
+    keyed by the CRC-32 of the questionnaire id, so it depends on (seed, questionnaire) only."""
+    key = (ANSWER_STREAM, zlib.crc32(questionnaire.encode("utf-8")))
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+
+
+#: The index of the answer stream among the seed's children (motor 0, strategy 1, answers 2).
+ANSWER_STREAM = 2
 
 
 def make_synthetic_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> SyntheticParticipant:
@@ -279,3 +300,12 @@ def make_synthetic_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> 
         persona=name,
         questionnaire=personas.questionnaire,
     )
+
+
+#: What a snapshot of the synthetic participant holds (its parts and the persona file's models).
+register_snapshot_classes(
+    SyntheticParticipant, EpisodeExperience, Phase, Timing, Beliefs, TaskMemories, TaskMemory, Motor,
+    EpisodePercepts, Perception, EpisodeSearch, PersonaParams, QuestionnaireMapping, pf.AnswerTendency,
+    pf.DelayRange, pf.EndEarlyConfig, pf.HandoverConfig, pf.LearningConfig, pf.MotorConfig,
+    pf.PerceptionConfig, pf.SearchConfig, pf.VisionConfig,
+)  # fmt: skip

@@ -10,7 +10,10 @@ what it produced, so a stored log checks a participant exactly (``==`` on float6
 
 The stored reference ``data/synthetic_reference.npz`` was recorded from the single-class
 ``coadapt_study/human/synthetic.py`` of commit fbf0a63 (before it was split into parts); the cases
-(personas, protocols, conditions, seeds, tasks) are :data:`CASES`. Regenerate it (only when the model's
+(personas, protocols, conditions, seeds, tasks) are :data:`CASES`. Its questionnaire answers are those of
+one answer stream per questionnaire, keyed by (seed, questionnaire id)
+(:func:`~coadapt_study.human.synthetic.participant.answer_stream`), replayed on the recorded calls; the
+press forces, buttons, experience and scores are the commit's. Regenerate it (only when the model's
 behaviour is meant to change) with ``PYTHONPATH=$PWD python -m tests.human.synthetic.reference``.
 """
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import ast
-import pickle
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +12,9 @@ import pytest
 import coadapt_study.human.synthetic as package
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.channel import DisplayPercept
+from coadapt_study.human.devices.base import restore_device
 from coadapt_study.human.synthetic import SyntheticParticipant, answer, make_synthetic_device
+from coadapt_study.human.synthetic.participant import answer_stream
 from coadapt_study.protocol import load_protocol
 from coadapt_study.protocol.synthetic import load_personas
 from tests.human.synthetic.conftest import TICK_S
@@ -92,19 +94,37 @@ def test_answering_never_changes_a_press_and_uses_the_answer_stream_alone():
     a, b = (SyntheticParticipant(params, TICK_S, seed=5).open() for _ in range(2))
     a.answer(post)  # a answers a questionnaire first, b does not
     assert [_tick(a, i, 0.2) for i in range(150)] == [_tick(b, i, 0.2) for i in range(150)]
-    stream = np.random.default_rng(np.random.SeedSequence(5).spawn(3)[2])
+    stream = np.random.default_rng(np.random.SeedSequence(5, spawn_key=(2, zlib.crc32(post.id.encode()))))
     mapping = load_personas().questionnaire
     b.end_episode()
     assert b.answer(post) == answer(b.experience, params.answers, stream, post, mapping)
 
 
-def test_a_participant_pickled_mid_episode_continues_with_the_same_presses():
+def test_a_questionnaires_answers_do_not_depend_on_the_questionnaires_answered_before_it():
+    """What makes a resumed session answer as the uninterrupted one: answering ``pre`` (recorded before an
+    interruption, not answered again after it) leaves the answers to ``post`` as they are, and answering
+    ``post`` again from the same state gives the same answers."""
+    params = load_personas().persona("average")
+    study = load_protocol().study
+    a, b = (SyntheticParticipant(params, TICK_S, seed=8).open() for _ in range(2))
+    a.answer(study.pre_questionnaire)
+    for p in (a, b):
+        p.new_episode()
+        for i in range(120):
+            _tick(p, i, 0.4)
+    answers = a.answer(study.post_questionnaire)
+    assert answers == b.answer(study.post_questionnaire) == a.answer(study.post_questionnaire)
+    pre, post = study.pre_questionnaire.id, study.post_questionnaire.id
+    assert answer_stream(8, pre).random() != answer_stream(8, post).random()
+
+
+def test_a_participant_saved_mid_episode_continues_with_the_same_presses():
     params = load_personas().persona("average")
     p = SyntheticParticipant(params, TICK_S, seed=9).open()
     p.new_episode()
     for i in range(60):
         _tick(p, i, 0.1 + 0.001 * i)
-    copy = pickle.loads(pickle.dumps(p)).open()
+    copy = restore_device(p.snapshot()).open()
     assert copy._search.memory is copy._memories.get(1)  # the parts still share one memory and stream
     assert copy._search.rng is copy._rng
     rest = [_tick(p, i, 0.3) for i in range(60, 200)]
