@@ -8,10 +8,13 @@ recorder's resume rule), so a completed episode's files always have their record
 :func:`verified_bytes` is the only way a checkpoint file is read: it reads the file once, checks it
 against its record and returns the bytes it checked, so the loader loads exactly what was checked.
 
-- A file without a record, or shorter than its record says, is what a write cut short leaves:
-  :class:`TornCheckpointError`, and the caller falls back to the checkpoint before it, saying so.
-- Any other mismatch (other bytes, a longer file, a record that is not one) means the file is not the
-  one the study wrote: :class:`~coadapt_study.errors.RecordingError` naming it, and nothing is loaded.
+- A file without a record, or one shorter than its record says that is not a whole archive (its zip
+  directory unreadable, a member failing its CRC, or a member it must hold missing: what a cut leaves),
+  is a torn checkpoint: :class:`TornCheckpointError`, and the caller falls back to the checkpoint before
+  it, saying so.
+- Any other mismatch (a whole archive with other bytes, a longer file, a record that is not one) means
+  the file is not the one the study wrote: :class:`~coadapt_study.errors.RecordingError` naming it, and
+  nothing is loaded.
 
 An SB3 zip keeps some of its attributes cloudpickled; :func:`sb3_load_objects` gives every such entry
 without unpickling code (the caller supplies the classes, spaces and schedules; arrays and deques are
@@ -84,12 +87,30 @@ def verified_bytes(path: Path) -> bytes:
     data = _read_bounded(path, MAX_CHECKPOINT_BYTES)
     if hashlib.sha256(data).hexdigest() == expected and len(data) == size:
         return data
-    if len(data) < size:
+    if len(data) < size and not _whole_archive(path.name, data):
         raise TornCheckpointError(f"{path.name}: cut short ({len(data)} of {size} bytes)")
     raise RecordingError(
         f"{path}: its SHA-256 does not match its integrity record {rec_file.name}; "
         "it is not the file the study wrote, and is not loaded"
     )
+
+
+#: The members a whole checkpoint archive holds, by suffix: an SB3 zip's ``data`` and policy (its policy
+#: members are zips stored uncompressed, so a cut zip can open as the inner one), a state file's JSON.
+_MEMBERS = {".zip": ("data", "policy.pth"), ".npz": ("state.json",)}
+
+
+def _whole_archive(name: str, data: bytes) -> bool:
+    """Whether ``data`` is a whole zip archive with the members a checkpoint file ``name`` holds."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            names = set(zf.namelist())
+            if zf.testzip() is not None:
+                return False
+    except (OSError, zipfile.BadZipFile, ValueError, EOFError):
+        return False
+    required = _MEMBERS.get(Path(name).suffix, ())
+    return all(m in names or f"{m}.npy" in names for m in required)
 
 
 def refuse_pickled_states(models: Path) -> None:
