@@ -89,7 +89,8 @@ RECORDED_FILES: tuple[RecordedFile, ...] = (
                  FILE_DESCRIPTIONS[STEPS_DIR] + "; every field carries its unit and description as "
                  "Parquet field metadata", STEP_FILE_COLUMNS),
     RecordedFile(_PARTICIPANT + f"{MODELS_DIR}/task<T>_ep<NNN>.zip", "zip", "the policy after human episode "
-                 "<NNN> (stable-baselines3, `PPO.load`); `.state.pkl` beside it: the RNG and learner state"),
+                 "<NNN> (stable-baselines3, `PPO.load`); `.state.npz` beside it: the RNG and learner state "
+                 "(JSON and arrays); each file's `.sha256` record: its SHA-256 and size"),
     RecordedFile(_PARTICIPANT + DATAPACKAGE_FILE, "json", "Frictionless Data Package describing the folder's "
                  "files with the columns' types, units and descriptions"),
     RecordedFile(f"{_RUN}{RUN_CURVE_FILE}", "csv", "one row per autonomous training episode",

@@ -17,6 +17,7 @@ from typing import Any
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.human.channel import HumanChannel
+from coadapt_study.human.devices.base import snapshot_classes
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
 from coadapt_study.loop import ControlLoop
 from coadapt_study.ppo.evaluation import TestResult
@@ -30,8 +31,12 @@ from coadapt_study.recording.records import EpisodeRecord, Phase
 from coadapt_study.recording.state_codec import class_table, decode_state
 
 HUMAN, TEST, PROBE = Phase.HUMAN, Phase.TEST, Phase.PROBE
-#: The classes a checkpoint's state file may hold besides plain values (the reward normaliser's).
-STATE_CLASSES = class_table(EpisodeTrainer.STATE_CLASSES)
+
+
+def state_classes() -> dict[str, type]:
+    """The classes a checkpoint's state file may hold besides plain values: the reward normaliser's and
+    those of a device snapshot (:func:`~coadapt_study.human.devices.base.snapshot_classes`)."""
+    return class_table((*EpisodeTrainer.STATE_CLASSES, *snapshot_classes()))
 
 
 @dataclass(frozen=True, slots=True)
@@ -172,7 +177,7 @@ class BlockRunner:
             state = {"rng": trainer.rng_state()}
             if self.device_snapshot is not None:
                 state["device"] = self.device_snapshot()
-            rec.save_state(task, ep, state, STATE_CLASSES)
+            rec.save_state(task, ep, state, state_classes())
             row = episode_row(
                 rec, task, HUMAN, ep, trained.summary, threshold=self.threshold,
                 duration_s=time.perf_counter() - t0, ended_early=ended_early, started_at=started_at,
@@ -262,7 +267,7 @@ def load_state(path: Path | None) -> dict[str, Any] | None:
     record and decoded without pickle (:mod:`~coadapt_study.recording.state_codec`)."""
     if path is None:
         return None
-    state = decode_state(verified_bytes(path), str(path), STATE_CLASSES)
+    state = decode_state(verified_bytes(path), str(path), state_classes())
     if not isinstance(state, dict):
         raise RecordingError(f"{path}: holds a {type(state).__name__}, not a checkpoint state")
     return state

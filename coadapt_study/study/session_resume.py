@@ -45,8 +45,7 @@ from coadapt_study.recording.records import (
     state_filename,
 )
 from coadapt_study.recording.repair import set_aside, utc_stamp
-from coadapt_study.recording.state_codec import decode_state
-from coadapt_study.study.block import load_state
+from coadapt_study.study.block import load_state, state_classes
 from coadapt_study.study.session_steps import TRAINING_EVENT
 
 
@@ -101,7 +100,7 @@ class ResumedDevice:
             return None
         if snap is None:
             return None
-        return restore_device(snap, f"{path} (device)")  # restored closed; the session opens it
+        return restore_device(snap)  # restored closed; the session opens it
 
     def _training_recorded(self) -> bool:
         return (self.folder / MANIFEST_FILE).exists() and any(
@@ -118,14 +117,13 @@ class ResumedDevice:
         for old in (target, record_path(target)):
             if old.exists():
                 set_aside(old, stamp)
-        rec.save_state_file(DEVICE_TRAINING_STATE, {"device": device.snapshot()})
+        rec.save_state_file(DEVICE_TRAINING_STATE, {"device": device.snapshot()}, state_classes())
 
 
-def _device_blob(path: Path) -> bytes | None:
+def _device_blob(path: Path) -> object | None:
     """The device snapshot in the training page's state file (checked against its record); None when the
     file is missing (a folder recorded before this state was kept: the new device of the spec)."""
     if not path.is_file():
         return None
-    state = decode_state(verified_bytes(path), str(path))
-    blob = state.get("device") if isinstance(state, dict) else None
-    return blob if isinstance(blob, bytes) else None
+    state = load_state(path)
+    return state.get("device") if state is not None else None

@@ -24,15 +24,15 @@ its spec string:
 - :attr:`~HumanDevice.answers_questionnaires` (False): it gives consent and answers the questionnaires
   itself (:meth:`~HumanDevice.answer`);
 - :attr:`~HumanDevice.snapshots` (False): its state is saved with each checkpoint and restored on resume
-  (:meth:`~HumanDevice.snapshot`, :func:`restore_device`), as JSON and arrays that cannot run code
-  (:mod:`coadapt_study.recording.state_codec`), holding only the classes the device registered
-  (:func:`register_snapshot_classes`);
+  (:meth:`~HumanDevice.snapshot`, :func:`restore_device`); the recorder saves it as JSON and arrays
+  that cannot run code, holding only the classes the device registered (:func:`snapshot_classes`);
 - :meth:`~HumanDevice.observe`, :meth:`~HumanDevice.new_episode`, :meth:`~HumanDevice.begin_task`
   (no-ops): it sees each tick's display percept, is told an episode or a task block starts.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from abc import ABC, abstractmethod
@@ -44,7 +44,6 @@ from typing import Any, ClassVar, Self
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.protocol.study import Questionnaire
-from coadapt_study.recording.state_codec import class_table, decode_state, encode_state
 
 
 def pygame_with_events() -> ModuleType:
@@ -231,13 +230,13 @@ class HumanDevice(ABC):
         :attr:`answers_questionnaires`; otherwise DeviceError."""
         raise DeviceError(f"{self.name} does not answer questionnaires ({questionnaire.id}); a person does")
 
-    def snapshot(self) -> bytes:
-        """The device's state as bytes for :func:`restore_device`, when :attr:`snapshots`; otherwise
-        DeviceError. A saved device comes back closed (see :meth:`__getstate__`); the bytes are a state
-        file (:func:`~coadapt_study.recording.state_codec.encode_state`) of registered classes only."""
+    def snapshot(self) -> HumanDevice:
+        """A closed copy of the device as it is now (see :meth:`__getstate__`), when :attr:`snapshots`;
+        otherwise DeviceError. It holds objects of :func:`snapshot_classes` only, which is what lets the
+        recorder save it without pickle (``recording/state_codec.py``)."""
         if not self.snapshots:
             raise DeviceError(f"{self.name} keeps no state to save with a checkpoint")
-        return encode_state(self, _SNAPSHOT_CLASSES)
+        return copy.deepcopy(self)
 
     def __enter__(self) -> Self:
         return self.open()
@@ -264,20 +263,24 @@ class HumanDevice(ABC):
     def _send_feedback(self, intensity: float) -> None: ...
 
 
-#: The classes a device snapshot may hold, by ``module.qualname`` (:func:`register_snapshot_classes`).
-_SNAPSHOT_CLASSES: dict[str, type] = {}
+#: The classes a device snapshot may hold (:func:`register_snapshot_classes`).
+_SNAPSHOT_CLASSES: list[type] = []
 
 
 def register_snapshot_classes(*classes: type) -> None:
-    """Allow ``classes`` (a snapshotting device and the parts of its state) in device snapshots; a
-    snapshot naming any other class is refused when restored, and nothing of it is built."""
-    _SNAPSHOT_CLASSES.update(class_table(classes))
+    """Allow ``classes`` (a snapshotting device and the parts of its state) in device snapshots; a saved
+    snapshot naming any other class is refused when read back, and nothing of it is built."""
+    _SNAPSHOT_CLASSES.extend(c for c in classes if c not in _SNAPSHOT_CLASSES)
 
 
-def restore_device(blob: bytes, where: str = "device snapshot") -> HumanDevice:
-    """The device saved by :meth:`HumanDevice.snapshot` (closed; open it again). RecordingError naming
-    ``where`` if ``blob`` is not a state file of registered classes, DeviceError if it holds no device."""
-    device = decode_state(blob, where, _SNAPSHOT_CLASSES)
+def snapshot_classes() -> tuple[type, ...]:
+    """The classes registered with :func:`register_snapshot_classes`."""
+    return tuple(_SNAPSHOT_CLASSES)
+
+
+def restore_device(device: object) -> HumanDevice:
+    """The device of a :meth:`HumanDevice.snapshot` read back (closed; open it again); DeviceError if
+    ``device`` is something else."""
     if not isinstance(device, HumanDevice):
         raise DeviceError(f"a device snapshot holds a {type(device).__name__}, not a HumanDevice")
     return device

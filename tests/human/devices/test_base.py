@@ -3,19 +3,16 @@ snapshot round trip, and the channel calling the hooks of a device that override
 
 from __future__ import annotations
 
-import pickle
-from pathlib import Path
-
 import numpy as np
 import pytest
 
 from coadapt_study.errors import DeviceError, RecordingError
 from coadapt_study.human.channel import DisplayPercept, HumanChannel
 from coadapt_study.human.device_registry import make_device
-from coadapt_study.human.devices.base import HumanCommand, HumanDevice, restore_device
+from coadapt_study.human.devices.base import HumanCommand, HumanDevice, restore_device, snapshot_classes
 from coadapt_study.protocol import load_protocol
 from coadapt_study.protocol.loader import shipped_protocol
-from coadapt_study.recording.state_codec import class_table, encode_state
+from coadapt_study.recording.state_codec import class_table, decode_state, encode_state
 
 DT = 0.02  # agent tick of the default protocol, s
 
@@ -122,33 +119,20 @@ def test_a_synthetic_snapshot_restores_a_closed_device_that_continues_identicall
         assert restored.read() == device.read()
 
 
-def test_restore_device_refuses_bytes_that_hold_no_device() -> None:
+def test_restore_device_refuses_what_holds_no_device() -> None:
     with pytest.raises(DeviceError, match="holds a dict, not a HumanDevice"):
-        restore_device(encode_state({"device": None}))
+        restore_device({"device": None})
 
 
-class _Touch:
-    """Unpickling this creates ``path`` (what a crafted snapshot would do with ``os.system``)."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def __reduce__(self):
-        return (Path.touch, (self.path,))
-
-
-def test_a_pickled_snapshot_is_refused_and_runs_nothing(tmp_path: Path) -> None:
-    marker = tmp_path / "ran"
-    with pytest.raises(RecordingError, match=r"^crafted: not a state file"):
-        restore_device(pickle.dumps(_Touch(marker)), "crafted")
-    assert not marker.exists()
-
-
-def test_a_snapshot_naming_an_unregistered_class_builds_nothing(tmp_path: Path) -> None:
-    """A state file may name only the classes a device registered: not even a harmless one of the package."""
-    blob = encode_state({"x": HumanCommand(1.0)}, class_table([HumanCommand]))
-    with pytest.raises(RecordingError, match=r"names class '.*\.HumanCommand', which this state"):
-        restore_device(blob, "other")
+def test_a_synthetic_snapshot_holds_only_registered_classes_and_saves_without_pickle() -> None:
+    """The snapshot goes through the state file format with the registered classes as its allowlist."""
+    device = make_device("synthetic:erratic:2", shipped_protocol().human.device, tick_s=DT).open()
+    device.new_episode()
+    classes = class_table(snapshot_classes())
+    back = restore_device(decode_state(encode_state(device.snapshot(), classes), "s", classes))
+    assert type(back) is type(device) and not back.is_open
+    with pytest.raises(RecordingError, match="is not one this state may hold"):
+        encode_state(device.snapshot(), class_table(snapshot_classes()[1:]))
 
 
 def test_the_channel_drives_a_device_that_overrides_no_hook() -> None:

@@ -12,11 +12,12 @@ import pytest
 import coadapt_study.human.synthetic as package
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.channel import DisplayPercept
-from coadapt_study.human.devices.base import restore_device
+from coadapt_study.human.devices.base import restore_device, snapshot_classes
 from coadapt_study.human.synthetic import SyntheticParticipant, answer, make_synthetic_device
 from coadapt_study.human.synthetic.participant import answer_stream
 from coadapt_study.protocol import load_protocol
 from coadapt_study.protocol.synthetic import load_personas
+from coadapt_study.recording.state_codec import class_table, decode_state, encode_state
 from tests.human.synthetic.conftest import TICK_S
 
 PACKAGE_DIR = Path(package.__file__).parent
@@ -124,7 +125,8 @@ def test_a_participant_saved_mid_episode_continues_with_the_same_presses():
     p.new_episode()
     for i in range(60):
         _tick(p, i, 0.1 + 0.001 * i)
-    copy = restore_device(p.snapshot()).open()
+    classes = class_table(snapshot_classes())
+    copy = restore_device(decode_state(encode_state(p.snapshot(), classes), "s", classes)).open()
     assert copy._search.memory is copy._memories.get(1)  # the parts still share one memory and stream
     assert copy._search.rng is copy._rng
     rest = [_tick(p, i, 0.3) for i in range(60, 200)]
