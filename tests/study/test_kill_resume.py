@@ -165,3 +165,48 @@ def test_a_failed_write_resumes_exactly_from_the_last_completed_episode(tmp_path
         reference_run[cols].reset_index(drop=True),
         check_exact=True,
     )
+
+
+def _kill_at_event(cmd: list[str], events: Path, needle: str, timeout_s: float = 120.0) -> None:
+    """SIGKILL the session as soon as ``events.jsonl`` holds ``needle``."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=os.environ.copy())
+    t0 = time.monotonic()
+    try:
+        while needle not in (events.read_text() if events.exists() else ""):
+            if proc.poll() is not None:
+                pytest.fail(f"the session ended before {needle!r} was logged")
+            if time.monotonic() - t0 > timeout_s:
+                pytest.fail(f"timed out waiting for {needle!r}")
+            time.sleep(0.002)
+        proc.send_signal(signal.SIGKILL)
+    finally:
+        proc.wait(timeout=30)
+
+
+def test_sigkill_before_the_first_episode_resumes_with_the_uninterrupted_answers(tmp_path):
+    """The pre-questionnaire and the training page are recorded, no episode has finished: the resumed
+    session records the same episodes and the same post-questionnaire answers (Likert included) as the
+    session never killed."""
+    protocol = write_short_protocol(tmp_path / "protocols", episodes=(2, 1, 1))
+
+    def cmd(data: Path, *extra: str) -> list[str]:
+        return [sys.executable, "-m", "coadapt_study", "run", "--participant", "P02", "--device", "synthetic",
+                "--data", str(data), "--protocol", str(protocol), "--seed", "4", *extra]  # fmt: skip
+
+    reference = tmp_path / "reference"
+    subprocess.run(cmd(reference), check=True, capture_output=True, timeout=240)
+    data = tmp_path / "participants"
+    _kill_at_event(cmd(data), data / "P02" / "events.jsonl", '"event": "episode_started"')
+    assert not (data / "P02" / "episodes.csv").exists()  # killed before any episode finished
+    done = subprocess.run(cmd(data, "--resume"), capture_output=True, text=True, timeout=240)
+    assert done.returncode == 0, done.stderr
+    answers = read_questionnaires(data / "P02")[["questionnaire", "item", "value"]]
+    expected = read_questionnaires(reference / "P02")[["questionnaire", "item", "value"]]
+    assert (expected["questionnaire"] == "post_task2").sum() > 0
+    pd.testing.assert_frame_equal(answers.reset_index(drop=True), expected.reset_index(drop=True))
+    cols = ["task", "phase", "episode", "return", "force_mae_n", "dominance"]
+    pd.testing.assert_frame_equal(
+        read_episodes(data / "P02")[cols].reset_index(drop=True),
+        read_episodes(reference / "P02")[cols].reset_index(drop=True),
+        check_exact=True,
+    )
