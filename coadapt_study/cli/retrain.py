@@ -63,7 +63,7 @@ def register(app: typer.Typer) -> None:
             try:
                 return retrain_participant(
                     participant, task, episodes, seed=seed, data=data, protocol=source,
-                    on_episode=tick, tensorboard=tensorboard,
+                    on_episode=tick, tensorboard=tensorboard, warn=lambda line: typer.echo(line, err=True),
                 )  # fmt: skip
             finally:
                 for bar in bars:

@@ -42,16 +42,18 @@ def retrain_participant(
     protocol: ProtocolSource | None = None,
     on_episode: Callable[[int, dict[str, Any]], None] | None = None,
     tensorboard: Path | None = None,
+    warn: Callable[[str], None] | None = None,
 ) -> RunSummary:
     """Load the participant's last loadable human-phase checkpoint of ``task`` and train it ``episodes``
     more; PPO's statistics also to ``tensorboard/<ID>-T{task}-retrain-s{seed}/`` when given.
 
     A torn checkpoint (its write cut short: no integrity record, or shorter than it; see
     :mod:`~coadapt_study.recording.integrity`) or one PPO cannot load is passed over for the one before
-    it, with a warning line naming the file (``logging``, to stderr); the run's ``prior_episodes`` are the
-    human episodes the loaded model was trained on. ParticipantError naming the models folder when no
-    checkpoint loads; RecordingError naming the file when a checkpoint does not match its integrity record
-    or holds pickled code, and a models folder of the pickle format is refused (nothing is unpickled).
+    it, with a warning line naming each file passed over (to ``warn``; by default a ``logging``
+    warning); the run's ``prior_episodes`` are the human episodes the loaded model was trained on.
+    ParticipantError naming the models folder when no checkpoint loads; RecordingError naming the file
+    when a checkpoint does not match its integrity record or holds pickled code; a models folder of the
+    pickle format is refused (nothing is unpickled).
     """
     proto = (protocol or ProtocolSource.of(None)).load()
     folder = participant_folder(data, participant)
@@ -68,7 +70,8 @@ def retrain_participant(
         if tensorboard is None
         else training_logger(tensorboard, f"{participant}-T{task}-retrain-s{seed}")
     )
-    trainer, episode = _last_loadable(proto, task, seed, folder, sorted(set(human["episode"])), log)
+    episodes_done = sorted(set(human["episode"]))
+    trainer, episode = _last_loadable(proto, task, seed, folder, episodes_done, log, warn or _log.warning)
     return run_autonomous(
         trainer,
         episodes,
@@ -80,7 +83,13 @@ def retrain_participant(
 
 
 def _last_loadable(
-    protocol: Protocol, task: int, seed: int, folder: Path, episodes: list[int], log: Any
+    protocol: Protocol,
+    task: int,
+    seed: int,
+    folder: Path,
+    episodes: list[int],
+    log: Any,
+    warn: Callable[[str], None],
 ) -> tuple[EpisodeTrainer, int]:
     """A trainer on the latest checkpoint of ``task`` that is whole and loads, and its episode."""
     models = folder / MODELS_DIR
@@ -90,17 +99,19 @@ def _last_loadable(
         model = models / model_filename(task, int(episode))
         if not model.is_file():
             reasons.append(f"{model.name} missing")
-            _log.warning("warning: %s: %s; passed over for the checkpoint before it", models, reasons[-1])
             continue
         try:
             verified_bytes(model)  # a file that is not the one the study wrote: RecordingError, no fallback
-            return EpisodeTrainer(protocol, task, seed, model_path=model, log=log), int(episode)
+            trainer = EpisodeTrainer(protocol, task, seed, model_path=model, log=log)
         except TornCheckpointError as exc:
             reasons.append(str(exc))
         except RecordingError:
             raise
         except Exception as exc:  # SB3 raises assertion, key and value errors on a checkpoint it cannot read
             reasons.append(f"{model.name}: cannot be loaded ({type(exc).__name__})")
-        _log.warning("warning: %s: %s; passed over for the checkpoint before it", models, reasons[-1])
+        else:
+            for reason in reasons:  # said only when a fallback happens; else the error names them
+                warn(f"warning: {models}/{reason}; retraining from {model.name} instead")
+            return trainer, int(episode)
     shown = "; ".join(reasons[:2]) + (" ..." if len(reasons) > 2 else "")
     raise ParticipantError(f"{models}: no loadable checkpoint of task {task} ({shown})")

@@ -182,3 +182,4 @@ def test_retrain_past_a_torn_last_checkpoint_warns_naming_it(stopped, tmp_path) 
     assert json.loads(res.stdout)["prior_episodes"] == 1
     warnings = [line for line in res.stderr.splitlines() if line.startswith("warning:")]
     assert len(warnings) == 1 and victim.name in warnings[0] and "cut short" in warnings[0]
+    assert "retraining from task1_ep001.zip instead" in warnings[0]

@@ -149,15 +149,17 @@ def test_a_failed_write_resumes_exactly_from_the_last_completed_episode(tmp_path
     monkeypatch.undo()
     assert disk.failed == 1
     folder = data / "P07"
-    assert sorted(p.name for p in (folder / "models").iterdir()) == [
-        "task1_ep001.state.npz", "task1_ep001.zip", "task1_ep002.state.npz", "task1_ep002.zip",
-        "task1_ep003.state.npz", "task1_ep003.zip",
-    ]  # fmt: skip
+    files = [f"task1_ep00{ep}.{kind}" for ep in (1, 2, 3) for kind in ("state.npz", "zip")]
+    assert sorted(p.name for p in (folder / "models").iterdir()) == sorted(
+        [*files, *(f"{name}.sha256" for name in files), "device_training.state.npz",
+         "device_training.state.npz.sha256"]
+    )  # fmt: skip
     assert not list(folder.rglob(".tmp-*"))
     _session(protocol, data, resume=True)
     events = read_events(folder)
     aside = sorted(e["file"] for e in events if e["event"] == "orphan_renamed")
-    assert aside == ["models/task1_ep003.state.npz", "models/task1_ep003.zip"]
+    kinds = ("state.npz", "state.npz.sha256", "zip", "zip.sha256")
+    assert aside == [f"models/task1_ep003.{kind}" for kind in kinds]
     assert [e["next_episode"] for e in events if e["event"] == "block_resumed"] == [3]
     cols = ["task", "phase", "episode", "return", "force_mae_n", "dominance", "f_human_mean_n"]
     pd.testing.assert_frame_equal(
