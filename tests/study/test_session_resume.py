@@ -2,7 +2,8 @@
 questionnaire answer (Likert included) and every episode (study/session_resume.py).
 
 The stop is a crash raised right after one record is committed (the line is on disk, as with ``kill -9``
-at that moment): after consent, inside and after the pre-questionnaire, after the training page, inside
+at that moment), or once right before it (the training page's device state saved, its event not): after
+consent, inside and after the pre-questionnaire, after the training page, inside
 and between episodes, after the first block, between the blocks, and inside the post-questionnaire.
 """
 
@@ -63,6 +64,7 @@ STOPS: dict[str, Callable[[], Callable[[str, str], bool]]] = {
     "inside the pre-questionnaire": lambda: _row("questionnaires.csv", ",pre,", 2),
     "after the pre-questionnaire": lambda: _event("questionnaire_finished", questionnaire="pre"),
     "after the training page": lambda: _event("training_done"),
+    "before the training page is committed": lambda: _event("training_done"),
     "inside the first episode": lambda: _event("episode_started", task=1, phase="human", episode=1),
     "between episodes": lambda: _row("episodes.csv", ",1,human,1,"),
     "inside a later episode": lambda: _event("episode_started", task=1, phase="human", episode=2),
@@ -92,8 +94,10 @@ def test_a_session_stopped_at_a_step_boundary_resumes_to_the_uninterrupted_data(
     fired = []
 
     def append_then_die(path, line, **kwargs):
-        real_append(path, line, **kwargs)
-        if not fired and match(Path(path).name, line):
+        hit = not fired and match(Path(path).name, line)
+        if not (hit and stop.startswith("before")):
+            real_append(path, line, **kwargs)
+        if hit:
             fired.append(line)
             raise Crash(stop)
 
@@ -104,6 +108,8 @@ def test_a_session_stopped_at_a_step_boundary_resumes_to_the_uninterrupted_data(
     assert fired, f"the session never reached {stop!r}"
     _session(protocol, data, resume=True)
     folder = data / "P05"
+    if stop == "before the training page is committed":  # its saved state was set aside, not reused
+        assert list((folder / "models").glob("device_training.state.npz.orphan-*"))
     cols = ["questionnaire", "item", "value"]
     pd.testing.assert_frame_equal(
         read_questionnaires(folder)[cols].reset_index(drop=True), answers[cols].reset_index(drop=True)

@@ -250,15 +250,15 @@ class SyntheticParticipant(HumanDevice):
         return answers.answer(self.experience, self.params.answers, rng, questionnaire, mapping)
 
 
+#: The index of the answer stream among the seed's children (motor 0, strategy 1, answers 2).
+ANSWER_STREAM = 2
+
+
 def answer_stream(seed: int, questionnaire: str) -> np.random.Generator:
     """The answer noise of ``questionnaire``: a child of the answer stream (the seed's third child),
     keyed by the CRC-32 of the questionnaire id, so it depends on (seed, questionnaire) only."""
     key = (ANSWER_STREAM, zlib.crc32(questionnaire.encode("utf-8")))
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
-
-
-#: The index of the answer stream among the seed's children (motor 0, strategy 1, answers 2).
-ANSWER_STREAM = 2
 
 
 def make_synthetic_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> SyntheticParticipant:
