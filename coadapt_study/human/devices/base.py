@@ -24,16 +24,17 @@ its spec string:
 - :attr:`~HumanDevice.answers_questionnaires` (False): it gives consent and answers the questionnaires
   itself (:meth:`~HumanDevice.answer`);
 - :attr:`~HumanDevice.snapshots` (False): its state is saved with each checkpoint and restored on resume
-  (:meth:`~HumanDevice.snapshot`, :func:`restore_device`);
+  (:meth:`~HumanDevice.snapshot`, :func:`restore_device`); the recorder saves it as JSON and arrays
+  that cannot run code, holding only the classes the device registered (:func:`snapshot_classes`);
 - :meth:`~HumanDevice.observe`, :meth:`~HumanDevice.new_episode`, :meth:`~HumanDevice.begin_task`
   (no-ops): it sees each tick's display percept, is told an episode or a task block starts.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import os
-import pickle
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from enum import StrEnum
@@ -157,8 +158,8 @@ class HumanDevice(ABC):
         self._is_open = False
 
     def __getstate__(self) -> dict[str, Any]:
-        """A pickled device comes back closed: open handles (a pad, a window) do not survive pickling,
-        so the restored device is opened again with :meth:`open` (a resumed synthetic session does so)."""
+        """A saved device comes back closed: open handles (a pad, a window) do not survive saving, so
+        the restored device is opened again with :meth:`open` (a resumed synthetic session does so)."""
         state = self.__dict__.copy()
         state["_is_open"] = False
         return state
@@ -229,12 +230,13 @@ class HumanDevice(ABC):
         :attr:`answers_questionnaires`; otherwise DeviceError."""
         raise DeviceError(f"{self.name} does not answer questionnaires ({questionnaire.id}); a person does")
 
-    def snapshot(self) -> bytes:
-        """The device's state as bytes for :func:`restore_device`, when :attr:`snapshots`; otherwise
-        DeviceError. A pickled device comes back closed (see :meth:`__getstate__`)."""
+    def snapshot(self) -> HumanDevice:
+        """A closed copy of the device as it is now (see :meth:`__getstate__`), when :attr:`snapshots`;
+        otherwise DeviceError. It holds objects of :func:`snapshot_classes` only, which is what lets the
+        recorder save it without pickle (``recording/state_codec.py``)."""
         if not self.snapshots:
             raise DeviceError(f"{self.name} keeps no state to save with a checkpoint")
-        return pickle.dumps(self, protocol=pickle.HIGHEST_PROTOCOL)
+        return copy.deepcopy(self)
 
     def __enter__(self) -> Self:
         return self.open()
@@ -261,10 +263,24 @@ class HumanDevice(ABC):
     def _send_feedback(self, intensity: float) -> None: ...
 
 
-def restore_device(blob: bytes) -> HumanDevice:
-    """The device saved by :meth:`HumanDevice.snapshot` (closed; open it again). DeviceError if ``blob``
-    holds something else."""
-    device = pickle.loads(blob)
+#: The classes a device snapshot may hold (:func:`register_snapshot_classes`).
+_SNAPSHOT_CLASSES: list[type] = []
+
+
+def register_snapshot_classes(*classes: type) -> None:
+    """Allow ``classes`` (a snapshotting device and the parts of its state) in device snapshots; a saved
+    snapshot naming any other class is refused when read back, and nothing of it is built."""
+    _SNAPSHOT_CLASSES.extend(c for c in classes if c not in _SNAPSHOT_CLASSES)
+
+
+def snapshot_classes() -> tuple[type, ...]:
+    """The classes registered with :func:`register_snapshot_classes`."""
+    return tuple(_SNAPSHOT_CLASSES)
+
+
+def restore_device(device: object) -> HumanDevice:
+    """The device of a :meth:`HumanDevice.snapshot` read back (closed; open it again); DeviceError if
+    ``device`` is something else."""
     if not isinstance(device, HumanDevice):
         raise DeviceError(f"a device snapshot holds a {type(device).__name__}, not a HumanDevice")
     return device
