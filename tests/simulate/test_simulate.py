@@ -42,7 +42,8 @@ def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
         assert (out / "analysis" / f).is_file(), f
     repro = pd.read_csv(out / "analysis" / "reproduction.csv")
     assert {"task", "quantity", "paper", "ours", "verdict"} <= set(repro.columns)
-    assert (repro["quantity"] == "episodes to success, human-guided vs PPO-only").sum() == 3
+    for endpoint in ("episodes_to_first_success", "episodes_to_sustained_success"):
+        assert (repro["quantity"] == f"{endpoint}, human-guided vs PPO-only").sum() == 3
     # rerunning resumes: nothing is redone, nothing changes
     before = eps.drop(columns=WALL_CLOCK)
     again = simulate(
