@@ -127,12 +127,17 @@ learning:                    # the PPO agent (section II.C)
     log_std_init: -1.0       # initial exploration sd exp(-1) = 0.37 of the half-range
     net_arch: [64, 64]
     normalize_reward: false  # true: rewards scaled by the running sd of the return (SB3 VecNormalize)
-  coadaptive:                # what PPO learns from a human-moved tick (ppo/algorithm.py)
-    importance: behaviour    # log-prob stored with the executed action: the sampled action's (behaviour)
-                             # or pi_old at the executed action (recomputed: every ratio starts at 1)
+  coadaptive:                # what PPO learns from a human-moved tick (ppo/algorithm/rules.py)
+    importance: behaviour    # log-prob stored with the executed action: the sampled action's (behaviour),
+                             # pi_old at the executed action (recomputed: every ratio starts at 1), or
+                             # decoupled (Hilton et al. 2022: clip centred at 1, weight min(rho_bar, r0))
+    rho_bar: 1.0             # decoupled: truncation of the behaviour weight (IMPALA's V-trace rho_bar = 1)
   ablations:                 # reference arms of `coadapt compare` / `simulate --arms`
     dapg_lambda0: 0.01       # DAPG demo weight lambda0 * lambda1^k (hand_dapg's dapg/examples/dapg.txt)
     dapg_lambda1: 0.95
+    dapg_bc_epochs: 5        # DAPG's behaviour cloning before its updates (hand_dapg dapg.txt: bc_epochs,
+    dapg_bc_batch_size: 32   # bc_batch_size, bc_learn_rate)
+    dapg_bc_learning_rate: 0.001
   evaluation:
     success_threshold: 0.12  # success: test-episode force MAE <= 12 % of the mean reference force
     test_every_episodes: 10

@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from coadapt_study.ppo import algorithm
+from coadapt_study.ppo.algorithm import rollout as owned_rollout
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.ppo.policy import MlpHeads
 from coadapt_study.ppo.training import EpisodeTrainer, single_thread
@@ -95,9 +95,9 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     MLP heads in the rollout (:class:`coadapt_study.ppo.policy.MlpHeads`; the sample and the
     log-probabilities count as loop) and the rest of the rollout loop (``loop_other``); and CPU ms of the
     PPO update per episode. Timed by wrapping those calls on this trainer's objects and, for the heads,
-    by handing :mod:`coadapt_study.ppo.algorithm` a subclass of ``MlpHeads`` with a timed ``run`` for the
-    duration of the profile (restored after; the update's own heads count as update), so the figures add
-    up to the rollout."""
+    by handing :mod:`coadapt_study.ppo.algorithm.rollout` a subclass of ``MlpHeads`` with a timed
+    ``run`` for the duration of the profile (restored after; the update's own heads count as update), so
+    the figures add up to the rollout."""
     totals = dict.fromkeys(("physics", "env", "policy", "update"), 0.0)
     in_update = [False]
 
@@ -124,7 +124,7 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     class TimedHeads(MlpHeads):
         run = staticmethod(timed("policy", MlpHeads.run))
 
-    algorithm.MlpHeads = TimedHeads  # type: ignore[misc]
+    owned_rollout.MlpHeads = TimedHeads  # type: ignore[misc]
     c0, ticks = time.process_time(), 0
     try:
         for _ in range(episodes):
@@ -132,7 +132,7 @@ def _where_time_goes(trainer: EpisodeTrainer, episodes: int) -> dict[str, float]
     finally:
         for obj, name, _ in patched:
             delattr(obj, name)
-        algorithm.MlpHeads = MlpHeads  # type: ignore[misc]
+        owned_rollout.MlpHeads = MlpHeads  # type: ignore[misc]
     total = time.process_time() - c0
     rollout = total - totals["update"]
     per_tick = {

@@ -5,6 +5,9 @@ Tasks 1-2 (2 actions): ``[z press, z stiffness]``. Task 3 (6 actions):
 linearly onto its protocol range. The human's force enters the z press only:
 ``press = clip(press_AI + F_human, press_low, press_high)``, and the *executed* action is that press
 written back into the normalised space, so the stored action and the applied force always agree.
+The human's *shift* is that press before the bound clips it, in normalised units
+(``2 F_human / (press_high - press_low)`` on the press entry, 0 elsewhere): the superposition before
+clipping is ``action + shift``, as the policy's own sample is an action before the env clips it.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ class Command:
     force_y_n: float
     stiffness: tuple[float, float, float]  # K_p x, y, z
     executed_action: np.ndarray  # normalised action that moved the robot
+    human_shift: np.ndarray  # the human's press in normalised units before any clipping (module docstring)
 
 
 def _to_phys(u: float, r: Range) -> float:
@@ -64,7 +68,9 @@ class ActionMap:
         i = self.press_index
         press_ai = _to_phys(float(action[i]), c.press_force_n)
         executed = np.array(action, dtype=np.float64, copy=True)
+        shift = np.zeros(self.dim)
         if human_n != 0.0:
+            shift[i] = 2.0 * human_n / (c.press_force_n.high - c.press_force_n.low)
             press = min(max(press_ai + human_n, c.press_force_n.low), c.press_force_n.high)
             executed[i] = min(max(_to_norm(press, c.press_force_n), -1.0), 1.0)
             added = press - press_ai
@@ -81,7 +87,7 @@ class ActionMap:
         else:
             fx = fy = 0.0
             k = (*self.default_xy_stiffness, _to_phys(float(action[1]), c.stiffness_z))
-        return Command(press_ai, added, press, fx, fy, k, executed)
+        return Command(press_ai, added, press, fx, fy, k, executed, shift)
 
     def normalised_press(self, press_n: float) -> float:
         """The normalised value of a z press (N), unclipped."""

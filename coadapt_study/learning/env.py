@@ -23,9 +23,10 @@ Seeded resets are reproducible bit for bit.
 ``info`` of every step carries each per-tick field of the recorded steps file under its record name
 (:data:`~coadapt_study.recording.records.TICK_FIELDS`: ``action_ai``, ``f_human_n``, ``action_exec``,
 ``stiffness_z``, ``tool_x_m`` ...; the human channel adds ``rumble`` and ``dominance_running``), so an
-episode trace copies them without renaming, plus ``z_ref_m``, ``saturated_ticks`` and ``diverged``
-(see :data:`INFO_KEYS`). ``obs`` is the observation the action was chosen on (a copy); ``q`` (rad) and
-``qd`` (rad/s) are the joint state at the end of the tick.
+episode trace copies them without renaming, plus ``z_ref_m``, ``saturated_ticks``, ``diverged`` and
+``action_shift``, the human's press in normalised action units before the bound clips the superposition
+(:mod:`~coadapt_study.learning.actions`; see :data:`INFO_KEYS`). ``obs`` is the observation the action
+was chosen on (a copy); ``q`` (rad) and ``qd`` (rad/s) are the joint state at the end of the tick.
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ from coadapt_study.recording.records import CHANNEL_DEFAULTS, REWARD_TERMS, TICK
 #: rumble and dominance) and the env's own diagnostics.
 INFO_KEYS: tuple[str, ...] = (
     *(name for name in TICK_FIELDS if name not in CHANNEL_DEFAULTS), "z_ref_m", "saturated_ticks", "diverged",
+    "action_shift",
 )  # fmt: skip
 assert RewardTerms._fields == REWARD_TERMS, "reward terms differ from the record's columns"
 
@@ -181,6 +183,7 @@ class CoAdaptEnv(gym.Env):
             "step": self._step - 1,
             "action_ai": a,
             "action_exec": cmd.executed_action,
+            "action_shift": cmd.human_shift,
             "f_human_n": cmd.human_n,
             "f_ai_n": cmd.press_ai_n,
             "f_press_n": out.press_n,

@@ -1,17 +1,31 @@
 """Per-update diagnostics: how one PPO update moved the policy on the human-moved ticks of its rollout.
 
 Read from the rollout buffer and the policy's distribution before and after the update (SB3's public
-``get_distribution``); actions are normalised to [-1, 1].
+``get_distribution``) and from the update's own loss tensors (:class:`.algorithm.update.UpdateProbe`);
+actions are normalised to [-1, 1]. None of it changes the update's numbers. What the importance rule
+does (:mod:`.algorithm.rules`) is in the fields ``human_share``, ``r0_q10``/``r0_q50``/``r0_q90``,
+``zero_gradient_share_human``, ``clip_fraction_first_step``, ``approx_kl_first_step`` and
+``mean_shift_toward_executed``; every field goes to SB3's logger as ``coadaptive/<field>``
+(:func:`log_diagnostics`, TensorBoard with ``--tensorboard``) and, in an arm run, one row per update to
+the run folder's :data:`UPDATE_DIAGNOSTICS_FILE` as it is produced (:func:`append_diagnostics_row`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import explained_variance
+
+from coadapt_study.recording.atomic import append_line
+from coadapt_study.recording.recorder import csv_line
+
+#: The per-update file of an arm run's folder.
+UPDATE_DIAGNOSTICS_FILE = "update_diagnostics.csv"
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,6 +47,13 @@ class UpdateDiagnostics:
         advantage_human_mean / advantage_other_mean: mean GAE advantage (before normalisation) of the
             human-moved and the other ticks; advantage_sd: its sd over the rollout.
         explained_variance: of the returns by pi_old's value estimates (SB3's ``train/explained_variance``).
+        human_share: human-moved ticks / ticks of the rollout.
+        r0_q10, r0_q50, r0_q90: the 10th, 50th and 90th percentiles over human-moved ticks of
+            ``r0 = pi_old(a + h|s) / pi_old(a|s)`` (the unclipped superposition), whatever the arm stores.
+        zero_gradient_share_human: share of the human-moved ticks whose surrogate term had no gradient in
+            the first epoch (the min picked the clipped, constant term).
+        clip_fraction_first_step, approx_kl_first_step: PPO's clip fraction and approximate KL of the first
+            minibatch at the first step, before any parameter moved (0 when every ratio starts at 1).
     """
 
     update: int
@@ -47,6 +68,13 @@ class UpdateDiagnostics:
     advantage_other_mean: float
     advantage_sd: float
     explained_variance: float
+    human_share: float = float("nan")
+    r0_q10: float = float("nan")
+    r0_q50: float = float("nan")
+    r0_q90: float = float("nan")
+    zero_gradient_share_human: float = float("nan")
+    clip_fraction_first_step: float = float("nan")
+    approx_kl_first_step: float = float("nan")
 
 
 def snapshot(model: Any) -> dict[str, np.ndarray] | None:
@@ -72,14 +100,16 @@ def snapshot(model: Any) -> dict[str, np.ndarray] | None:
         "sigma": dist.distribution.stddev.cpu().numpy()[0],
         "executed": np.stack(model.last_rollout.executed).astype(np.float32),
         "mask": mask,
+        "r0": np.exp(np.asarray(model.last_rollout.log_r0, dtype=np.float64)),
     }
 
 
 def diagnose(
-    model: Any, before: dict[str, np.ndarray] | None, index: int, clip_range: float
+    model: Any, before: dict[str, np.ndarray] | None, index: int, clip_range: float, probe: Any = None
 ) -> UpdateDiagnostics:
-    """The diagnostics of update ``index`` from :func:`snapshot` (taken before it) and the policy now;
-    ``clip_range``: PPO's clip range in that update."""
+    """The diagnostics of update ``index`` from :func:`snapshot` (taken before it), the policy now and the
+    update's ``probe`` (:class:`.algorithm.update.UpdateProbe`, or None); ``clip_range``: PPO's clip
+    range in that update."""
     nan = float("nan")
     if before is None:
         return UpdateDiagnostics(index, 0, *([nan] * 10))
@@ -103,6 +133,9 @@ def diagnose(
     else:
         toward = tail = start = clip_h = adv_h = nan
     rest = ~mask
+    r0 = before["r0"][: len(mask)][mask] if mask.any() and len(before["r0"]) >= len(mask) else np.zeros(0)
+    q10, q50, q90 = np.quantile(r0, (0.1, 0.5, 0.9)) if len(r0) else (nan, nan, nan)
+    visited = 0 if probe is None else probe.human_ticks
     return UpdateDiagnostics(
         update=index,
         human_ticks=int(mask.sum()),
@@ -116,4 +149,33 @@ def diagnose(
         advantage_other_mean=float(np.mean(adv[rest])) if rest.any() else nan,
         advantage_sd=float(np.std(adv)),
         explained_variance=float(explained_variance(before["values"], before["returns"])),
+        human_share=float(np.mean(mask)),
+        r0_q10=float(q10),
+        r0_q50=float(q50),
+        r0_q90=float(q90),
+        zero_gradient_share_human=probe.zero_gradient_human / visited if visited else nan,
+        clip_fraction_first_step=nan if probe is None else probe.clip_fraction_first_step,
+        approx_kl_first_step=nan if probe is None else probe.approx_kl_first_step,
+    )
+
+
+def log_diagnostics(logger: Logger, diagnostics: UpdateDiagnostics) -> None:
+    """Every field of ``diagnostics`` into SB3's logger as ``coadaptive/<field>`` (the update count is
+    excluded from TensorBoard, as SB3 excludes its ``train/n_updates``)."""
+    for name, value in asdict(diagnostics).items():
+        exclude = "tensorboard" if name == "update" else None
+        logger.record(f"coadaptive/{name}", value, exclude=exclude)
+
+
+#: The columns of :data:`UPDATE_DIAGNOSTICS_FILE`: the fields of :class:`UpdateDiagnostics`.
+UPDATE_DIAGNOSTICS_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(UpdateDiagnostics))
+
+
+def append_diagnostics_row(folder: Path, diagnostics: UpdateDiagnostics) -> None:
+    """Append one update's row to ``folder``'s :data:`UPDATE_DIAGNOSTICS_FILE` (header first), fsynced."""
+    row = asdict(diagnostics)
+    append_line(
+        Path(folder) / UPDATE_DIAGNOSTICS_FILE,
+        csv_line([row[c] for c in UPDATE_DIAGNOSTICS_COLUMNS]),
+        header=csv_line(UPDATE_DIAGNOSTICS_COLUMNS),
     )

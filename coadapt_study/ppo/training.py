@@ -74,11 +74,16 @@ class TrainedEpisode:
 def protocol_rule(protocol: Protocol) -> LearningRule:
     """The paper's method as the protocol sets it: executed actions stored with its importance rule."""
     c = protocol.learning
+    a = c.ablations
     return LearningRule(
         store_executed=True,
         importance=c.coadaptive.importance,
-        dapg_lambda0=c.ablations.dapg_lambda0,
-        dapg_lambda1=c.ablations.dapg_lambda1,
+        rho_bar=c.coadaptive.rho_bar,
+        dapg_lambda0=a.dapg_lambda0,
+        dapg_lambda1=a.dapg_lambda1,
+        bc_epochs=a.dapg_bc_epochs,
+        bc_batch_size=a.dapg_bc_batch_size,
+        bc_learning_rate=a.dapg_bc_learning_rate,
     )
 
 

@@ -145,17 +145,28 @@ class PPOConfig(StrictModel):
 
 
 class CoadaptiveConfig(StrictModel):
-    """How PPO learns from the superposed action (ppo/algorithm.py).
+    """How PPO learns from the superposed action (ppo/algorithm/rules.py).
 
-    ``importance``: the log-probability stored with an executed action on a human-moved tick:
-    ``behaviour``, that of the action the policy sampled (the density of the behaviour that produced the
-    executed action); ``recomputed``, pi_old evaluated at the executed action (every ratio starts at 1).
+    ``importance``: the importance rule on a human-moved tick, with ``r0 = pi_old(a~|s) / pi_old(a|s)``:
+    ``behaviour``, the sampled action's log-probability is stored (PPO's ratio is the importance ratio of
+    the shifted behaviour and starts at ``r0``); ``recomputed``, pi_old evaluated at the executed action
+    (every ratio starts at 1, no weight); ``decoupled``, the decoupled objective of Hilton, Cobbe &
+    Schulman (2022; GePPO, Queeney et al., 2021): the clip acts on ``pi_theta(a~|s) / pi_old(a~|s)``
+    centred at 1 and each tick's term is weighted by ``min(rho_bar, r0)``, detached. The advantages are
+    PPO's GAE under every rule.
     """
 
-    importance: Literal["behaviour", "recomputed"] = Field(
-        description="log-probability stored with the executed action of a human-moved tick: 'behaviour', the "
-        "sampled action's (the density of the behaviour that produced it); 'recomputed', pi_old at the "
-        "executed action (every ratio starts at 1)"
+    importance: Literal["behaviour", "recomputed", "decoupled"] = Field(
+        description="importance rule of a human-moved tick: 'behaviour', the sampled action's "
+        "log-probability is stored (the density of the behaviour that produced the executed action; "
+        "the first ratio is r0 = pi_old(a~)/pi_old(a)); 'recomputed', pi_old at the executed action "
+        "(every ratio starts at 1); 'decoupled', Hilton, Cobbe & Schulman (2022)'s decoupled PPO "
+        "objective: the clip acts on pi_theta(a~)/pi_old(a~) and each tick's term is weighted by "
+        "min(rho_bar, r0), detached"
+    )
+    rho_bar: Annotated[Float, Field(gt=0, le=1e3)] = Field(
+        description="'decoupled': truncation of the behaviour weight min(rho_bar, r0) (dimensionless); "
+        "1.0 is the truncation of IMPALA's V-trace (Espeholt et al., 2018, rho_bar = 1)"
     )
 
 
@@ -164,7 +175,9 @@ class AblationConfig(StrictModel):
 
     DAPG's weight of the demonstrations, ``lambda0 * lambda1**k`` after k updates, in units of the
     normalised advantage: the authors' released configuration (hand_dapg, ``dapg/examples/dapg.txt``:
-    ``lam_0`` 1e-2, ``lam_1`` 0.95, the defaults of mjrl's DAPG being 1.0 and 0.95).
+    ``lam_0`` 1e-2, ``lam_1`` 0.95, the defaults of mjrl's DAPG being 1.0 and 0.95). DAPG's behaviour
+    cloning before the policy-gradient updates: the same file's ``bc_epochs`` 5, ``bc_batch_size`` 32,
+    ``bc_learn_rate`` 1e-3 (run by ``dapg/examples/job_script.py`` as mjrl's ``BC`` with the MSE loss).
     """
 
     dapg_lambda0: Annotated[Float, Field(ge=0, le=1e3)] = Field(
@@ -172,6 +185,16 @@ class AblationConfig(StrictModel):
     )
     dapg_lambda1: Annotated[Float, Field(ge=0, le=1)] = Field(
         description="DAPG's decay of that weight per update"
+    )
+    dapg_bc_epochs: Annotated[Int, Field(ge=0, le=1000)] = Field(
+        description="DAPG's behaviour cloning: passes over the demonstrations so far before each update "
+        "whose rollout added demonstrations (hand_dapg's bc_epochs, 5; 0: no behaviour cloning)"
+    )
+    dapg_bc_batch_size: Annotated[Int, Field(ge=1, le=100_000)] = Field(
+        description="DAPG's behaviour cloning: minibatch size, ticks (hand_dapg's bc_batch_size, 32)"
+    )
+    dapg_bc_learning_rate: Annotated[Float, Field(gt=0, le=1.0)] = Field(
+        description="DAPG's behaviour cloning: Adam's step size (hand_dapg's bc_learn_rate, 1e-3)"
     )
 
 

@@ -28,6 +28,7 @@ from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.learning.trace import EpisodeSummary
 from coadapt_study.ppo.algorithm import LearningRule
 from coadapt_study.ppo.baseline import curve_row, prepare_run_folder
+from coadapt_study.ppo.diagnostics import append_diagnostics_row
 from coadapt_study.ppo.evaluation import TestResult, is_test_episode
 from coadapt_study.ppo.tensorboard import training_logger
 from coadapt_study.ppo.training import EpisodeTrainer, protocol_rule
@@ -211,6 +212,8 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
             tests.append((episode, float(result.ratio)))
         if curve is not None:
             curve.append(episode, trained.summary, result)
+        if curve is not None and model.record_diagnostics:  # the update's rule diagnostics, as produced
+            append_diagnostics_row(job.out, model.update_log[-1])
         if on_episode is not None:
             on_episode(episode)
         if result is not None and result.success:

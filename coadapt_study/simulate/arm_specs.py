@@ -28,10 +28,12 @@ class ArmSpec:
             scripted teacher (the human's full press, fading linearly to 0 over the phase).
         store_executed: PPO stores the executed (superposed) action on human-moved ticks.
         importance: with ``store_executed``, the log-probability stored with it: ``protocol``
-            (``learning.coadaptive.importance``), ``behaviour`` or ``recomputed`` (ppo/algorithm.py).
-        demonstrations: ``none``; ``dapg``, DAPG's decaying likelihood term for the whole run; ``bc``,
-            regression of the policy mean on the executed actions instead of PPO's policy gradient during
-            the human phase (HG-DAgger), then PPO.
+            (``learning.coadaptive.importance``), ``behaviour``, ``recomputed`` or ``decoupled``
+            (ppo/algorithm/rules.py).
+        demonstrations: ``none``; ``dapg``, DAPG's behaviour cloning and decaying likelihood term for the
+            whole run; ``bc``, regression of the policy mean on its own mean shifted by the human's push,
+            ``mu_old(s) + h'``, instead of PPO's policy gradient during the human phase (HG-DAgger-style),
+            then PPO.
         from_baseline: the arm is PPO alone, so a finished PPO-only baseline of the same task and seed
             stands in for it (``coadapt simulate``).
         summary: one line for ``--help`` and the reports.
@@ -40,7 +42,7 @@ class ArmSpec:
     name: str
     pusher: Pusher
     store_executed: bool
-    importance: Literal["protocol", "behaviour", "recomputed"]
+    importance: Literal["protocol", "behaviour", "recomputed", "decoupled"]
     demonstrations: Literal["none", "dapg", "bc"]
     from_baseline: bool
     summary: str
@@ -58,6 +60,11 @@ ARM_SPECS: tuple[ArmSpec, ...] = (
         "the superposed action stored with pi_old recomputed at it (every ratio starts at 1)",
     ),
     ArmSpec(
+        "coadaptive_decoupled", "participant", True, "decoupled", "none", False,
+        "the superposed action stored with the decoupled objective (clip centred at 1, weight "
+        "min(rho_bar, r0))",
+    ),
+    ArmSpec(
         "disturbance", "participant", False, "protocol", "none", False,
         "the participant pushes, PPO stores its own sampled action (the human is environment)",
     ),
@@ -67,11 +74,13 @@ ARM_SPECS: tuple[ArmSpec, ...] = (
     ),
     ArmSpec(
         "dapg", "participant", False, "protocol", "dapg", False,
-        "PPO on its own samples plus DAPG's decaying likelihood of the human-moved executed actions",
+        "DAPG: behaviour cloning on the human-moved executed actions, then PPO on its own samples plus "
+        "DAPG's decaying likelihood of them",
     ),
     ArmSpec(
-        "bc_interventions", "participant", False, "protocol", "bc", False,
-        "HG-DAgger: the policy mean regressed on the human-moved executed actions, then PPO",
+        "bc_shifted_mean", "participant", False, "protocol", "bc", False,
+        "HG-DAgger-style: the policy mean regressed on itself plus the human's shift, mu_old(s) + h', "
+        "in the human phase, then PPO",
     ),
 )  # fmt: skip
 

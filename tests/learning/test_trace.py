@@ -44,7 +44,7 @@ def test_rollout_rebuilt_from_a_recorded_episode_has_the_saved_models_log_probab
     obs = frame[_columns(frame, "obs")].to_numpy(dtype=np.float32)
     sampled = frame[_columns(frame, "action_ai")].to_numpy(dtype=np.float32)
     executed = frame[_columns(frame, "action_exec")].to_numpy(dtype=np.float32)
-    # co-adaptive PPO's rule (ppo/algorithm.py, the protocol's ``behaviour`` weight): where a human force
+    # co-adaptive PPO's rule (ppo/algorithm/, the protocol's ``behaviour`` weight): where a human force
     # was added and changed the action, the rollout stores the executed action with the log-probability
     # of the (raw) sampled one
     assert shipped_protocol().learning.coadaptive.importance == "behaviour"

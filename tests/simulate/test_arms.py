@@ -62,7 +62,7 @@ def test_each_arm_learns_by_its_own_rule(protocol):
         and arm_rule(ARMS["dapg"], protocol, False).demonstrations == "dapg"
     )
     assert (rule["dapg"].dapg_lambda0, rule["dapg"].dapg_lambda1) == (0.01, 0.95)  # the protocol's
-    bc_in, bc_after = rule["bc_interventions"], arm_rule(ARMS["bc_interventions"], protocol, False)
+    bc_in, bc_after = rule["bc_shifted_mean"], arm_rule(ARMS["bc_shifted_mean"], protocol, False)
     assert bc_in.demonstrations == "bc" and not bc_in.policy_gradient
     assert bc_after.demonstrations == "none" and bc_after.policy_gradient
 

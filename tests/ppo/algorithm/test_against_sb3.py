@@ -1,4 +1,4 @@
-"""The owned PPO (ppo/algorithm.py) against the original: SB3's ``PPO`` on the same env and seed.
+"""The owned PPO (ppo/algorithm/) against the original: SB3's ``PPO`` on the same env and seed.
 
 With no human and no demonstration term, :class:`CoAdaptivePPO` must be stock PPO bit for bit: the
 buffers, what the callbacks see, the parameters, the optimiser's state, both random streams and every
@@ -9,6 +9,7 @@ rollout, no advantage normalisation, separate actor and critic sizes) and on the
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import gymnasium as gym
 import numpy as np
@@ -83,14 +84,15 @@ def _assert_equal(a: dict, b: dict) -> None:
     assert len(a["seen"]) == len(b["seen"])
     for x, y in zip(a["seen"], b["seen"], strict=True):
         assert all(np.array_equal(p, q) for p, q in zip(x[:4], y[:4], strict=True)) and x[4] == y[4]
-    assert a["logged"] == b["logged"]
+    own = {k: v for k, v in a["logged"].items() if not k.startswith("coadaptive/")}  # diagnostics only
+    assert own == b["logged"]
 
 
 def _pendulum():
     return gym.make("Pendulum-v1")
 
 
-@pytest.mark.parametrize("importance", ["behaviour", "recomputed"])
+@pytest.mark.parametrize("importance", ["behaviour", "recomputed", "decoupled"])
 def test_pendulum_rollouts_ending_in_their_time_limit_are_stock_ppo_whatever_the_rule(importance):
     """Pendulum truncates at 200 steps, each rollout's last (the time-limit bootstrap, as in the study)."""
     kw = dict(n_steps=200, batch_size=50, n_epochs=2, policy_kwargs={"net_arch": [16, 8]})
@@ -127,15 +129,24 @@ def test_an_episode_that_ends_inside_a_rollout_ends_the_rollout_and_is_trained_o
     assert buf.buffer_size == 200 and model._n_updates == 1 and model.num_timesteps == 200
 
 
-@pytest.mark.parametrize("task", [1, 3])
-def test_the_study_env_through_the_trainers_vec_env_is_stock_ppo_on_dummyvecenv(protocol, task):
+@pytest.mark.parametrize(
+    ("task", "importance", "diagnostics"),
+    [(1, "behaviour", False), (3, "behaviour", False), (1, "decoupled", True)],
+)
+def test_the_study_env_through_the_trainers_vec_env_is_stock_ppo_on_dummyvecenv(
+    protocol, task, importance, diagnostics
+):
     """Two episodes of the study's env: EpisodeVecEnv (no deep copies) and the owned loop and update
-    against stock PPO on SB3's DummyVecEnv."""
+    against stock PPO on SB3's DummyVecEnv; with the decoupled rule, also while the per-update
+    diagnostics are recorded (they read the update, never change it)."""
     p = protocol.learning.ppo
 
     def ours():
         env = CoAdaptEnv(task, protocol)
-        return make_model(EpisodeVecEnv([lambda: env]), protocol, env.episode_steps, seed=4)
+        model = make_model(EpisodeVecEnv([lambda: env]), protocol, env.episode_steps, seed=4)
+        model.rule = dataclasses.replace(model.rule, importance=importance)
+        model.record_diagnostics = diagnostics
+        return model
 
     def stock():
         env = CoAdaptEnv(task, protocol)
@@ -156,6 +167,8 @@ def test_the_study_env_through_the_trainers_vec_env_is_stock_ppo_on_dummyvecenv(
         states.append(_state(model, cb))
         models.append(model)
     _assert_equal(*states)
+    assert len(models[0].update_log) == (2 if diagnostics else 0)
+    assert ("coadaptive/approx_kl_first_step" in states[0]["logged"]) == diagnostics
     assert all(g["foreach"] for g in models[0].policy.optimizer.param_groups)
     assert not any(g["foreach"] for g in models[1].policy.optimizer.param_groups)
 

@@ -12,8 +12,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 
 from coadapt_study.learning.human_seam import ScriptedForce
-from coadapt_study.ppo import algorithm
-from coadapt_study.ppo.algorithm import LearningRule
+from coadapt_study.ppo.algorithm import LearningRule, rules, update
 from coadapt_study.ppo.training import EpisodeTrainer
 from tests.ppo.conftest import changed
 
@@ -66,13 +65,14 @@ def test_with_a_human_the_buffer_holds_the_superposed_actions(protocol):
     assert human.sum() > 100 and (~human).sum() > 10
     assert trainer.model.replaced_last_rollout == human.sum()
     act = trainer.env.actions
+    shift = act.normalised_press(40.0) - act.normalised_press(0.0)  # 40 N in normalised units
     for i in np.flatnonzero(human):
         info = cb.infos[i]
-        assert np.allclose(actions[i], info["action_exec"])
-        # the stored press is the AI's press plus the human's 40 N (within the action bounds)
-        assert np.isclose(
-            actions[i][0], np.clip(act.normalised_press(info["f_ai_n"] + info["f_human_n"]), -1, 1)
-        )
+        # the stored press is the raw sample plus the human's 40 N, before any clipping
+        assert np.isclose(actions[i][0], cb.samples[i][0] + shift, rtol=0, atol=1e-6)
+        assert actions[i][1] == cb.samples[i][1]
+        if abs(cb.samples[i][0] + shift) < 1.0:  # within the bounds it is the executed press
+            assert np.isclose(actions[i][0], info["action_exec"][0], rtol=0, atol=1e-6)
     for i in np.flatnonzero(~human):  # ticks without a human: the raw sample, as stock PPO stores it
         assert np.array_equal(actions[i], cb.samples[i])
 
@@ -101,17 +101,73 @@ def test_recomputed_evaluates_pi_old_at_the_executed_action_so_every_first_ratio
     assert np.isclose(diag.ratio_start_human, 1.0, atol=1e-4)
 
 
-def test_a_clipped_executed_action_is_stored_clipped_with_the_unclipped_samples_log_prob(protocol):
-    """A mean press of 0.9 (285 N) plus the human's 100 N exceeds the 300 N range: the executed press is
-    the bound, and the weight stays the density of the draw that produced it."""
-    _, cb, human = _episode(protocol, LearningRule(), press_n=100.0, bias=0.9)
+def test_a_superposition_beyond_the_bound_is_stored_unclipped_so_the_ratio_is_of_two_densities(protocol):
+    """A mean press of 0.9 (285 N) plus the human's 100 N exceeds the 300 N range: the robot executed the
+    bound, but the stored action is the raw sample plus the human's shift (as SB3 stores its own samples
+    before clipping), whose behaviour density is the sample's, so r0 = pi_old(a + h) / pi_old(a)."""
+    trainer, cb, human = _episode(protocol, LearningRule(), press_n=100.0, bias=0.9)
     actions, lp = cb.buffer["actions"], cb.buffer["log_probs"].reshape(-1)
-    at_bound = human & (actions[:, 0] == 1.0)
+    executed = np.stack([cb.infos[i]["action_exec"] for i in range(len(lp))])
+    at_bound = human & (executed[:, 0] == 1.0)
     assert at_bound.sum() > 20
     samples = np.stack(cb.samples[: len(lp)])
-    assert np.all(samples[at_bound, 0] + 100.0 / 150.0 > 1.0)  # the superposition was beyond the bound
+    shift = 100.0 / 150.0  # 100 N of the 300 N range, in normalised units
+    assert np.all(actions[at_bound, 0] > 1.0)
+    assert np.allclose(actions[at_bound, 0], samples[at_bound, 0] + shift, rtol=0, atol=1e-6)
     assert np.allclose(lp[at_bound], cb.log_prob_of["sampled"][at_bound], rtol=0, atol=1e-5)
-    assert not np.allclose(lp[at_bound], cb.log_prob_of["stored"][at_bound], atol=1e-3)
+    r0 = np.exp(cb.log_prob_of["stored"] - cb.log_prob_of["sampled"])  # the density at the unclipped a + h
+    assert np.allclose(np.exp(trainer.model.last_rollout.log_r0[at_bound]), r0[at_bound], rtol=1e-4)
+    assert np.all(np.isfinite(r0[at_bound]) & (r0[at_bound] > 0)) and np.median(r0[at_bound]) < 1.0
+
+
+def test_the_decoupled_rule_clips_a_ratio_that_starts_at_one_and_weights_by_the_truncated_r0(protocol):
+    """Decoupled (Hilton et al., 2022): the stored log-probability is pi_old at the superposed action, so
+    the clipped ratio starts at 1, and the detached weight is min(rho_bar, r0), 1 where no human moved."""
+    for rho_bar in (1.0, 0.5):
+        trainer, cb, human = _episode(protocol, LearningRule(importance="decoupled", rho_bar=rho_bar))
+        lp = cb.buffer["log_probs"].reshape(-1)
+        assert np.allclose(np.exp(cb.log_prob_of["stored"] - lp), 1.0, rtol=0, atol=1e-4)  # rho = 1
+        r0 = np.exp(cb.log_prob_of["stored"] - cb.log_prob_of["sampled"])
+        rollout = trainer.model.last_rollout
+        w = rules.behaviour_weights(trainer.model.rule, th.from_numpy(rollout.log_r0), human).numpy()
+        assert np.allclose(w[human], np.minimum(rho_bar, r0[human]), rtol=1e-4)
+        assert np.all(w[~human] == 1.0)
+        assert np.mean(w[human] < rho_bar) > 0.2  # the weight is not the truncation everywhere
+        (diag,) = trainer.model.update_log
+        assert diag.clip_fraction_first_step == 0.0 and abs(diag.approx_kl_first_step) < 1e-6
+
+
+def test_the_weighted_surrogate_is_w_times_the_min_of_the_ratio_term_and_its_clip():
+    advantages = th.tensor([1.0, 1.0, -1.0, -1.0])
+    ratio = th.tensor([1.5, 0.9, 0.5, 1.1])
+    w = th.tensor([0.5, 1.0, 0.25, 2.0])
+    loss, r = rules.clipped_surrogate(ratio.log(), th.zeros(4), advantages, 0.2, w)
+    # per tick: min(rA, clip(r)A) = 1.2, 0.9, -0.8, -1.1; times w; negated mean
+    assert th.allclose(r, ratio) and float(loss) == pytest.approx(-(0.6 + 0.9 - 0.2 - 2.2) / 4, rel=1e-6)
+    plain, _ = rules.clipped_surrogate(ratio.log(), th.zeros(4), advantages, 0.2, None)
+    assert float(plain) == pytest.approx(-(1.2 + 0.9 - 0.8 - 1.1) / 4, rel=1e-6)
+
+
+def test_the_first_minibatch_ratio_under_each_rule_is_r0_one_and_one(protocol):
+    """behaviour: the first clipped ratio is r0 on human-moved ticks (clip fraction and KL above 0 at the
+    first step); recomputed and decoupled: 1 (clip fraction 0). The diagnostics' r0 quantiles are the
+    rollout's, whatever the rule."""
+    first = {}
+    for importance in ("behaviour", "recomputed", "decoupled"):
+        trainer, cb, human = _episode(protocol, LearningRule(importance=importance))
+        (diag,) = trainer.model.update_log
+        r0 = np.exp(cb.log_prob_of["stored"] - cb.log_prob_of["sampled"])[human]
+        assert np.allclose(
+            [diag.r0_q10, diag.r0_q50, diag.r0_q90], np.quantile(r0, (0.1, 0.5, 0.9)), rtol=1e-4
+        )
+        assert diag.human_share == pytest.approx(human.mean())
+        assert 0.0 <= diag.zero_gradient_share_human <= 1.0
+        first[importance] = diag
+    assert (
+        first["behaviour"].clip_fraction_first_step > 0.05 and first["behaviour"].approx_kl_first_step > 1e-3
+    )
+    assert first["behaviour"].zero_gradient_share_human > 0.0
+    assert first["recomputed"].clip_fraction_first_step == 0.0
 
 
 def test_storing_the_sampled_action_leaves_the_human_in_the_environment_only(protocol):
@@ -124,15 +180,15 @@ def test_storing_the_sampled_action_leaves_the_human_in_the_environment_only(pro
     )
 
 
-def test_with_no_human_both_rules_give_the_same_run(protocol):
+def test_with_no_human_every_rule_gives_the_same_run(protocol):
     runs = []
-    for importance in ("behaviour", "recomputed"):
+    for importance in ("behaviour", "recomputed", "decoupled"):
         trainer = EpisodeTrainer(protocol, 1, seed=9)
         trainer.model.rule = LearningRule(importance=importance)
         th.manual_seed(0)
         trainer.train_episode()
         runs.append({k: v.clone() for k, v in trainer.model.policy.state_dict().items()})
-    assert all(th.equal(runs[0][k], runs[1][k]) for k in runs[0])
+    assert all(th.equal(runs[0][k], run[k]) for run in runs[1:] for k in runs[0])
 
 
 def test_a_terminated_episode_ends_the_rollout_and_is_trained_on(protocol, diverging_at):
@@ -193,7 +249,7 @@ def test_dapgs_term_is_in_the_loss_before_the_gradient_norm_is_clipped(protocol,
         seen.append((before, float(th.norm(th.stack([p.grad.norm() for p in params])))))
         return total
 
-    monkeypatch.setattr(algorithm.th.nn.utils, "clip_grad_norm_", recording)
+    monkeypatch.setattr(update.th.nn.utils, "clip_grad_norm_", recording)
     _shift(protocol, LearningRule(store_executed=False))
     plain_first = seen[0][0]
     seen.clear()
