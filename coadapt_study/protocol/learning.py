@@ -187,8 +187,9 @@ class AblationConfig(StrictModel):
         description="DAPG's decay of that weight per update"
     )
     dapg_bc_epochs: Annotated[Int, Field(ge=0, le=1000)] = Field(
-        description="DAPG's behaviour cloning: passes over the demonstrations so far before each update "
-        "whose rollout added demonstrations (hand_dapg's bc_epochs, 5; 0: no behaviour cloning)"
+        description="DAPG's behaviour cloning: passes over the demonstrations so far after each update "
+        "(before the next rollout) whose rollout added demonstrations (hand_dapg's bc_epochs, 5; 0: no "
+        "behaviour cloning)"
     )
     dapg_bc_batch_size: Annotated[Int, Field(ge=1, le=100_000)] = Field(
         description="DAPG's behaviour cloning: minibatch size, ticks (hand_dapg's bc_batch_size, 32)"

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.analysis.comparison.rule_diagnostics import ARM_DIAGNOSTICS_FILE
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE
 from coadapt_study.simulate.arm_run import ArmOutcome
 from coadapt_study.simulate.arm_specs import ARMS
@@ -27,7 +28,7 @@ DETAIL_COLUMNS = (
     "human_episodes", "episodes_run", "best_test_ratio", "seconds", "source",
 )  # fmt: skip
 #: The file names of a comparison's tables.
-DETAIL_FILE, DIAGNOSTICS_FILE = "arms_detail.csv", "arm_diagnostics.csv"
+DETAIL_FILE, DIAGNOSTICS_FILE = "arms_detail.csv", ARM_DIAGNOSTICS_FILE
 
 
 def ordered(outcomes: Iterable[ArmOutcome]) -> list[ArmOutcome]:

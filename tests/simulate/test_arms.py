@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from coadapt_study.errors import ProtocolError
+from coadapt_study.ppo.diagnostics import UPDATE_DIAGNOSTICS_FILE
 from coadapt_study.ppo.evaluation import count_test_episodes, is_test_episode
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
@@ -56,12 +57,21 @@ def test_each_arm_learns_by_its_own_rule(protocol):
     assert rule["coadaptive"].store_executed and rule["coadaptive"].importance == "behaviour"
     assert arm_rule(ARMS["coadaptive"], recomputed, True).importance == "recomputed"  # the protocol's
     assert arm_rule(ARMS["coadaptive_recomputed"], protocol, True).importance == "recomputed"
+    for setting in (protocol, recomputed):  # whatever the protocol says
+        decoupled = arm_rule(ARMS["coadaptive_decoupled"], setting, True)
+        assert decoupled.importance == "decoupled" and decoupled.store_executed
+        assert decoupled.rho_bar == setting.learning.coadaptive.rho_bar == 1.0
     assert not rule["disturbance"].store_executed and rule["disturbance"].demonstrations == "none"
     assert (
         rule["dapg"].demonstrations == "dapg"
         and arm_rule(ARMS["dapg"], protocol, False).demonstrations == "dapg"
     )
     assert (rule["dapg"].dapg_lambda0, rule["dapg"].dapg_lambda1) == (0.01, 0.95)  # the protocol's
+    assert (rule["dapg"].bc_epochs, rule["dapg"].bc_batch_size, rule["dapg"].bc_learning_rate) == (
+        5,
+        32,
+        1e-3,
+    )
     bc_in, bc_after = rule["bc_shifted_mean"], arm_rule(ARMS["bc_shifted_mean"], protocol, False)
     assert bc_in.demonstrations == "bc" and not bc_in.policy_gradient
     assert bc_after.demonstrations == "none" and bc_after.policy_gradient
@@ -128,6 +138,9 @@ def test_an_arm_run_folder_gets_a_row_per_episode_as_it_goes_and_its_outcome_las
     curve = pd.read_csv(out / ARM_CURVE_FILE)
     assert list(curve.columns) == ARM_CURVE_COLUMNS and list(curve["episode"]) == [1, 2, 3]
     assert list(curve["test_mae_ratio"]) == [r for _, r in outcome.tests]  # the same doubles
+    updates = pd.read_csv(out / UPDATE_DIAGNOSTICS_FILE)  # the rule's diagnostics, one row per update
+    assert list(updates["update"]) == [1, 2, 3] and (updates["human_ticks"] > 0).all()
+    assert list(updates["r0_q50"]) == [d["r0_q50"] for d in outcome.diagnostics]
     assert (curve["f_human_mean_n"] > 0).all()  # the participant pressed in the human phase
     assert load_arm_outcome(out) == outcome
     assert dataclasses.asdict(load_arm_outcome(out))["diagnostics"] == outcome.diagnostics

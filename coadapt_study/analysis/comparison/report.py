@@ -22,6 +22,7 @@ from coadapt_study.analysis.comparison.arm_stats import (
     SIGN_TEST,
     format_p,
 )
+from coadapt_study.analysis.comparison.rule_diagnostics import rule_markdown
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, Caps, arm_runs, arms_in_order, tasks_of
 
 _INTRO = (
@@ -44,8 +45,11 @@ def comparison_markdown(
     reference: str = REFERENCE,
     *,
     source: str = COMPARISON_FILE,
+    diagnostics: pd.DataFrame | None = None,
 ) -> str:
-    """The text of ``comparison.md`` from the runs (``frame``) and their :func:`comparison_stats` table."""
+    """The text of ``comparison.md`` from the runs (``frame``) and their :func:`comparison_stats` table;
+    with ``diagnostics`` (``arm_diagnostics.csv``, :func:`.rule_diagnostics.read_rule_diagnostics`), each
+    task's table of what the importance rules did (:mod:`.rule_diagnostics`)."""
     runs = arm_runs(frame, caps, source=source)
     index = {(int(r.task), str(r.arm), str(r.test)): r for r in stats.itertuples(index=False)}
     lines = ["# Arm comparison: episodes until the first successful test", ""]
@@ -56,6 +60,7 @@ def comparison_markdown(
         lines += [f"## Task {task}", "", f"Caps (episodes): {cap_text}.", ""]
         lines += _table(index, task, arms, reference)
         lines.append("")
+        lines += rule_markdown(diagnostics, task)
         if reference not in arms:
             lines += [f"No `{reference}` runs in task {task}: no arm can be compared with it.", ""]
             continue

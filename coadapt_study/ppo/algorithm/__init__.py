@@ -14,8 +14,8 @@ loss), run with less Python per tick: the policy's MLPs as ops on their tensors
 (:class:`~coadapt_study.ppo.policy.MlpHeads`), the log-probabilities of a rollout computed once at its
 end, the buffer's arrays written in place, the update's minibatches indexed from tensors made once.
 With no human and no demonstration term it is stock PPO bit for bit, under every importance rule
-(``tests/ppo/algorithm/test_against_sb3.py``, against SB3's ``PPO`` on the same seed). Its modules are the only
-ones that touch SB3's private attributes (``_last_obs``, ``_last_episode_starts``,
+(``tests/ppo/algorithm/test_against_sb3.py``, against SB3's ``PPO`` on the same seed). Its modules are
+the only ones that touch SB3's private attributes (``_last_obs``, ``_last_episode_starts``,
 ``_update_info_buffer``, ``_update_learning_rate``, ``_current_progress_remaining``, ``_n_updates``,
 ``_excluded_save_params``, the buffer's ``pos``, ``full``, ``generator_ready``, ``buffer_size`` and the
 vec env's ``_save_obs``), and it refuses to run on another SB3 than :data:`TESTED_SB3_VERSION` or on a

@@ -77,7 +77,8 @@ class LearningRule:
         dapg_lambda0, dapg_lambda1: DAPG's weight ``lambda0 * lambda1**k`` (normalised-advantage units).
         bc_epochs, bc_batch_size, bc_learning_rate: ``dapg``: behaviour cloning of the policy mean on the
             demonstrations so far, ``bc_epochs`` passes of minibatches of ``bc_batch_size`` with Adam at
-            ``bc_learning_rate``, before each update whose rollout added demonstrations (0 epochs: none).
+            ``bc_learning_rate``, after each update whose rollout added demonstrations (0 epochs: none;
+            :mod:`.update`).
     """
 
     store_executed: bool = True

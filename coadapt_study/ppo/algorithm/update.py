@@ -15,10 +15,15 @@ human-moved tick so far, :mod:`coadapt_study.ppo.demonstrations`):
   the demonstrations join the policy-gradient batch with advantage ``lambda0 * lambda1**k`` (k: updates
   so far) in units of the normalised advantage, so each minibatch's loss of ``n`` policy samples gets
   ``-w * sum_chunk log pi(a~|s) / n`` over its share of the demonstrations (mjrl: ``sum_all / N``). The
-  term is part of the loss, so SB3's gradient-norm clipping acts on the whole gradient. Before the
-  policy-gradient epochs of an update whose rollout added demonstrations, :func:`behaviour_cloning`
-  runs the authors' BC initialisation (mjrl ``BC`` with ``loss_type='MSE'``, as the ``hand_dapg`` job
-  script runs it before DAPG) on the demonstrations gathered so far.
+  term is part of the loss, so SB3's gradient-norm clipping acts on the whole gradient. The authors'
+  ``hand_dapg`` job script clones the demonstrations (mjrl ``BC``, ``loss_type='MSE'``) before DAPG, so
+  every rollout DAPG learns from is sampled by the cloned policy. Here the demonstrations arrive during
+  the human phase, one rollout at a time: after the policy-gradient epochs of every update whose rollout
+  added demonstrations, :func:`behaviour_cloning` clones all the demonstrations so far, so the next
+  rollout is sampled by the cloned policy and its PPO ratios start at 1 (cloning before the update
+  instead would move the policy away from the ``pi_old`` its rollout was sampled from, and PPO's clip
+  would then stop most of that update). The first update that sees a demonstration uses it in DAPG's
+  term before it is cloned.
 - ``bc``: supervised regression of the policy mean on the demonstrations' labels (HG-DAgger, Kelly et
   al., 2019): ``mean_chunk |mu(s) - label|^2``, the label being the policy mean plus the human's shift
   of the executed action (:mod:`.rollout`), with :attr:`.rules.LearningRule.policy_gradient` False during
@@ -90,8 +95,6 @@ def run_update(model: Any, probe: UpdateProbe | None = None) -> None:
     demo_weight = 0.0
     if rule.demonstrations == "dapg":
         demo_weight = rule.dapg_lambda0 * rule.dapg_lambda1**model.demonstrations.updates
-        if rule.bc_epochs > 0 and moved.any():
-            behaviour_cloning(model, run, actor)
     demos = model.demonstrations if rule.demonstrations != "none" and len(model.demonstrations) else None
     human_tensor = th.from_numpy(moved) if probe is not None and len(moved) == n else None
     data = None
@@ -160,6 +163,8 @@ def run_update(model: Any, probe: UpdateProbe | None = None) -> None:
             if model.update_progress is not None:
                 model.update_progress(min(done / total, 1.0))
         model._n_updates += 1
+    if rule.demonstrations == "dapg" and rule.bc_epochs > 0 and moved.any():
+        behaviour_cloning(model, run, actor)
     if rule.demonstrations != "none":
         model.demonstrations.updates += 1
 
@@ -216,7 +221,7 @@ def _demo_term(
 
 
 def behaviour_cloning(model: Any, run: Callable, actor: list) -> None:
-    """DAPG's BC initialisation on the demonstrations so far: mjrl's ``BC.fit`` with ``loss_type='MSE'``,
+    """DAPG's behaviour cloning on the demonstrations so far: mjrl's ``BC.fit`` with ``loss_type='MSE'``,
     ``bc_epochs`` passes over them in shuffled minibatches of ``bc_batch_size``, Adam at
     ``bc_learning_rate`` on the actor's parameters (its own optimiser, as mjrl's ``BC`` has; PPO's Adam
     state is not touched). The order is drawn from a generator of its own (``.demonstrations``)."""

@@ -42,6 +42,7 @@ class _Rollout(BaseCallback):
             dist = self.model.policy.get_distribution(th.as_tensor(self.buffer["observations"]))
             self.log_prob_of["stored"] = dist.log_prob(th.as_tensor(self.buffer["actions"])).numpy()
             self.log_prob_of["sampled"] = dist.log_prob(th.as_tensor(np.stack(self.samples[:n]))).numpy()
+            self.mean = dist.distribution.mean.numpy()
 
 
 def _episode(protocol, rule: LearningRule, press_n: float = 40.0, seed: int = 5, task: int = 1, bias=None):
@@ -271,6 +272,41 @@ def test_the_bc_phase_regresses_the_mean_on_the_executed_actions_without_the_pol
     bc = _shift(protocol, LearningRule(store_executed=False, demonstrations="bc", policy_gradient=False))
     ppo = _shift(protocol, LearningRule(store_executed=False))
     assert bc.update_log[0].mean_shift_toward_executed > 0.2 > ppo.update_log[0].mean_shift_toward_executed
+
+
+def test_the_bc_label_is_the_policy_mean_plus_the_humans_shift_not_the_executed_action(protocol):
+    """HG-DAgger-style labels mu_old(s) + h': the executed action minus the policy's own exploration noise
+    (h' = executed - clipped sample, what the human moved the executed action by)."""
+    rule = LearningRule(store_executed=False, demonstrations="bc", policy_gradient=False)
+    trainer, cb, human = _episode(protocol, rule)
+    labels = np.concatenate(trainer.model.demonstrations.actions)
+    n = len(cb.mean)
+    executed = np.stack([cb.infos[i]["action_exec"] for i in range(n)])
+    clipped = np.clip(np.stack(cb.samples[:n]), -1, 1)
+    want = cb.mean + (executed - clipped)
+    assert len(labels) == human.sum() > 100
+    assert np.allclose(labels, want[human], rtol=0, atol=1e-5)
+    assert not np.allclose(labels, executed[human], atol=1e-2)  # the exploration noise is taken out
+
+
+def test_dapg_clones_the_demonstrations_so_the_next_rollout_is_sampled_by_the_cloned_policy(protocol):
+    """The authors' hand_dapg runs BC (bc_epochs of MSE on the mean) before DAPG samples its rollouts: here
+    after each update whose rollout added demonstrations, with its own optimiser, so the next update's
+    PPO ratios start at 1 and PPO's Adam state is what PPO's own steps made it."""
+    base = LearningRule(store_executed=False, demonstrations="dapg")
+    without = _shift(protocol, base, episodes=2)
+    rule = dataclasses.replace(base, bc_epochs=5, bc_batch_size=32, bc_learning_rate=1e-3)
+    cloned = _shift(protocol, rule, episodes=2)
+    a, b = without.update_log[0], cloned.update_log[0]
+    assert a.human_ticks == b.human_ticks > 150
+    assert b.mean_shift_toward_executed > a.mean_shift_toward_executed + 0.05, (a, b)
+    # the second rollout came from the cloned policy: its PPO ratios start at 1
+    assert cloned.update_log[1].clip_fraction_first_step == 0.0
+    assert cloned.update_log[1].advantage_human_mean != without.update_log[1].advantage_human_mean
+    steps = [
+        [int(s["step"]) for s in m.policy.optimizer.state_dict()["state"].values()] for m in (without, cloned)
+    ]
+    assert steps[0] == steps[1]
 
 
 def test_without_the_policy_gradient_and_without_demonstrations_only_the_critic_learns(protocol):
