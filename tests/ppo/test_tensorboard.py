@@ -97,3 +97,15 @@ def test_the_tensorboard_format_is_refused_without_the_package_but_csv_is_not(tm
     log.dump(1)
     log.close()
     assert pd.read_csv(tmp_path / "run" / "progress.csv")["x"].tolist() == [1.0]
+
+
+def test_an_arm_run_with_a_participant_logs_what_its_importance_rule_did(tmp_path, monkeypatch):
+    monkeypatch.setattr(tensorboard, "FORMATS", ("csv",))
+    job = ArmJob("coadaptive_decoupled", 1, "P01", 0, 2, ProtocolSource.of(None), tensorboard=tmp_path / "tb")
+    outcome = run_arm(job)
+    progress = pd.read_csv(tmp_path / "tb" / "arm-coadaptive_decoupled-T1-P01" / "progress.csv")
+    logged = progress["coadaptive/r0_q50"].dropna().tolist()
+    assert logged == [outcome.diagnostics[0]["r0_q50"]]  # the first update's, dumped before the second
+    assert {"coadaptive/zero_gradient_share_human", "coadaptive/approx_kl_first_step"} <= set(
+        progress.columns
+    )

@@ -7,7 +7,9 @@ human's shift ``h`` was already fixed (it enters one agent tick late). The store
 (:mod:`.rollout`): given ``h`` the behaviour distribution of the unclipped ``a~`` is ``pi_old(. - h|s)``,
 a Gaussian whose density at ``a~`` is ``pi_old(a|s)``, so every density ratio below is of two densities,
 also where the executed press was at its bound (there the executed action is a point mass, the unclipped
-one is not). The three importance rules (:attr:`LearningRule.importance`, the protocol's
+one is not). The env clips the sample before it adds the press, so the robot executed
+``clip(clip(a) + h)``: equal to ``clip(a + h)`` unless the sample itself lay beyond a bound, where the
+stored ``a + h`` keeps the sample's own excess, as SB3's stored ``a`` does. The three importance rules (:attr:`LearningRule.importance`, the protocol's
 ``learning.coadaptive.importance``), with ``r0 = pi_old(a~|s) / pi_old(a|s)``:
 
 - ``behaviour``: the stored log-probability is ``log pi_old(a|s)``, so PPO's ratio is the importance
@@ -17,7 +19,7 @@ one is not). The three importance rules (:attr:`LearningRule.importance`, the pr
 - ``recomputed``: ``log pi_old(a~|s)``: every ratio starts at 1 and there is no importance weight (the
   ``coadaptive_recomputed`` ablation).
 - ``decoupled``: the decoupled objective of Hilton, Cobbe & Schulman (2022, "Batch size-invariance for
-  policy optimization", eq. 3; GePPO, Queeney et al., 2021, has the same form): the stored
+  policy optimization"; GePPO, Queeney et al., 2021, has the same form): the stored
   log-probability is ``log pi_old(a~|s)`` (the proximal policy, so the clip acts on
   ``rho = pi_theta(a~|s) / pi_old(a~|s)``, centred at 1), and the behaviour's weight
   ``w = min(rho_bar, r0)``, computed once per rollout and detached, multiplies each tick's term:
