@@ -3,7 +3,8 @@
 SB3's logger (``stable_baselines3.common.logger.configure``) writes what PPO records each update
 (``train/*``: losses, clip fraction, approximate KL, explained variance, exploration sd; ``time/*``;
 and, in a run whose diagnostics are recorded (the arm runs with a pusher), ``coadaptive/*``: what the
-importance rule did in each update, :mod:`coadapt_study.ppo.diagnostics`) in the formats asked for. The ``tensorboard`` format needs the optional ``tensorboard`` package
+importance rule did in each update, :mod:`coadapt_study.ppo.diagnostics`) in the formats asked for.
+The ``tensorboard`` format needs the optional ``tensorboard`` package
 (``pip install 'coadapt-study[tensorboard]'``); without it the commands stop with a one-line error
 before any training starts. Each run logs to its own subfolder of DIR (:func:`run_log_folder`), so a
 cohort's runs sit side by side in one TensorBoard view. SB3 names its event files uniquely (time and

@@ -9,8 +9,9 @@ a Gaussian whose density at ``a~`` is ``pi_old(a|s)``, so every density ratio be
 also where the executed press was at its bound (there the executed action is a point mass, the unclipped
 one is not). The env clips the sample before it adds the press, so the robot executed
 ``clip(clip(a) + h)``: equal to ``clip(a + h)`` unless the sample itself lay beyond a bound, where the
-stored ``a + h`` keeps the sample's own excess, as SB3's stored ``a`` does. The three importance rules (:attr:`LearningRule.importance`, the protocol's
-``learning.coadaptive.importance``), with ``r0 = pi_old(a~|s) / pi_old(a|s)``:
+stored ``a + h`` keeps the sample's own excess, as SB3's stored ``a`` does. The three importance rules
+(:attr:`LearningRule.importance`, the protocol's ``learning.coadaptive.importance``), with
+``r0 = pi_old(a~|s) / pi_old(a|s)``:
 
 - ``behaviour``: the stored log-probability is ``log pi_old(a|s)``, so PPO's ratio is the importance
   ratio ``pi_theta(a~|s) / pi_old(a|s)`` of the shifted behaviour. It starts at ``r0``, not 1: the clip
