@@ -25,8 +25,9 @@ import numpy as np
 PLANS: tuple[tuple[str, int, int, bool, dict, int], ...] = (
     ("coadaptive_recomputed", 1, 11, True, {"importance": "recomputed"}, 3),
     ("coadaptive_behaviour", 1, 11, True, {"importance": "behaviour"}, 3),
+    ("coadaptive_decoupled", 1, 11, True, {"importance": "decoupled"}, 3),
     ("disturbance", 1, 11, True, {"store_executed": False}, 3),
-    ("dapg", 1, 11, True, {"store_executed": False, "demonstrations": "dapg"}, 2),
+    ("dapg", 1, 11, True, {"store_executed": False, "demonstrations": "dapg", "bc_epochs": 5}, 2),
     ("bc", 1, 11, True, {"store_executed": False, "demonstrations": "bc", "policy_gradient": False}, 2),
     ("ppo_only", 2, 12, False, {}, 2),
 )
