@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from coadapt_study.analysis.comparison import comparison_markdown, comparison_stats, km_figure
+from coadapt_study.analysis.comparison.rule_diagnostics import read_rule_diagnostics
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS
 from coadapt_study.protocol.schema import Protocol
@@ -227,6 +228,7 @@ def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int
             km_figure(frame, caps, task, stem, endpoint=endpoint, sustain_tests=k, source=str(table))
             files += [stem.with_suffix(".png"), stem.with_suffix(".pdf")]
     words = out / WORDS_FILE
-    atomic_write_text(words, comparison_markdown(frame, stats, caps), replace=True)  # derived: rewritten
+    text = comparison_markdown(frame, stats, caps, diagnostics=read_rule_diagnostics(out))
+    atomic_write_text(words, text, replace=True)  # derived: rewritten
     files.append(words)
     return files

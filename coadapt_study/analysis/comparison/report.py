@@ -23,6 +23,7 @@ from coadapt_study.analysis.comparison.arm_stats import (
     SIGN_TEST,
     format_p,
 )
+from coadapt_study.analysis.comparison.rule_diagnostics import rule_markdown
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, Caps, arm_runs, arms_in_order, tasks_of
 from coadapt_study.learning.success import FIRST_SUCCESS, endpoint_words
 
@@ -49,8 +50,12 @@ def comparison_markdown(
     reference: str = REFERENCE,
     *,
     source: str = COMPARISON_FILE,
+    diagnostics: pd.DataFrame | None = None,
 ) -> str:
-    """The text of ``comparison.md`` from the runs (``frame``) and their :func:`comparison_stats` table."""
+    """The text of ``comparison.md`` from the runs (``frame``) and their :func:`comparison_stats` table;
+    with ``diagnostics`` (``arm_diagnostics.csv``, :func:`.rule_diagnostics.read_rule_diagnostics`), each
+    task's table of what the importance rules did (:mod:`.rule_diagnostics`), once, after the endpoints'
+    sections (the rules' diagnostics do not depend on the endpoint)."""
     k = _sustain_tests(frame)
     runs = "k + 1" if k is None else k + 1
     lines = ["# Arm comparison: episodes to success", ""]
@@ -61,7 +66,18 @@ def comparison_markdown(
         lines += [f"## `{endpoint}`: {words}", "", f"Every number in this section is of `{endpoint}`.", ""]
         at = stats[stats["endpoint"] == endpoint]
         lines += _endpoint_section(frame, at, caps, reference, source, endpoint)
+    lines += _rule_section(diagnostics, tasks_of(arm_runs(frame, caps, source=source)))
     return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def _rule_section(diagnostics: pd.DataFrame | None, tasks: list[int]) -> list[str]:
+    """The section of what the importance rules did, a table per task that has diagnostics."""
+    lines: list[str] = []
+    for task in tasks:
+        table = rule_markdown(diagnostics, task)
+        if table:
+            lines += [f"### Task {task}", "", *table]
+    return ["## What the importance rules did", "", *lines] if lines else []
 
 
 def _sustain_tests(frame: pd.DataFrame) -> int | None:
