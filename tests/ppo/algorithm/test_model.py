@@ -14,6 +14,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from coadapt_study.learning.human_seam import ScriptedForce
 from coadapt_study.ppo.algorithm import LearningRule, rules, update
 from coadapt_study.ppo.training import EpisodeTrainer
+from coadapt_study.recording.integrity import seal
 from tests.ppo.conftest import changed
 
 
@@ -354,6 +355,7 @@ def test_a_reloaded_trainer_takes_its_rule_from_the_protocol(protocol, tmp_path)
     trainer = EpisodeTrainer(protocol, 1, seed=1)
     trainer.train_episode()
     trainer.save(tmp_path / "m.zip")
+    seal(tmp_path / "m.zip")  # as the recorder seals every checkpoint: a load checks the record first
     recomputed = changed(protocol, "learning.coadaptive.importance", "recomputed")
     again = EpisodeTrainer(recomputed, 1, seed=1, model_path=tmp_path / "m.zip")
     assert again.model.rule.importance == "recomputed"
