@@ -16,6 +16,7 @@ The contract is :mod:`coadapt_study.recording.records`; this module never import
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 from typing import Any
@@ -57,6 +58,7 @@ from coadapt_study.analysis.study_data import (
 )
 from coadapt_study.errors import AnalysisError, RecordingError
 from coadapt_study.protocol.loader import shipped_protocol
+from coadapt_study.recording.atomic import read_regular_bytes
 from coadapt_study.recording.readers import last_answers
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
@@ -141,8 +143,8 @@ def _load_registry(root: Path, issues: list[DataIssue]) -> dict[str, dict[str, A
         issues.append(DataIssue(REGISTRY_LABEL, None, f"{REGISTRY_FILE} missing in {root}"))
         return None
     try:
-        frame = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (OSError, ValueError) as exc:
+        frame = pd.read_csv(io.BytesIO(read_regular_bytes(path)), dtype=str, keep_default_na=False)
+    except (OSError, ValueError, RecordingError) as exc:
         issues.append(DataIssue(REGISTRY_LABEL, None, f"{REGISTRY_FILE} unreadable: {one_line(exc)}"))
         return None
     missing = [c for c in REGISTRY_COLUMNS if c not in frame.columns]
@@ -204,8 +206,8 @@ def _load_manifest(folder: Path, pid: str, issues: list[DataIssue]) -> dict[str,
         issues.append(DataIssue(pid, None, f"{MANIFEST_FILE} missing"))
         return {}
     try:
-        manifest = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
+        manifest = json.loads(read_regular_bytes(path).decode("utf-8"))
+    except (OSError, ValueError, RecordingError) as exc:
         issues.append(DataIssue(pid, None, f"{MANIFEST_FILE} unreadable: {one_line(exc)}"))
         return {}
     if not isinstance(manifest, dict):

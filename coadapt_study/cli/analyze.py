@@ -9,6 +9,7 @@ import typer
 
 from coadapt_study.cli.common import EXIT_ERROR
 from coadapt_study.errors import CoadaptError
+from coadapt_study.recording.folders import output_lock
 
 
 def analyze_command(
@@ -27,7 +28,8 @@ def analyze_command(
     from coadapt_study.analysis.api import analyze
 
     try:
-        result = analyze(data, baseline, out)
+        with output_lock(out):
+            result = analyze(data, baseline, out)
     except CoadaptError as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__
         typer.echo(f"error: {message}", err=True)

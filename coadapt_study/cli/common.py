@@ -15,7 +15,7 @@ import typer
 
 from coadapt_study.errors import CoadaptError, SimulationInterruptedError
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.recording.folders import check_output_path
+from coadapt_study.recording.folders import check_output_path, output_lock
 
 T = TypeVar("T")
 
@@ -127,6 +127,18 @@ def run_or_exit(fn: Callable[[], T]) -> T:
             typer.echo(f"error: {line}", err=True)
         code = EXIT_INTERRUPTED if isinstance(exc, SimulationInterruptedError) else EXIT_ERROR
         raise typer.Exit(code) from None
+
+
+def run_locked(out: Path, fn: Callable[[], T], option: str = "--out") -> T:
+    """:func:`run_or_exit` with the output folder ``out`` locked for the whole call: a second command on the
+    same folder is refused at once in one line (:func:`~coadapt_study.recording.folders.output_lock`)."""
+
+    def locked() -> T:
+        check_output_path(option, out, None)
+        with output_lock(out, option):
+            return fn()
+
+    return run_or_exit(locked)
 
 
 def print_json(obj: dict[str, Any]) -> None:

@@ -16,7 +16,15 @@ from coadapt_study.cli.arm_options import (
     UnitsOpt,
     parse_tasks,
 )
-from coadapt_study.cli.common import ProtocolOpt, RayOpt, SetOpt, TensorboardOpt, WorkersOpt, run_or_exit
+from coadapt_study.cli.common import (
+    ProtocolOpt,
+    RayOpt,
+    SetOpt,
+    TensorboardOpt,
+    WorkersOpt,
+    run_locked,
+    run_or_exit,
+)
 from coadapt_study.simulate.arm_specs import parse_arms
 
 
@@ -57,7 +65,7 @@ def register(app: typer.Typer) -> None:
             sets=tuple(sets or ()), cohort_seed=seed, workers=workers or os.cpu_count() or 1, ray=ray,
             tensorboard=tensorboard, progress=progress,
         )  # fmt: skip
-        result = run_or_exit(lambda: run_comparison(opts))
+        result = run_locked(out, lambda: run_comparison(opts))
         typer.echo(f"{len(result.outcomes)} arm runs finished; comparison in {result.out}")
         for path in result.files:
             typer.echo(f"  {path}")

@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import run_or_exit
+from coadapt_study.cli.common import run_locked
 from coadapt_study.errors import ExportError
 
 #: The extra that installs what ``--format minari`` needs.
@@ -61,7 +61,9 @@ def export_command(
 
         return export_minari(data, out, parse_participants(participants), parse_phases(phases))
 
-    result = run_or_exit(run)
+    result = run_locked(out, run)
+    for message in result.skipped:
+        typer.echo(f"warning: {message}", err=True)
     for d in result.datasets:
         typer.echo(f"{d.dataset_id}: {d.episodes} episodes, {d.steps} steps")
     typer.echo(

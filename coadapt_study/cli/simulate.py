@@ -15,6 +15,7 @@ from coadapt_study.cli.common import (
     SetOpt,
     TensorboardOpt,
     WorkersOpt,
+    run_locked,
     run_or_exit,
 )
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
@@ -73,7 +74,7 @@ def register(app: typer.Typer) -> None:
             workers=workers or os.cpu_count() or 1, ray=ray, baselines=baselines, arms=chosen, seeds=seeds,
             baseline_episodes=baseline_episodes, tensorboard=tensorboard,
         )  # fmt: skip
-        result = run_or_exit(lambda: simulate(opts))
+        result = run_locked(out, lambda: simulate(opts))
         ok = [r for r in result.results if r.ok]
         typer.echo(f"{len(ok)}/{len(result.results)} jobs finished; data in {result.out}")
         if result.arms_from_baselines:

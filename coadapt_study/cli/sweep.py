@@ -17,7 +17,7 @@ from coadapt_study.cli.arm_options import (
     UnitsOpt,
     parse_tasks,
 )
-from coadapt_study.cli.common import ProtocolOpt, RayOpt, SetOpt, WorkersOpt, run_or_exit
+from coadapt_study.cli.common import ProtocolOpt, RayOpt, SetOpt, WorkersOpt, run_locked, run_or_exit
 from coadapt_study.simulate.arm_specs import parse_arms
 
 
@@ -65,7 +65,7 @@ def register(app: typer.Typer) -> None:
             sets=tuple(sets or ()), cohort_seed=seed, workers=workers or os.cpu_count() or 1, ray=ray,
             progress=progress,
         )  # fmt: skip
-        result = run_or_exit(lambda: run_sweep(opts))
+        result = run_locked(out, lambda: run_sweep(opts))
         runs = sum(len(v) for v in result.outcomes.values())
         typer.echo(f"{len(result.cells)} cells, {runs} arm runs finished; sweep in {result.out}")
         for path in result.files:

@@ -19,6 +19,7 @@ export leaves nothing behind, and an ``out`` that is not empty is refused before
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import tempfile
@@ -46,6 +47,7 @@ from coadapt_study.export.episodes import (
     select,
 )
 from coadapt_study.learning.spec import protocol_from_dump, recorded_env_spec
+from coadapt_study.recording.records import EPISODES_FILE
 
 #: Minari's storage format for the exported datasets (Arrow IPC files; no HDF5 library needed).
 DATA_FORMAT = "arrow"
@@ -72,6 +74,7 @@ class ExportResult:
     datasets: tuple[ExportedDataset, ...]
     bytes_on_disk: int
     seconds: float
+    skipped: tuple[str, ...] = ()  # one message per participant left out (no episode of the phases)
 
     @property
     def episodes(self) -> int:
@@ -181,30 +184,64 @@ def _size(folder: Path) -> int:
     return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
 
 
+def _refuse_out_in_data(data: Path, out: Path) -> None:
+    if out.resolve().is_relative_to(Path(data).resolve()):
+        raise ExportError(f"--out {out}: the output folder must not be inside the data folder {data}")
+
+
+def _missing_ancestors(path: Path) -> list[Path]:
+    """``path``'s missing ancestors, deepest first (the export creates them, and removes them on failure)."""
+    missing = []
+    for parent in path.parents:
+        if parent.exists():
+            break
+        missing.append(parent)
+    return missing
+
+
 def export_minari(
     data: Path, out: Path, participants: Sequence[str] | None = None, phases: Sequence[str] = ("human",)
 ) -> ExportResult:
     """Export the recorded episodes of ``phases`` (of ``participants``, default all) under ``data`` as one
-    Minari dataset per task into the datasets root ``out`` (new or empty). Nothing is left in ``out``
-    when an error is raised."""
+    Minari dataset per task into the datasets root ``out`` (new or empty). Nothing is left in ``out``, nor
+    any parent folder the export created, when an error is raised; a participant without an episode of
+    ``phases`` is named in :attr:`ExportResult.skipped`.
+
+    ``out`` is made absolute first: Minari joins a relative datasets root onto its own paths.
+    """
     t0 = time.perf_counter()
-    out = Path(out)
+    out = Path(os.path.abspath(out))
     _refuse_used_out(out)
+    _refuse_out_in_data(data, out)
     found: list[Participant] = find_participants(Path(data), participants)
     per_task = select(found, phases)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    chosen = {p.id for rows in per_task.values() for p, _ in rows}
+    skipped = tuple(
+        f"{p.id}: no {'/'.join(phases)} episodes in {p.folder / EPISODES_FILE}; not exported"
+        for p in found
+        if p.id not in chosen
+    )
+    created = _missing_ancestors(out)
+    staging: Path | None = None
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
         with _datasets_root(staging):
             written = tuple(_write_dataset(task, rows, phases) for task, rows in per_task.items())
         size = _size(staging)
         if out.is_dir():
             out.rmdir()  # empty (checked above): the staging folder takes its place
         staging.rename(out)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
+    except BaseException as exc:
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
+        for folder in created:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        if isinstance(exc, OSError):
+            raise ExportError(f"--out {out}: cannot write the datasets: {exc.strerror or exc}") from None
         raise
-    return ExportResult(out, written, size, time.perf_counter() - t0)
+    return ExportResult(out, written, size, time.perf_counter() - t0, skipped)
 
 
 __all__ = ["INFO_FIELDS", "ExportResult", "ExportedDataset", "dataset_id", "export_minari"]

@@ -29,7 +29,10 @@ the untrained mean then falls ~340 N short). Below it the AI's own range would g
 ``z_offset`` ≈ 1.07 m its strongest action (press 300 N at ``k_z`` 50) no longer reaches 68 N, so no
 autonomous policy could succeed (share ≈ 0.26). :func:`apply_human_share` also checks that held action
 for every geometry it produces. Large shares need small offsets (``P*`` → ``P_u`` as the offset falls
-towards ≈ 0.2 m), so there is no upper limit short of that.
+towards ≈ 0.2 m). The offset is written in steps of 0.1 mm (:data:`OFFSET_DECIMALS`), and one step
+moves ``P*`` by ``Λ_zz · k_u · 1e-4`` N, the share by ``share² / H`` times that; so the largest share that
+can be set within :data:`SHARE_TOLERANCE` is ``√(SHARE_TOLERANCE · H / (Λ_zz · k_u · 1e-4))`` (≈ 3.5 in
+the shipped protocol, :func:`largest_settable_share`). A share above it is refused with the range.
 """
 
 from __future__ import annotations
@@ -192,21 +195,46 @@ def apply_human_share(protocol: Protocol, share: float, tasks: Iterable[int]) ->
     return out
 
 
+def largest_settable_share(m: ShareMeasurement) -> float:
+    """The largest share an offset on the 0.1 mm grid sets within :data:`SHARE_TOLERANCE`, from the
+    measured spring gradient (see the module docstring)."""
+    step_n = m.spring_gradient_n_per_m * 10.0**-OFFSET_DECIMALS  # P* change of one offset step, N
+    return math.sqrt(SHARE_TOLERANCE * m.human_max_n / step_n) if step_n > 0 else math.inf
+
+
+def _out_of_range(protocol: Protocol, task: int, share: float, largest: float) -> ProtocolError:
+    lowest = smallest_share(protocol, task).share
+    return ProtocolError(
+        f"{KEY}={share:g} is outside the range task {task} can be set to: {lowest:.3f} to {largest:.2f} "
+        f"(above {largest:.2f} a 0.1 mm step of z_offset_m moves the share by more than {SHARE_TOLERANCE:g})"
+    )
+
+
 def _solve_offset(protocol: Protocol, task: int, share: float) -> float:
-    """The z offset (m) at which ``task``'s measured share is ``share`` (secant on measured ``P*``)."""
+    """The z offset (m) at which ``task``'s measured share is ``share`` (secant on measured ``P*``; the
+    protocol holds the offset on a 0.1 mm grid, so two probes may measure the same geometry).
+
+    Raises:
+        ProtocolError: a share above :func:`largest_settable_share` or not reachable (with the range).
+    """
     p_u, _ = untrained_mean(protocol)
     target = p_u + protocol.human.device.force_max_n / share
     z_max = max_z_offset_m()
     z = protocol.tasks.get(task).z_offset_m
     m = measure_share(protocol, task)
+    largest = largest_settable_share(m)
+    if share > largest:
+        raise _out_of_range(protocol, task, share, largest)
     points = [(z, m.press_to_reference_n)]
     gradient = m.spring_gradient_n_per_m
     for _ in range(MAX_STEPS):
         if abs(m.share - share) <= SHARE_TOLERANCE:
             return z
-        if len(points) >= 2 and points[-1][0] != points[-2][0]:
+        if len(points) >= 2 and points[-1][0] != points[-2][0] and points[-1][1] != points[-2][1]:
             (z0, p0), (z1, p1) = points[-2], points[-1]
             gradient = (p1 - p0) / (z1 - z0)
+        if not (math.isfinite(gradient) and gradient > 0):
+            raise _out_of_range(protocol, task, share, largest)
         step_to = z + (target - points[-1][1]) / gradient
         if step_to > z_max:
             if z >= z_max - 1e-9:

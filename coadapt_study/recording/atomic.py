@@ -1,4 +1,5 @@
-"""Crash-safe file primitives: write-once atomic files and fsync'd line appends.
+"""Crash-safe file primitives: write-once atomic files, fsync'd line appends, and the one rule for reading
+a recorded file back.
 
 A file written with :func:`atomic_write_bytes` appears complete or not at all: the data go to a temporary
 file in the same folder (``.tmp-<random>-<name>``), which is fsync'd, then linked to the target name and
@@ -9,6 +10,14 @@ what happens later is logged in ``events.jsonl``, which stays the authoritative 
 
 A line appended with :func:`append_line` is committed once its terminating newline is on disk; a crash
 can leave at most one partial last line, which the readers skip and the recorder moves aside on resume.
+
+A file written by a callback (a figure's ``savefig``, pandas' ``to_csv``) goes through
+:func:`atomic_write_with`, which gives it the same guarantee: a full disk or a crash leaves no partial file.
+
+Every recorded file read back (``events.jsonl``, the CSVs, a manifest, a steps file, a run's summary) goes
+through :func:`read_regular_bytes`: the path must name a regular file (a FIFO, a device or a symlink to
+``/dev/zero`` is refused without blocking: it is opened non-blocking and checked on the open descriptor),
+of at most a bounded size, read whole.
 """
 
 from __future__ import annotations
@@ -16,13 +25,21 @@ from __future__ import annotations
 import contextlib
 import errno
 import os
+import stat
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 from coadapt_study.errors import RecordingError
 
 #: Prefix of temporary files; a file with this prefix left behind by a crash is an incomplete write.
 TEMP_PREFIX = ".tmp-"
+
+#: Largest recorded text file read back, bytes: a session's events.jsonl and CSVs are a few MB; a larger
+#: file is not one the recorder wrote.
+MAX_RECORDED_BYTES = 256 << 20
+#: Largest recorded binary file read back (a steps Parquet file, an exported array), bytes.
+MAX_RECORDED_BINARY_BYTES = 1 << 30
 
 #: errno values meaning "this filesystem has no hard links": fall back to a checked rename.
 _NO_LINK_ERRNOS = {errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.EXDEV, errno.EMLINK}
@@ -117,6 +134,70 @@ def atomic_write_bytes(path: str | Path, data: bytes, *, replace: bool = False) 
         _remove_quietly(tmp)
         raise RecordingError(f"{path}: cannot write: {exc.strerror}") from None
     return commit_file(tmp, path, replace=replace)
+
+
+def atomic_write_with(path: str | Path, write: Callable[[Path], object], *, replace: bool = False) -> Path:
+    """Write ``path`` atomically through ``write(tmp)``, a callback that writes a whole file at the path it
+    is given (``fig.savefig``, ``frame.to_csv``): the temporary file is fsync'd and committed as in
+    :func:`atomic_write_bytes`; an OSError inside the callback (a full disk) removes it and is a
+    RecordingError naming ``path``."""
+    path = Path(path)
+    if not path.parent.is_dir():
+        raise RecordingError(f"{path.parent}: folder does not exist (cannot write {path.name})")
+    if not replace and path.exists():
+        raise RecordingError(f"{path}: already exists; recorded data are never overwritten")
+    tmp = temp_path_for(path)
+    try:
+        write(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+    except OSError as exc:
+        _remove_quietly(tmp)
+        raise RecordingError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    except BaseException:
+        _remove_quietly(tmp)
+        raise
+    return commit_file(tmp, path, replace=replace)
+
+
+def read_regular_bytes(path: str | Path, *, limit: int = MAX_RECORDED_BYTES) -> bytes:
+    """The bytes of the regular file ``path`` (symlinks to regular files followed), at most ``limit``.
+
+    Opened non-blocking, then checked on the descriptor, so a FIFO (which would block), a device
+    (``/dev/zero`` never ends) or a folder is refused without waiting, and a file swapped in after a check
+    cannot slip through.
+
+    Raises:
+        RecordingError: one line naming the file: not found, not a regular file, over ``limit``, unreadable.
+    """
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise RecordingError(f"{path}: not found") from None
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = "a folder" if stat.S_ISDIR(st.st_mode) else "a FIFO, device or socket"
+            raise RecordingError(f"{path}: is {kind}, not a regular file (recorded files are regular files)")
+        if st.st_size > limit:
+            raise RecordingError(f"{path}: {st.st_size} bytes, over the {limit}-byte limit of recorded files")
+        chunks, size = [], 0
+        while chunk := os.read(fd, min(1 << 20, limit + 1 - size)):
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > limit:
+                raise RecordingError(f"{path}: grew past the limit of {limit} bytes while read")
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+    finally:
+        os.close(fd)
+    return b"".join(chunks)
 
 
 def atomic_write_text(path: str | Path, text: str, *, replace: bool = False, encoding: str = "utf-8") -> Path:

@@ -1,8 +1,11 @@
 """Read a participant folder back, checking every file against the column contract (``records.py``).
 
 Each reader raises :class:`~coadapt_study.errors.RecordingError` naming the file when its columns or keys
-differ from the contract. A partial last line in ``events.jsonl`` or a CSV (a crash mid-write) is not a
-committed record: it is skipped with a :class:`TruncatedRecordWarning` naming the file.
+differ from the contract. Every file is read by one rule
+(:func:`~coadapt_study.recording.atomic.read_regular_bytes`): a regular file of bounded size, never a FIFO
+or a device, read whole and strictly (UTF-8). A partial last line in ``events.jsonl`` or a CSV (a crash
+mid-write) is not a committed record: it is skipped with a :class:`TruncatedRecordWarning` naming the
+file.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from typing import Any
 import pandas as pd
 
 from coadapt_study.errors import RecordingError
+from coadapt_study.recording.atomic import MAX_RECORDED_BINARY_BYTES, read_regular_bytes
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     EPISODE_DTYPES,
@@ -148,8 +152,11 @@ def read_json_object(
     """
     path = Path(path)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        data = json.loads(read_regular_bytes(path).decode("utf-8"))
+    except RecordingError as exc:
+        hint = f"; {remedy}" if remedy else ""
+        raise RecordingError(f"{exc}{hint}") from None
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         hint = f"; {remedy}" if remedy else ""
         raise RecordingError(f"{path}: unreadable {what} ({type(exc).__name__}){hint}") from None
     if not isinstance(data, dict):
@@ -174,10 +181,11 @@ def read_steps(folder: str | Path, task: int, phase: str, episode: int) -> pd.Da
     """One episode's agent ticks (``steps/task{T}_{phase}_ep{NNN}.parquet``): exactly STEP_COLUMNS, then
     the numbered learning columns (``obs_0 ..``, see records.step_columns) in the contract's order."""
     path = Path(folder) / STEPS_DIR / steps_filename(task, phase, episode)
-    if not path.is_file():
+    if not path.exists():
         raise RecordingError(f"{path}: steps file not found")
+    data = read_regular_bytes(path, limit=MAX_RECORDED_BINARY_BYTES)
     try:
-        frame = pd.read_parquet(path)
+        frame = pd.read_parquet(io.BytesIO(data))
     except (OSError, ValueError) as exc:
         raise RecordingError(f"{path}: unreadable Parquet: {exc}") from None
     found = list(frame.columns)

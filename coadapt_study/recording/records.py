@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.errors import RecordingError
+from coadapt_study.recording.atomic import read_regular_bytes
 from coadapt_study.recording.columns import Column, FieldDoc, column, record_columns, table
 
 #: Files of one participant folder (relative to ``participants/<ID>/``).
@@ -356,10 +357,7 @@ def committed_text(path: Path, *, errors: str = "strict") -> tuple[str, str]:
     RecordingError naming the file when it cannot be read, or (with ``errors="strict"``) is not UTF-8
     text; ``errors="replace"`` decodes bad bytes as U+FFFD instead (the tolerant analysis reader).
     """
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise RecordingError(f"{path}: cannot read: {exc.strerror}") from None
+    data = read_regular_bytes(path)  # a regular file of bounded size, or a one-line RecordingError
     cut = data.rfind(b"\n") + 1
     try:
         return data[:cut].decode("utf-8", errors=errors), data[cut:].decode("utf-8", errors="replace")

@@ -28,6 +28,7 @@ from hypothesis import strategies as st
 from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.cli.app import main
 from coadapt_study.protocol.loader import load_protocol, protocol_from_mapping
+from coadapt_study.recording.folders import output_lock
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_questionnaires
 from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_FILE
 from tests.study.conftest import write_short_protocol
@@ -393,3 +394,39 @@ def test_every_command_refuses_cleanly_or_succeeds_with_readable_outputs(world, 
             assert written(root) == before, (args, err)
 
     fuzz()
+
+
+# --- the hostile inputs of issue 33: each one refused in one line, leaving nothing behind ----------------
+
+
+def one_line_refusal(args: list[str], capsys, needle: str) -> str:
+    """Run ``args``; the exit code is 2 and stderr one ``error:`` line holding ``needle`` (returned)."""
+    capsys.readouterr()
+    code = main(args)
+    err = capsys.readouterr().err.strip()
+    assert code == 2, (args, err)
+    assert len(err.splitlines()) == 1 and err.startswith("error: ") and "Traceback" not in err, err
+    assert needle in err, err
+    return err
+
+
+#: Every command writing an output folder, with the options it needs to reach its work.
+WRITERS = {
+    "compare": ["compare", "--task", "1", "--arms", "ppo_only", "--units", "1", "--cap", "1"],
+    "sweep": ["sweep", "--grid", "learning.ppo.n_epochs=2,3", "--task", "1", "--arms", "ppo_only",
+              "--units", "1", "--cap", "1"],
+    "simulate": ["simulate", "--cohort", "1", "--arms", "none", "--no-baselines"],
+    "export": ["export", "--data", "nowhere"],
+    "analyze": ["analyze", "--data", "nowhere"],
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", list(WRITERS))
+def test_a_second_command_on_one_output_folder_is_refused_in_one_line(tmp_path, capsys, name) -> None:
+    out = tmp_path / "out"
+    with output_lock(out):
+        err = one_line_refusal(
+            [*WRITERS[name], "--out", str(out)], capsys, "another coadapt command is writing"
+        )
+    assert f"--out {out}" in err
+    assert not out.exists()

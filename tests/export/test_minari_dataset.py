@@ -3,7 +3,9 @@ against episodes.csv and the step files; the recovered env steps; bad requests l
 
 from __future__ import annotations
 
+import errno
 import shutil
+from pathlib import Path
 
 import minari
 import numpy as np
@@ -142,3 +144,50 @@ def test_a_broken_steps_file_mid_export_leaves_nothing_behind(recorded, tmp_path
 
 def test_dataset_ids_name_the_task_and_the_phases():
     assert dataset_id(3, ["human", "test"]) == "coadapt/Task3/human-test-v0"
+
+
+def test_a_relative_out_is_written_where_it_names(recorded, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "ds"))
+    result = export_minari(recorded, Path("ds"))  # the README's form: Minari must not see it relative
+    assert result.out == tmp_path / "ds"
+    assert minari.load_dataset("coadapt/Task1/human-v0").total_episodes == 3
+
+
+def test_a_failed_export_removes_the_parent_folders_it_created(recorded, tmp_path, monkeypatch):
+    data = tmp_path / "participants"
+    shutil.copytree(recorded, data)
+    (data / "P01" / "steps" / "task2_human_ep002.parquet").write_bytes(b"not parquet")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(CoadaptError, match=r"task2_human_ep002\.parquet"):
+        export_minari(data, Path("./sub/ds"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["participants"]
+
+
+def test_a_full_disk_mid_export_is_one_line_and_leaves_nothing(recorded, tmp_path, monkeypatch):
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(minari, "create_dataset_from_buffers", full)
+    with pytest.raises(
+        ExportError, match=r"^--out .*datasets: cannot write the datasets: No space left on device$"
+    ):
+        export_minari(recorded, tmp_path / "new" / "datasets")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_an_out_inside_the_data_folder_is_refused(recorded, tmp_path):
+    with pytest.raises(ExportError, match="must not be inside the data folder"):
+        export_minari(recorded, recorded / "P01" / "ds")
+    assert not (recorded / "P01" / "ds").exists()
+
+
+def test_a_participant_without_episodes_of_the_phases_is_named_as_skipped(recorded, tmp_path):
+    data = tmp_path / "participants"
+    shutil.copytree(recorded, data)
+    shutil.copytree(data / "P01", data / "P02")
+    text = (data / "P02" / "episodes.csv").read_text()
+    (data / "P02" / "episodes.csv").write_text(text.splitlines()[0] + "\n")  # header only
+    result = export_minari(data, tmp_path / "datasets")
+    assert result.skipped == (f"P02: no human episodes in {data / 'P02' / 'episodes.csv'}; not exported",)
+    assert result.episodes == 5

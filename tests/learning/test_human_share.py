@@ -99,6 +99,15 @@ def test_a_share_below_the_reachable_range_is_refused_with_what_it_would_need(pr
     assert "\n" not in text
 
 
+@pytest.mark.parametrize("share", [10, 100, 1e308])
+def test_a_share_above_what_the_offset_grid_can_set_is_refused_with_the_range(protocol, share):
+    with pytest.raises(ProtocolError) as info:
+        apply_human_share(protocol, share, [1])
+    text = str(info.value)
+    assert text.startswith(f"regime.human_share={share:g} is outside the range task 1 can be set to: 0.29")
+    assert "to 3.4" in text and "\n" not in text
+
+
 @pytest.mark.parametrize("share", [0, -0.5, math.nan, math.inf, "0.5", None])
 def test_a_share_that_is_not_a_positive_number_is_refused(protocol, share):
     with pytest.raises(ProtocolError, match=r"regime\.human_share: must be a positive number"):

@@ -1,4 +1,5 @@
-"""Output folders and files named on the command line: checked in one line, without creating anything."""
+"""Output folders and files named on the command line: checked in one line, without creating anything,
+and locked for one command at a time."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from coadapt_study.errors import RecordingError
-from coadapt_study.recording.folders import check_output_path, output_folder
+from coadapt_study.recording.folders import check_output_path, output_folder, output_lock
 
 
 def test_output_folder_creates_a_folder_and_refuses_a_file(tmp_path: Path) -> None:
@@ -34,3 +35,34 @@ def test_check_output_path_refuses_what_cannot_be_written_and_creates_nothing(tm
     check_output_path("--tensorboard", tmp_path / "new" / "tb", None)
     check_output_path("--screenshot", tmp_path / "new" / "s.PNG", ".png")
     assert sorted(tmp_path.rglob("*")) == before  # nothing created
+
+
+def test_a_second_holder_of_an_output_folder_is_refused_in_one_line(tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    with output_lock(out):
+        out.mkdir()
+        with pytest.raises(RecordingError) as info, output_lock(tmp_path / "x" / ".." / "cmp"):
+            pass  # the same folder spelled otherwise
+        assert "another coadapt command is writing this folder right now" in str(info.value)
+        assert "\n" not in str(info.value)
+    with output_lock(out):  # released when the first command ended
+        pass
+
+
+def test_a_failed_command_leaves_no_folder_it_created(tmp_path: Path) -> None:
+    with pytest.raises(RuntimeError), output_lock(tmp_path / "sub" / "ds"):
+        (tmp_path / "sub" / "ds").mkdir()
+        raise RuntimeError("refused")
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "kept").mkdir()
+    with pytest.raises(RuntimeError), output_lock(tmp_path / "kept"):
+        raise RuntimeError("refused")
+    assert (tmp_path / "kept").is_dir()  # it was there before
+
+
+def test_an_unwritable_parent_is_refused_in_one_line() -> None:
+    with (
+        pytest.raises(RecordingError, match=r"^--out /proc/ds: cannot take the output lock"),
+        output_lock(Path("/proc/ds")),
+    ):
+        pass
