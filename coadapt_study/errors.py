@@ -1,10 +1,30 @@
 """One root for every error the toolkit raises on purpose.
 
 Library code raises these; only :mod:`coadapt_study.cli` turns them into exit codes. Messages are one
-line and name the file, field or value that is wrong.
+line and name the file, field or value that is wrong; a value from the user is shown through
+:func:`shown` (escaped, truncated), so a long or control-character input cannot flood or garble a message.
 """
 
 from __future__ import annotations
+
+#: Longest rendering of a value inside a message, characters (the value's start, then "...").
+SHOWN_CHARS = 60
+
+
+def shown(value: object, limit: int = SHOWN_CHARS) -> str:
+    """``value`` for a one-line message: ``repr`` for a string (quotes, control characters and line
+    breaks escaped), ``str`` otherwise with its control characters escaped, cut to ``limit`` characters
+    with ``...`` when longer (the length given)."""
+    text = repr(value) if isinstance(value, str) else str(value)
+    text = "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
+    if len(text) > limit:
+        return f"{text[: limit - 3]}... ({len(text)} characters)"
+    return text
+
+
+def one_line(message: object) -> str:
+    """A message as one line: line breaks and runs of spaces become single spaces."""
+    return " ".join(str(message).split())
 
 
 class CoadaptError(Exception):

@@ -16,6 +16,7 @@ SHARED_HELPERS = ("FakeClock", "FakeDisplay", "FakePlant", "ListDevice", "virtua
 TOP_LEVEL_MODULES = {
     "test_architecture_doc.py": "docs/architecture.md against the whole package",
     "test_constraints.py": "coadapt_study/constraints.py",
+    "test_errors.py": "coadapt_study/errors.py",
     "test_layers.py": "the import direction between all packages",
     "test_test_tree.py": "the test tree",
 }

@@ -34,6 +34,7 @@ from coadapt_study.analysis.outcomes import (
 )
 from coadapt_study.analysis.result import AnalysisResult
 from coadapt_study.errors import AnalysisError
+from coadapt_study.recording.atomic import atomic_write_with
 
 __all__ = ["AnalysisResult", "analyze"]
 
@@ -162,7 +163,7 @@ def _write_tables(result: AnalysisResult) -> None:
     }
     for name, frame in tables.items():
         path = result.out / f"{name}.csv"
-        frame.to_csv(path, index=False)
+        atomic_write_with(path, lambda tmp, frame=frame: frame.to_csv(tmp, index=False), replace=True)
         result.tables[name] = path
     result.datapackage = write_analysis_package(result.out, result.tables)
 

@@ -29,6 +29,7 @@ from coadapt_study.analysis.dominance import DominanceMatrix
 from coadapt_study.analysis.force_error import BASELINE, HUMAN, RETRAIN, TestTrace, error_band
 from coadapt_study.analysis.likert import LEVELS, group_label
 from coadapt_study.analysis.stats import quantile_band
+from coadapt_study.recording.atomic import atomic_write_with
 
 DPI = 300  # PNG resolution; the PDF is vector
 BASELINE_COLOUR = "black"
@@ -56,12 +57,13 @@ def _figure(width: float, height: float, ncols: int = 1, sharey: bool = False):
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    """Write ``path`` (PNG, :data:`DPI` dpi) and the same figure as a vector PDF beside it."""
+    """Write ``path`` (PNG, :data:`DPI` dpi) and the same figure as a vector PDF beside it, each atomically
+    (a derived file: a rerun replaces it; a full disk leaves no partial figure, RecordingError naming it)."""
     path = path.with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI)
+    atomic_write_with(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"), replace=True)
     fig.set_layout_engine("none")  # keep the layout just computed; the PDF need not solve it again
-    fig.savefig(path.with_suffix(".pdf"))
+    atomic_write_with(path.with_suffix(".pdf"), lambda tmp: fig.savefig(tmp, format="pdf"), replace=True)
     return path
 
 

@@ -18,6 +18,7 @@ from coadapt_study.analysis.likert import ALL_CONDITIONS
 from coadapt_study.analysis.result import AnalysisResult
 from coadapt_study.analysis.stats import Summary, summarize
 from coadapt_study.analysis.study_data import HUMAN_PHASE, TEST_PHASE
+from coadapt_study.recording.atomic import atomic_write_text
 
 REPORT_FILE = "report.md"
 
@@ -469,5 +470,5 @@ def _rel(path: Path, base: Path) -> str:
 
 def write_report(result: AnalysisResult) -> Path:
     path = result.out / REPORT_FILE
-    path.write_text(render(result), encoding="utf-8")
+    atomic_write_text(path, render(result), replace=True)  # derived: a rerun rewrites it
     return path

@@ -4,8 +4,10 @@ of errors to exit codes, and JSON output."""
 from __future__ import annotations
 
 import json
+import os
 import socket
 import sys
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
@@ -13,7 +15,7 @@ from urllib.parse import urlsplit
 
 import typer
 
-from coadapt_study.errors import CoadaptError, SimulationInterruptedError
+from coadapt_study.errors import CoadaptError, SimulationInterruptedError, one_line
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.folders import check_output_path, output_lock
 
@@ -56,7 +58,13 @@ def check_ray_address(address: str | None) -> str | None:
     """``--ray``'s callback: an address with a port (``HOST:PORT``, ``ray://HOST:PORT``) must accept a TCP
     connection within :data:`RAY_CONNECT_TIMEOUT_S`, checked before anything is written (Ray itself
     retries an unreachable address for minutes, after the command has made its output folders).
-    ``local``, ``auto`` and other forms are left to Ray."""
+    ``auto`` needs a cluster started on this machine (``RAY_ADDRESS``, or the address file ``ray start``
+    writes), else it is refused here, before anything is written; ``local`` and other forms are left to
+    Ray."""
+    if address == "auto" and not ray_cluster_known():
+        raise typer.BadParameter(
+            "no Ray cluster runs on this machine (start one with 'ray start --head', or use --ray local)"
+        )
     if address is None or ":" not in address:
         return address
     try:
@@ -72,6 +80,15 @@ def check_ray_address(address: str | None) -> str | None:
         reason = exc.strerror or type(exc).__name__
         raise typer.BadParameter(f"no Ray cluster answers at {host}:{port} ({reason})") from None
     return address
+
+
+def ray_cluster_known() -> bool:
+    """Whether ``ray.init(address="auto")`` has a cluster to find: ``RAY_ADDRESS`` set, or the file
+    ``<RAY_TMPDIR or /tmp>/ray/ray_current_cluster`` that ``ray start`` writes (Ray's own lookup order)."""
+    if os.environ.get("RAY_ADDRESS"):
+        return True
+    root = Path(os.environ.get("RAY_TMPDIR") or tempfile.gettempdir())
+    return (root / "ray" / "ray_current_cluster").is_file()
 
 
 #: ``--workers``: the local worker processes of the simulation commands.
@@ -127,6 +144,10 @@ def run_or_exit(fn: Callable[[], T]) -> T:
             typer.echo(f"error: {line}", err=True)
         code = EXIT_INTERRUPTED if isinstance(exc, SimulationInterruptedError) else EXIT_ERROR
         raise typer.Exit(code) from None
+    except OSError as exc:  # the system refused a file operation no writer turned into a CoadaptError
+        where = f"{exc.filename}: " if exc.filename else ""
+        typer.echo(f"error: {where}{exc.strerror or one_line(exc)}", err=True)
+        raise typer.Exit(EXIT_ERROR) from None
 
 
 def run_locked(out: Path, fn: Callable[[], T], option: str = "--out") -> T:

@@ -14,6 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE
+from coadapt_study.recording.atomic import atomic_write_with
 from coadapt_study.simulate.arm_run import ArmOutcome
 from coadapt_study.simulate.arm_specs import ARMS
 
@@ -53,7 +54,7 @@ def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
     rows = ordered(outcomes)
     out.mkdir(parents=True, exist_ok=True)
     path = out / COMPARISON_FILE
-    comparison_frame(rows).to_csv(path, index=False)
+    _write_csv(comparison_frame(rows), path)
     detail = pd.DataFrame(
         [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
           "episodes_to_success": o.episodes_to_success, "success": o.success,
@@ -63,7 +64,12 @@ def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
         columns=list(DETAIL_COLUMNS),
     )  # fmt: skip
     detail["episodes_to_success"] = detail["episodes_to_success"].astype("Int64")
-    detail.to_csv(out / DETAIL_FILE, index=False)
+    _write_csv(detail, out / DETAIL_FILE)
     diag = [{"arm": o.arm, "task": o.task, "unit": o.unit, **d} for o in rows for d in o.diagnostics]
-    pd.DataFrame(diag).to_csv(out / DIAGNOSTICS_FILE, index=False)
+    _write_csv(pd.DataFrame(diag), out / DIAGNOSTICS_FILE)
     return path
+
+
+def _write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """A derived table, written atomically (a rerun replaces it; a full disk leaves no partial file)."""
+    atomic_write_with(path, lambda tmp: frame.to_csv(tmp, index=False), replace=True)

@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
-from coadapt_study.errors import CoadaptError
+from coadapt_study.errors import CoadaptError, one_line, shown
 from coadapt_study.simulate.jobs import JobResult, run_job
 
 
@@ -69,7 +69,7 @@ class RayExecutor:
             else:
                 ray.init(address=address, **kwargs)
         except Exception as exc:
-            raise ClusterError(f"cannot connect to Ray at {address!r}: {exc}") from None
+            raise ClusterError(f"cannot connect to Ray at {shown(address)}: {one_line(exc)[:200]}") from None
         self._remote = ray.remote(num_cpus=1)(run_job)
 
     def run(self, jobs: Sequence, on_done: Callable[[JobResult], None] | None = None) -> list[JobResult]:
@@ -83,7 +83,7 @@ class RayExecutor:
             try:
                 r = self.ray.get(ref)
             except Exception as exc:
-                r = JobResult(job.name, False, 0.0, error=f"Ray task failed: {exc}")
+                r = JobResult(job.name, False, 0.0, error=f"Ray task failed: {one_line(exc)[:300]}")
             results.append(r)
             if on_done:
                 on_done(r)

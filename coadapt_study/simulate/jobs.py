@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.errors import CoadaptError, one_line
 from coadapt_study.human.cohort_device import cohort_spec
 from coadapt_study.ppo.baseline import run_baseline
 from coadapt_study.ppo.training import single_thread
@@ -115,8 +115,14 @@ def run_job(job: Any) -> JobResult:
             detail = _retrain(job)
         return JobResult(job.name, True, time.perf_counter() - t0, detail=detail)
     except Exception as exc:
-        tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
-        return JobResult(job.name, False, time.perf_counter() - t0, error=tb)
+        return JobResult(job.name, False, time.perf_counter() - t0, error=job_error(exc))
+
+
+def job_error(exc: BaseException) -> str:
+    """What a failed job reports: a refusal's own one-line message (its class is no news to the user),
+    an unexpected error's class name and message."""
+    message = one_line(exc) or type(exc).__name__
+    return message if isinstance(exc, CoadaptError) else f"{type(exc).__name__}: {message}"
 
 
 def _participant(job: ParticipantJob) -> dict[str, Any]:

@@ -15,6 +15,7 @@ from typing import Any
 import pandas as pd
 
 from coadapt_study.analysis.result import AnalysisResult
+from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,7 +207,7 @@ def write_reproduction(result: AnalysisResult, out: Path, sim: Any | None = None
     """Write ``reproduction.md`` and ``reproduction.csv`` under ``out``; returns the markdown path."""
     rows = comparisons(result)
     frame = pd.DataFrame([dataclasses.asdict(r) for r in rows])
-    frame.to_csv(out / REPRODUCTION_CSV, index=False)
+    atomic_write_with(out / REPRODUCTION_CSV, lambda tmp: frame.to_csv(tmp, index=False), replace=True)
     lines = [
         "# Reproduction: the paper beside this simulated cohort",
         "",
@@ -225,5 +226,5 @@ def write_reproduction(result: AnalysisResult, out: Path, sim: Any | None = None
         lines += ["", "Selected for Task 3 (best and worst Task-2 test): " + ", ".join(
             f"task {t}: {', '.join(p)}" for t, p in sim.selected.items())]  # fmt: skip
     path = out / REPRODUCTION_MD
-    path.write_text("\n".join(lines) + "\n")
+    atomic_write_text(path, "\n".join(lines) + "\n", replace=True)  # derived: a rerun rewrites it
     return path

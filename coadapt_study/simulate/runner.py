@@ -35,6 +35,7 @@ from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.human.personas import PersonaDraw, sample_cohort
 from coadapt_study.protocol.loader import default_protocol_path
 from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
@@ -205,8 +206,10 @@ class Simulation:
             self._progress.close()
             if self._ray is not None:
                 self._ray.shutdown()
-        (self.out / JOBS_FILE).write_text(
-            json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str)
+        atomic_write_text(
+            self.out / JOBS_FILE,
+            json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str),
+            replace=True,  # derived: each run's record of its jobs replaces the last one's
         )
         if self.opts.analyze:
             analysis = analyze(self.data, self.runs if self.opts.baselines else None, self.out / ANALYSIS_DIR)
@@ -279,7 +282,8 @@ class Simulation:
         files = write_comparison(outcomes, caps, folder)
         words = folder / WORDS_FILE
         if reproduction is not None and words.is_file():
-            reproduction.write_text(reproduction.read_text() + "\n" + words.read_text())
+            text = reproduction.read_text() + "\n" + words.read_text()
+            atomic_write_text(reproduction, text, replace=True)
         return files[0]
 
     def _seeds(self) -> list[int]:

@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import errno
+from pathlib import Path
+
 import numpy as np
+import pytest
+from matplotlib.figure import Figure
 from PIL import Image
 
 from coadapt_study.analysis.api import analyze
 from coadapt_study.analysis.figures import DPI, condition_colours
+from coadapt_study.analysis.figures import _save as save_figure
 from coadapt_study.analysis.likert import level_table
 from coadapt_study.analysis.loading import load_study
 from coadapt_study.bench.fake_cohort import generate_cohort
+from coadapt_study.errors import RecordingError
 
 from .conftest import episode_row
 
@@ -60,3 +67,16 @@ def test_condition_colours_are_fixed_by_protocol_order_and_distinct():
     colours = condition_colours(["vibrotactile_visual", "visual"])
     assert colours["vibrotactile_visual"] != colours["visual"]
     assert condition_colours(["vibrotactile_visual", "visual", "x"])["visual"] == colours["visual"]
+
+
+def test_a_full_disk_while_saving_a_figure_is_one_line_and_leaves_no_partial_file(tmp_path, monkeypatch):
+    fig = Figure()
+
+    def full_disk(self, fname, **kwargs):
+        Path(fname).write_bytes(b"\x89PNG half")
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(Figure, "savefig", full_disk)
+    with pytest.raises(RecordingError, match=r"km_task1\.png: cannot write: No space left on device$"):
+        save_figure(fig, tmp_path / "km_task1.png")
+    assert list(tmp_path.iterdir()) == []

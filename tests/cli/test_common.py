@@ -10,7 +10,7 @@ import pytest
 import typer
 
 from coadapt_study.cli.app import main
-from coadapt_study.cli.common import check_ray_address
+from coadapt_study.cli.common import check_ray_address, run_or_exit
 
 
 def _closed_port() -> int:
@@ -56,7 +56,8 @@ def test_an_unreachable_ray_address_is_one_line_and_writes_nothing(capsys, tmp_p
     assert not out.exists()
 
 
-def test_a_listening_address_and_the_addresses_ray_resolves_itself_pass() -> None:
+def test_a_listening_address_and_the_addresses_ray_resolves_itself_pass(monkeypatch) -> None:
+    monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:6379")  # a cluster 'auto' finds
     with socket.socket() as server:
         server.bind(("127.0.0.1", 0))
         server.listen()
@@ -67,3 +68,27 @@ def test_a_listening_address_and_the_addresses_ray_resolves_itself_pass() -> Non
         assert check_ray_address(address) == address
     with pytest.raises(typer.BadParameter, match="not HOST:PORT"):
         check_ray_address("127.0.0.1:notaport")
+
+
+def test_ray_auto_without_a_cluster_on_this_machine_is_one_line_and_writes_nothing(
+    capsys, tmp_path: Path, monkeypatch
+) -> None:
+    # ray.init("auto") failed only after compare had written comparison.json and participants/
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setenv("RAY_TMPDIR", str(tmp_path / "no-ray"))
+    out = tmp_path / "out"
+    argv = ["compare", "--task", "1", "--arms", "ppo_only", "--units", "1", "--cap", "20", "--out", str(out)]
+    assert main([*argv, "--ray", "auto"]) == 2
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "no Ray cluster runs on this machine" in lines[0], lines
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_an_os_error_no_writer_caught_is_one_line(capsys) -> None:
+    def full_disk() -> None:
+        raise OSError(28, "No space left on device", "/tmp/x/jobs.json")
+
+    with pytest.raises(typer.Exit) as info:
+        run_or_exit(full_disk)
+    assert info.value.exit_code == 2
+    assert capsys.readouterr().err == "error: /tmp/x/jobs.json: No space left on device\n"

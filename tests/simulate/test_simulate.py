@@ -13,9 +13,10 @@ import yaml
 from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
+from coadapt_study.errors import RecordingError
 from coadapt_study.protocol.loader import repo_protocols_dir
 from coadapt_study.recording.records import EPISODE_COLUMNS
-from coadapt_study.simulate.jobs import JobResult
+from coadapt_study.simulate.jobs import JobResult, job_error
 from coadapt_study.simulate.runner import Simulation, SimulationOptions, episodes_frame, simulate
 
 #: wall-clock columns differ between any two runs; everything else must be identical
@@ -210,3 +211,10 @@ def test_a_resumed_simulation_keeps_finished_arm_runs_and_sets_an_unfinished_one
     assert len(aside) == 1 and (arms / aside[0] / "learning_curve.csv").is_file()
     assert (cut / ARM_OUTCOME_FILE).is_file()  # run again
     assert (out / "analysis" / "comparison.csv").read_text() == before
+
+
+def test_a_failed_job_reports_the_refusal_message_not_its_class_path() -> None:
+    assert job_error(RecordingError("P01/events.jsonl: not a JSON line\nsecond")) == (
+        "P01/events.jsonl: not a JSON line second"
+    )
+    assert job_error(ValueError("bad")) == "ValueError: bad"
