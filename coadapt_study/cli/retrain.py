@@ -38,6 +38,14 @@ def register(app: typer.Typer) -> None:
         json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
         tensorboard: TensorboardOpt = None,
         sets: SetOpt = None,
+        other_protocol: Annotated[
+            bool,
+            typer.Option(
+                "--other-protocol",
+                help="Retrain under a --protocol/--set other than the one the participant was recorded "
+                "with, on purpose (both hashes go into the run's manifest).",
+            ),
+        ] = False,
     ) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
         # imports torch: --help stays fast
@@ -63,7 +71,7 @@ def register(app: typer.Typer) -> None:
             try:
                 return retrain_participant(
                     participant, task, episodes, seed=seed, data=data, protocol=source,
-                    on_episode=tick, tensorboard=tensorboard,
+                    on_episode=tick, tensorboard=tensorboard, other_protocol=other_protocol,
                 )  # fmt: skip
             finally:
                 for bar in bars:

@@ -219,11 +219,8 @@ def unsafe_id_admitted(pattern: str) -> str | None:
             raise ValueError(
                 f"repeat counts {{m,n}} multiply past {MAX_ID_REPEATS}; a participant id needs no more"
             )
-    core = pattern[1:] if pattern.startswith("^") else pattern
-    if core.endswith("$") and not core.endswith("\\$"):
-        core = core[:-1]
     try:
-        overlap = interegular.parse_pattern(core).to_fsm() & _unsafe_ids()
+        overlap = id_automaton(pattern) & _unsafe_ids()
     except Exception as exc:  # interegular raises its own Unsupported/ParseError types
         raise ValueError(
             f"cannot be checked for path-safe ids ({' '.join(str(exc).split())}); "
@@ -232,6 +229,23 @@ def unsafe_id_admitted(pattern: str) -> str | None:
     if overlap.empty():
         return None
     return "".join(str(c) for c in next(iter(overlap.strings())))
+
+
+@functools.cache
+def id_automaton(pattern: str) -> Any:
+    """The finite automaton (interegular) of the ids ``pattern`` admits as a whole, a leading ``^`` and a
+    trailing ``$`` dropped. Ids are matched on it, not with ``re``: an automaton takes one step per
+    character whatever the pattern, where ``re`` backtracks exponentially on patterns such as ``(P+)+Q``.
+    Raises what interegular raises for a pattern it cannot build (refused when the protocol is loaded)."""
+    core = pattern[1:] if pattern.startswith("^") else pattern
+    if core.endswith("$") and not core.endswith("\\$"):
+        core = core[:-1]
+    return interegular.parse_pattern(core).to_fsm()
+
+
+def id_matches(pattern: str, participant: str) -> bool:
+    """Whether the whole id ``participant`` matches ``pattern`` (in time linear in the id's length)."""
+    return bool(id_automaton(pattern).accepts(participant))
 
 
 class ParticipantIdConfig(StrictModel):

@@ -11,15 +11,14 @@ import contextlib
 import fcntl
 import os
 import random
-import re
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 
-from coadapt_study.errors import ParticipantError, RecordingError
-from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig
+from coadapt_study.errors import ParticipantError, RecordingError, shown
+from coadapt_study.protocol.study import ConditionConfig, ParticipantIdConfig, id_matches
 from coadapt_study.recording.atomic import TEMP_PREFIX, atomic_write_text
 from coadapt_study.recording.readers import read_csv_checked, read_manifest
 from coadapt_study.recording.recorder import csv_line, utc_now_iso
@@ -37,14 +36,17 @@ MAX_PARTICIPANT_ID_LENGTH = 64
 
 
 def validate_participant_id(participant: str, cfg: ParticipantIdConfig) -> str:
-    """Return ``participant`` if the whole id matches ``cfg.pattern`` and has at most
-    :data:`MAX_PARTICIPANT_ID_LENGTH` characters; ParticipantError otherwise."""
-    if not isinstance(participant, str) or re.fullmatch(cfg.pattern, participant) is None:
-        raise ParticipantError(f"participant id {participant!r} does not match the pattern {cfg.pattern}")
-    if len(participant) > MAX_PARTICIPANT_ID_LENGTH:
+    """Return ``participant`` if it has at most :data:`MAX_PARTICIPANT_ID_LENGTH` characters (checked
+    first) and the whole id matches ``cfg.pattern`` (on its automaton, :func:`id_matches`: no pattern can
+    make the match backtrack); ParticipantError otherwise."""
+    if isinstance(participant, str) and len(participant) > MAX_PARTICIPANT_ID_LENGTH:
         raise ParticipantError(
-            f"participant id {participant[:12]!r}... has {len(participant)} characters, more than the "
+            f"participant id {shown(participant, 20)} has {len(participant)} characters, more than the "
             f"{MAX_PARTICIPANT_ID_LENGTH} an id (a folder name) may have"
+        )
+    if not isinstance(participant, str) or not id_matches(cfg.pattern, participant):
+        raise ParticipantError(
+            f"participant id {shown(participant)} does not match the pattern {cfg.pattern}"
         )
     return participant
 

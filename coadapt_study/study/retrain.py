@@ -2,25 +2,35 @@
 
 The run uses the baseline's PPO hyper-parameters and test schedule (:func:`run_autonomous`) and is
 written to ``<data>/<ID>/retrain/task{T}/s{seed}/`` (a run folder: learning curve, summary, final test
-trace, model). The human-phase files are only read: the checkpoint is loaded, nothing is rewritten.
+trace, model, and a ``manifest.json`` saying which protocol it ran and which checkpoint it started from).
+The human-phase files are only read: the checkpoint is loaded, nothing is rewritten.
+
+A retrain continues the participant's policy in the environment the participant trained in, so it runs
+the protocol the participant was recorded with: a ``--protocol`` or ``--set`` whose SHA-256 differs from
+``manifest.protocol_sha256`` is refused, naming the fields that differ, unless ``other_protocol`` says
+the change is on purpose (and the run's manifest records both hashes).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from coadapt_study import __version__
 from coadapt_study.errors import ParticipantError
 from coadapt_study.ppo.baseline import RunSummary, run_autonomous
 from coadapt_study.ppo.tensorboard import training_logger
 from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.recording.readers import read_episodes
-from coadapt_study.recording.recorder import participant_folder
-from coadapt_study.recording.records import MODELS_DIR, Phase, model_filename, state_filename
+from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.readers import read_episodes, read_manifest
+from coadapt_study.recording.recorder import participant_folder, utc_now_iso
+from coadapt_study.recording.records import MANIFEST_FILE, MODELS_DIR, Phase, model_filename, state_filename
 from coadapt_study.recording.repair import torn_reason
+from coadapt_study.study.session_checks import changed_fields
 
 RETRAIN_DIR = "retrain"
 
@@ -40,18 +50,23 @@ def retrain_participant(
     protocol: ProtocolSource | None = None,
     on_episode: Callable[[int, dict[str, Any]], None] | None = None,
     tensorboard: Path | None = None,
+    other_protocol: bool = False,
 ) -> RunSummary:
     """Load the participant's last loadable human-phase checkpoint of ``task`` and train it ``episodes``
     more; PPO's statistics also to ``tensorboard/<ID>-T{task}-retrain-s{seed}/`` when given.
 
     A torn checkpoint (see :func:`~coadapt_study.recording.recorder.torn_reason`) or one PPO cannot load
     is passed over for the one before it; the run's ``prior_episodes`` are the human episodes the loaded
-    model was trained on. ParticipantError naming the models folder when no checkpoint loads.
+    model was trained on. ParticipantError naming the models folder when no checkpoint loads, and naming
+    the protocol when it is not the recorded one and ``other_protocol`` is False.
     """
-    proto = (protocol or ProtocolSource.of(None)).load()
+    source = protocol or ProtocolSource.of(None)
+    proto = source.load()
     folder = participant_folder(data, participant)
     if not folder.is_dir():
         raise ParticipantError(f"participant {participant}: no data folder {folder}")
+    recorded = read_manifest(folder)
+    _check_recorded_protocol(source, proto, recorded, participant, other_protocol)
     eps = read_episodes(folder)
     human = eps[(eps["task"] == task) & (eps["phase"] == Phase.HUMAN)]
     if human.empty:
@@ -64,13 +79,44 @@ def retrain_participant(
         else training_logger(tensorboard, f"{participant}-T{task}-retrain-s{seed}")
     )
     trainer, episode = _last_loadable(proto, task, seed, folder, sorted(set(human["episode"])), log)
-    return run_autonomous(
+    out = retrain_folder(data, participant, task, seed)
+    started = utc_now_iso()
+    summary = run_autonomous(
         trainer,
         episodes,
-        retrain_folder(data, participant, task, seed),
+        out,
         kind="retrain",
         prior_episodes=episode,
         on_episode=on_episode,
+    )
+    manifest = {
+        "kind": "retrain", "participant": participant, "task": task, "seed": seed, "episodes": episodes,
+        "checkpoint": model_filename(task, episode), "prior_episodes": episode,
+        "protocol_file": str(source.path), "protocol_overrides": source.override_texts,
+        "protocol_sha256": source.sha256(), "recorded_protocol_sha256": recorded.get("protocol_sha256"),
+        "other_protocol": other_protocol, "package_version": __version__, "started_at": started,
+        "ended_at": utc_now_iso(),
+    }  # fmt: skip
+    atomic_write_text(out / MANIFEST_FILE, json.dumps(manifest, indent=2) + "\n")
+    return summary
+
+
+def _check_recorded_protocol(
+    source: ProtocolSource, proto: Protocol, recorded: dict[str, Any], participant: str, other: bool
+) -> None:
+    """ParticipantError unless ``source`` is the protocol (file and overrides, by content) the participant
+    was recorded with, or ``other`` says a different one is meant."""
+    before, now = recorded.get("protocol_sha256"), source.sha256()
+    if other or before is None or before == now:
+        return
+    changed = changed_fields(recorded.get("protocol"), proto.model_dump(mode="json"))
+    what = f"changed: {', '.join(changed[:3])}{' ...' if len(changed) > 3 else ''}" if changed else (
+        "the same values; only comments or formatting differ"
+    )  # fmt: skip
+    raise ParticipantError(
+        f"{source.describe()}: not the protocol {participant} was recorded with (sha256 {str(before)[:12]}, "
+        f"now {now[:12]}; {what}); retrain with the recorded protocol and --set, or give --other-protocol "
+        "to retrain under this one on purpose"
     )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 from pathlib import Path
 
@@ -42,6 +43,27 @@ def test_an_id_longer_than_a_folder_name_may_be_is_refused_whatever_the_pattern_
     assert validate_participant_id(longest, cfg) == longest
     with pytest.raises(ParticipantError, match=rf"301 characters, more than the {MAX_PARTICIPANT_ID_LENGTH}"):
         validate_participant_id("P" + "1" * 300, cfg)
+
+
+def test_a_pattern_that_backtracks_catastrophically_is_matched_in_linear_time() -> None:
+    # re.fullmatch("(P+)+Q", "P" * 40) backtracks for longer than 45 s; the automaton takes 40 steps
+    cfg = ParticipantIdConfig(pattern="(P+)+Q")
+    start = time.monotonic()
+    with pytest.raises(
+        ParticipantError, match=r"participant id 'PPPP.*' does not match the pattern \(P\+\)\+Q"
+    ):
+        validate_participant_id("P" * 40, cfg)
+    assert validate_participant_id("P" * 39 + "Q", cfg) == "P" * 39 + "Q"
+    assert time.monotonic() - start < 1.0
+
+
+def test_a_long_or_control_character_id_is_shown_escaped_and_cut() -> None:
+    with pytest.raises(ParticipantError) as info:
+        validate_participant_id("P0\x00\x1b[31m", ParticipantIdConfig())
+    assert "'P0\\x00\\x1b[31m'" in str(info.value)
+    with pytest.raises(ParticipantError) as info:
+        validate_participant_id("\n" * 5000, ParticipantIdConfig())
+    assert len(str(info.value)) < 200 and "\n" not in str(info.value)
 
 
 def test_ten_participants_split_five_five_and_the_eleventh_is_refused(tmp_path: Path) -> None:
