@@ -5,11 +5,13 @@ through :func:`read_bounded_text`: it must be a regular file (a FIFO or ``/dev/z
 end), no larger than its kind's cap in bytes (checked before any parsing), and UTF-8 text.
 
 YAML goes through :class:`StrictSafeLoader`, PyYAML's ``SafeLoader`` (plain data only, no Python
-objects) extended at its composer and constructor hooks:
+objects) extended at its resolver, composer and constructor hooks:
 
-- numbers in exponent form without a dot or an exponent sign (``3e-4``, ``1e3``) are floats, as in
-  YAML 1.2 and the editors that validate against the protocol's JSON Schema (PyYAML's YAML 1.1 rules
-  would read them as strings);
+- plain scalars are typed by YAML 1.2's core schema (:data:`CORE_RESOLVERS`), as the editors that
+  validate against the protocol's JSON Schema type them, not by PyYAML's YAML 1.1 rules: ``3e-4`` and
+  ``1e3`` are floats, ``010`` is ten (not octal 8), ``1:30`` is text (not 90), ``yes``/``no``/``on`` and
+  dates are text; ``!!binary``, ``!!timestamp``, ``!!set``, ``!!omap`` and ``!!pairs`` are refused; a float
+  that overflows, underflows or is subnormal (``5e-324``) is refused;
 - a mapping key given twice is refused, naming its line and the line of the first (``SafeLoader`` keeps
   the last one silently); merge keys (``<<: *base``) may still be overridden;
 - nesting is at most :data:`MAX_YAML_DEPTH` levels;
@@ -23,9 +25,11 @@ raised (:class:`~coadapt_study.errors.ProtocolError` by default).
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import stat
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -99,11 +103,71 @@ class StrictSafeLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-StrictSafeLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
+#: The plain scalars that are not strings, as in YAML 1.2's core schema (checked in this order).
+CORE_RESOLVERS: tuple[tuple[str, str, str], ...] = (
+    ("tag:yaml.org,2002:bool", r"^(?:true|True|TRUE|false|False|FALSE)$", "tTfF"),
+    ("tag:yaml.org,2002:null", r"^(?:~|null|Null|NULL|)$", "~nN"),
+    ("tag:yaml.org,2002:int", r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$", "-+0123456789"),
+    (
+        "tag:yaml.org,2002:float",
+        r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$",
+        "-+0123456789.",
+    ),
+    (_MERGE_TAG, r"^(?:<<)$", "<"),
 )
+#: Tags PyYAML's SafeLoader builds that YAML 1.2's core schema has not: refused when written explicitly.
+REFUSED_TAGS = ("binary", "timestamp", "set", "omap", "pairs")
+
+
+def _core_schema(loader: type[yaml.SafeLoader]) -> None:
+    """Replace ``loader``'s YAML 1.1 implicit typing with YAML 1.2's core schema: ``010`` is ten (not
+    octal 8), ``1:30`` is text (not sexagesimal 90), ``yes``/``on`` are text (not booleans), a date is
+    text; and drop the constructors of :data:`REFUSED_TAGS` (``!!binary`` is refused, not decoded)."""
+    loader.yaml_implicit_resolvers = {}
+    for tag, pattern, first in CORE_RESOLVERS:
+        loader.add_implicit_resolver(tag, re.compile(pattern), list(first) or [""])
+    loader.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^$"), [""])
+    loader.yaml_constructors = {
+        tag: ctor
+        for tag, ctor in yaml.SafeLoader.yaml_constructors.items()
+        if tag not in {f"tag:yaml.org,2002:{t}" for t in REFUSED_TAGS}
+    }
+    loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+    loader.add_constructor("tag:yaml.org,2002:float", _construct_float)
+
+
+def _construct_int(loader: yaml.SafeLoader, node: Node) -> int:
+    """A core-schema integer: decimal (leading zeros allowed, read as written), ``0o`` octal, ``0x`` hex."""
+    text = str(loader.construct_scalar(node))
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)
+
+
+def _construct_float(loader: yaml.SafeLoader, node: Node) -> float:
+    """A core-schema float; refused when the text names a number a float cannot hold as written: one that
+    overflows to infinity (``1e400``), underflows to 0 (``1e-400``) or is subnormal (``5e-324``, below
+    ``sys.float_info.min``: precision lost, and no physical quantity of a study is that small)."""
+    text = str(loader.construct_scalar(node))
+    lowered = text.lower()
+    if lowered.lstrip("+-") == ".inf":
+        return -math.inf if lowered.startswith("-") else math.inf
+    if lowered == ".nan":
+        return math.nan
+    value = float(text)
+    mantissa = lowered.split("e")[0]
+    if math.isinf(value):
+        problem = "overflows to infinity (write .inf for infinity)"
+    elif value == 0.0 and any(c in "123456789" for c in mantissa):
+        problem = "underflows to 0"
+    elif 0.0 < abs(value) < sys.float_info.min:
+        problem = f"is subnormal (below {sys.float_info.min:.1e}: digits lost)"
+    else:
+        return value
+    raise ConstructorError(None, None, f"the number {text} {problem}", node.start_mark)
+
+
+_core_schema(StrictSafeLoader)
 
 
 def _expanded_size(node: Node, sizes: dict[int, int], open_nodes: set[int]) -> int:

@@ -13,7 +13,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from coadapt_study.errors import ProtocolError
+from coadapt_study.errors import ProtocolError, shown
 from coadapt_study.protocol.files import MAX_PROTOCOL_BYTES, load_yaml_file
 from coadapt_study.protocol.overrides import (
     Override,
@@ -51,12 +51,17 @@ def format_validation_errors(
     """One line per error: ``file: field.location: message (got value)``; a check across a whole
     section (a model validator) names the section and not the section's contents. An error that an
     override caused names the override instead of the file (an unknown key with the nearest of
-    ``candidates`` suggested)."""
+    ``candidates`` suggested), in one line per override: its first error, with how many more it caused."""
     lines = []
+    per_override: dict[str, int] = {}  # errors per override label
     for err in exc.errors():
         loc = ".".join(str(p) for p in err["loc"]) or "<root>"
         culprit = override_of(tuple(err["loc"]), overrides)
         where = source if culprit is None else culprit.label
+        if culprit is not None:
+            per_override[where] = per_override.get(where, 0) + 1
+            if per_override[where] > 1:
+                continue  # one line per override; the count is added below
         if err["type"] == "extra_forbidden" and culprit is not None:
             lines.append(unknown_key_message(culprit, candidates))
             continue
@@ -69,10 +74,11 @@ def format_validation_errors(
             # a check of a whole section; at the top level its message names the fields itself
             lines.append(f"{where}: {message}" if not err["loc"] else f"{where}: {loc}: {message}")
             continue
-        shown = repr(value)
-        if len(shown) > 60:
-            shown = shown[:57] + "..."
-        lines.append(f"{where}: {loc}: {message} (got {shown})")
+        lines.append(f"{where}: {loc}: {message} (got {shown(value)})")
+    for label, count in per_override.items():
+        if count > 1:
+            at = next(i for i, line in enumerate(lines) if line.startswith(f"{label}:"))
+            lines[at] += f" (and {count - 1} more error{'s' if count > 2 else ''} from it)"
     return lines
 
 

@@ -25,7 +25,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from coadapt_study.errors import ProtocolError
+from coadapt_study.errors import ProtocolError, shown
 from coadapt_study.protocol.files import parse_yaml
 
 _KEY = re.compile(r"\A[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*\Z")
@@ -62,17 +62,33 @@ def parse_override(item: str, option: str = "--set") -> Override:
     """``"KEY=VALUE"``, given by ``option``, as an :class:`Override`; ProtocolError naming the item when it
     is malformed."""
     if len(item) > MAX_OVERRIDE_CHARS:
-        raise ProtocolError(f"{option} {item[:40]}...: longer than {MAX_OVERRIDE_CHARS} characters")
+        raise ProtocolError(f"{option} {shown(item, 40)}: longer than {MAX_OVERRIDE_CHARS} characters")
     key, sep, text = item.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise ProtocolError(f"{option} {item!r}: expected KEY=VALUE, e.g. tasks.task1.reference_force_n=60")
+        raise ProtocolError(
+            f"{option} {shown(item)}: expected KEY=VALUE, e.g. tasks.task1.reference_force_n=60"
+        )
     if not _KEY.match(key):
         raise ProtocolError(
-            f"{option} {item!r}: {key!r} is not a dotted field path (letters, digits, '_', '.')"
+            f"{option} {shown(item)}: {shown(key)} is not a dotted field path (letters, digits, '_', '.')"
         )
-    value = parse_yaml(text, f"{option} {key}={text}")
+    key = canonical_key(key)
+    try:
+        value = parse_yaml(text, f"{option} {key}={shown(text)}")
+    except ProtocolError as exc:
+        raise ProtocolError(f"{exc}; {QUOTE_HINT.format(option=option, key=key)}") from None
     return Override(key, text, value, option)
+
+
+#: How a message tells the user to give a text value that YAML reads as something else.
+QUOTE_HINT = "a text value with YAML's special characters must be quoted: {option} '{key}=\"...\"'"
+
+
+def canonical_key(key: str) -> str:
+    """``key`` with each index written as a plain number (``study.blocks.00`` -> ``study.blocks.0``), so
+    two spellings of one field are one key (and the same key twice is refused)."""
+    return ".".join(str(int(p)) if p.isdigit() else p for p in key.split("."))
 
 
 def parse_overrides(items: Iterable[str | Override]) -> tuple[Override, ...]:
@@ -134,11 +150,15 @@ def _dict_key(node: dict, part: str) -> Any:
 
 def override_of(loc: tuple[Any, ...], overrides: Sequence[Override]) -> Override | None:
     """The override an error at pydantic location ``loc`` comes from: the one whose key is the location
-    (tags of tagged unions, such as an item's ``likert``, ignored), or, for an error of a whole
-    section, the first override inside that section."""
+    (tags of tagged unions, such as an item's ``likert``, ignored) or holds it (an error inside the
+    value the override gave, such as a list entry it left out), or, for an error of a whole section, the
+    first override inside that section."""
     names = [str(p) for p in loc if p != "[key]"]  # a mapping key's error sits under "[key]"
     for o in overrides:
         if _follows(list(o.parts), names):
+            return o
+    for o in overrides:
+        if len(names) > len(o.parts) and any(_follows(list(o.parts), names[:n]) for n in range(len(names))):
             return o
     for o in overrides:
         if len(names) < len(o.parts) and list(o.parts[: len(names)]) == names:

@@ -15,10 +15,11 @@ import hashlib
 import itertools
 import json
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from coadapt_study.errors import ProtocolError
+from coadapt_study.errors import ProtocolError, shown
 from coadapt_study.learning.human_share import KEY as HUMAN_SHARE
 from coadapt_study.learning.human_share import apply_human_share
 from coadapt_study.protocol.files import parse_yaml
@@ -28,8 +29,13 @@ from coadapt_study.protocol.source import ProtocolSource
 
 #: Grid keys that are not protocol fields but are resolved to protocol fields per cell.
 DERIVED_KEYS = (HUMAN_SHARE,)
-#: Characters a value may not contain (it names the cell's folder).
-_UNSAFE = set('/\\\0\n\r\t"')
+#: Characters a value may not contain (it names the cell's folder): path separators, quotes and every
+#: control character.
+_UNSAFE = set('/\\"') | {chr(c) for c in range(32)} | {chr(127)}
+#: Longest cell folder name, bytes (a file name's limit on Linux and macOS file systems).
+MAX_CELL_NAME_BYTES = 255
+#: Fields that name a protocol and change nothing it runs: an axis over them alone is refused.
+NAMING_FIELDS = ("name", "version")
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,15 +93,26 @@ def parse_grid(items: Sequence[str]) -> tuple[GridAxis, ...]:
         key, sep, rest = item.partition("=")
         key = key.strip()
         if not sep or not key or not rest.strip():
-            raise ProtocolError(f"--grid {item!r}: expected KEY=V1,V2,... (e.g. regime.human_share=0.3,0.5)")
+            raise ProtocolError(
+                f"--grid {shown(item)}: expected KEY=V1,V2,... (e.g. regime.human_share=0.3,0.5)"
+            )
         texts = split_values(rest)
         if any(not t for t in texts):
-            raise ProtocolError(f"--grid {item!r}: an empty value")
+            raise ProtocolError(f"--grid {shown(item)}: an empty value")
         if len(set(texts)) != len(texts):
-            raise ProtocolError(f"--grid {item!r}: a value is listed twice")
+            raise ProtocolError(f"--grid {shown(item)}: a value is listed twice")
         bad = [t for t in texts if _UNSAFE & set(t)]
         if bad:
-            raise ProtocolError(f"--grid {key}={bad[0]}: no / \\ or quotes in a value (it names a folder)")
+            raise ProtocolError(
+                f"--grid {key}={shown(bad[0])}: no / \\, quotes or control characters in a value (it names a "
+                "folder)"
+            )
+        commented = [t for t in texts if re.search(r"(^|\s)#", t)]
+        if commented:
+            raise ProtocolError(
+                f"--grid {key}={shown(commented[0])}: holds a YAML comment ('#'); give the value alone (it "
+                "names a folder)"
+            )
         if key in (a.key for a in axes):
             raise ProtocolError(f"--grid {key}: given more than once")
         axes.append(GridAxis(key, tuple(texts)))
@@ -127,9 +144,11 @@ def human_share_overrides(protocol: Protocol, text: str, tasks: Sequence[int]) -
 
 
 def used_digest(protocol: Protocol, tasks: Sequence[int]) -> str:
-    """SHA-256 of what a comparison of ``tasks`` reads: the protocol without the other tasks' references,
-    blocks and baseline lengths."""
+    """SHA-256 of what a comparison of ``tasks`` reads: the protocol without its :data:`NAMING_FIELDS` and
+    the other tasks' references, blocks and baseline lengths."""
     data = json.loads(protocol.model_dump_json())
+    for naming in NAMING_FIELDS:
+        data.pop(naming, None)
     for name in list(data.get("tasks", {})):
         if name.startswith("task") and name[4:].isdigit() and int(name[4:]) not in tasks:
             del data["tasks"][name]
@@ -157,6 +176,12 @@ def plan_cells(base: ProtocolSource, axes: Sequence[GridAxis], tasks: Sequence[i
             raise ProtocolError(f"--grid {axis.key}: also set with --set; give it in one of the two")
     cells = []
     for combo in itertools.product(*([(a.key, t) for t in a.texts] for a in axes)):
+        name = cell_id(combo)
+        if len(name.encode()) > MAX_CELL_NAME_BYTES:
+            raise ProtocolError(
+                f"--grid: the cell {shown(name)} names a folder of {len(name.encode())} bytes, over the "
+                f"{MAX_CELL_NAME_BYTES} a file system allows; use shorter values"
+            )
         grid = [parse_override(f"{k}={v}", "--grid") for k, v in combo if k not in DERIVED_KEYS]
         sets = [*base.overrides, *grid]
         source = ProtocolSource.of(base.path, sets)
@@ -181,7 +206,7 @@ def _check_each_axis_matters(cells: Sequence[Cell], axes: Sequence[GridAxis], ta
             rest = tuple(v for v in c.values if v[0] != axis.key)
             groups.setdefault(rest, set()).add(digests[c.id])
         if all(len(found) == 1 for found in groups.values()):
-            shown = ", ".join(str(t) for t in tasks)
+            listed = ", ".join(str(t) for t in tasks)
             raise ProtocolError(
-                f"--grid {axis.key}: its values change nothing task(s) {shown} use; grid a field they read"
+                f"--grid {axis.key}: its values change nothing task(s) {listed} use; grid a field they read"
             )

@@ -62,7 +62,11 @@ def test_shared_anchors_within_the_limit_are_fine() -> None:
         ("[" * 1000 + "]" * 1000, f"nested deeper than {MAX_YAML_DEPTH} levels"),
         ("a: &x [*x]", "recursive alias"),
         ("a: " + "9" * 5000, "invalid YAML value: Exceeds the limit"),
-        ("d: 2024-13-45", "invalid YAML value: month must be in 1..12"),
+        ("d: !!timestamp 2024-13-45", "could not determine a constructor for the tag"),
+        ("d: !!binary aGVsbG8=", "could not determine a constructor for the tag"),
+        ("mass_kg: 5e-324", "the number 5e-324 is subnormal"),
+        ("a: 1e400", "the number 1e400 overflows to infinity"),
+        ("a: 1e-400", "the number 1e-400 underflows to 0"),
         ("!!python/object:os.system x", "could not determine a constructor"),
         ("a: [1, 2", "invalid YAML"),
     ],
@@ -72,6 +76,17 @@ def test_hostile_yaml_is_one_line(text: str, message: str) -> None:
         parse_yaml(text, "f.yaml")
     assert message in str(err.value) and "\n" not in str(err.value)
     assert str(err.value).startswith("f.yaml:")
+
+
+def test_plain_scalars_are_read_as_written_by_yaml_1_2s_core_schema() -> None:
+    # YAML 1.1 (PyYAML's SafeLoader) read 010 as octal 8, 1:30 as sexagesimal 90, yes as True, a date
+    # as a date
+    assert parse_yaml("a: 010\nb: 1:30\nc: yes\nd: 2024-13-45\ne: 0o10\nf: 0x1f\ng: on\nh: 1_000\n", "x") == {
+        "a": 10, "b": "1:30", "c": "yes", "d": "2024-13-45", "e": 8, "f": 31, "g": "on", "h": "1_000",
+    }  # fmt: skip
+    assert parse_yaml("[true, False, null, ~, .inf, -.inf, 2.5, .5]", "x")[:7] == [
+        True, False, None, None, float("inf"), float("-inf"), 2.5,
+    ]  # fmt: skip
 
 
 def test_exponent_numbers_are_floats_as_in_yaml_1_2() -> None:

@@ -113,3 +113,49 @@ def test_overrides_are_sorted_so_their_order_does_not_matter() -> None:
     a = parse_overrides(["tasks.task1.reference_force_n=60", "learning.ppo.log_std_init=0"])
     b = parse_overrides(["learning.ppo.log_std_init=0", "tasks.task1.reference_force_n=60"])
     assert a == b and [o.key for o in a] == ["learning.ppo.log_std_init", "tasks.task1.reference_force_n"]
+
+
+def test_two_spellings_of_one_index_are_one_key_given_twice():
+    with pytest.raises(ProtocolError, match=r"^--set study\.blocks\.0\.max_episodes: given more than once$"):
+        parse_overrides(["study.blocks.0.max_episodes=3", "study.blocks.00.max_episodes=4"])
+    (o,) = parse_overrides(["study.blocks.007.max_episodes=3"])
+    assert o.key == "study.blocks.7.max_episodes"
+
+
+def test_a_value_yaml_cannot_read_says_to_quote_it():
+    with pytest.raises(ProtocolError) as err:
+        parse_overrides(["study.participant_id.pattern=[A-Z]+"])
+    text = str(err.value)
+    assert text.startswith("--set study.participant_id.pattern='[A-Z]+': line 1: invalid YAML")
+    assert "must be quoted: --set 'study.participant_id.pattern=\"...\"'" in text and "\n" not in text
+
+
+def test_an_error_inside_the_value_a_set_gave_is_one_line_naming_the_set():
+    # a list too short for the field gave five "required field missing" lines blamed on the protocol file
+    with pytest.raises(ProtocolError) as err:
+        load_protocol(None, parse_overrides(["robot.torque_limits_nm=[1,2]"]))
+    (line,) = str(err.value).splitlines()
+    assert line.startswith("--set robot.torque_limits_nm=[1,2]: robot.torque_limits_nm.")
+    assert line.endswith("(and 4 more errors from it)")
+
+
+@pytest.mark.parametrize(
+    ("item", "expected"),
+    [("tasks.task1.reference_force_n=010", 10.0), ("tasks.task1.reference_force_n=0o10", 8.0)],
+)
+def test_a_set_value_is_read_as_written_not_as_yaml_1_1_octal(item, expected):
+    assert load_protocol(None, parse_overrides([item])).tasks.task1.reference_force_n == expected
+
+
+@pytest.mark.parametrize(
+    ("item", "message"),
+    [
+        ("tasks.task1.duration_s=1:30", "Input should be a valid number (got '1:30')"),
+        ("study.consent.version=!!binary aGk=", "could not determine a constructor for the tag"),
+        ("human.device.force_max_n=5e-324", "is subnormal"),
+    ],
+)
+def test_yaml_1_1_scalars_are_not_read_as_numbers_or_bytes(item, message):
+    with pytest.raises(ProtocolError) as err:
+        load_protocol(None, parse_overrides([item]))
+    assert message in str(err.value) and "\n" not in str(err.value)

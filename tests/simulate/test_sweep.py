@@ -36,6 +36,8 @@ def test_grid_values_split_at_top_level_commas_only():
         (("learning.ppo.log_std_init=-1,,0",), "an empty value"),
         (("learning.ppo.log_std_init=0,0",), "a value is listed twice"),
         (("a=1", "a=2"), "--grid a: given more than once"),
+        (("learning.ppo.n_epochs=2,3 # x",), r"holds a YAML comment \('#'\); give the value alone"),
+        (("learning.ppo.n_epochs=2,3\x1b[0m",), "quotes or control characters in a value"),
     ],
 )
 def test_a_malformed_grid_is_refused_in_one_line(items, message):
@@ -71,6 +73,9 @@ def test_a_malformed_grid_is_refused_in_one_line(items, message):
             "--set learning.ppo.n_epochs=0: learning.ppo.n_epochs",
         ),
         ("tasks.task3.reference_force_n=50,60", (), "change nothing task(s) 1 use"),
+        ("name=a,b", (), "--grid name: its values change nothing task(s) 1 use"),
+        ("version=v1,v2", (), "--grid version: its values change nothing task(s) 1 use"),
+        (f"learning.ppo.n_epochs=2,{'3' * 300}", (), "bytes, over the 255 a file system allows"),
         ("learning.ppo.log_std_init=-1,0", ("learning.ppo.log_std_init=0",), "also set with --set"),
     ],
 )
@@ -164,3 +169,12 @@ def test_a_killed_worker_fails_its_runs_and_the_same_command_resumes_without_red
     assert done.returncode == 0, done.stderr
     assert all(p.stat().st_mtime_ns == t for p, t in finished.items())
     assert len(pd.read_csv(out / "sweep.csv")) == 8
+
+
+def test_a_refused_grid_leaves_no_sweep_folder_behind(tmp_path):
+    out = tmp_path / "sw"
+    grid = f"learning.ppo.n_epochs=2,{'3' * 300}"
+    args = ["--arms", "ppo_only", "--units", "1", "--cap", "1", "--out", str(out)]
+    res = CliRunner().invoke(app, ["sweep", "--grid", grid, "--task", "1", *args])
+    assert res.exit_code == 2 and len(res.stderr.splitlines()) == 1, res.output
+    assert list(tmp_path.iterdir()) == []
