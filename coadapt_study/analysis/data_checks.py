@@ -3,7 +3,9 @@
 Missing episodes in a task block, a test episode without human ones, a recorded ``success`` that
 contradicts the threshold, Likert and choice answers outside their items, blocks left short without an
 early end, events of ``events.jsonl`` a reader must know (interruptions, fallbacks, divergence, late
-ticks) and files the recorder set aside on resume. None of them raises: the data that is there is kept.
+ticks), files the recorder set aside on resume, ``episodes.csv`` columns outside the contract, values
+the recorder never writes (a NaN or infinite return) and a steps file whose stamps name another episode
+(one copied over another). None of them raises: the data that is there is kept.
 """
 
 from __future__ import annotations
@@ -11,19 +13,28 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from coadapt_study.analysis.files import DataIssue, dig, one_line
 from coadapt_study.analysis.study_data import (
+    BOOL_EPISODE_COLUMNS,
     HUMAN_PHASE,
     TEST_PHASE,
+    TEXT_EPISODE_COLUMNS,
     ItemSpec,
     ParticipantData,
     TaskBlockInfo,
 )
-from coadapt_study.errors import RecordingError
+from coadapt_study.errors import RecordingError, shown
 from coadapt_study.recording.readers import read_events
-from coadapt_study.recording.records import EPISODES_FILE, EVENTS_FILE, STEPS_DIR, parse_steps_filename
+from coadapt_study.recording.records import (
+    EPISODE_COLUMNS,
+    EPISODES_FILE,
+    EVENTS_FILE,
+    STEPS_DIR,
+    parse_steps_filename,
+)
 
 #: Events of events.jsonl that a reader of the results must know about, with how to say them.
 _NOTABLE_EVENTS = {
@@ -35,6 +46,14 @@ _NOTABLE_EVENTS = {
     "truncated_record_moved": "a partial last line of {file} was set aside on resume",
     "orphan_renamed": "{file} of an unfinished episode was set aside on resume",
 }
+#: ``episodes.csv`` columns the recorder always writes as finite numbers (a NaN or inf is not its own).
+FINITE_EPISODE_COLUMNS = (
+    "steps", "return", "r_force", "r_position", "r_force_rate", "r_velocity", "r_band", "force_mae_n",
+    "duration_s",
+)  # fmt: skip
+#: The stamp columns of a steps file that must agree with its name (task, phase, episode).
+STEP_STAMPS = ("task", "phase", "episode")
+
 #: A paced episode is reported when more than this fraction of its ticks were late.
 LATE_FRACTION_REPORTED = 0.01
 
@@ -232,3 +251,59 @@ def _ranges(numbers: list[int]) -> str:
         if n is not None:
             start = prev = n
     return ", ".join(parts)
+
+
+def check_episode_columns(pid: str, found: list[str], issues: list[DataIssue]) -> None:
+    """Columns of ``episodes.csv`` the contract does not have are named (and left out of the analysis)."""
+    extra = [c for c in found if c not in EPISODE_COLUMNS]
+    if extra:
+        names = ", ".join(shown(c, 30) for c in extra[:3]) + (" ..." if len(extra) > 3 else "")
+        issues.append(
+            DataIssue(pid, None, f"{EPISODES_FILE} has columns outside the contract ({names}); ignored")
+        )
+
+
+def check_finite_values(pid: str, raw: pd.DataFrame, issues: list[DataIssue]) -> None:
+    """A NaN or infinite value in a column the recorder always writes finite
+    (:data:`FINITE_EPISODE_COLUMNS`) is named."""
+    for c in FINITE_EPISODE_COLUMNS:
+        if c not in raw.columns:
+            continue
+        values = pd.to_numeric(raw[c], errors="coerce")
+        bad = raw[c].isna() | np.isinf(values.fillna(0.0))  # text that is no number: reported apart
+        for row in raw.index[bad]:
+            value = raw.at[row, c]
+            issues.append(
+                DataIssue(
+                    pid, None, f"{EPISODES_FILE} row {int(row) + 1}: {c} = {value} is missing or not finite"
+                )
+            )
+
+
+def check_step_stamps(pid: str, key: tuple[int, str, int], stamps: pd.DataFrame, name: str,
+                      issues: list[DataIssue]) -> None:  # fmt: skip
+    """A steps file whose rows are stamped with another (task, phase, episode) than its name's (a file
+    copied over another) is named."""
+    found = {tuple(r) for r in stamps[list(STEP_STAMPS)].drop_duplicates().itertuples(index=False)}
+    other = sorted((int(t), str(p), int(e)) for t, p, e in found if (int(t), str(p), int(e)) != key)
+    if other:
+        t, p, e = other[0]
+        what = f"holds the ticks of task {t} {p} episode {e}, not its own"
+        issues.append(DataIssue(pid, key[0], f"{STEPS_DIR}/{name} {what}"))
+
+
+def report_unparsed_numbers(
+    raw: pd.DataFrame, typed: pd.DataFrame, pid: str, issues: list[DataIssue]
+) -> None:
+    """A value in a numeric column that is not a number (typed as missing) is named, never silent."""
+    for c in EPISODE_COLUMNS:
+        if c in TEXT_EPISODE_COLUMNS or c in BOOL_EPISODE_COLUMNS:
+            continue
+        lost = raw[c].notna() & typed[c].isna() & (raw[c].astype(str).str.strip() != "")
+        for row, value in raw.loc[lost, c].items():
+            issues.append(
+                DataIssue(
+                    pid, None, f"{EPISODES_FILE} row {int(row) + 1}: {c} = {value!r} is not a number; "
+                    "treated as missing"
+                )
+            )  # fmt: skip

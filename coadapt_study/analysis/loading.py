@@ -26,13 +26,18 @@ import pandas as pd
 import pyarrow.parquet as pq
 
 from coadapt_study.analysis.data_checks import (
+    STEP_STAMPS,
     check_blocks_done,
+    check_episode_columns,
+    check_finite_values,
     check_pre_answers,
     check_questionnaire_values,
+    check_step_stamps,
     check_success_flags,
     check_task_blocks,
     note_events,
     note_set_aside_files,
+    report_unparsed_numbers,
 )
 from coadapt_study.analysis.files import (
     DataIssue,
@@ -44,9 +49,7 @@ from coadapt_study.analysis.files import (
 )
 from coadapt_study.analysis.runs import load_baseline, load_retrain
 from coadapt_study.analysis.study_data import (
-    BOOL_EPISODE_COLUMNS,
     REGISTRY_LABEL,
-    TEXT_EPISODE_COLUMNS,
     ConditionInfo,
     ItemSpec,
     ParticipantData,
@@ -247,9 +250,11 @@ def _load_episodes(folder: Path, pid: str, issues: list[DataIssue]) -> pd.DataFr
         )
         for c in missing:
             frame[c] = np.nan
+    check_episode_columns(pid, list(frame.columns), issues)
     raw = frame[EPISODE_COLUMNS].copy()
     frame = type_episodes(raw)
-    _report_unparsed_numbers(raw, frame, pid, issues)
+    report_unparsed_numbers(raw, frame, pid, issues)
+    check_finite_values(pid, raw, issues)
     if frame.empty:
         issues.append(DataIssue(pid, None, f"{EPISODES_FILE} has no episode rows"))
         return frame
@@ -279,23 +284,6 @@ def _load_episodes(folder: Path, pid: str, issues: list[DataIssue]) -> pd.DataFr
         frame = frame.loc[~dup]
     frame = frame.astype({"task": "int64", "episode": "int64"})
     return frame.sort_values(["task", "phase", "episode"], kind="stable").reset_index(drop=True)
-
-
-def _report_unparsed_numbers(
-    raw: pd.DataFrame, typed: pd.DataFrame, pid: str, issues: list[DataIssue]
-) -> None:
-    """A value in a numeric column that is not a number (typed as missing) is named, never silent."""
-    for c in EPISODE_COLUMNS:
-        if c in TEXT_EPISODE_COLUMNS or c in BOOL_EPISODE_COLUMNS:
-            continue
-        lost = raw[c].notna() & typed[c].isna() & (raw[c].astype(str).str.strip() != "")
-        for row, value in raw.loc[lost, c].items():
-            issues.append(
-                DataIssue(
-                    pid, None, f"{EPISODES_FILE} row {int(row) + 1}: {c} = {value!r} is not a number; "
-                    "treated as missing"
-                )
-            )  # fmt: skip
 
 
 def _resolve_condition(
@@ -352,7 +340,11 @@ def _index_steps(
     if steps_dir.is_dir():
         for entry in steps_dir.iterdir():
             key = parse_steps_filename(entry.name)
-            if key is not None:
+            if key is not None and not entry.is_file():  # a FIFO or device would block the reader
+                issues.append(
+                    DataIssue(pid, key[0], f"{STEPS_DIR}/{entry.name}: not a regular file; skipped")
+                )
+            elif key is not None:
                 on_disk[key] = entry
     referenced = set()
     for task, phase, ep in episodes[["task", "phase", "episode"]].itertuples(index=False):
@@ -379,6 +371,9 @@ def _index_steps(
         for key, path in sorted(on_disk.items()):
             try:
                 names = set(pq.read_schema(path).names)
+                if set(STEP_STAMPS) <= names:
+                    stamps = pq.read_table(path, columns=list(STEP_STAMPS)).to_pandas()
+                    check_step_stamps(pid, key, stamps, path.name, issues)
             except (OSError, ValueError) as exc:
                 issues.append(DataIssue(pid, key[0], f"{STEPS_DIR}/{path.name} unreadable: {one_line(exc)}"))
                 continue

@@ -4,6 +4,7 @@ and what the session's events say happened (interruptions, fallbacks, divergence
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 
@@ -89,3 +90,46 @@ def test_the_events_of_the_session_are_reported(session, tmp_path) -> None:
     assert any("checkpoint of episode 2 torn" in r for r in reasons)
     assert any("diverged after 17 ticks" in r for r in reasons)
     assert any("10.0 % of the paced ticks were late" in r for r in reasons)
+
+
+def _edit_episodes(data, edit) -> None:
+    path = data / "P01" / "episodes.csv"
+    rows = [line.split(",") for line in path.read_text().splitlines()]
+    edit(rows)
+    path.write_text("\n".join(",".join(r) for r in rows) + "\n")
+
+
+def test_an_extra_episodes_column_is_named(session, tmp_path) -> None:
+    data = _copy(session, tmp_path)
+    _edit_episodes(data, lambda rows: [r.append("extra" if i == 0 else "1") for i, r in enumerate(rows)])
+    reasons = [i.reason for i in load_study(data).issues]
+    assert "episodes.csv has columns outside the contract ('extra'); ignored" in reasons
+
+
+def test_a_nan_return_is_named(session, tmp_path) -> None:
+    data = _copy(session, tmp_path)
+
+    def nan_return(rows) -> None:
+        rows[1][rows[0].index("return")] = "nan"
+
+    _edit_episodes(data, nan_return)
+    reasons = [i.reason for i in load_study(data).issues]
+    assert "episodes.csv row 1: return = nan is missing or not finite" in reasons
+
+
+def test_a_steps_file_copied_over_another_episodes_is_named(session, tmp_path) -> None:
+    data = _copy(session, tmp_path)
+    steps = sorted((data / "P01" / "steps").glob("task1_*.parquet"))
+    assert len(steps) >= 2
+    steps[0].write_bytes(steps[1].read_bytes())  # a later episode's ticks under the first one's name
+    reasons = [i.reason for i in load_study(data).issues]
+    assert any(r.startswith(f"steps/{steps[0].name} holds the ticks of task 1 ") for r in reasons), reasons
+
+
+def test_a_fifo_steps_file_is_skipped_without_opening_it(session, tmp_path) -> None:
+    data = _copy(session, tmp_path)
+    fifo = sorted((data / "P01" / "steps").glob("task1_*.parquet"))[0]
+    fifo.unlink()
+    os.mkfifo(fifo)
+    reasons = [i.reason for i in load_study(data).issues]
+    assert f"steps/{fifo.name}: not a regular file; skipped" in reasons
