@@ -61,7 +61,7 @@ LATE_FRACTION_REPORTED = 0.01
 def note_events(folder: Path, pid: str, issues: list[DataIssue]) -> None:
     """What ``events.jsonl`` says happened beside the data: interruptions, fallbacks, divergence, late
     ticks of paced episodes (each becomes a data issue of the report)."""
-    if not (folder / EVENTS_FILE).is_file():
+    if not (folder / EVENTS_FILE).exists():
         issues.append(DataIssue(pid, None, f"{EVENTS_FILE} missing: the session's events are unknown"))
         return
     try:

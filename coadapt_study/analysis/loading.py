@@ -142,7 +142,7 @@ def load_study(data: Path, baseline: Path | None = None, *, check_step_schemas: 
 
 def _load_registry(root: Path, issues: list[DataIssue]) -> dict[str, dict[str, Any]] | None:
     path = root / REGISTRY_FILE
-    if not path.is_file():
+    if not path.exists():
         issues.append(DataIssue(REGISTRY_LABEL, None, f"{REGISTRY_FILE} missing in {root}"))
         return None
     try:
@@ -205,7 +205,7 @@ def _load_participant(
 
 def _load_manifest(folder: Path, pid: str, issues: list[DataIssue]) -> dict[str, Any]:
     path = folder / MANIFEST_FILE
-    if not path.is_file():
+    if not path.exists():
         issues.append(DataIssue(pid, None, f"{MANIFEST_FILE} missing"))
         return {}
     try:
@@ -230,7 +230,7 @@ def _load_manifest(folder: Path, pid: str, issues: list[DataIssue]) -> dict[str,
 
 def _load_episodes(folder: Path, pid: str, issues: list[DataIssue]) -> pd.DataFrame:
     path = folder / EPISODES_FILE
-    if not path.is_file():
+    if not path.exists():
         issues.append(DataIssue(pid, None, f"{EPISODES_FILE} missing: no episode data for this participant"))
         return empty_episodes()
     try:
@@ -392,7 +392,7 @@ def _load_questionnaires(
 ) -> pd.DataFrame:
     path = folder / QUESTIONNAIRES_FILE
     empty = pd.DataFrame({c: pd.Series(dtype=object) for c in QUESTIONNAIRE_COLUMNS})
-    if not path.is_file():
+    if not path.exists():
         issues.append(DataIssue(pid, None, f"{QUESTIONNAIRES_FILE} missing: no questionnaire answers"))
         return empty
     try:

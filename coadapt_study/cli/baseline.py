@@ -18,6 +18,7 @@ from coadapt_study.cli.common import (
     run_or_exit,
 )
 from coadapt_study.errors import ProtocolError
+from coadapt_study.recording.folders import output_lock, set_aside_unfinished_run
 from coadapt_study.seeds import SEED_MAX
 
 
@@ -90,13 +91,17 @@ def register(app: typer.Typer) -> None:
                     if row["test_mae_ratio"] != "":
                         bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}", success=row["success"])
 
-                try:
-                    summary = run_baseline(
-                        proto, task, n, s, folder, on_episode=tick, tensorboard=tensorboard
-                    )
-                finally:
-                    for bar in bars:
-                        bar.close()  # the bar ends its line before any error is printed
+                with output_lock(folder):
+                    aside = set_aside_unfinished_run(folder)
+                    if aside is not None:
+                        typer.echo(f"warning: {folder}: an unfinished run moved to {aside.name}", err=True)
+                    try:
+                        summary = run_baseline(
+                            proto, task, n, s, folder, on_episode=tick, tensorboard=tensorboard
+                        )
+                    finally:
+                        for bar in bars:
+                            bar.close()  # the bar ends its line before any error is printed
                 d = summary.as_dict() | {"out": str(folder)}
                 summaries.append(d)
                 if not json_out:

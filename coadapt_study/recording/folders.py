@@ -19,6 +19,9 @@ from pathlib import Path
 from filelock import FileLock, Timeout
 
 from coadapt_study.errors import RecordingError
+from coadapt_study.recording.atomic import TEMP_PREFIX, rename_no_replace
+from coadapt_study.recording.records import RUN_CURVE_FILE, RUN_MODEL_FILE, RUN_SUMMARY_FILE, RUN_TRACE_FILE
+from coadapt_study.recording.repair import utc_stamp
 
 #: Folder beside an output folder that holds its lock file (the name the participant locks use too).
 LOCKS_DIR = ".locks"
@@ -119,3 +122,24 @@ def _remove_empty(folders: list[Path]) -> None:
     for folder in sorted(set(folders), key=lambda f: len(f.parts), reverse=True):
         with contextlib.suppress(OSError):
             folder.rmdir()
+
+
+#: What a run folder (``coadapt baseline``'s, a retrain's) holds before its summary is written.
+RUN_PARTIAL_FILES = (RUN_CURVE_FILE, RUN_MODEL_FILE, RUN_TRACE_FILE)
+
+
+def set_aside_unfinished_run(folder: str | Path) -> Path | None:
+    """A run folder a crash or a full disk left without its ``summary.json`` is renamed (never deleted) to
+    ``<name>.incomplete-<stamp>`` so that the same command can run again; returns the new name.
+
+    Only a folder holding nothing but a run's own files (:data:`RUN_PARTIAL_FILES` and temporary files)
+    is renamed: a finished run, an empty or missing folder, or a folder with other files is left as it
+    is (None), for the run to refuse.
+    """
+    folder = Path(folder)
+    if not folder.is_dir() or (folder / RUN_SUMMARY_FILE).exists():
+        return None
+    names = [p.name for p in folder.iterdir()]
+    if not names or any(n not in RUN_PARTIAL_FILES and not n.startswith(TEMP_PREFIX) for n in names):
+        return None
+    return rename_no_replace(folder, folder.with_name(f"{folder.name}.incomplete-{utc_stamp()}"))

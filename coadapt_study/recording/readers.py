@@ -168,7 +168,7 @@ def read_manifest(folder: str | Path) -> dict[str, Any]:
     """``manifest.json`` as a dict; RecordingError if missing, not JSON, or lacking a key the recorder
     stamps in (records.MANIFEST_STAMPED_KEYS)."""
     path = Path(folder) / MANIFEST_FILE
-    if not path.is_file():
+    if not path.exists():
         raise RecordingError(f"{path}: manifest not found")
     manifest = read_json_object(path, "manifest", remedy=None)
     missing = [k for k in MANIFEST_STAMPED_KEYS if k not in manifest]

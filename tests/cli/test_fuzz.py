@@ -25,15 +25,11 @@ import yaml
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.cli.app import main
-from coadapt_study.protocol.loader import load_protocol, protocol_from_mapping
-from coadapt_study.recording.folders import output_lock
+from coadapt_study.protocol.loader import protocol_from_mapping
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_questionnaires
 from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_FILE
-from tests.study.conftest import write_short_protocol
-
-LOCKS = ".locks"
+from tests.cli.conftest import written
 
 TOKENS = [
     ".nan",
@@ -73,48 +69,6 @@ SETS = [
     "=1",
     "study.consent.file=/etc/passwd",
 ]
-
-
-class World(dict):
-    """The fuzzer's fixed inputs (a short repr: hypothesis prints it with every failing example)."""
-
-    def __repr__(self) -> str:
-        return f"World({self['protocol']})"
-
-
-def written(root: Path) -> dict[str, int]:
-    """Every file under ``root`` and its size, the lock files under ``.locks/`` excepted."""
-    return {
-        str(p.relative_to(root)): p.stat().st_size
-        for p in root.rglob("*")
-        if p.is_file() and p.parent.name != LOCKS
-    }
-
-
-@pytest.fixture(scope="module")
-def world(tmp_path_factory) -> dict[str, Any]:
-    """The inputs the fuzzer mutates: a tiny protocol (1 s episodes, 1 episode per block, 1-episode
-    baselines) and a recorded cohort for `analyze` and `retrain` (written by the real recorder)."""
-    folder = tmp_path_factory.mktemp("world")
-    protocol = write_short_protocol(folder / "protocols", episodes=(1, 1, 1))
-    data = yaml.safe_load(protocol.read_text())
-    data["learning"]["baseline"] = {"episodes": {1: 1, 2: 1, 3: 1}, "seeds": [0]}
-    protocol.write_text(yaml.safe_dump(data, sort_keys=False))
-    study = load_protocol(protocol).study
-    answers = {
-        q.id: {item.id: (3 if item.type == "likert" else "fine") for item in q.items if not item.optional}
-        for q in (study.pre_questionnaire, study.post_questionnaire)
-    }
-    cohort = generate_cohort(
-        folder / "cohort",
-        participants=2,
-        tasks=2,
-        episodes=2,
-        steps=20,
-        baseline_seeds=1,
-        baseline_episodes=3,
-    )
-    return World(protocol=protocol, text=protocol.read_text(), cohort=cohort, answers=answers)
 
 
 def mutated_protocol(draw: Callable, text: str) -> str:
@@ -394,39 +348,3 @@ def test_every_command_refuses_cleanly_or_succeeds_with_readable_outputs(world, 
             assert written(root) == before, (args, err)
 
     fuzz()
-
-
-# --- the hostile inputs of issue 33: each one refused in one line, leaving nothing behind ----------------
-
-
-def one_line_refusal(args: list[str], capsys, needle: str) -> str:
-    """Run ``args``; the exit code is 2 and stderr one ``error:`` line holding ``needle`` (returned)."""
-    capsys.readouterr()
-    code = main(args)
-    err = capsys.readouterr().err.strip()
-    assert code == 2, (args, err)
-    assert len(err.splitlines()) == 1 and err.startswith("error: ") and "Traceback" not in err, err
-    assert needle in err, err
-    return err
-
-
-#: Every command writing an output folder, with the options it needs to reach its work.
-WRITERS = {
-    "compare": ["compare", "--task", "1", "--arms", "ppo_only", "--units", "1", "--cap", "1"],
-    "sweep": ["sweep", "--grid", "learning.ppo.n_epochs=2,3", "--task", "1", "--arms", "ppo_only",
-              "--units", "1", "--cap", "1"],
-    "simulate": ["simulate", "--cohort", "1", "--arms", "none", "--no-baselines"],
-    "export": ["export", "--data", "nowhere"],
-    "analyze": ["analyze", "--data", "nowhere"],
-}  # fmt: skip
-
-
-@pytest.mark.parametrize("name", list(WRITERS))
-def test_a_second_command_on_one_output_folder_is_refused_in_one_line(tmp_path, capsys, name) -> None:
-    out = tmp_path / "out"
-    with output_lock(out):
-        err = one_line_refusal(
-            [*WRITERS[name], "--out", str(out)], capsys, "another coadapt command is writing"
-        )
-    assert f"--out {out}" in err
-    assert not out.exists()

@@ -8,7 +8,12 @@ from pathlib import Path
 import pytest
 
 from coadapt_study.errors import RecordingError
-from coadapt_study.recording.folders import check_output_path, output_folder, output_lock
+from coadapt_study.recording.folders import (
+    check_output_path,
+    output_folder,
+    output_lock,
+    set_aside_unfinished_run,
+)
 
 
 def test_output_folder_creates_a_folder_and_refuses_a_file(tmp_path: Path) -> None:
@@ -66,3 +71,22 @@ def test_an_unwritable_parent_is_refused_in_one_line() -> None:
         output_lock(Path("/proc/ds")),
     ):
         pass
+
+
+def test_only_an_unfinished_run_folder_is_set_aside(tmp_path: Path) -> None:
+    run = tmp_path / "T1-s0"
+    run.mkdir()
+    (run / "learning_curve.csv").write_text("episode\n1\n")
+    (run / "model.zip").write_bytes(b"")  # what a full disk left
+    aside = set_aside_unfinished_run(run)
+    assert aside is not None and aside.name.startswith("T1-s0.incomplete-") and not run.exists()
+    assert sorted(p.name for p in aside.iterdir()) == ["learning_curve.csv", "model.zip"]
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("not a run's")
+    (other / "learning_curve.csv").write_text("")
+    assert set_aside_unfinished_run(other) is None and other.is_dir()  # not only a run's files
+    done = tmp_path / "done"
+    done.mkdir()
+    (done / "summary.json").write_text("{}")
+    assert set_aside_unfinished_run(done) is None and set_aside_unfinished_run(tmp_path / "nope") is None
