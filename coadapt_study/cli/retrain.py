@@ -17,6 +17,7 @@ from coadapt_study.cli.common import (
     protocol_source,
     run_or_exit,
 )
+from coadapt_study.recording.folders import set_aside_unfinished_run
 from coadapt_study.seeds import SEED_MAX
 
 
@@ -68,6 +69,9 @@ def register(app: typer.Typer) -> None:
                 bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
 
         def run() -> object:
+            aside = set_aside_unfinished_run(retrain_folder(data, participant, task, seed))
+            if aside is not None:  # a run a crash or a full disk cut short: this one starts it again
+                typer.echo(f"warning: an unfinished retrain moved to {aside}", err=True)
             try:
                 return retrain_participant(
                     participant, task, episodes, seed=seed, data=data, protocol=source,
