@@ -31,7 +31,7 @@ autonomous policy could succeed (share ≈ 0.26). :func:`apply_human_share` also
 for every geometry it produces. Large shares need small offsets (``P*`` → ``P_u`` as the offset falls
 towards ≈ 0.2 m). The offset is written in steps of 0.1 mm (:data:`OFFSET_DECIMALS`), and one step
 moves ``P*`` by ``Λ_zz · k_u · 1e-4`` N, the share by ``share² / H`` times that; so the largest share that
-can be set within :data:`SHARE_TOLERANCE` is ``√(SHARE_TOLERANCE · H / (Λ_zz · k_u · 1e-4))`` (≈ 3.5 in
+can be set within :data:`SHARE_TOLERANCE` is ``√(SHARE_TOLERANCE · H / (Λ_zz · k_u · 1e-4))`` (≈ 3.4 in
 the shipped protocol, :func:`largest_settable_share`). A share above it is refused with the range.
 """
 
