@@ -77,12 +77,23 @@ def parse_override(item: str, option: str = "--set") -> Override:
     try:
         value = parse_yaml(text, f"{option} {key}={shown(text)}")
     except ProtocolError as exc:
+        if not _quoting_helps(str(exc)):
+            raise
         raise ProtocolError(f"{exc}; {QUOTE_HINT.format(option=option, key=key)}") from None
     return Override(key, text, value, option)
 
 
 #: How a message tells the user to give a text value that YAML reads as something else.
 QUOTE_HINT = "a text value with YAML's special characters must be quoted: {option} '{key}=\"...\"'"
+
+
+#: Parse errors that quoting the value does not cure (the value is no text YAML misread).
+_NOT_CURED_BY_QUOTES = ("invalid YAML value", "the number ", "special characters are not allowed")
+
+
+def _quoting_helps(message: str) -> bool:
+    """Whether a YAML parse error is one a quoted value avoids (YAML syntax in a text value)."""
+    return not any(part in message for part in _NOT_CURED_BY_QUOTES)
 
 
 def canonical_key(key: str) -> str:
