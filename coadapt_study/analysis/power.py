@@ -24,6 +24,7 @@ from scipy import stats
 
 from coadapt_study.analysis.figures import power_figure
 from coadapt_study.analysis.inference import ALPHA, ARMS, planned_tests
+from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 
 POWER_COLUMNS = ["n", "outcome", "test", "power", "ci_low", "ci_high"]
 POWER_FILE = "power.csv"
@@ -184,7 +185,7 @@ def write_power_outputs(
 
     out.mkdir(parents=True, exist_ok=True)
     paths = {"csv": out / POWER_FILE}
-    table.to_csv(paths["csv"], index=False)
+    atomic_write_with(paths["csv"], lambda tmp: table.to_csv(tmp, index=False), replace=True)
     if len(table):
         paths["figure"] = power_figure(table, out / "power.png")
     shares = not_run_shares(draws)
@@ -214,5 +215,5 @@ def write_power_outputs(
             f"{100 * r.not_run_share:.0f} % |"
         )
     paths["report"] = out / POWER_REPORT
-    paths["report"].write_text("\n".join(lines) + "\n", encoding="utf-8")
+    atomic_write_text(paths["report"], "\n".join(lines) + "\n", replace=True)
     return paths

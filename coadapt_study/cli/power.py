@@ -15,6 +15,7 @@ from coadapt_study.cli.common import (
     SetOpt,
     WorkersOpt,
     protocol_source,
+    run_locked,
     run_or_exit,
 )
 from coadapt_study.recording.folders import check_output_path
@@ -65,7 +66,8 @@ def register(app: typer.Typer) -> None:
         sizes = parse_sizes(n)
         run_or_exit(lambda: check_output_path("--out", out, None))
         source = protocol_source(protocol, sets)
-        result = run_or_exit(
+        result = run_locked(
+            out,
             lambda: run_power(
                 pool,
                 sizes,
@@ -76,7 +78,7 @@ def register(app: typer.Typer) -> None:
                 workers=workers or os.cpu_count() or 1,
                 ray=ray,
                 progress=True,
-            )
+            ),
         )
         p = result.pool
         reused = "reused" if p.simulated == 0 else f"{p.simulated} simulated in {p.seconds / 60:.1f} min"

@@ -96,7 +96,9 @@ def find_participants(data: Path, wanted: Sequence[str] | None) -> list[Particip
     data = Path(data)
     if not data.is_dir():
         raise ExportError(f"--data {data}: not a folder")
-    found = sorted(p.name for p in data.iterdir() if (p / EPISODES_FILE).is_file())
+    # a participant is a folder holding an episodes.csv entry: one that is no regular file is read (and
+    # refused, naming it), never skipped in silence
+    found = sorted(p.name for p in data.iterdir() if p.is_dir() and _entry(p / EPISODES_FILE))
     if not found:
         raise ExportError(f"--data {data}: no recorded participants (no <ID>/{EPISODES_FILE})")
     for pid in wanted or ():
@@ -106,6 +108,11 @@ def find_participants(data: Path, wanted: Sequence[str] | None) -> list[Particip
         Participant(pid, data / pid, read_manifest(data / pid), read_episodes(data / pid))
         for pid in (wanted or found)
     ]
+
+
+def _entry(path: Path) -> bool:
+    """Whether ``path`` names something (a file, a FIFO, a symlink even when broken)."""
+    return path.exists() or path.is_symlink()
 
 
 #: One selected episode: its participant and its ``episodes.csv`` row as ``{column: value}``.

@@ -114,10 +114,7 @@ def test_a_special_file_in_a_participant_folder_is_refused_without_blocking(
     else:
         args = ["retrain", "--participant", "P01", "--task", "1", "--episodes", "1", "--data", str(shared)]
     with no_hang():
-        if name == "export" and file == "episodes.csv":  # no participant without a regular episodes.csv
-            one_line_refusal(args, capsys, "participant P01: not recorded in")
-        else:
-            one_line_refusal(args, capsys, f"P01/{file}: is a FIFO, device or socket, not a regular file")
+        one_line_refusal(args, capsys, f"P01/{file}: is a FIFO, device or socket, not a regular file")
     assert not (tmp_path / "ds").exists() and not (shared / "P01" / "retrain").exists()
 
 
