@@ -57,8 +57,10 @@ def export_command(
         )
 
         # imports minari and gymnasium: --help stays fast
-        from coadapt_study.export.minari_dataset import export_minari
+        from coadapt_study.export.minari_dataset import export_minari, remove_stale_staging
 
+        for folder in remove_stale_staging(out):  # the output lock is held: no export is writing it
+            typer.echo(f"warning: removed {folder}, left by an export that was killed", err=True)
         return export_minari(data, out, parse_participants(participants), parse_phases(phases))
 
     result = run_locked(out, run)

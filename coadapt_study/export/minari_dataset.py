@@ -184,6 +184,17 @@ def _size(folder: Path) -> int:
     return sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
 
 
+def remove_stale_staging(out: Path) -> list[Path]:
+    """Remove the staging folders (``.<name>.partial-*`` beside ``out``) an export killed mid-way left;
+    returns them. Only for a caller that holds ``out``'s output lock (``coadapt export`` does): no other
+    export of ``out`` can be writing one."""
+    out = Path(os.path.abspath(out))
+    stale = sorted(out.parent.glob(f".{out.name}.partial-*")) if out.parent.is_dir() else []
+    for folder in stale:
+        shutil.rmtree(folder, ignore_errors=True)
+    return stale
+
+
 def _refuse_out_in_data(data: Path, out: Path) -> None:
     if out.resolve().is_relative_to(Path(data).resolve()):
         raise ExportError(f"--out {out}: the output folder must not be inside the data folder {data}")

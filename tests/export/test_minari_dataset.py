@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from coadapt_study.errors import CoadaptError, ExportError
-from coadapt_study.export.minari_dataset import dataset_id, export_minari
+from coadapt_study.export.minari_dataset import dataset_id, export_minari, remove_stale_staging
 from coadapt_study.recording.readers import read_episodes, read_manifest, read_steps
 from coadapt_study.recording.records import vector_columns
 
@@ -191,3 +191,10 @@ def test_a_participant_without_episodes_of_the_phases_is_named_as_skipped(record
     result = export_minari(data, tmp_path / "datasets")
     assert result.skipped == (f"P02: no human episodes in {data / 'P02' / 'episodes.csv'}; not exported",)
     assert result.episodes == 5
+
+
+def test_the_staging_folders_of_a_killed_export_are_removed(recorded, tmp_path):
+    (tmp_path / ".datasets.partial-abc" / "coadapt").mkdir(parents=True)  # what kill -9 left
+    (tmp_path / ".other.partial-abc").mkdir()
+    assert remove_stale_staging(tmp_path / "datasets") == [tmp_path / ".datasets.partial-abc"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".other.partial-abc"]
