@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 from typing import Annotated
 
@@ -27,9 +28,15 @@ def analyze_command(
     # imports pandas, matplotlib and pingouin: --help stays fast
     from coadapt_study.analysis.api import analyze
 
+    new = not out.exists()
     try:
         with output_lock(out):
-            result = analyze(data, baseline, out)
+            try:
+                result = analyze(data, baseline, out)
+            except CoadaptError:
+                if new:  # every file in it is this failed run's (derived, never data): none is left
+                    shutil.rmtree(out, ignore_errors=True)
+                raise
     except CoadaptError as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__
         typer.echo(f"error: {message}", err=True)

@@ -13,7 +13,9 @@ from pathlib import Path
 
 import pytest
 
+from coadapt_study.analysis import report
 from coadapt_study.cli.app import main
+from coadapt_study.errors import RecordingError
 from coadapt_study.recording.folders import output_lock
 from coadapt_study.recording.records import RUN_CURVE_COLUMNS, RUN_SUMMARY_FILE
 from tests.cli.conftest import written
@@ -143,4 +145,15 @@ def test_a_backtracking_id_pattern_is_matched_without_hanging(world, tmp_path, c
             "--no-display", "--device", "synthetic", "--set", pattern]  # fmt: skip
     with no_hang(20):
         one_line_refusal(args, capsys, "does not match the pattern (P+)+Q")
+    assert written(tmp_path) == {}
+
+
+def test_an_analysis_a_full_disk_stops_leaves_no_folder_behind(world, tmp_path, capsys, monkeypatch) -> None:
+    def full_disk(result):
+        raise RecordingError(f"{result.out}/report.md: cannot write: No space left on device")
+
+    monkeypatch.setattr(report, "write_report", full_disk)
+    out = tmp_path / "analysis"
+    args = ["analyze", "--data", str(world["cohort"].data), "--out", str(out)]
+    one_line_refusal(args, capsys, "No space left")
     assert written(tmp_path) == {}
