@@ -43,6 +43,7 @@ from scipy import stats
 from coadapt_study.analysis.figures import power_figure
 from coadapt_study.analysis.inference import ALPHA, ARMS, planned_tests
 from coadapt_study.errors import AnalysisError
+from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 
 POWER_COLUMNS = [
     "n", "outcome", "test", "source", "draw", "cohorts", "power", "ci_low", "ci_high", "pools",
@@ -302,8 +303,9 @@ def write_power_outputs(
 
     out.mkdir(parents=True, exist_ok=True)
     paths = {"csv": out / POWER_FILE, "pools": out / POOLS_FILE}
-    table.to_csv(paths["csv"], index=False)
-    pool_power(draws).to_csv(paths["pools"], index=False)
+    atomic_write_with(paths["csv"], lambda tmp: table.to_csv(tmp, index=False), replace=True)
+    pools = pool_power(draws)
+    atomic_write_with(paths["pools"], lambda tmp: pools.to_csv(tmp, index=False), replace=True)
     if len(table):
         paths["figure"] = power_figure(table, out / "power.png")
     shares = not_run_shares(draws)
@@ -344,5 +346,5 @@ def write_power_outputs(
             f"{r.ci_low:.2f}–{r.ci_high:.2f} | {_spread(r)} | {100 * r.not_run_share:.0f} % |"
         )
     paths["report"] = out / POWER_REPORT
-    paths["report"].write_text("\n".join(lines) + "\n", encoding="utf-8")
+    atomic_write_text(paths["report"], "\n".join(lines) + "\n", replace=True)
     return paths

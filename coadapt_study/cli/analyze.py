@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 from typing import Annotated
 
@@ -9,6 +10,7 @@ import typer
 
 from coadapt_study.cli.common import EXIT_ERROR
 from coadapt_study.errors import CoadaptError
+from coadapt_study.recording.folders import output_lock
 
 
 def analyze_command(
@@ -26,8 +28,15 @@ def analyze_command(
     # imports pandas, matplotlib and pingouin: --help stays fast
     from coadapt_study.analysis.api import analyze
 
+    new = not out.exists()
     try:
-        result = analyze(data, baseline, out)
+        with output_lock(out):
+            try:
+                result = analyze(data, baseline, out)
+            except CoadaptError:
+                if new:  # every file in it is this failed run's (derived, never data): none is left
+                    shutil.rmtree(out, ignore_errors=True)
+                raise
     except CoadaptError as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__
         typer.echo(f"error: {message}", err=True)

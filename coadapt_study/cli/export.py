@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import run_or_exit
+from coadapt_study.cli.common import run_locked
 from coadapt_study.errors import ExportError
 
 #: The extra that installs what ``--format minari`` needs.
@@ -57,11 +57,15 @@ def export_command(
         )
 
         # imports minari and gymnasium: --help stays fast
-        from coadapt_study.export.minari_dataset import export_minari
+        from coadapt_study.export.minari_dataset import export_minari, remove_stale_staging
 
+        for folder in remove_stale_staging(out):  # the output lock is held: no export is writing it
+            typer.echo(f"warning: removed {folder}, left by an export that was killed", err=True)
         return export_minari(data, out, parse_participants(participants), parse_phases(phases))
 
-    result = run_or_exit(run)
+    result = run_locked(out, run)
+    for message in result.skipped:
+        typer.echo(f"warning: {message}", err=True)
     for d in result.datasets:
         typer.echo(f"{d.dataset_id}: {d.episodes} episodes, {d.steps} steps")
     typer.echo(

@@ -17,6 +17,7 @@ from coadapt_study.cli.common import (
     protocol_source,
     run_or_exit,
 )
+from coadapt_study.recording.folders import set_aside_unfinished_run
 from coadapt_study.seeds import SEED_MAX
 
 
@@ -38,6 +39,14 @@ def register(app: typer.Typer) -> None:
         json_out: Annotated[bool, typer.Option("--json", help="Print the summary as JSON.")] = False,
         tensorboard: TensorboardOpt = None,
         sets: SetOpt = None,
+        other_protocol: Annotated[
+            bool,
+            typer.Option(
+                "--other-protocol",
+                help="Retrain under a --protocol/--set other than the one the participant was recorded "
+                "with, on purpose (both hashes go into the run's manifest).",
+            ),
+        ] = False,
     ) -> None:
         """Continue the participant's final policy with PPO alone; the human-phase data is not touched."""
         # imports torch: --help stays fast
@@ -60,10 +69,14 @@ def register(app: typer.Typer) -> None:
                 bars[0].set_postfix(test_ratio=f"{row['test_mae_ratio']:.3f}")
 
         def run() -> object:
+            aside = set_aside_unfinished_run(retrain_folder(data, participant, task, seed))
+            if aside is not None:  # a run a crash or a full disk cut short: this one starts it again
+                typer.echo(f"warning: an unfinished retrain moved to {aside}", err=True)
             try:
                 return retrain_participant(
                     participant, task, episodes, seed=seed, data=data, protocol=source,
-                    on_episode=tick, tensorboard=tensorboard, warn=lambda line: typer.echo(line, err=True),
+                    on_episode=tick, tensorboard=tensorboard, other_protocol=other_protocol,
+                    warn=lambda line: typer.echo(line, err=True),
                 )  # fmt: skip
             finally:
                 for bar in bars:

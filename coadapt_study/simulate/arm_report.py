@@ -19,6 +19,7 @@ import pandas as pd
 from coadapt_study.analysis.comparison.rule_diagnostics import ARM_DIAGNOSTICS_FILE
 from coadapt_study.analysis.comparison.runs import COMPARISON_COLUMNS, COMPARISON_FILE
 from coadapt_study.learning.success import ENDPOINTS
+from coadapt_study.recording.atomic import atomic_write_with
 from coadapt_study.simulate.arm_run import ArmOutcome
 from coadapt_study.simulate.arm_specs import ARMS
 
@@ -55,7 +56,7 @@ def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
     rows = ordered(outcomes)
     out.mkdir(parents=True, exist_ok=True)
     path = out / COMPARISON_FILE
-    comparison_frame(rows).to_csv(path, index=False)
+    _write_csv(comparison_frame(rows), path)
     detail = pd.DataFrame(
         [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
           "episodes_to_first_success": o.episodes_to_first_success,
@@ -67,7 +68,12 @@ def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
         columns=list(DETAIL_COLUMNS),
     )  # fmt: skip
     detail = detail.astype(dict.fromkeys(ENDPOINTS, "Int64"))
-    detail.to_csv(out / DETAIL_FILE, index=False)
+    _write_csv(detail, out / DETAIL_FILE)
     diag = [{"arm": o.arm, "task": o.task, "unit": o.unit, **d} for o in rows for d in o.diagnostics]
-    pd.DataFrame(diag).to_csv(out / DIAGNOSTICS_FILE, index=False)
+    _write_csv(pd.DataFrame(diag), out / DIAGNOSTICS_FILE)
     return path
+
+
+def _write_csv(frame: pd.DataFrame, path: Path) -> None:
+    """A derived table, written atomically (a rerun replaces it; a full disk leaves no partial file)."""
+    atomic_write_with(path, lambda tmp: frame.to_csv(tmp, index=False), replace=True)
