@@ -29,12 +29,17 @@ SCENE_WIDTH_PX = round(0.7 * 1280)
 
 
 def _hold(pad: VirtualPad, stop: threading.Event, started: threading.Event) -> None:
-    """The stick held forward; ✕ tapped once, after the demo has been waiting for a while."""
+    """The stick held forward; ✕ pressed once the demo has been waiting for a while, and held until the
+    demo returns. SDL reports a virtual pad's buttons as their state at each poll, so a tap shorter than
+    one start-screen frame (slow on a loaded machine) could fall between two polls and never arrive, and a
+    press before the prompt would be drained as stale when the device opens."""
     pad.set_axis(RIGHT_Y, STICK)
-    started.wait(10.0)
+    while not started.wait(0.1):
+        if stop.is_set():
+            return
     stop.wait(0.3)
     pad.set_button(CROSS, True)
-    stop.wait(0.1)
+    stop.wait()
     pad.set_button(CROSS, False)
 
 
