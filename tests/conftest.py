@@ -1,5 +1,5 @@
-"""Test-wide settings: headless rendering and SDL, shared (session-scoped) simulation objects, the
-virtual PS4 pad."""
+"""Test-wide settings: headless rendering and SDL, one torch thread, shared (session-scoped) simulation
+objects, the virtual PS4 pad."""
 
 from __future__ import annotations
 
@@ -9,6 +9,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+# One intra-op thread per test process, as every simulation job runs (ppo.training.single_thread), set
+# before torch is imported: the suite runs one pytest-xdist worker per core, so a second torch thread per
+# worker would only oversubscribe the cores (a Task 1 update costs ~5x the CPU time with 2 threads on a
+# loaded 2-core machine). Tests of results that depend on the thread count set it themselves.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from collections.abc import Iterator
 from typing import Any
