@@ -57,3 +57,7 @@ class LearningError(CoadaptError):
 
 class ExportError(CoadaptError):
     """Recorded data cannot be exported as asked (nothing is written)."""
+
+
+class OnlineError(CoadaptError):
+    """An online session cannot be served as asked (an unknown participant link, a bad serve setting)."""

@@ -396,3 +396,9 @@ study:
     pattern: "^P(0[1-9]|[1-9][0-9]{1,2})$"
   # The success criterion (test-episode force MAE <= 12 % of the reference) is
   # learning.evaluation.success_threshold: one number for baselines, sessions and analysis.
+
+online:                      # the browser session (coadapt serve; docs/online.md)
+  max_rtt_ms: 150            # largest round-trip time accepted; above it the episode pauses, ms (ITU-T G.114)
+  ping_interval_ms: 500      # round-trip time and clock offset measured this often, ms
+  max_message_bytes: 2048    # largest WebSocket message accepted from the browser, bytes
+  max_messages_per_s: 250    # most messages per second from the browser (one input per 20 ms agent tick)

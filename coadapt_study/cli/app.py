@@ -25,10 +25,12 @@ from coadapt_study.cli import (
     demo,
     devices,
     export,
+    invite,
     power,
     protocol,
     retrain,
     run,
+    serve,
     simulate,
     sweep,
 )
@@ -78,6 +80,8 @@ def build_app() -> typer.Typer:
     export.register(app)
     power.register(app)
     demo.register(app)
+    serve.register(app)
+    invite.register(app)
     return app
 
 

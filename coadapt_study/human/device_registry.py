@@ -21,6 +21,7 @@ from coadapt_study.human.devices.base import HumanDevice
 from coadapt_study.human.devices.dualshock import DualShockDevice
 from coadapt_study.human.devices.keyboard import KeyboardDevice
 from coadapt_study.human.devices.scripted import ScriptedDevice
+from coadapt_study.human.devices.web import WebDevice
 from coadapt_study.protocol.human import DeviceConfig
 
 #: ``factory(argument, cfg, tick_s)``: the (not yet opened) device; ``argument`` is the text after the
@@ -77,6 +78,15 @@ DEVICE_KINDS: tuple[DeviceKind, ...] = (
         needs="the participant window (keys arrive through it); no rumble",
         needs_tick=False,
         factory=lambda _arg, cfg, _tick: KeyboardDevice(cfg.keyboard, cfg.force_max_n),
+    ),
+    DeviceKind(
+        name="web",
+        grammar="web",
+        argument=Argument.NONE,
+        description="the participant's own pad in their browser (Gamepad API; rumble by `playEffect`)",
+        needs="`coadapt serve`, which opens it for a participant's link",
+        needs_tick=False,
+        factory=lambda _arg, cfg, _tick: WebDevice(cfg),
     ),
     DeviceKind(
         name="scripted",

@@ -37,6 +37,7 @@ from coadapt_study.protocol.base import StrictModel
 from coadapt_study.protocol.control import ControllerConfig, RobotConfig, SceneConfig, TasksConfig
 from coadapt_study.protocol.human import HumanConfig
 from coadapt_study.protocol.learning import LearningConfig
+from coadapt_study.protocol.online import OnlineConfig
 from coadapt_study.protocol.study import StudyConfig
 
 #: Most physics steps in one episode: 120 s at 2 kHz (about 3 s of CPU for the physics alone, before
@@ -62,6 +63,9 @@ class Protocol(StrictModel):
     learning: LearningConfig = Field(description="the agent: rate, actions, reward, PPO, evaluation")
     human: HumanConfig = Field(description="the human side: feedback, devices, display")
     study: StudyConfig = Field(description="the participant-facing procedure")
+    online: OnlineConfig = Field(
+        description="the browser session (coadapt serve): latency limit, message bounds"
+    )
 
     @property
     def physics_steps_per_tick(self) -> int:

@@ -418,8 +418,11 @@ class ParticipantRecorder:
         return None
 
     # --- closing ---------------------------------------------------------------------------------------
-    def finish(self, status: str = "completed", **fields: Any) -> None:
-        """Log ``session_ended`` and rewrite the manifest with ``ended_at`` and ``status``.
+    def finish(
+        self, status: str = "completed", *, manifest_fields: Mapping[str, Any] | None = None, **fields: Any
+    ) -> None:
+        """Log ``session_ended`` and rewrite the manifest with ``ended_at`` and ``status`` (and
+        ``manifest_fields``: what only the session's end knows, e.g. a web session's latency quantiles).
 
         This is the one rewrite of a recorded file (``replace=True``): the manifest's original keys are
         kept unchanged; the event log stays the authoritative record of what happened when.
@@ -429,7 +432,8 @@ class ParticipantRecorder:
             raise RecordingError(f"finish: {_key_name(self._episode_key)} is still open")
         self.event("session_ended", status=status, **fields)
         manifest = read_manifest(self.folder)
-        manifest.update({"ended_at": utc_now_iso(), "status": status, "last_session": self.session})
+        manifest.update({**(manifest_fields or {}), "ended_at": utc_now_iso(), "status": status,
+                         "last_session": self.session})  # fmt: skip
         text = _to_json(manifest, where=str(self.folder / MANIFEST_FILE), indent=2)
         atomic_write_text(self.folder / MANIFEST_FILE, text + "\n", replace=True)
         self.write_datapackage(manifest)

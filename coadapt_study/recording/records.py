@@ -33,6 +33,13 @@ MANIFEST_FILE = "manifest.json"
 EPISODES_FILE = "episodes.csv"
 QUESTIONNAIRES_FILE = "questionnaires.csv"
 EVENTS_FILE = "events.jsonl"
+#: A web session's input latency, one row per agent tick of a human episode (``coadapt serve``):
+#: times in ms on the server's clock; the page's send time is converted with the clock offset.
+WEB_TICKS_FILE = "web_ticks.csv"
+WEB_TICK_COLUMNS: tuple[str, ...] = (
+    "session", "task", "episode", "applied_step", "seq",
+    "client_send_ms", "server_recv_ms", "read_ms", "rtt_ms",
+)  # fmt: skip
 STEPS_DIR = "steps"  # steps/task{T}_{phase}_ep{NNN}.parquet
 MODELS_DIR = "models"  # models/task{T}_ep{NNN}.zip (+ .state.pkl for RNG state)
 REGISTRY_FILE = "participants.csv"  # at the data root, not in a participant folder

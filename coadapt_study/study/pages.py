@@ -128,12 +128,16 @@ class PageFlow:
         self.screenshots = screenshots
         self.poll_s = poll_s
         self._sleep = sleep
-        self._pg = display.pygame
-        self.renderer = PageRenderer(self._pg, display.layout.size)
+        self.renderer = self._make_renderer(display)
         self._drawn = Drawn()
         self._questionnaire = ""
         #: Page ids in the order they were shown (one entry per visit).
         self.visited: list[str] = []
+
+    def _make_renderer(self, display: Any) -> Any:
+        """The renderer drawing pages into ``display``'s frame (a flow that draws elsewhere overrides it)."""
+        self._pg = display.pygame
+        return PageRenderer(self._pg, display.layout.size)
 
     @property
     def drawn(self) -> Drawn:

@@ -214,6 +214,8 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
         consented_before = exists and consent_recorded(self.folder, version)
         if not consented_before and not self._ask_consent(device, stack):
             raise ConsentError(f"consent (version {version}) not given by {self.pid}; nothing was recorded")
+        if not exists and not self._screening_passed(device):
+            return SessionResult(self.pid, "", skipped=["the session (screened out before assignment)"])
         condition = assign_condition(
             self.registry, self.study.conditions, self.pid, self.study.assignment.seed
         )
@@ -239,8 +241,17 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
             raise
         complete = self._all_done(rec)
         self.registry.update(self.pid, status="completed" if complete else "in_progress")
-        rec.finish("completed" if complete else "partial")
+        rec.finish("completed" if complete else "partial", manifest_fields=self._manifest_at_end(rec))
         return result
+
+    def _screening_passed(self, device: HumanDevice) -> bool:
+        """An inclusion check after consent and before the condition is assigned (a participant who fails
+        it ends here, unassigned). A local session has none; the browser's pad check overrides it."""
+        return True
+
+    def _manifest_at_end(self, rec: ParticipantRecorder) -> dict[str, Any]:
+        """Fields the finished session adds to the manifest (a web session: its latency quantiles)."""
+        return {}
 
     def _mark_interrupted(self, rec: ParticipantRecorder, exc: BaseException) -> None:
         """Log the interruption and mark the registry ``interrupted``; a failure of either (e.g. the disk is

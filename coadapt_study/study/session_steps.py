@@ -30,6 +30,9 @@ TRAINING_EVENT = "training_done"
 class ParticipantSteps:
     """Consent, questionnaires and training, recorded as they are given."""
 
+    #: The flow of the participant's pages (a browser session shows them through its own subclass).
+    page_flow_class: type[PageFlow] = PageFlow
+
     opts: Any  # SessionOptions
     term: Terminal
     protocol: Protocol
@@ -78,7 +81,7 @@ class ParticipantSteps:
             if stack is not None:
                 stack.callback(device.close)
 
-        self._flow = PageFlow(
+        self._flow = self.page_flow_class(
             self._display, device, mirror=PageMirror(self.term), screenshots=self._screenshots(),
             responder=None if self.person else ScriptedResponder(),
         )  # fmt: skip
