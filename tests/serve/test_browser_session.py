@@ -37,7 +37,10 @@ PAD_SCRIPT = """
   window.__rumbles = [];
   const actuator = {
     type: "dual-rumble", effects: ["dual-rumble", "trigger-rumble"],
-    playEffect(type, params) { window.__rumbles.push({type, ...params}); return Promise.resolve("complete"); },
+    playEffect(type, params) {
+      window.__rumbles.push({type, ...params});
+      return Promise.resolve("complete");
+    },
     reset() { return Promise.resolve("complete"); },
   };
   const pad = {
@@ -59,7 +62,7 @@ def _page_id(page) -> str:
 
 def _wait_page(page, page_id: str, timeout_ms: float = 60_000) -> None:
     page.wait_for_function(
-        "id => document.querySelector('#page').dataset.pageId === id && !document.querySelector('#page').hidden",
+        "id => { const p = document.querySelector('#page'); return p.dataset.pageId === id && !p.hidden; }",
         arg=page_id, timeout=timeout_ms,
     )  # fmt: skip
 
@@ -214,7 +217,8 @@ def test_a_browser_with_a_pad_runs_a_short_session_and_its_rumble_follows_eq_13(
     assert events[0] == "consent" and "session_ended" in events
 
     out = subprocess.run(
-        [sys.executable, "-m", "coadapt_study", "analyze", "--data", str(server.data), "--out", str(tmp_path / "an")],
+        [sys.executable, "-m", "coadapt_study", "analyze", "--data", str(server.data),
+         "--out", str(tmp_path / "an")],
         capture_output=True, text=True, timeout=300, check=False,
     )  # fmt: skip
     assert out.returncode == 0, out.stderr
