@@ -116,11 +116,13 @@ def _origin_ok(ws: WebSocket, allowed: tuple[str, ...]) -> bool:
     return f"{parts.scheme}://{parts.netloc}" in own | set(allowed)
 
 
-def build_app(settings: ServeSettings) -> Starlette:
-    """The application (see the module docstring)."""
+def build_app(settings: ServeSettings, hub: Hub | None = None) -> Starlette:
+    """The application (see the module docstring); ``hub``: the live sessions' relay (tests pass one that
+    starts no workers)."""
     tokens = TokenStore(settings.data)
-    hub = Hub(settings.data, settings.protocol_path, settings.overrides, settings.online.ping_interval_ms,
-              settings.speed)  # fmt: skip
+    if hub is None:
+        hub = Hub(settings.data, settings.protocol_path, settings.overrides, settings.online.ping_interval_ms,
+                  settings.speed)  # fmt: skip
     page = _static("index.html").decode()
 
     async def healthz(request: Request) -> Response:
