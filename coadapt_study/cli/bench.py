@@ -66,6 +66,21 @@ def register(app: typer.Typer) -> None:
 
         _emit(run_or_exit(lambda: bench_train(load_protocol(protocol), task, episodes)), json_out)
 
+    @bench.command("serve", epilog="Example: coadapt bench serve --sessions 2 --json")
+    def serve_bench(
+        sessions: Annotated[int, typer.Option(min=1, max=64, help="Concurrent synthetic participants.")] = 2,
+        episodes: Annotated[int, typer.Option(min=1, max=50, help="Task 1 trials per session.")] = 2,
+        data: Annotated[Path | None, typer.Option(help="Data folder (default: a new temporary one).")] = None,
+        json_out: JsonOpt = False,
+        protocol: ProtocolOpt = None,
+    ) -> None:
+        """N synthetic participants at once through coadapt serve over loopback: real-time factor,
+        input-to-force latency and round-trip time per session, scene states per second, CPU per session."""
+        # imports uvicorn, the app and the synthetic participant: --help stays fast
+        from coadapt_study.bench.serve import bench_serve
+
+        _emit(run_or_exit(lambda: bench_serve(sessions, episodes, protocol, data)), json_out)
+
     @bench.command("loop", epilog="Example: coadapt bench loop --episodes 3 --json")
     def loop(
         episodes: Annotated[int, typer.Option(min=1, help="Timed episodes (Task 1).")] = 1,
