@@ -37,6 +37,7 @@ nav:
   - Running a study with participants:
       - Overview: running-a-study.md
       - A session with a real participant: real-session.md
+      - Online, in the participant's browser: online.md
   - Simulating a study and its ablations:
       - Overview: simulating.md
       - The paper's regime: regime.md

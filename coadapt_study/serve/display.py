@@ -58,6 +58,8 @@ class WebDisplay:
         pos, size = model.geom_pos[table], model.geom_size[table]
         self._surface = {"z": _r(pos[2] + size[2]), "x0": _r(pos[0] - size[0]), "x1": _r(pos[0] + size[0])}
         self._marker = marker_mocap
+        self._model = model
+        self._scratch = mujoco.MjData(model)  # the pose's kinematics before the plant's first step
         self.frames_drawn = 0
         self.frames_dropped = 0
         self.screenshots_saved: set[Any] = set()
@@ -65,6 +67,10 @@ class WebDisplay:
 
     def scene(self, data: mujoco.MjData, state: DisplayState) -> dict[str, Any]:
         """The ``scene`` message for ``data`` and ``state``."""
+        if not data.xpos[self._bodies].any():  # positions not computed yet (no step since the model was made)
+            self._scratch.qpos[:] = data.qpos
+            mujoco.mj_kinematics(self._model, self._scratch)
+            data = self._scratch
         xs: np.ndarray = data.xpos[self._bodies]
         tip = data.site_xpos[self._tip]
         marker = data.mocap_pos[self._marker]

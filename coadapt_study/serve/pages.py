@@ -121,6 +121,13 @@ class WebPageFlow(PageFlow):
         """Send the current page again on the next show (a page drawn over by the task screen)."""
         self._last = None
 
+    def present(self, page: Page) -> None:
+        """Show ``page`` without waiting; moves made meanwhile are dropped, as the local window drops the
+        events of a page it only presents (a ✕ pressed during the demonstration confirms nothing later)."""
+        self._show(page)
+        if self.device is not None:
+            self.device.navigate()
+
     def _events(self, page: Page) -> list[MenuEvent]:
         events = self.device.navigate() if self.device is not None else []
         if self.responder is not None and not events:

@@ -145,7 +145,7 @@ def test_a_browser_with_a_pad_runs_a_short_session_and_its_rumble_follows_eq_13(
         page.keyboard.press("Enter")
         _wait_page(page, "feedback_demo")
         page.wait_for_function(
-            "document.querySelector('#page').innerText.includes('Continue')", timeout=60_000
+            "document.querySelector('#page').innerText.includes('That was the whole range')", timeout=60_000
         )
         shot("feedback_demo")
         page.keyboard.press("Enter")
