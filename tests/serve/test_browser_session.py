@@ -214,7 +214,7 @@ def test_a_browser_with_a_pad_runs_a_short_session_and_its_rumble_follows_eq_13(
     ticks = (folder / "web_ticks.csv").read_text().splitlines()
     assert len(ticks) == 1 + 100
     events = [e["event"] for e in read_events(folder)]
-    assert events[0] == "consent" and "session_ended" in events
+    assert events.index("consent") < events.index("questionnaire_started") and events[-1] == "session_ended"
 
     out = subprocess.run(
         [sys.executable, "-m", "coadapt_study", "analyze", "--data", str(server.data),

@@ -15,7 +15,10 @@ from coadapt_study.recording.readers import read_episodes, read_events, read_man
 from coadapt_study.serve.client import synthetic_client
 from tests.serve.conftest import SHORT_SETS, start_server
 
-SETS = (*SHORT_SETS, "study.blocks.0.max_episodes=3")
+SETS = (
+    *(s for s in SHORT_SETS if not s.startswith("study.blocks.0.max_episodes")),
+    "study.blocks.0.max_episodes=3",
+)
 
 
 def test_a_server_killed_mid_session_resumes_the_participant_after_the_last_completed_trial(tmp_path):
@@ -38,7 +41,7 @@ def test_a_server_killed_mid_session_resumes_the_participant_after_the_last_comp
     thread.join(60)
     done_before = read_episodes(folder)
     assert list(done_before["episode"]) in ([1], [1, 2])
-    assert read_manifest(folder)["status"] != "completed"
+    assert read_manifest(folder).get("status") != "completed"
 
     second = start_server(data, SETS, tmp_path / "serve2.log")
     try:
