@@ -5,7 +5,8 @@
 ``scene`` message: the robot's links in the side view (x, z of each body of the arm and tool, m), the tool
 tip, the work surface's height and extent, the red contact sphere when there is contact, and the panel's
 :class:`~coadapt_study.display.state.DisplayState` (the participant's input, the running dominance, the
-episode counter, the prompt). The page draws it on a canvas with ``requestAnimationFrame`` at the
+episode counter, the prompt). Before the plant's first step there is no pose yet (the first trial sets
+it), so no arm is sent. The page draws it on a canvas with ``requestAnimationFrame`` at the
 monitor's rate (≥ 30 fps), interpolating between the 50 Hz states.
 
 Streaming the state, not frames: one state is ~0.6 kB against ~40-80 kB for a JPEG frame of the local
@@ -58,8 +59,6 @@ class WebDisplay:
         pos, size = model.geom_pos[table], model.geom_size[table]
         self._surface = {"z": _r(pos[2] + size[2]), "x0": _r(pos[0] - size[0]), "x1": _r(pos[0] + size[0])}
         self._marker = marker_mocap
-        self._model = model
-        self._scratch = mujoco.MjData(model)  # the pose's kinematics before the plant's first step
         self.frames_drawn = 0
         self.frames_dropped = 0
         self.screenshots_saved: set[Any] = set()
@@ -67,18 +66,15 @@ class WebDisplay:
 
     def scene(self, data: mujoco.MjData, state: DisplayState) -> dict[str, Any]:
         """The ``scene`` message for ``data`` and ``state``."""
-        if not data.xpos[self._bodies].any():  # positions not computed yet (no step since the model was made)
-            self._scratch.qpos[:] = data.qpos
-            mujoco.mj_kinematics(self._model, self._scratch)
-            data = self._scratch
         xs: np.ndarray = data.xpos[self._bodies]
+        posed = bool(xs.any())  # False before the plant's first step: no pose to draw yet
         tip = data.site_xpos[self._tip]
         marker = data.mocap_pos[self._marker]
         return {
             "type": "scene",
             "t": round(float(data.time), 4),
-            "links": [[_r(p[0]), _r(p[2])] for p in xs],
-            "tip": [_r(tip[0]), _r(tip[2])],
+            "links": [[_r(p[0]), _r(p[2])] for p in xs] if posed else [],
+            "tip": [_r(tip[0]), _r(tip[2])] if posed else None,
             "marker": [_r(marker[0]), _r(marker[2])] if marker[2] > -0.5 else None,
             "surface": self._surface,
             "state": dataclasses.asdict(state),

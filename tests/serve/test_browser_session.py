@@ -156,16 +156,16 @@ def test_a_browser_with_a_pad_runs_a_short_session_and_its_rumble_follows_eq_13(
         # two trials: ✕ starts each; the stick is held at -0.7 (67 N after the dead zone)
         page.evaluate("window.__pad.axes[3] = -0.7")
         for trial in (1, 2):
-            page.wait_for_function(
-                "document.querySelector('#task') && !document.querySelector('#task').hidden"
-            )
+            page.wait_for_function("window.__coadapt.prompt === 'Press ✕ to start'", timeout=60_000)
             page.wait_for_timeout(300)
-            if trial == 1:
+            if trial == 2:
                 shot("task_start")
             _tap(page, 0)
             page.wait_for_timeout(600)
             if trial == 1:
                 shot("task_running")
+                # a whole second of the task screen drawn (the canvas's own count, reset on entering it)
+                page.wait_for_function("window.__coadapt.fpsWindows >= 1")
                 fps = page.evaluate("window.__coadapt.fps")
                 assert fps >= 30, f"the scene was drawn at {fps:.0f} fps"
             if trial == 1:

@@ -18,7 +18,7 @@ const clock = () => performance.timeOrigin + performance.now();
 let ws = null, mode = "wait", page = null, ended = false, seq = 0;
 let scenes = [], padSeen = { id: "", rumble: false }, lastButtons = [], held = {};
 let frames = 0, fpsT0 = performance.now();
-window.__coadapt = { fps: 0, rumbles: 0, pages: [] };
+window.__coadapt = { fps: 0, fpsWindows: 0, rumbles: 0, pages: [] };
 
 // -- the pad ----------------------------------------------------------------------------------------------
 function gamepad() {
@@ -218,8 +218,12 @@ function endPage(text) {
 
 // -- the task screen --------------------------------------------------------------------------------------
 function showScene(msg) {
-  if (mode !== "task") { mode = "task"; page = null; pageEl.hidden = true; taskEl.hidden = false; }
+  if (mode !== "task") {
+    mode = "task"; page = null; pageEl.hidden = true; taskEl.hidden = false;
+    frames = 0; fpsT0 = performance.now();  // the frame rate of the task screen only
+  }
   msg.recv = performance.now();
+  window.__coadapt.prompt = msg.state.prompt;
   scenes.push(msg);
   if (scenes.length > 2) scenes.shift();
 }
@@ -229,24 +233,34 @@ function draw() {
   if (mode !== "task" || !scenes.length) return;
   const b = scenes[scenes.length - 1], a = scenes.length > 1 ? scenes[0] : b;
   const span = Math.max(1, b.recv - a.recv), f = Math.min(1, (performance.now() - b.recv) / span);
-  const W = canvas.width, H = canvas.height, sceneW = W * 0.62;
+  // drawn in 1280 x 720 units onto the canvas's own resolution (index.html: 960 x 540, scaled by CSS)
+  const W = 1280, H = 720, sceneW = W * 0.62;
+  ctx.setTransform(canvas.width / W, 0, 0, canvas.height / H, 0, 0);
   ctx.fillStyle = "#1d2127"; ctx.fillRect(0, 0, W, H);
   // world (x right, z up, m) -> the scene panel: 0.35 m left of the base to 1.0 m right, 0 to 1.2 m up
   const s = Math.min(sceneW / 1.35, H / 1.25), X = (x) => (x + 0.35) * s, Z = (z) => H - 20 - z * s;
   const pt = (p, q) => [lerp(p[0], q[0], f), lerp(p[1], q[1], f)];
   const sf = b.surface;
   ctx.fillStyle = "#8c6b4d"; ctx.fillRect(X(sf.x0), Z(sf.z), (sf.x1 - sf.x0) * s, 14);
-  ctx.strokeStyle = "#d9dde3"; ctx.lineWidth = 16; ctx.lineCap = "round"; ctx.lineJoin = "round";
-  ctx.beginPath();
-  b.links.forEach((p, i) => { const [x, z] = pt(a.links[i] || p, p); i ? ctx.lineTo(X(x), Z(z)) : ctx.moveTo(X(x), Z(z)); });
-  const tip = pt(a.tip, b.tip);
-  ctx.lineTo(X(tip[0]), Z(tip[1])); ctx.stroke();
-  ctx.fillStyle = "#405a8c"; ctx.beginPath(); ctx.arc(X(tip[0]), Z(tip[1]), 9, 0, 2 * Math.PI); ctx.fill();
+  if (b.tip) {
+    ctx.strokeStyle = "#d9dde3"; ctx.lineWidth = 16; ctx.lineCap = "round"; ctx.lineJoin = "round";
+    ctx.beginPath();
+    b.links.forEach((p, i) => {
+      const [x, z] = pt(a.links[i] || p, p);
+      if (i) ctx.lineTo(X(x), Z(z)); else ctx.moveTo(X(x), Z(z));
+    });
+    const tip = pt(a.tip || b.tip, b.tip);
+    ctx.lineTo(X(tip[0]), Z(tip[1])); ctx.stroke();
+    ctx.fillStyle = "#405a8c"; ctx.beginPath(); ctx.arc(X(tip[0]), Z(tip[1]), 9, 0, 2 * Math.PI); ctx.fill();
+  }
   if (b.marker) { ctx.fillStyle = "#e60d0d"; ctx.beginPath(); ctx.arc(X(b.marker[0]), Z(b.marker[1]), 14, 0, 2 * Math.PI); ctx.fill(); }
   panel(b.state, sceneW, W, H);
   frames += 1;
   const t = performance.now();
-  if (t - fpsT0 >= 1000) { window.__coadapt.fps = frames * 1000 / (t - fpsT0); frames = 0; fpsT0 = t; }
+  if (t - fpsT0 >= 1000) {
+    window.__coadapt.fps = frames * 1000 / (t - fpsT0); window.__coadapt.fpsWindows += 1;
+    frames = 0; fpsT0 = t;
+  }
 }
 function panel(st, x0, W, H) {
   const x = x0 + 30, w = W - x0 - 60;
