@@ -28,7 +28,10 @@ def register(app: typer.Typer) -> None:
         ] = None,
         origin: Annotated[
             list[str] | None,
-            typer.Option(help="A page origin allowed besides the server's own (the proxy's https://HOST)."),
+            typer.Option(
+                metavar="URL",
+                help="A page origin allowed besides the server's own (the proxy's https://HOST).",
+            ),
         ] = None,
         synthetic: Annotated[
             int,
