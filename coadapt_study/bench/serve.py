@@ -15,6 +15,7 @@ Per session it reports:
   agent tick of the unit delay until the physics applies it) and round-trip time, from the session's
   ``web_ticks.csv``;
 - scene states delivered per second of episode (the page draws at its own rate from them);
+- with ``uplink_delay_ms``, every client message leaves that much later (a slow network);
 - the worker process's CPU seconds per wall second of the session (from ``RUSAGE_CHILDREN`` of the ended
   workers, divided evenly: they run the same work).
 
@@ -78,7 +79,7 @@ def _latency(folder: Path, tick_s: float) -> dict[str, Any]:
 
 
 def bench_serve(sessions: int, episodes: int = 2, protocol_path: Path | None = None,
-                data: Path | None = None) -> dict[str, Any]:  # fmt: skip
+                data: Path | None = None, uplink_delay_ms: float = 0.0) -> dict[str, Any]:  # fmt: skip
     """Run the benchmark (see the module docstring); returns the JSON-able result."""
     sets = session_sets(episodes)
     protocol = load_online_protocol(protocol_path, sets)
@@ -95,7 +96,7 @@ def bench_serve(sessions: int, episodes: int = 2, protocol_path: Path | None = N
     def one(k: int) -> tuple[str, Any, float]:
         pid, url = links[k]
         start = time.monotonic()
-        stats = synthetic_client(url, protocol, seed=k).run()
+        stats = synthetic_client(url, protocol, seed=k, uplink_delay_ms=uplink_delay_ms).run()
         return pid, stats, time.monotonic() - start
 
     with ThreadPoolExecutor(sessions) as pool:
@@ -123,6 +124,7 @@ def bench_serve(sessions: int, episodes: int = 2, protocol_path: Path | None = N
     analyzed = subprocess.run(command, capture_output=True, text=True, timeout=600, check=False)
     return {
         "sessions": sessions,
+        "uplink_delay_ms": uplink_delay_ms,
         "episodes_per_session": episodes,
         "task_duration_s": protocol.tasks.get(1).duration_s,
         "per_session": per_session,

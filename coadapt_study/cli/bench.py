@@ -71,6 +71,9 @@ def register(app: typer.Typer) -> None:
         sessions: Annotated[int, typer.Option(min=1, max=64, help="Concurrent synthetic participants.")] = 2,
         episodes: Annotated[int, typer.Option(min=1, max=50, help="Task 1 trials per session.")] = 2,
         data: Annotated[Path | None, typer.Option(help="Data folder (default: a new temporary one).")] = None,
+        uplink_delay_ms: Annotated[
+            float, typer.Option(min=0.0, max=2000.0, help="Delay every client message by this much, ms.")
+        ] = 0.0,
         json_out: JsonOpt = False,
         protocol: ProtocolOpt = None,
     ) -> None:
@@ -79,7 +82,7 @@ def register(app: typer.Typer) -> None:
         # imports uvicorn, the app and the synthetic participant: --help stays fast
         from coadapt_study.bench.serve import bench_serve
 
-        _emit(run_or_exit(lambda: bench_serve(sessions, episodes, protocol, data)), json_out)
+        _emit(run_or_exit(lambda: bench_serve(sessions, episodes, protocol, data, uplink_delay_ms)), json_out)
 
     @bench.command("loop", epilog="Example: coadapt bench loop --episodes 3 --json")
     def loop(

@@ -14,14 +14,20 @@ and plays a person:
   running dominance) and each ``rumble`` (the eq. 13 intensity), reads the device and sends its press as
   the right stick's axis (the inverse of the pad's shaping), one ``input`` per received state.
 
+With ``uplink_delay_ms`` every message it sends leaves that much later (a slow network, all of its delay
+on the way up): the pings then measure that round trip and the inputs arrive that late.
+
 It measures what a browser would see: the scene states delivered per second and the real-time factor
 (episode time advanced by the states over the wall time they took to arrive).
 """
 
 from __future__ import annotations
 
+import heapq
+import itertools
 import json
 import math
+import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -92,9 +98,12 @@ class SyntheticClient:
         device: an unopened synthetic participant (``make_device("synthetic", ...)``).
         cfg: the pad's shaping (the protocol's ``human.device``), to turn its press into a stick value.
         tick_s: the agent tick, s (episode time from the scene's simulation time).
+        uplink_delay_ms: every sent message leaves this much later, ms (0: at once).
     """
 
-    def __init__(self, url: str, device: HumanDevice, cfg: DeviceConfig, tick_s: float) -> None:
+    def __init__(
+        self, url: str, device: HumanDevice, cfg: DeviceConfig, tick_s: float, uplink_delay_ms: float = 0.0
+    ) -> None:
         base, _, token = url.rpartition("/s/")
         self.origin = base
         self.ws_url = base.replace("http", "ws", 1) + f"/s/{token}/ws"
@@ -105,10 +114,37 @@ class SyntheticClient:
         self._seq = 0
         self._task = 0
         self._last: tuple[float, float] | None = None
+        self.delay_s = uplink_delay_ms / 1000.0
+        self._due: list[tuple[float, int, str]] = []
+        self._order = itertools.count()
+        self._wake = threading.Condition()
+        self._ws: Any = None
+
+    def _send(self, text: str) -> None:
+        if self.delay_s <= 0.0:
+            self._ws.send(text)
+            return
+        with self._wake:
+            heapq.heappush(self._due, (time.monotonic() + self.delay_s, next(self._order), text))
+            self._wake.notify()
+
+    def _sender(self) -> None:
+        """Sends the delayed messages when they are due, in order (until the socket closes)."""
+        while self._ws is not None:
+            with self._wake:
+                now = time.monotonic()
+                if not self._due or self._due[0][0] > now:
+                    self._wake.wait(0.002 if self._due else 0.05)
+                    continue
+                _, _, text = heapq.heappop(self._due)
+            try:
+                self._ws.send(text)
+            except Exception:  # the socket closed: nothing more to send
+                return
 
     def _input(self, ws: Any, force_n: float, confirm: bool = False, end_early: bool = False) -> None:
         self._seq += 1
-        ws.send(json.dumps({
+        self._send(json.dumps({
             "type": "input", "seq": self._seq, "t_client_ms": time.time() * 1000.0,
             "axis": stick_for_force(force_n, self.cfg), "confirm": confirm, "end_early": end_early,
         }))  # fmt: skip
@@ -150,17 +186,18 @@ class SyntheticClient:
             hello = {"type": "hello", "user_agent": "coadapt synthetic client", "pad_id": "synthetic",
                      "rumble": True, "t_client_ms": time.time() * 1000.0}  # fmt: skip
             ws.send(json.dumps(hello))
+            self._ws = ws
+            threading.Thread(target=self._sender, daemon=True, name="client-uplink").start()
             try:
                 for raw in _messages(ws, deadline):
                     msg = json.loads(raw)
                     kind = msg["type"]
                     if kind == "ping":
-                        ws.send(
-                            json.dumps({"type": "pong", "id": msg["id"], "t_client_ms": time.time() * 1000.0})
-                        )
+                        pong = {"type": "pong", "id": msg["id"], "t_client_ms": time.time() * 1000.0}
+                        self._send(json.dumps(pong))
                     elif kind == "page":
                         self.stats.pages.append(msg["page_id"])
-                        ws.send(json.dumps({"type": "menu", **page_move(msg)}))
+                        self._send(json.dumps({"type": "menu", **page_move(msg)}))
                     elif kind == "scene":
                         self._scene(ws, msg)
                     elif kind == "rumble":
@@ -171,6 +208,7 @@ class SyntheticClient:
                         break
             finally:
                 self.stats.close_code = ws.close_code
+                self._ws = None
         self.device.close()
         return self.stats
 
@@ -185,10 +223,12 @@ def _messages(ws: Any, deadline: float) -> Iterator[str]:
             return
 
 
-def synthetic_client(url: str, protocol: Protocol, persona: str = "", seed: int = 0) -> SyntheticClient:
+def synthetic_client(
+    url: str, protocol: Protocol, persona: str = "", seed: int = 0, uplink_delay_ms: float = 0.0
+) -> SyntheticClient:
     """A client for ``url`` with the synthetic participant ``persona`` (default persona) and ``seed``."""
     from coadapt_study.human.synthetic import make_synthetic_device
 
     spec = f"{persona}:{seed}" if persona else ""
     device = make_synthetic_device(spec, protocol.human.device, protocol.learning.tick_s)
-    return SyntheticClient(url, device, protocol.human.device, protocol.learning.tick_s)
+    return SyntheticClient(url, device, protocol.human.device, protocol.learning.tick_s, uplink_delay_ms)
