@@ -232,3 +232,24 @@ def synthetic_client(
     spec = f"{persona}:{seed}" if persona else ""
     device = make_synthetic_device(spec, protocol.human.device, protocol.learning.tick_s)
     return SyntheticClient(url, device, protocol.human.device, protocol.learning.tick_s, uplink_delay_ms)
+
+
+def run_synthetic_clients(links: list[tuple[str, str]], protocol: Protocol) -> Iterator[tuple[str, str]]:
+    """Each ``(participant, link)`` taken part in by a synthetic participant, all at once (``coadapt serve
+    --synthetic N``); yields ``(participant, one-line summary)`` as each finishes."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    with ThreadPoolExecutor(max(1, len(links))) as pool:
+        futures = {
+            pool.submit(synthetic_client(url, protocol, seed=k).run): pid
+            for k, (pid, url) in enumerate(links)
+        }
+        for future in as_completed(futures):
+            stats = future.result()
+            yield (
+                futures[future],
+                (
+                    f"{stats.end_text or 'ended'} (real-time factor {stats.rtf:.3f}, "
+                    f"{stats.fps:.1f} scene states/s, {len(stats.pages)} pages)"
+                ),
+            )

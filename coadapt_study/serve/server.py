@@ -119,7 +119,8 @@ def run_server(opts: ServeOptions, say: Callable[[str], None]) -> None:
         def clients() -> None:
             while not server.started:
                 threading.Event().wait(0.05)
-            for pid, summary in run_synthetic_clients(links, f"http://{opts.host}:{opts.port}"):
+            protocol = load_online_protocol(opts.protocol_path, opts.overrides)
+            for pid, summary in run_synthetic_clients(links, protocol):
                 say(f"{pid}: {summary}")
 
         threading.Thread(target=clients, daemon=True, name="synthetic-clients").start()
