@@ -9,12 +9,12 @@ episode counter, the prompt). Before the plant's first step there is no pose yet
 it), so no arm is sent. The page draws it on a canvas with ``requestAnimationFrame`` at the
 monitor's rate (≥ 30 fps), interpolating between the 50 Hz states.
 
-Streaming the state, not frames: one state is ~0.6 kB against ~40-80 kB for a JPEG frame of the local
-window's scene panel (MuJoCo render + encode ~5-10 ms of a core per frame at 640x720, measured with
-``coadapt bench loop-display``): at 50 Hz that is 30 kB/s against 2-4 MB/s per participant and no GPU or
-render thread per session on the server. The page's drawing is a schematic side view, not the
-MuJoCo render: the participant sees what the paper's Channel-2 shows (robot, surface, contact sphere,
-input bar, dominance), never the force error.
+Streaming the state, not frames (measured on the shipped scene): one state is about 0.5 kB of JSON
+(25 kB/s at 50 Hz); a JPEG frame of the local window's scene panel (640 x 720, quality 80) is about
+21 kB, and its MuJoCo render plus encoding took 660 ms (median of 20) on the 2-core test machine with
+software EGL and no GPU, so server-rendered frames at 50 Hz would need a GPU per session. The page's
+drawing is a schematic side view, not the MuJoCo render: the participant sees what the paper's
+Channel-2 shows (robot, surface, contact sphere, input bar, dominance), never the force error.
 """
 
 from __future__ import annotations
