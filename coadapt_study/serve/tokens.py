@@ -97,7 +97,8 @@ class TokenStore:
 
 
 class AdminToken:
-    """The experimenter's dashboard token: made at ``serve`` start, printed once, kept only hashed."""
+    """The experimenter's dashboard token: made at ``serve`` start and printed once; it lives only in the
+    server's memory (never written to disk) and is compared by hash."""
 
     def __init__(self, token: str | None = None) -> None:
         self.token = token or new_token()
