@@ -18,7 +18,7 @@ const clock = () => performance.timeOrigin + performance.now();
 let ws = null, mode = "wait", page = null, ended = false, seq = 0;
 let scenes = [], padSeen = { id: "", rumble: false }, lastButtons = [], held = {};
 let frames = 0, fpsT0 = performance.now();
-window.__coadapt = { fps: 0, fpsWindows: 0, rumbles: 0, pages: [] };
+window.__coadapt = { fps: 0, fpsWindows: 0, drawMs: [], rumbles: 0, pages: [] };
 
 // -- the pad ----------------------------------------------------------------------------------------------
 function gamepad() {
@@ -231,6 +231,7 @@ function lerp(a, b, f) { return a + (b - a) * f; }
 function draw() {
   requestAnimationFrame(draw);
   if (mode !== "task" || !scenes.length) return;
+  const t0 = performance.now();
   const b = scenes[scenes.length - 1], a = scenes.length > 1 ? scenes[0] : b;
   const span = Math.max(1, b.recv - a.recv), f = Math.min(1, (performance.now() - b.recv) / span);
   // drawn in 1280 x 720 units onto the canvas's own resolution (index.html: 960 x 540, scaled by CSS)
@@ -257,6 +258,9 @@ function draw() {
   panel(b.state, sceneW, W, H);
   frames += 1;
   const t = performance.now();
+  const cost = window.__coadapt.drawMs;  // the last 120 frames' drawing time, ms
+  cost.push(t - t0);
+  if (cost.length > 120) cost.shift();
   if (t - fpsT0 >= 1000) {
     window.__coadapt.fps = frames * 1000 / (t - fpsT0); window.__coadapt.fpsWindows += 1;
     frames = 0; fpsT0 = t;
