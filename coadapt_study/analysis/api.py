@@ -33,6 +33,7 @@ from coadapt_study.analysis.outcomes import (
     success_rates,
 )
 from coadapt_study.analysis.result import AnalysisResult
+from coadapt_study.analysis.transport import add_transport_breakdown
 from coadapt_study.errors import AnalysisError
 
 __all__ = ["AnalysisResult", "analyze"]
@@ -96,6 +97,7 @@ def analyze(data: Path, baseline: Path | None, out: Path) -> AnalysisResult:
     _write_figures(result, labels, conditions)
     result.captions = report.captions(result)
     result.report = report.write_report(result)
+    add_transport_breakdown(result)
     return result
 
 

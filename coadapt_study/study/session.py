@@ -283,6 +283,7 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
             "git_commit": git_commit(),
             "seeds": {"base": self.seed, **{f"task{b.task}": self.seed + b.task for b in self.study.blocks}},
             "device": self.opts.device,
+            "transport": "local",  # how the session reaches the participant (a web session: "web")
             "condition_label": condition.label,
             "vibrotactile": condition.vibrotactile,
         }

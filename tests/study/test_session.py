@@ -83,6 +83,7 @@ def test_whole_synthetic_participant_runs_and_every_file_matches_the_contract(tm
         "ended_at",
     ):
         assert key in manifest, key
+    assert manifest["transport"] == "local"  # a web session's manifest says "web" (tests/serve)
     events = [json.loads(line) for line in (folder / "events.jsonl").read_text().splitlines()]
     names = [e["event"] for e in events]
     assert names[0] == "session_started" and names[1] == "consent"
