@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.cli.common import ProtocolOpt, SetOpt, run_or_exit
+from coadapt_study.cli.common import ProtocolOpt, RayOpt, SetOpt, run_or_exit
 
 
 def register(app: typer.Typer) -> None:
@@ -39,20 +39,21 @@ def register(app: typer.Typer) -> None:
                 min=0, max=64, help="Demo: this many synthetic participants connect over the socket."
             ),
         ] = 0,
+        ray: RayOpt = None,
         sets: SetOpt = None,
     ) -> None:
         """Serve the protocol to participants' browsers: consent, pad check, tasks and questionnaires.
 
         Each participant opens the link `coadapt invite` printed; their session runs in its own worker
-        process on this machine with the same code and files as `coadapt run`. The admin dashboard's
-        link (with its token) is printed at start.
+        process on this machine (with --ray: a Ray actor on the cluster) with the same code and files as
+        `coadapt run`. The admin dashboard's link (with its token) is printed at start.
         """
         # imports uvicorn and the app: --help stays fast
         from coadapt_study.serve.server import ServeOptions, run_server
 
         opts = ServeOptions(
             data=data, protocol_path=protocol, overrides=tuple(sets or ()), host=host, port=port,
-            max_sessions=workers, allowed_origins=tuple(origin or ()), synthetic=synthetic,
+            max_sessions=workers, allowed_origins=tuple(origin or ()), synthetic=synthetic, ray=ray,
         )  # fmt: skip
         try:
             run_or_exit(lambda: run_server(opts, typer.echo))

@@ -20,6 +20,7 @@ import json
 import logging
 import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -87,15 +88,20 @@ class Hub:
         data, protocol_path, overrides: what every worker runs.
         ping_interval_ms: ``online.ping_interval_ms``.
         speed: wall-clock pacing factor of the workers (1 = real time).
+        starter: starts a session's worker and returns it with the app's end of its connection: a local
+            process (:func:`~.worker.start_worker`) or a Ray actor (:class:`~.ray_worker.RayWorkers`).
     """
 
     def __init__(self, data: Path, protocol_path: Path | None, overrides: tuple[str, ...],
-                 ping_interval_ms: int, speed: float = 1.0) -> None:  # fmt: skip
+                 ping_interval_ms: int, speed: float = 1.0,
+                 starter: Callable[[WorkerSpec, dict[str, Any]], tuple[Any, Connection]] = start_worker,
+                 ) -> None:  # fmt: skip
         self.data = Path(data)
         self.protocol_path = protocol_path
         self.overrides = overrides
         self.ping_s = ping_interval_ms / 1000.0
         self.speed = speed
+        self.starter = starter
         self.live: dict[str, Live] = {}
         self.finished: list[dict[str, Any]] = []
 
@@ -117,7 +123,7 @@ class Hub:
         self.live[live.participant] = live
         spec = WorkerSpec(live.participant, self.data, self.protocol_path, self.overrides, self.speed)
         loop = asyncio.get_running_loop()
-        live.proc, live.conn = await loop.run_in_executor(None, start_worker, spec, hello.model_dump())
+        live.proc, live.conn = await loop.run_in_executor(None, self.starter, spec, hello.model_dump())
         loop.add_reader(live.conn.fileno(), self._from_worker, live)
         live.tasks = [asyncio.create_task(self._sender(live)), asyncio.create_task(self._pinger(live))]
 

@@ -23,6 +23,7 @@ from coadapt_study.errors import OnlineError
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.serve.app import ServeSettings, build_app
+from coadapt_study.serve.hub import Hub
 from coadapt_study.serve.tokens import AdminToken, TokenStore
 from coadapt_study.study.participants import validate_participant_id
 
@@ -43,6 +44,7 @@ class ServeOptions:
     allowed_origins: tuple[str, ...] = ()
     synthetic: int = 0
     speed: float = 1.0
+    ray: str | None = None  # a Ray cluster address (or "local"): each session's worker is an actor there
     admin: AdminToken = field(default_factory=AdminToken)
 
 
@@ -87,8 +89,15 @@ def make_server(opts: ServeOptions) -> uvicorn.Server:
         allowed_origins=opts.allowed_origins, admin=opts.admin, speed=opts.speed,
         max_sessions=opts.max_sessions,
     )  # fmt: skip
+    hub = None
+    if opts.ray is not None:
+        from coadapt_study.serve.ray_worker import RayWorkers  # imports Ray: only with --ray
+
+        workers = RayWorkers(opts.ray)
+        hub = Hub(data, opts.protocol_path, opts.overrides, protocol.online.ping_interval_ms, opts.speed,
+                  starter=workers.start)  # fmt: skip
     config = uvicorn.Config(
-        build_app(settings), host=opts.host, port=opts.port, access_log=False, log_level="warning",
+        build_app(settings, hub), host=opts.host, port=opts.port, access_log=False, log_level="warning",
         ws_max_size=protocol.online.max_message_bytes, ws_ping_interval=None, lifespan="on",
     )  # fmt: skip
     logging.getLogger("coadapt.serve").setLevel(logging.INFO)

@@ -53,7 +53,9 @@ class Server:
         return invite(self.data, participant, None, self.sets, self.base)
 
 
-def start_server(data: Path, sets: tuple[str, ...], log: Path, extra: tuple[str, ...] = ()) -> Server:
+def start_server(
+    data: Path, sets: tuple[str, ...], log: Path, extra: tuple[str, ...] = (), startup_s: float = 60.0
+) -> Server:
     port = free_port()
     args = [sys.executable, "-m", "coadapt_study", "serve", "--data", str(data), "--port", str(port), *extra]
     for item in sets:
@@ -61,7 +63,7 @@ def start_server(data: Path, sets: tuple[str, ...], log: Path, extra: tuple[str,
     out = log.open("w")
     proc = subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT, env={**os.environ})
     base = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + startup_s
     while time.monotonic() < deadline and proc.poll() is None:
         try:
             if httpx.get(f"{base}/healthz", timeout=1).text == "ok":
