@@ -89,12 +89,13 @@ class Hub:
         ping_interval_ms: ``online.ping_interval_ms``.
         speed: wall-clock pacing factor of the workers (1 = real time).
         starter: starts a session's worker and returns it with the app's end of its connection: a local
-            process (:func:`~.worker.start_worker`) or a Ray actor (:class:`~.ray_worker.RayWorkers`).
+            process (:func:`~.worker.start_worker`, the default) or a Ray actor
+            (:class:`~.ray_worker.RayWorkers`).
     """
 
     def __init__(self, data: Path, protocol_path: Path | None, overrides: tuple[str, ...],
                  ping_interval_ms: int, speed: float = 1.0,
-                 starter: Callable[[WorkerSpec, dict[str, Any]], tuple[Any, Connection]] = start_worker,
+                 starter: Callable[[WorkerSpec, dict[str, Any]], tuple[Any, Connection]] | None = None,
                  ) -> None:  # fmt: skip
         self.data = Path(data)
         self.protocol_path = protocol_path
@@ -122,8 +123,8 @@ class Hub:
             await self.detach(old, "another browser took the session over", close_code=TAKEN_OVER)
         self.live[live.participant] = live
         spec = WorkerSpec(live.participant, self.data, self.protocol_path, self.overrides, self.speed)
-        loop = asyncio.get_running_loop()
-        live.proc, live.conn = await loop.run_in_executor(None, self.starter, spec, hello.model_dump())
+        loop, starter = asyncio.get_running_loop(), self.starter or start_worker
+        live.proc, live.conn = await loop.run_in_executor(None, starter, spec, hello.model_dump())
         loop.add_reader(live.conn.fileno(), self._from_worker, live)
         live.tasks = [asyncio.create_task(self._sender(live)), asyncio.create_task(self._pinger(live))]
 
