@@ -238,3 +238,103 @@ def test_a_browser_with_a_pad_runs_a_short_session_and_its_rumble_follows_eq_13(
         json.loads(x) for x in (server.data / "_online" / "screening.jsonl").read_text().splitlines()
     ]
     assert screening == [{**screening[0], "participant": "P21", "passed": True}]
+
+
+def _to_task1(page) -> None:
+    """Consent, pad and vibration checks, the pre item, training: up to the Task 1 start page, confirmed."""
+    _wait_page(page, "consent")
+    page.get_by_role("button", name="I agree").click()
+    _wait_page(page, "pad_check")
+    page.wait_for_function("document.querySelector('.padstatus').innerText.includes('Controller found')")
+    _tap(page, 0)
+    _wait_page(page, "rumble_check")
+    page.wait_for_function("window.__rumbles.length >= 3")
+    _tap(page, 14)
+    _tap(page, 0)
+    _wait_page(page, "instructions")
+    page.keyboard.press("Enter")
+    _wait_page(page, "pre_01_prior_joystick_use")
+    _tap(page, 15)
+    page.wait_for_selector("#page button.selected")
+    page.keyboard.press("Enter")
+    _wait_page(page, "pre_review")
+    page.get_by_role("button", name="Submit answers").click()
+    _wait_page(page, "training")
+    page.keyboard.press("Enter")
+    _wait_page(page, "feedback_demo")
+    page.wait_for_function(
+        "document.querySelector('#page').innerText.includes('That was the whole range')", timeout=60_000
+    )
+    page.keyboard.press("Enter")
+    _wait_page(page, "start_task1")
+    page.keyboard.press("Enter")
+
+
+def _start_trial(page) -> None:
+    """Wait for the trial's start prompt (a page in between is confirmed with Enter) and press ✕."""
+    page.wait_for_function(
+        "window.__coadapt.prompt === 'Press ✕ to start' || "
+        "(document.querySelector('#page').dataset.pageId === 'start_task1' && "
+        "!document.querySelector('#page').hidden)",
+        timeout=90_000,
+    )
+    if _page_id(page) == "start_task1" and page.locator("#page").is_visible():
+        page.keyboard.press("Enter")
+        page.wait_for_function("window.__coadapt.prompt === 'Press ✕ to start'", timeout=60_000)
+    page.wait_for_timeout(300)
+    _tap(page, 0)
+
+
+def test_a_reload_mid_task_1_resumes_on_the_same_link_and_redoes_the_trial_in_flight(server: Server) -> None:
+    from playwright.sync_api import sync_playwright
+
+    link = server.link("P22")
+    folder = server.data / "P22"
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+        page = browser.new_page(viewport={"width": 1280, "height": 800}, bypass_csp=True)
+        page.add_init_script(PAD_SCRIPT)
+        page.goto(link)
+        _to_task1(page)
+        page.evaluate("window.__pad.axes[3] = -0.7")
+        _start_trial(page)  # trial 1 runs to its end and is recorded
+        page.wait_for_function("window.__coadapt.prompt === 'Episode running'", timeout=30_000)
+        page.wait_for_function("window.__coadapt.prompt === 'Press ✕ to start'", timeout=90_000)
+        assert list(read_episodes(folder)["episode"]) == [1]
+        _start_trial(page)
+        page.wait_for_function("window.__coadapt.prompt === 'Episode running'", timeout=30_000)
+        page.wait_for_timeout(400)  # mid-trial 2 (of 1 s)
+        page.reload()
+        assert page.url == link  # the same token
+        _start_trial(page)  # the resumed session asks no consent or check again: straight to Task 1
+        # the resumed session (a new session number) shows how to answer once before its first
+        # questionnaire, as any session does
+        page.wait_for_function(
+            "['instructions', 'post_task2_01_task_difficulty'].includes("
+            "document.querySelector('#page').dataset.pageId) && !document.querySelector('#page').hidden",
+            timeout=90_000,
+        )
+        if _page_id(page) == "instructions":
+            page.keyboard.press("Enter")
+        _wait_page(page, "post_task2_01_task_difficulty")
+        page.get_by_role("button", name="Agree", exact=True).click()
+        page.get_by_role("button", name="Review ✕").click()
+        _wait_page(page, "post_task2_review")
+        page.get_by_role("button", name="Submit answers").click()
+        _wait_page(page, "end")
+        browser.close()
+
+    manifest = read_manifest(folder)
+    assert manifest["status"] == "completed" and manifest["transport"] == "web"
+    episodes = read_episodes(folder)
+    human = episodes[episodes["phase"] == "human"]
+    assert sorted(human["episode"]) == [1, 2]  # each trial recorded once: the one in flight was redone
+    for row in human.itertuples():
+        assert len(read_steps(folder, row.task, row.phase, row.episode)) == 50
+    records = read_events(folder)
+    events = [e["event"] for e in records]
+    assert events.count("consent") == 1 and "session_interrupted" in events and "block_resumed" in events
+    # trial 2 began, the reload cut it, and the resumed session (session 2) ran it again
+    human_starts = [e for e in records if e["event"] == "episode_started" and e["phase"] == "human"]
+    assert [(e["session"], e["episode"]) for e in human_starts] == [(1, 1), (1, 2), (2, 2)]
+    assert events.count("session_ended") == 1
