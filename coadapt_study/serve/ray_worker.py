@@ -78,7 +78,10 @@ class RayWorkers:
             raise OnlineError("--ray needs Ray: pip install 'coadapt-study[cluster]'") from None
         kwargs = {"include_dashboard": False, "log_to_driver": False, "ignore_reinit_error": True}
         try:
-            ray.init(**kwargs) if address == "local" else ray.init(address=address, **kwargs)
+            if address == "local":
+                ray.init(**kwargs)
+            else:
+                ray.init(address=address, **kwargs)
         except Exception as exc:
             raise OnlineError(f"--ray {address}: cannot connect to Ray ({exc})") from None
         self.ray = ray
