@@ -15,6 +15,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +24,7 @@ import pytest
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_steps
-from tests.serve.conftest import Server
+from tests.serve.conftest import SHORT_SETS, Server, start_server
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
@@ -285,44 +286,72 @@ def _start_trial(page) -> None:
     _tap(page, 0)
 
 
-def test_a_reload_mid_task_1_resumes_on_the_same_link_and_redoes_the_trial_in_flight(server: Server) -> None:
+#: The reload test's protocol: the short session with 3 s trials, so that a reload made as soon as the
+#: server has started trial 2 lands inside it however loaded the machine is.
+RELOAD_SETS = (
+    *(x for x in SHORT_SETS if not x.startswith("tasks.task1.duration_s")),
+    "tasks.task1.duration_s=3.0",
+)
+
+
+def _wait_started(folder: Path, session: int, episode: int, timeout_s: float = 60.0) -> None:
+    """Until the server has logged the start of human ``episode`` in ``session`` (events.jsonl)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if (folder / "events.jsonl").exists() and any(
+            e["event"] == "episode_started"
+            and e["phase"] == "human"
+            and (e["session"], e["episode"]) == (session, episode)
+            for e in read_events(folder)
+        ):
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"trial {episode} of session {session} did not start within {timeout_s:.0f} s")
+
+
+def test_a_reload_mid_task_1_resumes_on_the_same_link_and_redoes_the_trial_in_flight(tmp_path) -> None:
     from playwright.sync_api import sync_playwright
 
+    server = start_server(tmp_path / "participants", RELOAD_SETS, tmp_path / "serve.log")
     link = server.link("P22")
     folder = server.data / "P22"
-    with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
-        page = browser.new_page(viewport={"width": 1280, "height": 800}, bypass_csp=True)
-        page.add_init_script(PAD_SCRIPT)
-        page.goto(link)
-        _to_task1(page)
-        page.evaluate("window.__pad.axes[3] = -0.7")
-        _start_trial(page)  # trial 1 runs to its end and is recorded
-        page.wait_for_function("window.__coadapt.prompt === 'Episode running'", timeout=30_000)
-        page.wait_for_function("window.__coadapt.prompt === 'Press ✕ to start'", timeout=90_000)
-        assert list(read_episodes(folder)["episode"]) == [1]
-        _start_trial(page)
-        page.wait_for_function("window.__coadapt.prompt === 'Episode running'", timeout=30_000)
-        page.wait_for_timeout(400)  # mid-trial 2 (of 1 s)
-        page.reload()
-        assert page.url == link  # the same token
-        _start_trial(page)  # the resumed session asks no consent or check again: straight to Task 1
-        # the resumed session (a new session number) shows how to answer once before its first
-        # questionnaire, as any session does
-        page.wait_for_function(
-            "['instructions', 'post_task2_01_task_difficulty'].includes("
-            "document.querySelector('#page').dataset.pageId) && !document.querySelector('#page').hidden",
-            timeout=90_000,
-        )
-        if _page_id(page) == "instructions":
-            page.keyboard.press("Enter")
-        _wait_page(page, "post_task2_01_task_difficulty")
-        page.get_by_role("button", name="Agree", exact=True).click()
-        page.get_by_role("button", name="Review ✕").click()
-        _wait_page(page, "post_task2_review")
-        page.get_by_role("button", name="Submit answers").click()
-        _wait_page(page, "end")
-        browser.close()
+    ticks = round(3.0 * ProtocolSource.of(None, RELOAD_SETS).load().learning.agent_rate_hz)
+    try:
+        with sync_playwright() as pw:
+            browser = pw.chromium.launch(executable_path=str(CHROMIUM), args=ARGS, headless=True)
+            page = browser.new_page(viewport={"width": 1280, "height": 800}, bypass_csp=True)
+            page.add_init_script(PAD_SCRIPT)
+            page.goto(link)
+            _to_task1(page)
+            page.evaluate("window.__pad.axes[3] = -0.7")
+            _start_trial(page)  # trial 1 runs to its end and is recorded
+            page.wait_for_function("window.__coadapt.prompt === 'Episode running'", timeout=30_000)
+            page.wait_for_function("window.__coadapt.prompt === 'Press ✕ to start'", timeout=90_000)
+            assert list(read_episodes(folder)["episode"]) == [1]
+            _start_trial(page)
+            _wait_started(folder, 1, 2)  # trial 2 runs on the server: the reload cuts it
+            page.reload()
+            assert page.url == link  # the same token
+            _start_trial(page)  # the resumed session asks no consent or check again: straight to Task 1
+            # the resumed session (a new session number) shows how to answer once before its first
+            # questionnaire, as any session does
+            page.wait_for_function(
+                "['instructions', 'post_task2_01_task_difficulty'].includes("
+                "document.querySelector('#page').dataset.pageId) && !document.querySelector('#page').hidden",
+                timeout=90_000,
+            )
+            if _page_id(page) == "instructions":
+                page.keyboard.press("Enter")
+            _wait_page(page, "post_task2_01_task_difficulty")
+            page.get_by_role("button", name="Agree", exact=True).click()
+            page.get_by_role("button", name="Review ✕").click()
+            _wait_page(page, "post_task2_review")
+            page.get_by_role("button", name="Submit answers").click()
+            _wait_page(page, "end")
+            browser.close()
+    finally:
+        server.proc.terminate()
+        server.proc.wait(30)
 
     manifest = read_manifest(folder)
     assert manifest["status"] == "completed" and manifest["transport"] == "web"
@@ -330,7 +359,7 @@ def test_a_reload_mid_task_1_resumes_on_the_same_link_and_redoes_the_trial_in_fl
     human = episodes[episodes["phase"] == "human"]
     assert sorted(human["episode"]) == [1, 2]  # each trial recorded once: the one in flight was redone
     for row in human.itertuples():
-        assert len(read_steps(folder, row.task, row.phase, row.episode)) == 50
+        assert len(read_steps(folder, row.task, row.phase, row.episode)) == ticks
     records = read_events(folder)
     events = [e["event"] for e in records]
     assert events.count("consent") == 1 and "session_interrupted" in events and "block_resumed" in events
