@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.learning.success import ENDPOINT_SLUGS
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.columns import FieldDoc
 from coadapt_study.recording.datapackage import package_json, table_package
@@ -78,6 +79,17 @@ ANALYSIS_FIELDS: dict[str, tuple[str, str]] = {
     "final_test_mae_n": ("N", "force MAE of the final test episode"),
     "final_test_mae_ratio": ("1", "final test force MAE / mean reference force"),
     "final_success": ("", "the final test met the threshold"),
+    "transport": ("", "how the session reached the participant: local (coadapt run) or web (coadapt serve)"),
+    **{
+        column: entry
+        for endpoint, slug in ENDPOINT_SLUGS.items()
+        for column, entry in (
+            (f"reached_{slug}", ("", f"participants who reached {endpoint}")),
+            (f"{endpoint}_mean", ("1", f"mean human episodes to {endpoint} over those who reached it")),
+            (f"{endpoint}_sd", ("1", f"sample sd of the human episodes to {endpoint}")),
+            (f"{endpoint}_median", ("1", f"median human episodes to {endpoint}")),
+        )
+    },
     "family": ("", "family of tests (Holm correction within the likert family)"),
     "outcome": ("", "what is compared"),
     "test": ("", "the test and how its p was computed, or why it was not run"),

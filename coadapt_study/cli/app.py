@@ -25,11 +25,13 @@ from coadapt_study.cli import (
     demo,
     devices,
     export,
+    invite,
     power,
     protocol,
     results,
     retrain,
     run,
+    serve,
     simulate,
     sweep,
 )
@@ -80,6 +82,8 @@ def build_app() -> typer.Typer:
     power.register(app)
     results.register(app)
     demo.register(app)
+    serve.register(app)
+    invite.register(app)
     return app
 
 
