@@ -1,8 +1,9 @@
 """The ablation arms of ``coadapt compare`` and ``coadapt simulate --arms``, as one table of records.
 
 Every arm trains the protocol's PPO (same hyper-parameters, one update per episode) on one task with
-the same test schedule (``learning.evaluation``), and stops at its first successful test or at the
-cap. The arms differ only in who adds force during the human phase (the task block's
+the same test schedule (``learning.evaluation``), and stops at its sustained success (the first of
+``learning.evaluation.sustain_tests`` + 1 consecutive passing tests, :mod:`coadapt_study.learning.success`)
+or at the cap. The arms differ only in who adds force during the human phase (the task block's
 ``max_episodes``) and what PPO learns from it; afterwards every arm continues autonomously. The
 planner, the runner, the reports and ``--help`` are built from :data:`ARM_SPECS` (which imports nothing
 heavy: the CLI reads it at start-up).

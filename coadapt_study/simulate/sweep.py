@@ -35,7 +35,7 @@ from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.simulate.arm_report import comparison_frame
 from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
-from coadapt_study.simulate.arm_specs import REFERENCE_ARM
+from coadapt_study.simulate.arm_specs import ARMS, REFERENCE_ARM
 from coadapt_study.simulate.compare import SETTINGS_FILE as COMPARISON_SETTINGS
 from coadapt_study.simulate.compare import (
     ComparisonOptions,
@@ -187,11 +187,23 @@ def write_sweep(
     for endpoint, table in per_endpoint.items():
         files += sweep_figures(
             table.drop(columns=["cell"]), out / FIGURES_DIR, keys=[a.key for a in axes],
-            stem=f"sweep_{ENDPOINT_SLUGS[endpoint]}",
+            stem=f"sweep_{ENDPOINT_SLUGS[endpoint]}", caption=figure_caption(result, frame, endpoint),
         )  # fmt: skip
     atomic_write_text(out / WORDS_FILE, sweep_markdown(ratios, axes), replace=True)  # derived: rewritten
     files.append(out / WORDS_FILE)
     return files
+
+
+def figure_caption(result: SweepResult, frame: pd.DataFrame, endpoint: str) -> str:
+    """A ratio figure's caption: the endpoint, and the importance rule of each arm that stores the
+    superposed action (an arm's own rule, or the cells' ``learning.coadaptive.importance``)."""
+    protocol_rules = sorted({c.source.load().learning.coadaptive.importance for c in result.cells})
+    rules = [
+        f"{arm}: {'/'.join(protocol_rules) if ARMS[arm].importance == 'protocol' else ARMS[arm].importance}"
+        for arm in dict.fromkeys(frame["arm"])
+        if arm in ARMS and ARMS[arm].store_executed
+    ]
+    return f"endpoint: {endpoint}" + (f"; importance rule: {', '.join(rules)}" if rules else "")
 
 
 def sweep_markdown(ratios: pd.DataFrame, axes: tuple[GridAxis, ...]) -> str:
