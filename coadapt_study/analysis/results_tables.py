@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import re
 import shlex
-import shutil
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +32,7 @@ from pathlib import Path
 import pandas as pd
 
 from coadapt_study.errors import AnalysisError
+from coadapt_study.recording.atomic import atomic_write_bytes, atomic_write_text, read_regular_bytes
 
 OPEN = "<!-- results table:"
 CLOSE = "<!-- end results table -->"
@@ -171,7 +171,7 @@ def render_file(page: Path, root: Path) -> bool:
     text = page.read_text(encoding="utf-8")
     new = render_text(text, root, str(page))
     if new != text:
-        page.write_text(new, encoding="utf-8")
+        atomic_write_text(page, new, replace=True)
     return new != text
 
 
@@ -232,10 +232,12 @@ def ship_results(
     target.mkdir(parents=True, exist_ok=True)
     written = []
     for path in [*tables, *(source / n for n in SHIPPED_SETTINGS if (source / n).is_file())]:
-        shutil.copyfile(path, target / path.name)
+        atomic_write_bytes(target / path.name, read_regular_bytes(path), replace=True)
         written.append(target / path.name)
     readme = target / RESULT_README
-    readme.write_text(_readme(target.name, command, rule, endpoint, [p.name for p in written]), "utf-8")
+    atomic_write_text(
+        readme, _readme(target.name, command, rule, endpoint, [p.name for p in written]), replace=True
+    )
     return [*written, readme]
 
 

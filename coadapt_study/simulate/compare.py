@@ -25,7 +25,7 @@ from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.records import ARM_RUNS_DIR
@@ -219,7 +219,7 @@ def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int
         return files
     frame = comparison_frame(outcomes)
     stats = comparison_stats(frame, caps, source=str(table))
-    stats.to_csv(out / STATS_FILE, index=False)
+    atomic_write_with(out / STATS_FILE, lambda tmp: stats.to_csv(tmp, index=False), replace=True)
     files.append(out / STATS_FILE)
     k = outcomes[0].sustain_tests if len({o.sustain_tests for o in outcomes}) == 1 else None
     for task in sorted({o.task for o in outcomes}):

@@ -30,7 +30,7 @@ from coadapt_study.analysis.comparison import ratio_to_reference, sweep_figures
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS, endpoint_words
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.recording.atomic import atomic_write_text
+from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.simulate.arm_report import comparison_frame
@@ -171,7 +171,7 @@ def write_sweep(
     """``sweep.csv``, ``sweep_stats.csv``, the figures and ``sweep.md`` (module docstring)."""
     out = result.out
     frame = sweep_frame(result, axes)
-    frame.to_csv(out / SWEEP_FILE, index=False)
+    atomic_write_with(out / SWEEP_FILE, lambda tmp: frame.to_csv(tmp, index=False), replace=True)
     files = [out / SWEEP_FILE]
     if frame.empty or REFERENCE_ARM not in set(frame["arm"]):
         return files
@@ -182,7 +182,7 @@ def write_sweep(
     }
     ratios = pd.concat([r.assign(endpoint=e) for e, r in per_endpoint.items()], ignore_index=True)
     ratios = ratios[["endpoint", *(c for c in ratios.columns if c != "endpoint")]]
-    ratios.to_csv(out / STATS_FILE, index=False)
+    atomic_write_with(out / STATS_FILE, lambda tmp: ratios.to_csv(tmp, index=False), replace=True)
     files.append(out / STATS_FILE)
     for endpoint, table in per_endpoint.items():
         files += sweep_figures(
