@@ -152,6 +152,7 @@ def generate_cohort(
                 "git_commit": None,
                 "seeds": {"base": seed * 1000 + i, **{f"task{t}": seed * 1000 + i for t in limits}},
                 "device": "synthetic",
+                "transport": "local",
                 "condition_label": cond.label,
                 "vibrotactile": cond.vibrotactile,
                 "started_at": started.isoformat(),
