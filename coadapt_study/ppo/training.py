@@ -22,6 +22,7 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
+from coadapt_study.errors import RecordingError
 from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.trace import EpisodeSummary, EpisodeTrace
@@ -187,8 +188,15 @@ class EpisodeTrainer:
 
     # -- persistence -------------------------------------------------------------------------------
     def save(self, path: Path) -> None:
-        """Write the SB3 model zip (loadable with ``PPO.load`` / ``CoAdaptivePPO.load``)."""
-        self.model.save(path)
+        """Write the SB3 model zip (loadable with ``PPO.load`` / ``CoAdaptivePPO.load``).
+
+        Raises:
+            RecordingError: the zip could not be written (a full disk, a read-only folder), naming it.
+        """
+        try:
+            self.model.save(path)
+        except OSError as exc:  # SB3's zip writer names no file: say which one
+            raise RecordingError(f"{path}: the model could not be written ({exc.strerror or exc})") from exc
 
     def rng_state(self) -> dict[str, Any]:
         """Every random state training depends on (torch, numpy global, random, env), for exact resume."""
