@@ -195,15 +195,15 @@ def write_sweep(
 
 
 def figure_caption(result: SweepResult, frame: pd.DataFrame, endpoint: str) -> str:
-    """A ratio figure's caption: the endpoint, and the importance rule of each arm that stores the
-    superposed action (an arm's own rule, or the cells' ``learning.coadaptive.importance``)."""
+    """A ratio figure's caption: the endpoint, and on a second line the importance rule of each arm that
+    stores the superposed action (an arm's own rule, or the cells' ``learning.coadaptive.importance``)."""
     protocol_rules = sorted({c.source.load().learning.coadaptive.importance for c in result.cells})
     rules = [
         f"{arm}: {'/'.join(protocol_rules) if ARMS[arm].importance == 'protocol' else ARMS[arm].importance}"
         for arm in dict.fromkeys(frame["arm"])
         if arm in ARMS and ARMS[arm].store_executed
     ]
-    return f"endpoint: {endpoint}" + (f"; importance rule: {', '.join(rules)}" if rules else "")
+    return f"endpoint: {endpoint}" + (f"\nimportance rule: {', '.join(rules)}" if rules else "")
 
 
 def sweep_markdown(ratios: pd.DataFrame, axes: tuple[GridAxis, ...]) -> str:
