@@ -41,11 +41,11 @@ from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.learning.actions import ActionMap
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.learning.observation_builder import ObservationBuilder
-from coadapt_study.learning.reward import RewardFunction, RewardTerms
+from coadapt_study.learning.reward import RewardFunction
 from coadapt_study.loop import ControlLoop, LoopStats
 from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.protocol.schema import Protocol
-from coadapt_study.recording.records import CHANNEL_DEFAULTS, REWARD_TERMS, TICK_FIELDS
+from coadapt_study.recording.records import CHANNEL_DEFAULTS, TICK_FIELDS
 
 #: Keys of every step's ``info`` (besides gymnasium's own): the record's tick fields (but the channel's
 #: rumble and dominance) and the env's own diagnostics.
@@ -53,7 +53,6 @@ INFO_KEYS: tuple[str, ...] = (
     *(name for name in TICK_FIELDS if name not in CHANNEL_DEFAULTS), "z_ref_m", "saturated_ticks", "diverged",
     "action_shift",
 )  # fmt: skip
-assert RewardTerms._fields == REWARD_TERMS, "reward terms differ from the record's columns"
 
 
 class CoAdaptEnv(gym.Env):

@@ -6,11 +6,12 @@ changes what PPO does, so none has a default: a protocol spells each one out.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, create_model, model_validator
 
 from coadapt_study.protocol.base import Bool, Float, Int, StrictModel
+from coadapt_study.reward_terms import REWARD_TERMS, RewardSetting
 
 #: A reward weight: non-negative, at most 1e3 per unit of its loss.
 Weight = Annotated[Float, Field(ge=0, le=1e3)]
@@ -65,32 +66,35 @@ class ActionConfig(StrictModel):
         return self
 
 
-class RewardConfig(StrictModel):
-    """Eqs. 8-12. Penalties ``-w_i L_delta_i(x)`` (Huber), the band term ``+w5 exp(-(F-mu)^2/(2 s^2))``.
+def _bounded(setting: RewardSetting) -> Any:
+    """The pydantic type of one term setting: a strict finite float within the table's bounds."""
+    low = {"gt" if setting.exclusive_low else "ge": setting.low} if setting.low is not None else {}
+    high = {"le": setting.high} if setting.high is not None else {}
+    return Annotated[Float, Field(**low, **high, description=setting.description)]
 
-    ``delta_force_n`` (N), ``delta_position_m`` (m), ``delta_force_rate_n_s`` (N/s), ``delta_velocity_m_s``
-    (m/s). Weights are per unit of the Huber loss of that quantity (e.g. 1/N^2 for the force term).
-    The band's midpoint ``mu`` is the reference force (``band_mu_offset_n`` shifts it) and ``band_sigma_n``
-    its width (N).
+
+def _term_fields() -> dict[str, Any]:
+    """Every term's weight, then every term's further settings, as ``create_model`` fields (table order)."""
+    weights = {
+        t.config_key: (Annotated[Weight, Field(description=t.weight_description)], ...) for t in REWARD_TERMS
+    }
+    settings = {s.key: (_bounded(s), ...) for t in REWARD_TERMS for s in t.settings}
+    return weights | settings
+
+
+#: The reward terms' keys under ``learning.reward``, built from the table of :mod:`coadapt_study.reward_terms`.
+_RewardTermKeys = create_model("_RewardTermKeys", __base__=StrictModel, **_term_fields())
+
+
+class RewardConfig(_RewardTermKeys):
+    """Eqs. 8-12: each term's weight and settings, then the divergence penalty.
+
+    The terms' keys (their weights ``w_*``, then their settings: Huber deltas in the unit of their quantity,
+    the band's midpoint offset and width in N), with their descriptions and bounds, come from the table of
+    reward terms (``coadapt_study/reward_terms.py``). Weights are per unit of the Huber loss of their
+    quantity (e.g. 1/N^2 for the force term).
     """
 
-    w_force: Weight = Field(description="eq. 8 weight, per N^2 of Huber loss of F_ref - F_z")
-    w_position: Weight = Field(description="eq. 9 weight, per m^2 of Huber loss of z_ref - z")
-    w_force_rate: Weight = Field(description="eq. 10 weight, per (N/s)^2 of Huber loss of dF_z/dt")
-    w_velocity: Weight = Field(description="eq. 11 weight, per (m/s)^2 of Huber loss of z velocity")
-    w_band: Weight = Field(description="eq. 12: peak of the force-band Gaussian (reward per tick)")
-    delta_force_n: Scale = Field(description="Huber delta of the force term, N")
-    delta_position_m: Annotated[Float, Field(gt=0, le=1.0)] = Field(
-        description="Huber delta of the position term, m"
-    )
-    delta_force_rate_n_s: Scale = Field(description="Huber delta of the force-rate term, N/s")
-    delta_velocity_m_s: Annotated[Float, Field(gt=0, le=10.0)] = Field(
-        description="Huber delta of the velocity term, m/s"
-    )
-    band_mu_offset_n: Annotated[Float, Field(ge=-500, le=500)] = Field(
-        description="the band's midpoint mu = F_ref + offset, N"
-    )
-    band_sigma_n: Annotated[Float, Field(gt=0, le=500)] = Field(description="the band's width sigma, N")
     divergence_penalty: Annotated[Float, Field(ge=0, le=1e6)] = Field(
         description="subtracted once when the simulation diverges (the episode is terminated)"
     )

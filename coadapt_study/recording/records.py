@@ -20,6 +20,7 @@ scaled by the operational-space inertia Lambda, so the physical stiffness is ``L
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import astuple, dataclass, fields
 from enum import StrEnum
 from pathlib import Path
@@ -28,6 +29,8 @@ from typing import Any
 from coadapt_study.errors import RecordingError
 from coadapt_study.recording.atomic import read_regular_bytes
 from coadapt_study.recording.columns import Column, FieldDoc, column, record_columns, table
+from coadapt_study.reward_terms import REWARD_TERMS as TERM_TABLE
+from coadapt_study.reward_terms import TERM_NAMES
 
 #: Files of one participant folder (relative to ``participants/<ID>/``).
 MANIFEST_FILE = "manifest.json"
@@ -138,30 +141,38 @@ _STAMPS: dict[str, tuple[str, str]] = {
     "phase": ("", f"episode phase: {_phases_text()}"),
     "episode": ("", "episode number, 1-based within (task, phase)"),
 }
-#: The reward terms of eqs. 8-12 (REWARD_TERMS), each a column of the steps and episode files.
-_REWARD_TERM_TEXT: dict[str, str] = {
-    "r_force": "force-tracking reward term (eq. 8, weighted)",
-    "r_position": "position reward term (eq. 9)",
-    "r_force_rate": "force-rate penalty term (eq. 10)",
-    "r_velocity": "velocity penalty term (eq. 11)",
-    "r_band": "force-band reward term (eq. 12)",
-}
-
-
 def _stamp(name: str) -> Any:
     return column(*_STAMPS[name])
 
 
-def _term(name: str, suffix: str = "") -> Any:
-    return column("1", _REWARD_TERM_TEXT[name] + suffix)
+def _with_reward_terms(after: str, suffix: str = "") -> Callable[[type], type]:
+    """Insert one float field per row of the reward-term table (:mod:`coadapt_study.reward_terms`, in its
+    order) after the field ``after`` of the decorated class, before ``dataclass`` reads its fields: each
+    documented with the term's unit and description, plus ``suffix`` (how the file aggregates it)."""
+
+    def insert(cls: type) -> type:
+        annotations: dict[str, Any] = {}
+        for name, kind in cls.__annotations__.items():
+            annotations[name] = kind
+            if name == after:
+                for term in TERM_TABLE:
+                    annotations[term.name] = "float"
+                    setattr(cls, term.name, column(term.unit, term.description + suffix))
+        cls.__annotations__ = annotations
+        return cls
+
+    return insert
 
 
 @dataclass(slots=True)
+@_with_reward_terms(after="reward")
 class StepRecord:
     """One agent tick (default 50 Hz). Every row is stamped with participant, task, phase and episode.
 
     Each field's unit and description are its metadata (:func:`column`); :data:`STEP_FIELD_DOCS`, the
     Parquet field metadata, the data package and the documentation's data reference are built from them.
+    One float field per reward term (:data:`REWARD_TERMS`, from the table of
+    :mod:`coadapt_study.reward_terms`) follows ``reward``: the term's weighted value at this tick.
     """
 
     participant: str = _stamp("participant")
@@ -190,11 +201,6 @@ class StepRecord:
     rumble: float = column("1", "vibrotactile intensity sent to the pad, 0..1 (0 in a condition without)")
     dominance_running: float = column("1", "windowed dominance score C (eq. 14), 0 human .. 1 robot")
     reward: float = column("1", "total reward of this tick")
-    r_force: float = _term("r_force")
-    r_position: float = _term("r_position")
-    r_force_rate: float = _term("r_force_rate")
-    r_velocity: float = _term("r_velocity")
-    r_band: float = _term("r_band")
     tool_x_m: float = column("m", "tool tip x position, world frame")
     tool_y_m: float = column("m", "tool tip y position, world frame")
     tool_z_m: float = column("m", "tool tip z position, world frame (+z up)")
@@ -263,15 +269,18 @@ def vector_field_of(column: str) -> tuple[str, int] | None:
     return (m[1], int(m[2])) if m else None
 
 
-#: Reward-term columns shared by step and episode files (eqs. 8-12, in that order).
-REWARD_TERMS: tuple[str, ...] = tuple(_REWARD_TERM_TEXT)
+#: Reward-term columns shared by the steps, episode and run files: the names of the reward-term table's
+#: rows (:mod:`coadapt_study.reward_terms`), in its order.
+REWARD_TERMS: tuple[str, ...] = TERM_NAMES
 
 
 @dataclass(frozen=True, slots=True)
+@_with_reward_terms(after="episode_return", suffix=", summed over the episode")
 class EpisodeRecord:
     """One row of ``episodes.csv``: a finished episode. Field order is the file's column order; the
     field ``episode_return`` is the column ``return`` (a Python keyword), see :meth:`row`. Units and
-    descriptions are field metadata, as in :class:`StepRecord`."""
+    descriptions are field metadata, as in :class:`StepRecord`. One float field per reward term
+    (:data:`REWARD_TERMS`) follows ``episode_return``: the term summed over the episode."""
 
     participant: str = _stamp("participant")
     session: int = _stamp("session")
@@ -281,11 +290,6 @@ class EpisodeRecord:
     episode: int = _stamp("episode")
     steps: int = column("", "agent ticks in the episode")
     episode_return: float = column("1", "sum of the tick rewards", column="return")
-    r_force: float = _term("r_force", ", summed over the episode")
-    r_position: float = _term("r_position", ", summed over the episode")
-    r_force_rate: float = _term("r_force_rate", ", summed over the episode")
-    r_velocity: float = _term("r_velocity", ", summed over the episode")
-    r_band: float = _term("r_band", ", summed over the episode")
     dominance: float = column(
         "1", "dominance score C (eq. 14) over the episode's F_AI and F_human signals (RMS); 1.0 without human"
     )
@@ -324,7 +328,6 @@ EPISODE_COLUMNS: list[str] = [EpisodeRecord.column_of(f.name) for f in fields(Ep
 EPISODE_DTYPES: dict[str, str] = {
     EpisodeRecord.column_of(f.name): _PANDAS_DTYPES[str(f.type)] for f in fields(EpisodeRecord)
 }
-assert [c for c in EPISODE_COLUMNS if c.startswith("r_")] == list(REWARD_TERMS), "EpisodeRecord terms"
 
 #: Registry statuses (``participants.csv``'s ``status``) and what each means.
 REGISTRY_STATUSES: dict[str, str] = {
@@ -402,7 +405,7 @@ RUN_CURVE_FIELDS: tuple[Column, ...] = table(
     ("episode", "integer", "",
      "training episode, 1-based (for a retrain: counted from the start of the autonomous phase)"),
     ("return", "number", "1", "sum of the episode's tick rewards"),
-    *((t, "number", "1", f"{_REWARD_TERM_TEXT[t]}, mean over the episode's ticks") for t in REWARD_TERMS),
+    *((t.name, "number", t.unit, f"{t.description}, mean over the episode's ticks") for t in TERM_TABLE),
     ("stiffness_z_mean", "number", "1/s^2", "mean K_p,z over the episode"),
     ("f_ai_mean_n", "number", "N", "mean AI z press over the episode"),
     ("test_mae_n", "number", "N", "force MAE of the deterministic test episode run after this episode"),
