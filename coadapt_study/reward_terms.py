@@ -84,9 +84,7 @@ REWARD_TERMS: tuple[RewardTerm, ...] = (
         unit="1",
         config_key="w_force",
         weight_description="eq. 8 weight, per N^2 of Huber loss of F_ref - F_z",
-        settings=(
-            RewardSetting("delta_force_n", "Huber delta of the force term, N", 0, SCALE_HIGH, True),
-        ),
+        settings=(RewardSetting("delta_force_n", "Huber delta of the force term, N", 0, SCALE_HIGH, True),),
         fake_weight=0.6,
     ),
     RewardTerm(

@@ -8,8 +8,23 @@ from pathlib import Path
 TESTS = Path(__file__).resolve().parent
 PACKAGE = TESTS.parent / "coadapt_study"
 
-#: Test doubles and fixtures that many modules use: each must have exactly one definition under tests/.
-SHARED_HELPERS = ("FakeClock", "FakeDisplay", "FakePlant", "ListDevice", "virtual_pad", "pygame_events")
+#: Test doubles, test data and fixtures that many modules use: each must have exactly one definition under
+#: tests/ and the package's test helpers (coadapt_study/testing/).
+SHARED_HELPERS = (
+    "FakeClock",
+    "FakeDisplay",
+    "FakePlant",
+    "ListDevice",
+    "virtual_pad",
+    "pygame_events",
+    "write_short_protocol",
+    "write_scripted_device",
+    "questionnaire_answers",
+    "free_port",
+    "generate_cohort",
+)
+#: The package's test helpers, shared by the tests and the benchmarks.
+TESTING = PACKAGE / "testing"
 
 #: Test modules allowed at the top level of tests/, each with what it tests: a top-level module of the
 #: package, or the package (or the test tree) as a whole; anything else belongs in a package's folder.
@@ -48,10 +63,10 @@ def _test_folders() -> list[Path]:
 
 def test_each_shared_helper_is_defined_exactly_once() -> None:
     where: dict[str, list[str]] = {name: [] for name in SHARED_HELPERS}
-    for path in _python_files():
+    for path in [*_python_files(), *TESTING.glob("*.py")]:
         for name in _definitions(path):
             if name in where:
-                where[name].append(str(path.relative_to(TESTS)))
+                where[name].append(str(path.relative_to(TESTS.parent)))
     wrong = {name: paths for name, paths in where.items() if len(paths) != 1}
     assert wrong == {}, f"shared test helpers defined other than once: {wrong}"
 

@@ -32,6 +32,7 @@ from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     EPISODES_FILE,
     EVENTS_FILE,
+    REWARD_TERMS,
     STEPS_DIR,
     parse_steps_filename,
 )
@@ -47,10 +48,7 @@ _NOTABLE_EVENTS = {
     "orphan_renamed": "{file} of an unfinished episode was set aside on resume",
 }
 #: ``episodes.csv`` columns the recorder always writes as finite numbers (a NaN or inf is not its own).
-FINITE_EPISODE_COLUMNS = (
-    "steps", "return", "r_force", "r_position", "r_force_rate", "r_velocity", "r_band", "force_mae_n",
-    "duration_s",
-)  # fmt: skip
+FINITE_EPISODE_COLUMNS = ("steps", "return", *REWARD_TERMS, "force_mae_n", "duration_s")
 #: The stamp columns of a steps file that must agree with its name (task, phase, episode).
 STEP_STAMPS = ("task", "phase", "episode")
 

@@ -16,12 +16,8 @@ from coadapt_study.learning.success import ENDPOINT_SLUGS
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.columns import FieldDoc
 from coadapt_study.recording.datapackage import package_json, table_package
-from coadapt_study.recording.records import (
-    DATAPACKAGE_FILE,
-    EPISODE_FIELD_DOCS,
-    QUESTIONNAIRE_FIELD_DOCS,
-    STEP_FIELD_DOCS,
-)
+from coadapt_study.recording.dictionary import EPISODE_FIELD_DOCS, QUESTIONNAIRE_FIELD_DOCS, STEP_FIELD_DOCS
+from coadapt_study.recording.records import DATAPACKAGE_FILE
 
 #: (unit, description) of the derived columns of the analysis tables.
 ANALYSIS_FIELDS: dict[str, tuple[str, str]] = {

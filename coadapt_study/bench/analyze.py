@@ -1,7 +1,7 @@
 """``coadapt bench analyze``: time :func:`~coadapt_study.analysis.api.analyze` on a synthetic cohort.
 
 The cohort is written as real files by the recorder, built from the shipped protocol (see
-:mod:`coadapt_study.bench.fake_cohort`), into a temporary folder that is removed afterwards: on a RAM
+:mod:`coadapt_study.testing.fake_cohort`), into a temporary folder that is removed afterwards: on a RAM
 disk when there is one, because the recorder fsyncs every appended line (milliseconds each on a disk,
 nothing on tmpfs) and only the analysis is timed.
 """
@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.bench.fake_cohort import generate_cohort
+from coadapt_study.testing.fake_cohort import generate_cohort
 
 REPEATS = 3
 #: Scratch space for the generated cohort when it exists and is writable (Linux's tmpfs).

@@ -1,6 +1,6 @@
 """``coadapt bench export``: the Minari export's speed and size on a 10-participant synthetic cohort.
 
-The cohort is written by the real recorder (:mod:`coadapt_study.bench.fake_cohort`) with the shipped
+The cohort is written by the real recorder (:mod:`coadapt_study.testing.fake_cohort`) with the shipped
 protocol's block limits and episode lengths, into a temporary folder (on the RAM disk when there is one,
 see :func:`~coadapt_study.bench.analyze.scratch_dir`); only :func:`export_minari` is timed.
 """
@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 from coadapt_study.bench.analyze import scratch_dir
-from coadapt_study.bench.fake_cohort import generate_cohort
+from coadapt_study.testing.fake_cohort import generate_cohort
 from coadapt_study.export.minari_dataset import export_minari
 
 

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import math
 import resource
-import socket
 import subprocess
 import sys
 import tempfile
@@ -44,6 +43,7 @@ import pandas as pd
 from coadapt_study.recording.records import WEB_TICKS_FILE
 from coadapt_study.serve.client import synthetic_client
 from coadapt_study.serve.server import ServeOptions, load_online_protocol, make_server, synthetic_links
+from coadapt_study.testing.ports import free_port
 
 
 def session_sets(episodes: int) -> tuple[str, ...]:
@@ -53,12 +53,6 @@ def session_sets(episodes: int) -> tuple[str, ...]:
         "study.blocks.0.questionnaire_after=post_task2",
         "study.blocks.1.selected_only=true",
     )
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _quantiles(values: pd.Series) -> dict[str, float | None]:
@@ -84,7 +78,7 @@ def bench_serve(sessions: int, episodes: int = 2, protocol_path: Path | None = N
     sets = session_sets(episodes)
     protocol = load_online_protocol(protocol_path, sets)
     folder = Path(data) if data is not None else Path(tempfile.mkdtemp(prefix="coadapt-bench-serve-"))
-    opts = ServeOptions(data=folder, protocol_path=protocol_path, overrides=sets, port=_free_port())
+    opts = ServeOptions(data=folder, protocol_path=protocol_path, overrides=sets, port=free_port())
     server = make_server(opts)
     thread = threading.Thread(target=server.run, daemon=True, name="bench-serve")
     thread.start()

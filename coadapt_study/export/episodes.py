@@ -24,14 +24,9 @@ import numpy as np
 import pandas as pd
 
 from coadapt_study.errors import ExportError
+from coadapt_study.recording.dictionary import step_field_doc
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_steps
-from coadapt_study.recording.records import (
-    EPISODES_FILE,
-    Phase,
-    step_field_doc,
-    vector_columns,
-    vector_field_of,
-)
+from coadapt_study.recording.records import EPISODES_FILE, Phase, vector_columns, vector_field_of
 
 #: Per-tick fields carried in a dataset's ``infos`` (index t + 1 is tick t; index 0, the reset, is NaN).
 INFO_FIELDS: tuple[str, ...] = ("action_ai", "f_human_n", "f_ai_n", "f_meas_n", "f_ref_n", "rumble",

@@ -82,7 +82,7 @@ def _term_fields() -> dict[str, Any]:
     return weights | settings
 
 
-#: The reward terms' keys under ``learning.reward``, built from the table of :mod:`coadapt_study.reward_terms`.
+#: The reward terms' keys under ``learning.reward``, built from the table (:mod:`coadapt_study.reward_terms`).
 _RewardTermKeys = create_model("_RewardTermKeys", __base__=StrictModel, **_term_fields())
 
 

@@ -4,18 +4,28 @@ A record dataclass (:class:`~coadapt_study.recording.records.StepRecord`,
 :class:`~coadapt_study.recording.records.EpisodeRecord`) declares each field with :func:`column`, which
 keeps the unit and the description in the field's metadata; :func:`record_columns` reads them back as
 :class:`Column` values. Files without a record dataclass (questionnaires, the registry, run curves) list
-their :class:`Column` values directly. Everything else (the data dictionaries of ``records.py``, the
-Parquet field metadata, the Frictionless descriptors, the documentation's data reference) is derived.
+their :class:`Column` values directly. The reward terms' columns are the rows of the reward-term table
+(:mod:`coadapt_study.reward_terms`), inserted into a record by :func:`with_reward_terms`. Everything
+else (the data dictionary of ``dictionary.py``, the Parquet field metadata, the Frictionless
+descriptors, the documentation's data reference) is derived.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from typing import Any, NamedTuple
 
+from coadapt_study.reward_terms import REWARD_TERMS
+
 #: Table-Schema type of a record field's annotation (a vector field's elements are numbers).
-TABLE_TYPES: dict[str, str] = {"str": "string", "int": "integer", "float": "number", "bool": "boolean",
-                               "tuple": "number"}  # fmt: skip
+TABLE_TYPES: dict[str, str] = {
+    "str": "string",
+    "int": "integer",
+    "float": "number",
+    "bool": "boolean",
+    "tuple": "number",
+}
 
 
 class FieldDoc(NamedTuple):
@@ -53,6 +63,25 @@ def column(unit: str, description: str, **options: Any) -> Any:
     if "column" in options:
         metadata["column"] = options.pop("column")
     return field(metadata=metadata, **options)
+
+
+def with_reward_terms(after: str, suffix: str = "") -> Callable[[type], type]:
+    """Insert one float field per row of the reward-term table (:mod:`coadapt_study.reward_terms`, in its
+    order) after the field ``after`` of the decorated class, before ``dataclass`` reads its fields: each
+    documented with the term's unit and description, plus ``suffix`` (how the file aggregates it)."""
+
+    def insert(cls: type) -> type:
+        annotations: dict[str, Any] = {}
+        for name, kind in cls.__annotations__.items():
+            annotations[name] = kind
+            if name == after:
+                for term in REWARD_TERMS:
+                    annotations[term.name] = "float"
+                    setattr(cls, term.name, column(term.unit, term.description + suffix))
+        cls.__annotations__ = annotations
+        return cls
+
+    return insert
 
 
 def record_columns(record: type) -> tuple[Column, ...]:

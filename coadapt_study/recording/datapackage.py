@@ -23,26 +23,41 @@ import pyarrow.parquet as pq
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.recording.columns import FieldDoc
-from coadapt_study.recording.records import (
+from coadapt_study.recording.dictionary import (
     EPISODE_FIELD_DOCS,
+    FILE_DESCRIPTIONS,
+    QUESTIONNAIRE_FIELD_DOCS,
+    step_field_doc,
+)
+from coadapt_study.recording.records import (
     EPISODES_FILE,
     EVENTS_FILE,
-    FILE_DESCRIPTIONS,
     MANIFEST_FILE,
-    QUESTIONNAIRE_FIELD_DOCS,
     QUESTIONNAIRES_FILE,
     STEPS_DIR,
-    step_field_doc,
 )
 
 #: Distributions whose versions every manifest records (besides Python).
 VERSIONED_DISTRIBUTIONS: tuple[str, ...] = (
-    "numpy", "mujoco", "pin", "torch", "stable-baselines3", "gymnasium", "pygame-ce",
-)  # fmt: skip
+    "numpy",
+    "mujoco",
+    "pin",
+    "torch",
+    "stable-baselines3",
+    "gymnasium",
+    "pygame-ce",
+)
 
 PROFILE = "data-package"
-_ARROW_TO_TABLE = {"string": "string", "large_string": "string", "int64": "integer", "double": "number",
-                   "bool": "boolean", "float": "number", "int32": "integer"}  # fmt: skip
+_ARROW_TO_TABLE = {
+    "string": "string",
+    "large_string": "string",
+    "int64": "integer",
+    "double": "number",
+    "bool": "boolean",
+    "float": "number",
+    "int32": "integer",
+}
 
 
 def software_versions() -> dict[str, str | None]:
@@ -175,8 +190,13 @@ def table_package(
         fields = _documented(_csv_header(path), docs, path)
         rel = Path(path).relative_to(folder).as_posix()
         resources.append(tabular_resource(rel, "csv", fields, f"{name} table", name=resource_name(name)))
-    return {"profile": PROFILE, "name": resource_name(title), "title": title, "description": description,
-            "resources": resources}  # fmt: skip
+    return {
+        "profile": PROFILE,
+        "name": resource_name(title),
+        "title": title,
+        "description": description,
+        "resources": resources,
+    }
 
 
 def package_json(descriptor: Mapping[str, Any]) -> str:

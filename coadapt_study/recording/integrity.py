@@ -143,10 +143,14 @@ def _read_bounded(path: Path, limit: int) -> bytes:
 #: The globals a cloudpickled SB3 attribute may name to be read here: NumPy arrays and dtypes (of plain
 #: numbers) and deques (SB3's episode-info buffers). Nothing else resolves, so nothing else can run.
 _SAFE_GLOBALS = {
-    ("numpy._core.numeric", "_frombuffer"), ("numpy.core.numeric", "_frombuffer"),
-    ("numpy._core.multiarray", "_reconstruct"), ("numpy.core.multiarray", "_reconstruct"),
-    ("numpy", "ndarray"), ("numpy", "dtype"), ("collections", "deque"),
-}  # fmt: skip
+    ("numpy._core.numeric", "_frombuffer"),
+    ("numpy.core.numeric", "_frombuffer"),
+    ("numpy._core.multiarray", "_reconstruct"),
+    ("numpy.core.multiarray", "_reconstruct"),
+    ("numpy", "ndarray"),
+    ("numpy", "dtype"),
+    ("collections", "deque"),
+}
 
 
 class _DataUnpickler(pickle.Unpickler):

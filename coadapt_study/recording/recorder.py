@@ -143,9 +143,13 @@ class ParticipantRecorder(CheckpointFiles):
     def episode_identity(self, task: int, phase: str, episode: int) -> dict[str, Any]:
         """The fields that name an episode in ``episodes.csv`` (the first six of :class:`EpisodeRecord`)."""
         return {
-            "participant": self.participant, "session": self.session, "condition": self.condition,
-            "task": task, "phase": phase, "episode": episode,
-        }  # fmt: skip
+            "participant": self.participant,
+            "session": self.session,
+            "condition": self.condition,
+            "task": task,
+            "phase": phase,
+            "episode": episode,
+        }
 
     # --- opening ---------------------------------------------------------------------------------------
     def create(self, manifest: Mapping[str, Any], *, resume: bool = False) -> ResumeReport:
@@ -368,8 +372,14 @@ class ParticipantRecorder(CheckpointFiles):
             raise RecordingError(f"finish: {_key_name(self._episode_key)} is still open")
         self.event("session_ended", status=status, **fields)
         manifest = read_manifest(self.folder)
-        manifest.update({**(manifest_fields or {}), "ended_at": utc_now_iso(), "status": status,
-                         "last_session": self.session})  # fmt: skip
+        manifest.update(
+            {
+                **(manifest_fields or {}),
+                "ended_at": utc_now_iso(),
+                "status": status,
+                "last_session": self.session,
+            }
+        )
         text = _to_json(manifest, where=str(self.folder / MANIFEST_FILE), indent=2)
         atomic_write_text(self.folder / MANIFEST_FILE, text + "\n", replace=True)
         self.write_datapackage(manifest)

@@ -6,9 +6,10 @@ episode phases (:class:`Phase`), the columns, their types, units and meanings (:
 files), the keys a manifest must hold (:data:`MANIFEST_REQUIRED_KEYS`) and the reader of committed lines
 (:func:`committed_text`). The recorder writes exactly these, the analysis reads exactly these, the env's
 ``info`` carries the tick fields under these names (:data:`TICK_FIELDS`), and the tests check files
-against them. Each column's unit and description are written once, as field metadata; the data
-dictionaries at the end of this module (:data:`STEP_FIELD_DOCS`, :data:`EPISODE_FIELD_DOCS`, ...) are
-derived from them, and so are the Parquet field metadata, the data packages and the docs' data reference.
+against them. Each column's unit and description are written once, as field metadata (the reward terms'
+columns come from the table of :mod:`coadapt_study.reward_terms`); the data dictionary
+(:mod:`.dictionary`) is derived from them, and so are the Parquet field metadata, the data packages and
+the docs' data reference.
 
 Units and signs (see :mod:`coadapt_study`): world frame, +z up; ``f_ai_n``, ``f_human_n`` and
 ``f_press_n`` are press magnitudes in N along -z (>= 0 for the human); ``f_meas_n`` and ``f_ref_n``
@@ -20,7 +21,6 @@ scaled by the operational-space inertia Lambda, so the physical stiffness is ``L
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
 from dataclasses import astuple, dataclass, fields
 from enum import StrEnum
 from pathlib import Path
@@ -28,7 +28,7 @@ from typing import Any
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.recording.atomic import read_regular_bytes
-from coadapt_study.recording.columns import Column, FieldDoc, column, record_columns, table
+from coadapt_study.recording.columns import Column, column, table, with_reward_terms
 from coadapt_study.reward_terms import REWARD_TERMS as TERM_TABLE
 from coadapt_study.reward_terms import TERM_NAMES
 
@@ -41,9 +41,16 @@ EVENTS_FILE = "events.jsonl"
 #: times in ms on the server's clock; the page's send time is converted with the clock offset.
 WEB_TICKS_FILE = "web_ticks.csv"
 WEB_TICK_COLUMNS: tuple[str, ...] = (
-    "session", "task", "episode", "applied_step", "seq",
-    "client_send_ms", "server_recv_ms", "read_ms", "rtt_ms",
-)  # fmt: skip
+    "session",
+    "task",
+    "episode",
+    "applied_step",
+    "seq",
+    "client_send_ms",
+    "server_recv_ms",
+    "read_ms",
+    "rtt_ms",
+)
 STEPS_DIR = "steps"  # steps/task{T}_{phase}_ep{NNN}.parquet
 MODELS_DIR = "models"  # models/task{T}_ep{NNN}.zip, .state.npz (random state), each with its .sha256 record
 REGISTRY_FILE = "participants.csv"  # at the data root, not in a participant folder
@@ -141,35 +148,18 @@ _STAMPS: dict[str, tuple[str, str]] = {
     "phase": ("", f"episode phase: {_phases_text()}"),
     "episode": ("", "episode number, 1-based within (task, phase)"),
 }
+
+
 def _stamp(name: str) -> Any:
     return column(*_STAMPS[name])
 
 
-def _with_reward_terms(after: str, suffix: str = "") -> Callable[[type], type]:
-    """Insert one float field per row of the reward-term table (:mod:`coadapt_study.reward_terms`, in its
-    order) after the field ``after`` of the decorated class, before ``dataclass`` reads its fields: each
-    documented with the term's unit and description, plus ``suffix`` (how the file aggregates it)."""
-
-    def insert(cls: type) -> type:
-        annotations: dict[str, Any] = {}
-        for name, kind in cls.__annotations__.items():
-            annotations[name] = kind
-            if name == after:
-                for term in TERM_TABLE:
-                    annotations[term.name] = "float"
-                    setattr(cls, term.name, column(term.unit, term.description + suffix))
-        cls.__annotations__ = annotations
-        return cls
-
-    return insert
-
-
 @dataclass(slots=True)
-@_with_reward_terms(after="reward")
+@with_reward_terms(after="reward")
 class StepRecord:
     """One agent tick (default 50 Hz). Every row is stamped with participant, task, phase and episode.
 
-    Each field's unit and description are its metadata (:func:`column`); :data:`STEP_FIELD_DOCS`, the
+    Each field's unit and description are its metadata (:func:`column`); the data dictionary, the
     Parquet field metadata, the data package and the documentation's data reference are built from them.
     One float field per reward term (:data:`REWARD_TERMS`, from the table of
     :mod:`coadapt_study.reward_terms`) follows ``reward``: the term's weighted value at this tick.
@@ -208,13 +198,17 @@ class StepRecord:
     # The learning vectors, each written as numbered columns <name>_0 .. <name>_{k-1} (VECTOR_FIELDS);
     # {i} in a description is the element index, {j} the 1-based joint number.
     obs: tuple = column(
-        "1", "element {i} of the agent's (normalised, clipped) observation the action was chosen on "
-        "(start of the tick)", default=()
-    )  # fmt: skip
+        "1",
+        "element {i} of the agent's (normalised, clipped) observation the action was chosen on "
+        "(start of the tick)",
+        default=(),
+    )
     action_ai: tuple = column(
-        "1", "element {i} of the policy's action, normalised: raw sample in training (clipped to +-1 "
-        "before use), the deterministic action in test episodes", default=()
-    )  # fmt: skip
+        "1",
+        "element {i} of the policy's action, normalised: raw sample in training (clipped to +-1 "
+        "before use), the deterministic action in test episodes",
+        default=(),
+    )
     action_exec: tuple = column(
         "1", "element {i} of the executed (AI + human, clipped) action, normalised to [-1, 1]", default=()
     )
@@ -275,7 +269,7 @@ REWARD_TERMS: tuple[str, ...] = TERM_NAMES
 
 
 @dataclass(frozen=True, slots=True)
-@_with_reward_terms(after="episode_return", suffix=", summed over the episode")
+@with_reward_terms(after="episode_return", suffix=", summed over the episode")
 class EpisodeRecord:
     """One row of ``episodes.csv``: a finished episode. Field order is the file's column order; the
     field ``episode_return`` is the column ``return`` (a Python keyword), see :meth:`row`. Units and
@@ -402,8 +396,12 @@ RUN_MODEL_FILE = "model.zip"  # SB3 PPO model, loadable with PPO.load
 
 #: ``learning_curve.csv``: test columns are empty except on the episodes after which a test ran.
 RUN_CURVE_FIELDS: tuple[Column, ...] = table(
-    ("episode", "integer", "",
-     "training episode, 1-based (for a retrain: counted from the start of the autonomous phase)"),
+    (
+        "episode",
+        "integer",
+        "",
+        "training episode, 1-based (for a retrain: counted from the start of the autonomous phase)",
+    ),
     ("return", "number", "1", "sum of the episode's tick rewards"),
     *((t.name, "number", t.unit, f"{t.description}, mean over the episode's ticks") for t in TERM_TABLE),
     ("stiffness_z_mean", "number", "1/s^2", "mean K_p,z over the episode"),
@@ -411,7 +409,7 @@ RUN_CURVE_FIELDS: tuple[Column, ...] = table(
     ("test_mae_n", "number", "N", "force MAE of the deterministic test episode run after this episode"),
     ("test_mae_ratio", "number", "1", "test_mae_n / mean reference force"),
     ("success", "boolean", "", "that test met the success threshold (empty: no test after this episode)"),
-)  # fmt: skip
+)
 RUN_CURVE_COLUMNS: list[str] = [c.name for c in RUN_CURVE_FIELDS]
 
 # --- ablation arm runs (``coadapt simulate --arms``) -------------------------------------------------
@@ -423,9 +421,13 @@ ARM_OUTCOME_FILE = "outcome.json"
 #: An arm's ``learning_curve.csv``: a run's columns plus the human's mean press of the episode.
 ARM_CURVE_FIELDS: tuple[Column, ...] = (
     *RUN_CURVE_FIELDS,
-    Column("f_human_mean_n", "number", "N",
-           "mean human z press over the episode (0 outside the human phase and in the ppo_only arm)"),
-)  # fmt: skip
+    Column(
+        "f_human_mean_n",
+        "number",
+        "N",
+        "mean human z press over the episode (0 outside the human phase and in the ppo_only arm)",
+    ),
+)
 ARM_CURVE_COLUMNS: list[str] = [c.name for c in ARM_CURVE_FIELDS]
 
 
@@ -441,63 +443,34 @@ RUN_SUMMARY_FIELDS: tuple[Column, ...] = table(
     ("seed", "integer", "", "the run's seed"),
     ("episodes", "integer", "", "training episodes run"),
     ("episodes_to_first_success", "integer", "", "episode of the first passing test; null if none"),
-    ("episodes_to_sustained_success", "integer", "",
-     "episode of the first test of a run of sustain_tests + 1 consecutive passing tests; null if none"),
+    (
+        "episodes_to_sustained_success",
+        "integer",
+        "",
+        "episode of the first test of a run of sustain_tests + 1 consecutive passing tests; null if none",
+    ),
     ("sustain_tests", "integer", "", "k of the sustained endpoint (learning.evaluation.sustain_tests)"),
     ("prior_episodes", "integer", "", "human-phase episodes before this run (0 for a baseline)"),
-    ("total_episodes_to_first_success", "integer", "",
-     "prior_episodes + episodes_to_first_success (null if none)"),
-    ("total_episodes_to_sustained_success", "integer", "",
-     "prior_episodes + episodes_to_sustained_success (null if none)"),
+    (
+        "total_episodes_to_first_success",
+        "integer",
+        "",
+        "prior_episodes + episodes_to_first_success (null if none)",
+    ),
+    (
+        "total_episodes_to_sustained_success",
+        "integer",
+        "",
+        "prior_episodes + episodes_to_sustained_success (null if none)",
+    ),
     ("final_test_mae_n", "number", "N", "force MAE of the final test episode"),
     ("final_test_mae_ratio", "number", "1", "final_test_mae_n / mean reference force"),
     ("final_success", "boolean", "", "the final test met the success threshold"),
     ("stiffness_z_final", "number", "1/s^2", "mean K_p,z of the final test episode (deterministic policy)"),
     ("f_ai_final_n", "number", "N", "mean AI z press of the final test episode"),
-)  # fmt: skip
+)
 RUN_SUMMARY_KEYS: tuple[str, ...] = tuple(c.name for c in RUN_SUMMARY_FIELDS)
 
 
-# --- the data dictionary, derived from the field metadata above ----------------------------------------
-
-
-#: Every scalar steps column (the vector columns are described by VECTOR_DOCS).
-STEP_FIELD_DOCS: dict[str, FieldDoc] = {
-    c.name: c.doc for c in record_columns(StepRecord) if c.name not in VECTOR_FIELDS
-}
-
-#: The learning vectors: (unit, description) of each element ``<name>_<i>``.
-VECTOR_DOCS: dict[str, tuple[str, str]] = {
-    c.name: (c.unit, c.description) for c in record_columns(StepRecord) if c.name in VECTOR_FIELDS
-}
-
-#: Every episodes.csv column.
-EPISODE_FIELD_DOCS: dict[str, FieldDoc] = {c.name: c.doc for c in record_columns(EpisodeRecord)}
-
-#: Every questionnaires.csv column.
-QUESTIONNAIRE_FIELD_DOCS: dict[str, FieldDoc] = {c.name: c.doc for c in QUESTIONNAIRE_FIELDS}
-
-#: Every participants.csv (registry) column.
-REGISTRY_FIELD_DOCS: dict[str, FieldDoc] = {c.name: c.doc for c in REGISTRY_FIELDS}
-
-
-def step_field_doc(column: str) -> FieldDoc:
-    """The FieldDoc of any steps column, scalar or numbered learning column (KeyError if unknown)."""
-    if column in STEP_FIELD_DOCS:
-        return STEP_FIELD_DOCS[column]
-    vec = vector_field_of(column)
-    if vec is None:
-        raise KeyError(column)
-    unit, text = VECTOR_DOCS[vec[0]]
-    return FieldDoc("number", unit, text.format(i=vec[1], j=vec[1] + 1))
-
-
-#: Descriptions of the files of a participant folder (for the data package).
-FILE_DESCRIPTIONS: dict[str, str] = {
-    MANIFEST_FILE: "session metadata: protocol, seeds, software versions, condition, start/end",
-    EPISODES_FILE: "one row per finished episode",
-    QUESTIONNAIRES_FILE: "questionnaire answers, long format: one row per answered item",
-    EVENTS_FILE: "the session's event log, one JSON object per line (time, participant, session, event)",
-    STEPS_DIR: "one Parquet file per finished episode, one row per agent tick",
-}
+#: The data package descriptor written into a participant folder.
 DATAPACKAGE_FILE = "datapackage.json"

@@ -13,7 +13,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from coadapt_study.errors import RecordingError
-from coadapt_study.recording.records import STEP_COLUMNS, VECTOR_FIELDS, StepRecord, step_field_doc
+from coadapt_study.recording.dictionary import step_field_doc
+from coadapt_study.recording.records import STEP_COLUMNS, VECTOR_FIELDS, StepRecord
 
 _ARROW_TYPES = {"str": pa.string(), "int": pa.int64(), "float": pa.float64(), "bool": pa.bool_()}
 #: A StepRecord's values in file order: the scalar columns, then the vector fields.

@@ -11,7 +11,6 @@ import pytest
 
 from coadapt_study.analysis.api import analyze
 from coadapt_study.analysis.result import AnalysisResult
-from coadapt_study.bench.fake_cohort import FakeCohort, generate_cohort
 from coadapt_study.recording.records import (
     EPISODE_COLUMNS,
     EPISODES_FILE,
@@ -21,6 +20,7 @@ from coadapt_study.recording.records import (
     REGISTRY_COLUMNS,
     REGISTRY_FILE,
 )
+from coadapt_study.testing.fake_cohort import FakeCohort, generate_cohort
 
 #: The post-questionnaire id of :func:`hand_protocol`.
 POST_ID = "post_task2"

@@ -12,8 +12,8 @@ import pandas as pd
 from matplotlib import image
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.recording.records import EPISODES_FILE, STEPS_DIR, steps_filename
+from coadapt_study.testing.fake_cohort import generate_cohort
 
 from .conftest import episode_row
 
@@ -128,7 +128,7 @@ def test_empty_data_root_still_reports(tmp_path):
 def test_analysis_never_imports_the_simulator():
     code = (
         "import sys\n"
-        "import coadapt_study.analysis.api, coadapt_study.bench.fake_cohort\n"
+        "import coadapt_study.analysis.api, coadapt_study.testing.fake_cohort\n"
         "import coadapt_study.cli.analyze, coadapt_study.bench.analyze\n"
         "heavy = ('mujoco', 'pinocchio', 'torch', 'stable_baselines3', 'pygame')\n"
         "print([m for m in heavy if m in sys.modules])\n"

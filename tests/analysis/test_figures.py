@@ -15,8 +15,8 @@ from coadapt_study.analysis.figures import DPI, condition_colours
 from coadapt_study.analysis.figures import _save as save_figure
 from coadapt_study.analysis.likert import level_table
 from coadapt_study.analysis.loading import load_study
-from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.errors import RecordingError
+from coadapt_study.testing.fake_cohort import generate_cohort
 
 from .conftest import episode_row
 

@@ -11,7 +11,7 @@ import pytest
 from coadapt_study.analysis.loading import load_study
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 
 @pytest.fixture(scope="module")

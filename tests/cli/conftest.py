@@ -6,11 +6,10 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-import yaml
 
-from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.protocol.loader import load_protocol
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.fake_cohort import generate_cohort
+from coadapt_study.testing.protocols import questionnaire_answers, write_short_protocol
 
 LOCKS = ".locks"
 
@@ -36,15 +35,10 @@ def world(tmp_path_factory) -> dict[str, Any]:
     """The inputs the fuzzer mutates: a tiny protocol (1 s episodes, 1 episode per block, 1-episode
     baselines) and a recorded cohort for `analyze` and `retrain` (written by the real recorder)."""
     folder = tmp_path_factory.mktemp("world")
-    protocol = write_short_protocol(folder / "protocols", episodes=(1, 1, 1))
-    data = yaml.safe_load(protocol.read_text())
-    data["learning"]["baseline"] = {"episodes": {1: 1, 2: 1, 3: 1}, "seeds": [0]}
-    protocol.write_text(yaml.safe_dump(data, sort_keys=False))
-    study = load_protocol(protocol).study
-    answers = {
-        q.id: {item.id: (3 if item.type == "likert" else "fine") for item in q.items if not item.optional}
-        for q in (study.pre_questionnaire, study.post_questionnaire)
-    }
+    protocol = write_short_protocol(
+        folder / "protocols", episodes=(1, 1, 1), baseline_episodes=1, baseline_seeds=(0,)
+    )
+    answers = questionnaire_answers(load_protocol(protocol).study)
     cohort = generate_cohort(
         folder / "cohort",
         participants=2,

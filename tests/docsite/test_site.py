@@ -9,8 +9,8 @@ import sys
 from pathlib import Path
 
 from coadapt_study.analysis.api import analyze
-from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.docsite.hooks import api_nav, generated_pages
+from coadapt_study.testing.fake_cohort import generate_cohort
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from coadapt_study.cli.app import main
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 
 def record_synthetic_session(root: Path) -> Path:

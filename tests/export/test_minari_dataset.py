@@ -83,7 +83,7 @@ def test_the_recovered_env_is_the_recorded_protocols_and_steps(recorded, minari_
 
 
 def test_episodes_shorter_than_the_task_are_terminations(tmp_path, minari_root):
-    from coadapt_study.bench.fake_cohort import generate_cohort
+    from coadapt_study.testing.fake_cohort import generate_cohort
 
     cohort = generate_cohort(
         tmp_path / "cohort", participants=2, tasks=1, episodes=2, steps=20, retrain=False

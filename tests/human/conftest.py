@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.support.clock import FakeClock
+from coadapt_study.testing.doubles import FakeClock
 
 
 @pytest.fixture

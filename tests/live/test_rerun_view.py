@@ -25,7 +25,7 @@ from PIL import Image
 from coadapt_study.recording.readers import read_episodes, read_events, read_questionnaires
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -18,7 +18,7 @@ from coadapt_study.errors import CoadaptError, ProtocolError
 from coadapt_study.protocol.loader import protocol_from_mapping
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 
 def _set(data: dict, path: tuple, value: Any) -> None:

@@ -17,12 +17,12 @@ import pytest
 from coadapt_study.errors import RecordingError
 from coadapt_study.recording.atomic import atomic_write_text, file_mode
 from coadapt_study.recording.datapackage import VERSIONED_DISTRIBUTIONS, software_versions
+from coadapt_study.recording.dictionary import STEP_FIELD_DOCS
 from coadapt_study.recording.recorder import ParticipantRecorder, steps_parquet_bytes
 from coadapt_study.recording.records import (
     DATAPACKAGE_FILE,
     EPISODE_COLUMNS,
     STEP_COLUMNS,
-    STEP_FIELD_DOCS,
     StepRecord,
     step_columns,
 )

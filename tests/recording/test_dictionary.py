@@ -10,27 +10,31 @@ import pyarrow.parquet as pq
 import pytest
 
 from coadapt_study.recording.columns import Column, column, record_columns
-from coadapt_study.recording.dictionary import RECORDED_FILES, STEP_FILE_COLUMNS, undocumented
+from coadapt_study.recording.dictionary import (
+    EPISODE_FIELD_DOCS,
+    RECORDED_FILES,
+    REGISTRY_FIELD_DOCS,
+    STEP_FIELD_DOCS,
+    STEP_FILE_COLUMNS,
+    VECTOR_DOCS,
+    step_field_doc,
+    undocumented,
+)
 from coadapt_study.recording.recorder import steps_parquet_bytes
 from coadapt_study.recording.records import (
     ARM_CURVE_COLUMNS,
     EPISODE_COLUMNS,
-    EPISODE_FIELD_DOCS,
     PHASE_MEANINGS,
     QUESTIONNAIRE_COLUMNS,
     REGISTRY_COLUMNS,
-    REGISTRY_FIELD_DOCS,
     REGISTRY_STATUSES,
     RUN_CURVE_COLUMNS,
     RUN_SUMMARY_KEYS,
     STEP_COLUMNS,
-    STEP_FIELD_DOCS,
-    VECTOR_DOCS,
     VECTOR_FIELDS,
     EpisodeRecord,
     Phase,
     StepRecord,
-    step_field_doc,
 )
 from coadapt_study.study.participants import STATUSES
 

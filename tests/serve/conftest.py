@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -15,6 +14,7 @@ import httpx
 import pytest
 
 from coadapt_study.serve.server import invite
+from coadapt_study.testing.ports import free_port
 
 #: A short study: Task 1 only (2 trials of 1 s), one pre- and one post-questionnaire item, the
 #: vibrotactile condition only (the pad must rumble), the post-questionnaire right after Task 1.
@@ -31,12 +31,6 @@ SHORT_SETS: tuple[str, ...] = (
     "Neither agree nor disagree, Agree, Strongly agree]}]",
     "study.conditions=[{id: vibrotactile_visual, label: vibrotactile + visual, vibrotactile: true, cap: 5}]",
 )
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @dataclass

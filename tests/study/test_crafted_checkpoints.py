@@ -21,7 +21,7 @@ from coadapt_study.cli.app import app
 from coadapt_study.recording import recorder as recorder_module
 from coadapt_study.recording.integrity import record_path, seal
 from coadapt_study.recording.state_codec import STATE_MEMBER
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 runner = CliRunner()
 PID = "P09"

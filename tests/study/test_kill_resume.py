@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest, read_questionnaires
-from tests.study.conftest import write_scripted_device, write_short_protocol
+from coadapt_study.testing.protocols import write_scripted_device, write_short_protocol
 
 
 def _cmd(protocol: Path, data: Path, device: tuple[str, ...], *extra: str) -> list[str]:

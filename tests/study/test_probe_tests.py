@@ -15,7 +15,7 @@ from coadapt_study.recording.readers import read_episodes
 from coadapt_study.study.block import BlockRunner
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
-from tests.study.conftest import write_scripted_device, write_short_protocol
+from coadapt_study.testing.protocols import write_scripted_device, write_short_protocol
 
 #: columns that differ between two runs of the same session (wall-clock time)
 CLOCK = ["duration_s", "started_at", "ended_at"]

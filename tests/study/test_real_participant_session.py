@@ -37,7 +37,7 @@ from coadapt_study.study.pacing import Pacing
 from coadapt_study.study.participants import Registry
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 RIGHT_Y, CROSS, DPAD_LEFT = 3, 0, 13
 #: The accelerated clock: the paced session runs this many times faster than real time.

@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.recording.records import MANIFEST_FILE
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 runner = CliRunner()
 

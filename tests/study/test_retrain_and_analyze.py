@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.recording.records import RUN_CURVE_COLUMNS
-from tests.study.conftest import write_scripted_device, write_short_protocol
+from coadapt_study.testing.protocols import write_scripted_device, write_short_protocol
 
 runner = CliRunner()
 

@@ -15,8 +15,11 @@ from coadapt_study.display.state import PROMPT_LEARNING, PROMPT_RUNNING, PROMPT_
 from coadapt_study.human.channel import DisplayPercept
 from coadapt_study.human.devices.base import HumanCommand
 from coadapt_study.study.screens import TaskScreens, task_title, wait_for_confirm
-from tests.support.devices import ListDevice  # replays commands; .i counts the reads
-from tests.support.display import FakeDisplay, FakePlant
+from coadapt_study.testing.doubles import (
+    FakeDisplay,
+    FakePlant,
+    ListDevice,  # replays commands; .i counts the reads
+)
 
 TICK_S = 0.02
 

@@ -11,7 +11,7 @@ from coadapt_study.cli.app import app, main
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.readers import read_episodes, read_manifest
 from coadapt_study.seeds import SESSION_SEED_MAX
-from tests.study.conftest import write_scripted_device, write_short_protocol
+from coadapt_study.testing.protocols import write_scripted_device, write_short_protocol
 
 runner = CliRunner()
 

@@ -17,7 +17,7 @@ import pytest
 
 from coadapt_study.recording import recorder as recorder_module
 from coadapt_study.recording.readers import read_episodes, read_questionnaires
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 EPISODE_COLUMNS = ["task", "phase", "episode", "return", "force_mae_n", "dominance", "f_human_mean_n"]
 

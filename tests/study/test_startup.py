@@ -17,7 +17,7 @@ from coadapt_study.cli.app import main
 from coadapt_study.errors import ProtocolError
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.study.startup import check_protocol
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.protocols import write_short_protocol
 
 LOCKS = ".locks"
 

@@ -42,7 +42,6 @@ from coadapt_study.recording.atomic import atomic_write_bytes, atomic_write_text
 from coadapt_study.recording.datapackage import software_versions
 from coadapt_study.recording.recorder import ParticipantRecorder, csv_line, steps_parquet_bytes
 from coadapt_study.recording.records import (
-    REWARD_TERMS,
     RUN_CURVE_COLUMNS,
     RUN_CURVE_FILE,
     RUN_SUMMARY_FILE,
@@ -52,6 +51,7 @@ from coadapt_study.recording.records import (
     Phase,
     StepRecord,
 )
+from coadapt_study.reward_terms import REWARD_TERMS as REWARD_TERM_TABLE
 from coadapt_study.study.participants import Registry, RegistryEntry
 
 RETRAIN_SEED = 0
@@ -182,8 +182,16 @@ def generate_cohort(
         if retrain and plan is not None and failing[task]:
             _, pid, prior, last_return = max(failing[task], key=lambda f: f[0])
             folder = data / pid / "retrain" / f"task{task}" / f"s{RETRAIN_SEED}"
-            fake.run(rng, folder, "retrain", task, RETRAIN_SEED, plan.episodes, prior=prior,
-                     start_return=last_return)  # fmt: skip
+            fake.run(
+                rng,
+                folder,
+                "retrain",
+                task,
+                RETRAIN_SEED,
+                plan.episodes,
+                prior=prior,
+                start_return=last_return,
+            )
     files = sum(1 for f in root.rglob("*") if f.is_file())
     return FakeCohort(data=data, baseline=runs, participants=ids, tasks=tasks, episodes=episodes, files=files)
 
@@ -244,22 +252,25 @@ class _Fake:
                 share, ratio = 0.0, test_ratio
             stiffness = k_final + (k.low + 0.1 * (k.high - k.low) - k_final) * (1 - p)
             tick = self.episode_ticks(
-                rng, task, phase, ratio, float(np.clip(share, 0, 0.95)), stiffness, vibrotactile, progress=p
+                rng, task, phase, ratio, float(np.clip(share, 0, 0.95)), stiffness, vibrotactile
             )
             for record in self.step_records(tick, rec.participant, rec.session, task, phase, episode):
                 rec.add_step(record)
             row = self.episode_record(
-                tick, rec, task, phase, episode, clock,
+                tick,
+                rec,
+                task,
+                phase,
+                episode,
+                clock,
                 ended_early=phase == Phase.HUMAN and ep == n_human and n_human < episodes,
-            )  # fmt: skip
+            )
             rec.end_episode(row)
             rows.append(row)
             clock += timedelta(seconds=len(tick["t_s"]) / self.rate_hz + 8)
         return rows
 
-    def episode_ticks(
-        self, rng, task, phase, ratio, share, stiffness, vibrotactile, progress
-    ) -> dict[str, np.ndarray]:
+    def episode_ticks(self, rng, task, phase, ratio, share, stiffness, vibrotactile) -> dict[str, np.ndarray]:
         """Every scalar tick field of one episode (StepRecord names) as arrays."""
         steps, ref = self.ticks(task), self.ref_n(task)
         t = np.arange(1, steps + 1) / self.rate_hz
@@ -291,16 +302,10 @@ class _Fake:
         y = y0 + (0.15 * np.sin(angle) if task == 2 else 0.1 * np.sin(angle) if task >= 3 else 0.0) * np.ones(
             steps
         )
-        band = self.p.learning.reward.band_sigma_n
-        r_force = np.exp(-((error / (0.1 * ref)) ** 2))
-        r_position = -0.05 * np.abs(rng.normal(0, 0.01, steps))
-        r_force_rate = -0.02 * np.abs(np.diff(f_meas, prepend=f_meas[0]))
-        r_velocity = (
-            -0.05 * (1 - progress) * np.abs(rng.normal(0, 0.2, steps))
-            if phase == Phase.HUMAN
-            else -0.001 * np.ones(steps)
-        )
-        r_band = 0.5 * np.exp(-(error**2) / (2 * band**2))
+        # each reward term a share (the table's fake weight) of one caricature of a tick's reward, which
+        # is highest where the force error is small (1.5 at zero error, 0 beyond ~20 % of the reference)
+        shape = 1.5 * np.exp(-((error / (0.1 * ref)) ** 2))
+        terms = {t.name: t.fake_weight * shape for t in REWARD_TERM_TABLE}
         st = self.p.controller.stiffness
         xy = self.p.learning.actions.stiffness_xy
         k_xy = xy.low + 0.3 * (xy.high - xy.low) + rng.normal(0, 2, steps) if task >= 3 else None
@@ -321,12 +326,8 @@ class _Fake:
             "f_ai_y_n": rng.normal(0, 1.0, steps) if lateral else np.zeros(steps),
             "rumble": rumble,
             "dominance_running": dom_run,
-            "reward": r_force + r_position + r_force_rate + r_velocity + r_band,
-            "r_force": r_force,
-            "r_position": r_position,
-            "r_force_rate": r_force_rate,
-            "r_velocity": r_velocity,
-            "r_band": r_band,
+            "reward": sum(terms.values()),
+            **terms,
             "tool_x_m": x,
             "tool_y_m": y,
             "tool_z_m": self.p.scene.surface.height_m - f_meas / 2.0e4,
@@ -349,10 +350,19 @@ class _Fake:
             executed = action.copy()
             executed[amap.press_index] = amap.normalised_press(fields["f_press_n"])
             yield StepRecord(
-                participant=who, session=session, task=task, phase=phase, episode=episode, step=i, **fields,
-                obs=obs, action_ai=tuple(action), action_exec=tuple(np.clip(executed, -1.0, 1.0)),
-                q=joints, qd=joints,
-            )  # fmt: skip
+                participant=who,
+                session=session,
+                task=task,
+                phase=phase,
+                episode=episode,
+                step=i,
+                **fields,
+                obs=obs,
+                action_ai=tuple(action),
+                action_exec=tuple(np.clip(executed, -1.0, 1.0)),
+                q=joints,
+                qd=joints,
+            )
 
     def episode_record(
         self, tick: dict, rec, task: int, phase: str, episode: int, clock: datetime, *, ended_early: bool
@@ -364,7 +374,7 @@ class _Fake:
             **rec.episode_identity(task, phase, episode),
             steps=steps,
             episode_return=float(tick["reward"].sum()),
-            **{term: float(tick[term].sum()) for term in REWARD_TERMS},
+            **{t.name: float(tick[t.name].sum()) for t in REWARD_TERM_TABLE},
             dominance=dominance_score(tick["f_ai_n"], tick["f_human_n"]),
             force_mae_n=mae,
             force_mae_ratio=ratio,
@@ -403,13 +413,12 @@ class _Fake:
             + np.abs(rng.normal(0, 0.01, n))
         )
         tests = (ep % self.test_every == 0) | (ep == n)
-        weights = (0.6, -0.01, -0.02, -0.03, 0.4)
         lines = [csv_line(RUN_CURVE_COLUMNS)]
         for j in range(n):
             row = {
                 "episode": int(ep[j]),
                 "return": float(ret[j]),
-                **{term: float(ret[j] / steps * w) for term, w in zip(REWARD_TERMS, weights, strict=True)},
+                **{t.name: float(ret[j] / steps * t.fake_weight) for t in REWARD_TERM_TABLE},
                 "stiffness_z_mean": float(stiffness[j]),
                 "f_ai_mean_n": float(f_ai[j]),
                 "test_mae_n": float(ratio[j] * ref) if tests[j] else "",
@@ -426,7 +435,7 @@ class _Fake:
             episodes_to_sustained_success(passes, self.sustain_tests),
         )
         tick = self.episode_ticks(
-            rng, task, Phase.TEST, final_ratio, 0.0, 95.0 if kind == "retrain" else k_run, False, progress=1.0
+            rng, task, Phase.TEST, final_ratio, 0.0, 95.0 if kind == "retrain" else k_run, False
         )
         records = list(self.step_records(tick, kind, 1, task, Phase.TEST, n))
         atomic_write_bytes(folder / RUN_TRACE_FILE, steps_parquet_bytes(records))

@@ -17,7 +17,6 @@ import pyarrow.parquet as pq
 import pytest
 from typer.testing import CliRunner
 
-from coadapt_study.bench.fake_cohort import generate_cohort
 from coadapt_study.cli.app import app
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.recording.readers import read_episodes, read_questionnaires
@@ -32,7 +31,8 @@ from coadapt_study.recording.records import (
     parse_steps_filename,
     steps_filename,
 )
-from tests.study.conftest import write_short_protocol
+from coadapt_study.testing.fake_cohort import generate_cohort
+from coadapt_study.testing.protocols import write_short_protocol
 
 
 @pytest.fixture(scope="module")
