@@ -2,17 +2,18 @@
 
 Read from the rollout buffer and the policy's distribution before and after the update (SB3's public
 ``get_distribution``) and from the update's own loss tensors (:class:`.algorithm.update.UpdateProbe`);
-actions are normalised to [-1, 1]. None of it changes the update's numbers. What the importance rule
-does (:mod:`.algorithm.rules`) is in the fields ``human_share``, ``r0_q10``/``r0_q50``/``r0_q90``,
+actions are normalised to [-1, 1]. None of it changes the update's numbers. The row, its columns and
+what each one means are the recording format's (:mod:`coadapt_study.recording.update_records`); this
+module computes them. What the importance rule does (:mod:`.algorithm.rules`) is in the fields ``human_share``, ``r0_q10``/``r0_q50``/``r0_q90``,
 ``zero_gradient_share_human``, ``clip_fraction_first_step``, ``approx_kl_first_step`` and
 ``mean_shift_toward_executed``; every field goes to SB3's logger as ``coadaptive/<field>``
 (:func:`log_diagnostics`, TensorBoard with ``--tensorboard``) and, in an arm run, one row per update to
-the run folder's :data:`UPDATE_DIAGNOSTICS_FILE` as it is produced (:func:`append_diagnostics_row`).
+the run folder's ``update_diagnostics.csv`` as it is produced (:func:`append_diagnostics_row`).
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -23,58 +24,11 @@ from stable_baselines3.common.utils import explained_variance
 
 from coadapt_study.recording.atomic import append_line
 from coadapt_study.recording.recorder import csv_line
-
-#: The per-update file of an arm run's folder.
-UPDATE_DIAGNOSTICS_FILE = "update_diagnostics.csv"
-
-
-@dataclass(frozen=True, slots=True)
-class UpdateDiagnostics:
-    """One PPO update seen from the human-moved ticks of its rollout.
-
-    Attributes:
-        update: 1-based update count.
-        human_ticks: ticks of the rollout where a human force moved the action.
-        mean_shift_toward_executed: how far the policy mean moved toward the executed action, as a
-            fraction of the distance from pi_old's mean (0: not at all, 1: all the way), mean over ticks.
-        executed_tail_sigmas: distance of the executed action from pi_old's mean in exploration sds.
-        ratio_start_human: mean over human-moved ticks of the ratio pi_old(stored action) / exp(stored
-            log-probability), i.e. PPO's ratio at the update's first minibatch step (1 when the
-            log-probability was recomputed at the stored action).
-        clip_fraction_human: fraction of human-moved ticks whose ratio pi_new / exp(stored log-probability)
-            left 1 +/- clip_range after the update; clip_fraction_other: the same, other ticks.
-        sigma_mean: exploration sd of pi_old (mean over action dimensions).
-        advantage_human_mean / advantage_other_mean: mean GAE advantage (before normalisation) of the
-            human-moved and the other ticks; advantage_sd: its sd over the rollout.
-        explained_variance: of the returns by pi_old's value estimates (SB3's ``train/explained_variance``).
-        human_share: human-moved ticks / ticks of the rollout.
-        r0_q10, r0_q50, r0_q90: the 10th, 50th and 90th percentiles over human-moved ticks of
-            ``r0 = pi_old(a + h|s) / pi_old(a|s)`` (the unclipped superposition), whatever the arm stores.
-        zero_gradient_share_human: share of the human-moved ticks whose surrogate term had no gradient in
-            the first epoch (the min picked the clipped, constant term).
-        clip_fraction_first_step, approx_kl_first_step: PPO's clip fraction and approximate KL of the first
-            minibatch at the first step, before any parameter moved (0 when every ratio starts at 1).
-    """
-
-    update: int
-    human_ticks: int
-    mean_shift_toward_executed: float
-    executed_tail_sigmas: float
-    ratio_start_human: float
-    clip_fraction_human: float
-    clip_fraction_other: float
-    sigma_mean: float
-    advantage_human_mean: float
-    advantage_other_mean: float
-    advantage_sd: float
-    explained_variance: float
-    human_share: float = float("nan")
-    r0_q10: float = float("nan")
-    r0_q50: float = float("nan")
-    r0_q90: float = float("nan")
-    zero_gradient_share_human: float = float("nan")
-    clip_fraction_first_step: float = float("nan")
-    approx_kl_first_step: float = float("nan")
+from coadapt_study.recording.update_records import (
+    UPDATE_DIAGNOSTICS_COLUMNS,
+    UPDATE_DIAGNOSTICS_FILE,
+    UpdateDiagnostics,
+)
 
 
 def snapshot(model: Any) -> dict[str, np.ndarray] | None:
@@ -165,10 +119,6 @@ def log_diagnostics(logger: Logger, diagnostics: UpdateDiagnostics) -> None:
     for name, value in asdict(diagnostics).items():
         exclude = "tensorboard" if name == "update" else None
         logger.record(f"coadaptive/{name}", value, exclude=exclude)
-
-
-#: The columns of :data:`UPDATE_DIAGNOSTICS_FILE`: the fields of :class:`UpdateDiagnostics`.
-UPDATE_DIAGNOSTICS_COLUMNS: tuple[str, ...] = tuple(f.name for f in fields(UpdateDiagnostics))
 
 
 def append_diagnostics_row(folder: Path, diagnostics: UpdateDiagnostics) -> None:

@@ -41,6 +41,7 @@ from coadapt_study.recording.records import (
     StepRecord,
     vector_field_of,
 )
+from coadapt_study.recording.update_records import UPDATE_DIAGNOSTICS_FILE, UpdateDiagnostics
 
 #: Every scalar steps column (the vector columns are described by VECTOR_DOCS).
 STEP_FIELD_DOCS: dict[str, FieldDoc] = {
@@ -185,6 +186,13 @@ RECORDED_FILES: tuple[RecordedFile, ...] = (
         f"{_ARM}{ARM_OUTCOME_FILE}",
         "json",
         "the arm run's outcome, written last: a folder without it is an unfinished run",
+    ),
+    RecordedFile(
+        f"{_ARM}{UPDATE_DIAGNOSTICS_FILE}",
+        "csv",
+        "one row per PPO update of an arm run, appended as each update ends: how the update moved the "
+        "policy on the human-moved ticks of its rollout",
+        record_columns(UpdateDiagnostics),
     ),
 )
 

@@ -7,12 +7,11 @@ import math
 import pandas as pd
 from stable_baselines3.common.logger import Logger
 
-from coadapt_study.ppo.diagnostics import (
+from coadapt_study.ppo.diagnostics import append_diagnostics_row, log_diagnostics
+from coadapt_study.recording.update_records import (
     UPDATE_DIAGNOSTICS_COLUMNS,
     UPDATE_DIAGNOSTICS_FILE,
     UpdateDiagnostics,
-    append_diagnostics_row,
-    log_diagnostics,
 )
 
 
