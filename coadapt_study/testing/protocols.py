@@ -1,5 +1,5 @@
-"""The shipped protocol shortened for sessions that must finish in seconds, and the inputs a scripted
-session needs (a device script, an answers file).
+"""The shipped protocol shortened for sessions that must finish in seconds, the inputs a scripted
+session needs (a device script, an answers file), and a protocol section with a few settings changed.
 
 Only the numbers a test needs to be small change (episode durations, episode limits, and optionally the
 PPO-only baselines); everything else is the shipped protocol's, so a short session runs the same code
@@ -10,15 +10,24 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import yaml
+from pydantic import BaseModel
 
 from coadapt_study.protocol import default_protocol_path, load_protocol
 from coadapt_study.protocol.study import StudyConfig
 
 #: The file name of a shortened protocol in its folder.
 SHORT_PROTOCOL_FILE = "short.yaml"
+
+M = TypeVar("M", bound=BaseModel)
+
+
+def changed(section: M, **changes: Any) -> M:
+    """``section`` (e.g. ``shipped_protocol().human.feedback``) with ``changes`` applied and validated, as a
+    protocol file differing in those fields would give it (a protocol section has no defaults to fill)."""
+    return type(section).model_validate(section.model_dump() | changes)
 
 
 def write_short_protocol(

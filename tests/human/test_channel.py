@@ -17,7 +17,7 @@ from coadapt_study.learning.env import CoAdaptEnv
 from coadapt_study.learning.human_seam import HumanForceSource
 from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.testing.doubles import FakeClock, FakeDisplay, FakePlant, ListDevice
-from tests.shipped import changed
+from coadapt_study.testing.protocols import changed
 
 DT = 0.02  # agent tick of the default protocol, s
 #: AI press ~80 N at z stiffness 100 (Task 1 needs ~127 N in total).

@@ -19,7 +19,7 @@ from coadapt_study.human.feedback import (
     vibrotactile_intensity_array,
 )
 from coadapt_study.protocol.loader import shipped_protocol
-from tests.shipped import changed
+from coadapt_study.testing.protocols import changed
 
 # |e| <= 60 N: the intensity is still ~1e-6 there, far above float resolution, so a 0.01 N step in |e|
 # changes it by many ulps. Beyond ~450 N it underflows to exactly 0 (monotone, but not strictly).

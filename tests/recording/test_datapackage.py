@@ -42,8 +42,13 @@ def _step(task: int, phase: str, episode: int, k: int) -> StepRecord:
     values = dict.fromkeys(STEP_COLUMNS, 0.25)
     values.update(participant=PID, session=SESSION, task=task, phase=phase, episode=episode, step=k)
     values.update(t_s=k * 0.02, contact=True)
-    values.update(obs=np.arange(5.0) + k, action_ai=np.array([1.3, -0.2]), action_exec=np.array([1.0, 0.1]),
-                  q=np.linspace(0, 1, 7), qd=np.zeros(7))  # fmt: skip
+    values.update(
+        obs=np.arange(5.0) + k,
+        action_ai=np.array([1.3, -0.2]),
+        action_exec=np.array([1.0, 0.1]),
+        q=np.linspace(0, 1, 7),
+        qd=np.zeros(7),
+    )
     return StepRecord(**values)
 
 

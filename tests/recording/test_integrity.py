@@ -102,10 +102,14 @@ def test_sb3_entries_are_supplied_or_read_as_plain_arrays_and_deques(tmp_path: P
 
     obs = np.arange(5, dtype=np.float32).reshape(1, 5)
     info = collections.deque([{"r": -3.5, "l": 200, "t": 1.25}], maxlen=100)
-    data = model_zip({
-        "_last_obs": serialized(obs), "ep_info_buffer": serialized(info),
-        "policy_class": serialized(Touch(tmp_path / "never")), "n_steps": 200,
-    })  # fmt: skip
+    data = model_zip(
+        {
+            "_last_obs": serialized(obs),
+            "ep_info_buffer": serialized(info),
+            "policy_class": serialized(Touch(tmp_path / "never")),
+            "n_steps": 200,
+        }
+    )
     objects = sb3_load_objects(data, tmp_path / "m.zip", {"policy_class": "mine"})
     assert objects["policy_class"] == "mine"  # supplied: the pickled one is never read
     np.testing.assert_array_equal(objects["_last_obs"], obs)

@@ -97,8 +97,19 @@ def test_committed_text_keeps_whole_lines_and_returns_the_tail(tmp_path):
 
 def _episode(**values) -> EpisodeRecord:
     base = dict.fromkeys((f.name for f in dataclasses.fields(EpisodeRecord)), 0.0)
-    base.update(participant="P01", session=1, condition="visual", task=1, phase=Phase.HUMAN, episode=1,
-                steps=1, success=False, ended_early=True, started_at="a", ended_at="b")  # fmt: skip
+    base.update(
+        participant="P01",
+        session=1,
+        condition="visual",
+        task=1,
+        phase=Phase.HUMAN,
+        episode=1,
+        steps=1,
+        success=False,
+        ended_early=True,
+        started_at="a",
+        ended_at="b",
+    )
     base.update(values)
     return EpisodeRecord(**base)
 

@@ -37,10 +37,16 @@ def test_random_states_round_trip_exactly() -> None:
     random.seed(4)
     env = np.random.default_rng(5)
     tree = {
-        "torch": th.get_rng_state().numpy(), "numpy": np.random.get_state(), "random": random.getstate(),
-        "env": env.bit_generator.state, "episodes_trained": 7, "nan": float("nan"), "f32": np.float32(0.1),
-        "blob": b"\x00\xff", 3: (None, {1, 2}, frozenset({"a"})),
-    }  # fmt: skip
+        "torch": th.get_rng_state().numpy(),
+        "numpy": np.random.get_state(),
+        "random": random.getstate(),
+        "env": env.bit_generator.state,
+        "episodes_trained": 7,
+        "nan": float("nan"),
+        "f32": np.float32(0.1),
+        "blob": b"\x00\xff",
+        3: (None, {1, 2}, frozenset({"a"})),
+    }
     back = decode_state(encode_state(tree), "s")
     np.testing.assert_array_equal(back["torch"], tree["torch"])
     assert back["numpy"][0] == "MT19937" and isinstance(back["numpy"], tuple)

@@ -42,12 +42,33 @@ def real_and_fake(tmp_path_factory) -> tuple[Path, Path]:
     protocol = write_short_protocol(tmp / "protocols", episodes=(2, 2, 2))
     data = tmp / "participants"
     res = CliRunner().invoke(
-        app, ["run", "--participant", "P01", "--device", "synthetic", "--data", str(data),
-              "--protocol", str(protocol), "--seed", "3"],
-    )  # fmt: skip
+        app,
+        [
+            "run",
+            "--participant",
+            "P01",
+            "--device",
+            "synthetic",
+            "--data",
+            str(data),
+            "--protocol",
+            str(protocol),
+            "--seed",
+            "3",
+        ],
+    )
     assert res.exit_code == 0, res.output
-    fake = generate_cohort(tmp / "fake", participants=2, tasks=2, episodes=2, steps=50, seed=1,
-                           baseline_seeds=1, baseline_episodes=6, end_early=False)  # fmt: skip
+    fake = generate_cohort(
+        tmp / "fake",
+        participants=2,
+        tasks=2,
+        episodes=2,
+        steps=50,
+        seed=1,
+        baseline_seeds=1,
+        baseline_episodes=6,
+        end_early=False,
+    )
     return data, fake.data.parent
 
 

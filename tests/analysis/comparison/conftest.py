@@ -20,11 +20,18 @@ def build_frame(
     rows = []
     for arm, values in arms.items():
         for i, value in enumerate(values):
-            rows.append({
-                "arm": arm, "task": task, "unit": f"U{i + 1:02d}", "seed": i,
-                "condition": conditions[i] if conditions and arm != "ppo_only" else "",
-                "episodes_to_first_success": value, "success": value is not None, "episodes_run": None,
-            })  # fmt: skip
+            rows.append(
+                {
+                    "arm": arm,
+                    "task": task,
+                    "unit": f"U{i + 1:02d}",
+                    "seed": i,
+                    "condition": conditions[i] if conditions and arm != "ppo_only" else "",
+                    "episodes_to_first_success": value,
+                    "success": value is not None,
+                    "episodes_run": None,
+                }
+            )
             if sustained is not None:
                 rows[-1]["episodes_to_sustained_success"] = sustained[arm][i]
     frame = pd.DataFrame(rows)

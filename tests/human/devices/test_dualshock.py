@@ -9,7 +9,7 @@ from coadapt_study.human.devices.dualshock import DualShockDevice
 from coadapt_study.human.devices.sdl_mapping import guid_vendor_product, list_pads, resolve_layout
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.protocol.loader import shipped_protocol
-from tests.shipped import changed
+from coadapt_study.testing.protocols import changed
 
 PAD = shipped_protocol().human.device.dualshock
 

@@ -7,7 +7,7 @@ import pytest
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.devices.keyboard import KeyboardDevice, key_codes
 from coadapt_study.protocol.loader import shipped_protocol
-from tests.shipped import changed
+from coadapt_study.testing.protocols import changed
 
 KB = shipped_protocol().human.device.keyboard
 
