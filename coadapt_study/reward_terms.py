@@ -30,10 +30,10 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True, slots=True)
 class RewardSetting:
-    """One protocol key of a term under ``learning.reward``: its name, what it is (with its unit and
-    where its value comes from) and its bounds in that unit (``None``: unbounded on that side;
-    ``exclusive_low``: the lower bound itself is refused). A whole bound is written as an int, which the
-    JSON Schema then shows as one."""
+    """One protocol key of a term under ``learning.reward``: its name, what it is (with its unit; the
+    protocol's own comments say where its value comes from) and its bounds in that unit (``None``:
+    unbounded on that side; ``exclusive_low``: the lower bound itself is refused). A whole bound is
+    written as an int, which the JSON Schema then shows as one."""
 
     key: str
     description: str

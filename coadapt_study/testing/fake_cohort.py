@@ -15,7 +15,10 @@ pass task 1, weaker participants fail later tasks), participants with vibrotacti
 somewhat faster, PPO-only baselines needing hundreds of episodes, and a retrain of the worst failing
 participant from task 2 on. The learning columns (``obs_*``, ``q_*``, ``qd_*``) have a real session's
 widths but hold zeros (the analysis does not read them); ``action_*`` hold the normalised press and
-stiffness. No checkpoints are written (``models/`` stays empty).
+stiffness. The reward columns are the table's terms (:mod:`coadapt_study.reward_terms`), each its
+``fake_weight`` times one caricature of a tick's reward (in the run curves, of the episode's mean tick
+reward), so a new term appears here without a change. No checkpoints are written (``models/`` stays
+empty).
 
 Nothing here imports the simulator; the physics is a caricature, not a model.
 """
@@ -303,7 +306,7 @@ class _Fake:
             steps
         )
         # each reward term a share (the table's fake weight) of one caricature of a tick's reward, which
-        # is highest where the force error is small (1.5 at zero error, 0 beyond ~20 % of the reference)
+        # is highest where the force error is small (1.5 at zero error, near 0 beyond 20 % of the reference)
         shape = 1.5 * np.exp(-((error / (0.1 * ref)) ** 2))
         terms = {t.name: t.fake_weight * shape for t in REWARD_TERM_TABLE}
         st = self.p.controller.stiffness
