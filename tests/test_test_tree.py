@@ -22,6 +22,8 @@ SHARED_HELPERS = (
     "questionnaire_answers",
     "free_port",
     "generate_cohort",
+    "filled_step",
+    "filled_episode_row",
 )
 #: The package's test helpers, shared by the tests and the benchmarks.
 TESTING = PACKAGE / "testing"
@@ -33,6 +35,7 @@ TOP_LEVEL_MODULES = {
     "test_constraints.py": "coadapt_study/constraints.py",
     "test_errors.py": "coadapt_study/errors.py",
     "test_layers.py": "the import direction between all packages",
+    "test_reward_terms.py": "coadapt_study/reward_terms.py",
     "test_test_tree.py": "the test tree",
 }
 

@@ -9,4 +9,5 @@ package's tests and its benchmarks (``coadapt bench``), and usable by a study's 
 - :mod:`.doubles`: stand-ins for what a session drives: a hand-driven clock, a device that replays
   commands, a window and a plant that record what they are asked.
 - :mod:`.ports`: a free loopback port for a server under test.
+- :mod:`.records`: a steps row and an ``episodes.csv`` row with every column filled.
 """

@@ -22,34 +22,33 @@ from coadapt_study.recording.recorder import ParticipantRecorder, steps_parquet_
 from coadapt_study.recording.records import (
     DATAPACKAGE_FILE,
     EPISODE_COLUMNS,
-    STEP_COLUMNS,
     StepRecord,
     step_columns,
 )
+from coadapt_study.testing.records import filled_episode_row, filled_step
 
 PID, SESSION, CONDITION = "P03", 1, "visual"
 
 
 def make_row(task: int, phase: str, episode: int, steps: int) -> dict:
-    row = dict.fromkeys(EPISODE_COLUMNS, 1.25)
-    row.update(participant=PID, session=SESSION, condition=CONDITION, task=task, phase=phase, episode=episode)
-    row.update(steps=steps, success=False, ended_early=False)
-    row.update(started_at="2025-01-01T10:00:00.000+00:00", ended_at="2025-01-01T10:00:20.000+00:00")
-    return row
+    return filled_episode_row(PID, SESSION, CONDITION, task, phase, episode, steps)
 
 
 def _step(task: int, phase: str, episode: int, k: int) -> StepRecord:
-    values = dict.fromkeys(STEP_COLUMNS, 0.25)
-    values.update(participant=PID, session=SESSION, task=task, phase=phase, episode=episode, step=k)
-    values.update(t_s=k * 0.02, contact=True)
-    values.update(
+    return filled_step(
+        PID,
+        SESSION,
+        task,
+        phase,
+        episode,
+        k,
+        contact=True,
         obs=np.arange(5.0) + k,
         action_ai=np.array([1.3, -0.2]),
         action_exec=np.array([1.0, 0.1]),
         q=np.linspace(0, 1, 7),
         qd=np.zeros(7),
     )
-    return StepRecord(**values)
 
 
 def _session(root: Path) -> ParticipantRecorder:

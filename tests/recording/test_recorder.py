@@ -26,23 +26,17 @@ from coadapt_study.recording.records import (
     STEP_COLUMNS,
     StepRecord,
 )
+from coadapt_study.testing.records import filled_episode_row, filled_step
 
 PID, SESSION, CONDITION = "P03", 1, "visual"
 
 
 def make_step(task: int, phase: str, episode: int, step: int) -> StepRecord:
-    values = {c: 0.5 for c in STEP_COLUMNS}
-    values.update(participant=PID, session=SESSION, task=task, phase=phase, episode=episode, step=step)
-    values.update(t_s=step * 0.02, contact=step % 2 == 0)
-    return StepRecord(**values)
+    return filled_step(PID, SESSION, task, phase, episode, step)
 
 
 def make_row(task: int, phase: str, episode: int, steps: int) -> dict:
-    row = {c: 1.25 for c in EPISODE_COLUMNS}
-    row.update(participant=PID, session=SESSION, condition=CONDITION, task=task, phase=phase, episode=episode)
-    row.update(steps=steps, success=episode == 3, ended_early=False)
-    row.update(started_at="2025-01-01T10:00:00.000+00:00", ended_at="2025-01-01T10:00:20.000+00:00")
-    return row
+    return filled_episode_row(PID, SESSION, CONDITION, task, phase, episode, steps, success=episode == 3)
 
 
 def run_episode(rec: ParticipantRecorder, task: int, phase: str, episode: int, steps: int = 4) -> Path:
