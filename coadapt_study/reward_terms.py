@@ -10,8 +10,9 @@ weight the fake cohort gives it. Everything else derives from this table: ``lear
 reward columns (``testing/fake_cohort.py``).
 
 Adding a term is: a row here, its computation in ``learning/reward.py`` (a function registered under
-the row's name), and its keys in the shipped protocols (``protocols/`` and ``coadapt_study/data/protocols/``)
-and their JSON Schema (``coadapt protocol schema``). The order of the rows is the recorded files' column
+the row's name), and its keys in the shipped protocols (``protocols/coadaptation.yaml`` and
+``coadaptation-easy.yaml``; the package's ``data/protocols`` is a link to that folder) and their JSON
+Schema (``coadapt protocol schema > protocols/coadaptation.schema.json``). The order of the rows is the recorded files' column
 order, so a new row goes at the end.
 
 The module is pure data and imports nothing of the package (layer 0), so that ``protocol/``,

@@ -2,7 +2,7 @@
 fake cohort follow it, and a new term is a table row, its computation and the protocol files.
 
 The last test proves the second half on a copy of the package: it adds a term there (a row, a function,
-the key in both shipped protocol copies and their regenerated JSON Schema) and runs the reward, a
+the key in both shipped protocols and their regenerated JSON Schema) and runs the reward, a
 record round trip through the recorder and the strict readers, and the fake cohort on that copy, in a
 subprocess, so the copy (not this checkout) is what is imported.
 """
@@ -134,20 +134,25 @@ print(json.dumps({"terms": RewardTerms._fields, "episode_columns": columns}))
 
 
 def _copy_checkout(dest: Path) -> None:
+    """The package and the shipped protocols; links stay links (``coadapt_study/data/protocols`` is one to
+    ``protocols/``, so the installed package ships the same files)."""
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    shutil.copytree(ROOT / "coadapt_study", dest / "coadapt_study", ignore=ignore)
-    shutil.copytree(ROOT / "protocols", dest / "protocols", ignore=ignore)
+    shutil.copytree(ROOT / "coadapt_study", dest / "coadapt_study", ignore=ignore, symlinks=True)
+    shutil.copytree(ROOT / "protocols", dest / "protocols", ignore=ignore, symlinks=True)
 
 
 def _changed_files(before: Path, after: Path) -> list[str]:
-    """The files of ``after`` that differ from (or are missing in) ``before``, relative paths."""
+    """The files of ``after`` that differ from (or are missing in) ``before``, relative paths (links to
+    folders not followed: what they point to is counted where it lies)."""
     changed = []
-    for path in sorted(after.rglob("*")):
-        if path.is_file() and "__pycache__" not in path.parts:
+    for folder, dirs, files in os.walk(after):
+        dirs[:] = [d for d in dirs if d != "__pycache__"]
+        for name in files:
+            path = Path(folder) / name
             rel = path.relative_to(after)
             if not (before / rel).is_file() or not filecmp.cmp(before / rel, path, shallow=False):
                 changed.append(str(rel))
-    return changed
+    return sorted(changed)
 
 
 def test_a_new_term_is_a_table_row_its_computation_and_the_protocol_files(tmp_path: Path) -> None:
@@ -160,14 +165,14 @@ def test_a_new_term_is_a_table_row_its_computation_and_the_protocol_files(tmp_pa
     table.write_text(text.replace(TABLE_END, "\n" + NEW_ROW.rstrip("\n") + TABLE_END), encoding="utf-8")
     with (package / "learning" / "reward.py").open("a", encoding="utf-8") as f:
         f.write(NEW_FUNCTION)
-    folders = (copy / "protocols", package / "data" / "protocols")
-    for folder in folders:
-        for name in PROTOCOL_FILES:
-            path = folder / name
-            text = path.read_text(encoding="utf-8")
-            anchor = "    divergence_penalty:"
-            assert text.count(anchor) == 1, path
-            path.write_text(text.replace(anchor, NEW_KEY + anchor), encoding="utf-8")
+    protocols = copy / "protocols"
+    assert (package / "data" / "protocols").resolve() == protocols.resolve()  # one set of files
+    for name in PROTOCOL_FILES:
+        path = protocols / name
+        text = path.read_text(encoding="utf-8")
+        anchor = "    divergence_penalty:"
+        assert text.count(anchor) == 1, path
+        path.write_text(text.replace(anchor, NEW_KEY + anchor), encoding="utf-8")
     env = {**os.environ, "PYTHONPATH": str(copy)}
     schema = subprocess.run(
         [sys.executable, "-m", "coadapt_study", "protocol", "schema"],
@@ -178,8 +183,7 @@ def test_a_new_term_is_a_table_row_its_computation_and_the_protocol_files(tmp_pa
         check=True,
         timeout=300,
     )
-    for folder in folders:
-        (folder / "coadaptation.schema.json").write_text(schema.stdout, encoding="utf-8")
+    (protocols / "coadaptation.schema.json").write_text(schema.stdout, encoding="utf-8")
 
     run = subprocess.run(
         [sys.executable, "-c", textwrap.dedent(RUN_ON_COPY), str(copy), str(tmp_path / "cohort")],
@@ -195,9 +199,6 @@ def test_a_new_term_is_a_table_row_its_computation_and_the_protocol_files(tmp_pa
     reference = tmp_path / "reference"
     _copy_checkout(reference)
     assert _changed_files(reference, copy) == [
-        "coadapt_study/data/protocols/coadaptation-easy.yaml",
-        "coadapt_study/data/protocols/coadaptation.schema.json",
-        "coadapt_study/data/protocols/coadaptation.yaml",
         "coadapt_study/learning/reward.py",
         "coadapt_study/reward_terms.py",
         "protocols/coadaptation-easy.yaml",
