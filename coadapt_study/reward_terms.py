@@ -12,8 +12,8 @@ reward columns (``testing/fake_cohort.py``).
 Adding a term is: a row here, its computation in ``learning/reward.py`` (a function registered under
 the row's name), and its keys in the shipped protocols (``protocols/coadaptation.yaml`` and
 ``coadaptation-easy.yaml``; the package's ``data/protocols`` is a link to that folder) and their JSON
-Schema (``coadapt protocol schema > protocols/coadaptation.schema.json``). The order of the rows is the recorded files' column
-order, so a new row goes at the end.
+Schema (``coadapt protocol schema > protocols/coadaptation.schema.json``). The order of the rows is the
+recorded files' column order, so a new row goes at the end.
 
 The module is pure data and imports nothing of the package (layer 0), so that ``protocol/``,
 ``recording/``, ``learning/`` and the fake cohort all read it without an upward import.
