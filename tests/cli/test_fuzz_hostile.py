@@ -111,13 +111,14 @@ def test_a_special_file_in_a_participant_folder_is_refused_without_blocking(
     shared, tmp_path, capsys, special, name, file
 ) -> None:
     special(shared / "P01" / file)
+    before = written(shared)  # the generated cohort may hold a retrain of P01 already
     if name == "export":
         args = ["export", "--data", str(shared), "--participants", "P01", "--out", str(tmp_path / "ds")]
     else:
         args = ["retrain", "--participant", "P01", "--task", "1", "--episodes", "1", "--data", str(shared)]
     with no_hang():
         one_line_refusal(args, capsys, f"P01/{file}: is a FIFO, device or socket, not a regular file")
-    assert not (tmp_path / "ds").exists() and not (shared / "P01" / "retrain").exists()
+    assert not (tmp_path / "ds").exists() and written(shared) == before
 
 
 @pytest.mark.parametrize(
