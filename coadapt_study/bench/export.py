@@ -12,8 +12,8 @@ import time
 from pathlib import Path
 
 from coadapt_study.bench.analyze import scratch_dir
-from coadapt_study.testing.fake_cohort import generate_cohort
 from coadapt_study.export.minari_dataset import export_minari
+from coadapt_study.testing.fake_cohort import generate_cohort
 
 
 def bench_export(

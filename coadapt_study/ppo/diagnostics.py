@@ -4,11 +4,12 @@ Read from the rollout buffer and the policy's distribution before and after the 
 ``get_distribution``) and from the update's own loss tensors (:class:`.algorithm.update.UpdateProbe`);
 actions are normalised to [-1, 1]. None of it changes the update's numbers. The row, its columns and
 what each one means are the recording format's (:mod:`coadapt_study.recording.update_records`); this
-module computes them. What the importance rule does (:mod:`.algorithm.rules`) is in the fields ``human_share``, ``r0_q10``/``r0_q50``/``r0_q90``,
-``zero_gradient_share_human``, ``clip_fraction_first_step``, ``approx_kl_first_step`` and
-``mean_shift_toward_executed``; every field goes to SB3's logger as ``coadaptive/<field>``
-(:func:`log_diagnostics`, TensorBoard with ``--tensorboard``) and, in an arm run, one row per update to
-the run folder's ``update_diagnostics.csv`` as it is produced (:func:`append_diagnostics_row`).
+module computes them. What the importance rule does (:mod:`.algorithm.rules`) is in the fields
+``human_share``, ``r0_q10``/``r0_q50``/``r0_q90``, ``zero_gradient_share_human``,
+``clip_fraction_first_step``, ``approx_kl_first_step`` and ``mean_shift_toward_executed``; every field
+goes to SB3's logger as ``coadaptive/<field>`` (:func:`log_diagnostics`, TensorBoard with
+``--tensorboard``) and, in an arm run, one row per update to the run folder's ``update_diagnostics.csv``
+as it is produced (:func:`append_diagnostics_row`).
 """
 
 from __future__ import annotations
