@@ -10,7 +10,7 @@ from coadapt_study.errors import DeviceError
 from coadapt_study.human.personas import sample_cohort
 from coadapt_study.human.synthetic import SyntheticParticipant
 from coadapt_study.protocol.human import DeviceConfig
-from coadapt_study.protocol.synthetic import load_personas
+from coadapt_study.protocol.synthetic import PersonaSet, load_personas
 from coadapt_study.seeds import MAX_COHORT
 
 
@@ -19,8 +19,12 @@ def cohort_spec(cohort_seed: int, index: int) -> str:
     return f"synthetic:cohort:{cohort_seed}:{index}"
 
 
-def make_cohort_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> SyntheticParticipant:
-    """The device for ``synthetic:cohort:SEED:INDEX`` (``arg`` is ``SEED:INDEX``).
+def make_cohort_device(
+    arg: str, cfg: DeviceConfig, tick_s: float | None, personas: PersonaSet | None = None
+) -> SyntheticParticipant:
+    """The device for ``synthetic:cohort:SEED:INDEX`` (``arg`` is ``SEED:INDEX``), drawn from ``personas``
+    (the shipped persona file when None; a comparison passes the file with its ``--set personas.…``
+    overrides, :meth:`~coadapt_study.protocol.source.ProtocolSource.personas`).
 
     Raises:
         DeviceError: ``arg`` is not two integers >= 0, INDEX is past the largest cohort
@@ -42,7 +46,7 @@ def make_cohort_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> Syn
         )
     if tick_s is None:
         raise DeviceError(f"device {spec!r} needs tick_s (the agent tick period in s)")
-    personas = load_personas()
+    personas = personas if personas is not None else load_personas()
     draw = sample_cohort(index + 1, seed, personas)[index]
     return SyntheticParticipant(
         draw.params, tick_s, force_max_n=cfg.force_max_n, seed=draw.seed, persona=draw.persona,

@@ -6,6 +6,11 @@ is what a manifest records and a resumed session compares: the SHA-256 of the fi
 are no overrides (unchanged from a plain file), else of the file's bytes followed by one line
 ``# --set KEY=VALUE`` per override in key order, so the same file with the same overrides (in any order)
 has the same hash, and any other override does not.
+
+An override whose key starts with ``personas.`` edits the synthetic participant's persona file instead
+(:mod:`~coadapt_study.protocol.persona_overrides`): :meth:`~ProtocolSource.load` applies the others and
+checks these, and :meth:`~ProtocolSource.personas` gives the persona set they make. Both kinds are in the
+hash and the manifest.
 """
 
 from __future__ import annotations
@@ -18,7 +23,9 @@ from pathlib import Path
 from coadapt_study.protocol.files import MAX_PROTOCOL_BYTES, read_bounded_bytes
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.protocol.overrides import Override, parse_overrides
+from coadapt_study.protocol.persona_overrides import is_persona_override
 from coadapt_study.protocol.schema import Protocol
+from coadapt_study.protocol.synthetic import PersonaSet, load_personas
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,8 +43,27 @@ class ProtocolSource:
         return cls(p, parse_overrides(sets))
 
     def load(self) -> Protocol:
-        """Read, override and validate the protocol (one line per error, naming the file or override)."""
-        return load_protocol(self.path, self.overrides)
+        """Read, override and validate the protocol (one line per error, naming the file or override);
+        persona overrides are checked too (:meth:`personas`), so every command that loads its protocol
+        refuses a bad one before it runs anything."""
+        protocol = load_protocol(self.path, self.protocol_overrides)
+        if self.persona_overrides:
+            self.personas()
+        return protocol
+
+    def personas(self) -> PersonaSet:
+        """The shipped persona file with this source's persona overrides written in, validated."""
+        return load_personas(None, self.persona_overrides)
+
+    @property
+    def protocol_overrides(self) -> tuple[Override, ...]:
+        """The overrides of protocol fields."""
+        return tuple(o for o in self.overrides if not is_persona_override(o))
+
+    @property
+    def persona_overrides(self) -> tuple[Override, ...]:
+        """The overrides of the persona file (``personas.NAME.SECTION.FIELD``)."""
+        return tuple(o for o in self.overrides if is_persona_override(o))
 
     def sha256(self) -> str:
         """The SHA-256 of the resulting protocol (see the module docstring)."""

@@ -10,6 +10,7 @@ scale points.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -19,6 +20,8 @@ from coadapt_study.errors import ProtocolError
 from coadapt_study.protocol.base import Float, Int, StrictModel
 from coadapt_study.protocol.files import MAX_PERSONAS_BYTES, load_yaml_file
 from coadapt_study.protocol.loader import format_validation_errors, repo_protocols_dir
+from coadapt_study.protocol.overrides import Override
+from coadapt_study.protocol.persona_overrides import apply_persona_overrides
 
 #: The persona file shipped beside the default protocol.
 DEFAULT_PERSONAS_NAME = "personas.yaml"
@@ -289,18 +292,26 @@ def default_personas_path() -> Path:
     return repo_protocols_dir() / DEFAULT_PERSONAS_NAME
 
 
-def load_personas(path: str | Path | None = None) -> PersonaSet:
-    """Read and validate a persona file (the shipped one when ``path`` is None).
+def load_personas(path: str | Path | None = None, overrides: Sequence[Override] = ()) -> PersonaSet:
+    """Read and validate a persona file (the shipped one when ``path`` is None), with the persona
+    overrides ``overrides`` (``--set personas.NAME.SECTION.FIELD=VALUE``,
+    :mod:`~coadapt_study.protocol.persona_overrides`) written in before validation.
 
     Raises:
-        ProtocolError: missing or unreadable file, invalid YAML, or a value out of range (one line per
-            error: ``file: field.location: message (got value)``).
+        ProtocolError: missing or unreadable file, invalid YAML, a malformed override, or a value out of
+            range (one line per error: ``file: field.location: message (got value)``; with overrides,
+            the file is named with them).
     """
     p = Path(path) if path is not None else default_personas_path()
     data = load_yaml_file(p, limit=MAX_PERSONAS_BYTES, what="persona file")
     if not isinstance(data, dict):
         raise ProtocolError(f"{p}: the top level must be a mapping, got {type(data).__name__}")
+    data = apply_persona_overrides(data, overrides, str(p))
+    where = " ".join([str(p), *(o.label for o in overrides)])
     try:
         return PersonaSet.model_validate(data)
     except ValidationError as exc:
-        raise ProtocolError("\n".join(format_validation_errors(str(p), exc))) from None
+        lines = format_validation_errors(where, exc)
+        if overrides:  # an override for ``all`` fails once per persona: say it once
+            lines = list({line.split(": ", 2)[-1]: line for line in reversed(lines)}.values())[::-1]
+        raise ProtocolError("\n".join(lines)) from None

@@ -26,8 +26,7 @@ from typing import Any
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.human.channel import HumanChannel
-from coadapt_study.human.cohort_device import cohort_spec
-from coadapt_study.human.device_registry import make_device
+from coadapt_study.human.cohort_device import make_cohort_device
 from coadapt_study.human.feedback import vibrotactile_intensity
 from coadapt_study.learning.success import (
     check_not_retired,
@@ -154,8 +153,8 @@ def teacher_press_n(episode: int, human_episodes: int, force_max_n: float) -> fl
 def participant_channel(job: ArmJob, protocol: Protocol) -> HumanChannel:
     """The unit's cohort participant on its channel, after the training demonstration of its condition."""
     tick_s = protocol.learning.tick_s
-    spec = cohort_spec(job.cohort_seed, job.index)
-    device = make_device(spec, protocol.human.device, tick_s=tick_s).open()
+    arg = f"{job.cohort_seed}:{job.index}"  # the participant of cohort_spec(job.cohort_seed, job.index)
+    device = make_cohort_device(arg, protocol.human.device, tick_s, job.protocol.personas()).open()
     if job.vibrotactile and protocol.study is not None:  # the session's feedback demonstration
         for err in protocol.study.training.rumble_sweep_errors_n:
             device.send_feedback(vibrotactile_intensity(err, protocol.human.feedback))

@@ -4,6 +4,9 @@ A key is the dotted path of a protocol field (as ``--set``), or the derived ``re
 (:mod:`coadapt_study.learning.human_share`): the share of the force the untrained mean action lacks that
 the human's full press supplies, which sets each task's ``z_offset_m`` (and the controller's error bound
 where it must follow); the values it resolves to are written into the cell's protocol as overrides. A
+key ``personas.NAME.SECTION.FIELD`` is a field of the synthetic participant's persona file
+(:mod:`coadapt_study.protocol.persona_overrides`; ``NAME`` ``all`` for every persona), such as
+``personas.all.learning.prior_guess_mean_n``, the first guess of the needed press. A
 cell is one combination of the axes' values. Its protocol is the sweep's protocol with the sweep's
 ``--set`` overrides and the cell's values written in, validated by the schema like a file, so a bad
 value is a one-line error naming the key and value before anything runs.
@@ -199,7 +202,9 @@ def plan_cells(base: ProtocolSource, axes: Sequence[GridAxis], tasks: Sequence[i
 
 def _check_each_axis_matters(cells: Sequence[Cell], axes: Sequence[GridAxis], tasks: Sequence[int]) -> None:
     """Refuse an axis along which every cell runs the same comparison (a field the tasks do not use)."""
-    digests = {c.id: used_digest(c.source.load(), tasks) for c in cells}
+    digests = {
+        c.id: (used_digest(c.source.load(), tasks), c.source.personas().model_dump_json()) for c in cells
+    }
     for axis in (a for a in axes if len(a.texts) > 1):
         groups: dict[tuple, set[str]] = {}
         for c in cells:

@@ -82,3 +82,24 @@ def test_an_outcome_with_the_retired_name_is_refused_in_one_line(tmp_path):
         arm_run.load_arm_outcome(tmp_path)
     assert str(err.value).startswith(f"{tmp_path / 'outcome.json'}: has 'episodes_to_success'")
     assert "\n" not in str(err.value)
+
+
+def test_an_arm_runs_participant_comes_from_the_persona_file_with_the_runs_persona_overrides():
+    source = ProtocolSource.of(None, ["personas.all.learning.prior_guess_mean_n=0"])
+    job = ArmJob(arm="coadaptive", task=1, unit="P03", seed=2, episodes=1, protocol=source, index=2)
+    edited = arm_run.participant_channel(job, source.load())
+    plain = arm_run.participant_channel(
+        ArmJob(
+            arm="coadaptive",
+            task=1,
+            unit="P03",
+            seed=2,
+            episodes=1,
+            protocol=ProtocolSource.of(None),
+            index=2,
+        ),
+        source.load(),
+    )
+    assert edited.device.params.learning.prior_guess_mean_n == 0.0
+    assert plain.device.params.learning.prior_guess_mean_n > 0.0
+    assert edited.device.persona == plain.device.persona

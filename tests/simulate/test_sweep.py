@@ -77,6 +77,12 @@ def test_a_malformed_grid_is_refused_in_one_line(items, message):
         ("version=v1,v2", (), "--grid version: its values change nothing task(s) 1 use"),
         (f"learning.ppo.n_epochs=2,{'3' * 300}", (), "bytes, over the 255 a file system allows"),
         ("learning.ppo.log_std_init=-1,0", ("learning.ppo.log_std_init=0",), "also set with --set"),
+        (
+            "personas.all.learning.prior_guess_mean_n=0,-5",
+            (),
+            "--grid personas.all.learning.prior_guess_mean_n=-5: "
+            "personas.attentive.learning.prior_guess_mean_n: Input should be greater than or equal to 0",
+        ),
     ],
 )
 def test_a_grid_the_protocol_refuses_is_refused_in_one_line_before_anything_runs(item, sets, message):
@@ -184,3 +190,11 @@ def test_a_refused_grid_leaves_no_sweep_folder_behind(tmp_path):
     res = CliRunner().invoke(app, ["sweep", "--grid", grid, "--task", "1", *args])
     assert res.exit_code == 2 and len(res.stderr.splitlines()) == 1, res.output
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_persona_axis_gives_each_cell_its_persona_file_and_counts_as_a_change():
+    grid = parse_grid(["personas.all.learning.prior_guess_mean_n=0,50"])
+    cells = plan_cells(ProtocolSource.of(None), grid, [1])
+    guesses = [{p.learning.prior_guess_mean_n for p in c.source.personas().personas.values()} for c in cells]
+    assert guesses == [{0.0}, {50.0}]
+    assert cells[0].source.load().model_dump() == cells[1].source.load().model_dump()
