@@ -2,8 +2,10 @@
 
 A shipped result is a folder ``docs/results/<name>/`` (:func:`ship_results`): the small tables a command
 wrote (``comparison.csv``, ``comparison_stats.csv``, ``sweep.csv``, ``sweep_stats.csv``, ``power.csv``,
-``power_pools.csv``), its settings file, and a ``README.md`` with the exact command that made them, the
-importance rule and the endpoint. A Markdown page shows a result only between two marker comments::
+``power_pools.csv``), its settings file, the per-episode forces of its arm runs (``forces.csv``,
+``ratchet.csv``: :mod:`coadapt_study.analysis.force_trajectory`), and a ``README.md`` with the exact
+command that made them, the importance rule and the endpoint. A Markdown page shows a result only
+between two marker comments::
 
     <!-- results table: docs/results/task1/comparison_stats.csv columns=arm,reported where=test:km_median -->
     | arm | reported |
@@ -31,6 +33,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.analysis.force_trajectory import write_force_tables
 from coadapt_study.errors import AnalysisError
 from coadapt_study.recording.atomic import atomic_write_bytes, atomic_write_text, read_regular_bytes
 
@@ -214,7 +217,8 @@ def ship_results(
 ) -> list[Path]:
     """Copy the result tables and settings a command wrote into ``source`` to ``target``, with a
     ``README.md`` that records ``command``, the importance ``rule`` and the ``endpoint``; the files
-    written.
+    written. Where ``source`` holds its arm runs, ``forces.csv`` and ``ratchet.csv`` are computed from
+    their learning curves (:func:`coadapt_study.analysis.force_trajectory.write_force_tables`).
 
     Raises:
         AnalysisError: ``source`` holds none of :data:`SHIPPED_TABLES`, an empty ``command``, ``rule`` or
@@ -234,6 +238,7 @@ def ship_results(
     for path in [*tables, *(source / n for n in SHIPPED_SETTINGS if (source / n).is_file())]:
         atomic_write_bytes(target / path.name, read_regular_bytes(path), replace=True)
         written.append(target / path.name)
+    written += write_force_tables(source, target)
     readme = target / RESULT_README
     atomic_write_text(
         readme, _readme(target.name, command, rule, endpoint, [p.name for p in written]), replace=True
