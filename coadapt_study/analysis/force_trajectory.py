@@ -14,8 +14,8 @@ Two tables show it, both computed from each arm run's ``learning_curve.csv``
   reference); ``units`` counts them (a run stops at its endpoint, so late episodes have fewer).
 - :data:`RATCHET_FILE`, :func:`ratchet_summary`: per cell, task and arm, over each run's human phase
   (its episodes up to the last one with a human press), the medians over units of the AI's and the
-  human's press in its first and last human-phase episode and of the tests after them, and how many
-  units ratcheted (:func:`ratchets`).
+  human's press in its first and last human-phase episode and of the tests after them (and the best
+  between), and how many units overshot and ratcheted (:func:`ratchets`).
 
 A run ratchets when, over its human phase, all three hold:
 
@@ -23,9 +23,15 @@ A run ratchets when, over its human phase, all three hold:
   100 N, ``human.device.force_max_n``: the policy took over at least half of what the human can supply;
   ten times the 5 N scale on which one PPO-only episode's mean press scatters about its trend);
 - the human's mean press fell (the participant backed off while the AI pressed harder);
-- the test after the last human-phase episode overshoots: a force MAE above the reference force
-  (``test_mae_ratio`` > :data:`OVERSHOOT_RATIO` = 1). An undershoot can at most lose contact, an error of
-  exactly the reference (ratio 1), so a ratio above 1 is only reached by pressing too hard.
+- the test after the last human-phase episode is worse than the best test of the human phase by more
+  than :data:`WORSENING` (0.12, the width of the shipped protocol's success band,
+  ``learning.evaluation.success_threshold``): with the AI's press rising, a test that gets worse is
+  one pressing past the band, so the press the policy absorbed took it away from the reference.
+
+Where the needed press is larger, the same rise is learning: the AI takes over the press it lacks, the
+human backs off and the test improves. A test's MAE ratio does not carry the error's sign, but above
+:data:`OVERSHOOT_RATIO` (1) it can only be an overshoot: an undershoot can at most lose contact, an error
+of exactly the reference. ``overshoot_units`` counts the runs with such a test in their human phase.
 """
 
 from __future__ import annotations
@@ -47,11 +53,12 @@ FORCE_COLUMNS: dict[str, int] = {
     "f_ai_mean_n": 1, "f_human_mean_n": 1, "stiffness_z_mean": 1, "test_mae_ratio": 3,
 }  # fmt: skip
 AI_RISE_N = 50.0
+WORSENING = 0.12
 OVERSHOOT_RATIO = 1.0
 #: The columns of :data:`RATCHET_FILE` after the cell keys, task and arm.
 RATCHET_COLUMNS: tuple[str, ...] = (
     "units", "human_episodes", "f_ai_first_n", "f_ai_last_n", "f_human_first_n", "f_human_last_n",
-    "test_first", "test_last", "test_final", "ratchet_units",
+    "test_first", "test_best", "test_last", "test_final", "overshoot_units", "ratchet_units",
 )  # fmt: skip
 _SOURCES = (("sweep.csv", True), ("comparison.csv", False))
 
@@ -128,27 +135,29 @@ def _order(runs: pd.DataFrame, keys: list[str]):
 
 def ratchets(curve: pd.DataFrame) -> dict[str, float | bool]:
     """What one run's human phase did (``curve``: its learning curve, one row per episode): the AI's and
-    the human's press in the first and last episode with a human press, the tests after them and after
-    the run's last episode, and whether it ratcheted (module docstring). Without a human press: NaN and
-    False.
+    the human's press in the first and last episode with a human press, the tests after them, the best
+    test between, the test after the run's last episode, whether a human-phase test overshot and whether
+    the run ratcheted (module docstring). Without a human press: NaN and False.
     """
     pressed = curve.index[curve["f_human_mean_n"] > 0]
     final = curve["test_mae_ratio"].dropna()
     out: dict[str, float | bool] = {"test_final": float(final.iloc[-1]) if len(final) else np.nan}
     if pressed.empty:
-        undefined = dict.fromkeys(RATCHET_COLUMNS[2:8], np.nan)
-        return {**out, **undefined, "human_episodes": 0, "ratchet": False}
+        undefined = dict.fromkeys(RATCHET_COLUMNS[2:9], np.nan)
+        return {**out, **undefined, "human_episodes": 0, "overshoot": False, "ratchet": False}
     first, last = curve.loc[pressed[0]], curve.loc[pressed[-1]]
+    tests = curve.loc[pressed[0] : pressed[-1], "test_mae_ratio"].dropna()
     out |= {
-        "human_episodes": int(curve.loc[pressed[-1], "episode"]),
+        "human_episodes": int(last["episode"]),
         "f_ai_first_n": float(first["f_ai_mean_n"]), "f_ai_last_n": float(last["f_ai_mean_n"]),
         "f_human_first_n": float(first["f_human_mean_n"]), "f_human_last_n": float(last["f_human_mean_n"]),
-        "test_first": float(first["test_mae_ratio"]), "test_last": float(last["test_mae_ratio"]),
+        "test_first": float(first["test_mae_ratio"]), "test_best": float(tests.min()),
+        "test_last": float(last["test_mae_ratio"]), "overshoot": bool((tests > OVERSHOOT_RATIO).any()),
     }  # fmt: skip
     out["ratchet"] = bool(
         out["f_ai_last_n"] - out["f_ai_first_n"] > AI_RISE_N
         and out["f_human_last_n"] < out["f_human_first_n"]
-        and out["test_last"] > OVERSHOOT_RATIO
+        and out["test_last"] - out["test_best"] > WORSENING
     )
     return out
 
@@ -164,10 +173,12 @@ def ratchet_summary(runs: pd.DataFrame) -> pd.DataFrame:
     rows = [{**{k: getattr(r, k) for k in keys}, **ratchets(_curve(r.folder))} for r in runs.itertuples()]
     per_run = pd.DataFrame(rows)
     grouped = per_run.groupby(keys, sort=False)
-    numbers = [c for c in RATCHET_COLUMNS if c not in ("units", "ratchet_units")]
+    counts = {"overshoot_units": "overshoot", "ratchet_units": "ratchet"}
+    numbers = [c for c in RATCHET_COLUMNS if c != "units" and c not in counts]
     table = grouped[numbers].median()
     table.insert(0, "units", grouped.size())
-    table["ratchet_units"] = grouped["ratchet"].sum().astype(int)
+    for column, flag in counts.items():
+        table[column] = grouped[flag].sum().astype(int)
     table["human_episodes"] = table["human_episodes"].astype(int)
     decimals = {c: (3 if c.startswith("test") else 1) for c in numbers}
     return table.reset_index().round(decimals)[[*keys, *RATCHET_COLUMNS]]

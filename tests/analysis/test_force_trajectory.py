@@ -71,16 +71,24 @@ def test_forces_are_the_median_over_the_units_that_ran_each_episode(compare_out)
     assert list(forces.columns[:3]) == ["task", "arm", "episode"]
 
 
-def test_a_run_ratchets_only_when_the_ai_rises_the_human_backs_off_and_the_test_overshoots():
+def test_a_run_ratchets_only_when_the_ai_rises_the_human_backs_off_and_the_test_worsens():
     assert ratchets(_curve(*RATCHETING))["ratchet"]
     ai, human, test = RATCHETING
-    assert not ratchets(_curve(ai, human, [0.9, 1.1, 0.95]))["ratchet"]  # no overshoot at the end
+    assert not ratchets(_curve(ai, human, [0.9, 0.3, 0.1]))["ratchet"]  # the AI learnt the press it lacked
+    assert ratchets(_curve(ai, human, [0.5, 0.1, 0.23]))["ratchet"]  # passed, then pressed past the band
+    assert not ratchets(_curve(ai, human, [0.5, 0.1, 0.2]))["ratchet"]  # worse, but within a band's width
     small = [150.0, 170.0, 150.0 + AI_RISE_N]
     assert not ratchets(_curve(small, human, test))["ratchet"]  # the AI rose by exactly the threshold
     assert not ratchets(_curve(ai, [10.0, 30.0, 60.0], test))["ratchet"]  # the human pressed harder
+
+
+def test_a_runs_human_phase_ends_at_its_last_press_and_an_error_above_the_reference_overshoots():
+    ai, human, test = RATCHETING
+    assert ratchets(_curve(*RATCHETING))["overshoot"]
+    assert not ratchets(_curve(ai, human, [1.0, 0.8, 1.0]))["overshoot"]  # 1.0: no contact, not too hard
     steady = ratchets(_curve(*STEADY))
     assert steady["human_episodes"] == 3 and steady["f_ai_last_n"] == 158.0  # the last pressed episode
-    assert steady["test_last"] == 0.5 and steady["test_final"] == 0.3
+    assert steady["test_best"] == 0.5 and steady["test_last"] == 0.5 and steady["test_final"] == 0.3
     alone = ratchets(_curve(ai, [0.0, 0.0, 0.0], test))
     assert not alone["ratchet"] and alone["human_episodes"] == 0 and np.isnan(alone["f_ai_first_n"])
 
@@ -90,6 +98,7 @@ def test_the_ratchet_summary_counts_the_units_that_ratcheted(compare_out):
     assert summary.loc["coadaptive", "units"] == 3 and summary.loc["coadaptive", "ratchet_units"] == 2
     assert summary.loc["coadaptive", "f_ai_first_n"] == 150.0
     assert summary.loc["coadaptive", "f_ai_last_n"] == 260.0  # median of 260, 280 and 158
+    assert summary.loc["coadaptive", "overshoot_units"] == 2 and summary.loc["coadaptive", "test_best"] == 0.9
     assert summary.loc["coadaptive_recomputed", "ratchet_units"] == 0
 
 
