@@ -103,11 +103,11 @@ def _keys(runs: pd.DataFrame) -> list[str]:
 
 def _curves(runs: pd.DataFrame) -> pd.DataFrame:
     frames = []
-    for run in runs.itertuples(index=False):
-        curve = _curve(run.folder)
-        for key in _keys(runs):
-            curve.insert(0, key, getattr(run, key))
-        curve.insert(0, "unit", run.unit)
+    for run in runs.to_dict("records"):  # grid keys are dotted paths, not attribute names
+        curve = _curve(run["folder"])
+        for key in reversed(_keys(runs)):
+            curve.insert(0, key, run[key])
+        curve.insert(0, "unit", run["unit"])
         frames.append(curve)
     return pd.concat(frames, ignore_index=True)
 
@@ -170,7 +170,7 @@ def ratchet_summary(runs: pd.DataFrame) -> pd.DataFrame:
         AnalysisError: a run's learning curve is missing or lacks a force column.
     """
     keys = _keys(runs)
-    rows = [{**{k: getattr(r, k) for k in keys}, **ratchets(_curve(r.folder))} for r in runs.itertuples()]
+    rows = [{**{k: r[k] for k in keys}, **ratchets(_curve(r["folder"]))} for r in runs.to_dict("records")]
     per_run = pd.DataFrame(rows)
     grouped = per_run.groupby(keys, sort=False)
     counts = {"overshoot_units": "overshoot", "ratchet_units": "ratchet"}

@@ -26,6 +26,7 @@ from coadapt_study.recording.records import ARM_CURVE_COLUMNS
 
 #: Per run: the AI's press, the human's press and the test after each episode (NaN: no test).
 RATCHETING = ([150.0, 200.0, 260.0], [60.0, 30.0, 10.0], [0.9, 1.1, 1.4])
+KEY = "tasks.task1.z_offset_m"  # a grid key is a dotted protocol path
 STEADY = ([150.0, 160.0, 158.0, 157.0], [60.0, 62.0, 61.0, 0.0], [1.0, 1.0, 0.5, 0.3])
 
 
@@ -107,16 +108,17 @@ def test_a_sweep_keeps_its_cell_columns_and_finds_its_runs_under_cells(tmp_path)
     rows = []
     for cell, value, series in (("z=0.25", 0.25, RATCHETING), ("z=0.4", 0.4, STEADY)):
         comparison = _comparison(out / "cells" / cell, {("coadaptive", "P01"): series})
-        rows.append(pd.read_csv(comparison / "comparison.csv").assign(cell=cell, z=value))
+        rows.append(pd.read_csv(comparison / "comparison.csv").assign(cell=cell, **{KEY: value}))
     table = pd.concat(rows)
-    table[["cell", "z", "arm", "task", "unit", "seed", "episodes_run"]].to_csv(out / "sweep.csv", index=False)
+    table[["cell", KEY, "arm", "task", "unit", "seed", "episodes_run"]].to_csv(out / "sweep.csv", index=False)
     files = write_force_tables(out, tmp_path)
     assert [f.name for f in files] == [FORCES_FILE, RATCHET_FILE]
     summary = pd.read_csv(tmp_path / RATCHET_FILE)
-    assert list(summary.columns[:4]) == ["cell", "z", "task", "arm"]
-    assert list(summary["ratchet_units"]) == [1, 0] and list(summary["z"]) == [0.25, 0.4]
+    assert list(summary.columns[:4]) == ["cell", KEY, "task", "arm"]
+    assert list(summary["ratchet_units"]) == [1, 0] and list(summary[KEY]) == [0.25, 0.4]
     forces = pd.read_csv(tmp_path / FORCES_FILE)
     assert list(forces.groupby("cell", sort=False).size()) == [3, 4]
+    assert list(forces.columns[:5]) == ["cell", KEY, "task", "arm", "episode"]
 
 
 def test_a_missing_curve_is_an_error_naming_it_and_tables_without_runs_give_no_forces(compare_out, tmp_path):
