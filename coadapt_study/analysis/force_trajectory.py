@@ -20,8 +20,8 @@ Two tables show it, both computed from each arm run's ``learning_curve.csv``
 A run ratchets when, over its human phase, all three hold:
 
 - the AI's mean press rose by more than :data:`AI_RISE_N` (50 N, half the human's full-scale press of
-  100 N, ``human.device.force_max_n``: the policy took over at least half of what the human can supply;
-  ten times the 5 N scale on which one PPO-only episode's mean press scatters about its trend);
+  100 N, ``human.device.force_max_n``: the policy took over at least half of what the human can
+  supply);
 - the human's mean press fell (the participant backed off while the AI pressed harder);
 - the test after the last human-phase episode is worse than the best test of the human phase by more
   than :data:`WORSENING` (0.12, the width of the shipped protocol's success band,
@@ -29,9 +29,11 @@ A run ratchets when, over its human phase, all three hold:
   one pressing past the band, so the press the policy absorbed took it away from the reference.
 
 Where the needed press is larger, the same rise is learning: the AI takes over the press it lacks, the
-human backs off and the test improves. A test's MAE ratio does not carry the error's sign, but above
-:data:`OVERSHOOT_RATIO` (1) it can only be an overshoot: an undershoot can at most lose contact, an error
-of exactly the reference. ``overshoot_units`` counts the runs with such a test in their human phase.
+human backs off and the test improves. A test's MAE ratio does not carry the error's sign. A tool that
+loses contact scores 1, and the brief impact of one the spring flings off (docs/regime.md) can lift that
+a little, since an MAE above the reference needs ticks above twice the reference; a ratio above
+:data:`OVERSHOOT_RATIO` (1 plus a band's width, 1.12) is taken as an overshoot, a press too hard.
+``overshoot_units`` counts the runs with such a test in their human phase.
 """
 
 from __future__ import annotations
@@ -54,7 +56,7 @@ FORCE_COLUMNS: dict[str, int] = {
 }  # fmt: skip
 AI_RISE_N = 50.0
 WORSENING = 0.12
-OVERSHOOT_RATIO = 1.0
+OVERSHOOT_RATIO = 1.0 + WORSENING
 #: The columns of :data:`RATCHET_FILE` after the cell keys, task and arm.
 RATCHET_COLUMNS: tuple[str, ...] = (
     "units", "human_episodes", "f_ai_first_n", "f_ai_last_n", "f_human_first_n", "f_human_last_n",

@@ -83,10 +83,11 @@ def test_a_run_ratchets_only_when_the_ai_rises_the_human_backs_off_and_the_test_
     assert not ratchets(_curve(ai, [10.0, 30.0, 60.0], test))["ratchet"]  # the human pressed harder
 
 
-def test_a_runs_human_phase_ends_at_its_last_press_and_an_error_above_the_reference_overshoots():
+def test_a_runs_human_phase_ends_at_its_last_press_and_an_error_a_band_past_the_reference_overshoots():
     ai, human, test = RATCHETING
     assert ratchets(_curve(*RATCHETING))["overshoot"]
     assert not ratchets(_curve(ai, human, [1.0, 0.8, 1.0]))["overshoot"]  # 1.0: no contact, not too hard
+    assert not ratchets(_curve(ai, human, [1.0, 1.1, 1.0]))["overshoot"]  # within a band of losing contact
     steady = ratchets(_curve(*STEADY))
     assert steady["human_episodes"] == 3 and steady["f_ai_last_n"] == 158.0  # the last pressed episode
     assert steady["test_best"] == 0.5 and steady["test_last"] == 0.5 and steady["test_final"] == 0.3
