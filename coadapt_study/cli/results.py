@@ -74,7 +74,9 @@ def register(app: typer.Typer) -> None:
             bool, typer.Option(help="Write over a result already shipped under name.")
         ] = False,
     ) -> None:
-        """Copy a result's small tables and settings to docs/results/<name>/ with a README of its command."""
+        """Copy a result's small tables and settings to docs/results/<name>/ with a README of its command;
+        from a comparison's or sweep's arm runs, also forces.csv (per episode, the AI's and the human's
+        press and the test error) and ratchet.csv (which runs ratcheted)."""
         files = run_or_exit(
             lambda: ship_results(
                 source,
