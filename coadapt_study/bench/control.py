@@ -40,7 +40,7 @@ from coadapt_study.protocol.schema import Protocol
 #: Run in a fresh process: the pickled protocol on stdin, one JSON object out.
 _FIRST_STEP_SCRIPT = """
 import json, pickle, sys, time
-from coadapt_study.control import kernels
+from coadapt_study.control.kernel import tick as kernels
 from coadapt_study.loop import ControlLoop
 loop = ControlLoop(pickle.loads(sys.stdin.buffer.read()))
 loop.reset(1)

@@ -44,9 +44,13 @@ def register(app: typer.Typer) -> None:
 
         def go() -> DemoResult:
             return run_demo(
-                device, protocol_path=protocol, task=task, screenshot=screenshot, display=display,
+                device,
+                protocol_path=protocol,
+                task=task,
+                screenshot=screenshot,
+                display=display,
                 vibrotactile=vibrotactile,
-            )  # fmt: skip
+            )
 
         result = run_or_exit(go)
         for line in format_summary(result):

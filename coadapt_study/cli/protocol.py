@@ -55,7 +55,7 @@ def register(app: typer.Typer) -> None:
         """Print "ok" (or the effective protocol with --show), or one line per error with the field's
         location and the bad value. Accepts exactly what `coadapt run` accepts."""
         # imports mujoco and pinocchio: --help stays fast
-        from coadapt_study.study.startup import check_protocol
+        from coadapt_study.study.session.startup import check_protocol
 
         source = protocol_source(file, sets)
         try:

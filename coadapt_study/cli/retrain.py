@@ -74,10 +74,17 @@ def register(app: typer.Typer) -> None:
                 typer.echo(f"warning: an unfinished retrain moved to {aside}", err=True)
             try:
                 return retrain_participant(
-                    participant, task, episodes, seed=seed, data=data, protocol=source,
-                    on_episode=tick, tensorboard=tensorboard, other_protocol=other_protocol,
+                    participant,
+                    task,
+                    episodes,
+                    seed=seed,
+                    data=data,
+                    protocol=source,
+                    on_episode=tick,
+                    tensorboard=tensorboard,
+                    other_protocol=other_protocol,
                     warn=lambda line: typer.echo(line, err=True),
-                )  # fmt: skip
+                )
             finally:
                 for bar in bars:
                     bar.close()  # the bar ends its line before any error is printed

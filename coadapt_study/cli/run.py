@@ -67,16 +67,27 @@ def register(app: typer.Typer) -> None:
         marks selected_only (Task 3) run only when asked for with --task.
         """
         # imports torch: --help stays fast
-        from coadapt_study.study.session import (
+        from coadapt_study.study.session.run import (
             SessionOptions,
             run_session,
         )
 
         opts = SessionOptions(
-            participant=participant, task=task, protocol_path=protocol, overrides=tuple(sets or ()),
-            device=device, data=data, resume=resume, answers=answers, display=display, seed=seed,
-            screenshot=screenshot, screenshot_dir=screenshot_dir, rerun=rerun, rerun_save=rerun_save,
-        )  # fmt: skip
+            participant=participant,
+            task=task,
+            protocol_path=protocol,
+            overrides=tuple(sets or ()),
+            device=device,
+            data=data,
+            resume=resume,
+            answers=answers,
+            display=display,
+            seed=seed,
+            screenshot=screenshot,
+            screenshot_dir=screenshot_dir,
+            rerun=rerun,
+            rerun_save=rerun_save,
+        )
         try:
             result = run_session(opts)
         except ConsentError as exc:

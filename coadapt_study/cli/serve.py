@@ -52,9 +52,16 @@ def register(app: typer.Typer) -> None:
         from coadapt_study.serve.server import ServeOptions, run_server
 
         opts = ServeOptions(
-            data=data, protocol_path=protocol, overrides=tuple(sets or ()), host=host, port=port,
-            max_sessions=workers, allowed_origins=tuple(origin or ()), synthetic=synthetic, ray=ray,
-        )  # fmt: skip
+            data=data,
+            protocol_path=protocol,
+            overrides=tuple(sets or ()),
+            host=host,
+            port=port,
+            max_sessions=workers,
+            allowed_origins=tuple(origin or ()),
+            synthetic=synthetic,
+            ray=ray,
+        )
         try:
             run_or_exit(lambda: run_server(opts, typer.echo))
         except KeyboardInterrupt:

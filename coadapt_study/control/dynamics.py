@@ -3,7 +3,7 @@
 The controller's hot path (:meth:`~coadapt_study.control.impedance.OperationalSpaceImpedance.tick`)
 calls three of Pinocchio's routines on this model's ``data`` -- ``crba`` (WORLD convention: M, joint
 placements, WORLD Jacobian), ``nonLinearEffects`` and ``computeGeneralizedGravity`` -- and derives the
-rest in its compiled kernel (see :mod:`coadapt_study.control.kernels`).
+rest in its compiled kernel (see :mod:`coadapt_study.control.kernel.tick`).
 
 :meth:`RobotDynamics.update` evaluates the same quantities with Pinocchio's dedicated routines, for the
 numpy reference controller, the tests and tools, writing into preallocated arrays:

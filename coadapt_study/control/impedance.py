@@ -37,7 +37,7 @@ raises :class:`~coadapt_study.errors.SimulationDivergedError`.
 
 Computation: per tick Pinocchio's ``crba``, ``nonLinearEffects`` and ``computeGeneralizedGravity``
 evaluate M, C q_dot + g, g, the joint placements and the WORLD Jacobian; one compiled kernel
-(:mod:`coadapt_study.control.kernels`) derives J_dot and the kinematic Hessian from the Jacobian's
+(:mod:`coadapt_study.control.kernel.tick`) derives J_dot and the kinematic Hessian from the Jacobian's
 columns (exact Lie-bracket identities), applies M^-1 through Cholesky solves and evaluates every term
 above. :mod:`coadapt_study.control.impedance_reference` computes the same tick in numpy from
 Pinocchio's own M^-1, J_dot and Hessian routines; the tests hold the two equal to 1e-9.
@@ -51,9 +51,9 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from coadapt_study.control import kernel_layouts as kl
-from coadapt_study.control import kernels as kn
 from coadapt_study.control.dynamics import RobotDynamics
+from coadapt_study.control.kernel import layouts as kl
+from coadapt_study.control.kernel import tick as kn
 from coadapt_study.control.references import ReferenceSample, TaskTrajectory
 from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.protocol.control import ControllerConfig
@@ -80,7 +80,7 @@ def critical_damping(stiffness: np.ndarray, damping_ratio: float = 1.0) -> np.nd
 
 
 def _address(arr: np.ndarray, shape: tuple[int, ...], what: str) -> int:
-    """Address of a float64 array the kernel reads through a raw pointer (see ``kernels``).
+    """Address of a float64 array the kernel reads through a raw pointer (see ``kernel.tick``).
 
     Vectors must be contiguous, matrices column-major (Eigen's order, as Pinocchio hands them out).
     """
@@ -322,9 +322,15 @@ class OperationalSpaceImpedance:
         """The last tick as a :class:`TickResult` (its arrays are the controller's buffers)."""
         o = self.out
         return TickResult(
-            self.tau, self.F_tsk, self.F_cmd, self.saturated, n_saturated,
-            float(o[kl.O_XI]), float(o[kl.O_LAM2]), float(o[kl.O_SCALE]),
-        )  # fmt: skip
+            self.tau,
+            self.F_tsk,
+            self.F_cmd,
+            self.saturated,
+            n_saturated,
+            float(o[kl.O_XI]),
+            float(o[kl.O_LAM2]),
+            float(o[kl.O_SCALE]),
+        )
 
     def _bind_pinocchio(self) -> None:
         """Take the addresses of Pinocchio's ``data`` members once (``data`` is never resized)."""
@@ -362,8 +368,16 @@ class OperationalSpaceImpedance:
         io[kl.IO_V] = _address(v, (n,), "v")
         io[kl.IO_FEXT] = _address(F_ext, (6,), "F_ext")
         io[kl.IO_TAU_DST] = 0 if tau_out is None else _address(tau_out, (n,), "tau_out")
-        slots = (kl.IO_J, kl.IO_M, kl.IO_NLE, kl.IO_G, kl.IO_P_FLANGE, kl.IO_R_FLANGE, kl.IO_P_ELBOWJ,
-                 kl.IO_R_ELBOWJ)  # fmt: skip
+        slots = (
+            kl.IO_J,
+            kl.IO_M,
+            kl.IO_NLE,
+            kl.IO_G,
+            kl.IO_P_FLANGE,
+            kl.IO_R_FLANGE,
+            kl.IO_P_ELBOWJ,
+            kl.IO_R_ELBOWJ,
+        )
         for slot, (arr, shape, what) in zip(slots, self._pin_arrays, strict=True):
             io[slot] = _address(arr, shape, what)
         io[kl.IO_REF_MODE] = ref_mode

@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from coadapt_study.control import kernel_layouts as kl
-from coadapt_study.control.kernel_reference import reference_into
+from coadapt_study.control.kernel import layouts as kl
+from coadapt_study.control.kernel.reference import reference_into
 from coadapt_study.protocol.control import TaskReference
 
 #: Tool orientation reference: the tool axis (flange +z) points straight down.
@@ -32,7 +32,7 @@ class ReferenceSample:
     """One sample of a reference; arrays are reused from call to call.
 
     ``pos``, ``vel``, ``acc`` (3,) and ``rot`` (3x3) are views into one packed buffer ``packed``
-    (layout ``kernel_layouts.R_*``: position, velocity, acceleration, row-major rotation, reference force),
+    (layout ``kernel.layouts.R_*``: position, velocity, acceleration, row-major rotation, reference force),
     which the compiled controller kernel reads.
     """
 
@@ -56,7 +56,7 @@ class ReferenceSample:
 class TaskTrajectory:
     """The reference of one task, evaluated at simulated time ``t`` (s) since the episode start.
 
-    The evaluation itself is :func:`coadapt_study.control.kernel_reference.reference_into`, compiled, so the
+    The evaluation itself is :func:`coadapt_study.control.kernel.reference.reference_into`, compiled, so the
     controller kernel can evaluate the same reference inside its tick; ``params`` holds its inputs.
     """
 

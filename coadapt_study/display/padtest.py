@@ -88,8 +88,16 @@ class PadTestView:
     def px(self, v: float) -> int:
         return max(1, round(v * self.u))
 
-    def text(self, surface: Any, text: str, size: float, color: st.Color, pos: tuple[int, int],
-             anchor: str = "topleft", bold: bool = False) -> Any:  # fmt: skip
+    def text(
+        self,
+        surface: Any,
+        text: str,
+        size: float,
+        color: st.Color,
+        pos: tuple[int, int],
+        anchor: str = "topleft",
+        bold: bool = False,
+    ) -> Any:
         img = self.fonts.get(self.px(size), bold).render(text, True, color)
         rect = img.get_rect(**{anchor: pos})
         surface.blit(img, rect)
@@ -153,8 +161,10 @@ class PadTestView:
         def to_px(err: float, level: float) -> tuple[int, int]:
             return (px0 + round((err + self.amp) / (2 * self.amp) * pw), py0 + ph - round(level * ph))
 
-        points = [to_px(-self.amp + 2 * self.amp * i / 120, self.curve(-self.amp + 2 * self.amp * i / 120))
-                  for i in range(121)]  # fmt: skip
+        points = [
+            to_px(-self.amp + 2 * self.amp * i / 120, self.curve(-self.amp + 2 * self.amp * i / 120))
+            for i in range(121)
+        ]
         pg.draw.lines(surface, st.MUTED, False, points, max(1, self.px(3)))
         for level in (0.0, 0.5, 1.0):
             self.text(
@@ -172,8 +182,14 @@ class PadTestView:
         self.text(surface, "force error (N)", 16, st.MUTED, (px0 + pw // 2, py0 + ph + self.px(28)), "midtop")
         cx, cy = to_px(s.error_n, s.rumble)
         pg.draw.circle(surface, st.WARN, (cx, cy), self.px(9))
-        self.text(surface, f"error {s.error_n:+5.1f} N  →  vibration {s.rumble:.2f}", 22, st.INK,
-                  (px0, py0 + ph + self.px(66)), bold=True)  # fmt: skip
+        self.text(
+            surface,
+            f"error {s.error_n:+5.1f} N  →  vibration {s.rumble:.2f}",
+            22,
+            st.INK,
+            (px0, py0 + ph + self.px(66)),
+            bold=True,
+        )
 
     def _buttons(self, surface: Any, s: PadCheck, rect: tuple[int, int, int, int]) -> None:
         pg = self._pg

@@ -57,11 +57,24 @@ WINDOW_TITLE = "coadapt-study"
 T = TypeVar("T")
 
 _JOYSTICK_EVENT_NAMES = (
-    "JOYAXISMOTION", "JOYBALLMOTION", "JOYHATMOTION", "JOYBUTTONDOWN", "JOYBUTTONUP", "JOYDEVICEADDED",
-    "JOYDEVICEREMOVED", "CONTROLLERAXISMOTION", "CONTROLLERBUTTONDOWN", "CONTROLLERBUTTONUP",
-    "CONTROLLERDEVICEADDED", "CONTROLLERDEVICEREMOVED", "CONTROLLERDEVICEREMAPPED", "CONTROLLERTOUCHPADDOWN",
-    "CONTROLLERTOUCHPADMOTION", "CONTROLLERTOUCHPADUP", "CONTROLLERSENSORUPDATE",
-)  # fmt: skip
+    "JOYAXISMOTION",
+    "JOYBALLMOTION",
+    "JOYHATMOTION",
+    "JOYBUTTONDOWN",
+    "JOYBUTTONUP",
+    "JOYDEVICEADDED",
+    "JOYDEVICEREMOVED",
+    "CONTROLLERAXISMOTION",
+    "CONTROLLERBUTTONDOWN",
+    "CONTROLLERBUTTONUP",
+    "CONTROLLERDEVICEADDED",
+    "CONTROLLERDEVICEREMOVED",
+    "CONTROLLERDEVICEREMAPPED",
+    "CONTROLLERTOUCHPADDOWN",
+    "CONTROLLERTOUCHPADMOTION",
+    "CONTROLLERTOUCHPADUP",
+    "CONTROLLERSENSORUPDATE",
+)
 
 
 def _import_pygame() -> Any:
@@ -293,8 +306,9 @@ class StudyDisplay:
         self._save_requested()
         t = time.perf_counter()
         self._present_frame()
-        self.last_timing = FrameTiming(self.last_timing.render_ms, self.last_timing.compose_ms + 1e3 * (
-            time.perf_counter() - t))  # fmt: skip
+        self.last_timing = FrameTiming(
+            self.last_timing.render_ms, self.last_timing.compose_ms + 1e3 * (time.perf_counter() - t)
+        )
         self.fps_meter.tick()
         self._frame_count += 1
         return self._frame

@@ -34,11 +34,25 @@ from coadapt_study.recording.records import (
 )
 
 #: Per-tick fields carried in a dataset's ``infos`` (index t + 1 is tick t; index 0, the reset, is NaN).
-INFO_FIELDS: tuple[str, ...] = ("action_ai", "f_human_n", "f_ai_n", "f_meas_n", "f_ref_n", "rumble",
-                                "dominance_running")  # fmt: skip
+INFO_FIELDS: tuple[str, ...] = (
+    "action_ai",
+    "f_human_n",
+    "f_ai_n",
+    "f_meas_n",
+    "f_ref_n",
+    "rumble",
+    "dominance_running",
+)
 #: ``episodes.csv`` columns copied into each episode's metadata (with the identity columns).
-METADATA_COLUMNS: tuple[str, ...] = ("steps", "return", "success", "dominance", "force_mae_ratio",
-                                     "ended_early", "started_at")  # fmt: skip
+METADATA_COLUMNS: tuple[str, ...] = (
+    "steps",
+    "return",
+    "success",
+    "dominance",
+    "force_mae_ratio",
+    "ended_early",
+    "started_at",
+)
 #: The phases exported when none are asked for: the training episodes.
 DEFAULT_PHASES: tuple[str, ...] = (Phase.HUMAN.value,)
 

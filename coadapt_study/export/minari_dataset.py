@@ -154,10 +154,15 @@ def _write_dataset(task: int, rows: Sequence[Selected], phases: Sequence[str]) -
             ep = read_episode(p, row, dims, base.episode_steps, key in diverged[p.id])
             buffers.append(
                 EpisodeBuffer(
-                    id=len(buffers), observations=ep.observations, actions=ep.actions, rewards=ep.rewards,
-                    terminations=ep.terminations, truncations=ep.truncations, infos=ep.infos,
+                    id=len(buffers),
+                    observations=ep.observations,
+                    actions=ep.actions,
+                    rewards=ep.rewards,
+                    terminations=ep.terminations,
+                    truncations=ep.truncations,
+                    infos=ep.infos,
                 )
-            )  # fmt: skip
+            )
             metadata.append(ep.metadata)
         participants = list(dict.fromkeys(p.id for p, _ in rows))
         name = dataset_id(task, phases)

@@ -117,7 +117,7 @@ DEVICE_KINDS: tuple[DeviceKind, ...] = (
         needs_tick=True,
         factory=lambda arg, cfg, tick: _cohort(arg, cfg, tick),
     ),
-)  # fmt: skip
+)
 
 
 def _synthetic(arg: str, cfg: DeviceConfig, tick_s: float | None) -> HumanDevice:

@@ -95,10 +95,11 @@ class StrictSafeLoader(yaml.SafeLoader):
                     continue
                 if earlier is not None:
                     raise ConstructorError(
-                        "while constructing a mapping", node.start_mark,
+                        "while constructing a mapping",
+                        node.start_mark,
                         f"duplicate key {key!r} (first given on line {earlier.start_mark.line + 1})",
                         key_node.start_mark,
-                    )  # fmt: skip
+                    )
                 first[key] = key_node
         return super().construct_mapping(node, deep=deep)
 
@@ -190,9 +191,11 @@ def _expanded_size(node: Node, sizes: dict[int, int], open_nodes: set[int]) -> i
         total += _expanded_size(child, sizes, open_nodes)
         if total > MAX_YAML_NODES:
             raise ComposerError(
-                None, None, f"expands to more than {MAX_YAML_NODES} nodes (aliases counted at each use)",
+                None,
+                None,
+                f"expands to more than {MAX_YAML_NODES} nodes (aliases counted at each use)",
                 node.start_mark,
-            )  # fmt: skip
+            )
     open_nodes.discard(key)
     sizes[key] = total
     return total

@@ -30,18 +30,21 @@ class OnlineConfig(StrictModel):
     """The online (browser) session's latency limit and message bounds (see the module docstring)."""
 
     max_rtt_ms: Int = Field(
-        ge=20, le=1000,
+        ge=20,
+        le=1000,
         description="largest round-trip time a study accepts, ms; above it the episode pauses (ITU-T G.114: "
         "150 ms for interactive exchanges)",
-    )  # fmt: skip
+    )
     ping_interval_ms: Int = Field(
-        ge=100, le=5000,
+        ge=100,
+        le=5000,
         description="period of the pings that measure the round-trip time and the clock offset, ms",
-    )  # fmt: skip
+    )
     max_message_bytes: Int = Field(
         ge=256, le=65536, description="largest WebSocket message accepted from a browser, bytes"
     )
     max_messages_per_s: Int = Field(
-        ge=60, le=2000,
+        ge=60,
+        le=2000,
         description="most messages a browser may send in one second (the page sends one per agent tick)",
-    )  # fmt: skip
+    )

@@ -2,11 +2,11 @@
 (:func:`check_output_path` checks without creating anything, for a command that may still be refused),
 and held by one command at a time (:func:`output_lock`).
 
-An output folder is locked as a session locks a participant (``study/lock.py``): a ``filelock`` lock file
-``<parent>/.locks/<name>.lock`` beside the folder, taken without waiting, so a second command writing the
+An output folder is locked as a session locks a participant (``study/session/lock.py``): a ``filelock`` lock
+file ``<parent>/.locks/<name>.lock`` beside the folder, taken without waiting, so a second command writing the
 same folder is refused at once in one line instead of interleaving its files with the first's. The lock is
-held until the command ends, however it ends (the OS drops it if the process dies). Folders the lock had
-to create (the parents of a new ``--out``) are removed again when the command fails and left them empty.
+held until the command ends, however it ends (the OS drops it if the process dies). Folders the lock had to
+create (the parents of a new ``--out``) are removed again when the command fails and left them empty.
 """
 
 from __future__ import annotations

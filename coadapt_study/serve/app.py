@@ -121,8 +121,13 @@ def build_app(settings: ServeSettings, hub: Hub | None = None) -> Starlette:
     starts no workers)."""
     tokens = TokenStore(settings.data)
     if hub is None:
-        hub = Hub(settings.data, settings.protocol_path, settings.overrides, settings.online.ping_interval_ms,
-                  settings.speed)  # fmt: skip
+        hub = Hub(
+            settings.data,
+            settings.protocol_path,
+            settings.overrides,
+            settings.online.ping_interval_ms,
+            settings.speed,
+        )
     page = _static("index.html").decode()
 
     async def healthz(request: Request) -> Response:
@@ -156,19 +161,26 @@ def build_app(settings: ServeSettings, hub: Hub | None = None) -> Starlette:
             "<tr>" + "".join(f"<td>{html.escape(str(v))}</td>" for v in live.row().values()) + "</tr>"
             for live in hub.live.values()
         )
-        head = "".join(f"<th>{h}</th>" for h in ("participant", "page", "task", "episode", "RTT ms",
-                                                  "real-time factor", "connected s"))  # fmt: skip
-        body = (f"<!doctype html><html><head><meta charset='utf-8'><meta http-equiv='refresh' content='2'>"
-                f"<title>coadapt serve: live sessions</title><link rel='stylesheet' href='/static/style.css'>"
-                f"</head><body class='admin'><h1>Live sessions ({len(hub.live)})</h1><table><tr>{head}</tr>"
-                f"{rows}</table></body></html>")  # fmt: skip
+        head = "".join(
+            f"<th>{h}</th>"
+            for h in ("participant", "page", "task", "episode", "RTT ms", "real-time factor", "connected s")
+        )
+        body = (
+            f"<!doctype html><html><head><meta charset='utf-8'><meta http-equiv='refresh' content='2'>"
+            f"<title>coadapt serve: live sessions</title><link rel='stylesheet' href='/static/style.css'>"
+            f"</head><body class='admin'><h1>Live sessions ({len(hub.live)})</h1><table><tr>{head}</tr>"
+            f"{rows}</table></body></html>"
+        )
         return HTMLResponse(body, headers=SECURITY_HEADERS)
 
     async def session_socket(ws: WebSocket) -> None:
         participant = tokens.participant_of(ws.path_params["token"])
         if not _origin_ok(ws, settings.allowed_origins) or participant is None:
-            log.warning("refused a socket (origin %r, link %s)", ws.headers.get("origin"),
-                        "current" if participant else "not current")  # fmt: skip
+            log.warning(
+                "refused a socket (origin %r, link %s)",
+                ws.headers.get("origin"),
+                "current" if participant else "not current",
+            )
             await ws.close(code=POLICY_VIOLATION)
             return
         full = settings.max_sessions is not None and len(hub.live) >= settings.max_sessions

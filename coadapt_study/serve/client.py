@@ -144,10 +144,18 @@ class SyntheticClient:
 
     def _input(self, ws: Any, force_n: float, confirm: bool = False, end_early: bool = False) -> None:
         self._seq += 1
-        self._send(json.dumps({
-            "type": "input", "seq": self._seq, "t_client_ms": time.time() * 1000.0,
-            "axis": stick_for_force(force_n, self.cfg), "confirm": confirm, "end_early": end_early,
-        }))  # fmt: skip
+        self._send(
+            json.dumps(
+                {
+                    "type": "input",
+                    "seq": self._seq,
+                    "t_client_ms": time.time() * 1000.0,
+                    "axis": stick_for_force(force_n, self.cfg),
+                    "confirm": confirm,
+                    "end_early": end_early,
+                }
+            )
+        )
 
     def _scene(self, ws: Any, msg: dict[str, Any]) -> None:
         state = msg["state"]
@@ -168,10 +176,12 @@ class SyntheticClient:
                 self.stats.running_scenes += 1
             self._last = (now, sim)
             percept = DisplayPercept(
-                contact=bool(state["contact"]), human_force_n=float(state["human_force_n"]),
+                contact=bool(state["contact"]),
+                human_force_n=float(state["human_force_n"]),
                 dominance=float(state["dominance"] if state["dominance"] is not None else 0.5),
-                t_s=sim, step=round(sim / self.tick_s),
-            )  # fmt: skip
+                t_s=sim,
+                step=round(sim / self.tick_s),
+            )
             self.device.observe(percept)
             cmd = self.device.read()
             self._input(ws, cmd.force_n, end_early=cmd.end_early)
@@ -183,8 +193,13 @@ class SyntheticClient:
         self.device.open()
         deadline = time.monotonic() + timeout_s
         with connect(self.ws_url, origin=self.origin, max_size=2**22) as ws:  # type: ignore[arg-type]
-            hello = {"type": "hello", "user_agent": "coadapt synthetic client", "pad_id": "synthetic",
-                     "rumble": True, "t_client_ms": time.time() * 1000.0}  # fmt: skip
+            hello = {
+                "type": "hello",
+                "user_agent": "coadapt synthetic client",
+                "pad_id": "synthetic",
+                "rumble": True,
+                "t_client_ms": time.time() * 1000.0,
+            }
             ws.send(json.dumps(hello))
             self._ws = ws
             threading.Thread(target=self._sender, daemon=True, name="client-uplink").start()

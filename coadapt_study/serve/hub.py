@@ -73,12 +73,14 @@ class Live:
     def row(self) -> dict[str, Any]:
         """The dashboard's line for this session."""
         return {
-            "participant": self.participant, "page": self.status.get("page", ""),
-            "task": self.status.get("task", ""), "episode": self.status.get("episode", 0),
+            "participant": self.participant,
+            "page": self.status.get("page", ""),
+            "task": self.status.get("task", ""),
+            "episode": self.status.get("episode", 0),
             "rtt_ms": None if self.rtt_ms != self.rtt_ms else round(self.rtt_ms, 1),
             "rtf": None if self.rtf != self.rtf else round(self.rtf, 3),
             "connected_s": round(time.monotonic() - self.connected_at, 1),
-        }  # fmt: skip
+        }
 
 
 class Hub:
@@ -93,10 +95,15 @@ class Hub:
             (:class:`~.ray_worker.RayWorkers`).
     """
 
-    def __init__(self, data: Path, protocol_path: Path | None, overrides: tuple[str, ...],
-                 ping_interval_ms: int, speed: float = 1.0,
-                 starter: Callable[[WorkerSpec, dict[str, Any]], tuple[Any, Connection]] | None = None,
-                 ) -> None:  # fmt: skip
+    def __init__(
+        self,
+        data: Path,
+        protocol_path: Path | None,
+        overrides: tuple[str, ...],
+        ping_interval_ms: int,
+        speed: float = 1.0,
+        starter: Callable[[WorkerSpec, dict[str, Any]], tuple[Any, Connection]] | None = None,
+    ) -> None:
         self.data = Path(data)
         self.protocol_path = protocol_path
         self.overrides = overrides

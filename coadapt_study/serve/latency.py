@@ -48,8 +48,17 @@ class LatencyLog:
 
     def add(self, task: int, episode: int, sample: TickSample) -> None:
         """One agent tick's sample."""
-        values = (self.session, task, episode, sample.applied_step, sample.seq, sample.client_send_ms,
-                  sample.server_recv_ms, sample.read_ms, sample.rtt_ms)  # fmt: skip
+        values = (
+            self.session,
+            task,
+            episode,
+            sample.applied_step,
+            sample.seq,
+            sample.client_send_ms,
+            sample.server_recv_ms,
+            sample.read_ms,
+            sample.rtt_ms,
+        )
         self._rows.append(",".join(_cell(v) for v in values))
 
     def flush(self) -> None:

@@ -23,7 +23,7 @@ from markdown_it import MarkdownIt
 from coadapt_study.display.pages import ConsentPage, InfoPage, ItemPage, Page, ReviewPage
 from coadapt_study.human.devices.base import MenuAction, MenuEvent
 from coadapt_study.serve.messages import TARGETS
-from coadapt_study.study.pages import PageFlow
+from coadapt_study.study.pages.flow import PageFlow
 
 #: The rumble test pattern: (intensity 0..1, seconds) pulses and gaps, repeated while the page shows.
 TEST_PATTERN: tuple[tuple[float, float], ...] = ((1.0, 0.4), (0.0, 0.3), (0.5, 0.4), (0.0, 0.9))
@@ -43,18 +43,32 @@ def page_payload(page: Page) -> dict[str, Any]:
     """The ``page`` message for ``page``."""
     base = {"type": "page", "page_id": page.page_id, "title": page.title, "message": page.message}
     if isinstance(page, ConsentPage):
-        return {**base, "kind": "consent", "body_html": markdown_html(page.body), "version": page.version,
-                "buttons": [page.agree, page.decline], "focus": page.focus}  # fmt: skip
+        return {
+            **base,
+            "kind": "consent",
+            "body_html": markdown_html(page.body),
+            "version": page.version,
+            "buttons": [page.agree, page.decline],
+            "focus": page.focus,
+        }
     if isinstance(page, InfoPage):
         return {**base, "kind": "info", "body_html": markdown_html(page.body), "button": page.button}
     if isinstance(page, ItemPage):
         item = page.item
         return {
-            **base, "kind": "item", "item_type": page.kind, "instructions": page.instructions,
-            "text": item.text, "options": page.options, "number": page.number, "total": page.total,
-            "selected": page.selected, "answer_text": page.text, "last": page.last,
+            **base,
+            "kind": "item",
+            "item_type": page.kind,
+            "instructions": page.instructions,
+            "text": item.text,
+            "options": page.options,
+            "number": page.number,
+            "total": page.total,
+            "selected": page.selected,
+            "answer_text": page.text,
+            "last": page.last,
             "optional": bool(getattr(item, "optional", False)),
-        }  # fmt: skip
+        }
     if isinstance(page, ReviewPage):
         rows = [{"number": r.number, "text": r.text, "answer": r.answer} for r in page.rows]
         return {**base, "kind": "review", "rows": rows, "cursor": page.cursor, "submit": page.submit}
@@ -178,8 +192,11 @@ class WebPageFlow(PageFlow):
             page = ConsentPage(
                 "Vibration check",
                 "Your controller now vibrates in a repeating pattern. **Did you feel it vibrate?**",
-                "", page_id="rumble_check", agree="Yes, I felt it", decline="No, I did not",
-            )  # fmt: skip
+                "",
+                page_id="rumble_check",
+                agree="Yes, I felt it",
+                decline="No, I did not",
+            )
             pattern = _Pattern(self.device)
             felt = self._choose(page, on_show=pattern.step)
             pattern.stop()

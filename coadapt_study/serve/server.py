@@ -53,8 +53,13 @@ def load_online_protocol(protocol_path: Path | None, overrides: tuple[str, ...])
     return ProtocolSource.of(protocol_path, overrides).load()
 
 
-def invite(data: Path, participant: str, protocol_path: Path | None = None, overrides: tuple[str, ...] = (),
-           base_url: str = "http://127.0.0.1:8000") -> str:  # fmt: skip
+def invite(
+    data: Path,
+    participant: str,
+    protocol_path: Path | None = None,
+    overrides: tuple[str, ...] = (),
+    base_url: str = "http://127.0.0.1:8000",
+) -> str:
     """A new link for ``participant`` (an id the protocol accepts): ``BASE/s/<token>``."""
     protocol = load_online_protocol(protocol_path, overrides)
     pid = validate_participant_id(participant, protocol.study.participant_id)
@@ -85,21 +90,38 @@ def make_server(opts: ServeOptions) -> uvicorn.Server:
         raise OnlineError(f"--data {data}: is a file, not a data folder")
     check_port(opts.host, opts.port)
     settings = ServeSettings(
-        data=data, online=protocol.online, protocol_path=opts.protocol_path, overrides=opts.overrides,
-        allowed_origins=opts.allowed_origins, admin=opts.admin, speed=opts.speed,
+        data=data,
+        online=protocol.online,
+        protocol_path=opts.protocol_path,
+        overrides=opts.overrides,
+        allowed_origins=opts.allowed_origins,
+        admin=opts.admin,
+        speed=opts.speed,
         max_sessions=opts.max_sessions,
-    )  # fmt: skip
+    )
     hub = None
     if opts.ray is not None:
         from coadapt_study.serve.ray_worker import RayWorkers  # imports Ray: only with --ray
 
         workers = RayWorkers(opts.ray)
-        hub = Hub(data, opts.protocol_path, opts.overrides, protocol.online.ping_interval_ms, opts.speed,
-                  starter=workers.start)  # fmt: skip
+        hub = Hub(
+            data,
+            opts.protocol_path,
+            opts.overrides,
+            protocol.online.ping_interval_ms,
+            opts.speed,
+            starter=workers.start,
+        )
     config = uvicorn.Config(
-        build_app(settings, hub), host=opts.host, port=opts.port, access_log=False, log_level="warning",
-        ws_max_size=protocol.online.max_message_bytes, ws_ping_interval=None, lifespan="on",
-    )  # fmt: skip
+        build_app(settings, hub),
+        host=opts.host,
+        port=opts.port,
+        access_log=False,
+        log_level="warning",
+        ws_max_size=protocol.online.max_message_bytes,
+        ws_ping_interval=None,
+        lifespan="on",
+    )
     logging.getLogger("coadapt.serve").setLevel(logging.INFO)
     return uvicorn.Server(config)
 

@@ -1,6 +1,6 @@
 """The session of ``coadapt run``, in the participant's browser.
 
-:class:`WebSession` is :class:`~coadapt_study.study.session.Session` (the same consent, questionnaires,
+:class:`WebSession` is :class:`~coadapt_study.study.session.run.Session` (the same consent, questionnaires,
 training, task blocks, checkpoints and recording) with the browser in the places of the window and the
 pad: the :class:`~coadapt_study.human.devices.web.WebDevice` (``--device web``), a
 :class:`~coadapt_study.serve.display.WebDisplay` and the :class:`~coadapt_study.serve.pages.WebPageFlow`.
@@ -29,7 +29,7 @@ from coadapt_study.serve.pages import Screening, WebPageFlow
 from coadapt_study.serve.tokens import ONLINE_DIR
 from coadapt_study.study.block import BlockOutcome, BlockRunner
 from coadapt_study.study.screens import TaskScreens
-from coadapt_study.study.session import Session, SessionOptions
+from coadapt_study.study.session.run import Session, SessionOptions
 from coadapt_study.study.terminal import Terminal
 
 #: The screening log of the data folder: every pad check, passed or not (``DATA/_online/``).
@@ -47,7 +47,7 @@ def screening_rows(data: Path) -> list[dict[str, Any]]:
 
 
 class WebSession(Session):
-    """:class:`~coadapt_study.study.session.Session` in the browser (see the module docstring).
+    """:class:`~coadapt_study.study.session.run.Session` in the browser (see the module docstring).
 
     Args:
         opts: the session's options (``device`` is ``web``; ``resume`` is on: a returning participant
@@ -115,8 +115,14 @@ class WebSession(Session):
 
         return on_tick
 
-    def _block(self, rec: ParticipantRecorder, device: HumanDevice, condition: ConditionConfig,
-               block: TaskBlock, display: Any) -> BlockOutcome:  # fmt: skip
+    def _block(
+        self,
+        rec: ParticipantRecorder,
+        device: HumanDevice,
+        condition: ConditionConfig,
+        block: TaskBlock,
+        display: Any,
+    ) -> BlockOutcome:
         self._rec = rec
         self.latency.session, self.latency.folder = rec.session, rec.folder
         try:
@@ -152,11 +158,16 @@ class WebSession(Session):
         )
         self.screening = result
         row = {
-            "participant": self.pid, "passed": result.passed, "reason": result.reason,
-            "pad_id": result.pad_id, "rumble_capable": result.rumble_capable, "felt": result.felt,
+            "participant": self.pid,
+            "passed": result.passed,
+            "reason": result.reason,
+            "pad_id": result.pad_id,
+            "rumble_capable": result.rumble_capable,
+            "felt": result.felt,
             "needs_rumble": result.needs_rumble,
-            "user_agent": self.browser.get("user_agent", ""), "at": utc_now_iso(),
-        }  # fmt: skip
+            "user_agent": self.browser.get("user_agent", ""),
+            "at": utc_now_iso(),
+        }
         path = self.data / ONLINE_DIR / SCREENING_FILE
         path.parent.mkdir(parents=True, exist_ok=True)
         append_line(path, json.dumps(row, sort_keys=True))

@@ -26,7 +26,7 @@ from typing import Any
 
 from coadapt_study.errors import CoadaptError, ConsentError, DeviceError
 from coadapt_study.serve.messages import menu_event
-from coadapt_study.study.pacing import REAL_TIME, Pacing
+from coadapt_study.study.session.pacing import REAL_TIME, Pacing
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,9 +96,15 @@ class _Link:
         if kind == "input":
             f = msg[1]
             self.device.push_input(
-                f["seq"], f["axis"], f["t_client_ms"], f["recv_ms"], confirm=f["confirm"],
-                end_early=f["end_early"], pause=f["pause"], connected=f["connected"],
-            )  # fmt: skip
+                f["seq"],
+                f["axis"],
+                f["t_client_ms"],
+                f["recv_ms"],
+                confirm=f["confirm"],
+                end_early=f["end_early"],
+                pause=f["pause"],
+                connected=f["connected"],
+            )
         elif kind == "menu":
             self.device.push_menu(menu_event(msg[1]))
         elif kind == "clock":
@@ -124,7 +130,7 @@ def run_worker(conn: Connection, spec: WorkerSpec, browser: dict[str, Any]) -> N
     from coadapt_study.recording.recorder import participant_folder
     from coadapt_study.recording.records import MANIFEST_FILE
     from coadapt_study.serve.web_session import WebSession
-    from coadapt_study.study.session import SessionOptions
+    from coadapt_study.study.session.run import SessionOptions
     from coadapt_study.study.terminal import Terminal
 
     link = _Link(conn)
@@ -133,10 +139,14 @@ def run_worker(conn: Connection, spec: WorkerSpec, browser: dict[str, Any]) -> N
     reader.start()
     pacing = REAL_TIME if spec.speed == 1.0 else Pacing.accelerated(spec.speed)
     opts = SessionOptions(
-        participant=spec.participant, protocol_path=spec.protocol_path, overrides=spec.overrides,
-        device="web", data=spec.data, pacing=pacing,
+        participant=spec.participant,
+        protocol_path=spec.protocol_path,
+        overrides=spec.overrides,
+        device="web",
+        data=spec.data,
+        pacing=pacing,
         resume=(participant_folder(spec.data, spec.participant) / MANIFEST_FILE).exists(),
-    )  # fmt: skip
+    )
     summary: dict[str, Any] = {"participant": spec.participant}
     t0 = time.monotonic()
     try:

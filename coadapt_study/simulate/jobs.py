@@ -26,7 +26,7 @@ from coadapt_study.recording.records import MANIFEST_FILE, RUN_SUMMARY_FILE
 from coadapt_study.recording.repair import utc_stamp
 from coadapt_study.simulate.arm_run import ArmJob, load_arm_outcome, run_arm
 from coadapt_study.study.retrain import retrain_folder, retrain_participant
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 
 

@@ -53,7 +53,7 @@ from coadapt_study.simulate.reproduction import write_reproduction
 from coadapt_study.simulate.units import participant_id, participant_index, unit_seed
 from coadapt_study.study.block import block_rows_at_most
 from coadapt_study.study.participants import Registry, assign_condition
-from coadapt_study.study.startup import check_protocol
+from coadapt_study.study.session.startup import check_protocol
 
 #: Under the output folder: every job's result (JSON list) and the analysis of the simulated study.
 JOBS_FILE, ANALYSIS_DIR = "jobs.json", "analysis"

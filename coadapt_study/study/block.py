@@ -143,9 +143,13 @@ class BlockRunner:
         ended_early = self._ended_early(done)
         ckpt = rec.last_checkpoint(task) if done else None
         trainer = EpisodeTrainer(
-            self.protocol, task, self.seed, human=self.channel,
-            model_path=ckpt.model_path if ckpt else None, loop=self.loop,
-        )  # fmt: skip
+            self.protocol,
+            task,
+            self.seed,
+            human=self.channel,
+            model_path=ckpt.model_path if ckpt else None,
+            loop=self.loop,
+        )
         if ckpt is not None and restored_state is not None:
             trainer.set_rng_state(restored_state["rng"])
         trainer.update_progress = self.on_learning
@@ -180,9 +184,16 @@ class BlockRunner:
                 state["device"] = self.device_snapshot()
             rec.save_state(task, ep, state, state_classes())
             row = episode_row(
-                rec, task, HUMAN, ep, trained.summary, threshold=self.threshold,
-                duration_s=time.perf_counter() - t0, ended_early=ended_early, started_at=started_at,
-            )  # fmt: skip
+                rec,
+                task,
+                HUMAN,
+                ep,
+                trained.summary,
+                threshold=self.threshold,
+                duration_s=time.perf_counter() - t0,
+                ended_early=ended_early,
+                started_at=started_at,
+            )
             rec.end_episode(row)
             episodes = ep
             s = trained.summary
@@ -225,9 +236,15 @@ class BlockRunner:
             return
         ticks, late, drawn, dropped = (a - b for a, b in zip(self._pacing_counts(), before, strict=True))
         self.rec.event(
-            "pacing", task=task, episode=episode, ticks=ticks, late_ticks=late,
-            late_fraction=late / ticks if ticks else 0.0, frames_drawn=drawn, frames_dropped=dropped,
-        )  # fmt: skip
+            "pacing",
+            task=task,
+            episode=episode,
+            ticks=ticks,
+            late_ticks=late,
+            late_fraction=late / ticks if ticks else 0.0,
+            frames_drawn=drawn,
+            frames_dropped=dropped,
+        )
 
     def _ended_early(self, done: list[int]) -> bool:
         if not done:
@@ -245,9 +262,16 @@ class BlockRunner:
         result = trainer.test()
         record_episode(rec, result.trace, task, phase, episode)
         row = episode_row(
-            rec, task, phase, episode, result.summary, threshold=self.threshold,
-            duration_s=time.perf_counter() - t0, ended_early=False, started_at=started_at,
-        )  # fmt: skip
+            rec,
+            task,
+            phase,
+            episode,
+            result.summary,
+            threshold=self.threshold,
+            duration_s=time.perf_counter() - t0,
+            ended_early=False,
+            started_at=started_at,
+        )
         rec.end_episode(row)
         return result
 

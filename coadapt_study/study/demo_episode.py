@@ -128,10 +128,15 @@ def run_demo(
             )
             stack.callback(view.close)
         channel = HumanChannel(
-            device, protocol.human.feedback, vibrotactile, tick_s, paced=person,
-            display=view, plant=loop.plant if view is not None else None,
+            device,
+            protocol.human.feedback,
+            vibrotactile,
+            tick_s,
+            paced=person,
+            display=view,
+            plant=loop.plant if view is not None else None,
             state_fn=lambda percept: screens.running(percept, 1),
-        )  # fmt: skip
+        )
         env = CoAdaptEnv(task, protocol, human=channel, loop=loop)
         stack.callback(env.close)
         device.open()
@@ -141,9 +146,14 @@ def run_demo(
             loop.reset(task)  # show the start pose while waiting
             say(f"Task {task} demo: press X (cross) / the confirm key to start")
             wait_for_confirm(
-                device, lambda force: screens.start(force, 0), tick_s=tick_s, sleep=time.sleep,
-                display=view, plant=loop.plant, on_closed=_cancelled,
-            )  # fmt: skip
+                device,
+                lambda force: screens.start(force, 0),
+                tick_s=tick_s,
+                sleep=time.sleep,
+                display=view,
+                plant=loop.plant,
+                on_closed=_cancelled,
+            )
         action = fixed_ai_action(env)
         env.reset(seed=DEMO_SEED)
         trace = EpisodeTrace()
@@ -172,12 +182,22 @@ def run_demo(
         device.send_feedback(0.0)
     s = trace.summary()
     return DemoResult(
-        task=task, device=device_spec, steps=s.steps, sim_s=s.steps * tick_s, wall_s=wall,
-        force_mae_n=s.force_mae_n, force_mae_ratio=s.force_mae_ratio, f_human_mean_n=s.f_human_mean_n,
-        f_ai_n=s.f_ai_mean_n, dominance=s.dominance, rumble_mean=float(np.mean(trace.array("rumble"))),
-        vibrotactile=vibrotactile, ended_early=ended_early, screenshot=shot_path,
+        task=task,
+        device=device_spec,
+        steps=s.steps,
+        sim_s=s.steps * tick_s,
+        wall_s=wall,
+        force_mae_n=s.force_mae_n,
+        force_mae_ratio=s.force_mae_ratio,
+        f_human_mean_n=s.f_human_mean_n,
+        f_ai_n=s.f_ai_mean_n,
+        dominance=s.dominance,
+        rumble_mean=float(np.mean(trace.array("rumble"))),
+        vibrotactile=vibrotactile,
+        ended_early=ended_early,
+        screenshot=shot_path,
         screenshot_in_contact=shot_contact,
-    )  # fmt: skip
+    )
 
 
 def _cancelled() -> None:

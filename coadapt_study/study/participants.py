@@ -240,8 +240,9 @@ def reconcile_registry(registry: Registry) -> list[str]:
                 continue
             sessions = int(manifest.get("last_session", manifest["session"]))
             registry.upsert(
-                RegistryEntry(pid, str(manifest["condition"]), _status_from_manifest(manifest), sessions,
-                              utc_now_iso())
-            )  # fmt: skip
+                RegistryEntry(
+                    pid, str(manifest["condition"]), _status_from_manifest(manifest), sessions, utc_now_iso()
+                )
+            )
             rebuilt.append(pid)
     return rebuilt

@@ -31,7 +31,7 @@ from coadapt_study.recording.integrity import TornCheckpointError, refuse_pickle
 from coadapt_study.recording.readers import read_episodes, read_manifest
 from coadapt_study.recording.recorder import participant_folder, utc_now_iso
 from coadapt_study.recording.records import MANIFEST_FILE, MODELS_DIR, Phase, model_filename
-from coadapt_study.study.session_checks import changed_fields
+from coadapt_study.study.session.checks import changed_fields
 
 RETRAIN_DIR = "retrain"
 _log = logging.getLogger(__name__)
@@ -98,13 +98,22 @@ def retrain_participant(
         on_episode=on_episode,
     )
     manifest = {
-        "kind": "retrain", "participant": participant, "task": task, "seed": seed, "episodes": episodes,
-        "checkpoint": model_filename(task, episode), "prior_episodes": episode,
-        "protocol_file": str(source.path), "protocol_overrides": source.override_texts,
-        "protocol_sha256": source.sha256(), "recorded_protocol_sha256": recorded.get("protocol_sha256"),
-        "other_protocol": other_protocol, "package_version": __version__, "started_at": started,
+        "kind": "retrain",
+        "participant": participant,
+        "task": task,
+        "seed": seed,
+        "episodes": episodes,
+        "checkpoint": model_filename(task, episode),
+        "prior_episodes": episode,
+        "protocol_file": str(source.path),
+        "protocol_overrides": source.override_texts,
+        "protocol_sha256": source.sha256(),
+        "recorded_protocol_sha256": recorded.get("protocol_sha256"),
+        "other_protocol": other_protocol,
+        "package_version": __version__,
+        "started_at": started,
         "ended_at": utc_now_iso(),
-    }  # fmt: skip
+    }
     atomic_write_text(out / MANIFEST_FILE, json.dumps(manifest, indent=2) + "\n")
     return summary
 
@@ -118,9 +127,11 @@ def _check_recorded_protocol(
     if other or before is None or before == now:
         return
     changed = changed_fields(recorded.get("protocol"), proto.model_dump(mode="json"))
-    what = f"changed: {', '.join(changed[:3])}{' ...' if len(changed) > 3 else ''}" if changed else (
-        "the same values; only comments or formatting differ"
-    )  # fmt: skip
+    what = (
+        f"changed: {', '.join(changed[:3])}{' ...' if len(changed) > 3 else ''}"
+        if changed
+        else ("the same values; only comments or formatting differ")
+    )
     raise ParticipantError(
         f"{source.describe()}: not the protocol {participant} was recorded with (sha256 {str(before)[:12]}, "
         f"now {now[:12]}; {what}); retrain with the recorded protocol and --set, or give --other-protocol "

@@ -21,7 +21,7 @@ from coadapt_study.display.state import PROMPT_LEARNING, PROMPT_RUNNING, PROMPT_
 from coadapt_study.human.devices.base import HumanDevice
 from coadapt_study.human.percept import DisplayPercept
 from coadapt_study.protocol.schema import Protocol
-from coadapt_study.study.page_input import start_pressed
+from coadapt_study.study.pages.inputs import start_pressed
 
 
 def task_title(protocol: Protocol, task: int) -> str:
@@ -63,24 +63,37 @@ class TaskScreens:
     def start(self, force_n: float, episode: int) -> DisplayState:
         """Before episode ``episode`` (0 = none yet): ``PROMPT_START`` with the input ``force_n`` (N)."""
         return DisplayState(
-            human_force_n=self._force(force_n), force_max_n=self.force_max_n, episode=episode,
-            episode_limit=self.episode_limit, task=self.heading, prompt=PROMPT_START,
-        )  # fmt: skip
+            human_force_n=self._force(force_n),
+            force_max_n=self.force_max_n,
+            episode=episode,
+            episode_limit=self.episode_limit,
+            task=self.heading,
+            prompt=PROMPT_START,
+        )
 
     def running(self, percept: DisplayPercept, episode: int) -> DisplayState:
         """One drawn agent tick of episode ``episode``: the participant's percept."""
         return DisplayState(
-            human_force_n=self._force(percept.human_force_n), force_max_n=self.force_max_n,
-            dominance=percept.dominance, episode=episode, episode_limit=self.episode_limit,
-            task=self.title, prompt=PROMPT_RUNNING, contact=percept.contact,
-        )  # fmt: skip
+            human_force_n=self._force(percept.human_force_n),
+            force_max_n=self.force_max_n,
+            dominance=percept.dominance,
+            episode=episode,
+            episode_limit=self.episode_limit,
+            task=self.title,
+            prompt=PROMPT_RUNNING,
+            contact=percept.contact,
+        )
 
     def learning(self, progress: float, episode: int) -> DisplayState:
         """The PPO update after episode ``episode``, ``progress`` in [0, 1] done."""
         return DisplayState(
-            force_max_n=self.force_max_n, episode=episode, episode_limit=self.episode_limit,
-            task=self.heading, prompt=PROMPT_LEARNING, progress=progress,
-        )  # fmt: skip
+            force_max_n=self.force_max_n,
+            episode=episode,
+            episode_limit=self.episode_limit,
+            task=self.heading,
+            prompt=PROMPT_LEARNING,
+            progress=progress,
+        )
 
 
 def wait_for_confirm(
@@ -99,7 +112,7 @@ def wait_for_confirm(
     With a ``display`` every poll first draws ``start_state(force_n)`` over the scene of ``plant`` (its
     contact marker updated), ``force_n`` being the press read at the previous poll (0 N at first), and
     calls ``on_frame(display)`` (screenshots); then it reads the device and, unless that confirmed, the
-    window's events (:func:`~coadapt_study.study.page_input.start_pressed`). When the window was closed,
+    window's events (:func:`~coadapt_study.study.pages.inputs.start_pressed`). When the window was closed,
     ``on_closed()`` is called (it may raise to stop waiting; without it the wait goes on and the device's
     ✕ still starts).
 

@@ -9,7 +9,7 @@ import os
 import pytest
 
 from coadapt_study.analysis.loading import load_study
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_short_protocol
 

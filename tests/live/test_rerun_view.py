@@ -23,7 +23,7 @@ import pytest
 from PIL import Image
 
 from coadapt_study.recording.readers import read_episodes, read_events, read_questionnaires
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_short_protocol
 
@@ -107,7 +107,7 @@ def test_a_session_without_the_flags_never_imports_rerun(tmp_path) -> None:
     code = (
         "import sys\n"
         "from pathlib import Path\n"
-        "from coadapt_study.study.session import SessionOptions, run_session\n"
+        "from coadapt_study.study.session.run import SessionOptions, run_session\n"
         "from coadapt_study.study.terminal import Terminal\n"
         f"run_session(SessionOptions(participant='P02', protocol_path=Path({str(protocol)!r}), "
         f"data=Path({str(tmp_path / 'data')!r})), Terminal(echo=False))\n"

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from coadapt_study.errors import CoadaptError, ProtocolError
 from coadapt_study.protocol.loader import protocol_from_mapping
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_short_protocol
 

@@ -104,8 +104,17 @@ class PageRenderer:
         """``value`` (px at 720 px height) at this window's size."""
         return max(1, round(value * self.u))
 
-    def text(self, surface: Any, text: str, size: float, color: st.Color, pos: tuple[int, int],
-             anchor: str = "topleft", bold: bool = False, italic: bool = False) -> Any:  # fmt: skip
+    def text(
+        self,
+        surface: Any,
+        text: str,
+        size: float,
+        color: st.Color,
+        pos: tuple[int, int],
+        anchor: str = "topleft",
+        bold: bool = False,
+        italic: bool = False,
+    ) -> Any:
         img = self.fonts.get(self.px(size), bold, italic).render(text, True, color)
         rect = img.get_rect(**{anchor: pos})
         surface.blit(img, rect)
@@ -180,8 +189,9 @@ class PageRenderer:
             pg.draw.rect(surface, st.SCROLL_TRACK, track, border_radius=bar_w // 2)
             thumb_h = max(self.px(30), round(h * h / total))
             thumb_y = y + round((h - thumb_h) * scroll / max_scroll)
-            pg.draw.rect(surface, st.SCROLL_THUMB, (x + w - bar_w, thumb_y, bar_w, thumb_h),
-                         border_radius=bar_w // 2)  # fmt: skip
+            pg.draw.rect(
+                surface, st.SCROLL_THUMB, (x + w - bar_w, thumb_y, bar_w, thumb_h), border_radius=bar_w // 2
+            )
         return Drawn(max_scroll=max_scroll, scroll_step=self.fonts.get(self.px(body_px)).get_linesize() * 3)
 
     # -- pages ------------------------------------------------------------------------------------------
@@ -206,8 +216,14 @@ class PageRenderer:
         drawn = self.markdown_body(surface, page.body, (x, y, w, h - self.px(10)), page.scroll, 21)
         if drawn.max_scroll:
             seen = min(1.0, (min(page.scroll, drawn.max_scroll) + h) / (drawn.max_scroll + h))
-            self.text(surface, f"scroll to read on: {100 * seen:.0f} % shown", 16, st.MUTED,
-                      (self.size[0] - self.margin, self.header_h + self.px(4)), "topright")  # fmt: skip
+            self.text(
+                surface,
+                f"scroll to read on: {100 * seen:.0f} % shown",
+                16,
+                st.MUTED,
+                (self.size[0] - self.margin, self.header_h + self.px(4)),
+                "topright",
+            )
         self.footer_buttons(
             surface,
             [(page.agree, ("agree",), page.focus == 0), (page.decline, ("decline",), page.focus == 1)],
@@ -222,9 +238,11 @@ class PageRenderer:
         return drawn
 
     def _item(self, surface: Any, page: ItemPage) -> Drawn:
-        hint = HINT_ITEM_TEXT if page.is_free_text else (
-            HINT_ITEM_LIKERT if page.kind == "likert" else HINT_ITEM_CHOICE
-        )  # fmt: skip
+        hint = (
+            HINT_ITEM_TEXT
+            if page.is_free_text
+            else (HINT_ITEM_LIKERT if page.kind == "likert" else HINT_ITEM_CHOICE)
+        )
         self.frame(surface, page.title, f"Item {page.number} of {page.total}", hint, page.message)
         drawn = Drawn()
         x, y = self.margin, self.body_top
@@ -239,8 +257,14 @@ class PageRenderer:
             self.text(surface, line, 32, st.INK, (x, y), bold=True)
             y += font.get_linesize()
         if page.item.optional:
-            self.text(surface, "optional: you may leave it unanswered", 19, st.MUTED, (x, y + self.px(4)),
-                      italic=True)  # fmt: skip
+            self.text(
+                surface,
+                "optional: you may leave it unanswered",
+                19,
+                st.MUTED,
+                (x, y + self.px(4)),
+                italic=True,
+            )
             y += self.px(28)
         y += self.px(30)
         if page.kind == "likert":
@@ -318,8 +342,14 @@ class PageRenderer:
             self.text(surface, line, 23, st.INK, (self.margin + pad, ty))
             ty += font.get_linesize()
         limit = getattr(page.item, "max_length", 0)
-        self.text(surface, f"{len(page.text)} / {limit} characters", 17, st.MUTED,
-                  (self.margin + self.body_w, y + box_h + self.px(6)), "topright")  # fmt: skip
+        self.text(
+            surface,
+            f"{len(page.text)} / {limit} characters",
+            17,
+            st.MUTED,
+            (self.margin + self.body_w, y + box_h + self.px(6)),
+            "topright",
+        )
 
     def _review(self, surface: Any, page: ReviewPage) -> Drawn:
         pg = self._pg
@@ -345,8 +375,15 @@ class PageRenderer:
             answer = ellipsize(
                 self.fonts.get(self.px(20), True), row.answer, self.body_w - (answer_x - self.margin) - 8
             )
-            self.text(surface, answer, 20, st.ACCENT if row.answer != "(no answer)" else st.MUTED,
-                      (answer_x, cy), "midleft", bold=True)  # fmt: skip
+            self.text(
+                surface,
+                answer,
+                20,
+                st.ACCENT if row.answer != "(no answer)" else st.MUTED,
+                (answer_x, cy),
+                "midleft",
+                bold=True,
+            )
             drawn.hits.append(Hit(rect, ("row", index)))
         if first > 0 or first + room < len(page.rows):
             self.text(

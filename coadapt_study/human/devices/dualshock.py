@@ -137,8 +137,12 @@ class DualShockDevice(HumanDevice):
         if not self._connected or joy is None or lay is None or menu is None:
             return held
         n = joy.get_numbuttons()
-        for name, raw in (("confirm", lay.confirm), ("end_early", lay.end_early), ("pause", lay.pause),
-                          ("back", menu.back)):  # fmt: skip
+        for name, raw in (
+            ("confirm", lay.confirm),
+            ("end_early", lay.end_early),
+            ("pause", lay.pause),
+            ("back", menu.back),
+        ):
             held[name] = raw is not None and raw < n and bool(joy.get_button(raw))
         for raw, action in menu.dpad:
             held[action.value] = held[action.value] or (raw < n and bool(joy.get_button(raw)))
@@ -155,12 +159,24 @@ class DualShockDevice(HumanDevice):
         pg = pygame_with_events()
         self._pg = pg
         self._event_types = [
-            pg.JOYAXISMOTION, pg.JOYBALLMOTION, pg.JOYHATMOTION, pg.JOYBUTTONDOWN, pg.JOYBUTTONUP,
-            pg.JOYDEVICEADDED, pg.JOYDEVICEREMOVED, pg.CONTROLLERAXISMOTION, pg.CONTROLLERBUTTONDOWN,
-            pg.CONTROLLERBUTTONUP, pg.CONTROLLERDEVICEADDED, pg.CONTROLLERDEVICEREMOVED,
-            pg.CONTROLLERDEVICEREMAPPED, pg.CONTROLLERTOUCHPADDOWN, pg.CONTROLLERTOUCHPADMOTION,
-            pg.CONTROLLERTOUCHPADUP, pg.CONTROLLERSENSORUPDATE,
-        ]  # fmt: skip
+            pg.JOYAXISMOTION,
+            pg.JOYBALLMOTION,
+            pg.JOYHATMOTION,
+            pg.JOYBUTTONDOWN,
+            pg.JOYBUTTONUP,
+            pg.JOYDEVICEADDED,
+            pg.JOYDEVICEREMOVED,
+            pg.CONTROLLERAXISMOTION,
+            pg.CONTROLLERBUTTONDOWN,
+            pg.CONTROLLERBUTTONUP,
+            pg.CONTROLLERDEVICEADDED,
+            pg.CONTROLLERDEVICEREMOVED,
+            pg.CONTROLLERDEVICEREMAPPED,
+            pg.CONTROLLERTOUCHPADDOWN,
+            pg.CONTROLLERTOUCHPADMOTION,
+            pg.CONTROLLERTOUCHPADUP,
+            pg.CONTROLLERSENSORUPDATE,
+        ]
         pg.event.pump()
         index = self._find_index()
         if index is None:
@@ -202,8 +218,12 @@ class DualShockDevice(HumanDevice):
                 out.append(MenuEvent(action))
             self._menu_prev[raw] = held
         for x, y in hats:
-            for hit, action in ((y > 0, MenuAction.UP), (y < 0, MenuAction.DOWN), (x < 0, MenuAction.LEFT),
-                                (x > 0, MenuAction.RIGHT)):  # fmt: skip
+            for hit, action in (
+                (y > 0, MenuAction.UP),
+                (y < 0, MenuAction.DOWN),
+                (x < 0, MenuAction.LEFT),
+                (x > 0, MenuAction.RIGHT),
+            ):
                 if hit:
                     out.append(MenuEvent(action))
         out.extend(self._stick_moves(joy, menu))

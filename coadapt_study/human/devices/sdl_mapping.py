@@ -18,11 +18,34 @@ from coadapt_study.protocol.human import DualShockConfig
 #: SDL game-controller axis and button names, in SDL's enum order (the indices of ``DualShockConfig``).
 SDL_CONTROLLER_AXES = ("leftx", "lefty", "rightx", "righty", "lefttrigger", "righttrigger")
 SDL_CONTROLLER_BUTTONS = (
-    "a", "b", "x", "y", "back", "guide", "start", "leftstick", "rightstick", "leftshoulder", "rightshoulder",
-    "dpup", "dpdown", "dpleft", "dpright", "misc1", "paddle1", "paddle2", "paddle3", "paddle4", "touchpad",
-)  # fmt: skip
-_DPAD = (("dpup", MenuAction.UP), ("dpdown", MenuAction.DOWN), ("dpleft", MenuAction.LEFT),
-         ("dpright", MenuAction.RIGHT))  # fmt: skip
+    "a",
+    "b",
+    "x",
+    "y",
+    "back",
+    "guide",
+    "start",
+    "leftstick",
+    "rightstick",
+    "leftshoulder",
+    "rightshoulder",
+    "dpup",
+    "dpdown",
+    "dpleft",
+    "dpright",
+    "misc1",
+    "paddle1",
+    "paddle2",
+    "paddle3",
+    "paddle4",
+    "touchpad",
+)
+_DPAD = (
+    ("dpup", MenuAction.UP),
+    ("dpdown", MenuAction.DOWN),
+    ("dpleft", MenuAction.LEFT),
+    ("dpright", MenuAction.RIGHT),
+)
 
 
 def guid_vendor_product(guid: str) -> tuple[int, int] | None:

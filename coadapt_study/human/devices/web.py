@@ -101,8 +101,18 @@ class WebDevice(HumanDevice):
         """The function that sends a message to the page (JSON-able dict)."""
         self._send = send
 
-    def push_input(self, seq: int, axis: float, client_ms: float, recv_ms: float, *, confirm: bool = False,
-                   end_early: bool = False, pause: bool = False, connected: bool = True) -> None:  # fmt: skip
+    def push_input(
+        self,
+        seq: int,
+        axis: float,
+        client_ms: float,
+        recv_ms: float,
+        *,
+        confirm: bool = False,
+        end_early: bool = False,
+        pause: bool = False,
+        connected: bool = True,
+    ) -> None:
         """A validated ``Input`` message (times on the server clock, ms)."""
         with self._lock:
             if seq <= self._seq:
@@ -155,14 +165,20 @@ class WebDevice(HumanDevice):
             self._check_link()
             cmd = HumanCommand(
                 stick_to_force(self._axis, self.cfg.dualshock, self.cfg.force_max_n),
-                confirm=self._confirm, end_early=self._end_early, pause=self._pause,
+                confirm=self._confirm,
+                end_early=self._end_early,
+                pause=self._pause,
                 connected=self._connected,
-            )  # fmt: skip
+            )
             self._confirm = self._end_early = self._pause = False
             sample = TickSample(
-                self._seq, self._client_ms - self.offset_ms, self._recv_ms, time.time() * 1000.0,
-                (context[2] + 1) if context else -1, self.rtt_ms,
-            )  # fmt: skip
+                self._seq,
+                self._client_ms - self.offset_ms,
+                self._recv_ms,
+                time.time() * 1000.0,
+                (context[2] + 1) if context else -1,
+                self.rtt_ms,
+            )
         if context is not None and self.on_sample is not None:
             self.on_sample(context[0], context[1], sample)
         return cmd
@@ -177,8 +193,10 @@ class WebDevice(HumanDevice):
         started = time.monotonic()
         if self.on_pause is not None:
             self.on_pause("latency_pause_started", fields)
-        text = (f"Paused: the connection is too slow (round trip {rtt:.0f} ms, the study accepts up to "
-                f"{self.max_rtt_ms:.0f} ms). The task continues when it is fast enough.")  # fmt: skip
+        text = (
+            f"Paused: the connection is too slow (round trip {rtt:.0f} ms, the study accepts up to "
+            f"{self.max_rtt_ms:.0f} ms). The task continues when it is fast enough."
+        )
         self.send({"type": "notice", "kind": "pause", "text": text})
         with self._lock:
             while self.rtt_ms > self.max_rtt_ms and self._gone is None:
@@ -203,7 +221,12 @@ class WebDevice(HumanDevice):
         ds = self.cfg.dualshock
         self.rumble_calls += 1
         strong, weak = intensity * ds.rumble_low_weight, intensity * ds.rumble_high_weight
-        self.send({
-            "type": "rumble", "strong": strong, "weak": weak, "duration_ms": ds.rumble_duration_ms,
-            "intensity": intensity,
-        })  # fmt: skip
+        self.send(
+            {
+                "type": "rumble",
+                "strong": strong,
+                "weak": weak,
+                "duration_ms": ds.rumble_duration_ms,
+                "intensity": intensity,
+            }
+        )

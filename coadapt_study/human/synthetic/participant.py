@@ -304,8 +304,26 @@ def make_synthetic_device(arg: str, cfg: DeviceConfig, tick_s: float | None) -> 
 
 #: What a snapshot of the synthetic participant holds (its parts and the persona file's models).
 register_snapshot_classes(
-    SyntheticParticipant, EpisodeExperience, Phase, Timing, Beliefs, TaskMemories, TaskMemory, Motor,
-    EpisodePercepts, Perception, EpisodeSearch, PersonaParams, QuestionnaireMapping, pf.AnswerTendency,
-    pf.DelayRange, pf.EndEarlyConfig, pf.HandoverConfig, pf.LearningConfig, pf.MotorConfig,
-    pf.PerceptionConfig, pf.SearchConfig, pf.VisionConfig,
-)  # fmt: skip
+    SyntheticParticipant,
+    EpisodeExperience,
+    Phase,
+    Timing,
+    Beliefs,
+    TaskMemories,
+    TaskMemory,
+    Motor,
+    EpisodePercepts,
+    Perception,
+    EpisodeSearch,
+    PersonaParams,
+    QuestionnaireMapping,
+    pf.AnswerTendency,
+    pf.DelayRange,
+    pf.EndEarlyConfig,
+    pf.HandoverConfig,
+    pf.LearningConfig,
+    pf.MotorConfig,
+    pf.PerceptionConfig,
+    pf.SearchConfig,
+    pf.VisionConfig,
+)

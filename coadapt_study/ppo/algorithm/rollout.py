@@ -29,8 +29,16 @@ from coadapt_study.ppo.algorithm.rules import HumanTicks, check_supported
 from coadapt_study.ppo.policy import MlpHeads, gaussian_log_density
 
 #: The per-step arrays of SB3's RolloutBuffer (first axis: the step).
-_BUFFER_ARRAYS = ("observations", "actions", "rewards", "returns", "episode_starts", "values", "log_probs",
-                  "advantages")  # fmt: skip
+_BUFFER_ARRAYS = (
+    "observations",
+    "actions",
+    "rewards",
+    "returns",
+    "episode_starts",
+    "values",
+    "log_probs",
+    "advantages",
+)
 
 
 class EpisodeVecEnv(DummyVecEnv):
@@ -114,11 +122,24 @@ def collect_rollout(
             with th.no_grad():
                 log_probs = gaussian_log_density(sample, mean, std).sum(dim=1)
         callback.update_locals(
-            {"self": model, "env": env, "callback": callback, "rollout_buffer": buf,
-             "obs_tensor": obs_tensor, "actions": actions, "values": values, "log_probs": log_probs,
-             "clipped_actions": clipped_actions, "new_obs": new_obs, "rewards": rewards, "dones": dones,
-             "infos": infos, "n_steps": n_steps, "n_rollout_steps": n_rollout_steps}
-        )  # fmt: skip
+            {
+                "self": model,
+                "env": env,
+                "callback": callback,
+                "rollout_buffer": buf,
+                "obs_tensor": obs_tensor,
+                "actions": actions,
+                "values": values,
+                "log_probs": log_probs,
+                "clipped_actions": clipped_actions,
+                "new_obs": new_obs,
+                "rewards": rewards,
+                "dones": dones,
+                "infos": infos,
+                "n_steps": n_steps,
+                "n_rollout_steps": n_rollout_steps,
+            }
+        )
         if not callback.on_step():
             _fill_log_probs(model, buf, means, (samples, superposed, density_at), std)
             return False
@@ -172,9 +193,17 @@ def collect_rollout(
         values = policy.predict_values(obs_as_tensor(new_obs, model.device))  # type: ignore[arg-type]
     buf.compute_returns_and_advantage(last_values=values, dones=dones)  # type: ignore[arg-type]
     callback.update_locals(
-        {"self": model, "env": env, "callback": callback, "rollout_buffer": buf,
-         "values": values, "dones": dones, "new_obs": new_obs, "n_steps": n_steps}
-    )  # fmt: skip
+        {
+            "self": model,
+            "env": env,
+            "callback": callback,
+            "rollout_buffer": buf,
+            "values": values,
+            "dones": dones,
+            "new_obs": new_obs,
+            "n_steps": n_steps,
+        }
+    )
     callback.on_rollout_end()
     return True
 

@@ -6,7 +6,7 @@ window (keyboard: arrows, Enter, Escape, Backspace, typed text; mouse: clicks an
 device (:meth:`HumanDevice.navigate`: the PS4 pad's d-pad / stick, ✕, ○) and, for a participant who answers
 from a script (the synthetic participant, an answers file), a :class:`ScriptedResponder` that makes the
 same moves a person would, so every page is drawn as a person would see it (those inputs:
-:mod:`.page_input`; the pages' texts: :mod:`.page_texts`).
+:mod:`.inputs`; the pages' texts: :mod:`.texts`).
 
 Questionnaires: one item per page with a progress line, a review page before submitting, going back to
 change an answer. Each answer is handed to ``record(item, value, revised)`` the moment it is confirmed;
@@ -38,7 +38,7 @@ from coadapt_study.protocol.study import (
     Questionnaire,
     QuestionnaireItem,
 )
-from coadapt_study.study.page_input import ScriptedResponder, first_selection, window_events
+from coadapt_study.study.pages.inputs import ScriptedResponder, first_selection, window_events
 from coadapt_study.study.questionnaire import Answer, parse_answer
 
 #: Seconds between two polls of the inputs while a person looks at a page (about the display's 60 Hz).
@@ -246,10 +246,17 @@ class PageFlow:
         if not numbered:
             return {}
         pages = [
-            ItemPage(item_page_id(q, n, item), q.title, q.instructions, item, n, len(q.items),
-                     last=(k == len(numbered) - 1))
+            ItemPage(
+                item_page_id(q, n, item),
+                q.title,
+                q.instructions,
+                item,
+                n,
+                len(q.items),
+                last=(k == len(numbered) - 1),
+            )
             for k, (n, item) in enumerate(numbered)
-        ]  # fmt: skip
+        ]
         given: dict[str, Answer] = {}
         index, editing = 0, False
         while True:

@@ -26,8 +26,8 @@ from coadapt_study.protocol.study import Questionnaire
 from coadapt_study.recording.readers import read_events, read_questionnaires
 from coadapt_study.recording.recorder import ParticipantRecorder
 from coadapt_study.sim.scene import build_scene
-from coadapt_study.study.mirror import PageMirror
-from coadapt_study.study.pages import PageFlow, ScreenshotSink
+from coadapt_study.study.pages.flow import PageFlow, ScreenshotSink
+from coadapt_study.study.pages.mirror import PageMirror
 from coadapt_study.study.terminal import Terminal
 
 #: The labels of a 5-point agreement scale (a protocol names its own).

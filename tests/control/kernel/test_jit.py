@@ -17,17 +17,17 @@ from pathlib import Path
 
 import pytest
 
-from coadapt_study.control import kernels as kn
+from coadapt_study.control.kernel import tick as kn
 
-PACKAGE_ROOT = Path(kn.__file__).resolve().parents[2]  # the folder holding ``coadapt_study``
+PACKAGE_ROOT = Path(kn.__file__).resolve().parents[3]  # the folder holding ``coadapt_study``
 KERNELS_DIR = Path(kn.__file__).resolve().parent
 
 PROBE = """
 import json, warnings
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    from coadapt_study.control import kernels as kn
-    from coadapt_study.control.kernel_reference import smoothstep
+    from coadapt_study.control.kernel import tick as kn
+    from coadapt_study.control.kernel.reference import smoothstep
 smoothstep(0.3)
 stats = smoothstep.stats
 print(json.dumps({
@@ -74,7 +74,7 @@ def test_read_only_package_caches_in_the_user_cache_folder_and_loads_from_it(tmp
     first = _probe([KERNELS_DIR], {"XDG_CACHE_HOME": str(xdg)})
     assert first["cache_dir"] is not None and Path(first["cache_dir"]).is_relative_to(xdg / "numba")
     assert first["misses"] == 1 and first["hits"] == 0  # compiled, and saved there
-    assert any(Path(first["cache_dir"]).glob("kernel_reference.smoothstep-*.nbi"))
+    assert any(Path(first["cache_dir"]).glob("reference.smoothstep-*.nbi"))
     second = _probe([KERNELS_DIR], {"XDG_CACHE_HOME": str(xdg)})
     assert second["cache_dir"] == first["cache_dir"]
     assert second["hits"] == 1 and second["misses"] == 0  # a fresh process loads instead of compiling

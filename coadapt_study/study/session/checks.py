@@ -1,4 +1,4 @@
-"""The start-up checks of a session (:class:`~coadapt_study.study.session.Session` mixes them in): they
+"""The start-up checks of a session (:class:`~coadapt_study.study.session.run.Session` mixes them in): they
 read, never write, and refuse in one line before consent what the session could not finish.
 
 The answers file in full, someone to answer what the device cannot, the files the session will write
@@ -21,9 +21,9 @@ from coadapt_study.recording.folders import check_output_path
 from coadapt_study.recording.readers import read_episodes, read_manifest, read_questionnaires
 from coadapt_study.recording.records import MANIFEST_FILE, Phase
 from coadapt_study.recording.repair import interrupted_create
-from coadapt_study.study.consent import consent_recorded
 from coadapt_study.study.participants import Registry, choose_condition
 from coadapt_study.study.questionnaire import answer_from_mapping, load_answers
+from coadapt_study.study.session.consent import consent_recorded
 from coadapt_study.study.terminal import Terminal
 
 #: The answers file's consent section (``consent: {given: yes}``) and the values it accepts.
@@ -155,9 +155,11 @@ class StartupChecks:
         now = self.source.sha256()
         if started is not None and started != now:
             changed = changed_fields(manifest.get("protocol"), self.protocol.model_dump(mode="json"))
-            what = f"changed: {', '.join(changed[:3])}{' …' if len(changed) > 3 else ''}" if changed else (
-                "the same values; only comments or formatting differ"
-            )  # fmt: skip
+            what = (
+                f"changed: {', '.join(changed[:3])}{' …' if len(changed) > 3 else ''}"
+                if changed
+                else ("the same values; only comments or formatting differ")
+            )
             before = manifest.get("protocol_overrides") or []
             if before != self.source.override_texts:
                 shown = " ".join(f"--set {o}" for o in before) or "none"

@@ -1,9 +1,9 @@
 """How the controller's kernels are compiled: ``numba.njit`` without the GIL, with an on-disk cache.
 
 numba's cache tracks only the source file of each cached function: a kernel compiled in
-:mod:`coadapt_study.control.kernels` also holds the code of :mod:`~coadapt_study.control.kernel_algebra`
-and the constants of :mod:`~coadapt_study.control.kernel_layouts`, so ``kernels.COMPILED_IN`` records
-their SHA-256 and a test fails until it is updated with them (which edits ``kernels.py`` and so
+:mod:`coadapt_study.control.kernel.tick` also holds the code of :mod:`~coadapt_study.control.kernel.algebra`
+and the constants of :mod:`~coadapt_study.control.kernel.layouts`, so ``tick.COMPILED_IN`` records
+their SHA-256 and a test fails until it is updated with them (which edits ``tick.py`` and so
 invalidates the cache).
 """
 

@@ -16,8 +16,8 @@ approximations:
 
 :mod:`coadapt_study.control.impedance_reference` is the same tick in plain numpy on Pinocchio's own
 M^-1, J_dot and Hessian routines; the tests check the two agree to 1e-9. The packed vectors' layouts are
-:mod:`~coadapt_study.control.kernel_layouts`, the small algebra :mod:`~coadapt_study.control.kernel_algebra`,
-the task reference :mod:`~coadapt_study.control.kernel_reference`.
+:mod:`~coadapt_study.control.kernel.layouts`, the small algebra :mod:`~coadapt_study.control.kernel.algebra`,
+the task reference :mod:`~coadapt_study.control.kernel.reference`.
 
 Calling convention. numba type-checks every array argument of a call, and the tick reads fifteen arrays,
 so the arrays are handed over once, as addresses in an int64 table ``io`` (layout ``IO_*``), and the
@@ -36,15 +36,15 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-from coadapt_study.control.jit import cached_njit
-from coadapt_study.control.kernel_algebra import (
+from coadapt_study.control.kernel.algebra import (
     cholesky_inplace,
     cholesky_solve,
     force_cross,
     log3,
     motion_cross,
 )
-from coadapt_study.control.kernel_layouts import (
+from coadapt_study.control.kernel.jit import cached_njit
+from coadapt_study.control.kernel.layouts import (
     C_ELBOW_T,
     C_KD,
     C_KP,
@@ -129,15 +129,15 @@ from coadapt_study.control.kernel_layouts import (
     W_VT,
     W_Y,
     W_Z,
-)  # fmt: skip
-from coadapt_study.control.kernel_reference import reference_into
+)
+from coadapt_study.control.kernel.reference import reference_into
 
 #: SHA-256 of the modules compiled into these kernels (numba's cache tracks only this file: a change
-#: there must change this file too; ``tests/control/test_kernel_layouts.py`` holds them equal).
+#: there must change this file too; ``tests/control/kernel/test_layouts.py`` holds them equal).
 COMPILED_IN = {
-    "kernel_algebra.py": "4d32b7cd6432dba66ee7084a1ed139635464b4358350b21ced6c81b035d58963",
-    "kernel_layouts.py": "72e568654bcd8c56f9ff3a927e22f33e6419fe0a398692d34980928ee3a64a75",
-    "kernel_reference.py": "83f90000f587968e6e7e5c74228763ae30e61f66df428b46e79452715a120ec5",
+    "algebra.py": "52b855d99fd9f83fd72420a745b5a826bb0e8e2b11e5f75d3ba63bf043d41ddb",
+    "layouts.py": "15d11d87ee4a3f89599292a9dee03c32a10c535129f312bc8e32354d2a72d5a6",
+    "reference.py": "9fcf5544e675bcbe95a2a72d0bd1085cea0859fa5a187f27b9da80fe70db3b96",
 }
 
 
@@ -180,7 +180,8 @@ def osc_tick(io: np.ndarray, t: float, cfg: np.ndarray, out: np.ndarray) -> int:
     if io[IO_REF_MODE] == REF_FROM_TRAJECTORY:
         reference_into(cfg[C_TRAJ : C_TRAJ + N_TRAJ], t, ref)
     code = _osc(
-        q, v,
+        q,
+        v,
         nb.farray(_f64_ptr(io[IO_J]), (6, n)),
         nb.farray(_f64_ptr(io[IO_M]), (n, n)),
         nb.carray(_f64_ptr(io[IO_NLE]), n),
@@ -190,9 +191,11 @@ def osc_tick(io: np.ndarray, t: float, cfg: np.ndarray, out: np.ndarray) -> int:
         nb.carray(_f64_ptr(io[IO_P_ELBOWJ]), 3),
         nb.farray(_f64_ptr(io[IO_R_ELBOWJ]), (3, 3)),
         nb.carray(_f64_ptr(io[IO_FEXT]), 6),
-        ref, cfg, out,
+        ref,
+        cfg,
+        out,
         nb.carray(_f64_ptr(io[IO_WS]), N_WS),
-    )  # fmt: skip
+    )
     if code >= 0 and io[IO_TAU_DST] != 0:
         dst = nb.carray(_f64_ptr(io[IO_TAU_DST]), n)
         for j in range(n):

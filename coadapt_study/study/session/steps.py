@@ -1,5 +1,5 @@
-"""The participant-facing steps of a session (:class:`~coadapt_study.study.session.Session` mixes them in):
-consent, questionnaires and the training, in the participant's window when there is one, else at the
+"""The participant-facing steps of a session (:class:`~coadapt_study.study.session.run.Session` mixes them
+in): consent, questionnaires and the training, in the participant's window when there is one, else at the
 experimenter's terminal or from the answers file.
 """
 
@@ -15,13 +15,13 @@ from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.study import ConditionConfig, Questionnaire, StudyConfig, TaskBlock
 from coadapt_study.recording.readers import read_events, read_questionnaires
 from coadapt_study.recording.recorder import ParticipantRecorder
-from coadapt_study.study.consent import request_consent
-from coadapt_study.study.mirror import PageMirror
-from coadapt_study.study.page_input import ScriptedResponder
-from coadapt_study.study.page_texts import INSTRUCTIONS_MD, feedback_demo_md
-from coadapt_study.study.pages import PageFlow, ScreenshotSink
+from coadapt_study.study.pages.flow import PageFlow, ScreenshotSink
+from coadapt_study.study.pages.inputs import ScriptedResponder
+from coadapt_study.study.pages.mirror import PageMirror
+from coadapt_study.study.pages.texts import INSTRUCTIONS_MD, feedback_demo_md
 from coadapt_study.study.questionnaire import answer_from_mapping, ask_questionnaire
-from coadapt_study.study.session_checks import CONSENT_KEY, CONSENT_YES
+from coadapt_study.study.session.checks import CONSENT_KEY, CONSENT_YES
+from coadapt_study.study.session.consent import request_consent
 from coadapt_study.study.terminal import Terminal
 
 TRAINING_EVENT = "training_done"
@@ -45,7 +45,7 @@ class ParticipantSteps:
     _display: Any
     _flow: Any
     _shots: Any
-    _save_training_state: Any  # session_resume.ResumedDevice
+    _save_training_state: Any  # resume.ResumedDevice
 
     def _ask_consent(self, device: HumanDevice, stack: ExitStack | None = None) -> bool:
         scripted: bool | None = None
@@ -83,9 +83,12 @@ class ParticipantSteps:
                 stack.callback(device.close)
 
         self._flow = self.page_flow_class(
-            self._display, device, mirror=PageMirror(self.term), screenshots=self._screenshots(),
+            self._display,
+            device,
+            mirror=PageMirror(self.term),
+            screenshots=self._screenshots(),
             responder=None if self.person else ScriptedResponder(),
-        )  # fmt: skip
+        )
         return self._flow
 
     def _screenshots(self) -> Any:
@@ -155,5 +158,5 @@ class ParticipantSteps:
                 flow.info(
                     InfoPage("feedback_demo", "Feedback demonstration", feedback_demo_md(shown, done=True))
                 )
-        self._save_training_state(rec, device)  # the device felt the demonstration (session_resume.py)
+        self._save_training_state(rec, device)  # the device felt the demonstration (resume.py)
         rec.event(TRAINING_EVENT, vibrotactile_demo=condition.vibrotactile)

@@ -13,7 +13,7 @@ from coadapt_study.ppo.evaluation import run_test_episode
 from coadapt_study.protocol import load_protocol
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.study.block import BlockRunner
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_scripted_device, write_short_protocol
 

@@ -1,5 +1,5 @@
 """A session stopped at any step boundary resumes to the data the uninterrupted session records: every
-questionnaire answer (Likert included) and every episode (study/session_resume.py).
+questionnaire answer (Likert included) and every episode (study/session/resume.py).
 
 The stop is a crash raised right after one record is committed (the line is on disk, as with ``kill -9``
 at that moment), or once right before it (the training page's device state saved, its event not): after
@@ -27,7 +27,7 @@ class Crash(BaseException):
 
 
 def _session(protocol: Path, data: Path, resume: bool = False):
-    from coadapt_study.study.session import SessionOptions, run_session
+    from coadapt_study.study.session.run import SessionOptions, run_session
     from coadapt_study.study.terminal import Terminal
 
     opts = SessionOptions(participant="P05", protocol_path=protocol, device="synthetic:erratic:4", data=data,

@@ -21,9 +21,9 @@ from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.recording.readers import read_events, read_manifest
 from coadapt_study.recording.recorder import ParticipantRecorder
 from coadapt_study.recording.records import REGISTRY_FILE
-from coadapt_study.study.lock import acquire_participant_lock
 from coadapt_study.study.participants import Registry
-from coadapt_study.study.session import Session, SessionOptions, run_session
+from coadapt_study.study.session.lock import acquire_participant_lock
+from coadapt_study.study.session.run import Session, SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 
 QUIET = Terminal(echo=False)

@@ -10,10 +10,11 @@ from types import ModuleType
 
 import pytest
 
-from coadapt_study.control import kernel_layouts as kl
-from coadapt_study.control import kernel_reference, kernels
+from coadapt_study.control.kernel import layouts as kl
+from coadapt_study.control.kernel import reference as kernel_reference
+from coadapt_study.control.kernel import tick as kernels
 
-CONTROL = Path(kl.__file__).parent
+KERNEL = Path(kl.__file__).parent
 #: The modules holding compiled code that reads the layouts.
 KERNEL_MODULES = (kernels, kernel_reference)
 ALL_REGIONS = {name: size for regions in kl.LAYOUTS.values() for name, size in regions}
@@ -82,8 +83,10 @@ def test_a_kernel_module_records_the_digest_of_what_it_compiles_in(module: Modul
     """numba's cache tracks one source file per function: a change to a module compiled into another must
     change that one too, or a stale cache keeps the old code (and the old layout offsets)."""
     source = Path(module.__file__).read_text(encoding="utf-8")
-    imported = set(re.findall(r"^from coadapt_study\.control\.(kernel_\w+) import", source, flags=re.M))
+    imported = set(
+        re.findall(r"^from coadapt_study\.control\.kernel\.(?!jit\b)(\w+) import", source, flags=re.M)
+    )
     assert {f"{name}.py" for name in imported} == set(module.COMPILED_IN)
     for name, recorded in module.COMPILED_IN.items():
-        actual = hashlib.sha256((CONTROL / name).read_bytes()).hexdigest()
+        actual = hashlib.sha256((KERNEL / name).read_bytes()).hexdigest()
         assert recorded == actual, f"{module.__name__}.COMPILED_IN[{name!r}]: update it to {actual}"

@@ -1,5 +1,6 @@
 """What a resumed session restores besides the policy: the synthetic participant exactly as it was when
-the session's last committed step was recorded (:class:`~coadapt_study.study.session.Session` mixes this in).
+the session's last committed step was recorded (:class:`~coadapt_study.study.session.run.Session` mixes
+this in).
 
 The rule that makes a resumed session record what the uninterrupted one would have, at any interruption:
 the device's whole state is saved before every record that commits a step in which the device changes,
@@ -46,7 +47,7 @@ from coadapt_study.recording.records import (
 )
 from coadapt_study.recording.repair import set_aside, utc_stamp
 from coadapt_study.study.block import load_state, state_classes
-from coadapt_study.study.session_steps import TRAINING_EVENT
+from coadapt_study.study.session.steps import TRAINING_EVENT
 
 
 class ResumedDevice:

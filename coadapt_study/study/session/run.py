@@ -47,10 +47,7 @@ from coadapt_study.recording.records import (
 )
 from coadapt_study.seeds import SEED_MAX, SESSION_SEED_MAX
 from coadapt_study.study.block import TEST, BlockOutcome, BlockRunner, load_state
-from coadapt_study.study.consent import consent_event_fields, consent_recorded
-from coadapt_study.study.lock import acquire_participant_lock, ensure_not_locked
-from coadapt_study.study.pacing import REAL_TIME, Pacing
-from coadapt_study.study.page_texts import block_page
+from coadapt_study.study.pages.texts import block_page
 from coadapt_study.study.participants import (
     Registry,
     assign_condition,
@@ -58,10 +55,13 @@ from coadapt_study.study.participants import (
     validate_participant_id,
 )
 from coadapt_study.study.screens import TaskScreens, wait_for_confirm
-from coadapt_study.study.session_checks import StartupChecks
-from coadapt_study.study.session_resume import ResumedDevice
-from coadapt_study.study.session_steps import ParticipantSteps
-from coadapt_study.study.startup import check_protocol
+from coadapt_study.study.session.checks import StartupChecks
+from coadapt_study.study.session.consent import consent_event_fields, consent_recorded
+from coadapt_study.study.session.lock import acquire_participant_lock, ensure_not_locked
+from coadapt_study.study.session.pacing import REAL_TIME, Pacing
+from coadapt_study.study.session.resume import ResumedDevice
+from coadapt_study.study.session.startup import check_protocol
+from coadapt_study.study.session.steps import ParticipantSteps
 from coadapt_study.study.terminal import Terminal
 
 
@@ -107,9 +107,13 @@ def git_commit() -> str | None:
     """The checkout's commit, if the package runs from a git work tree."""
     try:
         out = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent, capture_output=True,
-            text=True, timeout=5, check=False,
-        )  # fmt: skip
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).resolve().parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+            check=False,
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     return out.stdout.strip() or None
@@ -117,8 +121,8 @@ def git_commit() -> str | None:
 
 class Session(StartupChecks, ParticipantSteps, ResumedDevice):
     """One invocation of ``coadapt run``: the order of the session and its recording. The checks before
-    consent (:mod:`.session_checks`), consent, questionnaires and training (:mod:`.session_steps`) and the
-    device of a resumed session (:mod:`.session_resume`) are mixed in from their own modules."""
+    consent (:mod:`.checks`), consent, questionnaires and training (:mod:`.steps`) and the
+    device of a resumed session (:mod:`.resume`) are mixed in from their own modules."""
 
     _display: Any = None  # the participant's window, once opened
     _flow: Any = None  # the participant pages in that window (study.pages.PageFlow)
@@ -295,10 +299,13 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
             from coadapt_study.live.rerun_view import RerunView
 
             self._live = RerunView(
-                f"{self.pid} ({self.opts.device})", spawn=self.opts.rerun, save=self.opts.rerun_save,
+                f"{self.pid} ({self.opts.device})",
+                spawn=self.opts.rerun,
+                save=self.opts.rerun_save,
                 success_threshold=self.protocol.learning.evaluation.success_threshold,
-                agent_rate_hz=self.protocol.learning.agent_rate_hz, plant=self.loop.plant,
-            )  # fmt: skip
+                agent_rate_hz=self.protocol.learning.agent_rate_hz,
+                plant=self.loop.plant,
+            )
             stack.callback(self._live.close)
 
     def _make_display(self, stack: ExitStack) -> Any:
@@ -359,11 +366,18 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
             self._flow.info(block_page(block.task, kind, block.max_episodes, first=self._blocks_started == 1))
         screens = TaskScreens.for_block(self.protocol, block.task, block.max_episodes)
         channel = HumanChannel(
-            device, self.protocol.human.feedback, condition.vibrotactile, self.tick_s, paced=self.person,
-            display=display, plant=self.loop.plant if display is not None else None,
-            draw_every=self.protocol.human.display.draw_every, state_fn=running_state,
-            clock=self.opts.pacing.clock, sleep=self.opts.pacing.sleep,
-        )  # fmt: skip
+            device,
+            self.protocol.human.feedback,
+            condition.vibrotactile,
+            self.tick_s,
+            paced=self.person,
+            display=display,
+            plant=self.loop.plant if display is not None else None,
+            draw_every=self.protocol.human.display.draw_every,
+            state_fn=running_state,
+            clock=self.opts.pacing.clock,
+            sleep=self.opts.pacing.sleep,
+        )
         ckpt = rec.last_checkpoint(block.task)
         state = load_state(ckpt.state_path) if ckpt is not None else None
 
@@ -377,12 +391,18 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
                     self._screenshot_saved = True
 
         runner = BlockRunner(
-            self.protocol, block, rec, channel, self.seed, self.term.say,  # paired with baseline seed
+            self.protocol,
+            block,
+            rec,
+            channel,
+            self.seed,
+            self.term.say,  # paired with baseline seed
             wait_to_start=self._wait_to_start(channel, screens) if self.person else None,
-            device_snapshot=device.snapshot if device.snapshots else None, loop=self.loop,
+            device_snapshot=device.snapshot if device.snapshots else None,
+            loop=self.loop,
             after_episode=after_episode,
             probe=self.opts.probe_tests,
-        )  # fmt: skip
+        )
         if display is not None:
             channel.state_fn = self._display_state_fn(runner, block, display, screens)
             runner.on_learning = self._learning_hook(display, runner, screens)
@@ -423,10 +443,14 @@ class Session(StartupChecks, ParticipantSteps, ResumedDevice):
             shots = self._screenshots()
             on_frame = None if shots is None else (lambda display: shots.take(display, f"task{task}_start"))
             wait_for_confirm(
-                channel.device, lambda force: screens.start(force, episode), tick_s=self.tick_s,
-                sleep=self.opts.pacing.sleep, display=channel.display, plant=self.loop.plant,
+                channel.device,
+                lambda force: screens.start(force, episode),
+                tick_s=self.tick_s,
+                sleep=self.opts.pacing.sleep,
+                display=channel.display,
+                plant=self.loop.plant,
                 on_frame=on_frame,
-            )  # fmt: skip
+            )
 
         return wait
 

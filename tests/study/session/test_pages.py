@@ -22,7 +22,7 @@ import pytest
 from coadapt_study.errors import ConsentError
 from coadapt_study.human.devices.base import pygame_with_events
 from coadapt_study.recording.readers import read_events, read_questionnaires
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_short_protocol
 

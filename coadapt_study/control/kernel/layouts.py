@@ -2,7 +2,7 @@
 
 Every layout is a ``(name, size)`` list in order; :func:`layout` packs it from offset 0 without gaps, and
 each name becomes a module constant (a plain ``int``) holding its offset, with ``N_*`` the total size.
-:mod:`coadapt_study.control.kernels` imports the constants before any kernel is compiled, so numba freezes
+:mod:`coadapt_study.control.kernel.tick` imports the constants before any kernel is compiled, so numba freezes
 them as compile-time constants; the kernel slices region ``X`` as ``a[X : X + size]`` with the size listed
 here (the tests check every slice against its list).
 

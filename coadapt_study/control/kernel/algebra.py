@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from coadapt_study.control.jit import cached_njit
+from coadapt_study.control.kernel.jit import cached_njit
 
 
 @cached_njit

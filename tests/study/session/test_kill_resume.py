@@ -103,7 +103,7 @@ def test_sigkill_then_resume_loses_nothing_completed(tmp_path, kind, kill_after)
 
 
 def _session(protocol: Path, data: Path, resume: bool = False):
-    from coadapt_study.study.session import SessionOptions, run_session
+    from coadapt_study.study.session.run import SessionOptions, run_session
     from coadapt_study.study.terminal import Terminal
 
     opts = SessionOptions(participant="P07", task=1, protocol_path=protocol, device="synthetic", data=data,

@@ -7,7 +7,7 @@ import numpy as np
 from coadapt_study.errors import SimulationDivergedError
 from coadapt_study.loop.control_loop import ControlLoop
 from coadapt_study.recording.readers import read_episodes, read_events, read_steps
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 
 DIVERGE_AT_TICK = 20  # agent ticks into the first episode

@@ -33,9 +33,9 @@ from coadapt_study.recording.readers import (
     read_questionnaires,
     read_steps,
 )
-from coadapt_study.study.pacing import Pacing
 from coadapt_study.study.participants import Registry
-from coadapt_study.study.session import SessionOptions, run_session
+from coadapt_study.study.session.pacing import Pacing
+from coadapt_study.study.session.run import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
 from tests.study.conftest import write_short_protocol
 

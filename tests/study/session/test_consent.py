@@ -8,7 +8,7 @@ import pytest
 
 from coadapt_study.protocol.study import ConsentConfig
 from coadapt_study.recording.recorder import ParticipantRecorder
-from coadapt_study.study.consent import (
+from coadapt_study.study.session.consent import (
     CONSENT_EVENT,
     consent_event_fields,
     consent_given,

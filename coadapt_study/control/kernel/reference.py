@@ -2,7 +2,7 @@
 
 The path parameter ``s(t)`` has a speed rising from 0 to 1 by a quintic smoothstep over the ramp time, so
 the path is traced exactly with no velocity or acceleration step. The parameters are the layout ``T_*``
-and a sample the layout ``R_*`` (:mod:`~coadapt_study.control.kernel_layouts`);
+and a sample the layout ``R_*`` (:mod:`~coadapt_study.control.kernel.layouts`);
 :mod:`coadapt_study.control.references` builds the parameters from a task.
 """
 
@@ -12,8 +12,8 @@ import math
 
 import numpy as np
 
-from coadapt_study.control.jit import cached_njit
-from coadapt_study.control.kernel_layouts import (
+from coadapt_study.control.kernel.jit import cached_njit
+from coadapt_study.control.kernel.layouts import (
     KIND_LINE_Y,
     KIND_STATIC,
     R_ACC,
@@ -34,8 +34,8 @@ from coadapt_study.control.kernel_layouts import (
 )
 
 #: SHA-256 of the modules compiled into these kernels (numba's cache tracks only this file: a change
-#: there must change this file too; ``tests/control/test_kernel_layouts.py`` holds them equal).
-COMPILED_IN = {"kernel_layouts.py": "72e568654bcd8c56f9ff3a927e22f33e6419fe0a398692d34980928ee3a64a75"}
+#: there must change this file too; ``tests/control/kernel/test_layouts.py`` holds them equal).
+COMPILED_IN = {"layouts.py": "15d11d87ee4a3f89599292a9dee03c32a10c535129f312bc8e32354d2a72d5a6"}
 
 
 @cached_njit

@@ -12,11 +12,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from coadapt_study.control import kernel_layouts as kl
-from coadapt_study.control import kernels as kn
 from coadapt_study.control.dynamics import RobotDynamics
 from coadapt_study.control.impedance import OperationalSpaceImpedance
 from coadapt_study.control.impedance_reference import NumpyOperationalSpaceImpedance
+from coadapt_study.control.kernel import layouts as kl
+from coadapt_study.control.kernel import tick as kn
 
 
 def _random_states(dyn, n, seed):

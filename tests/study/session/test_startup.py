@@ -1,5 +1,5 @@
-"""`coadapt protocol check` and `coadapt run` accept exactly the same protocols (one check, study/startup.py),
-and a refusal writes nothing."""
+"""`coadapt protocol check` and `coadapt run` accept exactly the same protocols (one check,
+study/session/startup.py), and a refusal writes nothing."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from coadapt_study.cli.app import main
 from coadapt_study.errors import ProtocolError
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.study.startup import check_protocol
+from coadapt_study.study.session.startup import check_protocol
 from tests.study.conftest import write_short_protocol
 
 LOCKS = ".locks"

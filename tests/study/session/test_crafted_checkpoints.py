@@ -1,6 +1,6 @@
 """A participant folder handed over by someone else runs no code: a crafted checkpoint state or model zip,
 with or without an integrity record forged to match, is refused by name by ``coadapt run --resume`` and by
-``coadapt retrain``, and a folder of the pickle format is refused in one line (study/session_resume.py,
+``coadapt retrain``, and a folder of the pickle format is refused in one line (study/session/resume.py,
 study/retrain.py, recording/integrity.py, ppo/checkpoint_load.py)."""
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ class Stop(BaseException):
 @pytest.fixture(scope="module")
 def stopped(tmp_path_factory) -> tuple[Path, Path]:
     """A task-1 session of the synthetic participant stopped after two of four episodes."""
-    from coadapt_study.study.session import SessionOptions, run_session
+    from coadapt_study.study.session.run import SessionOptions, run_session
     from coadapt_study.study.terminal import Terminal
 
     root = tmp_path_factory.mktemp("stopped")
