@@ -18,6 +18,7 @@ TOP_LEVEL_MODULES = {
     "test_constraints.py": "coadapt_study/constraints.py",
     "test_errors.py": "coadapt_study/errors.py",
     "test_layers.py": "the import direction between all packages",
+    "test_limits.py": "the limits every module keeps: size, formatting, the SB3 private names it reaches",
     "test_test_tree.py": "the test tree",
 }
 
