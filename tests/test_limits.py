@@ -111,14 +111,20 @@ def _private(name: str) -> bool:
     return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
 
 
+def _on_self(node: ast.Attribute) -> bool:
+    return isinstance(node.value, ast.Name) and node.value.id in {"self", "cls"}
+
+
 def private_names_defined(files: list[Path]) -> set[str]:
-    """Every ``_name`` the code in ``files`` defines: functions, methods, classes, attributes it assigns."""
+    """Every ``_name`` the code in ``files`` defines: functions, methods, classes, names it assigns, and
+    attributes it assigns on ``self`` or ``cls`` (an assignment on another object, ``model._last_obs = ...``,
+    writes that object's attribute: it defines nothing)."""
     found: set[str] = set()
     for path in files:
         for node in ast.walk(_tree(path)):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
                 name = node.name
-            elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store):
+            elif isinstance(node, ast.Attribute) and isinstance(node.ctx, ast.Store) and _on_self(node):
                 name = node.attr
             elif isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
                 name = node.id
@@ -210,7 +216,8 @@ def sb3_privates_reached(path: Path, sb3: set[str]) -> set[str]:
 
 
 #: ``_``-names of libraries other than SB3 that the package reads, with an object that must have each:
-#: gymnasium's ``Env._np_random`` (the env's generator, read to checkpoint it) and the namedtuple API.
+#: gymnasium's ``Env._np_random`` (whether the env has drawn its generator yet, when checkpointing) and
+#: the namedtuple API.
 OTHER_LIBRARIES = {
     "_np_random": gymnasium.Env,
     "_fields": collections.namedtuple("Probe", "a"),
@@ -240,19 +247,35 @@ def test_only_the_owned_ppo_copy_reaches_sb3_private_names(reached: dict[str, se
     assert set(reached) == OWNED_SB3_COPY, reached
 
 
-def test_every_private_name_the_package_reads_exists_where_it_comes_from(sb3: set[str]) -> None:
-    """A ``_name`` read that neither the package nor SB3 defines is a private of something else that may
-    be gone (an SB3 upgrade that dropped it would leave it here); the other libraries' names must exist."""
-    ours = private_names_defined(_modules())
+def unknown_private_reads(files: list[Path], sb3: set[str]) -> list[str]:
+    """The ``_names`` read in ``files`` that neither ``files`` themselves, SB3 nor :data:`OTHER_LIBRARIES`
+    define: privates of something that may be gone (an SB3 upgrade that dropped one leaves it here)."""
     read = {
         node.attr
-        for p in _modules()
+        for p in files
         for node in ast.walk(_tree(p))
         if isinstance(node, ast.Attribute) and _private(node.attr)
     }
-    unknown = sorted(read - ours - sb3 - set(OTHER_LIBRARIES))
-    assert unknown == [], f"private names read that nothing known defines: {unknown}"
+    return sorted(read - private_names_defined(files) - sb3 - set(OTHER_LIBRARIES))
+
+
+def test_every_private_name_the_package_reads_exists_where_it_comes_from(sb3: set[str]) -> None:
+    assert unknown_private_reads(_modules(), sb3) == []
     assert all(hasattr(owner, name) for name, owner in OTHER_LIBRARIES.items())
+
+
+def test_a_private_name_nothing_defines_is_found(tmp_path: Path, sb3: set[str]) -> None:
+    probe = tmp_path / "probe.py"
+    probe.write_text(
+        "class Ours:\n"
+        "    def go(self, model):\n"
+        "        self._mine = model._n_updates\n"
+        "        model._last_obs = None\n"
+        "        return self._mine, model._no_such_private, model._last_obs\n",
+        encoding="utf-8",
+    )
+    assert unknown_private_reads([probe], sb3) == ["_no_such_private"]
+    assert "_last_obs" not in private_names_defined([probe])  # written on another object: not a definition
 
 
 def test_the_architecture_page_names_exactly_the_sb3_privates_reached(reached: dict[str, set[str]]) -> None:
