@@ -79,10 +79,12 @@ def note_events(folder: Path, pid: str, issues: list[DataIssue]) -> None:
         elif name == "pacing" and float(e.get("late_fraction") or 0.0) > LATE_FRACTION_REPORTED:
             issues.append(
                 DataIssue(
-                    pid, e.get("task"), f"task {e.get('task')} episode {e.get('episode')}: "
+                    pid,
+                    e.get("task"),
+                    f"task {e.get('task')} episode {e.get('episode')}: "
                     f"{100 * float(e['late_fraction']):.1f} % of the paced ticks were late",
                 )
-            )  # fmt: skip
+            )
 
 
 def check_task_blocks(pid: str, episodes: pd.DataFrame, issues: list[DataIssue]) -> None:
@@ -278,8 +280,9 @@ def check_finite_values(pid: str, raw: pd.DataFrame, issues: list[DataIssue]) ->
             )
 
 
-def check_step_stamps(pid: str, key: tuple[int, str, int], stamps: pd.DataFrame, name: str,
-                      issues: list[DataIssue]) -> None:  # fmt: skip
+def check_step_stamps(
+    pid: str, key: tuple[int, str, int], stamps: pd.DataFrame, name: str, issues: list[DataIssue]
+) -> None:
     """A steps file whose rows are stamped with another (task, phase, episode) than its name's (a file
     copied over another) is named."""
     found = {tuple(r) for r in stamps[list(STEP_STAMPS)].drop_duplicates().itertuples(index=False)}
@@ -301,7 +304,9 @@ def report_unparsed_numbers(
         for row, value in raw.loc[lost, c].items():
             issues.append(
                 DataIssue(
-                    pid, None, f"{EPISODES_FILE} row {int(row) + 1}: {c} = {value!r} is not a number; "
-                    "treated as missing"
+                    pid,
+                    None,
+                    f"{EPISODES_FILE} row {int(row) + 1}: {c} = {value!r} is not a number; "
+                    "treated as missing",
                 )
-            )  # fmt: skip
+            )

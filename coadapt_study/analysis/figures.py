@@ -126,24 +126,50 @@ def likert_figure(
         pct = np.nan_to_num(sub[[f"pct_{v}" for v in LEVELS]].to_numpy(dtype=float))
         left = -(pct[:, 0] + pct[:, 1] + pct[:, 2] / 2)
         for k, (colour, name) in enumerate(zip(LIKERT_LEVEL_COLOURS, LIKERT_LEVEL_LABELS, strict=True)):
-            ax.barh(ys, pct[:, k], left=left, height=0.72, color=colour, edgecolor="white", linewidth=0.4,
-                    label=f"{k + 1} {name}")  # fmt: skip
+            ax.barh(
+                ys,
+                pct[:, k],
+                left=left,
+                height=0.72,
+                color=colour,
+                edgecolor="white",
+                linewidth=0.4,
+                label=f"{k + 1} {name}",
+            )
             left = left + pct[:, k]
         for yv, n in zip(ys, sub["n"], strict=True):
             if n == 0:
                 ax.text(0, yv, "not answered", ha="center", va="center", fontsize=6.5, color="0.35")
             else:
-                ax.text(1.01, yv, f"n = {n}", ha="left", va="center", fontsize=6, color="0.25",
-                        transform=ax.get_yaxis_transform())  # fmt: skip
+                ax.text(
+                    1.01,
+                    yv,
+                    f"n = {n}",
+                    ha="left",
+                    va="center",
+                    fontsize=6,
+                    color="0.25",
+                    transform=ax.get_yaxis_transform(),
+                )
         ax.tick_params(axis="y", length=0, labelsize=7)
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(yticks, ylabels)
     for yh, label in headers:
-        axes[0].text(-0.02, yh, label, transform=axes[0].get_yaxis_transform(), ha="right", va="center",
-                     fontsize=8, fontweight="bold")  # fmt: skip
+        axes[0].text(
+            -0.02,
+            yh,
+            label,
+            transform=axes[0].get_yaxis_transform(),
+            ha="right",
+            va="center",
+            fontsize=8,
+            fontweight="bold",
+        )
     axes[0].set_ylim(y, -0.8)
-    handles = [Patch(color=c, label=f"{k + 1} {n}") for k, (c, n) in
-               enumerate(zip(LIKERT_LEVEL_COLOURS, LIKERT_LEVEL_LABELS, strict=True))]  # fmt: skip
+    handles = [
+        Patch(color=c, label=f"{k + 1} {n}")
+        for k, (c, n) in enumerate(zip(LIKERT_LEVEL_COLOURS, LIKERT_LEVEL_LABELS, strict=True))
+    ]
     fig.legend(handles=handles, loc="outside lower center", ncols=5, fontsize=7.5, frameon=False)
     return _save(fig, path)
 
@@ -169,9 +195,14 @@ def dominance_figure(
             ax.plot(matrix.episodes, row, color=colour, lw=0.6, alpha=alpha)
         median, q25, q75, _ = quantile_band(matrix.values[rows])
         _median_iqr(
-            ax, matrix.episodes, median, q25, q75, colour,
+            ax,
+            matrix.episodes,
+            median,
+            q25,
+            q75,
+            colour,
             f"{labels.get(cond, cond)}: median, IQR (n = {int(rows.sum())})",
-        )  # fmt: skip
+        )
     _integer_episodes(ax, matrix.episodes)
     ax.legend(fontsize=7, loc="lower right", frameon=False)
     ax.grid(alpha=0.3)
@@ -210,18 +241,38 @@ def curves_figure(
         for (_, cond), g in participant_curves.groupby(["participant", "condition"], dropna=False):
             left.plot(g["episode"], g["return"], color=colours.get(cond, UNKNOWN_COLOUR), lw=0.6, alpha=alpha)
         for cond, b in human.items():
-            _median_iqr(left, b.episode, b.median, b.q25, b.q75, colours.get(cond, UNKNOWN_COLOUR),
-                        f"{labels.get(cond, cond)}: median, IQR (n = {b.curves})")  # fmt: skip
+            _median_iqr(
+                left,
+                b.episode,
+                b.median,
+                b.q25,
+                b.q75,
+                colours.get(cond, UNKNOWN_COLOUR),
+                f"{labels.get(cond, cond)}: median, IQR (n = {b.curves})",
+            )
         last = max(float(np.nanmax(b.episode)) for b in human.values())
         if not baseline.empty:
             upto = baseline.episode <= last
-            left.plot(baseline.episode[upto], baseline.median[upto], color=BASELINE_COLOUR, ls="--", lw=1.4,
-                      label=f"PPO-only median ({baseline.curves} seed(s)), same episodes")  # fmt: skip
+            left.plot(
+                baseline.episode[upto],
+                baseline.median[upto],
+                color=BASELINE_COLOUR,
+                ls="--",
+                lw=1.4,
+                label=f"PPO-only median ({baseline.curves} seed(s)), same episodes",
+            )
         _integer_episodes(left, np.concatenate([b.episode for b in human.values()]))
         left.legend(fontsize=7, frameon=False)
     else:
-        left.text(0.5, 0.5, "no human-guided episodes", ha="center", va="center",
-                  transform=left.transAxes, color="0.4")  # fmt: skip
+        left.text(
+            0.5,
+            0.5,
+            "no human-guided episodes",
+            ha="center",
+            va="center",
+            transform=left.transAxes,
+            color="0.4",
+        )
     left.grid(alpha=0.3)
     if long_view:
         _horizon(axes[1], human, baseline, retrain, markers, labels, colours)
@@ -235,17 +286,38 @@ def _horizon(ax, human, baseline, retrain, markers, labels, colours) -> None:
     if not baseline.empty:
         window = max(1, baseline.episode.size // 60)
         m, lo, hi = (smooth(v, window) for v in (baseline.median, baseline.q25, baseline.q75))
-        _median_iqr(ax, baseline.episode, m, lo, hi, BASELINE_COLOUR,
-                    f"PPO-only median, IQR ({baseline.curves} seed(s))", lw=1.5)  # fmt: skip
+        _median_iqr(
+            ax,
+            baseline.episode,
+            m,
+            lo,
+            hi,
+            BASELINE_COLOUR,
+            f"PPO-only median, IQR ({baseline.curves} seed(s))",
+            lw=1.5,
+        )
     else:
         ax.text(0.02, 0.02, "no PPO-only baseline given", transform=ax.transAxes, fontsize=7, color="0.4")
     for cond, b in human.items():
-        _median_iqr(ax, b.episode, b.median, b.q25, b.q75, colours.get(cond, UNKNOWN_COLOUR),
-                    f"{labels.get(cond, cond)}: median")  # fmt: skip
+        _median_iqr(
+            ax,
+            b.episode,
+            b.median,
+            b.q25,
+            b.q75,
+            colours.get(cond, UNKNOWN_COLOUR),
+            f"{labels.get(cond, cond)}: median",
+        )
     for i, rc in enumerate(retrain):
         window = max(1, rc.value.size // 40)
-        ax.plot(rc.episode, smooth(rc.value, window), color=RETRAIN_COLOUR, lw=1.2, alpha=0.9,
-                label="retrained after human phase" if i == 0 else None)  # fmt: skip
+        ax.plot(
+            rc.episode,
+            smooth(rc.value, window),
+            color=RETRAIN_COLOUR,
+            lw=1.2,
+            alpha=0.9,
+            label="retrained after human phase" if i == 0 else None,
+        )
     styles = {"PPO-only": BASELINE_COLOUR, "human-guided": "0.35", "human-guided + retrain": RETRAIN_COLOUR}
     for name, x in markers.items():
         if np.isfinite(x) and x > 0:
@@ -278,23 +350,50 @@ def force_error_figure(
     refs = [t.ref_mean_n for t in task_traces if np.isfinite(t.ref_mean_n)]
     if threshold is not None and refs:
         half = threshold * float(np.median(refs))
-        ax.axhspan(-half, half, color=THRESHOLD_COLOUR, alpha=0.18, lw=0,
-                   label=f"±{100 * threshold:.0f} % of mean reference force (±{half:.1f} N)")  # fmt: skip
+        ax.axhspan(
+            -half,
+            half,
+            color=THRESHOLD_COLOUR,
+            alpha=0.18,
+            lw=0,
+            label=f"±{100 * threshold:.0f} % of mean reference force (±{half:.1f} N)",
+        )
     human = [t for t in task_traces if t.source == HUMAN]
     for cond in dict.fromkeys(t.condition for t in human):
         colour, name = colours.get(cond, UNKNOWN_COLOUR), labels.get(cond, cond or "unknown")
         bad = [t for t in human if t.condition == cond and t.success is False]
         for i, t in enumerate(bad):
-            ax.plot(t.t_s, t.error_n, color=colour, lw=0.6, ls=":", alpha=0.8,
-                    label=f"{name}, unsuccessful (n = {len(bad)})" if i == 0 else None)  # fmt: skip
+            ax.plot(
+                t.t_s,
+                t.error_n,
+                color=colour,
+                lw=0.6,
+                ls=":",
+                alpha=0.8,
+                label=f"{name}, unsuccessful (n = {len(bad)})" if i == 0 else None,
+            )
         band = error_band([t for t in human if t.condition == cond and t.success is not False])
         if band is not None:
-            _median_iqr(ax, band.t_s, band.median, band.q25, band.q75, colour,
-                        f"{name}, successful: median, IQR (n = {band.traces})", lw=1.5)  # fmt: skip
+            _median_iqr(
+                ax,
+                band.t_s,
+                band.median,
+                band.q25,
+                band.q75,
+                colour,
+                f"{name}, successful: median, IQR (n = {band.traces})",
+                lw=1.5,
+            )
     base = error_band([t for t in task_traces if t.source == BASELINE])
     if base is not None:
-        ax.plot(base.t_s, base.median, color=BASELINE_COLOUR, ls="--", lw=1.3,
-                label=f"PPO-only median ({base.traces} seed{'s' if base.traces != 1 else ''})")  # fmt: skip
+        ax.plot(
+            base.t_s,
+            base.median,
+            color=BASELINE_COLOUR,
+            ls="--",
+            lw=1.3,
+            label=f"PPO-only median ({base.traces} seed{'s' if base.traces != 1 else ''})",
+        )
     for i, t in enumerate(t for t in task_traces if t.source == RETRAIN):
         ax.plot(t.t_s, t.error_n, color=RETRAIN_COLOUR, lw=1.2, label="retrained" if i == 0 else None)
     ax.legend(fontsize=6.5, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
@@ -321,8 +420,17 @@ def power_figure(power: pd.DataFrame, path: Path) -> Path:
             g = g.sort_values("n")
             colour = CONDITION_PALETTE[i % len(CONDITION_PALETTE)] if i < len(CONDITION_PALETTE) else f"C{i}"
             yerr = np.vstack([g["power"] - g["ci_low"], g["ci_high"] - g["power"]])
-            ax.errorbar(g["n"] + step * i, g["power"], yerr=yerr, color=colour, marker="o", ms=3, lw=1.1,
-                        capsize=2, label=textwrap.shorten(str(outcome), 44, placeholder="…"))  # fmt: skip
+            ax.errorbar(
+                g["n"] + step * i,
+                g["power"],
+                yerr=yerr,
+                color=colour,
+                marker="o",
+                ms=3,
+                lw=1.1,
+                capsize=2,
+                label=textwrap.shorten(str(outcome), 44, placeholder="…"),
+            )
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)

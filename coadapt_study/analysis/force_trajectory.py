@@ -52,16 +52,29 @@ RATCHET_FILE = "ratchet.csv"
 #: The curve columns :data:`FORCES_FILE` keeps, with the decimals it rounds them to (N to 0.1 N, 1/s² to
 #: 0.1, the MAE ratio to 0.001: finer than a test can tell, and the committed table stays small).
 FORCE_COLUMNS: dict[str, int] = {
-    "f_ai_mean_n": 1, "f_human_mean_n": 1, "stiffness_z_mean": 1, "test_mae_ratio": 3,
-}  # fmt: skip
+    "f_ai_mean_n": 1,
+    "f_human_mean_n": 1,
+    "stiffness_z_mean": 1,
+    "test_mae_ratio": 3,
+}
 AI_RISE_N = 50.0
 WORSENING = 0.12
 OVERSHOOT_RATIO = 1.0 + WORSENING
 #: The columns of :data:`RATCHET_FILE` after the cell keys, task and arm.
 RATCHET_COLUMNS: tuple[str, ...] = (
-    "units", "human_episodes", "f_ai_first_n", "f_ai_last_n", "f_human_first_n", "f_human_last_n",
-    "test_first", "test_best", "test_last", "test_final", "overshoot_units", "ratchet_units",
-)  # fmt: skip
+    "units",
+    "human_episodes",
+    "f_ai_first_n",
+    "f_ai_last_n",
+    "f_human_first_n",
+    "f_human_last_n",
+    "test_first",
+    "test_best",
+    "test_last",
+    "test_final",
+    "overshoot_units",
+    "ratchet_units",
+)
 _SOURCES = (("sweep.csv", True), ("comparison.csv", False))
 
 
@@ -151,11 +164,15 @@ def ratchets(curve: pd.DataFrame) -> dict[str, float | bool]:
     tests = curve.loc[pressed[0] : pressed[-1], "test_mae_ratio"].dropna()
     out |= {
         "human_episodes": int(last["episode"]),
-        "f_ai_first_n": float(first["f_ai_mean_n"]), "f_ai_last_n": float(last["f_ai_mean_n"]),
-        "f_human_first_n": float(first["f_human_mean_n"]), "f_human_last_n": float(last["f_human_mean_n"]),
-        "test_first": float(first["test_mae_ratio"]), "test_best": float(tests.min()),
-        "test_last": float(last["test_mae_ratio"]), "overshoot": bool((tests > OVERSHOOT_RATIO).any()),
-    }  # fmt: skip
+        "f_ai_first_n": float(first["f_ai_mean_n"]),
+        "f_ai_last_n": float(last["f_ai_mean_n"]),
+        "f_human_first_n": float(first["f_human_mean_n"]),
+        "f_human_last_n": float(last["f_human_mean_n"]),
+        "test_first": float(first["test_mae_ratio"]),
+        "test_best": float(tests.min()),
+        "test_last": float(last["test_mae_ratio"]),
+        "overshoot": bool((tests > OVERSHOOT_RATIO).any()),
+    }
     out["ratchet"] = bool(
         out["f_ai_last_n"] - out["f_ai_first_n"] > AI_RISE_N
         and out["f_human_last_n"] < out["f_human_first_n"]

@@ -254,9 +254,19 @@ def fisher_success(measures: pd.DataFrame | _Values, task: int) -> StatRow:
     ci = orr.confidence_interval(confidence_level=0.95)
     groups = f"{VIBROTACTILE} {table[0, 0]}/{x.size} vs {VISUAL_ONLY} {table[1, 0]}/{y.size} successful"
     return StatRow(
-        "success_rate", outcome, name, groups, x.size + y.size, float(res.statistic), float(res.pvalue),
-        float(res.pvalue), float(orr.statistic), _OR, float(ci.low), float(ci.high),
-    )  # fmt: skip
+        "success_rate",
+        outcome,
+        name,
+        groups,
+        x.size + y.size,
+        float(res.statistic),
+        float(res.pvalue),
+        float(res.pvalue),
+        float(orr.statistic),
+        _OR,
+        float(ci.low),
+        float(ci.high),
+    )
 
 
 def mann_whitney(
@@ -286,9 +296,19 @@ def mann_whitney(
     if bootstrap and rng is not None:
         lo, hi = _bootstrap((x, y), cliffs_delta, rng, paired=False)
     return StatRow(
-        family, outcome, label, _groups(x, y), x.size + y.size, float(res.statistic), float(res.pvalue),
-        float(res.pvalue), r, _RBC, lo, hi,
-    )  # fmt: skip
+        family,
+        outcome,
+        label,
+        _groups(x, y),
+        x.size + y.size,
+        float(res.statistic),
+        float(res.pvalue),
+        float(res.pvalue),
+        r,
+        _RBC,
+        lo,
+        hi,
+    )
 
 
 def dominance_change(
@@ -304,8 +324,13 @@ def dominance_change(
     pids = sorted(set(first_of) & set(last_of))
     outcome = f"task {task}: dominance, first vs last human episode"
     if not pids:
-        return StatRow("dominance", outcome, "Wilcoxon signed-rank: not run: no participant has 2+ episodes",
-                       "all participants (pairs n = 0)", 0)  # fmt: skip
+        return StatRow(
+            "dominance",
+            outcome,
+            "Wilcoxon signed-rank: not run: no participant has 2+ episodes",
+            "all participants (pairs n = 0)",
+            0,
+        )
     first = np.array([first_of[p] for p in pids], dtype=float)
     last = np.array([last_of[p] for p in pids], dtype=float)
     return wilcoxon_paired("dominance", outcome, first, last, rng, bootstrap)
@@ -336,9 +361,19 @@ def wilcoxon_paired(
     if bootstrap and rng is not None:
         lo, hi = _bootstrap((d,), paired_rank_biserial, rng, paired=False)
     return StatRow(
-        family, outcome, label, groups, d.size, float(res.statistic), float(res.pvalue), float(res.pvalue),
-        float(paired_rank_biserial(d)), _RBC_PAIRED, lo, hi,
-    )  # fmt: skip
+        family,
+        outcome,
+        label,
+        groups,
+        d.size,
+        float(res.statistic),
+        float(res.pvalue),
+        float(res.pvalue),
+        float(paired_rank_biserial(d)),
+        _RBC_PAIRED,
+        lo,
+        hi,
+    )
 
 
 def median_ci(outcome: str, arm: str, values: np.ndarray, rng: np.random.Generator) -> StatRow:
@@ -346,11 +381,21 @@ def median_ci(outcome: str, arm: str, values: np.ndarray, rng: np.random.Generat
     name = f"bootstrap median ({BOOTSTRAP_RESAMPLES} resamples, percentile 95 % CI)"
     groups = f"{arm} (n = {values.size})"
     if values.size < MIN_PER_GROUP:
-        return StatRow("median", outcome, f"{name}: not run: fewer than {MIN_PER_GROUP} values", groups,
-                       values.size)  # fmt: skip
+        return StatRow(
+            "median", outcome, f"{name}: not run: fewer than {MIN_PER_GROUP} values", groups, values.size
+        )
     lo, hi = _bootstrap((values,), np.median, rng, paired=False)
-    return StatRow("median", outcome, name, groups, values.size, effect=float(np.median(values)),
-                   effect_name="median", ci_low=lo, ci_high=hi)  # fmt: skip
+    return StatRow(
+        "median",
+        outcome,
+        name,
+        groups,
+        values.size,
+        effect=float(np.median(values)),
+        effect_name="median",
+        ci_low=lo,
+        ci_high=hi,
+    )
 
 
 def holm(rows: list[StatRow]) -> list[StatRow]:
@@ -392,7 +437,14 @@ def paired_rank_biserial(d: np.ndarray, axis: int = -1) -> np.ndarray:
 
 def _bootstrap(samples: tuple, statistic, rng: np.random.Generator, paired: bool) -> tuple[float, float]:
     res = stats.bootstrap(
-        samples, statistic, n_resamples=BOOTSTRAP_RESAMPLES, confidence_level=0.95, method="percentile",
-        paired=paired, vectorized=True, axis=-1, rng=rng,
-    )  # fmt: skip
+        samples,
+        statistic,
+        n_resamples=BOOTSTRAP_RESAMPLES,
+        confidence_level=0.95,
+        method="percentile",
+        paired=paired,
+        vectorized=True,
+        axis=-1,
+        rng=rng,
+    )
     return float(res.confidence_interval.low), float(res.confidence_interval.high)

@@ -86,8 +86,10 @@ def load_study(data: Path, baseline: Path | None = None, *, check_step_schemas: 
     ``check_step_schemas`` reads every step file's parquet footer (not its rows) to check its columns.
     """
     data = Path(data)
-    for folder, what, expected in ((data, "data", "participants/ with one folder each"),
-                                   (baseline, "baseline", "runs/ with one folder per run")):  # fmt: skip
+    for folder, what, expected in (
+        (data, "data", "participants/ with one folder each"),
+        (baseline, "baseline", "runs/ with one folder per run"),
+    ):
         if folder is not None and not Path(folder).is_dir():
             found = "is a file, not a folder" if Path(folder).exists() else "folder not found"
             raise AnalysisError(f"{folder}: {what} {found} (expected {expected})")

@@ -52,8 +52,18 @@ OUTCOME_COLUMNS = [
 SUCCESS_COLUMNS = ["task", "condition", "participants", "tested", "successful", "success_rate_pct"]
 ACTION_COLUMNS = ["task", "source", "n", "stiffness_z_mean", "stiffness_z_sd", "f_ai_mean_n", "f_ai_sd_n"]
 ETS_COLUMNS = [
-    "endpoint", "task", "method", "n", "not_reached", "mean", "sd", "median", "q1", "q3", "speedup_vs_ppo",
-]  # fmt: skip
+    "endpoint",
+    "task",
+    "method",
+    "n",
+    "not_reached",
+    "mean",
+    "sd",
+    "median",
+    "q1",
+    "q3",
+    "speedup_vs_ppo",
+]
 ADAPTATION_COLUMNS = [
     "task",
     "condition",

@@ -46,9 +46,21 @@ from coadapt_study.errors import AnalysisError
 from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 
 POWER_COLUMNS = [
-    "n", "outcome", "test", "source", "draw", "cohorts", "power", "ci_low", "ci_high", "pools",
-    "pool_power_min", "pool_power_max", "pool_power_sd", "rule",
-]  # fmt: skip
+    "n",
+    "outcome",
+    "test",
+    "source",
+    "draw",
+    "cohorts",
+    "power",
+    "ci_low",
+    "ci_high",
+    "pools",
+    "pool_power_min",
+    "pool_power_max",
+    "pool_power_sd",
+    "rule",
+]
 POOLS_COLUMNS = ["pool", "pool_size", "n", "outcome", "test", "source", "draw", "cohorts", "hits", "power"]
 POWER_FILE, POOLS_FILE = "power.csv", "power_pools.csv"
 #: A pool must hold this many times the cohort size per arm for cohorts to be resampled from it.
@@ -56,8 +68,12 @@ POOL_FACTOR = 10
 RESAMPLED, FRESH = "resampled", "fresh"
 SIMULATION, PERSONA_MODEL = "simulation", "persona_model"
 #: Where each planned test's difference between the conditions comes from (module docstring).
-SOURCES = {"success_rate": SIMULATION, "episodes_to_success": SIMULATION, "dominance": SIMULATION,
-           "likert": PERSONA_MODEL}  # fmt: skip
+SOURCES = {
+    "success_rate": SIMULATION,
+    "episodes_to_success": SIMULATION,
+    "dominance": SIMULATION,
+    "likert": PERSONA_MODEL,
+}
 
 #: Stable names of the planned tests in power.csv (the stats.csv ``test`` text varies with the data).
 TEST_NAMES = {
@@ -236,9 +252,20 @@ def pool_power(draws: pd.DataFrame) -> pd.DataFrame:
     for (pool, size, n, kind, family, outcome), g in draws.groupby(keys, sort=False):
         cohorts, hits = int(g["draw"].nunique()), int(g["hit"].sum())
         test, source = TEST_NAMES.get(str(family), str(family)), SOURCES.get(str(family), SIMULATION)
-        rows.append({"pool": int(pool), "pool_size": int(size), "n": int(n), "outcome": outcome, "test": test,
-                     "source": source, "draw": kind, "cohorts": cohorts, "hits": hits,
-                     "power": hits / cohorts})  # fmt: skip
+        rows.append(
+            {
+                "pool": int(pool),
+                "pool_size": int(size),
+                "n": int(n),
+                "outcome": outcome,
+                "test": test,
+                "source": source,
+                "draw": kind,
+                "cohorts": cohorts,
+                "hits": hits,
+                "power": hits / cohorts,
+            }
+        )
     return pd.DataFrame(rows, columns=POOLS_COLUMNS)
 
 
@@ -251,13 +278,24 @@ def power_table(draws: pd.DataFrame, rule: str = "") -> pd.DataFrame:
         cohorts, hits = int(g["cohorts"].sum()), int(g["hits"].sum())
         ci = stats.binomtest(hits, cohorts).proportion_ci(confidence_level=0.95, method="exact")
         kinds = sorted(set(g["draw"]))
-        rows.append({
-            "n": int(n), "outcome": outcome, "test": g["test"].iloc[0], "source": g["source"].iloc[0],
-            "draw": "+".join(kinds), "cohorts": cohorts, "power": hits / cohorts, "ci_low": float(ci.low),
-            "ci_high": float(ci.high), "pools": int(g["pool"].nunique()),
-            "pool_power_min": float(g["power"].min()), "pool_power_max": float(g["power"].max()),
-            "pool_power_sd": float(g["power"].std(ddof=1)) if len(g) > 1 else math.nan, "rule": rule,
-        })  # fmt: skip
+        rows.append(
+            {
+                "n": int(n),
+                "outcome": outcome,
+                "test": g["test"].iloc[0],
+                "source": g["source"].iloc[0],
+                "draw": "+".join(kinds),
+                "cohorts": cohorts,
+                "power": hits / cohorts,
+                "ci_low": float(ci.low),
+                "ci_high": float(ci.high),
+                "pools": int(g["pool"].nunique()),
+                "pool_power_min": float(g["power"].min()),
+                "pool_power_max": float(g["power"].max()),
+                "pool_power_sd": float(g["power"].std(ddof=1)) if len(g) > 1 else math.nan,
+                "rule": rule,
+            }
+        )
     return pd.DataFrame(rows, columns=POWER_COLUMNS)
 
 

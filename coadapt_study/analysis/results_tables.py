@@ -39,12 +39,18 @@ from coadapt_study.recording.atomic import atomic_write_bytes, atomic_write_text
 
 OPEN = "<!-- results table:"
 CLOSE = "<!-- end results table -->"
-_BLOCK = re.compile(r"^(<!-- results table:(?P<spec>[^\n]*?)-->)\n(?P<body>.*?)(?:\n)?^" + re.escape(CLOSE),
-                    flags=re.S | re.M)  # fmt: skip
+_BLOCK = re.compile(
+    r"^(<!-- results table:(?P<spec>[^\n]*?)-->)\n(?P<body>.*?)(?:\n)?^" + re.escape(CLOSE), flags=re.S | re.M
+)
 #: The tables a shipped result keeps (those the command wrote), and the settings files beside them.
 SHIPPED_TABLES = (
-    "comparison.csv", "comparison_stats.csv", "sweep.csv", "sweep_stats.csv", "power.csv", "power_pools.csv",
-)  # fmt: skip
+    "comparison.csv",
+    "comparison_stats.csv",
+    "sweep.csv",
+    "sweep_stats.csv",
+    "power.csv",
+    "power_pools.csv",
+)
 SHIPPED_SETTINGS = ("comparison.json", "sweep.json")
 RESULT_README = "README.md"
 RESULTS_DIR = "docs/results"
@@ -247,13 +253,21 @@ def ship_results(
 
 
 def _readme(name: str, command: str, rule: str, endpoint: str, files: Sequence[str]) -> str:
-    return "\n".join([
-        f"# Result `{name}`", "",
-        "Made by this command (from the repository root):", "", f"    {command}", "",
-        f"- importance rule (`learning.coadaptive.importance` of the protocol; the `coadaptive_*` arms fix "
-        f"their own): `{rule}`",
-        f"- endpoint of the numbers the docs quote: `{endpoint}`",
-        "- files: " + ", ".join(f"`{f}`" for f in files), "",
-        "The tables of the README and the docs that show this result are rendered from these files "
-        "(`coadapt results render`); a test fails when they differ.", "",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            f"# Result `{name}`",
+            "",
+            "Made by this command (from the repository root):",
+            "",
+            f"    {command}",
+            "",
+            "- importance rule (`learning.coadaptive.importance` of the protocol; the `coadaptive_*` arms "
+            f"fix their own): `{rule}`",
+            f"- endpoint of the numbers the docs quote: `{endpoint}`",
+            "- files: " + ", ".join(f"`{f}`" for f in files),
+            "",
+            "The tables of the README and the docs that show this result are rendered from these files "
+            "(`coadapt results render`); a test fails when they differ.",
+            "",
+        ]
+    )

@@ -127,11 +127,12 @@ def _load_run(
         if RETIRED_NAME in summary:  # neither endpoint can be read from it: both are left empty
             issues.append(
                 DataIssue(
-                    who, task_hint,
+                    who,
+                    task_hint,
                     f"{name}: {RUN_SUMMARY_FILE} has the retired {RETIRED_NAME!r}; its endpoints are left "
                     "empty (rerun it with this version)",
                 )
-            )  # fmt: skip
+            )
         missing = [k for k in RUN_SUMMARY_KEYS if k not in summary]
         if summary and missing:
             issues.append(

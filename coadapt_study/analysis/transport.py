@@ -38,10 +38,14 @@ TRANSPORT_COLUMNS = [
     *(
         f"{column}"
         for endpoint in ENDPOINTS
-        for column in (f"reached_{ENDPOINT_SLUGS[endpoint]}", f"{endpoint}_mean", f"{endpoint}_sd",
-                       f"{endpoint}_median")
+        for column in (
+            f"reached_{ENDPOINT_SLUGS[endpoint]}",
+            f"{endpoint}_mean",
+            f"{endpoint}_sd",
+            f"{endpoint}_median",
+        )
     ),
-]  # fmt: skip
+]
 
 
 def participant_transports(study: StudyData) -> dict[str, str]:

@@ -30,8 +30,17 @@ def bench_export(
     with tempfile.TemporaryDirectory(prefix="coadapt-bench-", dir=scratch_dir()) as tmp:
         root = Path(tmp)
         t0 = time.perf_counter()
-        cohort = generate_cohort(root, participants=participants, tasks=tasks, episodes=episodes, seed=seed,
-                                 steps=steps, end_early=False, retrain=False, baseline_seeds=0)  # fmt: skip
+        cohort = generate_cohort(
+            root,
+            participants=participants,
+            tasks=tasks,
+            episodes=episodes,
+            seed=seed,
+            steps=steps,
+            end_early=False,
+            retrain=False,
+            baseline_seeds=0,
+        )
         generate_s = time.perf_counter() - t0
         result = export_minari(cohort.data, root / "datasets", phases=phases)
         ticks = sum(d.steps for d in result.datasets)

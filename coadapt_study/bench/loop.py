@@ -85,9 +85,16 @@ def bench_loop(protocol: Protocol | None = None, episodes: int = 1, task: int = 
         device = make_device(BENCH_DEVICE, proto.human.device, tick_s=tick_s)
         with device.open():
             channel = HumanChannel(
-                device, proto.human.feedback, True, tick_s, paced=True, display=display, plant=loop.plant,
-                draw_every=dc.draw_every, state_fn=running_state,
-            )  # fmt: skip
+                device,
+                proto.human.feedback,
+                True,
+                tick_s,
+                paced=True,
+                display=display,
+                plant=loop.plant,
+                draw_every=dc.draw_every,
+                state_fn=running_state,
+            )
             env = CoAdaptEnv(task, proto, human=channel, loop=loop)
             channel.begin_task(task)
             action = fixed_ai_action(env)

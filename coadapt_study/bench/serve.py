@@ -72,8 +72,13 @@ def _latency(folder: Path, tick_s: float) -> dict[str, Any]:
     }
 
 
-def bench_serve(sessions: int, episodes: int = 2, protocol_path: Path | None = None,
-                data: Path | None = None, uplink_delay_ms: float = 0.0) -> dict[str, Any]:  # fmt: skip
+def bench_serve(
+    sessions: int,
+    episodes: int = 2,
+    protocol_path: Path | None = None,
+    data: Path | None = None,
+    uplink_delay_ms: float = 0.0,
+) -> dict[str, Any]:
     """Run the benchmark (see the module docstring); returns the JSON-able result."""
     sets = session_sets(episodes)
     protocol = load_online_protocol(protocol_path, sets)
@@ -105,11 +110,13 @@ def bench_serve(sessions: int, episodes: int = 2, protocol_path: Path | None = N
     per_session = []
     for pid, stats, session_wall in results:
         row: dict[str, Any] = {
-            "participant": pid, "completed": "complete" in stats.end_text, "wall_s": round(session_wall, 1),
+            "participant": pid,
+            "completed": "complete" in stats.end_text,
+            "wall_s": round(session_wall, 1),
             "rtf": round(stats.rtf, 4) if not math.isnan(stats.rtf) else None,
             "fps_delivered": round(stats.fps, 1) if not math.isnan(stats.fps) else None,
             "worker_cpu_per_wall_s": round(worker_cpu / sessions / session_wall, 3),
-        }  # fmt: skip
+        }
         if (folder / pid / WEB_TICKS_FILE).exists():
             row.update(_latency(folder / pid, tick_s))
         per_session.append(row)

@@ -16,12 +16,29 @@ from coadapt_study.protocol.schema import Protocol
 
 #: Units named by a field's suffix (the protocol's naming convention).
 SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
-    ("_n_per_s", "N/s"), ("_n_s", "N/s"), ("_m_s", "m/s"), ("_rad_s", "rad/s"), ("_nm", "N m"),
-    ("_hz", "Hz"), ("_ms", "ms"), ("_kg", "kg"), ("_rad", "rad"), ("_s", "s"), ("_n", "N"), ("_m", "m"),
-)  # fmt: skip
-_BOUNDS = (("minimum", ">="), ("exclusiveMinimum", ">"), ("maximum", "<="), ("exclusiveMaximum", "<"),
-           ("minLength", "length >="), ("maxLength", "length <="), ("minItems", "items >="),
-           ("maxItems", "items <="))  # fmt: skip
+    ("_n_per_s", "N/s"),
+    ("_n_s", "N/s"),
+    ("_m_s", "m/s"),
+    ("_rad_s", "rad/s"),
+    ("_nm", "N m"),
+    ("_hz", "Hz"),
+    ("_ms", "ms"),
+    ("_kg", "kg"),
+    ("_rad", "rad"),
+    ("_s", "s"),
+    ("_n", "N"),
+    ("_m", "m"),
+)
+_BOUNDS = (
+    ("minimum", ">="),
+    ("exclusiveMinimum", ">"),
+    ("maximum", "<="),
+    ("exclusiveMaximum", "<"),
+    ("minLength", "length >="),
+    ("maxLength", "length <="),
+    ("minItems", "items >="),
+    ("maxItems", "items <="),
+)
 MISSING = "—"
 
 
@@ -72,8 +89,11 @@ def bounds_text(prop: Mapping[str, Any]) -> str:
     keys = [
         k for k, _ in _BOUNDS if k in prop and not (items[0] == items[1] and k in ("minItems", "maxItems"))
     ]
-    parts = [f"{op} {prop[key]:g}" if isinstance(prop[key], float) else f"{op} {prop[key]}"
-             for key, op in _BOUNDS if key in keys]  # fmt: skip
+    parts = [
+        f"{op} {prop[key]:g}" if isinstance(prop[key], float) else f"{op} {prop[key]}"
+        for key, op in _BOUNDS
+        if key in keys
+    ]
     if items[0] is not None and items[0] == items[1]:
         parts.append(f"{items[0]} items")
     if "pattern" in prop:
@@ -172,8 +192,14 @@ def protocol_page(schema: Mapping[str, Any] | None = None) -> str:
             continue
         out += ["| field | type | unit | bounds | default | description |", "|---|---|---|---|---|---|"]
         for r in rows:
-            cells = [f"`{r['field']}`", r["type"], r["unit"], r["bounds"], r["default"],
-                     _description(r["description"]) or MISSING]  # fmt: skip
+            cells = [
+                f"`{r['field']}`",
+                r["type"],
+                r["unit"],
+                r["bounds"],
+                r["default"],
+                _description(r["description"]) or MISSING,
+            ]
             out.append("| " + " | ".join(_cell(c) for c in cells) + " |")
         out.append("")
     return "\n".join(out)

@@ -49,6 +49,10 @@ def make_cohort_device(
     personas = personas if personas is not None else load_personas()
     draw = sample_cohort(index + 1, seed, personas)[index]
     return SyntheticParticipant(
-        draw.params, tick_s, force_max_n=cfg.force_max_n, seed=draw.seed, persona=draw.persona,
+        draw.params,
+        tick_s,
+        force_max_n=cfg.force_max_n,
+        seed=draw.seed,
+        persona=draw.persona,
         questionnaire=personas.questionnaire,
-    )  # fmt: skip
+    )

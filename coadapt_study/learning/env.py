@@ -50,9 +50,12 @@ from coadapt_study.recording.records import CHANNEL_DEFAULTS, TICK_FIELDS
 #: Keys of every step's ``info`` (besides gymnasium's own): the record's tick fields (but the channel's
 #: rumble and dominance) and the env's own diagnostics.
 INFO_KEYS: tuple[str, ...] = (
-    *(name for name in TICK_FIELDS if name not in CHANNEL_DEFAULTS), "z_ref_m", "saturated_ticks", "diverged",
+    *(name for name in TICK_FIELDS if name not in CHANNEL_DEFAULTS),
+    "z_ref_m",
+    "saturated_ticks",
+    "diverged",
     "action_shift",
-)  # fmt: skip
+)
 
 
 class CoAdaptEnv(gym.Env):
@@ -125,9 +128,16 @@ class CoAdaptEnv(gym.Env):
         state = self.loop.plant.state()
         ref = self.loop.trajectory.sample(0.0)
         obs = self.obs_builder.build(
-            state.tip_pos, state.tip_rot, state.tip_twist, np.zeros(7), state.wrench,
-            ref.pos, ref.force_n, 0.0, self._prev_action,
-        )  # fmt: skip
+            state.tip_pos,
+            state.tip_rot,
+            state.tip_twist,
+            np.zeros(7),
+            state.wrench,
+            ref.pos,
+            ref.force_n,
+            0.0,
+            self._prev_action,
+        )
         self._obs_prev = obs.copy()
         return obs, {"t_s": 0.0, "f_ref_n": ref.force_n, "f_meas_n": float(state.wrench[2])}
 
@@ -169,9 +179,13 @@ class CoAdaptEnv(gym.Env):
         if not np.isfinite(f_meas):
             diverged, f_meas = True, 0.0
         terms = self.reward_fn.terms(
-            ref.force_n, f_meas, float(ref.pos[2]), float(state.tip_pos[2]),
-            (f_meas - self._f_prev) / self.tick_s, float(state.tip_twist[2]),
-        )  # fmt: skip
+            ref.force_n,
+            f_meas,
+            float(ref.pos[2]),
+            float(state.tip_pos[2]),
+            (f_meas - self._f_prev) / self.tick_s,
+            float(state.tip_twist[2]),
+        )
         reward = terms.total
         if diverged:
             reward -= self.protocol.learning.reward.divergence_penalty
@@ -212,9 +226,16 @@ class CoAdaptEnv(gym.Env):
         if self.human is not None and not diverged:
             self._human_next = max(0.0, float(self.human.after_step(info)))
         obs = self.obs_builder.build(
-            state.tip_pos, state.tip_rot, state.tip_twist, tau, state.wrench,
-            ref.pos, ref.force_n, min(self._step / self.episode_steps, 1.0), self._prev_action,
-        )  # fmt: skip
+            state.tip_pos,
+            state.tip_rot,
+            state.tip_twist,
+            tau,
+            state.wrench,
+            ref.pos,
+            ref.force_n,
+            min(self._step / self.episode_steps, 1.0),
+            self._prev_action,
+        )
         self._obs_prev = obs.copy()
         truncated = self._step >= self.episode_steps and not diverged
         return obs, float(reward), diverged, truncated, info

@@ -126,10 +126,15 @@ def held_contact(
         done = terminated or truncated
     last = slice(max(0, len(force) - rate), None)
     return HeldContact(
-        press_n=float(press_n), stiffness_z=float(stiffness_z), human_n=float(human_n),
-        contact_n=float(np.mean(force[last])), contact_share=float(np.mean(touching[last])),
-        spring_n=float(np.mean(spring[last])), error_z_m=float(np.mean(error_z[last])),
+        press_n=float(press_n),
+        stiffness_z=float(stiffness_z),
+        human_n=float(human_n),
+        contact_n=float(np.mean(force[last])),
+        contact_share=float(np.mean(touching[last])),
+        spring_n=float(np.mean(spring[last])),
+        error_z_m=float(np.mean(error_z[last])),
         largest_error_m=float(np.max(error_norm[rate:] or error_norm)),
-        error_bound_m=float(probe.controller.max_position_error_m), saturated_ticks=saturated,
+        error_bound_m=float(probe.controller.max_position_error_m),
+        saturated_ticks=saturated,
         diverged=diverged,
-    )  # fmt: skip
+    )

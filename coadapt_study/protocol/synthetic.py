@@ -41,9 +41,18 @@ Positive = Annotated[Float, Field(gt=0.0)]
 #: - ``trust``: dominance of the last episodes (the robot was seen doing the work);
 #: - ``overall``: mean of control and perceived success (those with a basis).
 AnswerSource = Literal[
-    "joystick_experience", "game_experience", "robot_experience", "rumble_guidance", "perceived_success",
-    "difficulty", "improvement", "control", "contribution", "trust", "overall",
-]  # fmt: skip
+    "joystick_experience",
+    "game_experience",
+    "robot_experience",
+    "rumble_guidance",
+    "perceived_success",
+    "difficulty",
+    "improvement",
+    "control",
+    "contribution",
+    "trust",
+    "overall",
+]
 
 
 class DelayRange(StrictModel):
