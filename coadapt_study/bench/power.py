@@ -1,10 +1,10 @@
 """``coadapt bench power``: minutes to simulate a power-analysis pool of 40 participants per condition.
 
-Simulates a pool of one participant per condition (the real session path, :mod:`coadapt_study.simulate.
-pool`) in this process, one after the other, in a temporary folder, and projects the wall time of a pool
-of 40 per condition on ``workers`` worker processes (jobs are independent and single-threaded). The
-cost of the resampling itself is measured on the same small pool (cohorts of 10 per condition drawn with
-replacement) and reported per 1000 cohorts.
+Simulates a pool of one participant per condition (the real session path,
+:mod:`coadapt_study.simulate.cohort.pool`) in this process, one after the other, in a temporary folder, and
+projects the wall time of a pool of 40 per condition on ``workers`` worker processes (jobs are independent and
+single-threaded). The cost of the resampling itself is measured on the same small pool (cohorts of 10 per
+condition drawn with replacement) and reported per 1000 cohorts.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ import numpy as np
 from coadapt_study.analysis.inference import planned_tests
 from coadapt_study.analysis.power import Pool
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.simulate.pool import simulate_pool
-from coadapt_study.simulate.power import pool_measures
+from coadapt_study.simulate.cohort.pool import simulate_pool
+from coadapt_study.simulate.cohort.power import pool_measures
 
 POOL_TARGET = 40  # participants per condition of the projected pool
 GOAL_MIN = 30.0

@@ -1,19 +1,18 @@
 """``coadapt bench simulate``: minutes per synthetic participant and the projected 10-participant cohort.
 
-Runs a small cohort (participants only, all regular tasks) in this process, one after the other, and
-times each participant. The baselines are projected from a short timed training run per task
-(``bench_train``) times the protocol's episodes and seeds; Task 3 (two selected participants) and
-the retraining plans are projected from the measured per-episode costs, and so are the ablation arms
-(``arms``: every arm on the 10 participants' paired units, each at its
-episode cap with the protocol's test schedule: an upper bound, since an arm stops at its first
-successful test). The arms in ``arms_from_baselines`` (``ppo_only``) cost nothing: ``coadapt simulate``
-reads them from the finished baseline runs of the same tasks and seeds
-(:mod:`coadapt_study.simulate.from_baseline`), so ``arms_cpu_minutes_at_cap`` counts only the arms that
-are trained; ``arms`` still lists every arm the reproduction includes. The projection divides the
-total CPU time by the worker count (jobs are independent and each uses one thread). On a shared
-machine the wall-clock figures grow with the other load; the ``*_cpu`` projections repeat the
-computation from the process CPU time of the same measurements (each job is one thread, so its CPU
-time is what it would take on an otherwise idle core).
+Runs a small cohort (participants only, all regular tasks) in this process, one after the other, and times
+each participant. The baselines are projected from a short timed training run per task (``bench_train``) times
+the protocol's episodes and seeds; Task 3 (two selected participants) and the retraining plans are projected
+from the measured per-episode costs, and so are the ablation arms (``arms``: every arm on the 10 participants'
+paired units, each at its episode cap with the protocol's test schedule: an upper bound, since an arm stops at
+its first successful test). The arms in ``arms_from_baselines`` (those that are PPO alone, ``from_baseline``
+in :mod:`coadapt_study.arms`) cost nothing: ``coadapt simulate`` reads them from the finished baseline runs of
+the same tasks and seeds (:mod:`coadapt_study.simulate.comparison.from_baseline`), so
+``arms_cpu_minutes_at_cap`` counts only the arms that are trained; ``arms`` still lists every arm the
+reproduction includes. The projection divides the total CPU time by the worker count (jobs are independent and
+each uses one thread). On a shared machine the wall-clock figures grow with the other load; the ``*_cpu``
+projections repeat the computation from the process CPU time of the same measurements (each job is one thread,
+so its CPU time is what it would take on an otherwise idle core).
 
 ``arms_from`` (``--arms-from DIR``, a finished ``coadapt simulate`` output of the same protocol) costs
 the arms at the episodes and tests their runs there actually took (``DIR/arms/*/outcome.json``: each
@@ -33,15 +32,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.arms import ARMS
 from coadapt_study.bench.train import bench_train
 from coadapt_study.errors import AnalysisError
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol
 from coadapt_study.recording.records import ARM_OUTCOME_FILE, ARM_RUNS_DIR
-from coadapt_study.simulate.arm_run import ArmOutcome, load_arm_outcome
-from coadapt_study.simulate.arm_specs import ARMS
+from coadapt_study.simulate.cohort.runner import Simulation, SimulationOptions
+from coadapt_study.simulate.comparison.run import ArmOutcome, load_arm_outcome
 from coadapt_study.simulate.jobs import ParticipantJob, run_job
-from coadapt_study.simulate.runner import Simulation, SimulationOptions
 from coadapt_study.simulate.units import participant_id
 
 

@@ -26,7 +26,7 @@ from coadapt_study.errors import AnalysisError
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.records import ARM_OUTCOME_FILE
-from coadapt_study.simulate.arm_run import ArmOutcome, load_arm_outcome
+from coadapt_study.simulate.comparison.run import ArmOutcome, load_arm_outcome
 
 #: The shipped maps: (grid key, values); every map runs :data:`MAP_ARMS` on :data:`MAP_TASKS`.
 SHIPPED_MAPS: tuple[tuple[str, tuple[str, ...]], ...] = (

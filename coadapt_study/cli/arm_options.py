@@ -8,10 +8,10 @@ from typing import Annotated
 
 import typer
 
+from coadapt_study.arms import arm_names_help
 from coadapt_study.cli.common import MAX_EPISODES
 from coadapt_study.errors import ProtocolError
 from coadapt_study.seeds import SIMULATION_SEED_MAX
-from coadapt_study.simulate.arm_specs import arm_names_help
 
 
 def parse_tasks(text: str) -> tuple[int, ...]:
@@ -31,7 +31,7 @@ def parse_tasks(text: str) -> tuple[int, ...]:
 #: ``--task``: parsed by :func:`parse_tasks`.
 TasksOpt = Annotated[str, typer.Option(help="Task, or tasks comma-separated (1, 2, 3).")]
 
-#: ``--arms``: parsed by :func:`coadapt_study.simulate.arm_specs.parse_arms`.
+#: ``--arms``: parsed by :func:`coadapt_study.arms.parse_arms`.
 ArmsOpt = Annotated[str, typer.Option(help=f"Arms, comma-separated, or 'all'. {arm_names_help()}.")]
 
 #: ``--units``: paired units (a synthetic participant and a PPO seed), each trained by every arm.

@@ -6,6 +6,7 @@ import os
 
 import typer
 
+from coadapt_study.arms import parse_arms
 from coadapt_study.cli.arm_options import (
     ArmsOpt,
     CapOpt,
@@ -25,7 +26,6 @@ from coadapt_study.cli.common import (
     run_locked,
     run_or_exit,
 )
-from coadapt_study.simulate.arm_specs import parse_arms
 
 
 def register(app: typer.Typer) -> None:
@@ -53,7 +53,7 @@ def register(app: typer.Typer) -> None:
         """Train the chosen arms on paired units and compare them: comparison.csv, comparison_stats.csv,
         Kaplan-Meier curves and comparison.md."""
         # imports torch and the analysis: --help stays fast
-        from coadapt_study.simulate.compare import (
+        from coadapt_study.simulate.comparison.compare import (
             ComparisonOptions,
             run_comparison,
         )

@@ -72,7 +72,7 @@ def register(app: typer.Typer) -> None:
         condition from each (resampled from a pool of at least 10 x n, else disjoint), and report how often
         each planned test of `coadapt analyze` finds the difference (power.csv, power_pools.csv, power.md)."""
         # imports torch and the analysis: --help stays fast
-        from coadapt_study.simulate.power import run_power
+        from coadapt_study.simulate.cohort.power import run_power
 
         sizes = parse_sizes(n)
         run_or_exit(lambda: check_output_path("--out", out, None))

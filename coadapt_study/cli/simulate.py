@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from coadapt_study.arms import arm_names_help, parse_arms
 from coadapt_study.cli.common import (
     MAX_EPISODES,
     ProtocolOpt,
@@ -19,7 +20,6 @@ from coadapt_study.cli.common import (
     run_or_exit,
 )
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
-from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
 
 def register(app: typer.Typer) -> None:
@@ -63,7 +63,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
         # imports torch and the analysis: --help stays fast
-        from coadapt_study.simulate.runner import (
+        from coadapt_study.simulate.cohort.runner import (
             SimulationOptions,
             simulate,
         )

@@ -7,6 +7,7 @@ from typing import Annotated
 
 import typer
 
+from coadapt_study.arms import parse_arms
 from coadapt_study.cli.arm_options import (
     ArmsOpt,
     CapOpt,
@@ -18,7 +19,6 @@ from coadapt_study.cli.arm_options import (
     parse_tasks,
 )
 from coadapt_study.cli.common import ProtocolOpt, RayOpt, SetOpt, WorkersOpt, run_locked, run_or_exit
-from coadapt_study.simulate.arm_specs import parse_arms
 
 
 def register(app: typer.Typer) -> None:
@@ -53,7 +53,7 @@ def register(app: typer.Typer) -> None:
         """Run the comparison of `coadapt compare` in every cell of the grid: sweep.csv, sweep_stats.csv
         (each arm's ratio to ppo_only per cell), figures/ and sweep.md."""
         # imports torch and the analysis: --help stays fast
-        from coadapt_study.simulate.sweep import (
+        from coadapt_study.simulate.comparison.sweep import (
             SweepOptions,
             run_sweep,
         )

@@ -9,7 +9,8 @@ folder* (``RUN_*`` files of :mod:`coadapt_study.recording.records`):
 - ``summary.json``: ``episodes_to_first_success`` and ``episodes_to_sustained_success``
   (:mod:`coadapt_study.learning.success`) etc.
 
-A run folder is never overwritten: an existing, non-empty folder is refused.
+A run folder is never overwritten: an existing, non-empty folder is refused
+(:mod:`coadapt_study.recording.run_folders`).
 """
 
 from __future__ import annotations
@@ -20,18 +21,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from coadapt_study.errors import RecordingError
 from coadapt_study.learning.success import episodes_to_first_success, episodes_to_sustained_success
-from coadapt_study.learning.trace import EpisodeSummary
 from coadapt_study.ppo.evaluation import TestResult, is_test_episode
 from coadapt_study.ppo.tensorboard import training_logger
 from coadapt_study.ppo.training import EpisodeTrainer
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.recording.atomic import append_line, atomic_write_bytes, atomic_write_text
-from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.recorder import csv_line, steps_parquet_bytes
 from coadapt_study.recording.records import (
-    REWARD_TERMS,
     RUN_CURVE_COLUMNS,
     RUN_CURVE_FILE,
     RUN_MODEL_FILE,
@@ -39,6 +36,7 @@ from coadapt_study.recording.records import (
     RUN_TRACE_FILE,
     Phase,
 )
+from coadapt_study.recording.run_folders import curve_row, prepare_run_folder
 
 
 @dataclass(frozen=True, slots=True)
@@ -64,28 +62,6 @@ class RunSummary:
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready mapping."""
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
-
-
-def prepare_run_folder(out: Path) -> None:
-    """Create ``out``; refuse if it exists and is not empty (a run is never overwritten)."""
-    if out.is_dir() and any(out.iterdir()):
-        raise RecordingError(f"{out}: run folder exists and is not empty; choose another --out")
-    output_folder(out)
-
-
-def curve_row(episode: int, s: EpisodeSummary, test: TestResult | None) -> dict[str, Any]:
-    """One ``learning_curve.csv`` row (RUN_CURVE_COLUMNS) of training ``episode`` (summary ``s``) and the
-    test run after it, if any (its columns are empty otherwise)."""
-    return {
-        "episode": episode,
-        "return": s.episode_return,
-        **{t: s.term_means[t] for t in REWARD_TERMS},
-        "stiffness_z_mean": s.stiffness_z_mean,
-        "f_ai_mean_n": s.f_ai_mean_n,
-        "test_mae_n": "" if test is None else test.mae_n,
-        "test_mae_ratio": "" if test is None else test.ratio,
-        "success": "" if test is None else test.success,
-    }
 
 
 def run_autonomous(

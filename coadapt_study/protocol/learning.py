@@ -171,7 +171,7 @@ class CoadaptiveConfig(StrictModel):
 
 
 class AblationConfig(StrictModel):
-    """Settings of the reference arms of ``coadapt compare`` (simulate/arm_specs.py).
+    """Settings of the reference arms of ``coadapt compare`` (coadapt_study/arms.py).
 
     DAPG's weight of the demonstrations, ``lambda0 * lambda1**k`` after k updates, in units of the
     normalised advantage: the authors' released configuration (hand_dapg, ``dapg/examples/dapg.txt``:

@@ -1,6 +1,8 @@
-"""The units of work of a simulated study, as plain picklable descriptions and module-level functions.
+"""The units of work of a simulation, as plain picklable descriptions, and the one function that runs any
+of them (:func:`run_job`: a job is anything with a ``name`` and a ``run()`` giving its result's detail).
 
-Every job runs through the same library code as the interactive commands: a participant job is
+The study's jobs are here; an arm run, :class:`~coadapt_study.simulate.comparison.run.ArmJob`, is the
+comparison's. Every job runs through the same library code as the interactive commands: a participant job is
 ``coadapt run --device synthetic:<persona>:<seed>``, a baseline job is ``coadapt baseline``, a retrain
 job is ``coadapt retrain``. Each job writes only its own folder. Jobs never raise: a failure is
 returned as a :class:`JobResult` with the error, so one crash cannot stop the others. Each job pins
@@ -10,11 +12,10 @@ between local worker processes and Ray tasks).
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from coadapt_study.errors import CoadaptError, one_line
 from coadapt_study.human.cohort_device import cohort_spec
@@ -24,7 +25,6 @@ from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.records import MANIFEST_FILE, RUN_SUMMARY_FILE
 from coadapt_study.recording.repair import utc_stamp
-from coadapt_study.simulate.arm_run import ArmJob, load_arm_outcome, run_arm
 from coadapt_study.study.retrain import retrain_folder, retrain_participant
 from coadapt_study.study.session import SessionOptions, run_session
 from coadapt_study.study.terminal import Terminal
@@ -49,6 +49,10 @@ class ParticipantJob:
         """Label for progress and reports."""
         return f"{self.participant}" + (f" task {self.task}" if self.task else "")
 
+    def run(self) -> dict[str, Any]:
+        """Run the job; its result's detail."""
+        return _participant(self)
+
 
 @dataclass(frozen=True, slots=True)
 class BaselineJob:
@@ -65,6 +69,10 @@ class BaselineJob:
     def name(self) -> str:
         """Label for progress and reports."""
         return f"baseline T{self.task} s{self.seed}"
+
+    def run(self) -> dict[str, Any]:
+        """Run the job; its result's detail."""
+        return _baseline(self)
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,6 +92,23 @@ class RetrainJob:
         """Label for progress and reports."""
         return f"retrain {self.participant} T{self.task}"
 
+    def run(self) -> dict[str, Any]:
+        """Run the job; its result's detail."""
+        return _retrain(self)
+
+
+class Job(Protocol):
+    """What :func:`run_job` runs: a picklable description with a label and a ``run``."""
+
+    @property
+    def name(self) -> str:
+        """Label for progress and reports."""
+        ...
+
+    def run(self) -> dict[str, Any]:
+        """Do the work; the JSON-ready detail of its :class:`JobResult`."""
+        ...
+
 
 @dataclass(frozen=True, slots=True)
 class JobResult:
@@ -96,7 +121,7 @@ class JobResult:
     detail: dict[str, Any] = field(default_factory=dict)
 
 
-def run_job(job: Any) -> JobResult:
+def run_job(job: Job) -> JobResult:
     """Run one job (in whatever process or Ray worker calls it) and report its failure as a result.
 
     Only errors are caught: Ctrl-C (KeyboardInterrupt) and SystemExit propagate, so an interrupted
@@ -105,14 +130,7 @@ def run_job(job: Any) -> JobResult:
     t0 = time.perf_counter()
     try:
         single_thread()
-        if isinstance(job, ParticipantJob):
-            detail = _participant(job)
-        elif isinstance(job, BaselineJob):
-            detail = _baseline(job)
-        elif isinstance(job, ArmJob):  # an ablation arm
-            detail = _arm(job)
-        else:
-            detail = _retrain(job)
+        detail = job.run()
         return JobResult(job.name, True, time.perf_counter() - t0, detail=detail)
     except Exception as exc:
         return JobResult(job.name, False, time.perf_counter() - t0, error=job_error(exc))
@@ -152,20 +170,11 @@ def _baseline(job: BaselineJob) -> dict[str, Any]:
     done = job.out / RUN_SUMMARY_FILE
     if done.is_file():  # finished in an earlier run of the simulation: keep it
         return read_json_object(done, "run summary") | {"reused": True}
-    _set_aside_partial(job.out)
+    set_aside_partial(job.out)
     proto = job.protocol.load()
     return run_baseline(
         proto, job.task, job.episodes, job.seed, job.out, tensorboard=job.tensorboard
     ).as_dict()
-
-
-def _arm(job: ArmJob) -> dict[str, Any]:
-    if job.out is not None:
-        done = load_arm_outcome(job.out)
-        if done is not None:  # finished in an earlier run of the simulation: keep it
-            return dataclasses.asdict(done)
-        _set_aside_partial(job.out)
-    return dataclasses.asdict(run_arm(job))
 
 
 def _retrain(job: RetrainJob) -> dict[str, Any]:
@@ -173,14 +182,14 @@ def _retrain(job: RetrainJob) -> dict[str, Any]:
     out = retrain_folder(job.data, job.participant, job.task, job.seed)
     if (out / RUN_SUMMARY_FILE).is_file():
         return read_json_object(out / RUN_SUMMARY_FILE, "run summary") | {"reused": True}
-    _set_aside_partial(out)
+    set_aside_partial(out)
     return retrain_participant(
         job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol=job.protocol,
         tensorboard=job.tensorboard,
     ).as_dict()  # fmt: skip
 
 
-def _set_aside_partial(folder: Path) -> None:
+def set_aside_partial(folder: Path) -> None:
     """A run folder left incomplete by a crash is renamed (never deleted) so the run can start again."""
     if folder.exists() and any(folder.iterdir()):
         folder.rename(folder.with_name(f"{folder.name}.incomplete-{utc_stamp()}"))

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+from coadapt_study.arms import ARMS
 from coadapt_study.bench.simulate import _project
 from coadapt_study.ppo.evaluation import count_test_episodes
 from coadapt_study.protocol.loader import load_protocol
-from coadapt_study.simulate.arm_specs import ARMS
 
 
 def _timed(episode_s: float, test_s: float) -> dict[int, dict[str, float]]:
@@ -45,7 +45,7 @@ def _write_outcome(folder, **kw) -> None:
     import dataclasses
     import json
 
-    from coadapt_study.simulate.arm_run import ArmOutcome
+    from coadapt_study.simulate.comparison.run import ArmOutcome
 
     base = dict(arm="coadaptive", task=1, unit="P01", seed=0, condition="visual",
                 episodes_to_first_success=None, episodes_to_sustained_success=None, sustain_tests=2,

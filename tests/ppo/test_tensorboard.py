@@ -16,8 +16,8 @@ from coadapt_study.cli.app import app
 from coadapt_study.ppo import tensorboard
 from coadapt_study.protocol.loader import default_protocol_path
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.simulate.arm_run import ArmJob, run_arm
-from coadapt_study.simulate.runner import Simulation, SimulationOptions
+from coadapt_study.simulate.cohort.runner import Simulation, SimulationOptions
+from coadapt_study.simulate.comparison.run import ArmJob, run_arm
 
 absent = pytest.mark.skipif(
     importlib.util.find_spec("tensorboard") is not None, reason="the tensorboard package is installed"

@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.analysis.power import POWER_COLUMNS
 from coadapt_study.cli.app import app
-from coadapt_study.simulate.pool import POOL_FILE, pool_folder
+from coadapt_study.simulate.cohort.pool import POOL_FILE, pool_folder
 
 runner = CliRunner()
 

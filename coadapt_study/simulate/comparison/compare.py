@@ -1,15 +1,15 @@
 """``coadapt compare``: the ablation comparison alone, arm by arm on paired units, without the study.
 
 For each task and arm, unit ``i`` (participant ``P{i+1:02d}`` of the cohort, PPO seed of
-:func:`~coadapt_study.simulate.units.unit_seed`) is trained by :func:`~coadapt_study.simulate.arm_run.run_arm`
-up to its sustained success or the cap (both endpoints are recorded: :mod:`coadapt_study.learning.success`),
-as local worker processes or Ray tasks. The participants'
-conditions are assigned by the protocol's counterbalancing in participant order, as ``coadapt simulate``
-assigns them (a registry in ``<out>/participants``). Arm runs are written as they go
+:func:`~coadapt_study.simulate.units.unit_seed`) is trained by
+:func:`~coadapt_study.simulate.comparison.run.run_arm` up to its sustained success or the cap (both endpoints
+are recorded: :mod:`coadapt_study.learning.success`), as local worker processes or Ray tasks. The
+participants' conditions are assigned by the protocol's counterbalancing in participant order, as ``coadapt
+simulate`` assigns them (a registry in ``<out>/participants``). Arm runs are written as they go
 (``<out>/arms/T1-coadaptive-P03``) and a rerun of the same command resumes: finished runs are kept, an
-unfinished one is set aside and run again. ``<out>/comparison.json`` records what was asked; an
-``--out`` that holds a comparison of other settings is refused. Then :func:`write_comparison` writes
-the tables, statistics, figures and words.
+unfinished one is set aside and run again. ``<out>/comparison.json`` records what was asked; an ``--out`` that
+holds a comparison of other settings is refused. Then :func:`write_comparison` writes the tables, statistics,
+figures and words.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pathlib import Path
 
 from coadapt_study.analysis.comparison import comparison_markdown, comparison_stats, km_figure
 from coadapt_study.analysis.comparison.rule_diagnostics import read_rule_diagnostics
+from coadapt_study.arms import ARMS
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS
 from coadapt_study.protocol.schema import Protocol
@@ -29,10 +30,9 @@ from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.records import ARM_RUNS_DIR
-from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
-from coadapt_study.simulate.arm_report import comparison_frame, write_tables
-from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome, human_phase_episodes
-from coadapt_study.simulate.arm_specs import ARMS
+from coadapt_study.simulate.comparison.plan import Unit, plan_arm_jobs
+from coadapt_study.simulate.comparison.run import ArmJob, ArmOutcome, human_phase_episodes
+from coadapt_study.simulate.comparison.tables import comparison_frame, write_tables
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import JobResult
 from coadapt_study.simulate.progress import EpisodeProgress
@@ -209,7 +209,7 @@ def run_comparison(opts: ComparisonOptions) -> ComparisonResult:
 
 
 def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int], out: Path) -> list[Path]:
-    """Into ``out``: ``comparison.csv`` and its companions (:mod:`.arm_report`), ``comparison_stats.csv``
+    """Into ``out``: ``comparison.csv`` and its companions (:mod:`.tables`), ``comparison_stats.csv``
     (Kaplan-Meier medians, log-rank and sign tests, IQM and probability of improvement against
     ``ppo_only``: :mod:`coadapt_study.analysis.comparison`), for both endpoints), ``km_taskT_first`` and
     ``km_taskT_sustained`` ``.png`` / ``.pdf`` per task and ``comparison.md``; the files written."""

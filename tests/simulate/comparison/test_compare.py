@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.recording.records import ARM_OUTCOME_FILE
-from coadapt_study.simulate.arm_report import COMPARISON_COLUMNS
+from coadapt_study.simulate.comparison.tables import COMPARISON_COLUMNS
 from coadapt_study.simulate.progress import recorded_episodes
 
 

@@ -17,7 +17,7 @@ from coadapt_study.analysis.power import POOL_FACTOR, pool_sizes, simulate_power
 from coadapt_study.errors import CoadaptError
 from coadapt_study.protocol.loader import load_protocol
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.simulate.pool import PoolResult, simulate_pool
+from coadapt_study.simulate.cohort.pool import PoolResult, simulate_pool
 
 
 class PowerError(CoadaptError):

@@ -7,10 +7,10 @@ Phases (each phase's jobs run in parallel, queued longest first):
    ablation arms (``--arms``: they depend on nothing the study produces);
 2. the ``selected_only`` blocks (Task 3) for the participants the protocol's selection picks (best and
    worst of the Task-2 test episode), and the retraining plans of the regular tasks (the worst failed
-   Task-2 model, 150 episodes). The ``ppo_only`` arm of a (task, seed) whose baseline finished (in
-   this run or an earlier one) is read from that baseline run instead of trained again
-   (:mod:`coadapt_study.simulate.from_baseline`: it is the baseline run up to its sustained
-   success); a ``ppo_only`` run whose baseline failed is trained here;
+   Task-2 model, 150 episodes). The arm that is PPO alone (``from_baseline``) of a (task, seed) whose
+   baseline finished (in this run or an earlier one) is read from that baseline run instead of trained again
+   (:mod:`coadapt_study.simulate.comparison.from_baseline`: it is the baseline run up to its sustained
+   success); such a run whose baseline failed is trained here;
 3. the retraining plans of the selected tasks (Task 3's human-initialised fine-tuning);
 4. ``coadapt analyze`` on the result and the reproduction report (paper beside ours).
 
@@ -31,6 +31,7 @@ from typing import Any
 import pandas as pd
 
 from coadapt_study.analysis.api import analyze
+from coadapt_study.arms import ARMS
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.human.personas import PersonaDraw, sample_cohort
 from coadapt_study.protocol.loader import default_protocol_path
@@ -41,15 +42,14 @@ from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
 from coadapt_study.recording.records import ARM_RUNS_DIR, EPISODES_FILE, Phase
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX, SIMULATION_SEED_STRIDE
-from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
-from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
-from coadapt_study.simulate.arm_specs import ARMS
-from coadapt_study.simulate.compare import WORDS_FILE, write_comparison
+from coadapt_study.simulate.cohort.reproduction import write_reproduction
+from coadapt_study.simulate.comparison.compare import WORDS_FILE, write_comparison
+from coadapt_study.simulate.comparison.from_baseline import arm_from_baseline
+from coadapt_study.simulate.comparison.plan import Unit, plan_arm_jobs
+from coadapt_study.simulate.comparison.run import ArmJob, ArmOutcome
 from coadapt_study.simulate.executors import RayExecutor, run_local
-from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
-from coadapt_study.simulate.reproduction import write_reproduction
 from coadapt_study.simulate.units import participant_id, participant_index, unit_seed
 from coadapt_study.study.block import block_rows_at_most
 from coadapt_study.study.participants import Registry, assign_condition
@@ -74,7 +74,7 @@ class SimulationOptions:
     analyze: bool = True
     fail_participants: tuple[str, ...] = ()  # test seam: these participants' jobs raise
     progress: bool = True
-    arms: tuple[str, ...] = ()  # ablation arms (simulate/arm_specs.py), queued with phase 1; () = none
+    arms: tuple[str, ...] = ()  # ablation arms (coadapt_study/arms.py), queued with phase 1; () = none
     seeds: int | None = None  # baseline seeds 0..K-1 (default: the protocol's)
     baseline_episodes: int | None = None  # cap per baseline and per arm run (default: the protocol's)
     tensorboard: Path | None = None  # PPO's statistics of the baseline, retrain and arm runs (SB3 logger)
@@ -91,7 +91,7 @@ class SimulationResult:
     report: Path | None = None
     reproduction: Path | None = None
     comparison: Path | None = None
-    #: The arm runs read from the baselines instead of trained (their job names, e.g. ``arm ppo_only T1 s0``).
+    #: The arm runs read from the baselines instead of trained (their job names, as ``arm <name> T1 P01``).
     arms_from_baselines: list[str] = field(default_factory=list)
 
     @property
@@ -171,7 +171,7 @@ class Simulation:
         if self.opts.ray:
             self._ray = RayExecutor(self.opts.ray, self.opts.workers)
         # the arms need nothing from the study, so they share phase 1's pool (one queue, longest job
-        # first, instead of a phase of their own after the study's short phases); the ppo_only runs
+        # first, instead of a phase of their own after the study's short phases); the PPO-alone runs
         # that the baselines will stand in for wait for them
         planned = self._arm_jobs()
         waiting = [j for j in planned if self._baseline_stands_in(j)]
@@ -187,7 +187,7 @@ class Simulation:
             left, derived = self._arms_from_baselines(waiting, result.results)
             result.arms_from_baselines = list(derived)
             phase2 = [self._pjob(pid, task) for task, pids in selected.items() for pid in pids]
-            phase2 += self._retrain_jobs(regular=True) + left  # left: ppo_only runs without a baseline
+            phase2 += self._retrain_jobs(regular=True) + left  # left: PPO-alone runs without a baseline
             phase3 = self._retrain_jobs(regular=False, selected=selected, planned=True)
             self._progress.set_total(self._budget(phase1 + phase2 + phase3))
             results2 = self._execute(phase2)
@@ -220,7 +220,8 @@ class Simulation:
         return result
 
     def _arm_jobs(self) -> list[ArmJob]:
-        """Every requested arm on every regular task for every participant's unit (paired, :mod:`.units`)."""
+        """Every requested arm on every regular task for every participant's unit (paired,
+        :mod:`coadapt_study.simulate.units`)."""
         if not self.opts.arms:
             return []
         registry = Registry(self.data)
@@ -249,8 +250,8 @@ class Simulation:
 
         A baseline that failed in this run, that was not planned (a unit's seed outside the protocol's
         baseline seeds), or whose folder does not hold a finished run
-        (:func:`~coadapt_study.simulate.from_baseline.ppo_only_from_baseline` gives None), leaves its arm
-        job planned.
+        (:func:`~coadapt_study.simulate.comparison.from_baseline.arm_from_baseline` gives None), leaves
+        its arm job planned.
         """
         failed = {r.name for r in results if not r.ok}
         baselines = {(b.task, b.seed): b for b in self._baseline_jobs()}
@@ -260,8 +261,8 @@ class Simulation:
             outcome = None
             base = baselines.get((job.task, job.seed))
             if ARMS[job.arm].from_baseline and base is not None and base.name not in failed:
-                outcome = ppo_only_from_baseline(
-                    base.out, job.task, job.seed, job.episodes, evaluation, job.unit
+                outcome = arm_from_baseline(
+                    job.arm, base.out, job.task, job.seed, job.episodes, evaluation, job.unit
                 )
             if outcome is None:
                 run.append(job)
@@ -272,7 +273,7 @@ class Simulation:
     def _write_arms(
         self, planned: list[ArmJob], results: list[JobResult], derived: dict, reproduction: Path | None
     ) -> Path:
-        """The comparison's files (:func:`~coadapt_study.simulate.compare.write_comparison`) into
+        """The comparison's files (:func:`~coadapt_study.simulate.comparison.compare.write_comparison`) into
         ``analysis/``, one row per planned arm run that has an outcome (trained or read from its baseline),
         in plan order whichever worker finished first; its words are appended to ``reproduction.md``."""
         ran = {r.name: ArmOutcome.from_dict(r.detail) for r in results if r.ok}

@@ -18,8 +18,8 @@ from coadapt_study.cli.app import app
 from coadapt_study.errors import ProtocolError
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.records import ARM_OUTCOME_FILE
+from coadapt_study.simulate.comparison.sweep_grid import parse_grid, plan_cells, split_values
 from coadapt_study.simulate.progress import recorded_episodes
-from coadapt_study.simulate.sweep_grid import parse_grid, plan_cells, split_values
 
 
 def test_grid_values_split_at_top_level_commas_only():

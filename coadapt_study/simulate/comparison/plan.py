@@ -1,4 +1,5 @@
-"""Planning arm runs: every arm on every task for every unit, paired (:mod:`.units`)."""
+"""Planning arm runs: every arm on every task for every unit, paired
+(:mod:`coadapt_study.simulate.units`)."""
 
 from __future__ import annotations
 
@@ -6,10 +7,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from coadapt_study.arms import ARMS
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.records import arm_run_dirname
-from coadapt_study.simulate.arm_run import ArmJob
-from coadapt_study.simulate.arm_specs import ARMS
+from coadapt_study.simulate.comparison.run import ArmJob
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,8 +10,8 @@ from coadapt_study.cli.app import app, main
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.readers import read_episodes, read_manifest
 from coadapt_study.seeds import SIMULATION_SEED_MAX
-from coadapt_study.simulate.pool import write_pool_protocol
-from coadapt_study.simulate.runner import SimulationOptions, simulate
+from coadapt_study.simulate.cohort.pool import write_pool_protocol
+from coadapt_study.simulate.cohort.runner import SimulationOptions, simulate
 
 runner = CliRunner()
 

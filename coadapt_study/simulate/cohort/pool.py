@@ -1,7 +1,7 @@
 """A pool of synthetic participants for the power analysis, simulated once and reused.
 
 The pool is ``pool`` participants per feedback condition, run through the real session path: the same
-participant jobs as ``coadapt simulate`` (:class:`coadapt_study.simulate.runner.Simulation`, the
+participant jobs as ``coadapt simulate`` (:class:`coadapt_study.simulate.cohort.runner.Simulation`, the
 synthetic participant of :mod:`coadapt_study.human`), regular blocks only (no Task 3, no PPO-only
 baselines, no retraining: the planned tests do not use them). Conditions are assigned by the
 protocol's counterbalancing; the effective protocol (the file with its ``--set`` overrides) is written
@@ -31,9 +31,9 @@ from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
+from coadapt_study.simulate.cohort.runner import Simulation, SimulationOptions
 from coadapt_study.simulate.executors import RayExecutor, run_local
 from coadapt_study.simulate.jobs import JobResult
-from coadapt_study.simulate.runner import Simulation, SimulationOptions
 from coadapt_study.simulate.units import participant_id
 from coadapt_study.study.participants import Registry
 

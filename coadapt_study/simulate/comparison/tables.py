@@ -18,10 +18,10 @@ import pandas as pd
 
 from coadapt_study.analysis.comparison.rule_diagnostics import ARM_DIAGNOSTICS_FILE
 from coadapt_study.analysis.comparison.runs import COMPARISON_COLUMNS, COMPARISON_FILE
+from coadapt_study.arms import ARMS
 from coadapt_study.learning.success import ENDPOINTS
 from coadapt_study.recording.atomic import atomic_write_with
-from coadapt_study.simulate.arm_run import ArmOutcome
-from coadapt_study.simulate.arm_specs import ARMS
+from coadapt_study.simulate.comparison.run import ArmOutcome
 
 #: The columns of ``arms_detail.csv``.
 DETAIL_COLUMNS = (

@@ -9,8 +9,8 @@ import pytest
 
 from coadapt_study.errors import RecordingError
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.simulate import arm_run
-from coadapt_study.simulate.arm_run import ArmJob, run_arm
+from coadapt_study.simulate.comparison import run as arm_run
+from coadapt_study.simulate.comparison.run import ArmJob, run_arm
 
 
 class ScriptedTrainer:

@@ -1,4 +1,4 @@
-"""One arm run: an arm of :data:`~coadapt_study.simulate.arm_specs.ARM_SPECS` on one task for one unit.
+"""One arm run: an arm of :data:`~coadapt_study.arms.ARM_SPECS` on one task for one unit.
 
 A unit is a paired sampling unit of a comparison: the same synthetic participant (for the arms a
 participant pushes in) and the same PPO seed in every arm. An arm run trains the protocol's PPO one
@@ -9,7 +9,8 @@ tests on the protocol's schedule (``learning.evaluation``), and records both end
 consecutive passes). It trains on after its first pass and stops when the sustained endpoint is reached
 or at the cap (None: that endpoint was not reached within the cap). Each run is a
 picklable :class:`ArmJob`, run like every other simulation job by
-:func:`coadapt_study.simulate.jobs.run_job` (local worker processes or Ray tasks). With a folder, a run
+:func:`coadapt_study.simulate.jobs.run_job` (local worker processes or Ray tasks), which calls its
+``run``. With a folder, a run
 appends a curve row per episode as it ends and writes its outcome last (its presence marks the run
 finished); a run folder is never overwritten.
 """
@@ -24,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.arms import ARMS, ArmSpec
 from coadapt_study.errors import RecordingError
 from coadapt_study.human.channel import HumanChannel
 from coadapt_study.human.cohort_device import cohort_spec
@@ -36,7 +38,6 @@ from coadapt_study.learning.success import (
 )
 from coadapt_study.learning.trace import EpisodeSummary
 from coadapt_study.ppo.algorithm import LearningRule
-from coadapt_study.ppo.baseline import curve_row, prepare_run_folder
 from coadapt_study.ppo.diagnostics import append_diagnostics_row
 from coadapt_study.ppo.evaluation import TestResult, is_test_episode
 from coadapt_study.ppo.tensorboard import training_logger
@@ -47,7 +48,8 @@ from coadapt_study.recording.atomic import append_line, atomic_write_text
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.recorder import csv_line
 from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
-from coadapt_study.simulate.arm_specs import ARMS, ArmSpec
+from coadapt_study.recording.run_folders import curve_row, prepare_run_folder
+from coadapt_study.simulate.jobs import set_aside_partial
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,7 +57,7 @@ class ArmJob:
     """One arm on one task for one unit.
 
     Attributes:
-        arm: a name of :data:`~coadapt_study.simulate.arm_specs.ARMS`.
+        arm: a name of :data:`~coadapt_study.arms.ARMS`.
         task: 1, 2 or 3.
         unit: the unit's id (its participant's, ``P03``), the same in every arm.
         seed: PPO's seed (the unit's).
@@ -93,6 +95,17 @@ class ArmJob:
         """The arm's record."""
         return ARMS[self.arm]
 
+    def run(self) -> dict[str, Any]:
+        """The job (:func:`~coadapt_study.simulate.jobs.run_job`): the outcome of a run finished in an
+        earlier run of the same command is kept; an unfinished run's folder is set aside and the run
+        trained again (:func:`run_arm`)."""
+        if self.out is not None:
+            done = load_arm_outcome(self.out)
+            if done is not None:
+                return dataclasses.asdict(done)
+            set_aside_partial(self.out)
+        return dataclasses.asdict(run_arm(self))
+
 
 @dataclass(frozen=True, slots=True)
 class ArmOutcome:
@@ -114,7 +127,7 @@ class ArmOutcome:
     diagnostics: list[dict[str, Any]] = field(default_factory=list)
     seconds: float = 0.0
     #: ``run``: this arm was trained; ``baseline``: read from the PPO-only baseline run of the same
-    #: task and seed (:mod:`coadapt_study.simulate.from_baseline`).
+    #: task and seed (:mod:`coadapt_study.simulate.comparison.from_baseline`).
     source: str = "run"
 
     @property
@@ -255,8 +268,8 @@ class ArmCurve:
         self.header = csv_line(ARM_CURVE_COLUMNS)
 
     def append(self, episode: int, summary: EpisodeSummary, test: TestResult | None) -> None:
-        """One episode's row: a baseline run's row (:func:`~coadapt_study.ppo.baseline.curve_row`) plus
-        the human's mean press."""
+        """One episode's row: a baseline run's row
+        (:func:`~coadapt_study.recording.run_folders.curve_row`) plus the human's mean press."""
         row = curve_row(episode, summary, test) | {"f_human_mean_n": summary.f_human_mean_n}
         append_line(
             self.out / ARM_CURVE_FILE, csv_line([row[c] for c in ARM_CURVE_COLUMNS]), header=self.header

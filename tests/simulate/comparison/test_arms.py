@@ -7,14 +7,14 @@ import dataclasses
 import pandas as pd
 import pytest
 
+from coadapt_study.arms import ARM_SPECS, ARMS, arm_names_help, parse_arms
 from coadapt_study.errors import ProtocolError
 from coadapt_study.ppo.diagnostics import UPDATE_DIAGNOSTICS_FILE
 from coadapt_study.ppo.evaluation import count_test_episodes, is_test_episode
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.records import ARM_CURVE_COLUMNS, ARM_CURVE_FILE, ARM_OUTCOME_FILE
-from coadapt_study.simulate.arm_plan import Unit, plan_arm_jobs
-from coadapt_study.simulate.arm_report import COMPARISON_COLUMNS, write_tables
-from coadapt_study.simulate.arm_run import (
+from coadapt_study.simulate.comparison.plan import Unit, plan_arm_jobs
+from coadapt_study.simulate.comparison.run import (
     ArmJob,
     ArmOutcome,
     arm_rule,
@@ -22,7 +22,7 @@ from coadapt_study.simulate.arm_run import (
     run_arm,
     teacher_press_n,
 )
-from coadapt_study.simulate.arm_specs import ARM_SPECS, ARMS, arm_names_help, parse_arms
+from coadapt_study.simulate.comparison.tables import COMPARISON_COLUMNS, write_tables
 from tests.ppo.conftest import changed
 
 

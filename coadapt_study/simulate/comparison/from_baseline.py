@@ -1,14 +1,15 @@
-"""The ``ppo_only`` arm read from a finished PPO-only baseline run instead of trained again.
+"""The arm that is PPO alone (``from_baseline`` in :mod:`coadapt_study.arms`) read from a finished PPO-only
+baseline run instead of trained again.
 
-The arm run of seed ``s`` on task ``t`` (:func:`coadapt_study.simulate.arm_run.run_arm`) is the first part
-of the baseline run of the same seed and task (:func:`coadapt_study.ppo.baseline.run_baseline`):
+The arm run of seed ``s`` on task ``t`` (:func:`coadapt_study.simulate.comparison.run.run_arm`) is the first
+part of the baseline run of the same seed and task (:func:`coadapt_study.ppo.baseline.run_baseline`):
 the same ``EpisodeTrainer(protocol, task, seed)``, no human attached (so ``CoAdaptivePPO`` stores the
 sampled actions whatever its ablation switches say), the same test schedule
 (:func:`~coadapt_study.ppo.evaluation.is_test_episode`), and tests on the trainer's own test
 environment that consume no training randomness. The arm stops at its sustained success (the first test
 of ``sustain_tests + 1`` consecutive passes); the baseline goes on to its cap. So the arm's tests are
 the baseline's scheduled tests up to and including the last test of that run of passes, bit for bit
-(tested: ``tests/simulate/test_from_baseline.py``). Two differences are handled here:
+(tested: ``tests/simulate/comparison/test_from_baseline.py``). Two differences are handled here:
 
 - the baseline also tests after its last episode when that one is off the schedule; the arm does not,
   so such a test is ignored;
@@ -30,17 +31,18 @@ from coadapt_study.ppo.evaluation import is_test_episode
 from coadapt_study.protocol.learning import EvaluationConfig
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.recording.records import RUN_CURVE_FILE, RUN_SUMMARY_FILE
-from coadapt_study.simulate.arm_run import ArmOutcome
+from coadapt_study.simulate.comparison.run import ArmOutcome
 
 #: :attr:`ArmOutcome.source` of an outcome read from a baseline run.
 FROM_BASELINE = "baseline"
 
 
-def ppo_only_from_baseline(
-    folder: Path, task: int, seed: int, episodes: int, evaluation: EvaluationConfig, unit: str
+def arm_from_baseline(
+    arm: str, folder: Path, task: int, seed: int, episodes: int, evaluation: EvaluationConfig, unit: str
 ) -> ArmOutcome | None:
-    """Unit ``unit``'s ``ppo_only`` arm of ``task`` and ``seed`` with a cap of ``episodes``, from the
-    baseline run folder ``folder``; None when that run cannot stand in for it (then the arm is trained).
+    """Unit ``unit``'s run of ``arm`` (an arm with ``from_baseline``) on ``task`` and ``seed`` with a cap
+    of ``episodes``, from the baseline run folder ``folder``; None when that run cannot stand in for it
+    (then the arm is trained).
 
     It can when its ``summary.json`` exists (the run finished: it is written last) and names a baseline
     of this task and seed of at least ``episodes`` episodes, and its ``learning_curve.csv`` has every
@@ -82,7 +84,7 @@ def ppo_only_from_baseline(
             break
     sustained = episodes_to_sustained_success(passes, k)
     return ArmOutcome(
-        arm="ppo_only", task=task, unit=unit, seed=seed, condition="none",
+        arm=arm, task=task, unit=unit, seed=seed, condition="none",
         episodes_to_first_success=episodes_to_first_success(passes), episodes_to_sustained_success=sustained,
         sustain_tests=k, episodes_run=episodes if sustained is None else passes[-1][0],
         human_episodes=0, success_in_human_phase=False, tests=tests, source=FROM_BASELINE,

@@ -27,17 +27,15 @@ from pathlib import Path
 import pandas as pd
 
 from coadapt_study.analysis.comparison import ratio_to_reference, sweep_figures
+from coadapt_study.arms import ARMS, REFERENCE_ARM
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS, endpoint_words
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_json_object
-from coadapt_study.simulate.arm_report import comparison_frame
-from coadapt_study.simulate.arm_run import ArmJob, ArmOutcome
-from coadapt_study.simulate.arm_specs import ARMS, REFERENCE_ARM
-from coadapt_study.simulate.compare import SETTINGS_FILE as COMPARISON_SETTINGS
-from coadapt_study.simulate.compare import (
+from coadapt_study.simulate.comparison.compare import SETTINGS_FILE as COMPARISON_SETTINGS
+from coadapt_study.simulate.comparison.compare import (
     ComparisonOptions,
     check_options,
     claim,
@@ -47,9 +45,11 @@ from coadapt_study.simulate.compare import (
     settings,
     write_comparison,
 )
+from coadapt_study.simulate.comparison.run import ArmJob, ArmOutcome
+from coadapt_study.simulate.comparison.sweep_grid import Cell, GridAxis, parse_grid, plan_cells
+from coadapt_study.simulate.comparison.tables import comparison_frame
 from coadapt_study.simulate.jobs import JobResult
 from coadapt_study.simulate.progress import EpisodeProgress
-from coadapt_study.simulate.sweep_grid import Cell, GridAxis, parse_grid, plan_cells
 
 SETTINGS_FILE, CELLS_DIR = "sweep.json", "cells"
 SWEEP_FILE, STATS_FILE, WORDS_FILE, FIGURES_DIR = "sweep.csv", "sweep_stats.csv", "sweep.md", "figures"

@@ -18,8 +18,8 @@ import yaml
 from coadapt_study.ppo.baseline import run_baseline
 from coadapt_study.protocol.loader import default_protocol_path, load_protocol, repo_protocols_dir
 from coadapt_study.protocol.source import ProtocolSource
-from coadapt_study.simulate.arm_run import ArmJob, run_arm
-from coadapt_study.simulate.from_baseline import ppo_only_from_baseline
+from coadapt_study.simulate.comparison.from_baseline import arm_from_baseline
+from coadapt_study.simulate.comparison.run import ArmJob, run_arm
 
 
 def _protocol(folder: Path, source: str, until: int, every: int) -> Path:
@@ -85,7 +85,9 @@ def test_the_ppo_only_arm_is_the_baseline_run_up_to_its_sustained_success(
         assert first is None and [e for e, *_ in seen] == [1, 2, 4, 5]
         assert [e for e, _ in arm.tests] == [1, 2, 4]
 
-    derived = ppo_only_from_baseline(tmp_path / "run", task, seed, cap, proto.learning.evaluation, arm.unit)
+    derived = arm_from_baseline(
+        "ppo_only", tmp_path / "run", task, seed, cap, proto.learning.evaluation, arm.unit
+    )
     assert derived == dataclasses.replace(arm, seconds=0.0, source="baseline")
 
 
@@ -110,7 +112,7 @@ def test_a_success_only_at_the_baselines_off_schedule_last_test_is_not_the_arms(
         update={"test_every_episode_until": 0, "test_every_episodes": 5}
     )
     tests = {5: (0.5, False), 10: (0.2, False), 12: (0.05, True)}
-    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 12), 1, 0, 12, cfg, "P01")
+    out = arm_from_baseline("ppo_only", _fake_run(tmp_path / "r", tests, 12), 1, 0, 12, cfg, "P01")
     assert out is not None
     assert out.tests == [(5, 0.5), (10, 0.2)] and out.episodes_run == 12
     assert out.episodes_to_first_success is None and out.episodes_to_sustained_success is None
@@ -120,7 +122,7 @@ def test_the_first_success_counts_even_if_a_later_test_fails(tmp_path):
     cfg = load_protocol(default_protocol_path()).learning.evaluation
     assert cfg.sustain_tests == 2
     tests = {1: (0.3, False), 2: (0.1, True), 3: (0.2, False), 4: (0.1, True)}
-    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 4), 1, 0, 4, cfg, "P01")
+    out = arm_from_baseline("ppo_only", _fake_run(tmp_path / "r", tests, 4), 1, 0, 4, cfg, "P01")
     assert out is not None and (out.episodes_to_first_success, out.episodes_to_sustained_success) == (2, None)
     assert out.tests == [(1, 0.3), (2, 0.1), (3, 0.2), (4, 0.1)] and out.episodes_run == 4  # not sustained
     assert out.success and out.condition == "none" and out.human_episodes == 0
@@ -129,7 +131,7 @@ def test_the_first_success_counts_even_if_a_later_test_fails(tmp_path):
 def test_the_arm_ends_at_the_last_test_of_its_run_of_k_plus_1_passes(tmp_path):
     cfg = load_protocol(default_protocol_path()).learning.evaluation  # k = 2
     tests = {1: (0.1, True), 2: (0.3, False), 3: (0.1, True), 4: (0.1, True), 5: (0.1, True), 6: (0.5, False)}
-    out = ppo_only_from_baseline(_fake_run(tmp_path / "r", tests, 8), 1, 0, 8, cfg, "P01")
+    out = arm_from_baseline("ppo_only", _fake_run(tmp_path / "r", tests, 8), 1, 0, 8, cfg, "P01")
     assert out is not None and (out.episodes_to_first_success, out.episodes_to_sustained_success) == (1, 3)
     assert [e for e, _ in out.tests] == [1, 2, 3, 4, 5] and out.episodes_run == 5 and out.sustain_tests == 2
 
@@ -155,4 +157,4 @@ def test_a_baseline_that_cannot_stand_in_for_the_arm_gives_none(tmp_path, case):
     if case == "missing-row":
         text = (folder / "learning_curve.csv").read_text().splitlines()
         (folder / "learning_curve.csv").write_text("\n".join(text[:-1]) + "\n")
-    assert ppo_only_from_baseline(folder, 1, 0, 3, cfg, "P01") is None
+    assert arm_from_baseline("ppo_only", folder, 1, 0, 3, cfg, "P01") is None

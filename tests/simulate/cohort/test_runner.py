@@ -16,8 +16,8 @@ from coadapt_study.cli.app import app
 from coadapt_study.errors import RecordingError
 from coadapt_study.protocol.loader import repo_protocols_dir
 from coadapt_study.recording.records import EPISODE_COLUMNS
+from coadapt_study.simulate.cohort.runner import Simulation, SimulationOptions, episodes_frame, simulate
 from coadapt_study.simulate.jobs import JobResult, job_error
-from coadapt_study.simulate.runner import Simulation, SimulationOptions, episodes_frame, simulate
 
 #: wall-clock columns differ between any two runs; everything else must be identical
 WALL_CLOCK = ["duration_s", "started_at", "ended_at"]
@@ -145,7 +145,7 @@ def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_p
     """One queue for the study's sessions, the baselines and the arms (ppo_only waits for its baseline),
     each queue in decreasing work (episodes x ticks: Task 2's episodes are made longer here), and a
     row per arm run in comparison.csv."""
-    from coadapt_study.simulate import runner
+    from coadapt_study.simulate.cohort import runner
 
     proto = _easy_tiny_protocol(tmp_path / "protocols")
     d = yaml.safe_load(proto.read_text())
