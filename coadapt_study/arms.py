@@ -15,6 +15,7 @@ at start-up, and ``analysis/`` reads it without the simulator or PPO).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -127,8 +128,13 @@ ARM_SPECS: tuple[ArmSpec, ...] = (
 
 #: The arms by name.
 ARMS: dict[str, ArmSpec] = {a.name: a for a in ARM_SPECS}
+#: The valid values of ``--arms``, for messages.
+_VALID = f"valid: {', '.join(ARMS)}, all, none"
 #: The arm every comparison is made against (the record with ``reference``).
 REFERENCE_ARM: str = next(a.name for a in ARM_SPECS if a.reference)
+#: The arm a PPO-only baseline run is (the record with ``from_baseline``): a recorded study's baseline
+#: runs are this arm's runs, and ``coadapt simulate`` reads this arm's runs from them.
+BASELINE_ARM: str = next(a.name for a in ARM_SPECS if a.from_baseline)
 #: The arms of the shipped sweep maps, in the table's order.
 SHIPPED_MAP_ARMS: tuple[str, ...] = tuple(a.name for a in ARM_SPECS if a.shipped_maps)
 
@@ -151,15 +157,23 @@ def parse_arms(text: str) -> tuple[str, ...]:
             variable than a wish for no arms, which is spelt ``none``); the message lists the valid ones.
     """
     t = text.strip().lower()
-    valid = f"valid: {', '.join(ARMS)}, all, none"
     if t == "all":
         return tuple(ARMS)
     if t == "none":
         return ()
     names = [n.strip() for n in t.split(",") if n.strip()]
     if not names:
-        raise ProtocolError(f"--arms: {text!r} names no arm; {valid}")
+        raise ProtocolError(f"--arms: {text!r} names no arm; {_VALID}")
+    return check_arms(names)
+
+
+def check_arms(names: Sequence[str]) -> tuple[str, ...]:
+    """``names`` in the table's order, each once.
+
+    Raises:
+        ProtocolError: a name that is not an arm; the message lists the valid ones.
+    """
     bad = [n for n in names if n not in ARMS]
     if bad:
-        raise ProtocolError(f"--arms: unknown arm(s) {', '.join(bad)}; {valid}")
+        raise ProtocolError(f"--arms: unknown arm(s) {', '.join(bad)}; {_VALID}")
     return tuple(a for a in ARMS if a in names)

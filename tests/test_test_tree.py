@@ -15,6 +15,7 @@ SHARED_HELPERS = ("FakeClock", "FakeDisplay", "FakePlant", "ListDevice", "virtua
 #: package, or the package (or the test tree) as a whole; anything else belongs in a package's folder.
 TOP_LEVEL_MODULES = {
     "test_architecture_doc.py": "docs/architecture.md against the whole package",
+    "test_arms.py": "coadapt_study/arms.py",
     "test_constraints.py": "coadapt_study/constraints.py",
     "test_errors.py": "coadapt_study/errors.py",
     "test_layers.py": "the import direction between all packages",

@@ -2,8 +2,9 @@
 
 Three sources per task: each participant's test episode after the human phase
 (``steps/task{T}_test_ep{NNN}.parquet``, the last test episode of the block), each PPO-only baseline
-run's ``test_trace.parquet`` and each retrain run's ``test_trace.parquet``. Only the needed columns are
-read from the parquet files.
+run's ``test_trace.parquet`` (labelled with the arm a baseline is,
+:data:`~coadapt_study.arms.BASELINE_ARM`) and each retrain run's ``test_trace.parquet``. Only the needed
+columns are read from the parquet files.
 """
 
 from __future__ import annotations
@@ -16,11 +17,12 @@ import pandas as pd
 from coadapt_study.analysis.files import DataIssue, load_trace
 from coadapt_study.analysis.stats import band, quantile_band
 from coadapt_study.analysis.study_data import TEST_PHASE, StudyData
+from coadapt_study.arms import BASELINE_ARM
 
 TRACE_COLUMNS = ("t_s", "force_error_n", "f_ref_n", "stiffness_z", "f_ai_n")
 
 HUMAN = "human_guided"
-BASELINE = "ppo_only"
+BASELINE = BASELINE_ARM
 RETRAIN = "retrained"
 
 
@@ -28,7 +30,7 @@ RETRAIN = "retrained"
 class TestTrace:
     """One test episode's force error over time and its summary numbers."""
 
-    source: str  # human_guided | ppo_only | retrained
+    source: str  # HUMAN, BASELINE or RETRAIN
     who: str  # participant id or run name
     task: int
     condition: str | None

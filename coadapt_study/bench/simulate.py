@@ -126,7 +126,7 @@ def _project(
         n = 2 if plan.select == "all" else 1
         retrain_min += n * run_min(plan.task, plan.episodes)
     # the ablation arms at their cap (an arm stops at its first successful test: an upper bound); the
-    # ones read from the baselines (ppo_only: the baseline run up to its first success) cost nothing
+    # ones read from the baselines (PPO alone: the baseline run up to its first success) cost nothing
     arms_min = sum(units * run_min(t, base.episodes[t]) for _, t, units in arm_groups(proto))
     total = 10 * participant_min + baseline_min + task3_min + retrain_min + arms_min
     return {

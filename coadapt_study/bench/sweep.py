@@ -1,16 +1,16 @@
 """``coadapt bench sweep``: the projected wall time of the two shipped sweep maps on this machine.
 
 The maps of ``docs/sweeps.md`` (:data:`SHIPPED_MAPS`): ``regime.human_share`` and
-``learning.ppo.log_std_init``, each over the arms ``ppo_only, coadaptive, coadaptive_recomputed,
-disturbance``, Tasks 1 and 2, 10 paired units per cell, a cap of 200 episodes. A cell's cost is its arm
-runs' episodes and test episodes at this machine's measured costs (``bench_train``: CPU seconds of a
-training and of a test episode per task, one torch thread as the jobs run). At the cap every run is
-costed as running to it (an upper bound: a run stops at its first successful test); with ``from_dirs``
-(finished ``compare`` or ``sweep`` folders) each (arm, task) is costed at the mean episodes and tests
-its finished runs there took. The wall time divides the total by the workers; ``cells_per_hour`` is for
-``workers`` local workers; ``ray_workers_for_15_min`` is the number of one-CPU Ray workers that bring
-both maps under 15 minutes (the total CPU time over 15 min, and at least enough that the longest single
-run fits: a run cannot be split).
+``learning.ppo.log_std_init``, each over the arms of the shipped maps (``shipped_maps`` in
+:mod:`coadapt_study.arms`), Tasks 1 and 2, 10 paired units per cell, a cap of 200 episodes. A cell's cost
+is its arm runs' episodes and test episodes at this machine's measured costs (``bench_train``: CPU
+seconds of a training and of a test episode per task, one torch thread as the jobs run). At the cap every
+run is costed as running to it (an upper bound: a run stops at its first successful test); with
+``from_dirs`` (finished ``compare`` or ``sweep`` folders) each (arm, task) is costed at the mean episodes
+and tests its finished runs there took. The wall time divides the total by the workers;
+``cells_per_hour`` is for ``workers`` local workers; ``ray_workers_for_15_min`` is the number of one-CPU
+Ray workers that bring both maps under 15 minutes (the total CPU time over 15 min, and at least enough
+that the longest single run fits: a run cannot be split).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from coadapt_study.arms import SHIPPED_MAP_ARMS
 from coadapt_study.bench.train import bench_train
 from coadapt_study.errors import AnalysisError
 from coadapt_study.ppo.evaluation import count_test_episodes
@@ -33,7 +34,7 @@ SHIPPED_MAPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("regime.human_share", ("0.3", "0.5", "0.8")),
     ("learning.ppo.log_std_init", ("-1", "0")),
 )
-MAP_ARMS = ("ppo_only", "coadaptive", "coadaptive_recomputed", "disturbance")
+MAP_ARMS = SHIPPED_MAP_ARMS
 MAP_TASKS = (1, 2)
 MAP_UNITS, MAP_CAP = 10, 200
 
@@ -91,14 +92,19 @@ def bench_sweep(
     total_cpu = cells * cell
     return {
         "maps": [{"grid": key, "values": list(values)} for key, values in SHIPPED_MAPS],
-        "arms": list(MAP_ARMS), "tasks": list(MAP_TASKS), "units": MAP_UNITS, "cap": MAP_CAP, "cells": cells,
+        "arms": list(MAP_ARMS),
+        "tasks": list(MAP_TASKS),
+        "units": MAP_UNITS,
+        "cap": MAP_CAP,
+        "cells": cells,
         "episode_cpu_s": {str(t): timed[t]["episode_cpu_s_median"] for t in MAP_TASKS},
         "test_episode_cpu_s": {str(t): timed[t]["test_episode_cpu_s"] for t in MAP_TASKS},
-        "cell_cpu_min": round(cell, 2), "cell_cpu_min_at_cap": round(cell_at_cap, 2),
+        "cell_cpu_min": round(cell, 2),
+        "cell_cpu_min_at_cap": round(cell_at_cap, 2),
         "workers": workers,
         "projected_min": round(total_cpu / workers, 1),
         "projected_min_at_cap": round(cells * cell_at_cap / workers, 1),
         "cells_per_hour": round(60.0 / (cell / workers), 2),
         "ray_workers_for_15_min": max(math.ceil(total_cpu / 15.0), 1) if longest <= 15.0 else None,
         "longest_run_cpu_min_at_cap": round(longest, 2),
-    } | measured  # fmt: skip
+    } | measured

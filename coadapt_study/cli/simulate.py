@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from coadapt_study.arms import arm_names_help, parse_arms
+from coadapt_study.arms import BASELINE_ARM, arm_names_help, parse_arms
 from coadapt_study.cli.common import (
     MAX_EPISODES,
     ProtocolOpt,
@@ -70,16 +70,25 @@ def register(app: typer.Typer) -> None:
 
         chosen = run_or_exit(lambda: parse_arms(arms))
         opts = SimulationOptions(
-            cohort=cohort, protocol_path=protocol, overrides=tuple(sets or ()), seed=seed, out=out,
-            workers=workers or os.cpu_count() or 1, ray=ray, baselines=baselines, arms=chosen, seeds=seeds,
-            baseline_episodes=baseline_episodes, tensorboard=tensorboard,
-        )  # fmt: skip
+            cohort=cohort,
+            protocol_path=protocol,
+            overrides=tuple(sets or ()),
+            seed=seed,
+            out=out,
+            workers=workers or os.cpu_count() or 1,
+            ray=ray,
+            baselines=baselines,
+            arms=chosen,
+            seeds=seeds,
+            baseline_episodes=baseline_episodes,
+            tensorboard=tensorboard,
+        )
         result = run_locked(out, lambda: simulate(opts))
         ok = [r for r in result.results if r.ok]
         typer.echo(f"{len(ok)}/{len(result.results)} jobs finished; data in {result.out}")
         if result.arms_from_baselines:
             n = len(result.arms_from_baselines)
-            typer.echo(f"{n} ppo_only arm runs read from the finished baselines (not trained again)")
+            typer.echo(f"{n} {BASELINE_ARM} arm runs read from the finished baselines (not trained again)")
         for r in result.failed:
             typer.echo(f"FAILED {r.name}: {r.error}", err=True)
         if result.report is not None:

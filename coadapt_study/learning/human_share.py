@@ -149,9 +149,17 @@ def measure_share(protocol: Protocol, task: int, guess_n: float | None = None) -
     h = protocol.human.device.force_max_n
     share = h / (p_star - p_u) if p_star > p_u else math.inf
     return ShareMeasurement(
-        task, share, p_star, p_u, k_u, h, protocol.tasks.get(task).reference_force_n,
-        protocol.tasks.get(task).z_offset_m, probes[-1].spring_gradient_n_per_m, tuple(probes),
-    )  # fmt: skip
+        task,
+        share,
+        p_star,
+        p_u,
+        k_u,
+        h,
+        protocol.tasks.get(task).reference_force_n,
+        protocol.tasks.get(task).z_offset_m,
+        probes[-1].spring_gradient_n_per_m,
+        tuple(probes),
+    )
 
 
 def human_share(protocol: Protocol, task: int) -> float:

@@ -421,7 +421,7 @@ ARM_OUTCOME_FILE = "outcome.json"
 ARM_CURVE_FIELDS: tuple[Column, ...] = (
     *RUN_CURVE_FIELDS,
     Column("f_human_mean_n", "number", "N",
-           "mean human z press over the episode (0 outside the human phase and in the ppo_only arm)"),
+           "mean human z press over the episode (0 outside the human phase and in an arm without a pusher)"),
 )  # fmt: skip
 ARM_CURVE_COLUMNS: list[str] = [c.name for c in ARM_CURVE_FIELDS]
 

@@ -149,20 +149,30 @@ def _participant(job: ParticipantJob) -> dict[str, Any]:
         raise RuntimeError(f"injected failure of {job.participant}")
     resume = (job.data / job.participant / MANIFEST_FILE).exists()
     opts = SessionOptions(
-        participant=job.participant, task=job.task, protocol_path=job.protocol.path,
+        participant=job.participant,
+        task=job.task,
+        protocol_path=job.protocol.path,
         overrides=tuple(job.protocol.override_texts),
-        device=cohort_spec(job.cohort_seed, job.index), data=job.data, resume=resume, display=False,
-        seed=job.seed, probe_tests=True,
-    )  # fmt: skip
+        device=cohort_spec(job.cohort_seed, job.index),
+        data=job.data,
+        resume=resume,
+        display=False,
+        seed=job.seed,
+        probe_tests=True,
+    )
     result = run_session(opts, Terminal(echo=False))
     return {
         "condition": result.condition,
         "blocks": [
-            {"task": b.task, "episodes": b.episodes, "ended_early": b.ended_early,
-             "test_ratio": None if b.test is None else b.test.ratio}
+            {
+                "task": b.task,
+                "episodes": b.episodes,
+                "ended_early": b.ended_early,
+                "test_ratio": None if b.test is None else b.test.ratio,
+            }
             for b in result.blocks
         ],
-    }  # fmt: skip
+    }
 
 
 def _baseline(job: BaselineJob) -> dict[str, Any]:
@@ -184,9 +194,14 @@ def _retrain(job: RetrainJob) -> dict[str, Any]:
         return read_json_object(out / RUN_SUMMARY_FILE, "run summary") | {"reused": True}
     set_aside_partial(out)
     return retrain_participant(
-        job.participant, job.task, job.episodes, seed=job.seed, data=job.data, protocol=job.protocol,
+        job.participant,
+        job.task,
+        job.episodes,
+        seed=job.seed,
+        data=job.data,
+        protocol=job.protocol,
         tensorboard=job.tensorboard,
-    ).as_dict()  # fmt: skip
+    ).as_dict()
 
 
 def set_aside_partial(folder: Path) -> None:

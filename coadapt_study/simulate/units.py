@@ -4,7 +4,7 @@ Unit ``i`` (0-based) of the cohort sampled with ``cohort_seed`` is participant `
 session trains PPO from seed ``cohort_seed * SIMULATION_SEED_STRIDE + i`` (the stride is 1000). Every
 arm of a comparison runs unit ``i`` with that same seed (and, where a participant pushes, that same
 participant), so the arms are paired unit by unit, and with cohort seed 0 the PPO-only baseline of seed
-``i`` is unit ``i``'s ``ppo_only``.
+``i`` is unit ``i``'s run of the arm that is PPO alone (:data:`coadapt_study.arms.BASELINE_ARM`).
 """
 
 from __future__ import annotations

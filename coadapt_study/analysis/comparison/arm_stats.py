@@ -31,11 +31,13 @@ from __future__ import annotations
 
 import math
 import zlib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 import pandas as pd
+from numpy.random import Generator
 from pingouin import multicomp
 
 from coadapt_study.analysis.comparison import aggregates, survival
@@ -50,12 +52,29 @@ from coadapt_study.analysis.comparison.runs import (
     paired,
     tasks_of,
 )
+from coadapt_study.arms import REFERENCE_ARM
 
 COMPARISON_STATS_COLUMNS: tuple[str, ...] = (
-    "endpoint", "task", "arm", "reference", "test", "method", "units", "successes", "estimate", "ci_low",
-    "ci_high", "reported", "statistic", "p", "p_holm", "wins", "losses", "ties", "note",
-)  # fmt: skip
-REFERENCE = "ppo_only"
+    "endpoint",
+    "task",
+    "arm",
+    "reference",
+    "test",
+    "method",
+    "units",
+    "successes",
+    "estimate",
+    "ci_low",
+    "ci_high",
+    "reported",
+    "statistic",
+    "p",
+    "p_holm",
+    "wins",
+    "losses",
+    "ties",
+    "note",
+)
 BOOTSTRAP_RESAMPLES = 10_000
 BOOTSTRAP_SEED = 20250301
 MIN_UNITS = 2  # per arm, for a CI or a test (and paired units for the sign test)
@@ -67,20 +86,6 @@ LOGRANK = "logrank"
 POI = "unpaired_probability_of_improvement"
 SIGN_TEST = "sign_test"
 PAIRED_POI = "paired_probability_of_improvement"
-#: The tests of each arm, in row order; the reference arm has the first two only.
-ARM_TESTS = (KM_MEDIAN, IQM, LOGRANK, POI, SIGN_TEST, PAIRED_POI)
-HOLM_TESTS = (LOGRANK, SIGN_TEST)
-
-_METHODS = {
-    KM_MEDIAN: "Kaplan–Meier median, failures censored at the cap; 95 % CI from lifelines' Greenwood band",
-    IQM: "interquartile mean, failures counted at the cap; stratified percentile bootstrap 95 % CI",
-    LOGRANK: "log-rank test vs the reference (lifelines; chi-square, 1 dof, two-sided)",
-    POI: "unpaired: P(fewer episodes than the reference) + 0.5 P(tie) over all pairs of runs, at the common "
-         "cap; percentile bootstrap 95 % CI, arms resampled independently",
-    SIGN_TEST: "paired sign test of which arm succeeded first (exact binomial, two-sided), at the common cap",
-    PAIRED_POI: "share of paired units where the arm succeeded first, ties count 1/2, at the common cap; "
-                "paired percentile bootstrap 95 % CI over the units",
-}  # fmt: skip
 
 
 @dataclass(slots=True)
@@ -108,13 +113,47 @@ class StatsRow:
     endpoint: str = ""
 
     def __post_init__(self) -> None:
-        self.method = self.method or _METHODS[self.test]
+        self.method = self.method or TESTS[self.test].method
+
+
+class PairedCounts(Protocol):
+    """What a paired test's result gives: the untied and tied paired units (:mod:`.paired`)."""
+
+    wins: int
+    losses: int
+    ties: int
+    pairs: int
+
+
+#: A test's row of one arm against the reference (None for the tests of the reference arm itself);
+#: its generator is the arm's (:func:`_rng`), shared by its bootstrap tests in row order.
+RowFunction = Callable[[ArmRuns, Any, str, int, Generator], StatsRow]
+
+
+@dataclass(frozen=True, slots=True)
+class ArmTest:
+    """One test of ``comparison_stats.csv``: adding a test is one record of :data:`ARM_TESTS` and its row
+    function.
+
+    Attributes:
+        name: the ``test`` column.
+        method: the ``method`` column: what the test is and where its numbers come from.
+        row: makes the row of one arm (with ``vs_reference``, only once both arms have enough units).
+        vs_reference: the test compares an arm with the reference (the reference arm has no row).
+        holm: its p values are Holm-adjusted across the arms of a task (``p_holm``).
+    """
+
+    name: str
+    method: str
+    row: RowFunction
+    vs_reference: bool = True
+    holm: bool = False
 
 
 def comparison_stats(
     frame: pd.DataFrame,
     caps: Caps,
-    reference: str = REFERENCE,
+    reference: str = REFERENCE_ARM,
     *,
     n_boot: int = BOOTSTRAP_RESAMPLES,
     seed: int = BOOTSTRAP_SEED,
@@ -147,7 +186,7 @@ def comparison_stats(
 def _endpoint_rows(
     runs: dict[tuple[str, int], ArmRuns], reference: str, n_boot: int, seed: int
 ) -> list[StatsRow]:
-    """The rows of one endpoint's runs."""
+    """The rows of one endpoint's runs: every test of :data:`ARM_TESTS` for every arm, in that order."""
     rows: list[StatsRow] = []
     for task in tasks_of(runs):
         ref = runs.get((reference, task))
@@ -155,16 +194,15 @@ def _endpoint_rows(
         for arm in arms_in_order(runs, task, reference):
             r = runs[(arm, task)]
             rng = _rng(seed, task, arm)
-            task_rows.append(_km_row(r, reference))
-            task_rows.append(_iqm_row(r, reference, n_boot, rng))
-            if arm == reference:
-                continue
-            task_rows.append(_logrank_row(r, ref, reference))
-            task_rows.append(_poi_row(r, ref, reference, n_boot, rng))
-            task_rows.append(_sign_row(r, ref, reference))
-            task_rows.append(_paired_poi_row(r, ref, reference, n_boot, rng))
-        for test in HOLM_TESTS:
-            _holm([row for row in task_rows if row.test == test])
+            for test in ARM_TESTS:
+                if not test.vs_reference:
+                    task_rows.append(test.row(r, ref, reference, n_boot, rng))
+                elif arm != reference:
+                    missing = _missing(r, ref, reference, test.name)
+                    task_rows.append(missing or test.row(r, ref, reference, n_boot, rng))
+        for test in ARM_TESTS:
+            if test.holm:
+                _holm([row for row in task_rows if row.test == test.name])
         rows += task_rows
     return rows
 
@@ -185,7 +223,7 @@ def median_text(km: survival.KmMedian) -> str:
     return episodes_text(km.median) if km.reached else f"not reached (> {episodes_text(km.followed_to)})"
 
 
-def _km_row(r: ArmRuns, reference: str) -> StatsRow:
+def _km_row(r: ArmRuns, ref: ArmRuns | None, reference: str, n_boot: int, rng: Generator) -> StatsRow:
     km = survival.km_median(r.durations, r.events)
     row = StatsRow(r.task, r.arm, reference, KM_MEDIAN, r.n, r.successes)
     row.estimate = km.median if km.reached else math.nan
@@ -200,7 +238,7 @@ def _km_row(r: ArmRuns, reference: str) -> StatsRow:
     return row
 
 
-def _iqm_row(r: ArmRuns, reference: str, n_boot: int, rng: np.random.Generator) -> StatsRow:
+def _iqm_row(r: ArmRuns, ref: ArmRuns | None, reference: str, n_boot: int, rng: Generator) -> StatsRow:
     scores = r.at_cap(r.cap)
     row = StatsRow(r.task, r.arm, reference, IQM, r.n, r.successes, estimate=float(aggregates.iqm(scores)))
     if r.n < MIN_UNITS:
@@ -226,11 +264,7 @@ def _missing(r: ArmRuns, ref: ArmRuns | None, reference: str, test: str) -> Stat
     return row
 
 
-def _logrank_row(r: ArmRuns, ref: ArmRuns | None, reference: str) -> StatsRow:
-    missing = _missing(r, ref, reference, LOGRANK)
-    if missing is not None:
-        return missing
-    assert ref is not None
+def _logrank_row(r: ArmRuns, ref: ArmRuns, reference: str, n_boot: int, rng: Generator) -> StatsRow:
     row = StatsRow(r.task, r.arm, reference, LOGRANK, r.n, r.successes)
     if r.successes + ref.successes == 0:
         row.note = "not run: no unit succeeded in either arm"
@@ -241,13 +275,7 @@ def _logrank_row(r: ArmRuns, ref: ArmRuns | None, reference: str) -> StatsRow:
     return row
 
 
-def _poi_row(
-    r: ArmRuns, ref: ArmRuns | None, reference: str, n_boot: int, rng: np.random.Generator
-) -> StatsRow:
-    missing = _missing(r, ref, reference, POI)
-    if missing is not None:
-        return missing
-    assert ref is not None
+def _poi_row(r: ArmRuns, ref: ArmRuns, reference: str, n_boot: int, rng: Generator) -> StatsRow:
     cap = min(r.cap, ref.cap)
     x, y = r.at_cap(cap), ref.at_cap(cap)
     row = StatsRow(r.task, r.arm, reference, POI, r.n, r.successes)
@@ -258,20 +286,28 @@ def _poi_row(
     return row
 
 
-def _sign_row(r: ArmRuns, ref: ArmRuns | None, reference: str) -> StatsRow:
-    missing = _missing(r, ref, reference, SIGN_TEST)
-    if missing is not None:
-        return missing
-    assert ref is not None
-    row = StatsRow(r.task, r.arm, reference, SIGN_TEST, r.n, r.successes)
-    pairs = paired(r, ref)[0].size
+def _paired_row(r: ArmRuns, reference: str, test: str, pairs: int) -> tuple[StatsRow, bool]:
+    """The row of a paired test on ``pairs`` units in common with the reference, and whether it runs:
+    with fewer than :data:`MIN_UNITS` pairs the row is a not-run row that says so."""
+    row = StatsRow(r.task, r.arm, reference, test, r.n, r.successes)
     if pairs < MIN_UNITS:
         row.note = f"not run: {pairs} unit(s) in common with the reference (needs ≥ {MIN_UNITS})"
+    return row, pairs >= MIN_UNITS
+
+
+def _counts(row: StatsRow, res: PairedCounts) -> str:
+    """The paired units' wins, losses and ties from the arm's side, into ``row``; the same in words."""
+    row.wins, row.losses, row.ties = res.wins, res.losses, res.ties
+    return f"first in {res.wins}, later in {res.losses}, tied in {res.ties} of {res.pairs} paired units"
+
+
+def _sign_row(r: ArmRuns, ref: ArmRuns, reference: str, n_boot: int, rng: Generator) -> StatsRow:
+    row, runs = _paired_row(r, reference, SIGN_TEST, paired(r, ref)[0].size)
+    if not runs:
         return row
     res = sign_test(r, ref)
-    row.wins, row.losses, row.ties = res.wins, res.losses, res.ties
+    counts = _counts(row, res)
     row.statistic, row.p = res.statistic, res.p
-    counts = f"first in {res.wins}, later in {res.losses}, tied in {res.ties} of {res.pairs} paired units"
     if res.wins + res.losses == 0:
         row.note = f"not run: every paired unit is tied at the common cap {res.common_cap}"
         row.reported = counts
@@ -281,26 +317,59 @@ def _sign_row(r: ArmRuns, ref: ArmRuns | None, reference: str) -> StatsRow:
     return row
 
 
-def _paired_poi_row(
-    r: ArmRuns, ref: ArmRuns | None, reference: str, n_boot: int, rng: np.random.Generator
-) -> StatsRow:
-    missing = _missing(r, ref, reference, PAIRED_POI)
-    if missing is not None:
-        return missing
-    assert ref is not None
-    row = StatsRow(r.task, r.arm, reference, PAIRED_POI, r.n, r.successes)
+def _paired_poi_row(r: ArmRuns, ref: ArmRuns, reference: str, n_boot: int, rng: Generator) -> StatsRow:
     res = paired_improvement(r, ref, n_boot, rng)
-    if res.pairs < MIN_UNITS:
-        row.note = f"not run: {res.pairs} unit(s) in common with the reference (needs ≥ {MIN_UNITS})"
+    row, runs = _paired_row(r, reference, PAIRED_POI, res.pairs)
+    if not runs:
         return row
-    row.wins, row.losses, row.ties = res.wins, res.losses, res.ties
+    counts = _counts(row, res)
     row.estimate, row.ci_low, row.ci_high = res.estimate, res.ci_low, res.ci_high
     row.reported = f"{res.estimate:.2f} [{res.ci_low:.2f}, {res.ci_high:.2f}]"
-    row.note = (
-        f"first in {res.wins}, later in {res.losses}, tied in {res.ties} of {res.pairs} paired units "
-        f"(a tie counts 1/2), common cap {res.common_cap}"
-    )
+    row.note = f"{counts} (a tie counts 1/2), common cap {res.common_cap}"
     return row
+
+
+#: The tests of each arm, in row order: the reference arm has those not ``vs_reference`` only.
+ARM_TESTS: tuple[ArmTest, ...] = (
+    ArmTest(
+        KM_MEDIAN,
+        "Kaplan–Meier median, failures censored at the cap; 95 % CI from lifelines' Greenwood band",
+        _km_row,
+        vs_reference=False,
+    ),
+    ArmTest(
+        IQM,
+        "interquartile mean, failures counted at the cap; stratified percentile bootstrap 95 % CI",
+        _iqm_row,
+        vs_reference=False,
+    ),
+    ArmTest(
+        LOGRANK,
+        "log-rank test vs the reference (lifelines; chi-square, 1 dof, two-sided)",
+        _logrank_row,
+        holm=True,
+    ),
+    ArmTest(
+        POI,
+        "unpaired: P(fewer episodes than the reference) + 0.5 P(tie) over all pairs of runs, at the "
+        "common cap; percentile bootstrap 95 % CI, arms resampled independently",
+        _poi_row,
+    ),
+    ArmTest(
+        SIGN_TEST,
+        "paired sign test of which arm succeeded first (exact binomial, two-sided), at the common cap",
+        _sign_row,
+        holm=True,
+    ),
+    ArmTest(
+        PAIRED_POI,
+        "share of paired units where the arm succeeded first, ties count 1/2, at the common "
+        "cap; paired percentile bootstrap 95 % CI over the units",
+        _paired_poi_row,
+    ),
+)
+#: The tests by name.
+TESTS: dict[str, ArmTest] = {test.name: test for test in ARM_TESTS}
 
 
 def _holm(rows: Sequence[StatsRow]) -> None:

@@ -20,9 +20,10 @@ import pandas as pd
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from coadapt_study.analysis.comparison import survival
-from coadapt_study.analysis.comparison.arm_stats import REFERENCE, episodes_text, median_text
+from coadapt_study.analysis.comparison.arm_stats import episodes_text, median_text
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, ArmRuns, Caps, arm_runs, arms_in_order
 from coadapt_study.analysis.figures import BASELINE_COLOUR, CONDITION_PALETTE, _figure, _save
+from coadapt_study.arms import REFERENCE_ARM
 from coadapt_study.errors import AnalysisError
 from coadapt_study.learning.success import FIRST_SUCCESS, endpoint_words
 
@@ -37,7 +38,7 @@ BAND_ALPHA = 0.10
 ARM_PALETTE = (*CONDITION_PALETTE[:3], "#D55E00", "#009E73", *CONDITION_PALETTE[3:])
 
 
-def arm_colours(arms: list[str], reference: str = REFERENCE) -> dict[str, str]:
+def arm_colours(arms: list[str], reference: str = REFERENCE_ARM) -> dict[str, str]:
     """One fixed colour per arm: the reference black, the others in order."""
     others = [a for a in arms if a != reference]
     colours = {a: ARM_PALETTE[i % len(ARM_PALETTE)] for i, a in enumerate(others)}
@@ -52,7 +53,7 @@ def km_figure(
     task: int,
     out_stem: Path | str,
     *,
-    reference: str = REFERENCE,
+    reference: str = REFERENCE_ARM,
     log_x: bool | None = None,
     source: str = COMPARISON_FILE,
     endpoint: str = FIRST_SUCCESS,
@@ -84,8 +85,16 @@ def km_figure(
     for i, r in enumerate(all_runs):
         _draw_arm(ax, r, colours[r.arm], ARM_DASHES[i % len(ARM_DASHES)], labels[r.arm], logarithmic)
     ax.axhline(0.5, color="0.4", lw=0.8, ls=":", zorder=1)
-    ax.text(1.0, 0.5, " median ", transform=ax.get_yaxis_transform(), ha="right", va="bottom", fontsize=7,
-            color="0.35")  # fmt: skip
+    ax.text(
+        1.0,
+        0.5,
+        " median ",
+        transform=ax.get_yaxis_transform(),
+        ha="right",
+        va="bottom",
+        fontsize=7,
+        color="0.35",
+    )
     ax.set_ylim(-0.02, 1.04)
     ax.set_ylabel("fraction of units not yet successful")
     if logarithmic:
@@ -103,8 +112,14 @@ def km_figure(
         fontsize=9.5,
     )
     ax.grid(alpha=0.3)
-    fig.legend(loc="outside lower center", ncols=ncols, fontsize=7.5, frameon=False,
-               title="arm: units succeeded, KM median episode [95 % CI]", title_fontsize=7.5)  # fmt: skip
+    fig.legend(
+        loc="outside lower center",
+        ncols=ncols,
+        fontsize=7.5,
+        frameon=False,
+        title="arm: units succeeded, KM median episode [95 % CI]",
+        title_fontsize=7.5,
+    )
     return _save(fig, Path(f"{out_stem}.png"))
 
 

@@ -49,7 +49,7 @@ import numpy as np
 import pandas as pd
 
 from coadapt_study.analysis.comparison import survival
-from coadapt_study.analysis.comparison.arm_stats import BOOTSTRAP_SEED, MIN_UNITS, REFERENCE, median_text
+from coadapt_study.analysis.comparison.arm_stats import BOOTSTRAP_SEED, MIN_UNITS, median_text
 from coadapt_study.analysis.comparison.paired import first_to_succeed, improvement_scores
 from coadapt_study.analysis.comparison.runs import (
     FIRST_SUCCESS,
@@ -61,6 +61,7 @@ from coadapt_study.analysis.comparison.runs import (
     paired,
     tasks_of,
 )
+from coadapt_study.arms import REFERENCE_ARM
 from coadapt_study.errors import AnalysisError
 
 RATIO_BOOTSTRAP = 2000
@@ -68,11 +69,29 @@ CONFIDENCE = 0.95
 #: The share of all resamples that must lie on one side of 1 for a verdict (the CI's one-sided tail).
 VERDICT_SHARE = 1.0 - (1.0 - CONFIDENCE) / 2.0
 RATIO_COLUMNS: tuple[str, ...] = (
-    "task", "arm", "reference", "pairs", "median", "reference_median", "ratio", "relation",
-    "ci_low_relation", "ci_low", "ci_high_relation", "ci_high", "crosses_one", "below_one_share",
-    "above_one_share", "undefined_share", "verdict", "reported", "paired_improvement",
-    "paired_improvement_ci_low", "paired_improvement_ci_high", "note",
-)  # fmt: skip
+    "task",
+    "arm",
+    "reference",
+    "pairs",
+    "median",
+    "reference_median",
+    "ratio",
+    "relation",
+    "ci_low_relation",
+    "ci_low",
+    "ci_high_relation",
+    "ci_high",
+    "crosses_one",
+    "below_one_share",
+    "above_one_share",
+    "undefined_share",
+    "verdict",
+    "reported",
+    "paired_improvement",
+    "paired_improvement_ci_low",
+    "paired_improvement_ci_high",
+    "note",
+)
 FASTER, SLOWER, CANNOT_TELL = "faster", "slower", "cannot tell"
 #: ``ci_*_relation``: the end is this value, below it, above it, or not bounded by any resample.
 EXACT, BELOW, ABOVE, UNBOUNDED = "=", "<", ">", "?"
@@ -81,7 +100,7 @@ EXACT, BELOW, ABOVE, UNBOUNDED = "=", "<", ">", "?"
 def ratio_to_reference(
     frame: pd.DataFrame,
     caps: Caps,
-    reference: str = REFERENCE,
+    reference: str = REFERENCE_ARM,
     n_boot: int = RATIO_BOOTSTRAP,
     seed: int = BOOTSTRAP_SEED,
     *,
@@ -129,9 +148,19 @@ def _crc(text: str) -> int:
 
 def _empty_row(arm: ArmRuns, reference: str) -> dict:
     row = dict.fromkeys(RATIO_COLUMNS, math.nan)
-    row.update(task=arm.task, arm=arm.arm, reference=reference, pairs=0, relation="undefined",
-               ci_low_relation=UNBOUNDED, ci_high_relation=UNBOUNDED, crosses_one=True,
-               verdict=CANNOT_TELL, reported="", note="")  # fmt: skip
+    row.update(
+        task=arm.task,
+        arm=arm.arm,
+        reference=reference,
+        pairs=0,
+        relation="undefined",
+        ci_low_relation=UNBOUNDED,
+        ci_high_relation=UNBOUNDED,
+        crosses_one=True,
+        verdict=CANNOT_TELL,
+        reported="",
+        note="",
+    )
     return row
 
 
@@ -209,8 +238,11 @@ def bootstrap_summary(lo: np.ndarray, hi: np.ndarray) -> dict:
     k = verdict_count(n)
     low_outer, low_inner = np.sort(lo)[n - k], np.sort(hi)[n - k]
     high_outer, high_inner = np.sort(hi)[k - 1], np.sort(lo)[k - 1]
-    out: dict = {"below_one_share": n_below / n, "above_one_share": n_above / n,
-                 "undefined_share": (n - n_below - n_above) / n}  # fmt: skip
+    out: dict = {
+        "below_one_share": n_below / n,
+        "above_one_share": n_above / n,
+        "undefined_share": (n - n_below - n_above) / n,
+    }
     if low_outer > 0:
         out["ci_low_relation"], out["ci_low"] = EXACT, float(low_outer)
     elif math.isfinite(low_inner):

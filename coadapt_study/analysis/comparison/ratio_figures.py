@@ -146,8 +146,16 @@ def ratio_heatmap(
             continue
         if not differs(r):
             ax.add_patch(_hatch(j, i))
-        ax.text(j, i, _label(r), ha="center", va="center", fontsize=7.5, linespacing=1.2,
-                color="white" if abs(grid[i, j]) > 0.65 * LOG2_LIMIT else "black")  # fmt: skip
+        ax.text(
+            j,
+            i,
+            _label(r),
+            ha="center",
+            va="center",
+            fontsize=7.5,
+            linespacing=1.2,
+            color="white" if abs(grid[i, j]) > 0.65 * LOG2_LIMIT else "black",
+        )
     ax.set_xticks(range(len(xs)), [f"{v:g}" if isinstance(v, float) else str(v) for v in xs])
     ax.set_yticks(range(len(ys)), [f"{v:g}" if isinstance(v, float) else str(v) for v in ys])
     ax.set_xlabel(x_key)

@@ -19,12 +19,12 @@ from coadapt_study.analysis.comparison.arm_stats import (
     KM_MEDIAN,
     LOGRANK,
     POI,
-    REFERENCE,
     SIGN_TEST,
     format_p,
 )
 from coadapt_study.analysis.comparison.rule_diagnostics import rule_markdown
 from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, Caps, arm_runs, arms_in_order, tasks_of
+from coadapt_study.arms import REFERENCE_ARM
 from coadapt_study.learning.success import FIRST_SUCCESS, endpoint_words
 
 _INTRO = (
@@ -47,7 +47,7 @@ def comparison_markdown(
     frame: pd.DataFrame,
     stats: pd.DataFrame,
     caps: Caps,
-    reference: str = REFERENCE,
+    reference: str = REFERENCE_ARM,
     *,
     source: str = COMPARISON_FILE,
     diagnostics: pd.DataFrame | None = None,

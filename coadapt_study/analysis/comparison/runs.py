@@ -29,8 +29,16 @@ from coadapt_study.learning.success import ENDPOINTS, FIRST_SUCCESS, SUSTAINED_S
 
 #: Columns of ``comparison.csv`` (``coadapt compare``), in file order.
 COMPARISON_COLUMNS: tuple[str, ...] = (
-    "arm", "task", "unit", "seed", "condition", *ENDPOINTS, "sustain_tests", "success", "episodes_run",
-)  # fmt: skip
+    "arm",
+    "task",
+    "unit",
+    "seed",
+    "condition",
+    *ENDPOINTS,
+    "sustain_tests",
+    "success",
+    "episodes_run",
+)
 #: Columns every comparison table must have, with the endpoint analysed; the others are optional.
 REQUIRED_COLUMNS: tuple[str, ...] = ("arm", "task", "unit")
 #: The episode cap of each (arm, task), or one cap for every arm and task.

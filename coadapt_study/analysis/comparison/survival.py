@@ -78,9 +78,11 @@ def logrank(
 ) -> LogRank:
     """lifelines' log-rank test of arm ``a`` against arm ``b`` (two-sided)."""
     res = logrank_test(
-        np.asarray(a_durations, dtype=float), np.asarray(b_durations, dtype=float),
-        event_observed_A=np.asarray(a_events, dtype=bool), event_observed_B=np.asarray(b_events, dtype=bool),
-    )  # fmt: skip
+        np.asarray(a_durations, dtype=float),
+        np.asarray(b_durations, dtype=float),
+        event_observed_A=np.asarray(a_events, dtype=bool),
+        event_observed_B=np.asarray(b_events, dtype=bool),
+    )
     return LogRank(float(res.test_statistic), float(res.p_value))
 
 

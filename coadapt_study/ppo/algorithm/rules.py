@@ -18,7 +18,7 @@ stored ``a + h`` keeps the sample's own excess, as SB3's stored ``a`` does. The 
   centred at 1 then lets the density at ``a~`` grow by ``(1 + eps) / r0`` on a tick with a positive
   advantage, and gives a tick with a negative advantage and ``r0 < 1 - eps`` no gradient at all.
 - ``recomputed``: ``log pi_old(a~|s)``: every ratio starts at 1 and there is no importance weight (the
-  ``coadaptive_recomputed`` ablation).
+  ablation arm that fixes ``recomputed``, :mod:`coadapt_study.arms`).
 - ``decoupled``: the decoupled objective of Hilton, Cobbe & Schulman (2022, "Batch size-invariance for
   policy optimization"; GePPO, Queeney et al., 2021, has the same form): the stored
   log-probability is ``log pi_old(a~|s)`` (the proximal policy, so the clip acts on

@@ -111,16 +111,21 @@ def simulate_pool(
     if not 0 <= seed <= SIMULATION_SEED_MAX:
         raise PoolError(f"--seed must be within 0..{SIMULATION_SEED_MAX}, got {seed}")
     folder = pool_folder(out, pool, seed)
-    spec = {"pool_per_condition": pool, "seed": seed, "source_protocol": str(source.path),
-            "source_protocol_overrides": source.override_texts,
-            "source_protocol_sha256": source.sha256()}  # fmt: skip
+    spec = {
+        "pool_per_condition": pool,
+        "seed": seed,
+        "source_protocol": str(source.path),
+        "source_protocol_overrides": source.override_texts,
+        "source_protocol_sha256": source.sha256(),
+    }
     meta = folder / POOL_FILE
     if meta.is_file():
         found = read_json_object(meta, "pool record")
         if found.get("source_protocol_sha256") != spec["source_protocol_sha256"]:
-            was = " ".join([str(found.get("source_protocol"))] + [f"--set {o}" for o in found.get(
-                "source_protocol_overrides", []
-            )])  # fmt: skip
+            was = " ".join(
+                [str(found.get("source_protocol"))]
+                + [f"--set {o}" for o in found.get("source_protocol_overrides", [])]
+            )
             raise PoolError(
                 f"{meta}: this pool was simulated with another protocol ({was}); use another --out"
             )
@@ -128,9 +133,19 @@ def simulate_pool(
     protocol_file = folder / POOL_PROTOCOL
     if not protocol_file.is_file():
         write_pool_protocol(source, protocol_file, pool)
-    sim = Simulation(SimulationOptions(cohort=total, protocol_path=protocol_file, seed=seed, out=folder,
-                                       workers=workers, ray=ray, baselines=False, analyze=False,
-                                       progress=progress))  # fmt: skip
+    sim = Simulation(
+        SimulationOptions(
+            cohort=total,
+            protocol_path=protocol_file,
+            seed=seed,
+            out=folder,
+            workers=workers,
+            ray=ray,
+            baselines=False,
+            analyze=False,
+            progress=progress,
+        )
+    )
     sim.data.mkdir(parents=True, exist_ok=True)
     sim._assign_conditions()
     registry = Registry(sim.data)

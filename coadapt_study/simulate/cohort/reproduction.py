@@ -199,10 +199,13 @@ def comparisons(result: AnalysisResult) -> list[Comparison]:
         diff = r["agree_pct"] - pct
         out.append(
             Comparison(
-                "post-questionnaire", f"agree: {item}", f"{pct} %",
-                f"{_fmt(r['agree_pct'], 0)} % (n = {int(r['n'])})", f"{diff:+.0f} points",
+                "post-questionnaire",
+                f"agree: {item}",
+                f"{pct} %",
+                f"{_fmt(r['agree_pct'], 0)} % (n = {int(r['n'])})",
+                f"{diff:+.0f} points",
             )
-        )  # fmt: skip
+        )
     return out
 
 
@@ -226,8 +229,11 @@ def write_reproduction(result: AnalysisResult, out: Path, sim: Any | None = None
     if sim is not None and getattr(sim, "failed", None):
         lines += ["", "## Failed jobs", ""] + [f"- {r.name}: {r.error}" for r in sim.failed]
     if sim is not None and getattr(sim, "selected", None):
-        lines += ["", "Selected for Task 3 (best and worst Task-2 test): " + ", ".join(
-            f"task {t}: {', '.join(p)}" for t, p in sim.selected.items())]  # fmt: skip
+        lines += [
+            "",
+            "Selected for Task 3 (best and worst Task-2 test): "
+            + ", ".join(f"task {t}: {', '.join(p)}" for t, p in sim.selected.items()),
+        ]
     path = out / REPRODUCTION_MD
     atomic_write_text(path, "\n".join(lines) + "\n", replace=True)  # derived: a rerun rewrites it
     return path

@@ -234,10 +234,15 @@ class Simulation:
             units.append(Unit(pid, d.index, unit_seed(self.opts.seed, d.index), condition, vib[condition]))
         tasks = sorted({b.task for b in self.study.blocks if not b.selected_only})
         return plan_arm_jobs(
-            self.source, tasks, self.opts.arms, units, self.opts.seed,
-            {t: self._episodes(t) for t in tasks}, tensorboard=self.opts.tensorboard,
+            self.source,
+            tasks,
+            self.opts.arms,
+            units,
+            self.opts.seed,
+            {t: self._episodes(t) for t in tasks},
+            tensorboard=self.opts.tensorboard,
             folder=self.out / ARM_RUNS_DIR,
-        )  # fmt: skip
+        )
 
     def _baseline_stands_in(self, job: ArmJob) -> bool:
         """Whether arm ``job`` waits for the baseline of its (task, seed) to be read from it (baselines on
@@ -320,11 +325,16 @@ class Simulation:
     def _pjob(self, pid: str, task: int | None = None) -> ParticipantJob:
         d = self.draws[int(pid[1:]) - 1]
         return ParticipantJob(
-            participant=pid, persona=d.persona, seed=unit_seed(self.opts.seed, d.index),
+            participant=pid,
+            persona=d.persona,
+            seed=unit_seed(self.opts.seed, d.index),
             cohort_seed=self.opts.seed,
-            index=d.index, protocol=self.source, data=self.data, task=task,
+            index=d.index,
+            protocol=self.source,
+            data=self.data,
+            task=task,
             fail=pid in self.opts.fail_participants,
-        )  # fmt: skip
+        )
 
     def _participant_jobs(self) -> list[ParticipantJob]:
         return [self._pjob(participant_id(d.index)) for d in self.draws]

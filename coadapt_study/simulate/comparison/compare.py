@@ -21,7 +21,7 @@ from pathlib import Path
 
 from coadapt_study.analysis.comparison import comparison_markdown, comparison_stats, km_figure
 from coadapt_study.analysis.comparison.rule_diagnostics import read_rule_diagnostics
-from coadapt_study.arms import ARMS
+from coadapt_study.arms import check_arms
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS
 from coadapt_study.protocol.schema import Protocol
@@ -45,9 +45,11 @@ SETTINGS_FILE = "comparison.json"
 STATS_FILE, WORDS_FILE = "comparison_stats.csv", "comparison.md"
 
 
-@dataclass(frozen=True)
-class ComparisonOptions:
-    """What ``coadapt compare`` was asked to do."""
+@dataclass(frozen=True, kw_only=True)
+class ArmRunOptions:
+    """What ``coadapt compare`` and ``coadapt sweep`` are both asked: the tasks, the arms, the paired
+    units, the cap on a run's episodes, the output folder, the protocol and its ``--set`` overrides, the
+    cohort seed, the local workers or Ray cluster, and the progress bar."""
 
     tasks: tuple[int, ...]
     arms: tuple[str, ...]
@@ -59,8 +61,14 @@ class ComparisonOptions:
     cohort_seed: int = 0
     workers: int = 2
     ray: str | None = None
-    tensorboard: Path | None = None
     progress: bool = True
+
+
+@dataclass(frozen=True, kw_only=True)
+class ComparisonOptions(ArmRunOptions):
+    """What ``coadapt compare`` was asked to do: the shared options and a ``--tensorboard`` folder."""
+
+    tensorboard: Path | None = None
 
 
 @dataclass
@@ -78,9 +86,7 @@ def check_options(opts: ComparisonOptions, protocol: Protocol, where: str) -> No
     below a task's human phase, no unit, more units than the conditions' caps hold."""
     if not opts.arms:
         raise ProtocolError("--arms: name at least one arm")
-    unknown = [a for a in opts.arms if a not in ARMS]
-    if unknown:
-        raise ProtocolError(f"--arms: unknown arm(s) {', '.join(unknown)}; valid: {', '.join(ARMS)}")
+    check_arms(opts.arms)  # the command line's are parsed (parse_arms); a caller's may not be
     if opts.units < 1:
         raise ProtocolError(f"--units must be >= 1, got {opts.units}")
     if protocol.study is None:
@@ -113,10 +119,15 @@ def settings(opts: ComparisonOptions, protocol: Protocol, source: ProtocolSource
     but the protocol's path and overrides, which are recorded for the reader: the protocol's values are
     compared through their SHA-256)."""
     return {
-        "tasks": list(opts.tasks), "arms": list(opts.arms), "units": opts.units, "cap": opts.cap,
-        "cohort_seed": opts.cohort_seed, "protocol": str(source.path), "sets": source.override_texts,
+        "tasks": list(opts.tasks),
+        "arms": list(opts.arms),
+        "units": opts.units,
+        "cap": opts.cap,
+        "cohort_seed": opts.cohort_seed,
+        "protocol": str(source.path),
+        "sets": source.override_texts,
         "protocol_values_sha256": protocol_digest(protocol),
-    }  # fmt: skip
+    }
 
 
 #: Settings recorded for the reader, not compared on a rerun.
@@ -157,9 +168,16 @@ def plan(
     """The arm runs of the comparison (after :func:`check_options`); ``group``: the sweep cell."""
     units = comparison_units(out, protocol, opts.units, opts.cohort_seed)
     return plan_arm_jobs(
-        source, opts.tasks, opts.arms, units, opts.cohort_seed, dict.fromkeys(opts.tasks, opts.cap),
-        tensorboard=opts.tensorboard, folder=out / ARM_RUNS_DIR, group=group,
-    )  # fmt: skip
+        source,
+        opts.tasks,
+        opts.arms,
+        units,
+        opts.cohort_seed,
+        dict.fromkeys(opts.tasks, opts.cap),
+        tensorboard=opts.tensorboard,
+        folder=out / ARM_RUNS_DIR,
+        group=group,
+    )
 
 
 def execute(jobs: list[ArmJob], workers: int, ray: str | None, progress: EpisodeProgress | None) -> list:
@@ -211,7 +229,7 @@ def run_comparison(opts: ComparisonOptions) -> ComparisonResult:
 def write_comparison(outcomes: list[ArmOutcome], caps: dict[tuple[str, int], int], out: Path) -> list[Path]:
     """Into ``out``: ``comparison.csv`` and its companions (:mod:`.tables`), ``comparison_stats.csv``
     (Kaplan-Meier medians, log-rank and sign tests, IQM and probability of improvement against
-    ``ppo_only``: :mod:`coadapt_study.analysis.comparison`), for both endpoints), ``km_taskT_first`` and
+    the reference arm: :mod:`coadapt_study.analysis.comparison`), for both endpoints), ``km_taskT_first`` and
     ``km_taskT_sustained`` ``.png`` / ``.pdf`` per task and ``comparison.md``; the files written."""
     table = write_tables(outcomes, out)
     files = [table]

@@ -84,8 +84,17 @@ def arm_from_baseline(
             break
     sustained = episodes_to_sustained_success(passes, k)
     return ArmOutcome(
-        arm=arm, task=task, unit=unit, seed=seed, condition="none",
-        episodes_to_first_success=episodes_to_first_success(passes), episodes_to_sustained_success=sustained,
-        sustain_tests=k, episodes_run=episodes if sustained is None else passes[-1][0],
-        human_episodes=0, success_in_human_phase=False, tests=tests, source=FROM_BASELINE,
-    )  # fmt: skip
+        arm=arm,
+        task=task,
+        unit=unit,
+        seed=seed,
+        condition="none",
+        episodes_to_first_success=episodes_to_first_success(passes),
+        episodes_to_sustained_success=sustained,
+        sustain_tests=k,
+        episodes_run=episodes if sustained is None else passes[-1][0],
+        human_episodes=0,
+        success_in_human_phase=False,
+        tests=tests,
+        source=FROM_BASELINE,
+    )

@@ -248,12 +248,21 @@ def run_arm(job: ArmJob, on_episode: Callable[[int], None] | None = None) -> Arm
             break
     first, sustained = episodes_to_first_success(passes), episodes_to_sustained_success(passes, k)
     outcome = ArmOutcome(
-        arm=job.arm, task=job.task, unit=job.unit, seed=job.seed, condition=job.condition,
-        episodes_to_first_success=first, episodes_to_sustained_success=sustained, sustain_tests=k,
-        episodes_run=episode, human_episodes=human_eps,
-        success_in_human_phase=first is not None and first <= human_eps, tests=tests,
-        diagnostics=[dataclasses.asdict(d) for d in model.update_log], seconds=time.perf_counter() - t0,
-    )  # fmt: skip
+        arm=job.arm,
+        task=job.task,
+        unit=job.unit,
+        seed=job.seed,
+        condition=job.condition,
+        episodes_to_first_success=first,
+        episodes_to_sustained_success=sustained,
+        sustain_tests=k,
+        episodes_run=episode,
+        human_episodes=human_eps,
+        success_in_human_phase=first is not None and first <= human_eps,
+        tests=tests,
+        diagnostics=[dataclasses.asdict(d) for d in model.update_log],
+        seconds=time.perf_counter() - t0,
+    )
     if curve is not None:
         curve.finish(outcome)
     return outcome

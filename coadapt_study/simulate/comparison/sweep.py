@@ -11,11 +11,11 @@ set aside and run again). Then it writes, into ``<out>``:
   ``comparison.csv``;
 - ``sweep_stats.csv``: per endpoint (``endpoint`` column: ``episodes_to_first_success`` and
   ``episodes_to_sustained_success``, :mod:`coadapt_study.learning.success`), cell, task and arm, its
-  Kaplan-Meier median and the ratio to ``ppo_only``'s with a paired bootstrap 95 % CI
+  Kaplan-Meier median and the ratio to the reference arm's with a paired bootstrap 95 % CI
   (:func:`coadapt_study.analysis.comparison.ratio_to_reference`);
 - ``figures/``: per endpoint, the ratio per cell, a line plot for one grid key and heat maps for two
   (PDF + PNG; the file names start ``sweep_first_`` or ``sweep_sustained_``);
-- ``sweep.md``: in plain words, per task and arm, where it beats ``ppo_only``, where it does not, and
+- ``sweep.md``: in plain words, per task and arm, where it beats the reference arm, where it does not, and
   where the data cannot tell.
 """
 
@@ -36,6 +36,7 @@ from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_json_object
 from coadapt_study.simulate.comparison.compare import SETTINGS_FILE as COMPARISON_SETTINGS
 from coadapt_study.simulate.comparison.compare import (
+    ArmRunOptions,
     ComparisonOptions,
     check_options,
     claim,
@@ -55,22 +56,11 @@ SETTINGS_FILE, CELLS_DIR = "sweep.json", "cells"
 SWEEP_FILE, STATS_FILE, WORDS_FILE, FIGURES_DIR = "sweep.csv", "sweep_stats.csv", "sweep.md", "figures"
 
 
-@dataclass(frozen=True)
-class SweepOptions:
-    """What ``coadapt sweep`` was asked to do (``grid``: the ``--grid`` items; ``sets``: ``--set``)."""
+@dataclass(frozen=True, kw_only=True)
+class SweepOptions(ArmRunOptions):
+    """What ``coadapt sweep`` was asked to do: the shared options and the ``--grid`` items."""
 
     grid: tuple[str, ...]
-    tasks: tuple[int, ...]
-    arms: tuple[str, ...]
-    units: int
-    cap: int
-    out: Path
-    protocol_path: Path | None = None
-    sets: tuple[str, ...] = ()
-    cohort_seed: int = 0
-    workers: int = 2
-    ray: str | None = None
-    progress: bool = True
 
 
 @dataclass
@@ -98,19 +88,31 @@ def prepare(opts: SweepOptions) -> tuple[ProtocolSource, tuple[GridAxis, ...], l
 def _comparison(opts: SweepOptions, cell: Cell) -> ComparisonOptions:
     """The comparison of one cell."""
     return ComparisonOptions(
-        tasks=opts.tasks, arms=opts.arms, units=opts.units, cap=opts.cap, cohort_seed=opts.cohort_seed,
-        out=Path(opts.out) / CELLS_DIR / cell.id, workers=opts.workers, ray=opts.ray, progress=False,
-    )  # fmt: skip
+        tasks=opts.tasks,
+        arms=opts.arms,
+        units=opts.units,
+        cap=opts.cap,
+        cohort_seed=opts.cohort_seed,
+        out=Path(opts.out) / CELLS_DIR / cell.id,
+        workers=opts.workers,
+        ray=opts.ray,
+        progress=False,
+    )
 
 
 def sweep_settings(opts: SweepOptions, base: ProtocolSource, axes: tuple[GridAxis, ...]) -> dict:
     """What ``sweep.json`` records: the grid, the settings and the protocol (a rerun must repeat them)."""
     return {
-        "grid": [[a.key, list(a.texts)] for a in axes], "tasks": list(opts.tasks), "arms": list(opts.arms),
-        "units": opts.units, "cap": opts.cap, "cohort_seed": opts.cohort_seed,
-        "protocol": str(base.path), "sets": base.override_texts,
+        "grid": [[a.key, list(a.texts)] for a in axes],
+        "tasks": list(opts.tasks),
+        "arms": list(opts.arms),
+        "units": opts.units,
+        "cap": opts.cap,
+        "cohort_seed": opts.cohort_seed,
+        "protocol": str(base.path),
+        "sets": base.override_texts,
         "protocol_values_sha256": protocol_digest(base.load()),
-    }  # fmt: skip
+    }
 
 
 def run_sweep(opts: SweepOptions) -> SweepResult:
@@ -186,9 +188,12 @@ def write_sweep(
     files.append(out / STATS_FILE)
     for endpoint, table in per_endpoint.items():
         files += sweep_figures(
-            table.drop(columns=["cell"]), out / FIGURES_DIR, keys=[a.key for a in axes],
-            stem=f"sweep_{ENDPOINT_SLUGS[endpoint]}", caption=figure_caption(result, frame, endpoint),
-        )  # fmt: skip
+            table.drop(columns=["cell"]),
+            out / FIGURES_DIR,
+            keys=[a.key for a in axes],
+            stem=f"sweep_{ENDPOINT_SLUGS[endpoint]}",
+            caption=figure_caption(result, frame, endpoint),
+        )
     atomic_write_text(out / WORDS_FILE, sweep_markdown(ratios, axes), replace=True)  # derived: rewritten
     files.append(out / WORDS_FILE)
     return files
@@ -207,21 +212,32 @@ def figure_caption(result: SweepResult, frame: pd.DataFrame, endpoint: str) -> s
 
 
 def sweep_markdown(ratios: pd.DataFrame, axes: tuple[GridAxis, ...]) -> str:
-    """Per endpoint, task and arm: the cells where it needs fewer episodes than ``ppo_only`` (the ratio's
+    """Per endpoint, task and arm: the cells where it needs fewer episodes than the reference arm (the ratio's
     CI below 1), more (above 1), and where the data cannot tell (the CI crosses 1, or no median is
     reached). ``ratios``: the ``sweep_stats.csv`` table (with its ``endpoint`` column)."""
     grid = "; ".join(f"`{a.key}` = {', '.join(a.texts)}" for a in axes)
     lines = [
-        "# Sweep: where does the arm beat `ppo_only`?", "",
+        f"# Sweep: where does the arm beat `{REFERENCE_ARM}`?",
+        "",
         f"Grid: {grid}. In each cell every arm trained the same paired units (a participant and a PPO seed);",
-        "the ratio is the arm's Kaplan-Meier median episodes to success over `ppo_only`'s, with a paired",
+        f"the ratio is the arm's Kaplan-Meier median episodes to success over `{REFERENCE_ARM}`'s, "
+        "with a paired",
         "bootstrap 95 % CI; below 1 the arm needs fewer episodes. `sweep_stats.csv` has every number.",
-        "Each endpoint has its own section and every number in it is of that endpoint.", "",
-    ]  # fmt: skip
+        "Each endpoint has its own section and every number in it is of that endpoint.",
+        "",
+    ]
     for endpoint in dict.fromkeys(ratios["endpoint"]):
         lines += [f"## `{endpoint}`: {endpoint_words(endpoint)}", ""]
         lines += _endpoint_lines(ratios[ratios["endpoint"] == endpoint])
     return "\n".join(lines)
+
+
+#: The three verdicts of a ratio and how ``sweep.md`` words them.
+_VERDICT_WORDS = (
+    ("faster", f"beats `{REFERENCE_ARM}`"),
+    ("slower", f"is slower than `{REFERENCE_ARM}`"),
+    ("cannot tell", f"cannot be told from `{REFERENCE_ARM}`"),
+)
 
 
 def _endpoint_lines(ratios: pd.DataFrame) -> list[str]:
@@ -234,8 +250,7 @@ def _endpoint_lines(ratios: pd.DataFrame) -> list[str]:
         for arm in dict.fromkeys(at_task["arm"]):
             rows = at_task[at_task["arm"] == arm]
             parts = []
-            for verdict, words in (("faster", "beats `ppo_only`"), ("slower", "is slower than `ppo_only`"),
-                                   ("cannot tell", "cannot be told from `ppo_only`")):  # fmt: skip
+            for verdict, words in _VERDICT_WORDS:
                 cells = [f"{r.cell} ({r.reported})" for r in rows.itertuples() if r.verdict == verdict]
                 if cells:
                     parts.append(f"{words} in {len(cells)} of {len(rows)} cells: " + "; ".join(cells))

@@ -25,9 +25,21 @@ from coadapt_study.simulate.comparison.run import ArmOutcome
 
 #: The columns of ``arms_detail.csv``.
 DETAIL_COLUMNS = (
-    "arm", "task", "unit", "seed", "condition", *ENDPOINTS, "sustain_tests", "success",
-    "success_in_human_phase", "human_episodes", "episodes_run", "best_test_ratio", "seconds", "source",
-)  # fmt: skip
+    "arm",
+    "task",
+    "unit",
+    "seed",
+    "condition",
+    *ENDPOINTS,
+    "sustain_tests",
+    "success",
+    "success_in_human_phase",
+    "human_episodes",
+    "episodes_run",
+    "best_test_ratio",
+    "seconds",
+    "source",
+)
 #: The file names of a comparison's tables.
 DETAIL_FILE, DIAGNOSTICS_FILE = "arms_detail.csv", ARM_DIAGNOSTICS_FILE
 
@@ -41,13 +53,23 @@ def ordered(outcomes: Iterable[ArmOutcome]) -> list[ArmOutcome]:
 def comparison_frame(outcomes: Sequence[ArmOutcome]) -> pd.DataFrame:
     """The rows of ``comparison.csv`` (an endpoint empty where the run did not reach it)."""
     frame = pd.DataFrame(
-        [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
-          "episodes_to_first_success": o.episodes_to_first_success,
-          "episodes_to_sustained_success": o.episodes_to_sustained_success, "sustain_tests": o.sustain_tests,
-          "success": o.success, "episodes_run": o.episodes_run}
-         for o in ordered(outcomes)],
+        [
+            {
+                "arm": o.arm,
+                "task": o.task,
+                "unit": o.unit,
+                "seed": o.seed,
+                "condition": o.condition,
+                "episodes_to_first_success": o.episodes_to_first_success,
+                "episodes_to_sustained_success": o.episodes_to_sustained_success,
+                "sustain_tests": o.sustain_tests,
+                "success": o.success,
+                "episodes_run": o.episodes_run,
+            }
+            for o in ordered(outcomes)
+        ],
         columns=list(COMPARISON_COLUMNS),
-    )  # fmt: skip
+    )
     return frame.astype(dict.fromkeys(ENDPOINTS, "Int64"))
 
 
@@ -58,15 +80,28 @@ def write_tables(outcomes: Sequence[ArmOutcome], out: Path) -> Path:
     path = out / COMPARISON_FILE
     _write_csv(comparison_frame(rows), path)
     detail = pd.DataFrame(
-        [{"arm": o.arm, "task": o.task, "unit": o.unit, "seed": o.seed, "condition": o.condition,
-          "episodes_to_first_success": o.episodes_to_first_success,
-          "episodes_to_sustained_success": o.episodes_to_sustained_success, "sustain_tests": o.sustain_tests,
-          "success": o.success,
-          "success_in_human_phase": o.success_in_human_phase, "human_episodes": o.human_episodes,
-          "episodes_run": o.episodes_run, "best_test_ratio": min((r for _, r in o.tests), default=None),
-          "seconds": round(o.seconds, 1), "source": o.source} for o in rows],
+        [
+            {
+                "arm": o.arm,
+                "task": o.task,
+                "unit": o.unit,
+                "seed": o.seed,
+                "condition": o.condition,
+                "episodes_to_first_success": o.episodes_to_first_success,
+                "episodes_to_sustained_success": o.episodes_to_sustained_success,
+                "sustain_tests": o.sustain_tests,
+                "success": o.success,
+                "success_in_human_phase": o.success_in_human_phase,
+                "human_episodes": o.human_episodes,
+                "episodes_run": o.episodes_run,
+                "best_test_ratio": min((r for _, r in o.tests), default=None),
+                "seconds": round(o.seconds, 1),
+                "source": o.source,
+            }
+            for o in rows
+        ],
         columns=list(DETAIL_COLUMNS),
-    )  # fmt: skip
+    )
     detail = detail.astype(dict.fromkeys(ENDPOINTS, "Int64"))
     _write_csv(detail, out / DETAIL_FILE)
     diag = [{"arm": o.arm, "task": o.task, "unit": o.unit, **d} for o in rows for d in o.diagnostics]

@@ -1,4 +1,4 @@
-"""The ablation arms: the table, each arm's rule, paired planning, one short run of every arm, the files."""
+"""The ablation arms: each arm's rule, paired planning, one short run of every arm, the files."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ import dataclasses
 import pandas as pd
 import pytest
 
-from coadapt_study.arms import ARM_SPECS, ARMS, arm_names_help, parse_arms
-from coadapt_study.errors import ProtocolError
+from coadapt_study.arms import ARMS
 from coadapt_study.ppo.diagnostics import UPDATE_DIAGNOSTICS_FILE
 from coadapt_study.ppo.evaluation import count_test_episodes, is_test_episode
 from coadapt_study.protocol.source import ProtocolSource
@@ -38,17 +37,6 @@ def test_the_scripted_teacher_fades_linearly_to_nothing_over_the_human_phase():
     presses = [teacher_press_n(k, 10, 100.0) for k in range(1, 13)]
     assert presses[:10] == pytest.approx([100, 90, 80, 70, 60, 50, 40, 30, 20, 10])
     assert presses[10:] == [0.0, 0.0]
-
-
-def test_arms_option_parses_names_all_and_none_in_table_order_and_rejects_unknown_ones():
-    assert parse_arms("all") == tuple(ARMS) and parse_arms("none") == ()
-    assert parse_arms("dapg, ppo_only,dapg") == ("ppo_only", "dapg")
-    with pytest.raises(ProtocolError, match=r"bogus.*valid: ppo_only"):
-        parse_arms("ppo_only,bogus")
-    for empty in ("", " , "):
-        with pytest.raises(ProtocolError, match=r"names no arm; valid: ppo_only"):
-            parse_arms(empty)
-    assert all(f"{a.name}: {a.summary}" in arm_names_help() for a in ARM_SPECS)
 
 
 def test_each_arm_learns_by_its_own_rule(protocol):
