@@ -28,6 +28,7 @@ from coadapt_study.cli import (
     invite,
     power,
     protocol,
+    regime,
     results,
     retrain,
     run,
@@ -73,6 +74,7 @@ def build_app() -> typer.Typer:
     simulate.register(app)
     compare.register(app)
     sweep.register(app)
+    regime.register(app)
     protocol.register(app)
     baseline.register(app)
     bench.register(app)

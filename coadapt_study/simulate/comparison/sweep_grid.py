@@ -1,7 +1,7 @@
 """The grid of ``coadapt sweep``: ``--grid KEY=V1,V2,...`` axes, their cells and each cell's protocol.
 
 A key is the dotted path of a protocol field (as ``--set``), or the derived ``regime.human_share``
-(:mod:`coadapt_study.learning.human_share`): the share of the force the untrained mean action lacks that
+(:mod:`coadapt_study.regime.human_share`): the share of the force the untrained mean action lacks that
 the human's full press supplies, which sets each task's ``z_offset_m`` (and the controller's error bound
 where it must follow); the values it resolves to are written into the cell's protocol as overrides. A
 cell is one combination of the axes' values. Its protocol is the sweep's protocol with the sweep's
@@ -20,12 +20,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from coadapt_study.errors import ProtocolError, shown
-from coadapt_study.learning.human_share import KEY as HUMAN_SHARE
-from coadapt_study.learning.human_share import apply_human_share
 from coadapt_study.protocol.files import parse_yaml
 from coadapt_study.protocol.overrides import parse_override
 from coadapt_study.protocol.schema import Protocol
 from coadapt_study.protocol.source import ProtocolSource
+from coadapt_study.regime.human_share import KEY as HUMAN_SHARE
+from coadapt_study.regime.human_share import apply_human_share
 
 #: Grid keys that are not protocol fields but are resolved to protocol fields per cell.
 DERIVED_KEYS = (HUMAN_SHARE,)

@@ -95,7 +95,7 @@ def test_each_cell_is_the_protocol_with_its_values_written_in():
 
 
 def test_the_human_share_axis_writes_the_geometry_it_resolves_to_into_the_cells_protocol():
-    from coadapt_study.learning.human_share import human_share
+    from coadapt_study.regime.human_share import human_share
 
     (cell,) = plan_cells(ProtocolSource.of(None), parse_grid(["regime.human_share=0.5"]), [1])
     assert any(d.startswith("tasks.task1.z_offset_m=") for d in cell.derived)

@@ -9,7 +9,7 @@ import pytest
 
 from coadapt_study.errors import ProtocolError
 from coadapt_study.learning.held_action import held_contact, untrained_mean
-from coadapt_study.learning.human_share import (
+from coadapt_study.regime.human_share import (
     ERROR_MARGIN_M,
     apply_human_share,
     human_share,

@@ -1,10 +1,10 @@
 """The derived difficulty axis ``regime.human_share``: how much of the missing force the human can add.
 
 Definition (docs/regime.md, "The human's share"). Hold the untrained policy's mean stiffness ``k_u`` (the
-middle of ``stiffness_z``) and find, with held-action episodes (:mod:`.held_action`), the press ``P*`` at
-which the contact force settles on the task's reference force. The untrained mean press ``P_u`` (the
-middle of ``press_force_n``) falls ``P* − P_u`` newtons short; the human's full press adds
-``H = human.device.force_max_n``. The share is
+middle of ``stiffness_z``) and find, with held-action episodes
+(:mod:`coadapt_study.learning.held_action`), the press ``P*`` at which the contact force settles on the
+task's reference force. The untrained mean press ``P_u`` (the middle of ``press_force_n``) falls
+``P* − P_u`` newtons short; the human's full press adds ``H = human.device.force_max_n``. The share is
 
     human_share = H / (P* − P_u).
 
