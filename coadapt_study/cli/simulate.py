@@ -8,6 +8,7 @@ from typing import Annotated
 
 import typer
 
+from coadapt_study.arms import BASELINE_ARM, arm_names_help, parse_arms
 from coadapt_study.cli.common import (
     MAX_EPISODES,
     ProtocolOpt,
@@ -19,7 +20,6 @@ from coadapt_study.cli.common import (
     run_or_exit,
 )
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX
-from coadapt_study.simulate.arm_specs import arm_names_help, parse_arms
 
 
 def register(app: typer.Typer) -> None:
@@ -63,23 +63,32 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Sample a cohort, run every participant's protocol, the baselines and the retraining; analyse."""
         # imports torch and the analysis: --help stays fast
-        from coadapt_study.simulate.runner import (
+        from coadapt_study.simulate.cohort.runner import (
             SimulationOptions,
             simulate,
         )
 
         chosen = run_or_exit(lambda: parse_arms(arms))
         opts = SimulationOptions(
-            cohort=cohort, protocol_path=protocol, overrides=tuple(sets or ()), seed=seed, out=out,
-            workers=workers or os.cpu_count() or 1, ray=ray, baselines=baselines, arms=chosen, seeds=seeds,
-            baseline_episodes=baseline_episodes, tensorboard=tensorboard,
-        )  # fmt: skip
+            cohort=cohort,
+            protocol_path=protocol,
+            overrides=tuple(sets or ()),
+            seed=seed,
+            out=out,
+            workers=workers or os.cpu_count() or 1,
+            ray=ray,
+            baselines=baselines,
+            arms=chosen,
+            seeds=seeds,
+            baseline_episodes=baseline_episodes,
+            tensorboard=tensorboard,
+        )
         result = run_locked(out, lambda: simulate(opts))
         ok = [r for r in result.results if r.ok]
         typer.echo(f"{len(ok)}/{len(result.results)} jobs finished; data in {result.out}")
         if result.arms_from_baselines:
             n = len(result.arms_from_baselines)
-            typer.echo(f"{n} ppo_only arm runs read from the finished baselines (not trained again)")
+            typer.echo(f"{n} {BASELINE_ARM} arm runs read from the finished baselines (not trained again)")
         for r in result.failed:
             typer.echo(f"FAILED {r.name}: {r.error}", err=True)
         if result.report is not None:

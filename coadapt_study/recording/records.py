@@ -425,7 +425,7 @@ ARM_CURVE_FIELDS: tuple[Column, ...] = (
         "f_human_mean_n",
         "number",
         "N",
-        "mean human z press over the episode (0 outside the human phase and in the ppo_only arm)",
+        "mean human z press over the episode (0 outside the human phase and in an arm without a pusher)",
     ),
 )
 ARM_CURVE_COLUMNS: list[str] = [c.name for c in ARM_CURVE_FIELDS]

@@ -1,10 +1,10 @@
 """The derived difficulty axis ``regime.human_share``: how much of the missing force the human can add.
 
 Definition (docs/regime.md, "The human's share"). Hold the untrained policy's mean stiffness ``k_u`` (the
-middle of ``stiffness_z``) and find, with held-action episodes (:mod:`.held_action`), the press ``P*`` at
-which the contact force settles on the task's reference force. The untrained mean press ``P_u`` (the
-middle of ``press_force_n``) falls ``P* − P_u`` newtons short; the human's full press adds
-``H = human.device.force_max_n``. The share is
+middle of ``stiffness_z``) and find, with held-action episodes
+(:mod:`coadapt_study.learning.held_action`), the press ``P*`` at which the contact force settles on the
+task's reference force. The untrained mean press ``P_u`` (the middle of ``press_force_n``) falls
+``P* − P_u`` newtons short; the human's full press adds ``H = human.device.force_max_n``. The share is
 
     human_share = H / (P* − P_u).
 
@@ -149,9 +149,17 @@ def measure_share(protocol: Protocol, task: int, guess_n: float | None = None) -
     h = protocol.human.device.force_max_n
     share = h / (p_star - p_u) if p_star > p_u else math.inf
     return ShareMeasurement(
-        task, share, p_star, p_u, k_u, h, protocol.tasks.get(task).reference_force_n,
-        protocol.tasks.get(task).z_offset_m, probes[-1].spring_gradient_n_per_m, tuple(probes),
-    )  # fmt: skip
+        task,
+        share,
+        p_star,
+        p_u,
+        k_u,
+        h,
+        protocol.tasks.get(task).reference_force_n,
+        protocol.tasks.get(task).z_offset_m,
+        probes[-1].spring_gradient_n_per_m,
+        tuple(probes),
+    )
 
 
 def human_share(protocol: Protocol, task: int) -> float:
