@@ -10,7 +10,7 @@ theme:
     - navigation.sections
     - content.code.copy
 hooks:
-  - coadapt_study/docsite/hooks.py  # the protocol and data references and the API pages, from the code
+  - coadapt_study/docsite/hooks.py  # the protocol, data, CLI and device references and the API pages, from the code
 plugins:
   - search
   - mkdocstrings:
@@ -51,6 +51,7 @@ nav:
       - Protocol: reference/protocol.md
       - Data: reference/data.md
       - Command line: reference/cli.md
+      - Devices: reference/devices.md
   - Benchmarks: benchmarks.md
   - Architecture: architecture.md
   - API reference: api/index.md  # expanded into one page per package by the hook

@@ -3,11 +3,14 @@ its layer table is the real import graph (each package imports only packages of 
 
 from __future__ import annotations
 
+import importlib
 import re
 from pathlib import Path
 
 import pytest
 
+from coadapt_study.human.devices import SHARED_MODULES
+from coadapt_study.human.devices.kind import DeviceKind
 from tests.support.imports import PACKAGE, absolute_imports
 
 REPO = Path(__file__).resolve().parents[1]
@@ -96,6 +99,39 @@ def documented_files() -> set[str]:
     }
 
 
+#: Packages whose modules the map lists by a rule, not one by one: ``{rule as the map writes it: folder}``.
+#: A module the rule covers is one the map does not name; :func:`breaks_device_rule` says what it must be.
+MAP_RULES: dict[str, str] = {"`human/devices/*.py`": "human/devices"}
+
+
+def breaks_device_rule(path: Path) -> str | None:
+    """Why ``human/devices/<name>.py``, not named in the map, breaks its rule (None: it keeps it).
+
+    The rule: such a module is one device kind (it declares ``KIND``, a :class:`DeviceKind`) with a
+    docstring (the docs site's device page shows it); the shared modules are named in the map.
+    """
+    if path.stem in SHARED_MODULES:
+        return f"{path.name} is a shared module of human/devices/, so the map names it"
+    module = importlib.import_module(f"coadapt_study.human.devices.{path.stem}")
+    if not isinstance(getattr(module, "KIND", None), DeviceKind):
+        return f"{path.name} declares no KIND (a DeviceKind): name it in the map and in SHARED_MODULES"
+    if not (module.__doc__ or "").strip():
+        return f"{path.name} has no docstring for the device page"
+    return None
+
+
+def covered_by_rules(page: str, listed: set[str]) -> dict[str, str | None]:
+    """``{module: why it breaks its rule, or None}`` for every module a rule of the map covers."""
+    covered: dict[str, str | None] = {}
+    for rule, folder in MAP_RULES.items():
+        assert rule in section(page, "Module map"), f"the module map has no rule {rule}"
+        for path in sorted((PACKAGE / folder).glob("*.py")):
+            name = str(path.relative_to(PACKAGE))
+            if name not in listed and path.name != "__init__.py":
+                covered[name] = breaks_device_rule(path)
+    return covered
+
+
 @pytest.fixture(scope="module")
 def page() -> str:
     return PAGE.read_text(encoding="utf-8")
@@ -103,7 +139,28 @@ def page() -> str:
 
 def test_the_module_map_lists_every_module_of_the_package(page):
     listed = set(_MODULE.findall(section(page, "Module map")))
-    assert sorted(documented_files() - listed) == []
+    assert sorted(documented_files() - listed - set(covered_by_rules(page, listed))) == []
+
+
+def test_every_module_a_map_rule_covers_keeps_the_rule(page):
+    listed = set(_MODULE.findall(section(page, "Module map")))
+    covered = covered_by_rules(page, listed)
+    assert covered, "the device rule covers no module"
+    assert {name: why for name, why in covered.items() if why} == {}
+
+
+def test_the_map_names_every_shared_module_of_the_device_package(page):
+    listed = set(_MODULE.findall(section(page, "Module map")))
+    named = {Path(p).stem for p in listed if p.startswith("human/devices/") and not p.endswith("__init__.py")}
+    assert named == set(SHARED_MODULES)
+
+
+def test_the_device_rule_refuses_a_shared_module_or_one_without_a_kind(monkeypatch):
+    devices = PACKAGE / "human" / "devices"
+    assert breaks_device_rule(devices / "keyboard.py") is None
+    assert "shared module" in (breaks_device_rule(devices / "base.py") or "")
+    monkeypatch.setattr(f"{__name__}.SHARED_MODULES", frozenset())
+    assert "declares no KIND" in (breaks_device_rule(devices / "base.py") or "")
 
 
 def test_every_module_the_map_lists_exists(page):

@@ -1,6 +1,6 @@
 """The mkdocs hook that adds the generated pages to the site (``hooks:`` in ``mkdocs.yml``).
 
-The protocol, data and command-line references and the API pages are built from the code at every
+The protocol, data, command-line and device references and the API pages are built from the code at every
 ``mkdocs build``; none is a file in ``docs/``. The API section of the nav lists the subpackages found.
 """
 
@@ -13,6 +13,7 @@ from mkdocs.structure.files import File, Files
 from coadapt_study.docsite.api_pages import index_page, package_page, page_path, subpackages
 from coadapt_study.docsite.cli_page import cli_page
 from coadapt_study.docsite.data_page import data_page
+from coadapt_study.docsite.devices_page import devices_page
 from coadapt_study.docsite.protocol_page import protocol_page
 
 
@@ -22,6 +23,7 @@ def generated_pages() -> dict[str, str]:
         "reference/protocol.md": protocol_page(),
         "reference/data.md": data_page(),
         "reference/cli.md": cli_page(),
+        "reference/devices.md": devices_page(),
         "api/index.md": index_page(),
     }
     pages |= {page_path(p): package_page(p) for p in subpackages()}

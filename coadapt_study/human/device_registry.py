@@ -1,9 +1,13 @@
-"""The ``--device`` grammar: one table of device kinds, the parser built on it, and its texts for people.
+"""The ``--device`` grammar: the device kinds collected from :mod:`coadapt_study.human.devices`, the parser
+built on them, and their texts for people.
 
-Every place that names a device spec reads :data:`DEVICE_KINDS`: :func:`make_device` (the only parser),
-its error message (the valid specs), the ``--help`` of every command taking ``--device``
-(:func:`device_option_help`) and the README's device table (:func:`device_table_markdown`; a test holds
-the README to it). Adding a device is one :class:`DeviceKind` row here.
+Each device kind module of that package declares its :class:`~coadapt_study.human.devices.kind.DeviceKind`
+as ``KIND`` beside its device class; :func:`collect_kinds` imports every module of the package that is not
+one of its ``SHARED_MODULES`` (pkgutil, in name order) and takes its ``KIND``. Every place that names a
+device spec reads the result, :data:`DEVICE_KINDS`: :func:`make_device` (the only parser), its error
+message (the valid specs), the ``--help`` of every command taking ``--device`` (:func:`device_option_help`),
+``coadapt devices --kinds`` (:func:`device_table_text`) and the docs site's device page
+(:func:`device_table_markdown`). Adding a device is its module in that package.
 
 A spec is the kind's name, then ``:`` and its argument when it takes one (``scripted:PATH.csv``,
 ``synthetic:average:7``). Names are matched case-insensitively, the longest first, so
@@ -12,136 +16,60 @@ A spec is the kind's name, then ``:`` and its argument when it takes one (``scri
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-from enum import StrEnum
+import importlib
+import pkgutil
+from types import ModuleType
 
 from coadapt_study.errors import DeviceError
+from coadapt_study.human import devices
 from coadapt_study.human.devices.base import HumanDevice
-from coadapt_study.human.devices.dualshock import DualShockDevice
-from coadapt_study.human.devices.keyboard import KeyboardDevice
-from coadapt_study.human.devices.scripted import ScriptedDevice
-from coadapt_study.human.devices.web import WebDevice
+from coadapt_study.human.devices.kind import Argument, DeviceKind
 from coadapt_study.protocol.human import DeviceConfig
 
-#: ``factory(argument, cfg, tick_s)``: the (not yet opened) device; ``argument`` is the text after the
-#: kind's name and its ``:`` ("" when there is none); ``tick_s`` is None only for kinds not needing it.
-DeviceFactory = Callable[[str, DeviceConfig, float | None], HumanDevice]
+
+def kind_modules(package: ModuleType = devices) -> list[ModuleType]:
+    """Every module of ``package`` that is a device kind (not one of its ``SHARED_MODULES``), by name."""
+    names = sorted(info.name for info in pkgutil.iter_modules(package.__path__))
+    shared: frozenset[str] = getattr(package, "SHARED_MODULES", frozenset())
+    return [importlib.import_module(f"{package.__name__}.{name}") for name in names if name not in shared]
 
 
-class Argument(StrEnum):
-    """Whether a kind's name is followed by ``:ARGUMENT``."""
+def collect_kinds(package: ModuleType = devices) -> tuple[DeviceKind, ...]:
+    """The ``KIND`` of every device kind module of ``package``, ordered by the kind's name.
 
-    NONE = "none"
-    OPTIONAL = "optional"
-    REQUIRED = "required"
-
-
-@dataclass(frozen=True, slots=True)
-class DeviceKind:
-    """One kind of ``--device`` spec.
-
-    Attributes:
-        name: the spec's head, one or more ``:``-separated words (``synthetic:cohort``), lower case.
-        grammar: the whole spec as users write it, with its argument in capitals (``scripted:PATH.csv``).
-        argument: whether ``:ARGUMENT`` follows the name.
-        description: one line: what the device is.
-        needs: one line: what it needs to run (hardware, a file, the agent tick).
-        needs_tick: its time advances one agent tick per read, so the factory needs ``tick_s``.
-        factory: builds the device from the argument (see :data:`DeviceFactory`).
+    Raises:
+        DeviceError: a kind module declares no ``KIND`` (a :class:`DeviceKind`), or two declare one name.
     """
-
-    name: str
-    grammar: str
-    argument: Argument
-    description: str
-    needs: str
-    needs_tick: bool
-    factory: DeviceFactory
-
-
-DEVICE_KINDS: tuple[DeviceKind, ...] = (
-    DeviceKind(
-        name="ps4",
-        grammar="ps4",
-        argument=Argument.NONE,
-        description="a DualShock 4 pad (pygame/SDL): the right stick presses, the pad rumbles",
-        needs="the pad over USB or Bluetooth (`coadapt devices` lists what SDL sees)",
-        needs_tick=False,
-        factory=lambda _arg, cfg, _tick: DualShockDevice(cfg.dualshock, cfg.force_max_n),
-    ),
-    DeviceKind(
-        name="keyboard",
-        grammar="keyboard",
-        argument=Argument.NONE,
-        description="the keyboard: hold up/down to ramp the press force; keys for confirm, end early, pause",
-        needs="the participant window (keys arrive through it); no rumble",
-        needs_tick=False,
-        factory=lambda _arg, cfg, _tick: KeyboardDevice(cfg.keyboard, cfg.force_max_n),
-    ),
-    DeviceKind(
-        name="web",
-        grammar="web",
-        argument=Argument.NONE,
-        description="the participant's own pad in their browser (Gamepad API; rumble by `playEffect`)",
-        needs="`coadapt serve`, which opens it for a participant's link",
-        needs_tick=False,
-        factory=lambda _arg, cfg, _tick: WebDevice(cfg),
-    ),
-    DeviceKind(
-        name="scripted",
-        grammar="scripted:PATH.csv",
-        argument=Argument.REQUIRED,
-        description="press forces replayed from a file (`t_s,force_n` rows, N)",
-        needs="the CSV file; advances one agent tick per read",
-        needs_tick=True,
-        factory=lambda arg, cfg, tick: ScriptedDevice(arg, cfg.force_max_n, _tick(tick)),
-    ),
-    DeviceKind(
-        name="synthetic",
-        grammar="synthetic[:PERSONA[:SEED]]",
-        argument=Argument.OPTIONAL,
-        description="the synthetic participant: a persona of `protocols/personas.yaml` "
-        "(default: its `default`), seed 0",
-        needs="nothing outside the process; as fast as the CPU allows",
-        needs_tick=True,
-        factory=lambda arg, cfg, tick: _synthetic(arg, cfg, tick),
-    ),
-    DeviceKind(
-        name="synthetic:cohort",
-        grammar="synthetic:cohort:SEED:INDEX",
-        argument=Argument.REQUIRED,
-        description="participant INDEX (from 0) of the synthetic cohort sampled with SEED, "
-        "as `coadapt simulate` draws it",
-        needs="nothing outside the process; as fast as the CPU allows",
-        needs_tick=True,
-        factory=lambda arg, cfg, tick: _cohort(arg, cfg, tick),
-    ),
-)
+    kinds: dict[str, DeviceKind] = {}
+    for module in kind_modules(package):
+        kind = getattr(module, "KIND", None)
+        if not isinstance(kind, DeviceKind):
+            raise DeviceError(
+                f"{module.__name__} declares no KIND (a DeviceKind) and is not one of SHARED_MODULES"
+            )
+        if kind.name in kinds:
+            raise DeviceError(f"{module.__name__}: device kind {kind.name!r} is declared twice")
+        kinds[kind.name] = kind
+    return tuple(kinds[name] for name in sorted(kinds))
 
 
-def _synthetic(arg: str, cfg: DeviceConfig, tick_s: float | None) -> HumanDevice:
-    """``synthetic[:PERSONA[:SEED]]``."""
-    # imports the synthetic participant and the persona model: the CLI's --help, which shows
-    # this table, stays fast
-    from coadapt_study.human.synthetic import make_synthetic_device
+#: Every ``--device`` kind, from the device modules of :mod:`coadapt_study.human.devices`.
+DEVICE_KINDS: tuple[DeviceKind, ...] = collect_kinds()
 
-    return make_synthetic_device(arg, cfg, tick_s)
-
-
-def _cohort(arg: str, cfg: DeviceConfig, tick_s: float | None) -> HumanDevice:
-    """``synthetic:cohort:SEED:INDEX``."""
-    # imports the synthetic participant and the persona model: --help stays fast
-    from coadapt_study.human.cohort_device import make_cohort_device
-
-    return make_cohort_device(arg, cfg, tick_s)
-
-
-def _tick(tick_s: float | None) -> float:
-    """The agent tick of a kind that needs one (:func:`make_device` refuses a missing one first)."""
-    if tick_s is None:
-        raise DeviceError("this device needs tick_s (the agent tick period in s)")
-    return tick_s
+__all__ = [
+    "DEVICE_KINDS",
+    "Argument",
+    "DeviceKind",
+    "collect_kinds",
+    "device_option_help",
+    "device_table_markdown",
+    "device_table_text",
+    "kind_modules",
+    "make_device",
+    "open_device",
+    "parse_spec",
+    "valid_specs",
+]
 
 
 def valid_specs() -> str:
@@ -155,7 +83,7 @@ def device_option_help() -> str:
 
 
 def device_table_markdown() -> str:
-    """The device kinds as a Markdown table (the README's device table is this text)."""
+    """The device kinds as a Markdown table (the docs site's device page holds this text)."""
     rows = ["| `--device` | what it is | what it needs |", "|---|---|---|"]
     rows += [f"| `{kind.grammar}` | {kind.description} | {kind.needs} |" for kind in DEVICE_KINDS]
     return "\n".join(rows)

@@ -1,8 +1,10 @@
-"""The device registry: one table of ``--device`` kinds behind the parser, the errors, the help and README."""
+"""The device registry: the ``--device`` kinds collected from the device modules, behind the parser, the
+errors, the help and ``coadapt devices --kinds``."""
 
 from __future__ import annotations
 
-import re
+import pkgutil
+import sys
 from pathlib import Path
 
 import pytest
@@ -10,14 +12,18 @@ from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 from coadapt_study.errors import DeviceError
+from coadapt_study.human import devices
 from coadapt_study.human.device_registry import (
     DEVICE_KINDS,
+    collect_kinds,
     device_option_help,
     device_table_markdown,
+    kind_modules,
     make_device,
     parse_spec,
 )
-from coadapt_study.human.devices import DualShockDevice, KeyboardDevice, ScriptedDevice
+from coadapt_study.human.devices import SHARED_MODULES, DualShockDevice, KeyboardDevice, ScriptedDevice
+from coadapt_study.human.devices.kind import DeviceKind
 from coadapt_study.human.synthetic import SyntheticParticipant
 from coadapt_study.protocol.loader import shipped_protocol
 from coadapt_study.seeds import MAX_COHORT
@@ -26,11 +32,80 @@ README = Path(__file__).resolve().parents[2] / "README.md"
 DT = 0.02
 
 
-def test_readme_device_table_is_the_registrys() -> None:
+def test_every_module_of_the_devices_package_is_one_kind_or_a_shared_module() -> None:
+    names = {info.name for info in pkgutil.iter_modules(devices.__path__)}
+    assert names >= SHARED_MODULES
+    for name in sorted(names - SHARED_MODULES):
+        module = sys.modules.get(f"coadapt_study.human.devices.{name}")
+        assert module is not None, f"{name} was not collected"
+        assert isinstance(module.KIND, DeviceKind), name
+        assert (module.__doc__ or "").strip(), f"{name} has no docstring for the device page"
+    for name in SHARED_MODULES:
+        module = __import__(f"coadapt_study.human.devices.{name}", fromlist=["_"])
+        assert not hasattr(module, "KIND"), f"shared module {name} declares a KIND"
+    assert {m.KIND.name for m in kind_modules()} == {k.name for k in DEVICE_KINDS}
+    assert len(DEVICE_KINDS) == len(names - SHARED_MODULES)
+
+
+def _package(root: Path, name: str, modules: dict[str, str]) -> object:
+    """A package ``name`` under ``root`` holding ``modules`` (``{module name: source}``), imported."""
+    folder = root / name
+    folder.mkdir()
+    (folder / "__init__.py").write_text('SHARED_MODULES = frozenset({"helper"})\n', encoding="utf-8")
+    for module, source in modules.items():
+        (folder / f"{module}.py").write_text(source, encoding="utf-8")
+    sys.path.insert(0, str(root))
+    try:
+        return __import__(name)
+    finally:
+        sys.path.remove(str(root))
+
+
+KIND_SOURCE = """
+\"\"\"A {name} device.\"\"\"
+from coadapt_study.human.devices.kind import Argument, DeviceKind
+from coadapt_study.human.devices.scripted import ScriptedDevice
+KIND = DeviceKind(name="{name}", grammar="{name}", argument=Argument.NONE, description="d", needs="n",
+                  needs_tick=False, factory=lambda a, cfg, t: ScriptedDevice(lambda s: 1.0, 10.0, 0.02))
+"""
+
+
+def test_a_new_device_module_is_collected_in_name_order_and_shared_modules_are_not(tmp_path: Path) -> None:
+    package = _package(
+        tmp_path,
+        "devices_new_kind",
+        {
+            "zeta": KIND_SOURCE.format(name="zeta"),
+            "alpha": KIND_SOURCE.format(name="alpha"),
+            "helper": "X = 1\n",
+        },
+    )
+    assert [kind.name for kind in collect_kinds(package)] == ["alpha", "zeta"]
+    assert "devices_new_kind.helper" not in sys.modules
+
+
+def test_a_device_module_without_a_kind_is_refused_by_name(tmp_path: Path) -> None:
+    package = _package(tmp_path, "devices_no_kind", {"pedal": '"""A pedal."""\nX = 1\n'})
+    with pytest.raises(DeviceError, match=r"devices_no_kind\.pedal declares no KIND"):
+        collect_kinds(package)
+
+
+def test_two_modules_declaring_one_kind_name_are_refused(tmp_path: Path) -> None:
+    source = KIND_SOURCE.format(name="same")
+    package = _package(tmp_path, "devices_twice", {"one": source, "two": source})
+    with pytest.raises(DeviceError, match="declared twice"):
+        collect_kinds(package)
+
+
+def test_the_kinds_are_ordered_by_name() -> None:
+    assert [kind.name for kind in DEVICE_KINDS] == sorted(kind.name for kind in DEVICE_KINDS)
+
+
+def test_the_readme_points_to_the_generated_device_lists_and_copies_no_row() -> None:
     text = README.read_text(encoding="utf-8")
-    found = re.search(r"<!-- device table:[^\n]*-->\n(.*?)\n<!-- end of device table -->", text, flags=re.S)
-    assert found is not None, "README.md has no generated device table"
-    assert found.group(1) == device_table_markdown()
+    assert "coadapt devices --kinds" in text and "Reference › Devices" in text
+    rows = device_table_markdown().splitlines()[2:]
+    assert [row for row in rows if row in text] == []
 
 
 @pytest.mark.parametrize("command", ["run", "demo"])

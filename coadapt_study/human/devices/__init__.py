@@ -1,7 +1,9 @@
-"""The input devices of a person: the DualShock 4 pad, the keyboard, replayed force scripts.
+"""The input devices of a person: one module per ``--device`` kind (the DualShock 4 pad, the keyboard,
+the browser's pad, replayed force scripts, the synthetic participant), each declaring its ``KIND`` beside
+its device, and the modules they share (:data:`SHARED_MODULES`).
 
-Which spec opens which device (``--device``) is :mod:`coadapt_study.human.device_registry`; the synthetic
-participant is :mod:`coadapt_study.human.synthetic`.
+:mod:`coadapt_study.human.device_registry` collects the kinds from this package; the synthetic
+participant's model is :mod:`coadapt_study.human.synthetic`.
 """
 
 from __future__ import annotations
@@ -12,7 +14,13 @@ from coadapt_study.human.devices.keyboard import KeyboardDevice
 from coadapt_study.human.devices.scripted import ScriptedDevice, load_force_script
 from coadapt_study.human.devices.sdl_mapping import PadInfo, list_pads
 
+#: The modules of this package that are not a device kind: what the kinds share (the device base
+#: class, the kind record, the SDL pad mapping, the virtual pad for tests). Every other module of the
+#: package is one device kind and declares ``KIND``.
+SHARED_MODULES: frozenset[str] = frozenset({"base", "kind", "sdl_mapping", "virtual"})
+
 __all__ = [
+    "SHARED_MODULES",
     "DualShockDevice",
     "HumanCommand",
     "HumanDevice",

@@ -39,6 +39,7 @@ from coadapt_study.human.devices.base import (
     full_scale_n,
     pygame_with_events,
 )
+from coadapt_study.human.devices.kind import Argument, DeviceKind
 from coadapt_study.human.devices.sdl_mapping import (
     MenuLayout,
     PadLayout,
@@ -379,3 +380,15 @@ class DualShockDevice(HumanDevice):
         return HumanCommand(
             force_n=force, confirm=events["confirm"], end_early=events["end_early"], pause=events["pause"]
         )
+
+
+#: this module's ``--device`` kind (collected by :mod:`coadapt_study.human.device_registry`)
+KIND = DeviceKind(
+    name="ps4",
+    grammar="ps4",
+    argument=Argument.NONE,
+    description="a DualShock 4 pad (pygame/SDL): the right stick presses, the pad rumbles",
+    needs="the pad over USB or Bluetooth (`coadapt devices` lists what SDL sees)",
+    needs_tick=False,
+    factory=lambda _arg, cfg, _tick: DualShockDevice(cfg.dualshock, cfg.force_max_n),
+)

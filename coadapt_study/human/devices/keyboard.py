@@ -18,6 +18,7 @@ from typing import Any, Protocol
 
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice, full_scale_n, pygame_with_events
+from coadapt_study.human.devices.kind import Argument, DeviceKind
 from coadapt_study.protocol.human import KeyboardConfig
 
 #: Size (px) and title of the window opened when no display window exists yet.
@@ -124,3 +125,15 @@ class KeyboardDevice(HumanDevice):
 
     def _send_feedback(self, intensity: float) -> None:
         self.last_feedback = intensity
+
+
+#: this module's ``--device`` kind (collected by :mod:`coadapt_study.human.device_registry`)
+KIND = DeviceKind(
+    name="keyboard",
+    grammar="keyboard",
+    argument=Argument.NONE,
+    description="the keyboard: hold up/down to ramp the press force; keys for confirm, end early, pause",
+    needs="the participant window (keys arrive through it); no rumble",
+    needs_tick=False,
+    factory=lambda _arg, cfg, _tick: KeyboardDevice(cfg.keyboard, cfg.force_max_n),
+)

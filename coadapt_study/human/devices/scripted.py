@@ -30,6 +30,7 @@ from pathlib import Path
 
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice, full_scale_n
+from coadapt_study.human.devices.kind import Argument, DeviceKind, required_tick
 from coadapt_study.protocol.files import MAX_SCRIPT_BYTES, read_bounded_text
 
 REQUIRED_COLUMNS = ("t_s", "force_n")
@@ -173,3 +174,15 @@ class ScriptedDevice(HumanDevice):
 
     def _send_feedback(self, intensity: float) -> None:
         self.feedback_log.append(intensity)
+
+
+#: this module's ``--device`` kind (collected by :mod:`coadapt_study.human.device_registry`)
+KIND = DeviceKind(
+    name="scripted",
+    grammar="scripted:PATH.csv",
+    argument=Argument.REQUIRED,
+    description="press forces replayed from a file (`t_s,force_n` rows, N)",
+    needs="the CSV file; advances one agent tick per read",
+    needs_tick=True,
+    factory=lambda arg, cfg, tick: ScriptedDevice(arg, cfg.force_max_n, required_tick(tick)),
+)

@@ -33,6 +33,7 @@ from typing import Any
 from coadapt_study.errors import DeviceError
 from coadapt_study.human.devices.base import HumanCommand, HumanDevice, MenuEvent
 from coadapt_study.human.devices.dualshock import stick_to_force
+from coadapt_study.human.devices.kind import Argument, DeviceKind
 from coadapt_study.protocol.human import DeviceConfig
 
 #: Menu moves kept while no page reads them (a held key repeats; older moves are dropped).
@@ -230,3 +231,15 @@ class WebDevice(HumanDevice):
                 "intensity": intensity,
             }
         )
+
+
+#: this module's ``--device`` kind (collected by :mod:`coadapt_study.human.device_registry`)
+KIND = DeviceKind(
+    name="web",
+    grammar="web",
+    argument=Argument.NONE,
+    description="the participant's own pad in their browser (Gamepad API; rumble by `playEffect`)",
+    needs="`coadapt serve`, which opens it for a participant's link",
+    needs_tick=False,
+    factory=lambda _arg, cfg, _tick: WebDevice(cfg),
+)
