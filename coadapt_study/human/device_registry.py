@@ -58,8 +58,6 @@ DEVICE_KINDS: tuple[DeviceKind, ...] = collect_kinds()
 
 __all__ = [
     "DEVICE_KINDS",
-    "Argument",
-    "DeviceKind",
     "collect_kinds",
     "device_option_help",
     "device_table_markdown",
