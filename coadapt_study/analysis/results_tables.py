@@ -33,6 +33,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.analysis.comparison.rule_diagnostics import RULE_SUMMARY_FILE, summarise_rule_diagnostics
 from coadapt_study.analysis.force_trajectory import write_force_tables
 from coadapt_study.errors import AnalysisError
 from coadapt_study.recording.atomic import atomic_write_bytes, atomic_write_text, read_regular_bytes
@@ -224,7 +225,10 @@ def ship_results(
     """Copy the result tables and settings a command wrote into ``source`` to ``target``, with a
     ``README.md`` that records ``command``, the importance ``rule`` and the ``endpoint``; the files
     written. Where ``source`` holds its arm runs, ``forces.csv`` and ``ratchet.csv`` are computed from
-    their learning curves (:func:`coadapt_study.analysis.force_trajectory.write_force_tables`).
+    their learning curves (:func:`coadapt_study.analysis.force_trajectory.write_force_tables`), and where
+    it holds ``arm_diagnostics.csv`` (per cell, in a sweep), its per-arm summary ``rule_diagnostics.csv``
+    (3 significant digits)
+    (:func:`coadapt_study.analysis.comparison.rule_diagnostics.summarise_rule_diagnostics`).
 
     Raises:
         AnalysisError: ``source`` holds none of :data:`SHIPPED_TABLES`, an empty ``command``, ``rule`` or
@@ -245,6 +249,12 @@ def ship_results(
         atomic_write_bytes(target / path.name, read_regular_bytes(path), replace=True)
         written.append(target / path.name)
     written += write_force_tables(source, target)
+    summary = summarise_rule_diagnostics(source)
+    if summary is not None:
+        out = target / RULE_SUMMARY_FILE
+        # a summary for reading: 3 significant digits, as comparison.md prints it
+        atomic_write_text(out, summary.to_csv(index=False, float_format="%.3g"), replace=True)
+        written.append(out)
     readme = target / RESULT_README
     atomic_write_text(
         readme, _readme(target.name, command, rule, endpoint, [p.name for p in written]), replace=True

@@ -19,6 +19,8 @@ import pandas as pd
 
 #: The per-update table of a comparison's folder.
 ARM_DIAGNOSTICS_FILE = "arm_diagnostics.csv"
+#: The summary a shipped result keeps in place of the per-update table (which is megabytes).
+RULE_SUMMARY_FILE = "rule_diagnostics.csv"
 #: The summarised columns and their headings in ``comparison.md``.
 SUMMARY_COLUMNS: dict[str, str] = {
     "human_share": "human-moved share",
@@ -88,3 +90,21 @@ def rule_markdown(diagnostics: pd.DataFrame | None, task: int) -> list[str]:
         cells = [_cell(float(getattr(row, c))) for c in SUMMARY_COLUMNS]
         lines.append(f"| `{row.arm}` | {int(row.updates)} | " + " | ".join(cells) + " |")
     return [*lines, ""]
+
+
+def summarise_rule_diagnostics(source: Path) -> pd.DataFrame | None:
+    """:func:`rule_summary` of a comparison folder (columns ``task, arm, updates, ...``) or of a sweep
+    folder (every ``cells/<cell>/`` summarised, a first column ``cell``); None without diagnostics."""
+    source = Path(source)
+    frame = read_rule_diagnostics(source)
+    if frame is not None:
+        return rule_summary(frame)
+    parts = []
+    for cell in sorted(p for p in (source / "cells").glob("*") if p.is_dir()):
+        cell_frame = read_rule_diagnostics(cell)
+        if cell_frame is not None:
+            parts.append(rule_summary(cell_frame).assign(cell=cell.name))
+    if not parts:
+        return None
+    out = pd.concat(parts, ignore_index=True)
+    return out[["cell", *[c for c in out.columns if c != "cell"]]]

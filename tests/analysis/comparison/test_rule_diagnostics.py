@@ -5,15 +5,19 @@ from __future__ import annotations
 import math
 
 import pandas as pd
+import pytest
 
 from coadapt_study.analysis.comparison.report import comparison_markdown
 from coadapt_study.analysis.comparison.rule_diagnostics import (
     ARM_DIAGNOSTICS_FILE,
+    RULE_SUMMARY_FILE,
     SUMMARY_COLUMNS,
     read_rule_diagnostics,
     rule_markdown,
     rule_summary,
+    summarise_rule_diagnostics,
 )
+from coadapt_study.analysis.results_tables import ship_results
 
 
 def _updates(arm: str, human_ticks: list[int], r0_q50: list[float], task: int = 1) -> pd.DataFrame:
@@ -62,3 +66,28 @@ def test_the_table_is_read_from_the_comparisons_csv_or_is_absent(tmp_path):
 def test_a_table_written_before_a_column_existed_summarises_it_as_missing():
     frame = _updates("coadaptive", [10], [0.4]).drop(columns=["approx_kl_first_step"])
     assert math.isnan(rule_summary(frame).iloc[0]["approx_kl_first_step"])
+
+
+def test_a_shipped_comparison_or_sweep_keeps_the_summary_not_the_per_update_table(tmp_path):
+    compare, sweep = tmp_path / "cmp", tmp_path / "sw"
+    compare.mkdir()
+    _updates("coadaptive", [300, 100, 0], [0.5, 0.7, 0.1]).to_csv(compare / ARM_DIAGNOSTICS_FILE, index=False)
+    pd.DataFrame({"arm": ["ppo_only"], "task": [1]}).to_csv(compare / "comparison.csv", index=False)
+    for cell, q50 in (("a=1", [0.2, 0.4]), ("a=2", [0.8, 0.9])):
+        (sweep / "cells" / cell).mkdir(parents=True)
+        _updates("coadaptive", [5, 5], q50).to_csv(sweep / "cells" / cell / ARM_DIAGNOSTICS_FILE, index=False)
+    pd.DataFrame({"cell": ["a=1"], "arm": ["ppo_only"]}).to_csv(sweep / "sweep.csv", index=False)
+
+    assert summarise_rule_diagnostics(tmp_path / "none") is None
+    swept = summarise_rule_diagnostics(sweep)
+    assert list(swept.columns[:3]) == ["cell", "task", "arm"]
+    assert list(swept["cell"]) == ["a=1", "a=2"]
+    assert list(swept["r0_q50"]) == [pytest.approx(0.3), pytest.approx(0.85)]  # each cell's own median
+
+    written = ship_results(compare, tmp_path / "shipped", command="coadapt compare ...", rule="behaviour",
+                           endpoint="episodes_to_sustained_success")  # fmt: skip
+    names = [p.name for p in written]
+    assert RULE_SUMMARY_FILE in names and ARM_DIAGNOSTICS_FILE not in names
+    shipped = pd.read_csv(tmp_path / "shipped" / RULE_SUMMARY_FILE)
+    assert list(shipped["updates"]) == [2] and list(shipped["r0_q50"]) == [0.6]
+    assert RULE_SUMMARY_FILE in (tmp_path / "shipped" / "README.md").read_text()
