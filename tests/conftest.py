@@ -73,29 +73,3 @@ def virtual_pad(pygame_events: Any) -> Iterator[Any]:
     yield pad
     pad.detach()
     pygame_with_events().event.pump()  # the window of the session or demo closed the video subsystem
-
-
-#: Test modules of whole multi-process runs (simulations, sweeps, Ray, subprocess kill-and-resume,
-#: the browser), longest first. pytest-xdist's ``load`` schedule hands tests out in collection order, so
-#: these long tests, collected last by path, would leave one worker running them while the other idles;
-#: collected first, the short tests fill the gaps at the end.
-LONG_FIRST = (
-    "tests/simulate/",
-    "tests/study/session/test_kill_resume.py",
-    "tests/study/session/",
-    "tests/serve/",
-    "tests/analysis/test_analyze.py",
-    "tests/cli/test_bench.py",
-    "tests/study/test_retrain_and_analyze.py",
-)
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """Run the :data:`LONG_FIRST` modules first (a stable sort: the order within each group is kept, and
-    every xdist worker sorts the same collection the same way)."""
-
-    def rank(item: pytest.Item) -> int:
-        path = item.nodeid.split("::", 1)[0]
-        return next((i for i, prefix in enumerate(LONG_FIRST) if path.startswith(prefix)), len(LONG_FIRST))
-
-    items.sort(key=rank)
