@@ -45,7 +45,7 @@ import pandas as pd
 
 from coadapt_study.errors import AnalysisError
 from coadapt_study.recording.atomic import atomic_write_with
-from coadapt_study.recording.records import ARM_CURVE_FILE, ARM_RUNS_DIR, arm_run_dirname
+from coadapt_study.recording.records import ARM_CURVE_FILE, ARM_RUNS_DIR, SWEEP_CELLS_DIR, arm_run_dirname
 
 FORCES_FILE = "forces.csv"
 RATCHET_FILE = "ratchet.csv"
@@ -86,13 +86,13 @@ def arm_runs(source: Path) -> pd.DataFrame | None:
     """
     source = Path(source)
     for name, is_sweep in _SOURCES:
-        runs_dir = source / ("cells" if is_sweep else ARM_RUNS_DIR)
+        runs_dir = source / (SWEEP_CELLS_DIR if is_sweep else ARM_RUNS_DIR)
         if not (source / name).is_file() or not runs_dir.is_dir():
             continue
         table = pd.read_csv(source / name, dtype={"unit": str, "cell": str})
         keys = list(table.columns[: list(table.columns).index("arm")]) if is_sweep else []
         rows = table[[*keys, "task", "arm", "unit"]].copy()
-        base = [source / "cells" / str(c) for c in table["cell"]] if is_sweep else [source] * len(table)
+        base = [runs_dir / str(c) for c in table["cell"]] if is_sweep else [source] * len(table)
         rows["folder"] = [
             b / ARM_RUNS_DIR / arm_run_dirname(int(t), str(a), str(u))
             for b, t, a, u in zip(base, table["task"], table["arm"], table["unit"], strict=True)

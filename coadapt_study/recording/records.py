@@ -416,6 +416,8 @@ RUN_CURVE_COLUMNS: list[str] = [c.name for c in RUN_CURVE_FIELDS]
 # An arm run folder (``arms/T1-coadaptive-P03/``) holds ARM_CURVE_FILE, appended as each episode ends,
 # and ARM_OUTCOME_FILE, written last (an ArmOutcome): a folder without it is an unfinished run.
 ARM_RUNS_DIR = "arms"
+#: A sweep's folder of cells: ``<out>/cells/<cell>/`` is one comparison folder per cell of the grid.
+SWEEP_CELLS_DIR = "cells"
 ARM_CURVE_FILE = RUN_CURVE_FILE  # the same name, so that the progress bar counts its rows
 ARM_OUTCOME_FILE = "outcome.json"
 #: An arm's ``learning_curve.csv``: a run's columns plus the human's mean press of the episode.

@@ -17,6 +17,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.recording.records import SWEEP_CELLS_DIR
+
 #: The per-update table of a comparison's folder.
 ARM_DIAGNOSTICS_FILE = "arm_diagnostics.csv"
 #: The summary a shipped result keeps in place of the per-update table (which is megabytes).
@@ -100,7 +102,7 @@ def summarise_rule_diagnostics(source: Path) -> pd.DataFrame | None:
     if frame is not None:
         return rule_summary(frame)
     parts = []
-    for cell in sorted(p for p in (source / "cells").glob("*") if p.is_dir()):
+    for cell in sorted(p for p in (source / SWEEP_CELLS_DIR).glob("*") if p.is_dir()):
         cell_frame = read_rule_diagnostics(cell)
         if cell_frame is not None:
             parts.append(rule_summary(cell_frame).assign(cell=cell.name))

@@ -34,6 +34,7 @@ from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.atomic import atomic_write_text, atomic_write_with
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_json_object
+from coadapt_study.recording.records import SWEEP_CELLS_DIR
 from coadapt_study.simulate.comparison.compare import SETTINGS_FILE as COMPARISON_SETTINGS
 from coadapt_study.simulate.comparison.compare import (
     ArmRunOptions,
@@ -52,7 +53,7 @@ from coadapt_study.simulate.comparison.tables import comparison_frame
 from coadapt_study.simulate.jobs import JobResult
 from coadapt_study.simulate.progress import EpisodeProgress
 
-SETTINGS_FILE, CELLS_DIR = "sweep.json", "cells"
+SETTINGS_FILE, CELLS_DIR = "sweep.json", SWEEP_CELLS_DIR
 SWEEP_FILE, STATS_FILE, WORDS_FILE, FIGURES_DIR = "sweep.csv", "sweep_stats.csv", "sweep.md", "figures"
 
 
