@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from coadapt_study.analysis.comparison.runs import COMPARISON_FILE, SWEEP_FILE
 from coadapt_study.errors import AnalysisError
 from coadapt_study.recording.atomic import atomic_write_with
 from coadapt_study.recording.records import ARM_CURVE_FILE, ARM_RUNS_DIR, SWEEP_CELLS_DIR, arm_run_dirname
@@ -75,7 +76,7 @@ RATCHET_COLUMNS: tuple[str, ...] = (
     "overshoot_units",
     "ratchet_units",
 )
-_SOURCES = (("sweep.csv", True), ("comparison.csv", False))
+_SOURCES = ((SWEEP_FILE, True), (COMPARISON_FILE, False))
 
 
 def arm_runs(source: Path) -> pd.DataFrame | None:

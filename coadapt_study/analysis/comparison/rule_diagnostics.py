@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from coadapt_study.analysis.comparison.runs import SWEEP_FILE
 from coadapt_study.recording.records import SWEEP_CELLS_DIR
 
 #: The per-update table of a comparison's folder.
@@ -94,15 +95,33 @@ def rule_markdown(diagnostics: pd.DataFrame | None, task: int) -> list[str]:
     return [*lines, ""]
 
 
+def sweep_cell_folders(sweep: Path) -> list[Path]:
+    """The cell folders of sweep folder ``sweep``, in the order its ``sweep.csv`` lists the cells (the
+    grid's order: a folder name such as ``x=10`` sorts before ``x=9``), then any cell folder the table
+    does not name, by name."""
+    folders = {p.name: p for p in (Path(sweep) / SWEEP_CELLS_DIR).glob("*") if p.is_dir()}
+    table = Path(sweep) / SWEEP_FILE
+    listed: list[str] = []
+    if table.is_file():
+        try:
+            cells = pd.read_csv(table, usecols=["cell"], dtype=str, keep_default_na=False)["cell"]
+        except (ValueError, pd.errors.EmptyDataError):
+            cells = pd.Series([], dtype=str)
+        listed = [c for c in dict.fromkeys(cells) if c in folders]
+    rest = sorted(n for n in folders if n not in listed)
+    return [folders[n] for n in (*listed, *rest)]
+
+
 def summarise_rule_diagnostics(source: Path) -> pd.DataFrame | None:
     """:func:`rule_summary` of a comparison folder (columns ``task, arm, updates, ...``) or of a sweep
-    folder (every ``cells/<cell>/`` summarised, a first column ``cell``); None without diagnostics."""
+    folder (every ``cells/<cell>/`` summarised, a first column ``cell``, cells in the order of
+    :func:`sweep_cell_folders`); None without diagnostics."""
     source = Path(source)
     frame = read_rule_diagnostics(source)
     if frame is not None:
         return rule_summary(frame)
     parts = []
-    for cell in sorted(p for p in (source / SWEEP_CELLS_DIR).glob("*") if p.is_dir()):
+    for cell in sweep_cell_folders(source):
         cell_frame = read_rule_diagnostics(cell)
         if cell_frame is not None:
             parts.append(rule_summary(cell_frame).assign(cell=cell.name))

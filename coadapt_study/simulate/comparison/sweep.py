@@ -27,6 +27,7 @@ from pathlib import Path
 import pandas as pd
 
 from coadapt_study.analysis.comparison import ratio_to_reference, sweep_figures
+from coadapt_study.analysis.comparison.runs import SWEEP_FILE
 from coadapt_study.arms import ARMS, REFERENCE_ARM
 from coadapt_study.errors import ProtocolError, SimulationInterruptedError
 from coadapt_study.learning.success import ENDPOINT_SLUGS, ENDPOINTS, endpoint_words
@@ -54,7 +55,7 @@ from coadapt_study.simulate.jobs import JobResult
 from coadapt_study.simulate.progress import EpisodeProgress
 
 SETTINGS_FILE, CELLS_DIR = "sweep.json", SWEEP_CELLS_DIR
-SWEEP_FILE, STATS_FILE, WORDS_FILE, FIGURES_DIR = "sweep.csv", "sweep_stats.csv", "sweep.md", "figures"
+STATS_FILE, WORDS_FILE, FIGURES_DIR = "sweep_stats.csv", "sweep.md", "figures"
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -91,3 +91,15 @@ def test_a_shipped_comparison_or_sweep_keeps_the_summary_not_the_per_update_tabl
     shipped = pd.read_csv(tmp_path / "shipped" / RULE_SUMMARY_FILE)
     assert list(shipped["updates"]) == [2] and list(shipped["r0_q50"]) == [0.6]
     assert RULE_SUMMARY_FILE in (tmp_path / "shipped" / "README.md").read_text()
+
+
+def test_a_sweeps_cells_are_summarised_in_the_grids_order_not_by_folder_name(tmp_path):
+    for cell, q50 in (("x=9", [0.2]), ("x=10", [0.8]), ("y=1", [0.5])):
+        (tmp_path / "cells" / cell).mkdir(parents=True)
+        _updates("coadaptive", [5], q50).to_csv(tmp_path / "cells" / cell / ARM_DIAGNOSTICS_FILE, index=False)
+    pd.DataFrame({"cell": ["x=9", "x=9", "x=10"], "arm": ["ppo_only", "coadaptive", "ppo_only"]}).to_csv(
+        tmp_path / "sweep.csv", index=False
+    )
+    swept = summarise_rule_diagnostics(tmp_path)
+    assert list(swept["cell"]) == ["x=9", "x=10", "y=1"]  # the table's order, then unlisted cells by name
+    assert list(swept["r0_q50"]) == [0.2, 0.8, 0.5]
