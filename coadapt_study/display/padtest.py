@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from coadapt_study.display.pages import style as st
-from coadapt_study.display.pages.style import PageFonts
+from coadapt_study.display.pages.style import ScaledCanvas
 from coadapt_study.human.devices.base import pygame_with_events
 from coadapt_study.human.devices.dualshock import DualShockDevice
 from coadapt_study.human.feedback import vibrotactile_intensity
@@ -72,36 +72,15 @@ class PadCheck:
     rumble_sent: int = 0
 
 
-class PadTestView:
+class PadTestView(ScaledCanvas):
     """Draws a :class:`PadCheck` page (1280×720 layout, scaled with the height)."""
 
     def __init__(
         self, pygame: Any, size: tuple[int, int], curve: Callable[[float], float], amp_n: float
     ) -> None:
-        self._pg = pygame
-        self.size = size
-        self.fonts = PageFonts(pygame)
-        self.u = size[1] / 720.0
+        super().__init__(pygame, size)
         self.curve = curve
         self.amp = amp_n
-
-    def px(self, v: float) -> int:
-        return max(1, round(v * self.u))
-
-    def text(
-        self,
-        surface: Any,
-        text: str,
-        size: float,
-        color: st.Color,
-        pos: tuple[int, int],
-        anchor: str = "topleft",
-        bold: bool = False,
-    ) -> Any:
-        img = self.fonts.get(self.px(size), bold).render(text, True, color)
-        rect = img.get_rect(**{anchor: pos})
-        surface.blit(img, rect)
-        return rect
 
     def draw(self, surface: Any, s: PadCheck) -> None:
         pg = self._pg

@@ -22,6 +22,7 @@ from __future__ import annotations
 import itertools
 import math
 import re
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from types import SimpleNamespace
@@ -106,8 +107,14 @@ def differs(row: SimpleNamespace) -> bool:
     return str(row.verdict) != CANNOT_TELL
 
 
+#: Characters per title line: a longer caption line is wrapped at spaces, so that it stays inside the
+#: figure (a list of every arm's importance rule is longer than the axes are wide).
+TITLE_WIDTH = 90
+
+
 def _title(first: str, caption: str) -> str:
-    return f"{first}\n{caption}" if caption else first
+    lines = [w for line in caption.splitlines() for w in textwrap.wrap(line, TITLE_WIDTH) or [""]]
+    return "\n".join([first, *lines]) if caption else first
 
 
 def ratio_heatmap(

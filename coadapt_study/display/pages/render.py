@@ -12,7 +12,7 @@ from typing import Any
 
 from coadapt_study.display.pages import style as st
 from coadapt_study.display.pages.markdown import layout_markdown
-from coadapt_study.display.pages.style import PageFonts
+from coadapt_study.display.pages.style import ScaledCanvas
 from coadapt_study.display.pages.views import ConsentPage, InfoPage, ItemPage, Page, ReviewPage
 
 Rect = tuple[int, int, int, int]
@@ -77,7 +77,7 @@ def ellipsize(font: Any, text: str, width: int) -> str:
     return text.rstrip() + "…"
 
 
-class PageRenderer:
+class PageRenderer(ScaledCanvas):
     """Draws one page view per call into a surface of the window's size.
 
     Args:
@@ -86,12 +86,9 @@ class PageRenderer:
     """
 
     def __init__(self, pygame: Any, size: tuple[int, int]) -> None:
-        self._pg = pygame
-        self.size = size
-        self.fonts = PageFonts(pygame)
+        super().__init__(pygame, size)
         w, h = size
-        u = h / 720.0
-        self.u = u
+        u = self.u
         self.margin = round(max(40, 0.0625 * w))  # 80
         self.header_h = round(76 * u)
         self.footer_top = h - round(92 * u)
@@ -100,26 +97,6 @@ class PageRenderer:
         self.body_w = w - 2 * self.margin
 
     # -- helpers ----------------------------------------------------------------------------------------
-    def px(self, value: float) -> int:
-        """``value`` (px at 720 px height) at this window's size."""
-        return max(1, round(value * self.u))
-
-    def text(
-        self,
-        surface: Any,
-        text: str,
-        size: float,
-        color: st.Color,
-        pos: tuple[int, int],
-        anchor: str = "topleft",
-        bold: bool = False,
-        italic: bool = False,
-    ) -> Any:
-        img = self.fonts.get(self.px(size), bold, italic).render(text, True, color)
-        rect = img.get_rect(**{anchor: pos})
-        surface.blit(img, rect)
-        return rect
-
     def button(self, surface: Any, rect: Rect, label: str, focused: bool) -> None:
         pg = self._pg
         radius = self.px(8)

@@ -75,3 +75,41 @@ class PageFonts:
                 font.set_italic(italic)
             self._fonts[key] = font
         return font
+
+
+class ScaledCanvas:
+    """What a page-like view draws with: the layout is written for a 720 px tall window and scaled to
+    ``size``; text is drawn in :class:`PageFonts` at the scaled size.
+
+    Args:
+        pygame: the pygame module.
+        size: the window size, px.
+    """
+
+    def __init__(self, pygame: Any, size: tuple[int, int]) -> None:
+        self._pg = pygame
+        self.size = size
+        self.fonts = PageFonts(pygame)
+        self.u = size[1] / 720.0
+
+    def px(self, value: float) -> int:
+        """``value`` (px at 720 px height) at this window's size, at least 1 px."""
+        return max(1, round(value * self.u))
+
+    def text(
+        self,
+        surface: Any,
+        text: str,
+        size: float,
+        color: Color,
+        pos: tuple[int, int],
+        anchor: str = "topleft",
+        bold: bool = False,
+        italic: bool = False,
+    ) -> Any:
+        """Draw ``text`` at ``size`` (px at 720 px height) with its ``anchor`` point (a pygame ``Rect``
+        attribute name) at ``pos``; returns the drawn rect."""
+        img = self.fonts.get(self.px(size), bold, italic).render(text, True, color)
+        rect = img.get_rect(**{anchor: pos})
+        surface.blit(img, rect)
+        return rect

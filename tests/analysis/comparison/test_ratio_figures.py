@@ -132,6 +132,18 @@ def test_a_figure_caption_names_what_the_table_was_made_with(ratios, tmp_path, m
     assert seen and all(caption in ax.get_title() for ax in seen)
 
 
+def test_a_caption_line_longer_than_the_figure_is_wrapped_not_cut(ratios, tmp_path, monkeypatch):
+    seen = _captured(monkeypatch)
+    rules = ", ".join(f"coadaptive_arm_{i}: decoupled" for i in range(8))
+    caption = f"endpoint: episodes_to_sustained_success\nimportance rule: {rules}"
+    rf.sweep_figures(ratios, tmp_path / "c", caption=caption)
+    for ax in seen:
+        title = ax.get_title()
+        rule_lines = [line for line in title.splitlines() if "arm_" in line]
+        assert len(rule_lines) >= 2 and all(len(line) <= rf.TITLE_WIDTH for line in rule_lines)
+        assert " ".join(title.split()).endswith(" ".join(caption.split()))  # every word kept, in order
+
+
 def test_a_table_without_verdicts_is_refused_in_one_line(ratios, tmp_path):
     with pytest.raises(AnalysisError, match="no column 'verdict'"):
         rf.ratio_lineplot(ratios.drop(columns="verdict"), "regime.human_share", 1, tmp_path / "x")
