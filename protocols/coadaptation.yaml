@@ -137,7 +137,8 @@ learning:                    # the PPO agent (section II.C)
     ent_coef: 0.0
     vf_coef: 0.5
     max_grad_norm: 0.5
-    log_std_init: -1.0       # initial exploration sd exp(-1) = 0.37 of the half-range
+    log_std_init: -1.0       # initial exploration sd exp(-1) = 0.37 of the half-range; the verdict
+                             # between the importance rules depends on it (docs/sweeps.md)
     net_arch: [64, 64]
     normalize_reward: false  # true: rewards scaled by the running sd of the return (SB3 VecNormalize)
   coadaptive:                # what PPO learns from a human-moved tick (ppo/algorithm/rules.py)
