@@ -17,7 +17,9 @@ pool is the share of its cohorts in which it rejected at ``p_adj < alpha`` (a co
 could not run counts as not rejected). ``power.csv`` (:data:`POWER_COLUMNS`) gives, per (n, outcome), the
 power over all cohorts of all pools with its Clopper-Pearson 95 % CI (``scipy.stats.binomtest``), which
 holds the resampling error only, and the spread between the pools (``pool_power_min``, ``_max``,
-``_sd``), which holds the pool's own variability; ``power_pools.csv`` has each pool's power.
+``_sd``), which holds the pool's own variability; ``reported`` and ``pool_spread`` are the same numbers
+as text, to two decimals (``0.68 [0.55, 0.79]``, ``0.60–0.75``), for the docs' rendered tables;
+``power_pools.csv`` has each pool's power.
 
 ``source`` says where an outcome's difference between the conditions comes from: ``simulation`` for the
 outcomes the simulated sessions produce (test success, episodes to success, dominance), and
@@ -60,6 +62,8 @@ POWER_COLUMNS = [
     "pool_power_max",
     "pool_power_sd",
     "rule",
+    "reported",
+    "pool_spread",
 ]
 POOLS_COLUMNS = ["pool", "pool_size", "n", "outcome", "test", "source", "draw", "cohorts", "hits", "power"]
 POWER_FILE, POOLS_FILE = "power.csv", "power_pools.csv"
@@ -294,6 +298,8 @@ def power_table(draws: pd.DataFrame, rule: str = "") -> pd.DataFrame:
                 "pool_power_max": float(g["power"].max()),
                 "pool_power_sd": float(g["power"].std(ddof=1)) if len(g) > 1 else math.nan,
                 "rule": rule,
+                "reported": f"{hits / cohorts:.2f} [{ci.low:.2f}, {ci.high:.2f}]",
+                "pool_spread": f"{g['power'].min():.2f}–{g['power'].max():.2f}",
             }
         )
     return pd.DataFrame(rows, columns=POWER_COLUMNS)

@@ -51,6 +51,9 @@ def test_separated_success_has_power_one_at_five_and_zero_at_two_per_arm():
     # Clopper-Pearson for 20/20: lower bound 0.025 ** (1/20)
     assert success.loc[5, "ci_low"] == pytest.approx(0.025 ** (1 / 20))
     assert success.loc[2, "ci_high"] == pytest.approx(1 - 0.025 ** (1 / 20))
+    assert success.loc[5, "reported"] == f"1.00 [{0.025 ** (1 / 20):.2f}, 1.00]"
+    assert success.loc[2, "reported"] == f"0.00 [0.00, {1 - 0.025 ** (1 / 20):.2f}]"
+    assert success.loc[5, "pool_spread"] == "1.00–1.00"  # one pool
     calm = table.loc[table["outcome"].str.startswith("calm")]
     assert (calm["power"] == 0.0).all()  # identical answers in both arms never differ
     # two sizes x 20 draws x five planned tests (success, first and sustained success, calm, dominance;
