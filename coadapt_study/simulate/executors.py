@@ -8,12 +8,14 @@ call ``on_done`` as each job finishes (for the overall progress bar). Ray is opt
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
 from coadapt_study.errors import CoadaptError, one_line, shown
 from coadapt_study.simulate.jobs import JobResult, run_job
+from coadapt_study.simulate.parent_death import die_with_parent
 
 
 class ClusterError(CoadaptError):
@@ -23,7 +25,8 @@ class ClusterError(CoadaptError):
 def run_local(
     jobs: Sequence, workers: int, on_done: Callable[[JobResult], None] | None = None
 ) -> list[JobResult]:
-    """Run ``jobs`` in ``workers`` spawned worker processes (in this process when ``workers`` is 1)."""
+    """Run ``jobs`` in ``workers`` spawned worker processes (in this process when ``workers`` is 1); a worker
+    ends when this process does (:mod:`~coadapt_study.simulate.parent_death`)."""
     results: list[JobResult] = []
     if workers <= 1 or len(jobs) <= 1:
         for job in jobs:
@@ -32,7 +35,12 @@ def run_local(
             if on_done:
                 on_done(r)
         return results
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    pool = ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=mp.get_context("spawn"),
+        initializer=die_with_parent,
+        initargs=(os.getpid(),),
+    )
     try:
         futures = {pool.submit(run_job, job): job for job in jobs}
         for fut in as_completed(futures):
