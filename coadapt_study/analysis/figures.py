@@ -403,12 +403,15 @@ def force_error_figure(
 
 def power_figure(power: pd.DataFrame, path: Path) -> Path:
     """Power (share of resampled cohorts with p_adj < alpha) against the cohort size n per condition: one
-    panel per planned test, one line per outcome with its Clopper-Pearson 95 % CI as error bars."""
+    panel per planned test, one line per outcome with its Clopper-Pearson 95 % CI as error bars; the
+    title names the importance rule the sessions trained with (``power.csv``'s ``rule``)."""
     tests = list(dict.fromkeys(power["test"]))
     fig, axes = _figure(3.3 * len(tests) + 1.0, 4.4, ncols=len(tests), sharey=True)
-    fig.suptitle(
-        "In-silico power of the planned tests (synthetic participants; two-sided, α = 0.05)", fontsize=10
-    )
+    rules = ", ".join(str(r) for r in dict.fromkeys(power["rule"]) if str(r)) if "rule" in power else ""
+    title = "In-silico power of the planned tests (synthetic participants; two-sided, α = 0.05)"
+    if rules:
+        title += f"\nimportance rule: {rules}; episodes to success at each endpoint, one line each"
+    fig.suptitle(title, fontsize=10)
     for ax, test in zip(axes, tests, strict=True):
         ax.set_title(textwrap.fill(test, 34), fontsize=8)
         ax.set_xlabel("participants per condition (n)", fontsize=8)

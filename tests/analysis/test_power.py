@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import matplotlib.figure
 import numpy as np
 import pandas as pd
 import pytest
 
+from coadapt_study.analysis.figures import power_figure
 from coadapt_study.analysis.inference import MEASURE_COLUMNS, SUCCESS, VIBROTACTILE, VISUAL_ONLY
 from coadapt_study.analysis.power import (
     POWER_COLUMNS,
@@ -125,3 +127,14 @@ def test_the_table_gives_the_spread_between_pools_and_where_each_effect_comes_fr
     sources = dict(zip(table["test"], table["source"], strict=False))
     assert sources["Fisher's exact test"] == "simulation"
     assert sources["Mann-Whitney U, Holm-adjusted across the Likert items"] == "persona_model"
+
+
+def test_the_power_figure_names_the_importance_rule(tmp_path, monkeypatch):
+    titles: list[str] = []
+    real = matplotlib.figure.Figure.suptitle
+    monkeypatch.setattr(
+        matplotlib.figure.Figure, "suptitle", lambda self, t, **k: titles.append(t) or real(self, t, **k)
+    )
+    table, _ = simulate_power(_separated(50), [5], 5, [1], [("calm", "I was calm.")], seed=1)
+    power_figure(table.assign(rule="decoupled"), tmp_path / "power.png")
+    assert titles and "importance rule: decoupled" in titles[0]
