@@ -97,6 +97,7 @@ ARM_SPECS: tuple[ArmSpec, ...] = (
         pusher="participant",
         store_executed=True,
         importance="decoupled",
+        shipped_maps=True,
     ),
     ArmSpec(
         "disturbance",

@@ -57,8 +57,8 @@ def test_one_record_is_the_reference_and_one_is_what_a_baseline_run_is():
 
 def test_the_shipped_maps_arms_are_the_ones_the_sweeps_page_ran():
     page = (ROOT / "docs" / "sweeps.md").read_text(encoding="utf-8")
-    ran = set(re.findall(r"--arms (\S+)", page))
-    assert ran == {arms_example()} == {",".join(SHIPPED_MAP_ARMS)}
+    ran = {frozenset(a.split(",")) for a in re.findall(r"--arms (\S+)", page)}  # a command's order is its own
+    assert ran == {frozenset(arms_example().split(","))} == {frozenset(SHIPPED_MAP_ARMS)}
 
 
 def _other_vocabulary() -> set[str]:
