@@ -102,8 +102,11 @@ def test_a_browser_with_a_pad_runs_a_short_session_and_its_rumble_follows_eq_13(
         page.goto(link)
         shot = Shots(page)
 
-        # consent: the protocol's text, agreed by mouse
+        # the page says it waits until the session's worker sends its first page (a worker takes seconds
+        # to start); consent: the protocol's text, agreed by mouse
+        assert page.locator("#waiting").is_visible()
         _wait_page(page, "consent")
+        assert page.locator("#waiting").is_hidden()
         consent = (Path("protocols") / "consent-v1.md").read_text().splitlines()[0].lstrip("# ").strip()
         assert consent in page.locator("#page").inner_text()
         assert not (server.data / "P21").exists()  # nothing is recorded before consent

@@ -11,6 +11,7 @@ const PAD = { cross: 0, circle: 1, triangle: 3, options: 9, up: 12, down: 13, le
 
 const el = (id) => document.getElementById(id);
 const pageEl = el("page"), taskEl = el("task"), noticeEl = el("notice"), statusEl = el("status");
+const waitingEl = el("waiting");  // shown until the session sends its first page or scene
 const canvas = el("scene"), ctx = canvas.getContext("2d");
 const token = location.pathname.split("/")[2] || "";
 const clock = () => performance.timeOrigin + performance.now();
@@ -60,6 +61,7 @@ function connect() {
   };
 }
 function receive(msg) {
+  if (msg.type === "page" || msg.type === "scene" || msg.type === "end") waitingEl.hidden = true;
   switch (msg.type) {
     case "ping": send({ type: "pong", id: msg.id, t_client_ms: clock() }); break;
     case "page": showPage(msg); break;
