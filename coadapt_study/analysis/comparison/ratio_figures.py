@@ -232,6 +232,9 @@ def ratio_lineplot(
     ax.yaxis.set_major_formatter(lambda v, _: f"{v:g}")
     positions = [float(x) for x in xs] if numeric else list(range(len(xs)))
     ax.set_xticks(positions, [f"{v:g}" if numeric else str(v) for v in xs])
+    # room for every arm's offset at the outer cells (a "?" is text, which does not widen the axes)
+    pad = 0.15 * (_spacing(xs) if numeric else 1.0)
+    ax.set_xlim(min(positions) - pad, max(positions) + pad)
     ax.set_xlabel(key)
     ax.set_ylabel(f"KM median ratio to {reference}\n(< 1: fewer episodes to success)")
     ax.set_title(

@@ -144,6 +144,21 @@ def test_a_caption_line_longer_than_the_figure_is_wrapped_not_cut(ratios, tmp_pa
         assert " ".join(title.split()).endswith(" ".join(caption.split()))  # every word kept, in order
 
 
+def test_an_undefined_ratio_at_the_outer_cells_is_drawn_inside_the_axes(frame_of, tmp_path, monkeypatch):
+    seen = _captured(monkeypatch)
+    never = [None] * 10  # neither arm reaches its median: the ratio is undefined, drawn as "?"
+    cells = [
+        frame_of({"ppo_only": never, "coadaptive": never}).assign(cell=i, **{"regime.human_share": share})
+        for i, share in enumerate((0.3, 0.5, 0.8))
+    ]
+    sub = ratio_to_reference(pd.concat(cells, ignore_index=True), 40, n_boot=50)
+    rf.ratio_lineplot(sub, "regime.human_share", 1, tmp_path / "l")
+    (ax,) = seen
+    left, right = ax.get_xlim()
+    marks = [t.get_position()[0] for t in ax.texts if t.get_text() == "?"]
+    assert len(marks) == 3 and all(left < x < right for x in marks)
+
+
 def test_a_table_without_verdicts_is_refused_in_one_line(ratios, tmp_path):
     with pytest.raises(AnalysisError, match="no column 'verdict'"):
         rf.ratio_lineplot(ratios.drop(columns="verdict"), "regime.human_share", 1, tmp_path / "x")
