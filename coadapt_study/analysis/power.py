@@ -337,7 +337,7 @@ def draw_notes(table: pd.DataFrame) -> list[str]:
 def _spread(r) -> str:
     if r.pools < 2:
         return "one pool"
-    return f"{r.pool_power_min:.2f}–{r.pool_power_max:.2f} (SD {r.pool_power_sd:.2f})"
+    return f"{r.pool_spread} (SD {r.pool_power_sd:.2f})"
 
 
 def write_power_outputs(

@@ -7,6 +7,9 @@ a second writer of the same run beside it. :func:`die_with_parent`, the pool's i
 send the worker SIGTERM when its parent exits (``prctl(PR_SET_PDEATHSIG)``); the unfinished run is then set
 aside and redone by the rerun, as after any crash. Other systems have no such call, and there it does
 nothing.
+
+Linux sends the signal when the *thread* that started the worker exits. ``run_local`` starts its pool's
+workers and shuts the pool down within one call, so that thread outlives them.
 """
 
 from __future__ import annotations

@@ -215,12 +215,13 @@ def ratio_lineplot(
     low = min(0.5, float(bounds.min()) / 1.5) if bounds.size else 0.1
     high = max(2.0, float(bounds.max()) * 1.5) if bounds.size else 10.0
     offsets = np.linspace(-0.08, 0.08, len(arms)) if len(arms) > 1 else [0.0]
+    step = _spacing(xs) if numeric else 1.0  # the cells' spacing on the x axis
     records = _records(sub, (key,))
     for arm, offset in zip(arms, offsets, strict=True):
         line_x, line_y = [], []
         for j, x in enumerate(xs):
             for r in (r for r in records if r.arm == arm and r.key == (x,)):
-                pos = (float(x) if numeric else j) + offset * (_spacing(xs) if numeric else 1.0)
+                pos = (float(x) if numeric else j) + offset * step
                 _point(ax, r, pos, colours[arm], low, high)
                 if r.relation != "undefined" and math.isfinite(float(r.ratio)):
                     line_x.append(pos)
@@ -233,8 +234,7 @@ def ratio_lineplot(
     positions = [float(x) for x in xs] if numeric else list(range(len(xs)))
     ax.set_xticks(positions, [f"{v:g}" if numeric else str(v) for v in xs])
     # room for every arm's offset at the outer cells (a "?" is text, which does not widen the axes)
-    pad = 0.15 * (_spacing(xs) if numeric else 1.0)
-    ax.set_xlim(min(positions) - pad, max(positions) + pad)
+    ax.set_xlim(min(positions) - 0.15 * step, max(positions) + 0.15 * step)
     ax.set_xlabel(key)
     ax.set_ylabel(f"KM median ratio to {reference}\n(< 1: fewer episodes to success)")
     ax.set_title(

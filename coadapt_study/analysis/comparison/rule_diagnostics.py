@@ -105,7 +105,7 @@ def sweep_cell_folders(sweep: Path) -> list[Path]:
     if table.is_file():
         try:
             cells = pd.read_csv(table, usecols=["cell"], dtype=str, keep_default_na=False)["cell"]
-        except (ValueError, pd.errors.EmptyDataError):
+        except ValueError:  # no "cell" column, or an empty file (pandas' EmptyDataError is one)
             cells = pd.Series([], dtype=str)
         listed = [c for c in dict.fromkeys(cells) if c in folders]
     rest = sorted(n for n in folders if n not in listed)

@@ -54,7 +54,7 @@ from coadapt_study.simulate.comparison.tables import comparison_frame
 from coadapt_study.simulate.jobs import JobResult
 from coadapt_study.simulate.progress import EpisodeProgress
 
-SETTINGS_FILE, CELLS_DIR = "sweep.json", SWEEP_CELLS_DIR
+SETTINGS_FILE = "sweep.json"
 STATS_FILE, WORDS_FILE, FIGURES_DIR = "sweep_stats.csv", "sweep.md", "figures"
 
 
@@ -95,7 +95,7 @@ def _comparison(opts: SweepOptions, cell: Cell) -> ComparisonOptions:
         units=opts.units,
         cap=opts.cap,
         cohort_seed=opts.cohort_seed,
-        out=Path(opts.out) / CELLS_DIR / cell.id,
+        out=Path(opts.out) / SWEEP_CELLS_DIR / cell.id,
         workers=opts.workers,
         ray=opts.ray,
         progress=False,
@@ -127,7 +127,7 @@ def run_sweep(opts: SweepOptions) -> SweepResult:
     for cell in cells:
         copts = _comparison(opts, cell)
         protocol = cell.source.load()
-        cell_out = out / CELLS_DIR / cell.id
+        cell_out = out / SWEEP_CELLS_DIR / cell.id
         output_folder(cell_out)
         claim(cell_out / COMPARISON_SETTINGS, settings(copts, protocol, cell.source))
         jobs[cell.id] = plan(copts, protocol, cell.source, cell_out, group=cell.id)
@@ -151,7 +151,7 @@ def run_sweep(opts: SweepOptions) -> SweepResult:
             if j.name in ran and ran[j.name].ok
         ]
         result.outcomes[cell.id] = done
-        write_comparison(done, caps, out / CELLS_DIR / cell.id)
+        write_comparison(done, caps, out / SWEEP_CELLS_DIR / cell.id)
     result.files = write_sweep(result, axes, caps)
     return result
 
