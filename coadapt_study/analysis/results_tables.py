@@ -2,10 +2,11 @@
 
 A shipped result is a folder ``docs/results/<name>/`` (:func:`ship_results`): the small tables a command
 wrote (``comparison.csv``, ``comparison_stats.csv``, ``sweep.csv``, ``sweep_stats.csv``, ``power.csv``,
-``power_pools.csv``), its settings file, the per-episode forces of its arm runs (``forces.csv``,
-``ratchet.csv``: :mod:`coadapt_study.analysis.force_trajectory`), and a ``README.md`` with the exact
-command that made them, the importance rule and the endpoint. A Markdown page shows a result only
-between two marker comments::
+``power_pools.csv``; from a ``coadapt simulate`` output, its ``analysis/`` tables of
+:data:`SIMULATION_TABLES` beside the arms' comparison), its settings file, the per-episode forces of
+its arm runs (``forces.csv``, ``ratchet.csv``: :mod:`coadapt_study.analysis.force_trajectory`), and a
+``README.md`` with the exact command that made them, the importance rule and the endpoint. A Markdown
+page shows a result only between two marker comments::
 
     <!-- results table: docs/results/task1/comparison_stats.csv columns=arm,reported where=test:km_median -->
     | arm | reported |
@@ -37,6 +38,7 @@ from coadapt_study.analysis.comparison.rule_diagnostics import RULE_SUMMARY_FILE
 from coadapt_study.analysis.force_trajectory import write_force_tables
 from coadapt_study.errors import AnalysisError
 from coadapt_study.recording.atomic import atomic_write_bytes, atomic_write_text, read_regular_bytes
+from coadapt_study.recording.records import SIMULATION_ANALYSIS_DIR, SIMULATION_JOBS_FILE
 
 OPEN = "<!-- results table:"
 CLOSE = "<!-- end results table -->"
@@ -51,6 +53,16 @@ SHIPPED_TABLES = (
     "sweep_stats.csv",
     "power.csv",
     "power_pools.csv",
+)
+#: What a shipped ``coadapt simulate`` result keeps of its ``analysis/`` besides the comparison's tables:
+#: the cohort's aggregates that the README quotes (``coadapt analyze``'s episodes to success, success
+#: rates, planned tests and retraining, and the reproduction report), no participant's own rows.
+SIMULATION_TABLES = (
+    "success_episodes.csv",
+    "success_rates.csv",
+    "stats.csv",
+    "retrain.csv",
+    "reproduction.csv",
 )
 SHIPPED_SETTINGS = ("comparison.json", "sweep.json")
 RESULT_README = "README.md"
@@ -213,6 +225,17 @@ def result_folder(root: Path, name: str) -> Path:
     return Path(root) / RESULTS_DIR / name
 
 
+def table_source(source: Path) -> tuple[Path, tuple[str, ...]]:
+    """Where the tables of the output folder ``source`` are, and their names: a ``coadapt simulate``
+    output (its jobs file and ``analysis/``) keeps them in ``analysis/``, with :data:`SIMULATION_TABLES`
+    beside :data:`SHIPPED_TABLES`; any other output keeps :data:`SHIPPED_TABLES` in ``source`` itself."""
+    source = Path(source)
+    analysis = source / SIMULATION_ANALYSIS_DIR
+    if (source / SIMULATION_JOBS_FILE).is_file() and analysis.is_dir():
+        return analysis, (*SHIPPED_TABLES, *SIMULATION_TABLES)
+    return source, SHIPPED_TABLES
+
+
 def ship_results(
     source: Path,
     target: Path,
@@ -222,9 +245,12 @@ def ship_results(
     endpoint: str,
     replace: bool = False,
 ) -> list[Path]:
-    """Copy the result tables and settings a command wrote into ``source`` to ``target``, with a
+    """Copy the result tables and settings a command wrote into ``source`` (:func:`table_source`) to
+    ``target``, with a
     ``README.md`` that records ``command``, the importance ``rule`` and the ``endpoint``; the files
-    written. Where ``source`` holds its arm runs, ``forces.csv`` and ``ratchet.csv`` are computed from
+    written. Where the tables' folder holds its arm runs beside ``comparison.csv`` (a comparison's or a
+    sweep's; a simulation keeps them apart, and reads its PPO-alone arm from the baselines, so it ships
+    its tables alone), ``forces.csv`` and ``ratchet.csv`` are computed from
     their learning curves (:func:`coadapt_study.analysis.force_trajectory.write_force_tables`), and where
     it holds ``arm_diagnostics.csv`` (per cell, in a sweep), its per-arm summary ``rule_diagnostics.csv``
     (3 significant digits)
@@ -234,10 +260,11 @@ def ship_results(
         AnalysisError: ``source`` holds none of :data:`SHIPPED_TABLES`, an empty ``command``, ``rule`` or
             ``endpoint``, or ``target`` already holds a result and ``replace`` is False.
     """
-    source, target = Path(source), Path(target)
-    tables = [source / name for name in SHIPPED_TABLES if (source / name).is_file()]
+    target = Path(target)
+    source, names = table_source(source)
+    tables = [source / name for name in names if (source / name).is_file()]
     if not tables:
-        raise AnalysisError(f"{source}: holds no result table ({', '.join(SHIPPED_TABLES)})")
+        raise AnalysisError(f"{source}: holds no result table ({', '.join(names)})")
     for what, value in (("command", command), ("rule", rule), ("endpoint", endpoint)):
         if not value.strip():
             raise AnalysisError(f"ship results: give the {what} the result was made with")

@@ -64,7 +64,9 @@ def register(app: typer.Typer) -> None:
         '--task 1,2 ..." --rule behaviour --endpoint episodes_to_sustained_success',
     )
     def ship_cmd(
-        source: Annotated[Path, typer.Argument(help="The output folder of coadapt compare, sweep or power.")],
+        source: Annotated[
+            Path, typer.Argument(help="The output folder of coadapt compare, sweep, power or simulate.")
+        ],
         name: Annotated[str, typer.Option(help="The result's folder name under docs/results/.")],
         command: Annotated[str, typer.Option(help="The exact command that made the result.")],
         rule: Annotated[str, typer.Option(help="learning.coadaptive.importance of the run's protocol.")],

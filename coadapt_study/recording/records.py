@@ -419,6 +419,9 @@ ARM_RUNS_DIR = "arms"
 #: A sweep's folder of cells: ``<out>/cells/<cell>/`` is one comparison folder per cell of the grid.
 SWEEP_CELLS_DIR = "cells"
 ARM_CURVE_FILE = RUN_CURVE_FILE  # the same name, so that the progress bar counts its rows
+#: Under a ``coadapt simulate`` output folder: every job's result (JSON list) and the analysis of the
+#: simulated study (``coadapt analyze``'s tables, the reproduction report and the arms' comparison).
+SIMULATION_JOBS_FILE, SIMULATION_ANALYSIS_DIR = "jobs.json", "analysis"
 ARM_OUTCOME_FILE = "outcome.json"
 #: An arm's ``learning_curve.csv``: a run's columns plus the human's mean press of the episode.
 ARM_CURVE_FIELDS: tuple[Column, ...] = (

@@ -40,7 +40,13 @@ from coadapt_study.recording.atomic import atomic_write_text
 from coadapt_study.recording.folders import output_folder
 from coadapt_study.recording.readers import read_episodes
 from coadapt_study.recording.recorder import participant_folder
-from coadapt_study.recording.records import ARM_RUNS_DIR, EPISODES_FILE, Phase
+from coadapt_study.recording.records import (
+    ARM_RUNS_DIR,
+    EPISODES_FILE,
+    SIMULATION_ANALYSIS_DIR,
+    SIMULATION_JOBS_FILE,
+    Phase,
+)
 from coadapt_study.seeds import MAX_COHORT, SIMULATION_SEED_MAX, SIMULATION_SEED_STRIDE
 from coadapt_study.simulate.cohort.reproduction import write_reproduction
 from coadapt_study.simulate.comparison.compare import WORDS_FILE, write_comparison
@@ -54,9 +60,6 @@ from coadapt_study.simulate.units import participant_id, participant_index, unit
 from coadapt_study.study.block import block_rows_at_most
 from coadapt_study.study.participants import Registry, assign_condition
 from coadapt_study.study.session.startup import check_protocol
-
-#: Under the output folder: every job's result (JSON list) and the analysis of the simulated study.
-JOBS_FILE, ANALYSIS_DIR = "jobs.json", "analysis"
 
 
 @dataclass
@@ -207,14 +210,16 @@ class Simulation:
             if self._ray is not None:
                 self._ray.shutdown()
         atomic_write_text(
-            self.out / JOBS_FILE,
+            self.out / SIMULATION_JOBS_FILE,
             json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str),
             replace=True,  # derived: each run's record of its jobs replaces the last one's
         )
         if self.opts.analyze:
-            analysis = analyze(self.data, self.runs if self.opts.baselines else None, self.out / ANALYSIS_DIR)
+            analysis = analyze(
+                self.data, self.runs if self.opts.baselines else None, self.out / SIMULATION_ANALYSIS_DIR
+            )
             result.report = analysis.report
-            result.reproduction = write_reproduction(analysis, self.out / ANALYSIS_DIR, result)
+            result.reproduction = write_reproduction(analysis, self.out / SIMULATION_ANALYSIS_DIR, result)
         if self.opts.arms:
             result.comparison = self._write_arms(planned, arm_results, derived, result.reproduction)
         return result
@@ -283,7 +288,7 @@ class Simulation:
         in plan order whichever worker finished first; its words are appended to ``reproduction.md``."""
         ran = {r.name: ArmOutcome.from_dict(r.detail) for r in results if r.ok}
         outcomes = [o for job in planned if (o := derived.get(job.name) or ran.get(job.name)) is not None]
-        folder = self.out / ANALYSIS_DIR
+        folder = self.out / SIMULATION_ANALYSIS_DIR
         caps = {(o.arm, o.task): self._episodes(o.task) for o in outcomes}
         files = write_comparison(outcomes, caps, folder)
         words = folder / WORDS_FILE

@@ -1,5 +1,5 @@
-"""`coadapt simulate`: a whole (tiny) cohort end to end, failures isolated, Ray = local, the ppo_only arm
-read from the baselines."""
+"""`coadapt simulate`: a whole (tiny) cohort end to end (and shipped as a result), failures isolated,
+Ray = local, the ppo_only arm read from the baselines."""
 
 from __future__ import annotations
 
@@ -12,6 +12,8 @@ import pytest
 import yaml
 from typer.testing import CliRunner
 
+from coadapt_study.analysis.comparison.rule_diagnostics import RULE_SUMMARY_FILE
+from coadapt_study.analysis.results_tables import SHIPPED_TABLES, SIMULATION_TABLES, ship_results
 from coadapt_study.cli.app import app
 from coadapt_study.errors import RecordingError
 from coadapt_study.protocol.loader import repo_protocols_dir
@@ -45,6 +47,14 @@ def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     assert {"task", "quantity", "paper", "ours", "verdict"} <= set(repro.columns)
     for endpoint in ("episodes_to_first_success", "episodes_to_sustained_success"):
         assert (repro["quantity"] == f"{endpoint}, human-guided vs PPO-only").sum() == 3
+    # shipped as a result: the cohort's aggregate tables, none of a participant's own rows
+    shipped = ship_results(
+        out, tmp_path / "repo" / "docs" / "results" / "sim", command="c", rule="r", endpoint="e"
+    )
+    names = {p.name for p in shipped}
+    assert set(SIMULATION_TABLES) <= names and "outcomes.csv" not in names and "likert.csv" not in names
+    assert names <= {*SHIPPED_TABLES, *SIMULATION_TABLES, RULE_SUMMARY_FILE, "README.md"}
+    assert (shipped[0].parent / "stats.csv").read_bytes() == (out / "analysis" / "stats.csv").read_bytes()
     # rerunning resumes: nothing is redone, nothing changes
     before = eps.drop(columns=WALL_CLOCK)
     again = simulate(
