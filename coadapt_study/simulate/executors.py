@@ -22,42 +22,76 @@ class ClusterError(CoadaptError):
     """Ray is not installed or the cluster cannot be reached."""
 
 
+class LocalExecutor:
+    """Jobs in ``workers`` spawned worker processes, one pool kept for every :meth:`run` until
+    :meth:`shutdown`, so that a command of several phases (``coadapt simulate``) starts its workers, and
+    pays for their imports (torch, MuJoCo, SB3: seconds per process), once; in this process when
+    ``workers`` is 1. A worker ends when this process does (:mod:`~coadapt_study.simulate.parent_death`).
+    ``function`` is what a worker runs on each job (:func:`~coadapt_study.simulate.jobs.run_job`)."""
+
+    def __init__(self, workers: int, function: Callable[..., JobResult] = run_job) -> None:
+        self.workers = workers
+        self.function = function
+        self._pool: ProcessPoolExecutor | None = None
+
+    def run(self, jobs: Sequence, on_done: Callable[[JobResult], None] | None = None) -> list[JobResult]:
+        """Every job's result, in the order they finished; ``on_done`` is called as each finishes."""
+        results: list[JobResult] = []
+        if self.workers <= 1 or (len(jobs) <= 1 and self._pool is None):
+            for job in jobs:
+                r = self.function(job)
+                results.append(r)
+                if on_done:
+                    on_done(r)
+            return results
+        pool = self._pool_started()
+        broken = False
+        try:
+            futures = {pool.submit(self.function, job): job for job in jobs}
+            for fut in as_completed(futures):
+                try:
+                    r = fut.result()
+                except BrokenProcessPool as exc:  # a worker died hard (segfault, OOM kill)
+                    r = JobResult(futures[fut].name, False, 0.0, error=f"worker process died: {exc}")
+                    broken = True
+                results.append(r)
+                if on_done:
+                    on_done(r)
+        except KeyboardInterrupt:
+            # Ctrl-C reached the workers too (same process group): their sessions log the interruption and
+            # stop; queued jobs never start. Wait for the workers, then let the interruption propagate.
+            self.shutdown(cancel=True)
+            raise
+        if broken:
+            self.shutdown()  # a broken pool takes no more jobs: the next run starts a new one
+        return results
+
+    def _pool_started(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            self._pool = ProcessPoolExecutor(
+                max_workers=self.workers,
+                mp_context=mp.get_context("spawn"),
+                initializer=die_with_parent,
+                initargs=(os.getpid(),),
+            )
+        return self._pool
+
+    def shutdown(self, cancel: bool = False) -> None:
+        """Wait for the workers to finish (``cancel``: drop the queued jobs first) and end them."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=cancel)
+            self._pool = None
+
+
 def run_local(
     jobs: Sequence, workers: int, on_done: Callable[[JobResult], None] | None = None
 ) -> list[JobResult]:
-    """Run ``jobs`` in ``workers`` spawned worker processes (in this process when ``workers`` is 1); a worker
-    ends when this process does (:mod:`~coadapt_study.simulate.parent_death`)."""
-    results: list[JobResult] = []
-    if workers <= 1 or len(jobs) <= 1:
-        for job in jobs:
-            r = run_job(job)
-            results.append(r)
-            if on_done:
-                on_done(r)
-        return results
-    pool = ProcessPoolExecutor(
-        max_workers=workers,
-        mp_context=mp.get_context("spawn"),
-        initializer=die_with_parent,
-        initargs=(os.getpid(),),
-    )
+    """Run ``jobs`` in a :class:`LocalExecutor` of ``workers`` processes, started and ended here."""
+    executor = LocalExecutor(workers)
     try:
-        futures = {pool.submit(run_job, job): job for job in jobs}
-        for fut in as_completed(futures):
-            try:
-                r = fut.result()
-            except BrokenProcessPool as exc:  # a worker died hard (segfault, OOM kill)
-                r = JobResult(futures[fut].name, False, 0.0, error=f"worker process died: {exc}")
-            results.append(r)
-            if on_done:
-                on_done(r)
-    except KeyboardInterrupt:
-        # Ctrl-C reached the workers too (same process group): their sessions log the interruption and
-        # stop; queued jobs never start. Wait for the workers, then let the interruption propagate.
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    pool.shutdown(wait=True)
-    return results
+        return executor.run(jobs, on_done)
+    finally:
+        executor.shutdown()
 
 
 class RayExecutor:

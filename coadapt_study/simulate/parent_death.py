@@ -8,8 +8,10 @@ send the worker SIGTERM when its parent exits (``prctl(PR_SET_PDEATHSIG)``); the
 aside and redone by the rerun, as after any crash. Other systems have no such call, and there it does
 nothing.
 
-Linux sends the signal when the *thread* that started the worker exits. ``run_local`` starts its pool's
-workers and shuts the pool down within one call, so that thread outlives them.
+Linux sends the signal when the *thread* that started the worker exits. A
+:class:`~coadapt_study.simulate.executors.LocalExecutor`'s workers are started by the thread that submits
+its jobs, which also shuts the pool down (``run_local`` within one call, ``coadapt simulate`` around its
+phases), so that thread outlives them.
 """
 
 from __future__ import annotations

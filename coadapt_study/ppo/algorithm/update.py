@@ -98,27 +98,37 @@ def run_update(model: Any, probe: UpdateProbe | None = None) -> None:
     demos = model.demonstrations if rule.demonstrations != "none" and len(model.demonstrations) else None
     human_tensor = th.from_numpy(moved) if probe is not None and len(moved) == n else None
     data = None
-    entropy_losses: list[float] = []
-    pg_losses: list[float] = []
-    value_losses: list[float] = []
-    clip_fractions: list[float] = []
-    approx_kl_divs: list[np.ndarray] = []
+    # the logged scalars stay 0-d tensors until the update ends, then become the same Python floats that
+    # SB3's per-minibatch ``.item()`` gives (one conversion per update instead of four per minibatch)
+    entropy_losses: list[th.Tensor] = []
+    pg_losses: list[th.Tensor] = []
+    value_losses: list[th.Tensor] = []
+    clip_fractions: list[th.Tensor] = []
+    approx_kl_divs: list[th.Tensor] = []
+    optimised = [p for group in policy.optimizer.param_groups for p in group["params"]]
     loss = None
     done = 0
     for epoch in range(model.n_epochs):
         indices = np.random.permutation(n)  # RolloutBuffer.get's draw, at the start of every epoch
         if data is None:
             data = _buffer_tensors(buf)
-        all_obs, all_actions, _, all_old_log_prob, all_advantages, all_returns = data
+        # the epoch's rows in the drawn order, gathered once: each minibatch is a view of its slice, the
+        # rows RolloutBuffer.get's per-minibatch indexing gives
+        order = th.from_numpy(indices)
+        all_obs, all_actions, _, all_old_log_prob, all_advantages, all_returns = (
+            x.index_select(0, order) for x in data
+        )
+        epoch_weights = None if weights is None else weights.index_select(0, order)
         chunks = None if demos is None else demos.chunks(len(starts), (model.seed or 0, model._n_updates))
         last_epoch = epoch == model.n_epochs - 1
         if last_epoch:
             approx_kl_divs = []
         for b, start in enumerate(starts):
-            idx = th.from_numpy(indices[start : start + batch_size])
-            obs, actions = all_obs.index_select(0, idx), all_actions.index_select(0, idx)
-            old_log_prob = all_old_log_prob.index_select(0, idx)
-            advantages, returns = all_advantages.index_select(0, idx), all_returns.index_select(0, idx)
+            rows = slice(start, start + batch_size)
+            idx = order[rows]
+            obs, actions = all_obs[rows], all_actions[rows]
+            old_log_prob = all_old_log_prob[rows]
+            advantages, returns = all_advantages[rows], all_returns[rows]
 
             # ActorCriticPolicy.evaluate_actions written out; Normal.log_prob with its var and log-scale
             # made first, in its order (the graph's node order sets how gradients add up)
@@ -135,27 +145,28 @@ def run_update(model: Any, probe: UpdateProbe | None = None) -> None:
             values = values.flatten()
             if model.normalize_advantage and len(advantages) > 1:
                 advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
-            weight = None if weights is None else weights.index_select(0, idx)
+            weight = None if epoch_weights is None else epoch_weights[rows]
             policy_loss, ratio = clipped_surrogate(log_prob, old_log_prob, advantages, clip_range, weight)
             if not rule.policy_gradient:
                 policy_loss = th.zeros_like(policy_loss)
             if chunks is not None and len(chunks[b][0]):
                 policy_loss = policy_loss + _demo_term(model, chunks[b], len(idx), demo_weight, run, actor)
-            pg_losses.append(policy_loss.item())
-            clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
+            pg_losses.append(policy_loss.detach())
+            clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()))
             value_loss = th.nn.functional.mse_loss(returns, values)
-            value_losses.append(value_loss.item())
+            value_losses.append(value_loss.detach())
             entropy_loss = -th.mean(entropy)
-            entropy_losses.append(entropy_loss.item())
+            entropy_losses.append(entropy_loss.detach())
             loss = policy_loss + model.ent_coef * entropy_loss + model.vf_coef * value_loss
             if last_epoch:  # only the last epoch's approximate KL divergences are logged
                 with th.no_grad():
                     log_ratio = log_prob - old_log_prob
-                    approx_kl_divs.append(th.mean((th.exp(log_ratio) - 1) - log_ratio).cpu().numpy())
+                    approx_kl_divs.append(th.mean((th.exp(log_ratio) - 1) - log_ratio))
             if probe is not None and epoch == 0:
                 _probe(probe, b, ratio, log_prob, old_log_prob, advantages, clip_range, human_tensor, idx)
 
-            policy.optimizer.zero_grad()
+            for p in optimised:  # optimizer.zero_grad() (set_to_none), without its wrappers
+                p.grad = None
             loss.backward()
             th.nn.utils.clip_grad_norm_(params, model.max_grad_norm)
             policy.optimizer.step()
@@ -169,18 +180,23 @@ def run_update(model: Any, probe: UpdateProbe | None = None) -> None:
         model.demonstrations.updates += 1
 
     explained_var = explained_variance(buf.values.flatten(), buf.returns.flatten())
-    model.logger.record("train/entropy_loss", np.mean(entropy_losses))
-    model.logger.record("train/policy_gradient_loss", np.mean(pg_losses))
-    model.logger.record("train/value_loss", np.mean(value_losses))
-    model.logger.record("train/approx_kl", np.mean(approx_kl_divs))
-    model.logger.record("train/clip_fraction", np.mean(clip_fractions))
     if loss is None:
         raise LearningError("PPO's update made no minibatch step: the rollout buffer is empty")
+    model.logger.record("train/entropy_loss", np.mean(_floats(entropy_losses)))
+    model.logger.record("train/policy_gradient_loss", np.mean(_floats(pg_losses)))
+    model.logger.record("train/value_loss", np.mean(_floats(value_losses)))
+    model.logger.record("train/approx_kl", np.mean(th.stack(approx_kl_divs).numpy()))  # float32, as SB3's
+    model.logger.record("train/clip_fraction", np.mean(_floats(clip_fractions)))
     model.logger.record("train/loss", loss.item())
     model.logger.record("train/explained_variance", explained_var)
     model.logger.record("train/std", th.exp(policy.log_std).mean().item())
     model.logger.record("train/n_updates", model._n_updates, exclude="tensorboard")
     model.logger.record("train/clip_range", clip_range)
+
+
+def _floats(scalars: list[th.Tensor]) -> list[float]:
+    """The 0-d tensors ``scalars`` as the Python floats ``.item()`` gives, one conversion for all."""
+    return th.stack(scalars).tolist()
 
 
 def _probe(

@@ -1,6 +1,6 @@
 """``coadapt simulate``: sample a synthetic cohort and run the whole study, baselines and retraining.
 
-Phases (each phase's jobs run in parallel, queued longest first):
+Phases (each phase's jobs run in parallel, queued longest first, on one pool of workers for all phases):
 
 1. every participant's session of the protocol's regular blocks (Tasks 1-2, questionnaires answered
    by the persona), every PPO-only baseline (tasks of the protocol, seeds from the protocol) and the
@@ -53,7 +53,7 @@ from coadapt_study.simulate.comparison.compare import WORDS_FILE, write_comparis
 from coadapt_study.simulate.comparison.from_baseline import arm_from_baseline
 from coadapt_study.simulate.comparison.plan import Unit, plan_arm_jobs
 from coadapt_study.simulate.comparison.run import ArmJob, ArmOutcome
-from coadapt_study.simulate.executors import RayExecutor, run_local
+from coadapt_study.simulate.executors import LocalExecutor, RayExecutor, run_local
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
 from coadapt_study.simulate.units import participant_id, participant_index, unit_seed
@@ -124,7 +124,8 @@ class Simulation:
         self.data = self.out / "participants"
         self.runs = self.out / "runs"
         self.draws = sample_cohort(opts.cohort, opts.seed)
-        self._ray: RayExecutor | None = None
+        #: the workers of one run (:meth:`run`): one local pool or one Ray connection for every phase
+        self._executor: LocalExecutor | RayExecutor | None = None
         self._progress: EpisodeProgress | None = None
 
     # -- execution ---------------------------------------------------------------------------------
@@ -140,9 +141,9 @@ class Simulation:
         # longest first (the classic LPT rule): the last jobs to start are short, so the workers finish
         # together instead of one working alone through a long job started last
         jobs = sorted(jobs, key=self._cost, reverse=True)
-        if self._ray is not None:
-            return self._ray.run(jobs, done)
-        return run_local(jobs, self.opts.workers, done)
+        if self._executor is None:
+            return run_local(jobs, self.opts.workers, done)
+        return self._executor.run(jobs, done)
 
     def _cost(self, job: Any) -> float:
         """A job's work in agent ticks at most (episodes x ticks per episode; tests not counted): the
@@ -172,7 +173,9 @@ class Simulation:
         self._assign_conditions()
         result = SimulationResult(self.out, self.draws)
         if self.opts.ray:
-            self._ray = RayExecutor(self.opts.ray, self.opts.workers)
+            self._executor = RayExecutor(self.opts.ray, self.opts.workers)
+        else:
+            self._executor = LocalExecutor(self.opts.workers)
         # the arms need nothing from the study, so they share phase 1's pool (one queue, longest job
         # first, instead of a phase of their own after the study's short phases); the PPO-alone runs
         # that the baselines will stand in for wait for them
@@ -207,8 +210,8 @@ class Simulation:
             ) from None
         finally:
             self._progress.close()
-            if self._ray is not None:
-                self._ray.shutdown()
+            self._executor.shutdown()
+            self._executor = None
         atomic_write_text(
             self.out / SIMULATION_JOBS_FILE,
             json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str),

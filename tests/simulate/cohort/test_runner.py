@@ -25,6 +25,7 @@ from coadapt_study.simulate.jobs import JobResult, job_error
 WALL_CLOCK = ["duration_s", "started_at", "ended_at"]
 
 
+@pytest.mark.long
 def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     out = tmp_path / "sim"
     res = CliRunner().invoke(
@@ -64,6 +65,7 @@ def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     pd.testing.assert_frame_equal(episodes_frame(out / "participants").drop(columns=WALL_CLOCK), before)
 
 
+@pytest.mark.long
 def test_a_failing_participant_is_reported_and_the_others_finish(tmp_path, tiny_protocol):
     out = tmp_path / "sim"
     result = simulate(
@@ -82,6 +84,7 @@ def test_a_failing_participant_is_reported_and_the_others_finish(tmp_path, tiny_
     assert "P02" in (out / "analysis" / "reproduction.md").read_text()
 
 
+@pytest.mark.long
 def test_ray_runs_give_the_same_recorded_episodes_as_local_workers(tmp_path, tiny_protocol):
     pytest.importorskip("ray")
     common = dict(cohort=2, protocol_path=tiny_protocol, baselines=False, analyze=False, progress=False)
@@ -114,6 +117,7 @@ def _easy_tiny_protocol(folder: Path) -> Path:
     return out
 
 
+@pytest.mark.long
 def test_the_ppo_only_arm_is_read_from_the_baselines_and_equals_a_trained_arm(tmp_path):
     proto = _easy_tiny_protocol(tmp_path / "protocols")
     common = dict(cohort=2, protocol_path=proto, workers=2, arms=("ppo_only",), analyze=False, progress=False)
@@ -151,6 +155,7 @@ def test_the_ppo_only_arm_is_read_from_the_baselines_and_equals_a_trained_arm(tm
     assert list(derived) == ["arm ppo_only T1 P01", "arm ppo_only T2 P02"]
 
 
+@pytest.mark.long
 def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_path, monkeypatch):
     """One queue for the study's sessions, the baselines and the arms (ppo_only waits for its baseline),
     each queue in decreasing work (episodes x ticks: Task 2's episodes are made longer here), and a
@@ -162,13 +167,13 @@ def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_p
     d["tasks"]["task2"]["duration_s"] = 3.0
     proto.write_text(yaml.safe_dump(d, sort_keys=False))
     queues: list[list] = []
-    real_local = runner.run_local
+    real_run = runner.LocalExecutor.run
 
-    def spy(jobs, workers, on_done=None):
+    def spy(executor, jobs, on_done=None):
         queues.append(list(jobs))
-        return real_local(jobs, workers, on_done)
+        return real_run(executor, jobs, on_done)
 
-    monkeypatch.setattr(runner, "run_local", spy)
+    monkeypatch.setattr(runner.LocalExecutor, "run", spy)
     opts = SimulationOptions(
         cohort=2, protocol_path=proto, workers=1, arms=("ppo_only", "disturbance"), analyze=False,
         progress=False, out=tmp_path / "sim",
