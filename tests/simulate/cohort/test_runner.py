@@ -56,10 +56,12 @@ def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     assert set(SIMULATION_TABLES) <= names and "outcomes.csv" not in names and "likert.csv" not in names
     assert names <= {*SHIPPED_TABLES, *SIMULATION_TABLES, RULE_SUMMARY_FILE, "README.md"}
     assert (shipped[0].parent / "stats.csv").read_bytes() == (out / "analysis" / "stats.csv").read_bytes()
-    # rerunning resumes: nothing is redone, nothing changes
+    # rerunning resumes: nothing is redone, nothing changes (the analysis, checked above, is not redone)
     before = eps.drop(columns=WALL_CLOCK)
     again = simulate(
-        SimulationOptions(cohort=2, protocol_path=tiny_protocol, out=out, workers=1, progress=False)
+        SimulationOptions(
+            cohort=2, protocol_path=tiny_protocol, out=out, workers=1, progress=False, analyze=False
+        )
     )
     assert not again.failed
     pd.testing.assert_frame_equal(episodes_frame(out / "participants").drop(columns=WALL_CLOCK), before)
