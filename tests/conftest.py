@@ -24,13 +24,6 @@ from coadapt_study.protocol import Protocol, load_protocol
 from coadapt_study.protocol.loader import shipped_protocol
 
 
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    """The tests marked ``long`` first, each group in collection order: pytest-xdist's ``load`` scheduling
-    hands tests out in this order, so the workers start on the long ones and end together on short ones
-    (longest first), instead of one worker running a long test found last while the other waits."""
-    items.sort(key=lambda item: item.get_closest_marker("long") is None)
-
-
 @pytest.fixture(scope="session")
 def protocol() -> Protocol:
     """The shipped protocol (``protocols/coadaptation.yaml``), loaded and validated: every test that needs

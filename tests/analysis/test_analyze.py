@@ -9,7 +9,6 @@ import sys
 
 import numpy as np
 import pandas as pd
-import pytest
 from matplotlib import image
 
 from coadapt_study.analysis.api import analyze
@@ -103,7 +102,6 @@ def test_one_participant_without_baseline(tmp_path):
     assert all(_non_blank(p) for p in result.figures.values())
 
 
-@pytest.mark.long
 def test_many_participants(tmp_path):
     cohort = generate_cohort(
         tmp_path / "c",

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import json
 
-import pytest
 from typer.testing import CliRunner
 
 from coadapt_study.cli.app import app
 
 
-@pytest.mark.long
 def test_bench_control_prints_one_json_object():
     res = CliRunner().invoke(app, ["bench", "control", "--json", "--batches", "3", "--first-step-runs", "1"])
     assert res.exit_code == 0, res.output

@@ -88,7 +88,6 @@ class Shots:
             self.page.screenshot(path=str(self.folder / f"{name}.png"))
 
 
-@pytest.mark.long
 def test_a_browser_with_a_pad_runs_a_short_session_and_its_rumble_follows_eq_13(
     server: Server, tmp_path
 ) -> None:
@@ -313,7 +312,6 @@ def _wait_started(folder: Path, session: int, episode: int, timeout_s: float = 6
     raise AssertionError(f"trial {episode} of session {session} did not start within {timeout_s:.0f} s")
 
 
-@pytest.mark.long
 def test_a_reload_mid_task_1_resumes_on_the_same_link_and_redoes_the_trial_in_flight(tmp_path) -> None:
     from playwright.sync_api import sync_playwright
 

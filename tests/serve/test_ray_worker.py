@@ -29,7 +29,6 @@ def _actor_running() -> bool:
     return False
 
 
-@pytest.mark.long
 def test_serve_with_ray_local_runs_a_synthetic_session_to_completion_in_an_actor(tmp_path):
     data, log = tmp_path / "participants", tmp_path / "serve.log"
     server = start_server(data, SHORT_SETS, log, extra=("--ray", "local", "--synthetic", "1"), startup_s=120)

@@ -10,8 +10,6 @@ import signal
 import threading
 import time
 
-import pytest
-
 from coadapt_study.protocol.source import ProtocolSource
 from coadapt_study.recording.readers import read_episodes, read_events, read_manifest
 from coadapt_study.serve.client import synthetic_client
@@ -23,7 +21,6 @@ SETS = (
 )
 
 
-@pytest.mark.long
 def test_a_server_killed_mid_session_resumes_the_participant_after_the_last_completed_trial(tmp_path):
     data = tmp_path / "participants"
     protocol = ProtocolSource.of(None, SETS).load()

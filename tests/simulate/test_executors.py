@@ -7,8 +7,6 @@ import os
 import signal
 from dataclasses import dataclass
 
-import pytest
-
 from coadapt_study.simulate.executors import LocalExecutor
 from coadapt_study.simulate.jobs import JobResult
 
@@ -33,7 +31,6 @@ def _pids(results: list[JobResult]) -> set[int]:
     return {r.detail["pid"] for r in results}
 
 
-@pytest.mark.long
 def test_one_pool_serves_every_run_until_shutdown_and_a_broken_one_is_replaced():
     executor = LocalExecutor(2, _pid)
     try:

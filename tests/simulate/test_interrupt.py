@@ -9,8 +9,6 @@ import subprocess
 import sys
 import time
 
-import pytest
-
 from coadapt_study.recording.readers import read_events
 from coadapt_study.simulate.progress import recorded_episodes
 
@@ -27,7 +25,6 @@ def _as_at_a_terminal() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-@pytest.mark.long
 def test_ctrl_c_stops_the_simulation_and_a_rerun_resumes(tmp_path, tiny_protocol) -> None:
     out = tmp_path / "sim"
     env = {**os.environ, "MUJOCO_GL": "egl", "SDL_VIDEODRIVER": "dummy", "SDL_AUDIODRIVER": "dummy"}

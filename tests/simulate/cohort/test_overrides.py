@@ -3,7 +3,6 @@ are refused before anything is written."""
 
 from __future__ import annotations
 
-import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -17,7 +16,6 @@ from coadapt_study.simulate.cohort.runner import SimulationOptions, simulate
 runner = CliRunner()
 
 
-@pytest.mark.long
 def test_overrides_reach_the_worker_processes(tmp_path, tiny_protocol) -> None:
     sets = (*(f"study.blocks.{i}.max_episodes=1" for i in range(3)), "study.retrain=[]")
     opts = SimulationOptions(cohort=2, protocol_path=tiny_protocol, overrides=sets, out=tmp_path / "sim",

@@ -25,7 +25,6 @@ from coadapt_study.simulate.jobs import JobResult, job_error
 WALL_CLOCK = ["duration_s", "started_at", "ended_at"]
 
 
-@pytest.mark.long
 def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     out = tmp_path / "sim"
     res = CliRunner().invoke(
@@ -67,7 +66,6 @@ def test_two_participant_cohort_end_to_end(tmp_path, tiny_protocol):
     pd.testing.assert_frame_equal(episodes_frame(out / "participants").drop(columns=WALL_CLOCK), before)
 
 
-@pytest.mark.long
 def test_a_failing_participant_is_reported_and_the_others_finish(tmp_path, tiny_protocol):
     out = tmp_path / "sim"
     result = simulate(
@@ -86,7 +84,6 @@ def test_a_failing_participant_is_reported_and_the_others_finish(tmp_path, tiny_
     assert "P02" in (out / "analysis" / "reproduction.md").read_text()
 
 
-@pytest.mark.long
 def test_ray_runs_give_the_same_recorded_episodes_as_local_workers(tmp_path, tiny_protocol):
     pytest.importorskip("ray")
     common = dict(cohort=2, protocol_path=tiny_protocol, baselines=False, analyze=False, progress=False)
@@ -119,7 +116,6 @@ def _easy_tiny_protocol(folder: Path) -> Path:
     return out
 
 
-@pytest.mark.long
 def test_the_ppo_only_arm_is_read_from_the_baselines_and_equals_a_trained_arm(tmp_path):
     proto = _easy_tiny_protocol(tmp_path / "protocols")
     common = dict(cohort=2, protocol_path=proto, workers=2, arms=("ppo_only",), analyze=False, progress=False)
@@ -157,7 +153,6 @@ def test_the_ppo_only_arm_is_read_from_the_baselines_and_equals_a_trained_arm(tm
     assert list(derived) == ["arm ppo_only T1 P01", "arm ppo_only T2 P02"]
 
 
-@pytest.mark.long
 def test_the_arms_share_the_first_phase_and_every_queue_runs_longest_first(tmp_path, monkeypatch):
     """One queue for the study's sessions, the baselines and the arms (ppo_only waits for its baseline),
     each queue in decreasing work (episodes x ticks: Task 2's episodes are made longer here), and a

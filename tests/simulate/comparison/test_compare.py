@@ -108,7 +108,6 @@ def _as_at_a_terminal() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-@pytest.mark.long
 def test_ctrl_c_stops_the_comparison_and_the_same_command_resumes(tmp_path, tiny_protocol):
     out = tmp_path / "cmp"
     cmd = [sys.executable, "-m", "coadapt_study", *_args(tiny_protocol, out, cap="6")]

@@ -119,7 +119,6 @@ def _args(
             "--no-progress"]  # fmt: skip
 
 
-@pytest.mark.long
 def test_a_sweep_runs_every_cell_writes_its_files_and_resumes(tmp_path, tiny_protocol):
     out = tmp_path / "sweep"
     result = CliRunner().invoke(app, _args(tiny_protocol, out))
@@ -152,7 +151,6 @@ def test_a_sweep_runs_every_cell_writes_its_files_and_resumes(tmp_path, tiny_pro
     assert len(lines) == 1 and "holds a sweep with other settings" in lines[0]
 
 
-@pytest.mark.long
 def test_a_local_ray_cluster_gives_the_same_sweep_as_local_workers(tmp_path, tiny_protocol):
     pytest.importorskip("ray")
     local, ray = tmp_path / "local", tmp_path / "ray"
@@ -163,7 +161,6 @@ def test_a_local_ray_cluster_gives_the_same_sweep_as_local_workers(tmp_path, tin
     pd.testing.assert_frame_equal(a, b, check_exact=True)
 
 
-@pytest.mark.long
 def test_a_killed_worker_fails_its_runs_and_the_same_command_resumes_without_redoing_finished_ones(
     tmp_path, tiny_protocol
 ):

@@ -63,7 +63,6 @@ def _reference(root: Path, kind: str) -> pd.DataFrame:
     return read_episodes(data / "P07")
 
 
-@pytest.mark.long
 @pytest.mark.parametrize(("kind", "kill_after"), [("synthetic", 1), ("scripted", 3)])
 def test_sigkill_then_resume_loses_nothing_completed(tmp_path, kind, kill_after):
     reference_run = _reference(tmp_path / "reference", kind)
@@ -186,7 +185,6 @@ def _kill_at_event(cmd: list[str], events: Path, needle: str, timeout_s: float =
         proc.wait(timeout=30)
 
 
-@pytest.mark.long
 def test_sigkill_before_the_first_episode_resumes_with_the_uninterrupted_answers(tmp_path):
     """The pre-questionnaire and the training page are recorded, no episode has finished: the resumed
     session records the same episodes and the same post-questionnaire answers (Likert included) as the
