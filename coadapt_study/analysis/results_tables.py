@@ -246,19 +246,19 @@ def ship_results(
     replace: bool = False,
 ) -> list[Path]:
     """Copy the result tables and settings a command wrote into ``source`` (:func:`table_source`) to
-    ``target``, with a
-    ``README.md`` that records ``command``, the importance ``rule`` and the ``endpoint``; the files
-    written. Where the tables' folder holds its arm runs beside ``comparison.csv`` (a comparison's or a
-    sweep's; a simulation keeps them apart, and reads its PPO-alone arm from the baselines, so it ships
-    its tables alone), ``forces.csv`` and ``ratchet.csv`` are computed from
-    their learning curves (:func:`coadapt_study.analysis.force_trajectory.write_force_tables`), and where
-    it holds ``arm_diagnostics.csv`` (per cell, in a sweep), its per-arm summary ``rule_diagnostics.csv``
+    ``target``, with a ``README.md`` that records ``command``, the importance ``rule`` and the
+    ``endpoint``; the files written. Where the tables' folder holds its arm runs beside
+    ``comparison.csv`` (a comparison's or a sweep's; a simulation keeps them apart, and reads its
+    PPO-alone arm from the baselines, so it ships its tables alone), ``forces.csv`` and ``ratchet.csv``
+    are computed from their learning curves
+    (:func:`coadapt_study.analysis.force_trajectory.write_force_tables`), and where it holds
+    ``arm_diagnostics.csv`` (per cell, in a sweep), its per-arm summary ``rule_diagnostics.csv``
     (3 significant digits)
     (:func:`coadapt_study.analysis.comparison.rule_diagnostics.summarise_rule_diagnostics`).
 
     Raises:
-        AnalysisError: ``source`` holds none of :data:`SHIPPED_TABLES`, an empty ``command``, ``rule`` or
-            ``endpoint``, or ``target`` already holds a result and ``replace`` is False.
+        AnalysisError: ``source`` holds none of its tables (:func:`table_source`), an empty ``command``,
+            ``rule`` or ``endpoint``, or ``target`` already holds a result and ``replace`` is False.
     """
     target = Path(target)
     source, names = table_source(source)

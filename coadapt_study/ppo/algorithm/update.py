@@ -5,8 +5,8 @@ and no demonstration term the parameters, optimiser state and random streams aft
 SB3's), with the buffer's arrays made tensors once and each epoch's rows gathered once, the logged
 scalars converted once per update, the gradients cleared directly, the policy's evaluation written out
 as its ops, the approximate KL only in the logged last epoch, and Adam's multi-tensor step (the same
-element-wise arithmetic). The clipped surrogate is :func:`.rules.clipped_surrogate`, with the decoupled rule's
-weights where it applies. With diagnostics recorded, :class:`UpdateProbe` reads what the rule did from
+element-wise arithmetic). The clipped surrogate is :func:`.rules.clipped_surrogate`, with the decoupled
+rule's weights where it applies. With diagnostics recorded, :class:`UpdateProbe` reads what the rule did from
 the loss's own tensors without changing them.
 
 Demonstration terms (:attr:`.rules.LearningRule.demonstrations`), on the demonstrations (every

@@ -53,7 +53,7 @@ from coadapt_study.simulate.comparison.compare import WORDS_FILE, write_comparis
 from coadapt_study.simulate.comparison.from_baseline import arm_from_baseline
 from coadapt_study.simulate.comparison.plan import Unit, plan_arm_jobs
 from coadapt_study.simulate.comparison.run import ArmJob, ArmOutcome
-from coadapt_study.simulate.executors import LocalExecutor, RayExecutor, run_local
+from coadapt_study.simulate.executors import LocalExecutor, RayExecutor
 from coadapt_study.simulate.jobs import BaselineJob, JobResult, ParticipantJob, RetrainJob
 from coadapt_study.simulate.progress import EpisodeProgress
 from coadapt_study.simulate.units import participant_id, participant_index, unit_seed
@@ -124,12 +124,10 @@ class Simulation:
         self.data = self.out / "participants"
         self.runs = self.out / "runs"
         self.draws = sample_cohort(opts.cohort, opts.seed)
-        #: the workers of one run (:meth:`run`): one local pool or one Ray connection for every phase
-        self._executor: LocalExecutor | RayExecutor | None = None
         self._progress: EpisodeProgress | None = None
 
     # -- execution ---------------------------------------------------------------------------------
-    def _execute(self, jobs: list) -> list[JobResult]:
+    def _execute(self, jobs: list, executor: LocalExecutor | RayExecutor) -> list[JobResult]:
         if not jobs:
             return []
         progress = self._progress
@@ -141,9 +139,7 @@ class Simulation:
         # longest first (the classic LPT rule): the last jobs to start are short, so the workers finish
         # together instead of one working alone through a long job started last
         jobs = sorted(jobs, key=self._cost, reverse=True)
-        if self._executor is None:
-            return run_local(jobs, self.opts.workers, done)
-        return self._executor.run(jobs, done)
+        return executor.run(jobs, done)
 
     def _cost(self, job: Any) -> float:
         """A job's work in agent ticks at most (episodes x ticks per episode; tests not counted): the
@@ -172,10 +168,12 @@ class Simulation:
         self.runs.mkdir(parents=True, exist_ok=True)
         self._assign_conditions()
         result = SimulationResult(self.out, self.draws)
-        if self.opts.ray:
-            self._executor = RayExecutor(self.opts.ray, self.opts.workers)
-        else:
-            self._executor = LocalExecutor(self.opts.workers)
+        # one pool of local workers (or one Ray connection) for every phase
+        executor = (
+            RayExecutor(self.opts.ray, self.opts.workers)
+            if self.opts.ray
+            else LocalExecutor(self.opts.workers)
+        )
         # the arms need nothing from the study, so they share phase 1's pool (one queue, longest job
         # first, instead of a phase of their own after the study's short phases); the PPO-alone runs
         # that the baselines will stand in for wait for them
@@ -186,7 +184,7 @@ class Simulation:
         self._progress = EpisodeProgress(self.out, self._budget(phase1), enabled=self.opts.progress)
         arm_names = {j.name for j in planned}
         try:
-            results1 = self._execute(phase1)
+            results1 = self._execute(phase1, executor)
             result.results += results1
             selected = self._select()
             result.selected = selected
@@ -196,11 +194,11 @@ class Simulation:
             phase2 += self._retrain_jobs(regular=True) + left  # left: PPO-alone runs without a baseline
             phase3 = self._retrain_jobs(regular=False, selected=selected, planned=True)
             self._progress.set_total(self._budget(phase1 + phase2 + phase3))
-            results2 = self._execute(phase2)
+            results2 = self._execute(phase2, executor)
             result.results += results2
             phase3 = self._retrain_jobs(regular=False, selected=selected)
             self._progress.set_total(self._budget(phase1 + phase2 + phase3))
-            result.results += self._execute(phase3)
+            result.results += self._execute(phase3, executor)
             arm_results = [r for r in results1 + results2 if r.name in arm_names]
         except KeyboardInterrupt:
             done = sum(r.ok for r in result.results)
@@ -210,8 +208,7 @@ class Simulation:
             ) from None
         finally:
             self._progress.close()
-            self._executor.shutdown()
-            self._executor = None
+            executor.shutdown()
         atomic_write_text(
             self.out / SIMULATION_JOBS_FILE,
             json.dumps([dataclasses.asdict(r) for r in result.results], indent=2, default=str),
